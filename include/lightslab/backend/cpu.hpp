@@ -1,0 +1,137 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// lightslab::Cpu<Layout>, the reference backend: dense samples in one contiguous, 64-byte
+/// aligned block of memory.
+///
+/// Layout policies map a grid index to a memory offset:
+///  - `ImageMajor` (default): dimension 0 fastest, so each (s,t) sample of a two-plane field owns
+///    one contiguous, row-major (u,v) image (the paper's "2D array of images"). The 16 taps of a
+///    quadrilinear lookup are 4 pairs of neighbouring samples in each of 4 images, i.e. 8
+///    cache-line pairs at most; neighbouring camera rays reuse them.
+/// Storage is zero-initialized; its size is checked for overflow before allocating, and a failed
+/// allocation throws lightslab::Error naming the size.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cstddef>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <new>
+#include <sstream>
+
+#include "../concepts/backend.hpp"
+#include "../core/error.hpp"
+#include "../fwd.hpp"
+
+namespace lightslab {
+
+/// Dimension 0 fastest, then 1, ... (row-major over the reversed index).
+struct ImageMajor {
+  template <std::size_t R>
+  static constexpr std::array<std::size_t, R> strides(const Extents<R>& e) noexcept {
+    std::array<std::size_t, R> s{};
+    std::size_t acc = 1;
+    for (std::size_t d = 0; d < R; ++d) {
+      s[d] = acc;
+      acc *= e[d];
+    }
+    return s;
+  }
+};
+
+namespace detail {
+
+struct AlignedFree {
+  void operator()(void* p) const noexcept { ::operator delete(p, std::align_val_t{64}); }
+};
+
+/// Number of elements of the extents, or throws when it (or its size in bytes) overflows.
+template <std::size_t R>
+std::size_t checked_count(const Extents<R>& e, std::size_t element_bytes, const char* who) {
+  std::size_t n = 1;
+  for (std::size_t d = 0; d < R; ++d) {
+    if (e[d] == 0) {
+      std::ostringstream s;
+      s << who << ": extent " << d << " is zero";
+      throw Error(s.str());
+    }
+    if (n > std::numeric_limits<std::size_t>::max() / e[d] / element_bytes) {
+      std::ostringstream s;
+      s << who << ": extents overflow the address space (";
+      for (std::size_t k = 0; k < R; ++k) s << (k ? " x " : "") << e[k];
+      s << " samples of " << element_bytes << " bytes)";
+      throw Error(s.str());
+    }
+    n *= e[d];
+  }
+  return n;
+}
+
+}  // namespace detail
+
+template <class Layout>
+struct Cpu {
+  using layout_type = Layout;
+
+  template <SampleType S, std::size_t R>
+  class storage {
+   public:
+    using sample_type = S;
+    static constexpr std::size_t rank = R;
+
+    /// Allocates a zero-initialized grid. @throws Error on a zero extent, overflow or out of memory.
+    explicit storage(const Extents<R>& extents)
+        : extents_(extents),
+          strides_(Layout::strides(extents)),
+          size_(detail::checked_count(extents, sizeof(S), "lightslab::Cpu storage")) {
+      allocate();
+      std::memset(static_cast<void*>(data_.get()), 0, size_ * sizeof(S));
+    }
+    storage(const storage& o) : extents_(o.extents_), strides_(o.strides_), size_(o.size_) {
+      allocate();
+      std::memcpy(static_cast<void*>(data_.get()), o.data_.get(), size_ * sizeof(S));
+    }
+    storage& operator=(const storage& o) {
+      if (this != &o) *this = storage(o);
+      return *this;
+    }
+    storage(storage&&) noexcept = default;
+    storage& operator=(storage&&) noexcept = default;
+
+    const Extents<R>& extents() const noexcept { return extents_; }
+    const std::array<std::size_t, R>& strides() const noexcept { return strides_; }
+    std::size_t size() const noexcept { return size_; }
+    std::size_t size_bytes() const noexcept { return size_ * sizeof(S); }
+    S* data() noexcept { return data_.get(); }
+    const S* data() const noexcept { return data_.get(); }
+
+    std::size_t offset(const Extents<R>& idx) const noexcept {
+      std::size_t o = 0;
+      for (std::size_t d = 0; d < R; ++d) o += std::size_t{idx[d]} * strides_[d];
+      return o;
+    }
+    /// @pre idx[d] < extents()[d] for every d
+    S fetch(const Extents<R>& idx) const noexcept { return data_[offset(idx)]; }
+    void store(const Extents<R>& idx, const S& s) noexcept { data_[offset(idx)] = s; }
+
+   private:
+    void allocate() {
+      try {
+        data_.reset(static_cast<S*>(::operator new(size_ * sizeof(S), std::align_val_t{64})));
+      } catch (const std::bad_alloc&) {
+        std::ostringstream s;
+        s << "lightslab::Cpu storage: cannot allocate " << size_ * sizeof(S) << " bytes";
+        throw Error(s.str());
+      }
+    }
+
+    Extents<R> extents_;
+    std::array<std::size_t, R> strides_;
+    std::size_t size_;
+    std::unique_ptr<S[], detail::AlignedFree> data_;
+  };
+};
+
+}  // namespace lightslab

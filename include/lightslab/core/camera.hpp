@@ -1,0 +1,104 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// lightslab::PinholeCamera: eye, target, up, vertical field of view in degrees, width x height.
+///
+/// Pixel (i, j) is centred at ((i + 0.5) / W, (j + 0.5) / H) of the image rectangle; row 0 is
+/// the top of the image, column 0 its left. The camera looks from `eye` towards `target`; `up`
+/// need not be orthogonal to the view direction but must not be parallel to it. Rays have unit
+/// directions and start at the eye.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <sstream>
+#include <vector>
+
+#include "error.hpp"
+#include "ray.hpp"
+
+namespace lightslab {
+
+class PinholeCamera {
+ public:
+  /// @throws Error when the eye equals the target, `up` is parallel to the view direction,
+  ///         the field of view is not in (0, 180) degrees, a size is zero, or an input is not finite.
+  PinholeCamera(glm::vec3 eye, glm::vec3 target, glm::vec3 up, float fov_y_degrees,
+                std::uint32_t width, std::uint32_t height)
+      : eye_(eye), target_(target), up_(up), fov_y_degrees_(fov_y_degrees), width_(width),
+        height_(height) {
+    if (!all_finite(eye) || !all_finite(target) || !all_finite(up) || !std::isfinite(fov_y_degrees))
+      fail("eye, target, up and field of view must be finite");
+    if (width == 0 || height == 0) fail("width and height must be at least 1");
+    if (!(fov_y_degrees > 0.0f && fov_y_degrees < 180.0f))
+      fail("vertical field of view must be in (0, 180) degrees");
+    const glm::vec3 view = target - eye;
+    const float len = glm::length(view);
+    if (!(len > 0.0f)) fail("eye and target coincide");
+    forward_ = view / len;
+    const glm::vec3 r = glm::cross(forward_, up);
+    const float rl = glm::length(r);
+    if (!(rl > 1e-6f * glm::length(up))) fail("up is parallel to the view direction (or zero)");
+    right_ = r / rl;
+    true_up_ = glm::cross(right_, forward_);
+    const float h = std::tan(0.5f * fov_y_degrees * 0.017453292519943295f);
+    half_h_ = h;
+    half_w_ = h * static_cast<float>(width) / static_cast<float>(height);
+  }
+
+  std::uint32_t width() const noexcept { return width_; }
+  std::uint32_t height() const noexcept { return height_; }
+  std::size_t pixel_count() const noexcept { return std::size_t{width_} * height_; }
+  glm::vec3 eye() const noexcept { return eye_; }
+  glm::vec3 target() const noexcept { return target_; }
+  glm::vec3 up() const noexcept { return up_; }
+  float fov_y_degrees() const noexcept { return fov_y_degrees_; }
+  /// Unit view direction, and the camera's right and (orthogonalized) up axes.
+  glm::vec3 forward() const noexcept { return forward_; }
+  glm::vec3 right() const noexcept { return right_; }
+  glm::vec3 true_up() const noexcept { return true_up_; }
+
+  /// The ray through the point (x, y) of the image, both in [0, 1], y = 0 at the top.
+  Ray ray_at(float x, float y) const noexcept {
+    const glm::vec3 d = forward_ + ((2.0f * x - 1.0f) * half_w_) * right_ +
+                        ((1.0f - 2.0f * y) * half_h_) * true_up_;
+    return {eye_, glm::normalize(d)};
+  }
+
+  /// The ray through the centre of pixel (i, j): column i, row j (row 0 at the top).
+  Ray ray(std::uint32_t i, std::uint32_t j) const noexcept {
+    return ray_at((static_cast<float>(i) + 0.5f) / static_cast<float>(width_),
+                  (static_cast<float>(j) + 0.5f) / static_cast<float>(height_));
+  }
+
+  /// Writes the rays of rows [row_begin, row_end) into `out`, row-major, column fastest.
+  /// @pre out.size() >= (row_end - row_begin) * width()
+  void generate_rows(std::uint32_t row_begin, std::uint32_t row_end, std::span<Ray> out) const noexcept {
+    std::size_t k = 0;
+    for (std::uint32_t j = row_begin; j < row_end; ++j)
+      for (std::uint32_t i = 0; i < width_; ++i) out[k++] = ray(i, j);
+  }
+
+  /// All rays of the frame, row-major (index j * width + i).
+  std::vector<Ray> generate() const {
+    std::vector<Ray> rays(pixel_count());
+    generate_rows(0, height_, rays);
+    return rays;
+  }
+
+ private:
+  [[noreturn]] static void fail(const char* what) {
+    std::ostringstream s;
+    s << "lightslab::PinholeCamera: " << what;
+    throw Error(s.str());
+  }
+
+  glm::vec3 eye_, target_, up_;
+  float fov_y_degrees_;
+  std::uint32_t width_, height_;
+  glm::vec3 forward_{}, right_{}, true_up_{};
+  float half_w_ = 0, half_h_ = 0;
+};
+
+}  // namespace lightslab

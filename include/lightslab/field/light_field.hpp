@@ -1,0 +1,212 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// lightslab::LightField<Sample, Param, Backend>: a grid of samples over a parameterization,
+/// stored by a backend. The one type behind geometry fields (codes per ray), radiance light
+/// fields (RGB per ray) and environment maps (RGB per direction).
+///
+/// A lookup is always the same three steps: the parameterization encodes the query into
+/// normalized coordinates (reporting queries outside its domain), the backend reconstructs a
+/// filtered accumulator at the grid position, and the sample traits decode it.
+///
+/// @code
+///   lightslab::TwoPlane slab({.z = 2, .resolution = {32, 32}}, {.z = 0, .resolution = {256, 256}});
+///   lightslab::LightField<lightslab::Rgb<lightslab::Half>, lightslab::TwoPlane> field(slab);
+///   field.fill([](const lightslab::Ray& r) { return glm::abs(r.direction); });
+///   auto [rgb, status] = field.lookup(camera.ray(i, j));           // quadrilinear
+///   field.lookup(rays, colours, statuses, lightslab::Linear{}, lightslab::Parallel{});  // a frame
+/// @endcode
+#pragma once
+
+#include <cstddef>
+#include <span>
+#include <sstream>
+#include <type_traits>
+#include <utility>
+
+#include "../backend/cpu.hpp"
+#include "../backend/filter.hpp"
+#include "../backend/reconstruct.hpp"
+#include "../concepts/backend.hpp"
+#include "../concepts/parameterization.hpp"
+#include "../concepts/sample.hpp"
+#include "../core/config.hpp"
+#include "../core/error.hpp"
+#include "../core/parallel.hpp"
+#include "../fwd.hpp"
+
+namespace lightslab {
+
+/// A lookup's value together with what the parameterization said about the query.
+template <class V>
+struct Lookup {
+  V value{};
+  QueryStatus status = QueryStatus::invalid;
+};
+
+template <SampleType S, Parameterization P, class B>
+  requires BackendFor<B, S, P::rank>
+class LightField {
+ public:
+  using sample_type = S;
+  using parameterization_type = P;
+  using backend_type = B;
+  using storage_type = typename B::template storage<S, P::rank>;
+  using traits_type = sample_traits<S>;
+  using value_type = typename traits_type::value_type;
+  using accum_type = sample_accum_t<S>;
+  using query_type = typename P::query_type;
+  using coord_type = typename P::coord_type;
+  using index_type = Extents<P::rank>;
+  static constexpr std::size_t rank = P::rank;
+
+  /// Queries per chunk of a parallel batch lookup.
+  static constexpr std::size_t default_grain = 4096;
+
+  /// A zero-initialized field with the parameterization's extents.
+  explicit LightField(const P& param) : param_(param), storage_(param.extents()) {}
+
+  /// Adopts existing storage. @throws Error when its extents differ from the parameterization's.
+  LightField(const P& param, storage_type storage) : param_(param), storage_(std::move(storage)) {
+    const index_type want = param_.extents();
+    const index_type have = storage_.extents();
+    if (want != have) {
+      std::ostringstream s;
+      s << "lightslab::LightField: storage extents (";
+      for (std::size_t d = 0; d < rank; ++d) s << (d ? " x " : "") << have[d];
+      s << ") differ from the parameterization's (";
+      for (std::size_t d = 0; d < rank; ++d) s << (d ? " x " : "") << want[d];
+      s << ")";
+      throw Error(s.str());
+    }
+  }
+
+  const P& param() const noexcept { return param_; }
+  const storage_type& storage() const noexcept { return storage_; }
+  storage_type& storage() noexcept { return storage_; }
+  index_type extents() const noexcept { return storage_.extents(); }
+  std::size_t size() const noexcept { return storage_.size(); }
+  std::size_t size_bytes() const noexcept { return storage_.size_bytes(); }
+
+  // ---- samples ------------------------------------------------------------------------------
+
+  /// The stored sample at a grid index. @pre idx is inside extents()
+  S at(const index_type& idx) const noexcept {
+    LIGHTSLAB_ASSERT(in_bounds(idx), "grid index out of range");
+    return storage_.fetch(idx);
+  }
+  /// Writes a stored sample. @pre idx is inside extents()
+  void set(const index_type& idx, const S& s) noexcept
+    requires WritableStorage<storage_type, S, rank>
+  {
+    LIGHTSLAB_ASSERT(in_bounds(idx), "grid index out of range");
+    storage_.store(idx, s);
+  }
+  /// The query (ray or direction) that the sample at grid index idx represents.
+  query_type sample_query(const index_type& idx) const noexcept { return param_.decode(param_.from_grid(to_coord(idx))); }
+
+  /// Sets every sample to encode(fn(sample_query(idx))): fills the field from a function of rays
+  /// (or directions). Runs in parallel by default; fn must be safe to call concurrently.
+  template <class Fn, ExecutionPolicy E = Parallel>
+    requires WritableStorage<storage_type, S, rank> &&
+             std::convertible_to<std::invoke_result_t<Fn&, const query_type&>, value_type>
+  void fill(Fn&& fn, const E& exec = {}) {
+    fill_index([&](const index_type& idx) { return traits_type::encode(fn(sample_query(idx))); }, exec);
+  }
+
+  /// Sets every sample to fn(idx) (fn returns a stored sample S).
+  template <class Fn, ExecutionPolicy E = Parallel>
+    requires WritableStorage<storage_type, S, rank> && std::convertible_to<std::invoke_result_t<Fn&, const index_type&>, S>
+  void fill_index(Fn&& fn, const E& exec = {}) {
+    const index_type e = extents();
+    const std::size_t rows = size() / e[0];  // one task per line along dimension 0
+    parallel_for(exec, rows, 64, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t r = begin; r < end; ++r) {
+        index_type idx{};
+        std::size_t rest = r;
+        for (std::size_t d = 1; d < rank; ++d) {
+          idx[d] = static_cast<std::uint32_t>(rest % e[d]);
+          rest /= e[d];
+        }
+        for (std::uint32_t i = 0; i < e[0]; ++i) {
+          idx[0] = i;
+          storage_.store(idx, fn(std::as_const(idx)));
+        }
+      }
+    });
+  }
+
+  // ---- lookups --------------------------------------------------------------------------------
+
+  /// Filtered value at normalized coordinates (clamped to the edge outside [0, 1]^rank).
+  template <ReconstructionFilter F = Linear>
+  value_type at_coord(const coord_type& c, F filter = {}) const noexcept {
+    return traits_type::decode(reconstruct(storage_, param_.to_grid(c), filter));
+  }
+
+  /// Filtered value along a query, with the query's status. Queries with no coordinates
+  /// (parallel, invalid) and backward rays give value_type{}; `outside` queries are clamped
+  /// to the edge. This is the batch lookup of one query.
+  template <ReconstructionFilter F = Linear>
+  Lookup<value_type> lookup(const query_type& q, F filter = {}) const noexcept {
+    const Encoded<rank> e = param_.encode(q);
+    Lookup<value_type> r;
+    r.status = e.status;
+    if (has_coordinates(e.status)) r.value = at_coord(e.coord, filter);
+    return r;
+  }
+
+  /// The stored sample nearest to a query (bit-exact; no decoding), with the query's status.
+  Lookup<S> nearest_sample(const query_type& q) const noexcept {
+    const Encoded<rank> e = param_.encode(q);
+    Lookup<S> r;
+    r.status = e.status;
+    if (has_coordinates(e.status))
+      r.value = storage_.fetch(nearest_grid_index<rank>(extents(), param_.to_grid(e.coord)));
+    return r;
+  }
+
+  /// Batch lookup: out[i] = lookup(queries[i]).value, status[i] = its status (status may be
+  /// empty). Results are identical to the per-query call, whatever the execution policy.
+  /// @pre out.size() == queries.size(), status.empty() || status.size() == queries.size()
+  template <ReconstructionFilter F = Linear, ExecutionPolicy E = Parallel>
+  void lookup(std::span<const query_type> queries, std::span<value_type> out, std::span<QueryStatus> status = {},
+              F filter = {}, const E& exec = {}) const {
+    LIGHTSLAB_ASSERT(out.size() == queries.size(), "output span size differs from the query count");
+    LIGHTSLAB_ASSERT(status.empty() || status.size() == queries.size(), "status span size differs");
+    parallel_for(exec, queries.size(), default_grain, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i < end; ++i) {
+        const Lookup<value_type> r = lookup(queries[i], filter);
+        out[i] = r.value;
+        if (!status.empty()) status[i] = r.status;
+      }
+    });
+  }
+
+  /// Batch lookup at normalized coordinates (what pass 2 does with a frame of codes).
+  template <ReconstructionFilter F = Linear, ExecutionPolicy E = Parallel>
+  void lookup_coords(std::span<const coord_type> coords, std::span<value_type> out, F filter = {},
+                     const E& exec = {}) const {
+    LIGHTSLAB_ASSERT(out.size() == coords.size(), "output span size differs from the coordinate count");
+    parallel_for(exec, coords.size(), default_grain, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i < end; ++i) out[i] = at_coord(coords[i], filter);
+    });
+  }
+
+ private:
+  bool in_bounds(const index_type& idx) const noexcept {
+    const index_type e = extents();
+    for (std::size_t d = 0; d < rank; ++d)
+      if (idx[d] >= e[d]) return false;
+    return true;
+  }
+  static coord_type to_coord(const index_type& idx) noexcept {
+    coord_type c;
+    for (std::size_t d = 0; d < rank; ++d) c[static_cast<int>(d)] = static_cast<float>(idx[d]);
+    return c;
+  }
+
+  [[no_unique_address]] P param_;
+  storage_type storage_;
+};
+
+}  // namespace lightslab

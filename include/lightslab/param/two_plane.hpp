@@ -1,0 +1,199 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// lightslab::TwoPlane: the two-plane ("light slab") parameterization of rays (Levoy & Hanrahan,
+/// Gortler et al.; the paper's section 3).
+///
+/// Conventions:
+///  - A `Frame` places the slab in the world. In frame-local coordinates both planes are
+///    perpendicular to the local z axis: the (s,t) eye-point plane at z = st.z and the (u,v)
+///    image plane at z = uv.z (st.z != uv.z). Each plane is a rectangle [min, max] in local
+///    (x, y) with its own resolution.
+///  - Orientation: the field holds rays that travel from the (s,t) plane towards the (u,v)
+///    plane. A ray going the other way is reported `backward`.
+///  - Coordinates are ordered (u, v, s, t); each is normalized to [0, 1] over its rectangle
+///    (u, s along local x; v, t along local y). Samples sit on the rectangles' grid *vertices*:
+///    sample k of n is at k / (n - 1) (at 0.5 when n = 1), so the rectangle edges are sampled and
+///    to_grid(c) = c * (n - 1).
+///  - extents() = {nu, nv, ns, nt}: u varies fastest in memory, so each (s,t) sample owns one
+///    contiguous (u,v) image, as in the paper.
+///  - encode(ray) intersects the ray's line with both planes. Status: `invalid` for NaN,
+///    infinity or a zero direction; `parallel` when the direction is parallel to the planes (or
+///    so close to it that the intersections overflow float); `backward` as above; `outside`
+///    when a coordinate leaves [0, 1] by more than 1e-5 (values within that tolerance are
+///    clamped, so rays through the rectangle corners are `ok`); `ok` otherwise.
+///  - decode(c) is the ray from the (s,t) point towards the (u,v) point, with a unit direction.
+///  - jacobian(c) is the etendue (geometric ray measure, cos th1 cos th2 / r^2 dA_st dA_uv) per
+///    unit volume of normalized coordinates.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <sstream>
+#include <string>
+
+#include <glm/geometric.hpp>
+
+#include "../concepts/parameterization.hpp"
+#include "../core/error.hpp"
+#include "../core/ray.hpp"
+
+namespace lightslab {
+
+/// One plane of a slab: its height along the frame's z axis, its rectangle, its resolution.
+struct PlaneRect {
+  float z = 0.0f;
+  glm::vec2 min{-1.0f};
+  glm::vec2 max{1.0f};
+  glm::uvec2 resolution{2u};
+  friend constexpr bool operator==(const PlaneRect&, const PlaneRect&) noexcept = default;
+};
+
+class TwoPlane {
+ public:
+  static constexpr std::size_t rank = 4;
+  using query_type = Ray;
+  using coord_type = glm::vec4;  ///< (u, v, s, t)
+
+  /// Tolerance (in normalized coordinates) within which a coordinate just outside [0, 1] is
+  /// clamped and still reported `ok`.
+  static constexpr float edge_tolerance = 1e-5f;
+
+  /// @throws Error when the frame is not orthonormal and right-handed, a rectangle is empty or
+  ///         not finite, a resolution is zero, or both planes are at the same height.
+  TwoPlane(const Frame& frame, const PlaneRect& st, const PlaneRect& uv) : frame_(frame), st_(st), uv_(uv) {
+    validate();
+    st_size_ = st_.max - st_.min;
+    uv_size_ = uv_.max - uv_.min;
+    inv_st_size_ = 1.0f / st_size_;
+    inv_uv_size_ = 1.0f / uv_size_;
+    direction_sign_ = uv_.z > st_.z ? 1.0f : -1.0f;
+  }
+
+  /// Both planes axis-aligned in world space (the identity frame).
+  TwoPlane(const PlaneRect& st, const PlaneRect& uv) : TwoPlane(Frame{}, st, uv) {}
+
+  const Frame& frame() const noexcept { return frame_; }
+  const PlaneRect& st_plane() const noexcept { return st_; }
+  const PlaneRect& uv_plane() const noexcept { return uv_; }
+
+  Extents<4> extents() const noexcept {
+    return {uv_.resolution.x, uv_.resolution.y, st_.resolution.x, st_.resolution.y};
+  }
+
+  Encoded<4> encode(const Ray& ray) const noexcept {
+    Encoded<4> e;
+    if (!all_finite(ray.origin) || !all_finite(ray.direction)) return e;  // invalid
+    const glm::vec3 o = frame_.to_local_point(ray.origin);
+    const glm::vec3 d = frame_.to_local_vector(ray.direction);
+    if (d.x == 0.0f && d.y == 0.0f && d.z == 0.0f) return e;  // invalid
+    if (d.z == 0.0f) {
+      e.status = QueryStatus::parallel;
+      return e;
+    }
+    const float inv_dz = 1.0f / d.z;
+    const float ts = (st_.z - o.z) * inv_dz;
+    const float tu = (uv_.z - o.z) * inv_dz;
+    const glm::vec2 ps{o.x + ts * d.x, o.y + ts * d.y};
+    const glm::vec2 pu{o.x + tu * d.x, o.y + tu * d.y};
+    const glm::vec2 cu = (pu - uv_.min) * inv_uv_size_;
+    const glm::vec2 cs = (ps - st_.min) * inv_st_size_;
+    if (!(std::isfinite(cu.x) && std::isfinite(cu.y) && std::isfinite(cs.x) && std::isfinite(cs.y))) {
+      e.status = QueryStatus::parallel;
+      return e;
+    }
+    e.coord = {cu.x, cu.y, cs.x, cs.y};
+    bool inside = true;
+    for (int k = 0; k < 4; ++k) {
+      float& c = e.coord[k];
+      if (c < 0.0f) {
+        if (c >= -edge_tolerance) c = 0.0f; else inside = false;
+      } else if (c > 1.0f) {
+        if (c <= 1.0f + edge_tolerance) c = 1.0f; else inside = false;
+      }
+    }
+    if (d.z * direction_sign_ < 0.0f) e.status = QueryStatus::backward;
+    else e.status = inside ? QueryStatus::ok : QueryStatus::outside;
+    return e;
+  }
+
+  /// World position of the (s,t) point and the (u,v) point of coordinates c.
+  glm::vec3 st_point(const glm::vec4& c) const noexcept {
+    return frame_.to_world_point({st_.min.x + c.z * st_size_.x, st_.min.y + c.w * st_size_.y, st_.z});
+  }
+  glm::vec3 uv_point(const glm::vec4& c) const noexcept {
+    return frame_.to_world_point({uv_.min.x + c.x * uv_size_.x, uv_.min.y + c.y * uv_size_.y, uv_.z});
+  }
+
+  Ray decode(const glm::vec4& c) const noexcept {
+    const glm::vec3 ps = st_point(c);
+    return {ps, glm::normalize(uv_point(c) - ps)};
+  }
+
+  glm::vec4 to_grid(const glm::vec4& c) const noexcept {
+    return {c.x * scale(uv_.resolution.x), c.y * scale(uv_.resolution.y), c.z * scale(st_.resolution.x),
+            c.w * scale(st_.resolution.y)};
+  }
+  glm::vec4 from_grid(const glm::vec4& g) const noexcept {
+    return {unscale(g.x, uv_.resolution.x), unscale(g.y, uv_.resolution.y), unscale(g.z, st_.resolution.x),
+            unscale(g.w, st_.resolution.y)};
+  }
+
+  float jacobian(const glm::vec4& c) const noexcept {
+    const float dz = uv_.z - st_.z;
+    const glm::vec2 lateral{st_.min.x + c.z * st_size_.x - (uv_.min.x + c.x * uv_size_.x),
+                            st_.min.y + c.w * st_size_.y - (uv_.min.y + c.y * uv_size_.y)};
+    const float r2 = dz * dz + glm::dot(lateral, lateral);
+    return st_size_.x * st_size_.y * uv_size_.x * uv_size_.y * dz * dz / (r2 * r2);
+  }
+
+  friend bool operator==(const TwoPlane& a, const TwoPlane& b) noexcept {
+    return a.frame_ == b.frame_ && a.st_ == b.st_ && a.uv_ == b.uv_;
+  }
+
+ private:
+  static float scale(std::uint32_t n) noexcept { return n > 1 ? static_cast<float>(n - 1) : 0.0f; }
+  static float unscale(float g, std::uint32_t n) noexcept {
+    return n > 1 ? g / static_cast<float>(n - 1) : 0.5f;
+  }
+
+  void validate() const {
+    auto fail = [](const std::string& what) { throw Error("lightslab::TwoPlane: " + what); };
+    auto finite2 = [](glm::vec2 v) { return std::isfinite(v.x) && std::isfinite(v.y); };
+    if (!all_finite(frame_.origin) || !all_finite(frame_.x) || !all_finite(frame_.y) || !all_finite(frame_.z))
+      fail("frame is not finite");
+    const float tol = 1e-4f;
+    if (std::abs(glm::length(frame_.x) - 1.0f) > tol || std::abs(glm::length(frame_.y) - 1.0f) > tol ||
+        std::abs(glm::length(frame_.z) - 1.0f) > tol || std::abs(glm::dot(frame_.x, frame_.y)) > tol ||
+        std::abs(glm::dot(frame_.y, frame_.z)) > tol || std::abs(glm::dot(frame_.x, frame_.z)) > tol ||
+        glm::dot(glm::cross(frame_.x, frame_.y), frame_.z) < 0.0f)
+      fail("frame axes must be orthonormal and right-handed");
+    for (const auto* p : {&st_, &uv_}) {
+      const char* name = p == &st_ ? "(s,t) plane" : "(u,v) plane";
+      std::ostringstream s;
+      if (!std::isfinite(p->z) || !finite2(p->min) || !finite2(p->max)) {
+        s << name << ": rectangle is not finite";
+        fail(s.str());
+      }
+      if (!(p->max.x > p->min.x) || !(p->max.y > p->min.y)) {
+        s << name << ": rectangle is empty (max must exceed min in x and y), got min (" << p->min.x << ", "
+          << p->min.y << ") max (" << p->max.x << ", " << p->max.y << ")";
+        fail(s.str());
+      }
+      if (p->resolution.x == 0 || p->resolution.y == 0) {
+        s << name << ": resolution must be at least 1x1";
+        fail(s.str());
+      }
+    }
+    if (!(st_.z != uv_.z)) fail("the (s,t) and (u,v) planes must be at different heights");
+  }
+
+  Frame frame_;
+  PlaneRect st_, uv_;
+  glm::vec2 st_size_{}, uv_size_{}, inv_st_size_{}, inv_uv_size_{};
+  float direction_sign_ = 1.0f;
+};
+
+static_assert(Parameterization<TwoPlane>);
+
+}  // namespace lightslab

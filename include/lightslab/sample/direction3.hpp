@@ -1,0 +1,43 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// lightslab::Direction3<T>: a unit direction (x, y, z), the outgoing direction of a ray.
+///
+/// Unorm scalars store each component c in [-1, 1] as (c + 1) / 2, the paper's colour coding of
+/// directions. Interpolation sums components linearly; `decode` renormalizes the result to unit
+/// length. Where the interpolated vector vanishes (antipodal samples weighted equally) there is
+/// no meaningful direction and decode returns the zero vector, never NaN.
+#pragma once
+
+#include <cmath>
+
+#include <glm/vec3.hpp>
+
+#include "../detail/vector_sample.hpp"
+
+namespace lightslab {
+
+template <StorageScalar T>
+struct Direction3 {
+  T x{}, y{}, z{};
+  friend constexpr bool operator==(const Direction3&, const Direction3&) noexcept = default;
+};
+
+template <StorageScalar T>
+struct sample_traits<Direction3<T>> : detail::VectorSampleTraits<Direction3<T>, T, 3, true> {
+  using value_type = glm::vec3;
+  using base = detail::VectorSampleTraits<Direction3<T>, T, 3, true>;
+  static value_type decode(const Accum<3>& a) noexcept {
+    const float len2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+    if (!(len2 > 1e-30f) || !std::isfinite(len2)) return value_type{0.0f};
+    const float inv = 1.0f / std::sqrt(len2);
+    return {a[0] * inv, a[1] * inv, a[2] * inv};
+  }
+  static constexpr Direction3<T> encode(const value_type& v) noexcept {
+    return base::store({v.x, v.y, v.z});
+  }
+};
+
+static_assert(SampleType<Direction3<float>> && SampleType<Direction3<Half>> &&
+              SampleType<Direction3<Unorm8>> && SampleType<Direction3<Unorm16>>);
+
+}  // namespace lightslab
