@@ -1,19 +1,22 @@
 // SPDX-License-Identifier: MIT
 /// @file
-/// Reconstruction of a sample accumulator at a continuous grid position, for any storage:
-/// `reconstruct(storage, grid_position, Nearest{} | Linear{})`.
+/// Reconstruction of a sample accumulator at a continuous grid position, for any storage.
 ///
-/// `Linear` evaluates nested linear interpolations, innermost along dimension 0: in rank 4 that
-/// is the quadrilinear interpolation of the 16 surrounding samples, exact (to float rounding)
-/// for any function multilinear in the grid position. Storages exposing `data()` and `strides()`
-/// (dense CPU storage) take a pointer-arithmetic path; others go through `fetch(index)` (so a
-/// vector-quantized storage is sampled without decompressing). Both give identical results.
+/// A *sampler* is prepared once per storage and filter (`make_sampler(storage, Linear{})`) and then
+/// evaluated at many grid positions; `reconstruct(storage, g, filter)` is the sampler of one call.
+/// `Linear` evaluates nested linear interpolations, innermost along dimension 0: in rank 4 that is
+/// the quadrilinear interpolation of the 16 surrounding samples, exact (to float rounding) for any
+/// function multilinear in the grid position. `Nearest` returns the closest sample. Both clamp to
+/// the edge (positions below 0 or above n - 1 go to the border; NaN goes to 0).
+/// Storages exposing `data()` and `strides()` (dense CPU storage) take a pointer-arithmetic path;
+/// others go through `fetch(index)`, so a vector-quantized storage is sampled without
+/// decompressing. Both paths give identical results.
 #pragma once
 
 #include <array>
-#include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 
 #include <glm/vec2.hpp>
 #include <glm/vec4.hpp>
@@ -25,30 +28,35 @@ namespace lightslab {
 
 namespace detail {
 
-/// Per-dimension taps of a clamped-to-edge linear filter: lower index, whether an upper
-/// neighbour exists, and the weight of the upper one.
-struct AxisTaps {
+/// What a linear filter needs to know of one dimension of n samples.
+struct Axis {
+  float top;                // n - 1
+  std::uint32_t last_cell;  // the last valid lower index: n - 2 (0 when n == 1)
+  std::uint32_t has_next;   // 1 when an upper neighbour exists (n > 1)
+};
+
+inline Axis make_axis(std::uint32_t n) noexcept {
+  return {static_cast<float>(n - 1), n > 1 ? n - 2 : 0u, n > 1 ? 1u : 0u};
+}
+
+/// Lower tap index and upper weight of position x, clamped to the edge.
+struct Tap {
   std::uint32_t i0;
-  std::uint32_t has_next;  // 0 or 1
   float f;
 };
 
-inline AxisTaps axis_taps(float x, std::uint32_t n) noexcept {
-  const float top = static_cast<float>(n - 1);
-  if (!(x > 0.0f)) x = 0.0f;  // also NaN
-  if (x > top) x = top;
-  const std::uint32_t last_cell = n > 1 ? n - 2 : 0;
-  std::uint32_t i = static_cast<std::uint32_t>(x);
-  if (i > last_cell) i = last_cell;
-  return {i, n > 1 ? 1u : 0u, x - static_cast<float>(i)};
+inline Tap axis_tap(float x, const Axis& a) noexcept {
+  x = x > 0.0f ? x : 0.0f;  // also NaN -> 0
+  x = x < a.top ? x : a.top;
+  std::uint32_t i = static_cast<std::uint32_t>(static_cast<std::int32_t>(x));
+  i = i < a.last_cell ? i : a.last_cell;
+  return {i, x - static_cast<float>(static_cast<std::int32_t>(i))};
 }
 
-inline std::uint32_t nearest_index(float x, std::uint32_t n) noexcept {
-  const float top = static_cast<float>(n - 1);
-  if (!(x > 0.0f)) x = 0.0f;
-  if (x > top) x = top;
-  std::uint32_t i = static_cast<std::uint32_t>(x + 0.5f);
-  return i > n - 1 ? n - 1 : i;
+inline std::uint32_t nearest_index(float x, const Axis& a) noexcept {
+  x = x > 0.0f ? x : 0.0f;
+  x = x < a.top ? x : a.top;
+  return static_cast<std::uint32_t>(static_cast<std::int32_t>(x + 0.5f));
 }
 
 template <std::size_t N>
@@ -59,7 +67,7 @@ inline Accum<N> lerp_accum(const Accum<N>& a, const Accum<N>& b, float f) noexce
   return r;
 }
 
-/// Dense path: p points at the sample with all lower indices; dimension D and below remain.
+/// Dense path: p points at the sample with all lower indices; dimensions D and below remain.
 template <SampleType S, std::size_t R, std::size_t D>
 inline sample_accum_t<S> lerp_dense(const S* p, const std::array<std::size_t, R>& step,
                                     const std::array<float, R>& f) noexcept {
@@ -73,16 +81,17 @@ inline sample_accum_t<S> lerp_dense(const S* p, const std::array<std::size_t, R>
 
 /// Generic path through fetch(index).
 template <class St, SampleType S, std::size_t R, std::size_t D>
-inline sample_accum_t<S> lerp_fetch(const St& st, Extents<R> idx, const std::array<AxisTaps, R>& taps) noexcept {
+inline sample_accum_t<S> lerp_fetch(const St& st, Extents<R> idx, const std::array<std::uint32_t, R>& next,
+                                    const std::array<float, R>& f) noexcept {
   using T = sample_traits<S>;
   if constexpr (D == 0) {
     const auto a = T::load(st.fetch(idx));
-    idx[0] += taps[0].has_next;
-    return lerp_accum(a, T::load(st.fetch(idx)), taps[0].f);
+    idx[0] += next[0];
+    return lerp_accum(a, T::load(st.fetch(idx)), f[0]);
   } else {
-    const auto a = lerp_fetch<St, S, R, D - 1>(st, idx, taps);
-    idx[D] += taps[D].has_next;
-    return lerp_accum(a, lerp_fetch<St, S, R, D - 1>(st, idx, taps), taps[D].f);
+    const auto a = lerp_fetch<St, S, R, D - 1>(st, idx, next, f);
+    idx[D] += next[D];
+    return lerp_accum(a, lerp_fetch<St, S, R, D - 1>(st, idx, next, f), f[D]);
   }
 }
 
@@ -94,54 +103,109 @@ concept DenseStorage = requires(const St& st) {
 
 }  // namespace detail
 
-/// Reconstructs the filtered accumulator of the sample grid `st` at grid position g.
+/// Linear (bilinear, quadrilinear) reconstruction of a storage, prepared for many lookups.
 template <class St>
   requires SampleType<typename St::sample_type>
-inline sample_accum_t<typename St::sample_type> reconstruct(
-    const St& st, const glm::vec<static_cast<int>(St::rank), float>& g, Linear) noexcept {
-  using S = typename St::sample_type;
-  constexpr std::size_t R = St::rank;
-  static_assert(InterpolableSample<S>, "Linear reconstruction needs an interpolable sample type; use Nearest");
-  const auto& e = st.extents();
-  std::array<detail::AxisTaps, R> taps;
-  for (std::size_t d = 0; d < R; ++d) taps[d] = detail::axis_taps(g[static_cast<int>(d)], e[d]);
-  if constexpr (detail::DenseStorage<St>) {
-    const auto& stride = st.strides();
-    std::array<std::size_t, R> step;
-    std::array<float, R> f;
-    std::size_t base = 0;
-    for (std::size_t d = 0; d < R; ++d) {
-      base += std::size_t{taps[d].i0} * stride[d];
-      step[d] = taps[d].has_next ? stride[d] : 0;
-      f[d] = taps[d].f;
+class LinearSampler {
+ public:
+  using sample_type = typename St::sample_type;
+  using accum_type = sample_accum_t<sample_type>;
+  static constexpr std::size_t rank = St::rank;
+  using position_type = glm::vec<static_cast<int>(rank), float>;
+  static_assert(InterpolableSample<sample_type>,
+                "Linear reconstruction needs an interpolable sample type; use Nearest");
+
+  explicit LinearSampler(const St& st) noexcept : st_(&st) {
+    const auto& e = st.extents();
+    for (std::size_t d = 0; d < rank; ++d) {
+      axes_[d] = detail::make_axis(e[d]);
+      next_[d] = axes_[d].has_next;
     }
-    return detail::lerp_dense<S, R, R - 1>(st.data() + base, step, f);
-  } else {
-    Extents<R> idx;
-    for (std::size_t d = 0; d < R; ++d) idx[d] = taps[d].i0;
-    return detail::lerp_fetch<St, S, R, R - 1>(st, idx, taps);
+    if constexpr (detail::DenseStorage<St>) {
+      for (std::size_t d = 0; d < rank; ++d) {
+        stride_[d] = st.strides()[d];
+        step_[d] = next_[d] ? stride_[d] : 0;
+      }
+    }
   }
-}
 
+  /// The filtered accumulator at grid position g.
+  accum_type operator()(const position_type& g) const noexcept {
+    Extents<rank> i0;
+    std::array<float, rank> f;
+    for (std::size_t d = 0; d < rank; ++d) {
+      const detail::Tap t = detail::axis_tap(g[static_cast<int>(d)], axes_[d]);
+      i0[d] = t.i0;
+      f[d] = t.f;
+    }
+    if constexpr (detail::DenseStorage<St>) {
+      std::size_t base = 0;
+      for (std::size_t d = 0; d < rank; ++d) base += std::size_t{i0[d]} * stride_[d];
+      return detail::lerp_dense<sample_type, rank, rank - 1>(st_->data() + base, step_, f);
+    } else {
+      return detail::lerp_fetch<St, sample_type, rank, rank - 1>(*st_, i0, next_, f);
+    }
+  }
+
+ private:
+  const St* st_;
+  std::array<detail::Axis, rank> axes_{};
+  std::array<std::uint32_t, rank> next_{};
+  std::array<std::size_t, rank> stride_{}, step_{};
+};
+
+/// Nearest-sample reconstruction of a storage, prepared for many lookups.
 template <class St>
   requires SampleType<typename St::sample_type>
-inline sample_accum_t<typename St::sample_type> reconstruct(
-    const St& st, const glm::vec<static_cast<int>(St::rank), float>& g, Nearest) noexcept {
-  using S = typename St::sample_type;
-  constexpr std::size_t R = St::rank;
-  const auto& e = st.extents();
-  Extents<R> idx;
-  for (std::size_t d = 0; d < R; ++d) idx[d] = detail::nearest_index(g[static_cast<int>(d)], e[d]);
-  return sample_traits<S>::load(st.fetch(idx));
+class NearestSampler {
+ public:
+  using sample_type = typename St::sample_type;
+  using accum_type = sample_accum_t<sample_type>;
+  static constexpr std::size_t rank = St::rank;
+  using position_type = glm::vec<static_cast<int>(rank), float>;
+
+  explicit NearestSampler(const St& st) noexcept : st_(&st) {
+    for (std::size_t d = 0; d < rank; ++d) axes_[d] = detail::make_axis(st.extents()[d]);
+  }
+  /// Grid index of the sample nearest to g.
+  Extents<rank> index(const position_type& g) const noexcept {
+    Extents<rank> idx;
+    for (std::size_t d = 0; d < rank; ++d) idx[d] = detail::nearest_index(g[static_cast<int>(d)], axes_[d]);
+    return idx;
+  }
+  /// The stored sample nearest to g.
+  sample_type sample(const position_type& g) const noexcept { return st_->fetch(index(g)); }
+  accum_type operator()(const position_type& g) const noexcept { return sample_traits<sample_type>::load(sample(g)); }
+
+ private:
+  const St* st_;
+  std::array<detail::Axis, rank> axes_{};
+};
+
+template <class St>
+LinearSampler<St> make_sampler(const St& st, Linear) noexcept {
+  return LinearSampler<St>(st);
+}
+template <class St>
+NearestSampler<St> make_sampler(const St& st, Nearest) noexcept {
+  return NearestSampler<St>(st);
 }
 
-/// The grid index of the sample a Nearest lookup at g returns.
+/// The grid index of the sample a Nearest lookup at grid position g returns, in extents e.
 template <std::size_t R, int L>
   requires(static_cast<std::size_t>(L) == R)
 inline Extents<R> nearest_grid_index(const Extents<R>& e, const glm::vec<L, float>& g) noexcept {
   Extents<R> idx;
-  for (std::size_t d = 0; d < R; ++d) idx[d] = detail::nearest_index(g[static_cast<int>(d)], e[d]);
+  for (std::size_t d = 0; d < R; ++d) idx[d] = detail::nearest_index(g[static_cast<int>(d)], detail::make_axis(e[d]));
   return idx;
+}
+
+/// The filtered accumulator of storage st at grid position g (a sampler of one call).
+template <class St, ReconstructionFilter F>
+  requires SampleType<typename St::sample_type>
+inline sample_accum_t<typename St::sample_type> reconstruct(
+    const St& st, const glm::vec<static_cast<int>(St::rank), float>& g, F filter) noexcept {
+  return make_sampler(st, filter)(g);
 }
 
 }  // namespace lightslab

@@ -145,13 +145,11 @@ class LightField {
 
   /// Filtered value along a query, with the query's status. Queries with no coordinates
   /// (parallel, invalid) and backward rays give value_type{}; `outside` queries are clamped
-  /// to the edge. This is the batch lookup of one query.
+  /// to the edge. This is the batch lookup of one query (same code, same results).
   template <ReconstructionFilter F = Linear>
   Lookup<value_type> lookup(const query_type& q, F filter = {}) const noexcept {
-    const Encoded<rank> e = param_.encode(q);
     Lookup<value_type> r;
-    r.status = e.status;
-    if (has_coordinates(e.status)) r.value = at_coord(e.coord, filter);
+    lookup_block(&q, 1, &r.value, &r.status, filter);
     return r;
   }
 
@@ -161,7 +159,7 @@ class LightField {
     Lookup<S> r;
     r.status = e.status;
     if (has_coordinates(e.status))
-      r.value = storage_.fetch(nearest_grid_index<rank>(extents(), param_.to_grid(e.coord)));
+      r.value = NearestSampler<storage_type>(storage_).sample(param_.to_grid(e.coord));
     return r;
   }
 
@@ -174,11 +172,8 @@ class LightField {
     LIGHTSLAB_ASSERT(out.size() == queries.size(), "output span size differs from the query count");
     LIGHTSLAB_ASSERT(status.empty() || status.size() == queries.size(), "status span size differs");
     parallel_for(exec, queries.size(), default_grain, [&](std::size_t begin, std::size_t end) {
-      for (std::size_t i = begin; i < end; ++i) {
-        const Lookup<value_type> r = lookup(queries[i], filter);
-        out[i] = r.value;
-        if (!status.empty()) status[i] = r.status;
-      }
+      lookup_block(queries.data() + begin, end - begin, out.data() + begin,
+                   status.empty() ? nullptr : status.data() + begin, filter);
     });
   }
 
@@ -188,11 +183,23 @@ class LightField {
                      const E& exec = {}) const {
     LIGHTSLAB_ASSERT(out.size() == coords.size(), "output span size differs from the coordinate count");
     parallel_for(exec, coords.size(), default_grain, [&](std::size_t begin, std::size_t end) {
-      for (std::size_t i = begin; i < end; ++i) out[i] = at_coord(coords[i], filter);
+      const auto sampler = make_sampler(storage_, filter);
+      for (std::size_t i = begin; i < end; ++i) out[i] = traits_type::decode(sampler(param_.to_grid(coords[i])));
     });
   }
 
  private:
+  /// The one lookup loop, shared by the per-query and batch calls.
+  template <ReconstructionFilter F>
+  void lookup_block(const query_type* q, std::size_t n, value_type* out, QueryStatus* status, F filter) const noexcept {
+    const auto sampler = make_sampler(storage_, filter);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Encoded<rank> enc = param_.encode(q[i]);
+      out[i] = has_coordinates(enc.status) ? traits_type::decode(sampler(param_.to_grid(enc.coord))) : value_type{};
+      if (status) status[i] = enc.status;
+    }
+  }
+
   bool in_bounds(const index_type& idx) const noexcept {
     const index_type e = extents();
     for (std::size_t d = 0; d < rank; ++d)

@@ -68,6 +68,7 @@ class TwoPlane {
     inv_st_size_ = 1.0f / st_size_;
     inv_uv_size_ = 1.0f / uv_size_;
     direction_sign_ = uv_.z > st_.z ? 1.0f : -1.0f;
+    grid_scale_ = {scale(uv_.resolution.x), scale(uv_.resolution.y), scale(st_.resolution.x), scale(st_.resolution.y)};
   }
 
   /// Both planes axis-aligned in world space (the identity frame).
@@ -81,39 +82,26 @@ class TwoPlane {
     return {uv_.resolution.x, uv_.resolution.y, st_.resolution.x, st_.resolution.y};
   }
 
+  /// See the file comment for the statuses. The common case (a finite ray crossing both
+  /// rectangles forwards) takes a short path; everything else is classified in full.
   Encoded<4> encode(const Ray& ray) const noexcept {
-    Encoded<4> e;
-    if (!all_finite(ray.origin) || !all_finite(ray.direction)) return e;  // invalid
     const glm::vec3 o = frame_.to_local_point(ray.origin);
     const glm::vec3 d = frame_.to_local_vector(ray.direction);
-    if (d.x == 0.0f && d.y == 0.0f && d.z == 0.0f) return e;  // invalid
-    if (d.z == 0.0f) {
-      e.status = QueryStatus::parallel;
-      return e;
-    }
     const float inv_dz = 1.0f / d.z;
     const float ts = (st_.z - o.z) * inv_dz;
     const float tu = (uv_.z - o.z) * inv_dz;
-    const glm::vec2 ps{o.x + ts * d.x, o.y + ts * d.y};
-    const glm::vec2 pu{o.x + tu * d.x, o.y + tu * d.y};
-    const glm::vec2 cu = (pu - uv_.min) * inv_uv_size_;
-    const glm::vec2 cs = (ps - st_.min) * inv_st_size_;
-    if (!(std::isfinite(cu.x) && std::isfinite(cu.y) && std::isfinite(cs.x) && std::isfinite(cs.y))) {
-      e.status = QueryStatus::parallel;
+    Encoded<4> e;
+    e.coord = {(o.x + tu * d.x - uv_.min.x) * inv_uv_size_.x, (o.y + tu * d.y - uv_.min.y) * inv_uv_size_.y,
+               (o.x + ts * d.x - st_.min.x) * inv_st_size_.x, (o.y + ts * d.y - st_.min.y) * inv_st_size_.y};
+    // NaN fails every comparison below. A NaN or infinite input makes some coordinate NaN or
+    // infinite, except an infinite local d.z (which zeroes ts and tu), checked on its own.
+    const glm::vec4& c = e.coord;
+    if ((c.x >= 0.0f) & (c.x <= 1.0f) & (c.y >= 0.0f) & (c.y <= 1.0f) & (c.z >= 0.0f) & (c.z <= 1.0f) &
+        (c.w >= 0.0f) & (c.w <= 1.0f) & (d.z * direction_sign_ > 0.0f) & (std::abs(d.z) <= 3.402823466e+38f)) {
+      e.status = QueryStatus::ok;
       return e;
     }
-    e.coord = {cu.x, cu.y, cs.x, cs.y};
-    bool inside = true;
-    for (int k = 0; k < 4; ++k) {
-      float& c = e.coord[k];
-      if (c < 0.0f) {
-        if (c >= -edge_tolerance) c = 0.0f; else inside = false;
-      } else if (c > 1.0f) {
-        if (c <= 1.0f + edge_tolerance) c = 1.0f; else inside = false;
-      }
-    }
-    if (d.z * direction_sign_ < 0.0f) e.status = QueryStatus::backward;
-    else e.status = inside ? QueryStatus::ok : QueryStatus::outside;
+    classify(ray, d, e);
     return e;
   }
 
@@ -130,10 +118,7 @@ class TwoPlane {
     return {ps, glm::normalize(uv_point(c) - ps)};
   }
 
-  glm::vec4 to_grid(const glm::vec4& c) const noexcept {
-    return {c.x * scale(uv_.resolution.x), c.y * scale(uv_.resolution.y), c.z * scale(st_.resolution.x),
-            c.w * scale(st_.resolution.y)};
-  }
+  glm::vec4 to_grid(const glm::vec4& c) const noexcept { return c * grid_scale_; }
   glm::vec4 from_grid(const glm::vec4& g) const noexcept {
     return {unscale(g.x, uv_.resolution.x), unscale(g.y, uv_.resolution.y), unscale(g.z, st_.resolution.x),
             unscale(g.w, st_.resolution.y)};
@@ -152,6 +137,32 @@ class TwoPlane {
   }
 
  private:
+  /// The full classification of encode, off its short path.
+  void classify(const Ray& ray, const glm::vec3& d, Encoded<4>& e) const noexcept {
+    const bool finite_in = all_finite(ray.origin) && all_finite(ray.direction);
+    if (!finite_in || (d.x == 0.0f && d.y == 0.0f && d.z == 0.0f)) {
+      e = {};  // invalid, coordinates 0
+      return;
+    }
+    bool inside = true;
+    for (int k = 0; k < 4; ++k) {
+      float& c = e.coord[k];
+      if (!finite(c) || d.z == 0.0f) {
+        e.coord = glm::vec4(0.0f);
+        e.status = QueryStatus::parallel;
+        return;
+      }
+      if (c < 0.0f) {
+        if (c >= -edge_tolerance) c = 0.0f; else inside = false;
+      } else if (c > 1.0f) {
+        if (c <= 1.0f + edge_tolerance) c = 1.0f; else inside = false;
+      }
+    }
+    if (d.z * direction_sign_ < 0.0f) e.status = QueryStatus::backward;
+    else e.status = inside ? QueryStatus::ok : QueryStatus::outside;
+  }
+
+  static bool finite(float x) noexcept { return std::abs(x) <= 3.402823466e+38f; }  // false for NaN
   static float scale(std::uint32_t n) noexcept { return n > 1 ? static_cast<float>(n - 1) : 0.0f; }
   static float unscale(float g, std::uint32_t n) noexcept {
     return n > 1 ? g / static_cast<float>(n - 1) : 0.5f;
@@ -192,6 +203,7 @@ class TwoPlane {
   PlaneRect st_, uv_;
   glm::vec2 st_size_{}, uv_size_{}, inv_st_size_{}, inv_uv_size_{};
   float direction_sign_ = 1.0f;
+  glm::vec4 grid_scale_{0.0f};
 };
 
 static_assert(Parameterization<TwoPlane>);

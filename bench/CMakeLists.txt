@@ -1,0 +1,28 @@
+# SPDX-License-Identifier: MIT
+# Benchmarks (LIGHTSLAB_BUILD_BENCH=ON): every bench/<topic>_bench.cpp becomes executable
+# <build>/bench/<topic>_bench, linked with Google Benchmark, lightslab and every lightslab
+# component that exists. A line "// REQUIRES: <component>..." skips the bench when one is missing.
+# Always -O3; -march=native unless LIGHTSLAB_BENCH_NATIVE=OFF.
+find_package(benchmark REQUIRED)
+
+set(_components "")
+foreach(_c IN LISTS LIGHTSLAB_COMPONENTS)
+  list(APPEND _components lightslab::${_c})
+endforeach()
+
+file(GLOB _benches CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp")
+foreach(_src IN LISTS _benches)
+  get_filename_component(_name "${_src}" NAME_WE)
+  lightslab_file_requirements("${_src}" _reqs)
+  lightslab_missing_components(_missing ${_reqs})
+  if(_missing)
+    message(STATUS "lightslab: skipping bench ${_name} (no lightslab::${_missing})")
+    continue()
+  endif()
+  add_executable(${_name} "${_src}")
+  target_link_libraries(${_name} PRIVATE benchmark::benchmark lightslab::lightslab ${_components})
+  lightslab_own_target(${_name})
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${_name} PRIVATE -O3 $<$<BOOL:${LIGHTSLAB_BENCH_NATIVE}>:-march=native>)
+  endif()
+endforeach()

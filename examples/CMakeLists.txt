@@ -1,0 +1,36 @@
+# SPDX-License-Identifier: MIT
+# Examples: examples/<name>/<name>.cpp, listed explicitly below. Each is built into
+# <build>/examples/<name>/<name> and registered with ctest as example.<name> (label example),
+# run from the build directory with its TEST_ARGS (small, fast inputs).
+#
+#   lightslab_add_example(<name> [REQUIRES <component>...] [LIBS <library>...] [TEST_ARGS <arg>...])
+#
+# An example whose components are missing is skipped with a STATUS line.
+function(lightslab_add_example name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "REQUIRES;LIBS;TEST_ARGS")
+  set(_src "${CMAKE_CURRENT_SOURCE_DIR}/${name}/${name}.cpp")
+  if(NOT EXISTS "${_src}")
+    message(STATUS "lightslab: skipping example ${name} (examples/${name}/${name}.cpp not found)")
+    return()
+  endif()
+  lightslab_missing_components(_missing ${arg_REQUIRES})
+  if(_missing)
+    message(STATUS "lightslab: skipping example ${name} (no lightslab::${_missing})")
+    return()
+  endif()
+  add_executable(${name} "${_src}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/${name}")
+  target_link_libraries(${name} PRIVATE lightslab::lightslab)
+  foreach(_c IN LISTS arg_REQUIRES)
+    target_link_libraries(${name} PRIVATE lightslab::${_c})
+  endforeach()
+  target_link_libraries(${name} PRIVATE ${arg_LIBS})
+  lightslab_own_target(${name})
+  add_test(NAME example.${name} COMMAND ${name} ${arg_TEST_ARGS} WORKING_DIRECTORY "${CMAKE_BINARY_DIR}")
+  set_tests_properties(example.${name} PROPERTIES LABELS example TIMEOUT 300)
+endfunction()
+
+lightslab_add_example(demo REQUIRES oiio TEST_ARGS --small --out example-output --min-psnr 35)
+if(TARGET demo)
+  target_compile_definitions(demo PRIVATE LIGHTSLAB_EXAMPLE_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+endif()

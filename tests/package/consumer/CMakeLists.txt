@@ -1,0 +1,30 @@
+# SPDX-License-Identifier: MIT
+# A minimal project that uses lightslab the way a client would; driven by ../run_consumer.cmake.
+cmake_minimum_required(VERSION 3.25)
+project(lightslab_consumer LANGUAGES CXX)
+
+set(LIGHTSLAB_CONSUMER_MODE "find_package" CACHE STRING "find_package, build_tree or add_subdirectory")
+set(LIGHTSLAB_CONSUMER_COMPONENTS "" CACHE STRING "Comma-separated lightslab components to require and link")
+string(REPLACE "," ";" _components "${LIGHTSLAB_CONSUMER_COMPONENTS}")
+
+if(LIGHTSLAB_CONSUMER_MODE STREQUAL "add_subdirectory")
+  if(NOT LIGHTSLAB_SOURCE_DIR)
+    message(FATAL_ERROR "set LIGHTSLAB_SOURCE_DIR to lightslab's source tree")
+  endif()
+  add_subdirectory("${LIGHTSLAB_SOURCE_DIR}" lightslab-build)
+  foreach(_c IN LISTS _components)
+    if(NOT TARGET lightslab::${_c})
+      message(FATAL_ERROR "add_subdirectory(lightslab) did not provide lightslab::${_c}")
+    endif()
+  endforeach()
+else()
+  find_package(lightslab 0.1 CONFIG REQUIRED COMPONENTS ${_components})
+  message(STATUS "lightslab ${lightslab_VERSION} from ${lightslab_DIR}")
+endif()
+
+add_executable(lightslab_consumer main.cpp)
+set_target_properties(lightslab_consumer PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin$<0:>")
+target_link_libraries(lightslab_consumer PRIVATE lightslab::lightslab)
+foreach(_c IN LISTS _components)
+  target_link_libraries(lightslab_consumer PRIVATE lightslab::${_c})
+endforeach()
