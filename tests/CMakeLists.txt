@@ -42,6 +42,8 @@ foreach(_comp IN ITEMS oiio embree gl)
   endif()
   if(TARGET lightslab::${_comp})
     _lightslab_add_suite(lightslab_${_comp}_tests ${_comp} ${_comp} lightslab::${_comp})
+    target_compile_definitions(lightslab_${_comp}_tests PRIVATE
+      LIGHTSLAB_TEST_DATA="${PROJECT_SOURCE_DIR}/examples/data")
   else()
     message(STATUS "lightslab: skipping tests/${_comp} (no lightslab::${_comp})")
   endif()
