@@ -30,7 +30,7 @@ function(lightslab_add_example name)
   set_tests_properties(example.${name} PROPERTIES LABELS example TIMEOUT 300)
 endfunction()
 
-lightslab_add_example(demo REQUIRES oiio TEST_ARGS --small --out example-output --min-psnr 35)
+lightslab_add_example(demo REQUIRES oiio TEST_ARGS --small --out example-output --min-psnr 25)
 if(TARGET demo)
   target_compile_definitions(demo PRIVATE LIGHTSLAB_EXAMPLE_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 endif()

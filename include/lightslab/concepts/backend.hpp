@@ -6,7 +6,8 @@
 /// Like mdspan's accessor, `fetch(index)` returns a sample *by value*, so a storage need not keep
 /// samples as such: a vector-quantized storage decodes `codebook[indices[...]]` there. Samples are
 /// addressed by an Extents-like index, dimension 0 fastest. A storage that can also be written
-/// sample by sample (dense storage) models WritableStorage.
+/// sample by sample (dense storage) models WritableStorage. A storage names its `sample_type`
+/// and `rank`.
 #pragma once
 
 #include <concepts>
@@ -22,6 +23,9 @@ concept BackendFor =
     SampleType<S> && requires { typename B::template storage<S, R>; } &&
     std::constructible_from<typename B::template storage<S, R>, const Extents<R>&> &&
     std::copyable<typename B::template storage<S, R>> &&
+    // Reconstruction and LightField read these from the storage itself.
+    std::same_as<typename B::template storage<S, R>::sample_type, S> &&
+    (B::template storage<S, R>::rank == R) &&
     requires(const typename B::template storage<S, R>& st, const Extents<R>& idx) {
       { st.extents() } -> std::convertible_to<Extents<R>>;
       { st.size() } -> std::convertible_to<std::size_t>;

@@ -3,9 +3,11 @@
 /// lightslab::Direction3<T>: a unit direction (x, y, z), the outgoing direction of a ray.
 ///
 /// Unorm scalars store each component c in [-1, 1] as (c + 1) / 2, the paper's colour coding of
-/// directions. Interpolation sums components linearly; `decode` renormalizes the result to unit
-/// length. Where the interpolated vector vanishes (antipodal samples weighted equally) there is
-/// no meaningful direction and decode returns the zero vector, never NaN.
+/// directions (0 itself is not representable in Unorm8: it decodes to +-1/255). Interpolation sums
+/// components linearly; `decode` renormalizes the result to unit length. Where the interpolated
+/// vector vanishes (antipodal samples weighted equally), that is, where it is shorter than the
+/// scalar's quantization can tell from zero (`zero_length`), there is no meaningful direction and
+/// decode returns the zero vector, never NaN.
 #pragma once
 
 #include <cmath>
@@ -26,9 +28,13 @@ template <StorageScalar T>
 struct sample_traits<Direction3<T>> : detail::VectorSampleTraits<Direction3<T>, T, 3, true> {
   using value_type = glm::vec3;
   using base = detail::VectorSampleTraits<Direction3<T>, T, 3, true>;
+  /// Below this length an interpolated vector is indistinguishable from zero at the scalar's
+  /// precision (each channel of a stored direction is off by up to max_error(0)).
+  static constexpr float zero_length = 2.0f * 1.7320508f * base::max_error(0.0f) + 1e-15f;
+
   static value_type decode(const Accum<3>& a) noexcept {
     const float len2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-    if (!(len2 > 1e-30f) || !std::isfinite(len2)) return value_type{0.0f};
+    if (!(len2 > zero_length * zero_length) || !std::isfinite(len2)) return value_type{0.0f};
     const float inv = 1.0f / std::sqrt(len2);
     return {a[0] * inv, a[1] * inv, a[2] * inv};
   }
