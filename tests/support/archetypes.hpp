@@ -8,9 +8,9 @@
 ///    is a plain struct, not a GLM vector.
 ///  - `ObjectId`: a non-interpolable sample (an integer id, Nearest lookups only).
 ///  - `FetchOnlyBackend`: a backend whose storage offers fetch/extents/size/size_bytes and no
-///    data()/strides()/store(), so reconstruction takes the generic fetch path. Its storage also
-///    names `sample_type` and `rank`, which BackendFor does not ask for but reconstruct() needs
-///    today; `StrictFetchOnlyBackend` is the same without them (see concepts_test.cpp).
+///    data()/strides()/store(), so reconstruction takes the generic fetch path. Its storage names
+///    `sample_type` and `rank`, which reconstruct() reads; `StrictFetchOnlyBackend` is the same
+///    without them, to check that BackendFor and reconstruct() agree (see concepts_test.cpp).
 #pragma once
 
 #include <bit>
@@ -167,7 +167,7 @@ struct FetchOnlyBackend {
   using storage = detail::NamedFetchOnlyStorage<S, R>;
 };
 
-/// Exactly the members BackendFor lists, nothing else.
+/// fetch/extents/size/size_bytes and nothing else: no `sample_type`, no `rank`.
 struct StrictFetchOnlyBackend {
   template <class S, std::size_t R>
   using storage = detail::FetchOnlyStorage<S, R>;

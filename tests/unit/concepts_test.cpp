@@ -356,10 +356,11 @@ concept Reconstructible = requires(const St& st, const glm::vec<L, float>& g) {
 };
 }  // namespace
 
-// A storage with exactly what BackendFor lists (extents, size, size_bytes, fetch, constructible from
-// extents, copyable) satisfies LightField's constraints, so LightField<S, P, B> is a valid type; but
-// reconstruct() also reads `St::sample_type` and `St::rank`, which the concept does not require, so
-// the first lookup on such a field fails to compile. The contract and its use disagree.
+// The contract and its use must agree: a storage that models BackendFor (so LightField<S, P, B> is a
+// valid type) must be accepted by reconstruct(), or the first lookup on the field fails to compile.
+// reconstruct() reads `St::sample_type` and `St::rank`; the strict archetype has neither, so
+// BackendFor must refuse it (it once did not: the concept listed only extents, size, size_bytes,
+// fetch, construction from extents and copying).
 TEST(Concepts, EveryBackendForStorageCanBeReconstructed) {
   using Strict = StrictFetchOnlyBackend::storage<ls::Rgb<float>, 4>;
   using Named = FetchOnlyBackend::storage<ls::Rgb<float>, 4>;
@@ -370,6 +371,7 @@ TEST(Concepts, EveryBackendForStorageCanBeReconstructed) {
   EXPECT_TRUE(!models || reconstructible)
       << "StrictFetchOnlyBackend models BackendFor<B, Rgb<float>, 4> but reconstruct() rejects its storage "
          "(it needs St::sample_type and St::rank, which BackendFor does not require)";
+  EXPECT_FALSE(ls::detail::DenseStorage<Strict>);
 }
 
 // ---- the generic fetch path against the dense one

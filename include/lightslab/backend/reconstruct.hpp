@@ -14,6 +14,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
@@ -63,7 +64,13 @@ template <std::size_t N>
 inline Accum<N> lerp_accum(const Accum<N>& a, const Accum<N>& b, float f) noexcept {
   Accum<N> r;
   const float g = 1.0f - f;
+#if defined(__FMA__)
+  // Fused explicitly, so that the compiler's contraction of `g * a + f * b` cannot differ
+  // between the dense and the fetch paths (or between call sites) when FMA is available.
+  for (std::size_t c = 0; c < N; ++c) r[c] = std::fma(f, b[c], g * a[c]);
+#else
   for (std::size_t c = 0; c < N; ++c) r[c] = g * a[c] + f * b[c];
+#endif
   return r;
 }
 
