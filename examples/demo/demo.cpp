@@ -186,8 +186,11 @@ int main(int argc, char** argv) try {
     });
   };
   // Pass 1: coded rays; pass 2: environment lookups, blended by coverage at the silhouette.
-  auto render_geometry = [&] {
+  auto pass1 = [&] {
     geometry.lookup(std::span<const ls::Ray>(rays), std::span(codes), std::span(status), ls::Linear{}, exec);
+  };
+  auto render_geometry = [&] {
+    pass1();
     ls::parallel_for(exec, n, 4096, [&](std::size_t b, std::size_t e) {
       for (std::size_t i = b; i < e; ++i) {
         const float c = status[i] == ls::QueryStatus::ok ? codes[i].coverage : 0.0f;
@@ -205,6 +208,7 @@ int main(int argc, char** argv) try {
   const double trace_ms = time_ms(repeats, trace);
   const double radiance_ms = time_ms(repeats, render_radiance);
   const double geometry_ms = time_ms(repeats, render_geometry);
+  const double pass1_ms = time_ms(repeats, pass1);
   std::size_t in_slab = 0;
   for (auto s : status) in_slab += s == ls::QueryStatus::ok;
 
@@ -229,8 +233,9 @@ int main(int argc, char** argv) try {
   std::printf("  %-38s %9.1f %10.1f %10.3f %9.2f %8.3f %9.4f\n", "geometry field, direction+coverage half",
               geometry.size_bytes() / 1048576.0, bake_geometry_ms, geometry_ms, geometry_err.psnr, geometry_err.max,
               geometry_err.rel_rmse);
-  std::printf("  (frame ms: median of %d; PSNR and max on sRGB of clamped radiance, relative RMSE on linear radiance)\n",
-              repeats);
+  std::printf("  geometry field pass 1 alone (quadrilinear lookup of the codes): %.3f ms\n", pass1_ms);
+  std::printf("  (frame ms: median of %d, including the demo's scalar lat-long lookups; PSNR and max on sRGB of\n"
+              "   clamped radiance, relative RMSE on linear radiance)\n", repeats);
   std::printf("  wrote %s (geometry field), %s, %s, %s\n", geometry_png.string().c_str(), geometry_exr.string().c_str(),
               radiance_png.string().c_str(), reference_png.string().c_str());
   if (geometry_err.psnr < min_psnr) {
