@@ -11,18 +11,22 @@
 /// Storages exposing `data()` and `strides()` (dense CPU storage) take a pointer-arithmetic path;
 /// others go through `fetch(index)`, so a vector-quantized storage is sampled without
 /// decompressing. Both paths give identical results.
+/// Batch lookups prepare the taps of detail::block_lanes positions at once (LinearSampler::taps,
+/// lane-wise vector code equal bit for bit to axis_tap) and then reconstruct each lane.
 #pragma once
 
 #include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <type_traits>
 
 #include <glm/vec2.hpp>
 #include <glm/vec4.hpp>
 
 #include "../concepts/backend.hpp"
+#include "../detail/simd.hpp"
 #include "filter.hpp"
 
 namespace lightslab {
@@ -133,6 +137,9 @@ class LinearSampler {
         stride_[d] = st.strides()[d];
         step_[d] = next_[d] ? stride_[d] : 0;
       }
+      std::size_t last = 0;  // the largest offset, of the sample with all indices at their maximum
+      for (std::size_t d = 0; d < rank; ++d) last += std::size_t{e[d] - 1} * stride_[d];
+      small_offsets_ = last <= static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max());
     }
   }
 
@@ -145,6 +152,65 @@ class LinearSampler {
       i0[d] = t.i0;
       f[d] = t.f;
     }
+    return at_taps(i0, f);
+  }
+
+  /// The taps of detail::block_lanes grid positions at once, structure of arrays: for lane i,
+  /// i0[d][i] and f[d][i] are axis_tap(g[d][i]) of dimension d (bit for bit).
+  /// For dense storage whose offsets fit in int32 (small_offsets_), base[i] is also the
+  /// offset of the lower corner sample of lane i.
+  struct TapBlock {
+    std::int32_t i0[rank][detail::block_lanes];
+    float f[rank][detail::block_lanes];
+    std::int32_t base[detail::block_lanes];
+  };
+  void taps(const float (&g)[rank][detail::block_lanes], TapBlock& t) const noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    detail::i32xN base{};
+#endif
+    for (std::size_t d = 0; d < rank; ++d) {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+      const detail::f32xN x = detail::clamp0(detail::load(g[d]), detail::splat(axes_[d].top));
+      const detail::i32xN i =
+          detail::min(detail::to_int(x), detail::i32xN{} + static_cast<std::int32_t>(axes_[d].last_cell));
+      detail::store(t.i0[d], i);
+      detail::store(t.f[d], x - detail::to_float(i));
+      if constexpr (detail::DenseStorage<St>) base += i * static_cast<std::int32_t>(small_offsets_ ? stride_[d] : 0);
+#else
+      for (std::size_t k = 0; k < detail::block_lanes; ++k) {
+        const detail::Tap a = detail::axis_tap(g[d][k], axes_[d]);
+        t.i0[d][k] = static_cast<std::int32_t>(a.i0);
+        t.f[d][k] = a.f;
+      }
+#endif
+    }
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    detail::store(t.base, base);
+#else
+    for (std::size_t k = 0; k < detail::block_lanes; ++k) {
+      std::int32_t b = 0;
+      if constexpr (detail::DenseStorage<St>)
+        for (std::size_t d = 0; d < rank; ++d) b += t.i0[d][k] * static_cast<std::int32_t>(small_offsets_ ? stride_[d] : 0);
+      t.base[k] = b;
+    }
+#endif
+  }
+  /// The filtered accumulator at the taps of lane k of a block (== operator() of its position).
+  accum_type operator()(const TapBlock& t, std::size_t k) const noexcept {
+    std::array<float, rank> f;
+    for (std::size_t d = 0; d < rank; ++d) f[d] = t.f[d][k];
+    if constexpr (detail::DenseStorage<St>) {
+      if (small_offsets_)
+        return detail::lerp_dense<sample_type, rank, rank - 1>(st_->data() + t.base[k], step_, f);
+    }
+    Extents<rank> i0;
+    for (std::size_t d = 0; d < rank; ++d) i0[d] = static_cast<std::uint32_t>(t.i0[d][k]);
+    return at_taps(i0, f);
+  }
+
+ private:
+  /// Interpolation between the samples at lower indices i0 and i0 + 1 (clamped) with upper weights f.
+  accum_type at_taps(const Extents<rank>& i0, const std::array<float, rank>& f) const noexcept {
     if constexpr (detail::DenseStorage<St>) {
       std::size_t base = 0;
       for (std::size_t d = 0; d < rank; ++d) base += std::size_t{i0[d]} * stride_[d];
@@ -154,11 +220,11 @@ class LinearSampler {
     }
   }
 
- private:
   const St* st_;
   std::array<detail::Axis, rank> axes_{};
   std::array<std::uint32_t, rank> next_{};
   std::array<std::size_t, rank> stride_{}, step_{};
+  bool small_offsets_ = false;  ///< dense, and every sample offset fits in int32
 };
 
 /// Nearest-sample reconstruction of a storage, prepared for many lookups.

@@ -32,6 +32,7 @@
 #include "../core/config.hpp"
 #include "../core/error.hpp"
 #include "../core/parallel.hpp"
+#include "../detail/simd.hpp"
 #include "../fwd.hpp"
 
 namespace lightslab {
@@ -189,14 +190,57 @@ class LightField {
   }
 
  private:
-  /// The one lookup loop, shared by the per-query and batch calls.
+  /// The one lookup loop, shared by the per-query and batch calls. Queries go in blocks of
+  /// detail::block_lanes: the setup (encode, to_grid, filter taps) runs for the whole block in
+  /// structure-of-arrays form, where the parameterization and the sampler offer it (TwoPlane,
+  /// LinearSampler: lane-wise vector code), then each query is reconstructed on its own. A
+  /// short last block is padded with copies of its last query, so every query, whatever its
+  /// block or position in it, goes through the same arithmetic: results are bit-identical to
+  /// the per-query path (encode, to_grid, sampler) for any n and any split of a batch.
   template <ReconstructionFilter F>
   void lookup_block(const query_type* q, std::size_t n, value_type* out, QueryStatus* status, F filter) const noexcept {
+    constexpr std::size_t W = detail::block_lanes;
     const auto sampler = make_sampler(storage_, filter);
-    for (std::size_t i = 0; i < n; ++i) {
-      const Encoded<rank> enc = param_.encode(q[i]);
-      out[i] = has_coordinates(enc.status) ? traits_type::decode(sampler(param_.to_grid(enc.coord))) : value_type{};
-      if (status) status[i] = enc.status;
+    float g[rank][W];
+    QueryStatus st[W];
+    for (std::size_t i = 0; i < n; i += W) {
+      const std::size_t m = n - i < W ? n - i : W;
+      if (m == W) {
+        encode_grid_block(q + i, g, st);
+      } else {
+        query_type pad[W];
+        for (std::size_t k = 0; k < W; ++k) pad[k] = q[i + (k < m ? k : m - 1)];
+        encode_grid_block(pad, g, st);
+      }
+      if constexpr (requires { sampler.taps(g, std::declval<typename decltype(sampler)::TapBlock&>()); }) {
+        typename decltype(sampler)::TapBlock taps;
+        sampler.taps(g, taps);
+        for (std::size_t k = 0; k < m; ++k)
+          out[i + k] = has_coordinates(st[k]) ? traits_type::decode(sampler(taps, k)) : value_type{};
+      } else {
+        for (std::size_t k = 0; k < m; ++k) {
+          coord_type p;
+          for (std::size_t d = 0; d < rank; ++d) p[static_cast<int>(d)] = g[d][k];
+          out[i + k] = has_coordinates(st[k]) ? traits_type::decode(sampler(p)) : value_type{};
+        }
+      }
+      if (status)
+        for (std::size_t k = 0; k < m; ++k) status[i + k] = st[k];
+    }
+  }
+
+  /// g[d][k] = to_grid(encode(q[k]).coord)[d], st[k] = its status, for a block of queries:
+  /// the parameterization's own block encoder when it has one, else one query at a time.
+  void encode_grid_block(const query_type* q, float (&g)[rank][detail::block_lanes], QueryStatus* st) const noexcept {
+    if constexpr (requires { param_.encode_grid_block(q, g, st); }) {
+      param_.encode_grid_block(q, g, st);
+    } else {
+      for (std::size_t k = 0; k < detail::block_lanes; ++k) {
+        const Encoded<rank> e = param_.encode(q[k]);
+        const coord_type gk = param_.to_grid(e.coord);
+        for (std::size_t d = 0; d < rank; ++d) g[d][k] = gk[static_cast<int>(d)];
+        st[k] = e.status;
+      }
     }
   }
 

@@ -37,6 +37,7 @@
 #include "../concepts/parameterization.hpp"
 #include "../core/error.hpp"
 #include "../core/ray.hpp"
+#include "../detail/simd.hpp"
 
 namespace lightslab {
 
@@ -85,14 +86,16 @@ class TwoPlane {
   /// See the file comment for the statuses. The common case (a finite ray crossing both
   /// rectangles forwards) takes a short path; everything else is classified in full.
   Encoded<4> encode(const Ray& ray) const noexcept {
-    const glm::vec3 o = frame_.to_local_point(ray.origin);
-    const glm::vec3 d = frame_.to_local_vector(ray.direction);
+    const glm::vec3 o = to_local(ray.origin - frame_.origin);
+    const glm::vec3 d = to_local(ray.direction);
     const float inv_dz = 1.0f / d.z;
     const float ts = (st_.z - o.z) * inv_dz;
     const float tu = (uv_.z - o.z) * inv_dz;
     Encoded<4> e;
-    e.coord = {(o.x + tu * d.x - uv_.min.x) * inv_uv_size_.x, (o.y + tu * d.y - uv_.min.y) * inv_uv_size_.y,
-               (o.x + ts * d.x - st_.min.x) * inv_st_size_.x, (o.y + ts * d.y - st_.min.y) * inv_st_size_.y};
+    e.coord = {(detail::madd(tu, d.x, o.x) - uv_.min.x) * inv_uv_size_.x,
+               (detail::madd(tu, d.y, o.y) - uv_.min.y) * inv_uv_size_.y,
+               (detail::madd(ts, d.x, o.x) - st_.min.x) * inv_st_size_.x,
+               (detail::madd(ts, d.y, o.y) - st_.min.y) * inv_st_size_.y};
     // NaN fails every comparison below. A NaN or infinite input makes some coordinate NaN or
     // infinite, except an infinite local d.z (which zeroes ts and tu), checked on its own.
     const glm::vec4& c = e.coord;
@@ -103,6 +106,67 @@ class TwoPlane {
     }
     classify(ray, d, e);
     return e;
+  }
+
+  /// encode and to_grid of detail::block_lanes rays at once (the batch lookup's setup), in
+  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
+  /// encode(q[i]).status, bit for bit (the lanes run the same arithmetic as encode, see
+  /// detail/simd.hpp). @pre q points at detail::block_lanes rays
+  void encode_grid_block(const Ray* q, float (&g)[4][detail::block_lanes], QueryStatus* status) const noexcept {
+    constexpr std::size_t W = detail::block_lanes;
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    using detail::f32xN;
+    using detail::splat;
+    // AoS -> SoA
+    float in[6][W];
+    for (std::size_t i = 0; i < W; ++i) {
+      in[0][i] = q[i].origin.x;
+      in[1][i] = q[i].origin.y;
+      in[2][i] = q[i].origin.z;
+      in[3][i] = q[i].direction.x;
+      in[4][i] = q[i].direction.y;
+      in[5][i] = q[i].direction.z;
+    }
+    const f32xN px = detail::load(in[0]) - frame_.origin.x, py = detail::load(in[1]) - frame_.origin.y,
+                pz = detail::load(in[2]) - frame_.origin.z;
+    const f32xN vx = detail::load(in[3]), vy = detail::load(in[4]), vz = detail::load(in[5]);
+    auto dot = [](f32xN a, f32xN b, f32xN c, const glm::vec3& axis) {
+      return detail::madd(c, splat(axis.z), detail::madd(b, splat(axis.y), a * axis.x));
+    };
+    const f32xN ox = dot(px, py, pz, frame_.x), oy = dot(px, py, pz, frame_.y), oz = dot(px, py, pz, frame_.z);
+    const f32xN dx = dot(vx, vy, vz, frame_.x), dy = dot(vx, vy, vz, frame_.y), dz = dot(vx, vy, vz, frame_.z);
+    const f32xN inv_dz = splat(1.0f) / dz;
+    const f32xN ts = (splat(st_.z) - oz) * inv_dz;
+    const f32xN tu = (splat(uv_.z) - oz) * inv_dz;
+    const f32xN c[4] = {(detail::madd(tu, dx, ox) - uv_.min.x) * inv_uv_size_.x,
+                        (detail::madd(tu, dy, oy) - uv_.min.y) * inv_uv_size_.y,
+                        (detail::madd(ts, dx, ox) - st_.min.x) * inv_st_size_.x,
+                        (detail::madd(ts, dy, oy) - st_.min.y) * inv_st_size_.y};
+    const f32xN sz = dz * direction_sign_;
+    auto ok = (c[0] >= 0.0f) & (c[0] <= 1.0f) & (c[1] >= 0.0f) & (c[1] <= 1.0f) & (c[2] >= 0.0f) &
+              (c[2] <= 1.0f) & (c[3] >= 0.0f) & (c[3] <= 1.0f) & (sz > 0.0f) & (dz <= 3.402823466e+38f) &
+              (dz >= -3.402823466e+38f);
+    for (std::size_t k = 0; k < 4; ++k) detail::store(g[k], c[k] * grid_scale_[static_cast<int>(k)]);
+    for (std::size_t i = 0; i < W; ++i) status[i] = QueryStatus::ok;
+    if (detail::mask_bits(ok) == (1u << W) - 1u) return;
+    // some lane is off the short path: classify it in full, as encode does
+    for (std::size_t i = 0; i < W; ++i) {
+      if (ok[i]) continue;
+      Encoded<4> e;
+      e.coord = {c[0][i], c[1][i], c[2][i], c[3][i]};
+      classify(q[i], {dx[i], dy[i], dz[i]}, e);
+      const glm::vec4 gi = to_grid(e.coord);
+      for (int k = 0; k < 4; ++k) g[k][i] = gi[k];
+      status[i] = e.status;
+    }
+#else
+    for (std::size_t i = 0; i < W; ++i) {
+      const Encoded<4> e = encode(q[i]);
+      const glm::vec4 gi = to_grid(e.coord);
+      for (int k = 0; k < 4; ++k) g[k][i] = gi[k];
+      status[i] = e.status;
+    }
+#endif
   }
 
   /// World position of the (s,t) point and the (u,v) point of coordinates c.
@@ -160,6 +224,13 @@ class TwoPlane {
     }
     if (d.z * direction_sign_ < 0.0f) e.status = QueryStatus::backward;
     else e.status = inside ? QueryStatus::ok : QueryStatus::outside;
+  }
+
+  /// Frame-local components of a world vector: dot products with the axes, multiply-adds
+  /// through detail::madd (so that encode and encode_grid_block round identically).
+  glm::vec3 to_local(const glm::vec3& v) const noexcept {
+    auto dot = [&](const glm::vec3& a) { return detail::madd(v.z, a.z, detail::madd(v.y, a.y, v.x * a.x)); };
+    return {dot(frame_.x), dot(frame_.y), dot(frame_.z)};
   }
 
   static bool finite(float x) noexcept { return std::abs(x) <= 3.402823466e+38f; }  // false for NaN

@@ -1,0 +1,88 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// A minimal fixed-width float/int "vector" of `block_lanes` lanes for the per-query setup of
+/// batch lookups (ray encoding, filter taps), processed for several queries at once in
+/// structure-of-arrays form. Not part of the API.
+///
+/// With GCC or Clang (LIGHTSLAB_VECTOR_EXT) the lanes are GNU vector extensions, one register
+/// of the target (AVX: 8 floats, else 4: SSE, NEON, or whatever the compiler lowers them to).
+/// Elsewhere the block functions run their scalar twins lane by lane. Every operation is element-wise IEEE
+/// arithmetic, so lane k of a result is bit-identical to the same scalar expression on lane k
+/// of the inputs, provided that multiply-adds go through `madd` on both sides (see there).
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#if defined(__FMA__) && defined(__AVX__)
+#include <immintrin.h>
+#endif
+
+namespace lightslab::detail {
+
+/// Queries per block of the batch lookup setup: one vector register of floats (AVX: 8, else 4,
+/// so that no vector type wider than the target's registers appears in a function signature).
+#if defined(__AVX__)
+inline constexpr std::size_t block_lanes = 8;
+#else
+inline constexpr std::size_t block_lanes = 4;
+#endif
+
+/// a * b + c, fused exactly when the target has FMA (and never otherwise), so that the
+/// compiler's contraction choices cannot make a scalar expression differ from its lane-wise
+/// twin (or one call site from another).
+inline float madd(float a, float b, float c) noexcept {
+#if defined(__FMA__)
+  return std::fma(a, b, c);
+#else
+  return a * b + c;
+#endif
+}
+
+#if defined(__GNUC__)
+#define LIGHTSLAB_VECTOR_EXT 1
+typedef float f32xN __attribute__((vector_size(block_lanes * sizeof(float))));
+typedef std::int32_t i32xN __attribute__((vector_size(block_lanes * sizeof(float))));
+
+inline f32xN splat(float x) noexcept { return f32xN{} + x; }
+inline f32xN load(const float* p) noexcept {
+  f32xN v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void store(float* p, f32xN v) noexcept { std::memcpy(p, &v, sizeof v); }
+inline void store(std::int32_t* p, i32xN v) noexcept { std::memcpy(p, &v, sizeof v); }
+inline f32xN madd(f32xN a, f32xN b, f32xN c) noexcept {
+#if defined(__FMA__) && defined(__AVX__)
+  static_assert(block_lanes == 8);
+  static_assert(sizeof(f32xN) == sizeof(__m256));
+  return reinterpret_cast<f32xN>(_mm256_fmadd_ps(reinterpret_cast<__m256>(a), reinterpret_cast<__m256>(b),
+                                                 reinterpret_cast<__m256>(c)));
+#elif defined(__FMA__)
+  f32xN r;
+  for (std::size_t k = 0; k < block_lanes; ++k) r[k] = std::fma(a[k], b[k], c[k]);
+  return r;
+#else
+  return a * b + c;
+#endif
+}
+/// x > 0 ? x : 0 (NaN -> 0), then the result < hi ? it : hi, lane-wise.
+inline f32xN clamp0(f32xN x, f32xN hi) noexcept {
+  x = x > 0.0f ? x : f32xN{};
+  return x < hi ? x : hi;
+}
+/// Truncation toward zero, as static_cast<std::int32_t> (inputs in int32 range).
+inline i32xN to_int(f32xN x) noexcept { return __builtin_convertvector(x, i32xN); }
+inline f32xN to_float(i32xN x) noexcept { return __builtin_convertvector(x, f32xN); }
+inline i32xN min(i32xN a, i32xN b) noexcept { return a < b ? a : b; }
+/// Bit mask of the lanes where m is true.
+inline unsigned mask_bits(i32xN m) noexcept {
+  unsigned r = 0;
+  for (std::size_t k = 0; k < block_lanes; ++k) r |= (m[k] ? 1u : 0u) << k;
+  return r;
+}
+#endif
+
+}  // namespace lightslab::detail
