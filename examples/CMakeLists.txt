@@ -33,4 +33,10 @@ endfunction()
 lightslab_add_example(demo REQUIRES oiio TEST_ARGS --small --out example-output --min-psnr 25)
 if(TARGET demo)
   target_compile_definitions(demo PRIVATE LIGHTSLAB_EXAMPLE_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  # The demo reports speed: build it for this CPU (F16C for Half samples, AVX for 8-lane setup),
+  # as a user rendering on it would. The library itself imposes no flags.
+  option(LIGHTSLAB_EXAMPLES_NATIVE "Build the examples with -march=native" ON)
+  if(LIGHTSLAB_EXAMPLES_NATIVE AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(demo PRIVATE -march=native)
+  endif()
 endif()

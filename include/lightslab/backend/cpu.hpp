@@ -6,8 +6,12 @@
 /// Layout policies map a grid index to a memory offset:
 ///  - `ImageMajor` (default): dimension 0 fastest, so each (s,t) sample of a two-plane field owns
 ///    one contiguous, row-major (u,v) image (the paper's "2D array of images"). The 16 taps of a
-///    quadrilinear lookup are 4 pairs of neighbouring samples in each of 4 images, i.e. 8
-///    cache-line pairs at most; neighbouring camera rays reuse them.
+///    quadrilinear lookup are 8 pairs of neighbouring samples (a u-pair in 2 rows of 4 images),
+///    so 8 cache lines in the usual case. No dense order does better for a 2^4 footprint: some
+///    dimension's neighbours are always a stride apart, and blocked orders (2x2x2x2 bricks)
+///    straddle brick borders often enough to touch more lines on average. Camera rays are
+///    coherent in (u,v) along a row and nearly constant in (s,t), so neighbouring rays reuse
+///    the same lines; bench/lookup_bench measures both coherent and random rays.
 /// Storage is zero-initialized; its size is checked for overflow before allocating, and a failed
 /// allocation throws lightslab::Error naming the size.
 #pragma once

@@ -42,13 +42,15 @@ constexpr std::uint16_t float_to_half_bits_portable(float f) noexcept {
 }
 
 constexpr float half_bits_to_float_portable(std::uint16_t h) noexcept {
-  const std::uint32_t sign = (static_cast<std::uint32_t>(h) & 0x8000u) << 16;
-  const std::uint32_t em = static_cast<std::uint32_t>(h) & 0x7fffu;
-  if (em >= 0x7c00u) return std::bit_cast<float>(sign | 0x7f800000u | ((em & 0x3ffu) << 13));
-  if (em >= 0x0400u) return std::bit_cast<float>(sign | ((em << 13) + (112u << 23)));
-  // subnormal or zero: em * 2^-24, exact in float
-  const float mag = static_cast<float>(em) * 5.9604644775390625e-8f;
-  return sign ? -mag : mag;
+  // Branch-free: shift exponent and mantissa into float position, then rescale by 2^112, which
+  // rebiases normal halves and turns subnormal halves into the right normal floats exactly (a
+  // power-of-two scaling). Halves with the top exponent (inf, NaN) get the float's top exponent.
+  const std::uint32_t em = (static_cast<std::uint32_t>(h) & 0x7fffu) << 13;
+  const float scaled = std::bit_cast<float>(em) * 5.192296858534828e+33f;  // 2^112
+  std::uint32_t bits = std::bit_cast<std::uint32_t>(scaled);
+  bits |= em >= (0x7c00u << 13) ? 0x7f800000u : 0u;
+  bits |= em > (0x7c00u << 13) ? 0x00400000u : 0u;  // NaN comes out quiet, as F16C's does
+  return std::bit_cast<float>(bits | ((static_cast<std::uint32_t>(h) & 0x8000u) << 16));
 }
 
 }  // namespace detail
