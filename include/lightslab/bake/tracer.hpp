@@ -1,0 +1,383 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// lightslab::Tracer: follows a ray through the solid glass and mirror objects of a Scene and
+/// returns the ray that leaves them (the paper's geometry light-field sample), with the Fresnel
+/// terms of the path.
+///
+/// Physics: at a dielectric surface the ray refracts by Snell's law (n1 sin th1 = n2 sin th2),
+/// or, past the critical angle, is totally internally reflected and followed as a mirror bounce.
+/// The exact unpolarized Fresnel reflectance F = (rs^2 + rp^2) / 2 is computed at every
+/// refraction; the result records F at the first surface (with the first-surface mirror direction,
+/// the reflection part of the paper's section 4.2) and the product of (1 - F) over the refractions
+/// of the followed path (its transmittance). A mirror reflects every ray (F = 1).
+///
+/// Robustness:
+///  - Each new segment starts at the hit point offset along the geometric normal to the side the
+///    ray continues on, by an amount proportional to the hit point's magnitude (in the scene's local
+///    coordinates, see scene.hpp) with a floor proportional to the scene's size: no fixed epsilon.
+///  - Shading normals (interpolated vertex normals) are used for the refraction direction, but a
+///    direction they would send to the wrong side of the true surface falls back to the geometric
+///    normal.
+///  - Whether a ray enters or leaves is decided by the geometric normal. A ray that leaves a
+///    surface it never entered, enters a second object while inside one, or escapes to infinity
+///    while inside, found the mesh open: the path ends `leak`. A path still inside after the
+///    allowed number of interactions ends `bounce_limit`. Both are counted by the bakers and never
+///    stored as if they were valid.
+///
+/// Rays that hit nothing pass unchanged (end `miss`, outgoing = incoming).
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <span>
+
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
+
+#include "../core/error.hpp"
+#include "../core/ray.hpp"
+#include "scene.hpp"
+
+namespace lightslab {
+
+/// How a traced path ended.
+enum class PathEnd : std::uint8_t {
+  miss,          ///< hit nothing; the outgoing ray is the incoming one
+  exit,          ///< entered and left the objects; the outgoing ray is the last segment
+  bounce_limit,  ///< still inside after the allowed interactions
+  leak,          ///< the geometry is open (or inconsistently oriented) along this path
+};
+
+inline const char* to_string(PathEnd e) noexcept {
+  switch (e) {
+    case PathEnd::miss: return "miss";
+    case PathEnd::exit: return "exit";
+    case PathEnd::bounce_limit: return "bounce_limit";
+    case PathEnd::leak: return "leak";
+  }
+  return "?";
+}
+
+struct TraceOptions {
+  /// Surface interactions (refractions and reflections) followed before a path ends `bounce_limit`.
+  unsigned max_interactions = 8;
+  /// The colour channel (0 R, 1 G, 2 B) whose index of refraction is used.
+  unsigned channel = 1;
+};
+
+struct TraceResult {
+  Ray out;  ///< the outgoing ray: for `exit`, its origin is the last surface point (world space)
+  PathEnd end = PathEnd::miss;
+  std::uint16_t interactions = 0;  ///< refractions + reflections
+  std::uint16_t segments = 0;      ///< intersection queries traced
+  float fresnel = 0.0f;            ///< F at the first surface (1 for a mirror; 0 for a miss)
+  float transmittance = 1.0f;      ///< product of (1 - F) over the path's refractions
+  glm::vec3 reflected{0.0f};       ///< first-surface mirror direction (zero for a miss)
+  glm::vec3 first_point{0.0f};     ///< first hit point (world space)
+  glm::vec3 first_normal{0.0f};    ///< shading normal at the first hit, facing the incoming ray
+
+  bool hit() const noexcept { return end != PathEnd::miss; }
+  bool valid() const noexcept { return end == PathEnd::miss || end == PathEnd::exit; }
+};
+
+/// Unpolarized Fresnel reflectance of a dielectric interface for a ray arriving at cos_i (> 0)
+/// from index n1 into index n2; 1 past the critical angle. Also gives cos of the refracted angle.
+inline float fresnel_dielectric(float cos_i, float n1, float n2, float* cos_t_out = nullptr) noexcept {
+  cos_i = std::clamp(cos_i, 0.0f, 1.0f);
+  const float eta = n1 / n2;
+  const float sin2_t = eta * eta * std::max(0.0f, 1.0f - cos_i * cos_i);
+  if (sin2_t >= 1.0f) {
+    if (cos_t_out) *cos_t_out = 0.0f;
+    return 1.0f;
+  }
+  const float cos_t = std::sqrt(1.0f - sin2_t);
+  if (cos_t_out) *cos_t_out = cos_t;
+  const float rs = (n1 * cos_i - n2 * cos_t) / (n1 * cos_i + n2 * cos_t);
+  const float rp = (n2 * cos_i - n1 * cos_t) / (n2 * cos_i + n1 * cos_t);
+  return 0.5f * (rs * rs + rp * rp);
+}
+
+/// Mirror direction of d about the unit normal n.
+inline glm::vec3 reflect_direction(const glm::vec3& d, const glm::vec3& n) noexcept {
+  return d - 2.0f * glm::dot(d, n) * n;
+}
+
+class Tracer {
+ public:
+  /// Rays per packet of the batch interface.
+  static constexpr std::size_t packet_size = 16;
+  /// An entry whose |cos| to the geometric normal is below this is a tangent touch: if the ray
+  /// then finds no surface to leave by, it passed the silhouette and the path ends `exit`.
+  static constexpr float grazing_cos = 1e-3f;
+  /// Likewise an entry this close to a triangle's edge or vertex (in barycentric coordinates): the
+  /// ray may have clipped a silhouette edge, entering and leaving at one point.
+  static constexpr float edge_barycentric = 1e-4f;
+
+  /// @throws Error when the scene cannot be committed or the options are out of range.
+  Tracer(Scene& scene, const TraceOptions& options = {}) : scene_(&scene), options_(options) {
+    if (options_.channel > 2) throw Error("Tracer: channel " + std::to_string(options_.channel) + " is not 0, 1 or 2");
+    if (options_.max_interactions > 60000) throw Error("Tracer: max_interactions is too large");
+    scene.commit();
+    origin_ = scene.origin();
+    offset_floor_ = static_cast<float>(scene.radius()) * 1e-3f;
+  }
+
+  const TraceOptions& options() const noexcept { return options_; }
+  const Scene& scene() const noexcept { return *scene_; }
+
+  /// Traces one ray (any direction length; it is normalized). A ray with a non-finite or zero
+  /// direction, or a non-finite origin, is returned unchanged as a miss.
+  TraceResult trace(const Ray& ray) const {
+    State s;
+    if (!start(ray, s)) return s.result;
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    while (s.active) {
+      RTCRayHit rh;
+      rh.ray.org_x = s.o.x;
+      rh.ray.org_y = s.o.y;
+      rh.ray.org_z = s.o.z;
+      rh.ray.dir_x = s.d.x;
+      rh.ray.dir_y = s.d.y;
+      rh.ray.dir_z = s.d.z;
+      rh.ray.tnear = 0.0f;
+      rh.ray.tfar = std::numeric_limits<float>::infinity();
+      rh.ray.time = 0.0f;
+      rh.ray.mask = ~0u;
+      rh.ray.id = 0;
+      rh.ray.flags = 0;
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      rtcIntersect1(scene_->handle(), &ctx, &rh);
+      step(s, rh.hit.geomID, rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v,
+           glm::vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+    }
+    return s.result;
+  }
+
+  /// Traces a batch, in packets of 16 rays (rtcIntersect16). out.size() must equal rays.size().
+  /// Each result is a deterministic function of its ray and its packet's position in the batch.
+  void trace(std::span<const Ray> rays, std::span<TraceResult> out, bool coherent = true) const {
+    if (out.size() != rays.size()) throw Error("Tracer::trace: output size differs from input size");
+    for (std::size_t b = 0; b < rays.size(); b += packet_size) {
+      const std::size_t n = std::min(packet_size, rays.size() - b);
+      trace_packet(rays.subspan(b, n), out.subspan(b, n), coherent);
+    }
+  }
+
+ private:
+  struct State {
+    TraceResult result;
+    glm::vec3 o{0.0f}, d{0.0f};  // local
+    glm::vec3 last_point{0.0f};  // local
+    std::uint32_t inside = RTC_INVALID_GEOMETRY_ID;
+    bool active = false;
+    bool grazing_entry = false;  // the last interaction entered a surface at a tangent
+  };
+
+  bool start(const Ray& ray, State& s) const {
+    s.result.out = ray;
+    s.result.end = PathEnd::miss;
+    const float len = glm::length(ray.direction);
+    if (!all_finite(ray.origin) || !all_finite(ray.direction) || !(len > 0.0f) || !std::isfinite(len)) {
+      s.active = false;
+      return false;
+    }
+    s.o = glm::vec3(glm::dvec3(ray.origin) - origin_);
+    s.d = ray.direction / len;
+    s.active = true;
+    return true;
+  }
+
+  glm::vec3 to_world(const glm::vec3& p) const noexcept { return glm::vec3(glm::dvec3(p) + origin_); }
+
+  float offset(const glm::vec3& p) const noexcept {
+    const float m = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+    return (m + offset_floor_) * 0x1p-20f;
+  }
+
+  void finish(State& s, PathEnd end) const {
+    s.active = false;
+    s.result.end = end;
+    if (end == PathEnd::exit) {
+      s.result.out.origin = to_world(s.last_point);
+      s.result.out.direction = s.d;
+    } else if (end != PathEnd::miss) {
+      s.result.out.origin = to_world(s.last_point);
+      s.result.out.direction = s.d;
+    }
+  }
+
+  /// One segment's outcome: the hit (or miss) of the ray (s.o, s.d).
+  void step(State& s, unsigned geom_id, float t, unsigned prim, float u, float v, const glm::vec3& embree_ng) const {
+    if (s.result.segments < 0xFFFF) ++s.result.segments;
+    if (geom_id == RTC_INVALID_GEOMETRY_ID) {
+      if (s.inside != RTC_INVALID_GEOMETRY_ID)
+        // Entered at a tangent (a silhouette vertex or edge, exactly grazing) and found no way
+        // out: the ray only touched the surface. Otherwise the mesh is open.
+        finish(s, s.grazing_entry ? PathEnd::exit : PathEnd::leak);
+      else
+        finish(s, s.result.interactions == 0 ? PathEnd::miss : PathEnd::exit);
+      return;
+    }
+    if (s.result.interactions >= options_.max_interactions || s.result.segments > 2 * options_.max_interactions + 64) {
+      finish(s, PathEnd::bounce_limit);
+      return;
+    }
+    const detail::SceneGeometry& g = scene_->geometry(geom_id);
+    glm::vec3 p, ng, ns;
+    if (g.shape == detail::SceneGeometry::Shape::sphere) {
+      // Embree hands back t in float; refine the point in double and put it on the sphere.
+      const glm::dvec3 od(s.o), dd(s.d);
+      glm::dvec3 pd = od + double(t) * dd;
+      const glm::dvec3 rel = pd - g.center;
+      const double lr = glm::length(rel);
+      const glm::dvec3 nd = lr > 0.0 ? rel / lr : glm::dvec3(glm::normalize(embree_ng));
+      pd = g.center + g.radius * nd;
+      p = glm::vec3(pd);
+      ng = glm::vec3(nd);  // outward
+      ns = ng;
+    } else {
+      const auto& tri = g.triangles[prim];
+      const glm::vec3 p0 = g.positions[tri[0]], p1 = g.positions[tri[1]], p2 = g.positions[tri[2]];
+      ng = glm::cross(p1 - p0, p2 - p0);
+      const float l = glm::length(ng);
+      ng = l > 0.0f ? ng / l : glm::normalize(embree_ng);
+      // The float t puts the point slightly off the plane: project it back (one Newton step).
+      p = s.o + t * s.d;
+      p -= glm::dot(p - p0, ng) * ng;
+      if (!g.normals.empty()) {
+        ns = (1.0f - u - v) * g.normals[tri[0]] + u * g.normals[tri[1]] + v * g.normals[tri[2]];
+        const float ls = glm::length(ns);
+        ns = ls > 0.0f ? ns / ls : ng;
+        if (glm::dot(ns, ng) <= 0.0f) ns = ng;
+      } else {
+        ns = ng;
+      }
+    }
+    const float dn = glm::dot(s.d, ng);
+    const bool entering = dn < 0.0f;
+    // Normals facing the incoming ray.
+    const glm::vec3 ngf = entering ? ng : -ng;
+    glm::vec3 nsf = entering ? ns : -ns;
+    if (glm::dot(nsf, s.d) >= 0.0f) nsf = ngf;
+
+    const bool first = s.result.interactions == 0;
+    const bool on_edge = g.shape == detail::SceneGeometry::Shape::mesh && std::min({u, v, 1.0f - u - v}) < edge_barycentric;
+    const bool touch = std::abs(dn) < grazing_cos || on_edge;
+    const float eps = offset(p);
+    if (!g.material.is_mirror() && touch && (entering ? s.inside != RTC_INVALID_GEOMETRY_ID : s.inside != geom_id)) {
+      // A tangent touch at a silhouette edge or vertex, seen from the side the ray is already on
+      // (e.g. the back face below a rim vertex): the ray passes the point unchanged.
+      s.o = p + eps * s.d;
+      return;
+    }
+    s.grazing_entry = entering && touch;
+    ++s.result.interactions;
+    s.last_point = p;
+
+    if (g.material.is_mirror()) {
+      glm::vec3 r = reflect_direction(s.d, nsf);
+      if (glm::dot(r, ngf) <= 0.0f) r = reflect_direction(s.d, ngf);
+      if (first) record_first(s, p, nsf, 1.0f, r);
+      s.d = glm::normalize(r);
+      s.o = p + eps * ngf;
+      return;
+    }
+
+    // Dielectric. Consistency of the inside/outside state with the surface's orientation.
+    if (entering ? s.inside != RTC_INVALID_GEOMETRY_ID : s.inside != geom_id) {
+      finish(s, PathEnd::leak);
+      return;
+    }
+    const float ior = g.material.ior[options_.channel];
+    const float n1 = entering ? 1.0f : ior, n2 = entering ? ior : 1.0f;
+    const glm::vec3 r = glm::normalize(reflect_direction(s.d, nsf));
+    float cos_t = 0.0f;
+    float cos_i = -glm::dot(s.d, nsf);
+    float F = fresnel_dielectric(cos_i, n1, n2, &cos_t);
+    glm::vec3 tdir{0.0f};
+    bool tir = F >= 1.0f;
+    if (!tir) {
+      const float eta = n1 / n2;
+      tdir = glm::normalize(eta * s.d + (eta * cos_i - cos_t) * nsf);
+      if (glm::dot(tdir, ngf) >= 0.0f) {  // the shading normal sent it back: use the true surface
+        cos_i = -glm::dot(s.d, ngf);
+        F = fresnel_dielectric(cos_i, n1, n2, &cos_t);
+        tir = F >= 1.0f;
+        if (!tir) tdir = glm::normalize(eta * s.d + (eta * cos_i - cos_t) * ngf);
+      }
+    }
+    if (first) record_first(s, p, nsf, F, r);
+    if (tir) {
+      glm::vec3 rr = r;
+      if (glm::dot(rr, ngf) <= 0.0f) rr = glm::normalize(reflect_direction(s.d, ngf));
+      s.d = rr;
+      s.o = p + eps * ngf;
+      return;
+    }
+    s.result.transmittance *= 1.0f - F;
+    s.d = tdir;
+    s.o = p - eps * ngf;
+    s.inside = entering ? geom_id : RTC_INVALID_GEOMETRY_ID;
+  }
+
+  void record_first(State& s, const glm::vec3& p, const glm::vec3& n, float F, const glm::vec3& r) const {
+    s.result.fresnel = F;
+    s.result.reflected = r;
+    s.result.first_point = to_world(p);
+    s.result.first_normal = n;
+  }
+
+  void trace_packet(std::span<const Ray> rays, std::span<TraceResult> out, bool coherent) const {
+    std::array<State, packet_size> st;
+    const std::size_t n = rays.size();
+    for (std::size_t i = 0; i < n; ++i) start(rays[i], st[i]);
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    alignas(64) RTCRayHit16 rh;
+    alignas(64) int valid[packet_size];
+    for (;;) {
+      bool any = false;
+      for (std::size_t i = 0; i < packet_size; ++i) {
+        const bool a = i < n && st[i].active;
+        valid[i] = a ? -1 : 0;
+        any |= a;
+        const State& s = st[i];
+        rh.ray.org_x[i] = a ? s.o.x : 0.0f;
+        rh.ray.org_y[i] = a ? s.o.y : 0.0f;
+        rh.ray.org_z[i] = a ? s.o.z : 0.0f;
+        rh.ray.dir_x[i] = a ? s.d.x : 0.0f;
+        rh.ray.dir_y[i] = a ? s.d.y : 0.0f;
+        rh.ray.dir_z[i] = a ? s.d.z : 1.0f;
+        rh.ray.tnear[i] = 0.0f;
+        rh.ray.tfar[i] = a ? std::numeric_limits<float>::infinity() : -1.0f;
+        rh.ray.time[i] = 0.0f;
+        rh.ray.mask[i] = ~0u;
+        rh.ray.id[i] = static_cast<unsigned>(i);
+        rh.ray.flags[i] = 0;
+        rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+      }
+      if (!any) break;
+      rtcIntersect16(valid, scene_->handle(), &ctx, &rh);
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!valid[i]) continue;
+        step(st[i], rh.hit.geomID[i], rh.ray.tfar[i], rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
+             glm::vec3(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]));
+      }
+    }
+    for (std::size_t i = 0; i < n; ++i) out[i] = st[i].result;
+  }
+
+  Scene* scene_;
+  TraceOptions options_;
+  glm::dvec3 origin_{0.0};
+  float offset_floor_ = 0.0f;
+};
+
+}  // namespace lightslab

@@ -1,0 +1,304 @@
+// SPDX-License-Identifier: MIT
+// The tracer against closed forms: the sphere's refraction, IOR 1, a parallel-faced slab, total
+// internal reflection in a cube, mirrors, far-from-origin scenes, edges and vertices.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include <glm/geometric.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <lightslab/bake/tracer.hpp>
+#include <lightslab/core/mesh.hpp>
+
+namespace ls = lightslab;
+
+namespace {
+
+/// Closed form for a ray along -z at impact parameter b (in +x) through a glass sphere of radius R
+/// at the origin: exit point and direction after two refractions (no internal reflection).
+struct SphereClosedForm {
+  glm::vec3 exit_point;
+  glm::vec3 exit_dir;
+  float theta_i, theta_t;
+};
+
+SphereClosedForm sphere_closed_form(double b, double R, double n) {
+  const double ti = std::asin(b / R);
+  const double tt = std::asin(std::sin(ti) / n);
+  const double phi2 = ti + std::numbers::pi - 2.0 * tt;  // polar angle from +z towards +x
+  const double delta = 2.0 * (ti - tt);
+  return {glm::vec3(R * std::sin(phi2), 0.0, R * std::cos(phi2)), glm::vec3(-std::sin(delta), 0.0, -std::cos(delta)),
+          static_cast<float>(ti), static_cast<float>(tt)};
+}
+
+double angle_between(const glm::vec3& a, const glm::vec3& b) {
+  const glm::dvec3 x = glm::normalize(glm::dvec3(a)), y = glm::normalize(glm::dvec3(b));
+  return std::atan2(glm::length(glm::cross(x, y)), glm::dot(x, y));
+}
+
+}  // namespace
+
+TEST(Tracer, AnalyticSphereMatchesClosedForm) {
+  for (double n : {1.1, 1.5, 2.4}) {
+    ls::Scene scene;
+    scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(static_cast<float>(n)));
+    ls::Tracer tracer(scene);
+    double worst = 0.0, worst_point = 0.0;
+    for (int k = 0; k <= 99; ++k) {
+      const double b = 0.99 * k / 99.0;
+      const auto cf = sphere_closed_form(b, 1.0, n);
+      const auto r = tracer.trace(ls::Ray{{static_cast<float>(b), 0.0f, 10.0f}, {0, 0, -1}});
+      ASSERT_EQ(r.end, ls::PathEnd::exit) << "b " << b;
+      ASSERT_EQ(r.interactions, 2);
+      worst = std::max(worst, angle_between(r.out.direction, cf.exit_dir));
+      worst_point = std::max(worst_point, double(glm::length(r.out.origin - cf.exit_point)));
+      const float F = ls::fresnel_dielectric(std::cos(cf.theta_i), 1.0f, static_cast<float>(n));
+      EXPECT_NEAR(r.fresnel, F, 1e-5);
+      EXPECT_NEAR(r.transmittance, (1.0f - F) * (1.0f - F), 2e-5);
+    }
+    EXPECT_LT(worst, 1e-5) << "ior " << n;
+    EXPECT_LT(worst_point, 1e-5) << "ior " << n;
+  }
+}
+
+TEST(Tracer, PacketsAgreeWithSingleRays) {
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  ls::Tracer tracer(scene);
+  std::vector<ls::Ray> rays;
+  for (int i = 0; i < 37; ++i) rays.push_back({{-1.2f + 0.065f * i, 0.3f, 5.0f}, glm::normalize(glm::vec3(0.01f * i, 0, -1))});
+  std::vector<ls::TraceResult> out(rays.size());
+  tracer.trace(rays, out);
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    const auto one = tracer.trace(rays[i]);
+    EXPECT_EQ(one.end, out[i].end);
+    EXPECT_LT(angle_between(one.out.direction, out[i].out.direction), 1e-6);
+  }
+}
+
+TEST(Tracer, IorOneIsTheIdentity) {
+  ls::Scene scene;
+  scene.add(ls::make_icosphere({{0.1f, -0.2f, 0.0f}, 1.0f}, 3, true), ls::Material::glass(1.0f));
+  scene.add(ls::Sphere{{3.0f, 0.0f, 0.0f}, 0.7f}, ls::Material::glass(1.0f));
+  ls::Tracer tracer(scene);
+  int hits = 0;
+  for (int i = 0; i < 400; ++i) {
+    const float x = -1.2f + 5.0f * (i % 20) / 19.0f, y = -1.2f + 2.4f * (i / 20) / 19.0f;
+    const ls::Ray in{{x, y, 4.0f}, glm::normalize(glm::vec3(0.05f, -0.03f, -1.0f))};
+    const auto r = tracer.trace(in);
+    ASSERT_TRUE(r.valid());
+    hits += r.hit();
+    EXPECT_LT(angle_between(r.out.direction, in.direction), 2e-6);
+    // The exit point lies on the incoming line.
+    const glm::vec3 rel = r.out.origin - in.origin;
+    EXPECT_LT(glm::length(rel - glm::dot(rel, in.direction) * in.direction), 2e-5f);
+    if (r.hit()) {
+      EXPECT_LT(r.fresnel, 1e-12f);
+    }
+  }
+  EXPECT_GT(hits, 100);
+}
+
+TEST(Tracer, ParallelFacedSlabShiftsWithoutTurning) {
+  ls::Scene scene;
+  const float n = 1.5f, thick = 0.5f;
+  scene.add(ls::make_box({-10, -10, -thick}, {10, 10, 0}), ls::Material::glass(n));
+  ls::Tracer tracer(scene);
+  for (float deg : {0.0f, 10.0f, 30.0f, 60.0f, 85.0f}) {
+    const float a = glm::radians(deg);
+    const glm::vec3 d{std::sin(a), 0.0f, -std::cos(a)};
+    const auto r = tracer.trace({-d / std::abs(d.z), d});  // enters at the origin
+    ASSERT_EQ(r.end, ls::PathEnd::exit) << deg;
+    EXPECT_EQ(r.interactions, 2);
+    EXPECT_LT(angle_between(r.out.direction, d), 2e-6) << deg;
+    // Lateral position of the exit point: thick * tan(theta_t).
+    const float tt = std::asin(std::sin(a) / n);
+    EXPECT_NEAR(r.out.origin.x, thick * std::tan(tt), 2e-6f) << deg;
+    EXPECT_NEAR(r.out.origin.z, -thick, 2e-6f);
+  }
+}
+
+TEST(Tracer, CubeTotalInternalReflectionWhereTheCriticalAngleSaysSo) {
+  // A ray entering the top face at incidence a refracts to t; it meets a side face at 90 - t,
+  // which reflects totally iff 90 - t exceeds the critical angle asin(1/n).
+  for (float n : {1.2f, 1.5f}) {
+    ls::Scene scene;
+    scene.add(ls::make_box({-1, -1, -1}, {1, 1, 1}), ls::Material::glass(n));
+    ls::Tracer tracer(scene);
+    int tir = 0, refracted = 0;
+    for (float deg = 20.0f; deg <= 88.0f; deg += 4.0f) {
+      const float a = glm::radians(deg);
+      const glm::vec3 d{std::sin(a), 0.0f, -std::cos(a)};
+      const glm::vec3 entry{0.95f, 0.0f, 1.0f};
+      const auto r = tracer.trace({entry - 2.0f * d, d});
+      ASSERT_EQ(r.end, ls::PathEnd::exit);
+      const float tt = std::asin(std::sin(a) / n);
+      const bool must_tir = glm::half_pi<float>() - tt > std::asin(1.0f / n);
+      if (must_tir) {
+        ++tir;
+        // Reflected at x = 1, leaves through the bottom with the x component mirrored.
+        EXPECT_EQ(r.interactions, 3) << deg;
+        EXPECT_LT(angle_between(r.out.direction, {-d.x, 0.0f, d.z}), 5e-6) << deg;
+        EXPECT_NEAR(r.out.origin.z, -1.0f, 1e-5f);
+      } else {
+        ++refracted;
+        EXPECT_EQ(r.interactions, 2) << deg;
+        EXPECT_NEAR(r.out.origin.x, 1.0f, 1e-5f) << deg;  // out through the side face
+      }
+    }
+    if (n == 1.5f) {
+      EXPECT_GT(tir, 0);
+      EXPECT_EQ(refracted, 0);
+    } else {
+      EXPECT_GT(tir, 0);
+      EXPECT_GT(refracted, 0);
+    }
+  }
+}
+
+TEST(Tracer, MirrorSphereReflectsAboutTheNormal) {
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 2.0f}, ls::Material::mirror());
+  ls::Tracer tracer(scene);
+  for (int k = 0; k < 50; ++k) {
+    const double b = 1.98 * k / 49.0;
+    const auto r = tracer.trace({{static_cast<float>(b), 0.0f, 10.0f}, {0, 0, -1}});
+    ASSERT_EQ(r.end, ls::PathEnd::exit);
+    EXPECT_EQ(r.interactions, 1);
+    EXPECT_FLOAT_EQ(r.fresnel, 1.0f);
+    const double ti = std::asin(b / 2.0);
+    // Deviated by pi - 2 theta_i, towards +x.
+    const glm::vec3 want(std::sin(2 * ti), 0.0, std::cos(2 * ti));
+    EXPECT_LT(angle_between(r.out.direction, want), 2e-6) << b;
+    EXPECT_LT(angle_between(r.reflected, want), 2e-6) << b;
+  }
+}
+
+TEST(Tracer, FarFromTheOriginGivesTheSameDirections) {
+  const glm::vec3 shift{1e4f, -1e4f, 1e4f};
+  auto build = [&](ls::Scene& s, bool far) {
+    const glm::mat4 m = glm::translate(glm::mat4(1.0f), far ? shift : glm::vec3(0.0f));
+    s.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f), m);
+    s.add(ls::make_icosphere({{2.5f, 0.0f, 0.0f}, 1.0f}, 2, false), ls::Material::glass(1.5f), m);
+  };
+  ls::Scene near_scene, far_scene;
+  build(near_scene, false);
+  build(far_scene, true);
+  ls::Tracer near_tracer(near_scene), far_tracer(far_scene);
+  double worst = 0.0;
+  int hits = 0;
+  for (int i = 0; i < 64; ++i)
+    for (int j = 0; j < 16; ++j) {
+      // Origins on a 1/64 grid: exactly representable both near and 1e4 away.
+      const glm::vec3 o{-1.0f + i / 16.0f, -0.5f + j / 16.0f, 5.0f};
+      const glm::vec3 d = glm::normalize(glm::vec3(0.125f, 0.0625f, -1.0f));
+      const auto a = near_tracer.trace({o, d});
+      const auto b = far_tracer.trace({o + shift, d});
+      ASSERT_EQ(a.end, b.end);
+      hits += a.hit();
+      worst = std::max(worst, angle_between(a.out.direction, b.out.direction));
+    }
+  EXPECT_GT(hits, 300);
+  EXPECT_LT(worst, 1e-6);
+}
+
+TEST(Tracer, RaysThroughEdgesAndVerticesNeitherLeakNorDoubleHit) {
+  // A flat icosphere, IOR 1: every ray that meets it enters once and leaves once. Rays aimed at
+  // every vertex and at every edge midpoint, and a dense grid.
+  const auto mesh = ls::make_icosphere({{0, 0, 0}, 1.0f}, 2, false);
+  ls::Scene scene;
+  scene.add(mesh, ls::Material::glass(1.0f));
+  ls::Tracer tracer(scene);
+  std::vector<glm::vec3> targets = mesh.positions;
+  for (const auto& t : mesh.triangles)
+    for (int e = 0; e < 3; ++e) targets.push_back(0.5f * (mesh.positions[t[e]] + mesh.positions[t[(e + 1) % 3]]));
+  for (int i = 0; i < 200; ++i)
+    for (int j = 0; j < 200; ++j) targets.push_back({-1.0f + i / 99.5f, -1.0f + j / 99.5f, 0.0f});
+  long leaks = 0, wrong = 0, hits = 0;
+  for (const auto& p : targets) {
+    const glm::vec3 d = glm::normalize(glm::vec3(0.0f, 0.0f, -1.0f));
+    const auto r = tracer.trace({glm::vec3(p.x, p.y, 3.0f), d});
+    if (r.end == ls::PathEnd::leak) {
+      ++leaks;
+    }
+    if (r.hit()) {
+      ++hits;
+      if (r.interactions != 2) ++wrong;
+    }
+  }
+  EXPECT_EQ(leaks, 0);
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GT(hits, 30000);
+}
+
+TEST(Tracer, OpenMeshesAndBounceLimitsAreFlagged) {
+  auto cube = ls::make_box({-1, -1, -1}, {1, 1, 1});
+  cube.triangles.erase(cube.triangles.begin() + 2, cube.triangles.begin() + 4);  // remove the -z face
+  ls::Scene scene;
+  scene.add(cube, ls::Material::glass(1.5f));
+  ls::Tracer tracer(scene);
+  const auto r = tracer.trace({{0.2f, 0.1f, 5.0f}, {0, 0, -1}});
+  EXPECT_EQ(r.end, ls::PathEnd::leak);
+  EXPECT_FALSE(r.valid());
+
+  ls::Scene closed;
+  closed.add(ls::make_box({-1, -1, -1}, {1, 1, 1}), ls::Material::glass(1.5f));
+  ls::Tracer limited(closed, {.max_interactions = 2});
+  const glm::vec3 d = glm::normalize(glm::vec3(std::sin(1.3f), 0.0f, -std::cos(1.3f)));
+  const auto b = limited.trace({glm::vec3(0.95f, 0.0f, 1.0f) - 2.0f * d, d});  // needs 3 interactions
+  EXPECT_EQ(b.end, ls::PathEnd::bounce_limit);
+  EXPECT_EQ(b.interactions, 2);
+}
+
+TEST(Tracer, InvalidRaysPassUnchanged) {
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  ls::Tracer tracer(scene);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (const ls::Ray& in : {ls::Ray{{0, 0, 5}, {0, 0, 0}}, ls::Ray{{nan, 0, 5}, {0, 0, -1}},
+                            ls::Ray{{0, 0, 5}, {0, std::numeric_limits<float>::infinity(), -1}}}) {
+    const auto r = tracer.trace(in);
+    EXPECT_EQ(r.end, ls::PathEnd::miss);
+    EXPECT_EQ(r.segments, 0);
+  }
+  EXPECT_THROW(ls::Material::glass(-1.0f), ls::Error);
+  EXPECT_THROW(ls::Material::glass(nan), ls::Error);
+  ls::Scene empty;
+  EXPECT_THROW(ls::Tracer{empty}, ls::Error);
+  ls::Scene s2;
+  EXPECT_THROW(s2.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f), glm::scale(glm::mat4(1.0f), {1, 2, 1})),
+               ls::Error);
+}
+
+TEST(Tracer, TessellatedSphereApproachesTheClosedForm) {
+  // Smooth-shaded icospheres: the direction error against the analytic sphere shrinks with
+  // tessellation. Documented bound: below 2e-2 rad at 20480 triangles (subdivision 5), for
+  // impact parameters up to 0.9 R.
+  double previous = 1e9;
+  for (unsigned sub : {3u, 4u, 5u}) {
+    ls::Scene scene;
+    scene.add(ls::make_icosphere({{0, 0, 0}, 1.0f}, sub, true), ls::Material::glass(1.5f));
+    ls::Tracer tracer(scene);
+    double worst = 0.0;
+    for (int k = 0; k <= 60; ++k)
+      for (int phi = 0; phi < 8; ++phi) {
+        const double b = 0.9 * k / 60.0, ph = phi * 0.785398;
+        const auto cf = sphere_closed_form(b, 1.0, 1.5);
+        const auto r = tracer.trace({{static_cast<float>(b * std::cos(ph)), static_cast<float>(b * std::sin(ph)), 5.0f},
+                                     {0, 0, -1}});
+        ASSERT_EQ(r.end, ls::PathEnd::exit);
+        const glm::vec3 want{static_cast<float>(cf.exit_dir.x * std::cos(ph)), static_cast<float>(cf.exit_dir.x * std::sin(ph)),
+                             cf.exit_dir.z};
+        worst = std::max(worst, angle_between(r.out.direction, want));
+      }
+    EXPECT_LT(worst, previous) << sub;
+    previous = worst;
+    if (sub == 5) {
+      EXPECT_LT(worst, 2e-2);
+    }
+    RecordProperty("worst_rad_sub" + std::to_string(sub), std::to_string(worst));
+    std::printf("icosphere subdivision %u: worst direction error %.3g rad\n", sub, worst);
+  }
+}
