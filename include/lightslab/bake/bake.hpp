@@ -1,0 +1,298 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// Baking geometry light fields: every sample of a two-plane field is the line through its (s,t)
+/// and (u,v) points, traced through the scene (bake/tracer.hpp) and stored as a Code.
+///
+/// The Code is a compile-time choice; `bake_code<Code>` says how a trace becomes one:
+///  - `Covered<Direction3<T>>`: the outgoing direction, coverage 1 where the line hit an object
+///    and 0 (a zeroed sample) where it missed. Paths that end `leak` or `bounce_limit` are stored
+///    with coverage 1 and a zero direction (which decodes to the zero vector: light that never got
+///    out), and counted in BakeStats: never stored as if they were valid.
+///  - `Direction3<T>`: the outgoing direction everywhere (the incoming one for misses).
+///  - `Covered<Reflection<T>>` / `Reflection<T>`: the reflection part (first-surface mirror
+///    direction and its Fresnel reflectance), for the paper's section 4.2 combination.
+/// A user adds a code by specializing `bake_code` (a static `Code make(const TraceResult&, const
+/// Ray& line)`).
+///
+/// Each line is traced from outside the scene's bounding sphere (its origin moved back along the
+/// line), so the whole line is followed whatever the slab's placement. Baking runs in parallel
+/// over rows of u (each row a run of coherent rays traced in packets of 16), reports progress with
+/// an estimate of the time left, can be cancelled (throws `Cancelled`), and can bake one part of
+/// the (s,t) grid (`BakePart`): part i of n holds the t rows [floor(i nt / n), floor((i+1) nt / n))
+/// of every slab. Each sample depends only on its own line, so parts merge bit-identically into
+/// the single bake.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <glm/geometric.hpp>
+
+#include "../core/error.hpp"
+#include "../core/parallel.hpp"
+#include "../field/light_field.hpp"
+#include "../field/slab_set.hpp"
+#include "../param/two_plane.hpp"
+#include "../sample/covered.hpp"
+#include "../sample/direction3.hpp"
+#include "../sample/reflection.hpp"
+#include "tracer.hpp"
+
+namespace lightslab {
+
+/// How a trace becomes a stored code. Specialize for new codes.
+template <class Code>
+struct bake_code;
+
+template <StorageScalar T>
+struct bake_code<Covered<Direction3<T>>> {
+  static Covered<Direction3<T>> make(const TraceResult& r, const Ray&) noexcept {
+    using tr = sample_traits<Covered<Direction3<T>>>;
+    if (!r.hit()) return tr::encode({glm::vec3(0.0f), 0.0f});
+    if (!r.valid()) return tr::encode({glm::vec3(0.0f), 1.0f});
+    return tr::encode({r.out.direction, 1.0f});
+  }
+};
+
+template <StorageScalar T>
+struct bake_code<Direction3<T>> {
+  static Direction3<T> make(const TraceResult& r, const Ray& line) noexcept {
+    using tr = sample_traits<Direction3<T>>;
+    if (!r.hit()) return tr::encode(glm::normalize(line.direction));
+    if (!r.valid()) return tr::encode(glm::vec3(0.0f));
+    return tr::encode(r.out.direction);
+  }
+};
+
+template <StorageScalar T>
+struct bake_code<Covered<Reflection<T>>> {
+  static Covered<Reflection<T>> make(const TraceResult& r, const Ray&) noexcept {
+    using tr = sample_traits<Covered<Reflection<T>>>;
+    if (!r.hit()) return tr::encode({ReflectionValue{}, 0.0f});
+    return tr::encode({ReflectionValue{r.reflected, r.fresnel}, 1.0f});
+  }
+};
+
+template <StorageScalar T>
+struct bake_code<Reflection<T>> {
+  static Reflection<T> make(const TraceResult& r, const Ray&) noexcept {
+    using tr = sample_traits<Reflection<T>>;
+    if (!r.hit()) return tr::encode(ReflectionValue{});
+    return tr::encode(ReflectionValue{r.reflected, r.fresnel});
+  }
+};
+
+/// A code the bakers can produce.
+template <class Code>
+concept BakeableCode = SampleType<Code> && requires(const TraceResult& r, const Ray& l) {
+  { bake_code<Code>::make(r, l) } -> std::same_as<Code>;
+};
+
+/// Part `index` of `count` of a bake over the (s,t) grid.
+struct BakePart {
+  unsigned index = 0;
+  unsigned count = 1;
+  /// The t rows [first, second) of a slab with nt rows that this part holds.
+  std::pair<std::uint32_t, std::uint32_t> rows(std::uint32_t nt) const noexcept {
+    const auto f = [&](unsigned i) { return static_cast<std::uint32_t>(std::uint64_t{i} * nt / count); };
+    return {f(index), f(index + 1)};
+  }
+  bool whole() const noexcept { return count == 1; }
+  friend constexpr bool operator==(const BakePart&, const BakePart&) noexcept = default;
+};
+
+/// Thrown when a bake is cancelled; the field is then partly written and must not be used.
+class Cancelled : public Error {
+ public:
+  Cancelled() : Error("bake cancelled") {}
+};
+
+struct BakeStats {
+  std::uint64_t lines = 0;         ///< samples baked (lines traced)
+  std::uint64_t segments = 0;      ///< intersection queries traced (every segment counts)
+  std::uint64_t hits = 0;          ///< lines that met an object
+  std::uint64_t misses = 0;
+  std::uint64_t bounce_limit = 0;  ///< paths still inside after the allowed interactions
+  std::uint64_t leaks = 0;         ///< paths that found the geometry open
+  double seconds = 0.0;
+  double segments_per_second() const noexcept { return seconds > 0.0 ? double(segments) / seconds : 0.0; }
+  BakeStats& operator+=(const BakeStats& o) noexcept {
+    lines += o.lines;
+    segments += o.segments;
+    hits += o.hits;
+    misses += o.misses;
+    bounce_limit += o.bounce_limit;
+    leaks += o.leaks;
+    seconds += o.seconds;
+    return *this;
+  }
+};
+
+struct BakeProgress {
+  std::uint64_t done = 0, total = 0;  ///< samples
+  double elapsed_seconds = 0.0;
+  double remaining_seconds = 0.0;     ///< estimate from the rate so far
+};
+
+struct BakeOptions {
+  Parallel exec{};
+  /// Called now and then (at most about 10 times a second, and once at the end), from one thread
+  /// at a time.
+  std::function<void(const BakeProgress&)> progress;
+  /// When set and it becomes true, the bake stops early and throws Cancelled.
+  const std::atomic<bool>* cancel = nullptr;
+  BakePart part{};
+};
+
+template <BakeableCode Code>
+struct BakeResult {
+  std::vector<LightField<Code, TwoPlane, Cpu<>>> slabs;
+  BakeStats stats;
+};
+
+namespace detail {
+
+/// The line through a sample, with its origin moved back outside the scene's bounding sphere.
+inline Ray line_from_outside(const Ray& q, const glm::dvec3& center, double radius) noexcept {
+  const glm::dvec3 o(q.origin), d(glm::normalize(glm::dvec3(q.direction)));
+  const double s = std::min(0.0, glm::dot(center - o, d) - radius * 1.01 - 1e-6);
+  return Ray{glm::vec3(o + s * d), glm::vec3(d)};
+}
+
+class ProgressReporter {
+ public:
+  ProgressReporter(const BakeOptions& o, std::uint64_t total) : opt_(o), total_(total) {}
+  void add(std::uint64_t n) {
+    const std::uint64_t done = done_.fetch_add(n, std::memory_order_relaxed) + n;
+    if (!opt_.progress) return;
+    const auto now = clock::now();
+    std::unique_lock lk(m_, std::try_to_lock);
+    if (!lk.owns_lock() || now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    opt_.progress(make(done, now));
+  }
+  void finish() {
+    if (opt_.progress) opt_.progress(make(done_.load(), clock::now()));
+  }
+  double elapsed() const { return std::chrono::duration<double>(clock::now() - start_).count(); }
+
+ private:
+  using clock = std::chrono::steady_clock;
+  BakeProgress make(std::uint64_t done, clock::time_point now) const {
+    BakeProgress p;
+    p.done = done;
+    p.total = total_;
+    p.elapsed_seconds = std::chrono::duration<double>(now - start_).count();
+    p.remaining_seconds = done > 0 ? p.elapsed_seconds * double(total_ - std::min(done, total_)) / double(done) : 0.0;
+    return p;
+  }
+  const BakeOptions& opt_;
+  std::uint64_t total_;
+  std::atomic<std::uint64_t> done_{0};
+  std::mutex m_;
+  clock::time_point start_ = clock::now(), last_ = start_;
+};
+
+}  // namespace detail
+
+/// Bakes every slab (the part `options.part` of each) with one tracer.
+/// @throws Error for a bad part, Cancelled when cancelled.
+template <BakeableCode Code>
+BakeResult<Code> bake(const Tracer& tracer, std::span<const TwoPlane> slabs, const BakeOptions& options = {}) {
+  if (options.part.count == 0 || options.part.index >= options.part.count)
+    throw Error("bake: part " + std::to_string(options.part.index) + "/" + std::to_string(options.part.count) +
+                " is not a part (want 0 <= i < n)");
+  if (slabs.empty()) throw Error("bake: no slabs to bake");
+  BakeResult<Code> result;
+  result.slabs.reserve(slabs.size());
+  for (const auto& p : slabs) result.slabs.emplace_back(p);
+
+  // Work items: rows of u, over every slab's part of the t range.
+  struct Span {
+    std::size_t slab;
+    std::uint32_t t0, t1;
+    std::uint64_t first_row;
+  };
+  std::vector<Span> spans;
+  std::uint64_t rows = 0, samples = 0;
+  for (std::size_t k = 0; k < slabs.size(); ++k) {
+    const auto e = result.slabs[k].extents();
+    const auto [t0, t1] = options.part.rows(e[3]);
+    spans.push_back({k, t0, t1, rows});
+    rows += std::uint64_t{t1 - t0} * e[1] * e[2];
+    samples += std::uint64_t{t1 - t0} * e[1] * e[2] * e[0];
+  }
+
+  const glm::dvec3 center = tracer.scene().origin();
+  const double radius = tracer.scene().radius();
+  detail::ProgressReporter progress(options, samples);
+  std::mutex stats_m;
+  BakeStats total;
+  std::atomic<bool> stopped{false};
+
+  parallel_for(options.exec, rows, 8, [&](std::size_t begin, std::size_t end) {
+    if (stopped.load(std::memory_order_relaxed) ||
+        (options.cancel && options.cancel->load(std::memory_order_relaxed))) {
+      stopped.store(true, std::memory_order_relaxed);
+      return;
+    }
+    BakeStats local;
+    std::vector<Ray> lines, queries;
+    std::vector<TraceResult> traced;
+    std::size_t si = 0;
+    for (std::size_t row = begin; row < end; ++row) {
+      while (si + 1 < spans.size() && spans[si + 1].first_row <= row) ++si;
+      const Span& sp = spans[si];
+      auto& field = result.slabs[sp.slab];
+      const auto e = field.extents();
+      std::uint64_t r = row - sp.first_row;
+      Extents<4> idx{0, static_cast<std::uint32_t>(r % e[1]), 0, 0};
+      r /= e[1];
+      idx[2] = static_cast<std::uint32_t>(r % e[2]);
+      idx[3] = static_cast<std::uint32_t>(sp.t0 + r / e[2]);
+      lines.resize(e[0]);
+      queries.resize(e[0]);
+      traced.resize(e[0]);
+      for (std::uint32_t u = 0; u < e[0]; ++u) {
+        idx[0] = u;
+        queries[u] = field.sample_query(idx);
+        lines[u] = detail::line_from_outside(queries[u], center, radius);
+      }
+      tracer.trace(lines, traced);
+      for (std::uint32_t u = 0; u < e[0]; ++u) {
+        idx[0] = u;
+        const TraceResult& t = traced[u];
+        local.segments += t.segments;
+        local.hits += t.hit();
+        local.misses += !t.hit();
+        local.bounce_limit += t.end == PathEnd::bounce_limit;
+        local.leaks += t.end == PathEnd::leak;
+        field.set(idx, bake_code<Code>::make(t, queries[u]));
+      }
+      local.lines += e[0];
+    }
+    progress.add(local.lines);
+    std::lock_guard lk(stats_m);
+    total += local;
+  });
+  if (stopped.load() || (options.cancel && options.cancel->load())) throw Cancelled();
+  progress.finish();
+  total.seconds = progress.elapsed();
+  result.stats = total;
+  return result;
+}
+
+/// Bakes one slab.
+template <BakeableCode Code>
+BakeResult<Code> bake(const Tracer& tracer, const TwoPlane& slab, const BakeOptions& options = {}) {
+  return bake<Code>(tracer, std::span<const TwoPlane>(&slab, 1), options);
+}
+
+}  // namespace lightslab
