@@ -265,3 +265,52 @@ TEST(Bake, SixSlabsSeeTheObjectFromEverySide) {
   std::printf("six slabs 8x8 x 32x32: mean direction error %.4g rad\n", sum / covered);
   EXPECT_LT(sum / covered, 0.03);
 }
+
+#include <lightslab/bake/reference.hpp>
+
+TEST(Reference, ShadingModelsAndMisses) {
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  const ls::PinholeCamera cam({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 40.0f, 48, 32);
+  // An environment that encodes the direction, so the shading can be checked exactly.
+  const auto env = [](const glm::vec3& d) { return 0.5f * d + 0.5f; };
+  const auto refr = ls::render_reference(scene, cam, env, ls::shading::Refract{});
+  const auto refl = ls::render_reference(scene, cam, env, ls::shading::Mirror{});
+  const auto fres = ls::render_reference(scene, cam, env, ls::shading::Fresnel{});
+  ASSERT_EQ(refr.pixels.size(), 48u * 32u);
+  ls::Tracer tracer(scene);
+  int covered = 0;
+  for (std::uint32_t j = 0; j < 32; ++j)
+    for (std::uint32_t i = 0; i < 48; ++i) {
+      const std::size_t k = j * 48 + i;
+      const auto t = tracer.trace(cam.ray(i, j));
+      EXPECT_EQ(refr.coverage[k], t.hit() ? 1.0f : 0.0f);
+      if (!t.hit()) {
+        EXPECT_LT(glm::length(refr.pixels[k] - env(cam.ray(i, j).direction)), 1e-6f);
+        continue;
+      }
+      ++covered;
+      EXPECT_LT(glm::length(refr.pixels[k] - env(t.out.direction)), 1e-5f);
+      EXPECT_LT(glm::length(refl.pixels[k] - env(t.reflected)), 1e-5f);
+      EXPECT_LT(glm::length(fres.pixels[k] - (t.fresnel * env(t.reflected) + (1 - t.fresnel) * env(t.out.direction))), 1e-5f);
+    }
+  EXPECT_GT(covered, 100);
+  EXPECT_EQ(refr.stats.hits, static_cast<std::uint64_t>(covered));
+}
+
+TEST(Reference, DispersionTracesEachChannelWithItsIndex) {
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::dispersive({1.45f, 1.5f, 1.55f}));
+  const ls::PinholeCamera cam({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 30.0f, 16, 16);
+  const auto env = [](const glm::vec3& d) { return glm::vec3(d.x, d.x, d.x); };
+  const auto img = ls::render_reference(scene, cam, env);
+  for (unsigned c = 0; c < 3; ++c) {
+    ls::Tracer t(scene, {.channel = c});
+    for (std::uint32_t k = 0; k < 256; ++k) {
+      const auto r = t.trace(cam.ray(k % 16, k / 16));
+      const float want = r.hit() ? r.out.direction.x : cam.ray(k % 16, k / 16).direction.x;
+      EXPECT_NEAR(img.pixels[k][static_cast<int>(c)], want, 1e-6f);
+    }
+  }
+  EXPECT_EQ(img.stats.lines, 3u * 256u);
+}
