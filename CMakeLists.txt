@@ -18,6 +18,7 @@ option(LIGHTSLAB_INSTALL        "Generate lightslab's install and export rules" 
 option(LIGHTSLAB_WITH_OIIO   "Provide lightslab::oiio if OpenImageIO is found" ON)
 option(LIGHTSLAB_WITH_EMBREE "Provide lightslab::embree if Embree is found"    ON)
 option(LIGHTSLAB_WITH_GL     "Provide lightslab::gl if OpenGL and EGL are found" ON)
+option(LIGHTSLAB_WITH_MESH   "Provide lightslab::mesh if tinyobjloader and tinygltf are found (Draco: if libdraco is found)" ON)
 option(LIGHTSLAB_WERROR "Treat warnings as errors in lightslab's own tests, examples and benches" OFF)
 set(LIGHTSLAB_SANITIZE "" CACHE STRING
     "Sanitizers for lightslab's own tests, examples and benches: empty, address,undefined or thread")
@@ -136,6 +137,35 @@ if(LIGHTSLAB_WITH_GL)
   endif()
 else()
   message(STATUS "lightslab: skipping lightslab::gl (LIGHTSLAB_WITH_GL is OFF)")
+endif()
+
+# lightslab::mesh ------------------------------------------------------------------------------
+# Debian ships tinyobjloader and tinygltf as shared libraries (no *_IMPLEMENTATION macro needed).
+# libdraco is optional: with it, LIGHTSLAB_HAVE_DRACO=1 and Draco-compressed glTF files load
+# (-DCMAKE_DISABLE_FIND_PACKAGE_draco=ON builds without it).
+set(LIGHTSLAB_MESH_USES_DRACO FALSE)
+if(LIGHTSLAB_WITH_MESH)
+  find_package(tinyobjloader QUIET)
+  find_package(TinyGLTF QUIET)
+  if(tinyobjloader_FOUND AND TARGET tinyobjloader::tinyobjloader AND TinyGLTF_FOUND AND TARGET TinyGLTF::TinyGLTF)
+    add_library(lightslab_mesh INTERFACE)
+    add_library(lightslab::mesh ALIAS lightslab_mesh)
+    set_target_properties(lightslab_mesh PROPERTIES EXPORT_NAME mesh)
+    target_link_libraries(lightslab_mesh INTERFACE lightslab tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF)
+    find_package(draco QUIET)
+    if(draco_FOUND AND TARGET draco::draco)
+      target_link_libraries(lightslab_mesh INTERFACE draco::draco)
+      target_compile_definitions(lightslab_mesh INTERFACE LIGHTSLAB_HAVE_DRACO=1)
+      set(LIGHTSLAB_MESH_USES_DRACO TRUE)
+    endif()
+    list(APPEND LIGHTSLAB_COMPONENTS mesh)
+    list(APPEND _lightslab_exported lightslab_mesh)
+    message(STATUS "lightslab: lightslab::mesh with tinyobjloader ${tinyobjloader_VERSION} + tinygltf ${TinyGLTF_VERSION} (Draco: ${LIGHTSLAB_MESH_USES_DRACO})")
+  else()
+    message(STATUS "lightslab: skipping lightslab::mesh (tinyobjloader or tinygltf not found)")
+  endif()
+else()
+  message(STATUS "lightslab: skipping lightslab::mesh (LIGHTSLAB_WITH_MESH is OFF)")
 endif()
 
 # ---------------------------------------------------------------------------------------------

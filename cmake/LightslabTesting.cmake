@@ -8,6 +8,9 @@ set(LIGHTSLAB_HEADER_DIR_COMPONENT_oiio   oiio)
 set(LIGHTSLAB_HEADER_DIR_COMPONENT_bake   embree)
 set(LIGHTSLAB_HEADER_DIR_COMPONENT_embree embree)
 set(LIGHTSLAB_HEADER_DIR_COMPONENT_gl     gl)
+# Per-header overrides, checked first: LIGHTSLAB_HEADER_COMPONENT_<C identifier of the path
+# relative to include/> (string(MAKE_C_IDENTIFIER)).
+set(LIGHTSLAB_HEADER_COMPONENT_lightslab_io_mesh_hpp mesh)
 
 # lightslab_file_requirements(<file> <out-var>)
 # Components named on lines "// REQUIRES: <component>..." of <file> (e.g. "// REQUIRES: oiio gl").
