@@ -74,6 +74,7 @@ struct SceneGeometry {
   std::vector<glm::vec3> positions;  // mesh
   std::vector<glm::vec3> normals;    // mesh, empty for flat shading
   std::vector<std::array<std::uint32_t, 3>> triangles;
+  std::vector<glm::vec4> planes;     // mesh: per triangle, unit geometric normal n and w = -dot(n, p0)
   glm::dvec3 center{0.0};  // sphere (double: the intersection is solved in double)
   double radius = 0.0;
 };
@@ -182,6 +183,7 @@ class Scene {
       g->name = p.mesh.name;
       RTCGeometry geom = nullptr;
       if (p.is_sphere) {
+        has_user_geometry_ = true;
         g->shape = detail::SceneGeometry::Shape::sphere;
         g->center = sphere_centers[k] - origin_;
         g->radius = p.sphere.radius;
@@ -208,6 +210,14 @@ class Scene {
         g->triangles = std::move(p.mesh.triangles);
         if (glm::determinant(glm::dmat3(p.transform)) < 0.0)  // a mirroring transform turns triangles inside out
           for (auto& t : g->triangles) std::swap(t[1], t[2]);
+        g->planes.reserve(g->triangles.size());
+        for (const auto& t : g->triangles) {
+          const glm::dvec3 p0(g->positions[t[0]]), p1(g->positions[t[1]]), p2(g->positions[t[2]]);
+          glm::dvec3 n = glm::cross(p1 - p0, p2 - p0);
+          const double len = glm::length(n);
+          n = len > 0.0 ? n / len : glm::dvec3(0.0, 0.0, 1.0);  // degenerate: Embree never reports it
+          g->planes.emplace_back(glm::vec3(n), static_cast<float>(-glm::dot(n, p0)));
+        }
         geom = rtcNewGeometry(device_.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
         device_.check("rtcNewGeometry(triangle)");
         auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
@@ -238,6 +248,10 @@ class Scene {
   }
 
   bool committed() const noexcept { return scene_ != nullptr; }
+  /// True when the scene holds an analytic (user) geometry: the tracer then keeps whole paths in
+  /// packets, which pays for the cheap user intersection; triangle scenes trace only the coherent
+  /// first segment in packets.
+  bool has_user_geometry() const noexcept { return has_user_geometry_; }
   RTCScene handle() const noexcept { return scene_; }
   const EmbreeDevice& device() const noexcept { return device_; }
 
@@ -268,6 +282,7 @@ class Scene {
     std::swap(bounds_, o.bounds_);
     std::swap(origin_, o.origin_);
     std::swap(radius_, o.radius_);
+    std::swap(has_user_geometry_, o.has_user_geometry_);
   }
   void require_open(const char* what) const {
     if (scene_) throw Error(std::string("Scene: cannot ") + what + " after the scene was committed");
@@ -359,6 +374,7 @@ class Scene {
   Bounds3 bounds_;
   glm::dvec3 origin_{0.0};
   double radius_ = 0.0;
+  bool has_user_geometry_ = false;
 };
 
 }  // namespace lightslab

@@ -133,32 +133,12 @@ class Tracer {
   TraceResult trace(const Ray& ray) const {
     State s;
     if (!start(ray, s)) return s.result;
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    while (s.active) {
-      RTCRayHit rh;
-      rh.ray.org_x = s.o.x;
-      rh.ray.org_y = s.o.y;
-      rh.ray.org_z = s.o.z;
-      rh.ray.dir_x = s.d.x;
-      rh.ray.dir_y = s.d.y;
-      rh.ray.dir_z = s.d.z;
-      rh.ray.tnear = 0.0f;
-      rh.ray.tfar = std::numeric_limits<float>::infinity();
-      rh.ray.time = 0.0f;
-      rh.ray.mask = ~0u;
-      rh.ray.id = 0;
-      rh.ray.flags = 0;
-      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-      rtcIntersect1(scene_->handle(), &ctx, &rh);
-      step(s, rh.hit.geomID, rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v,
-           glm::vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
-    }
+    continue_single(s);
     return s.result;
   }
 
-  /// Traces a batch, in packets of 16 rays (rtcIntersect16). out.size() must equal rays.size().
+  /// Traces a batch, in packets of 16 rays (rtcIntersect16; in scenes of triangles only, the
+  /// first segment in packets and the rest of each path ray by ray). out.size() must equal rays.size().
   /// Each result is a deterministic function of its ray and its packet's position in the batch.
   void trace(std::span<const Ray> rays, std::span<TraceResult> out, bool coherent = true) const {
     if (out.size() != rays.size()) throw Error("Tracer::trace: output size differs from input size");
@@ -192,6 +172,32 @@ class Tracer {
     return true;
   }
 
+  /// Follows a path one ray at a time (rtcIntersect1) until it ends.
+  void continue_single(State& s) const {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    while (s.active) {
+      RTCRayHit rh;
+      rh.ray.org_x = s.o.x;
+      rh.ray.org_y = s.o.y;
+      rh.ray.org_z = s.o.z;
+      rh.ray.dir_x = s.d.x;
+      rh.ray.dir_y = s.d.y;
+      rh.ray.dir_z = s.d.z;
+      rh.ray.tnear = 0.0f;
+      rh.ray.tfar = std::numeric_limits<float>::infinity();
+      rh.ray.time = 0.0f;
+      rh.ray.mask = ~0u;
+      rh.ray.id = 0;
+      rh.ray.flags = 0;
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      rtcIntersect1(scene_->handle(), &ctx, &rh);
+      step(s, rh.hit.geomID, rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v,
+           glm::vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+    }
+  }
+
   glm::vec3 to_world(const glm::vec3& p) const noexcept { return glm::vec3(glm::dvec3(p) + origin_); }
 
   float offset(const glm::vec3& p) const noexcept {
@@ -212,7 +218,8 @@ class Tracer {
   }
 
   /// One segment's outcome: the hit (or miss) of the ray (s.o, s.d).
-  void step(State& s, unsigned geom_id, float t, unsigned prim, float u, float v, const glm::vec3& embree_ng) const {
+  void step(State& s, unsigned geom_id, float t, unsigned prim, float u, float v,
+            [[maybe_unused]] const glm::vec3& embree_ng) const {
     if (s.result.segments < 0xFFFF) ++s.result.segments;
     if (geom_id == RTC_INVALID_GEOMETRY_ID) {
       if (s.inside != RTC_INVALID_GEOMETRY_ID)
@@ -241,15 +248,13 @@ class Tracer {
       ng = glm::vec3(nd);  // outward
       ns = ng;
     } else {
-      const auto& tri = g.triangles[prim];
-      const glm::vec3 p0 = g.positions[tri[0]], p1 = g.positions[tri[1]], p2 = g.positions[tri[2]];
-      ng = glm::cross(p1 - p0, p2 - p0);
-      const float l = glm::length(ng);
-      ng = l > 0.0f ? ng / l : glm::normalize(embree_ng);
+      const glm::vec4 plane = g.planes[prim];
+      ng = glm::vec3(plane);
       // The float t puts the point slightly off the plane: project it back (one Newton step).
       p = s.o + t * s.d;
-      p -= glm::dot(p - p0, ng) * ng;
+      p -= (glm::dot(p, ng) + plane.w) * ng;
       if (!g.normals.empty()) {
+        const auto& tri = g.triangles[prim];
         ns = (1.0f - u - v) * g.normals[tri[0]] + u * g.normals[tri[1]] + v * g.normals[tri[2]];
         const float ls = glm::length(ns);
         ns = ls > 0.0f ? ns / ls : ng;
@@ -369,6 +374,12 @@ class Tracer {
         if (!valid[i]) continue;
         step(st[i], rh.hit.geomID[i], rh.ray.tfar[i], rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
              glm::vec3(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]));
+      }
+      // In triangle scenes the paths diverge after the coherent first segment, and Embree's
+      // single-ray traversal is then faster than half-empty packets (measured in bench/bake_bench).
+      if (!scene_->has_user_geometry()) {
+        for (std::size_t i = 0; i < n; ++i) continue_single(st[i]);
+        break;
       }
     }
     for (std::size_t i = 0; i < n; ++i) out[i] = st[i].result;
