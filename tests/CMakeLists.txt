@@ -190,3 +190,12 @@ foreach(_mode IN ITEMS find_package build_tree add_subdirectory)
       -P "${_pkg_driver}")
   set_tests_properties(package.${_mode} PROPERTIES LABELS package TIMEOUT 600)
 endforeach()
+
+# ---------------------------------------------------------------------------------------------
+# The command-line tool, end to end (tests/tool/cli_test.sh).
+if(TARGET lightslab_tool)
+  add_test(NAME tool.cli
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tool/cli_test.sh" "$<TARGET_FILE:lightslab_tool>"
+            "${PROJECT_SOURCE_DIR}/examples/data" "${CMAKE_CURRENT_BINARY_DIR}/tool-work")
+  set_tests_properties(tool.cli PROPERTIES LABELS tool TIMEOUT 300)
+endif()

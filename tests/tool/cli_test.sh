@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# End-to-end tests of the `lightslab` command line: bake, info, trace, query, parts + merge, and
+# the refusals. Usage: cli_test.sh <lightslab executable> <data dir> <scratch dir>
+set -euo pipefail
+tool=$1 data=$2 work=$3
+rm -rf "$work" && mkdir -p "$work" && cd "$work"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+# A sphere baked in the default auto slab.
+"$tool" bake --sphere 0,0,0,1 --ior 1.5 --st-res 8 --uv-res 32 -o sphere.exr --quiet
+[[ -s sphere.exr ]] || fail "bake wrote nothing"
+ls -a | grep -q 'tmp' && fail "a temporary file was left behind"
+
+# info: text and JSON name the code, the precision, the planes and the statistics.
+"$tool" info sphere.exr > info.txt
+grep -q "code covered_direction3, precision f16" info.txt || fail "info: code/precision missing"
+grep -q "(s,t) plane z 1" info.txt || fail "info: st plane missing"
+grep -q "8 x 8 samples" info.txt && grep -q "32 x 32 samples" info.txt || fail "info: resolutions missing"
+grep -q "stats.segments" info.txt || fail "info: statistics missing"
+"$tool" info sphere.exr --json > info.json
+grep -q '"code": "covered_direction3"' info.json || fail "info --json: code"
+grep -q '"resolution": \[32, 32\]' info.json || fail "info --json: uv resolution"
+if command -v python3 >/dev/null; then python3 -m json.tool info.json > /dev/null || fail "info --json is not JSON"; fi
+
+# Rays from a camera-like fan through the sphere, plus one that misses and one outside the slab.
+awk 'BEGIN { for (i = 0; i < 15; i++) for (j = 0; j < 15; j++) {
+  x = -0.7 + 0.1 * i; y = -0.7 + 0.1 * j; printf "%g %g 5 %g %g -5\n", 0.2 * x, 0.2 * y, x - 0.2 * x, y - 0.2 * y } }' > rays.txt
+echo "1.1 0 5 0 0 -1" >> rays.txt   # misses the sphere, inside the slab
+echo "0 0 5 1 0 -0.2" >> rays.txt   # far outside the slab's angle
+"$tool" trace --sphere 0,0,0,1 --ior 1.5 < rays.txt > traced.txt
+"$tool" query sphere.exr < rays.txt > queried.txt
+[[ $(wc -l < traced.txt) == $(wc -l < rays.txt) ]] || fail "trace: one line per ray"
+[[ $(wc -l < queried.txt) == $(wc -l < rays.txt) ]] || fail "query: one line per ray"
+tail -n 2 traced.txt | head -n 1 | grep -q ' miss$' || fail "trace: miss"
+tail -n 2 queried.txt | head -n 1 | grep -q ' miss$' || fail "query: miss"
+tail -n 1 queried.txt | grep -q ' outside$' || fail "query: outside"
+head -n 1 queried.txt | grep -q '^nan nan nan ' || fail "query: a direction code prints no origin"
+# Where both hit, the looked-up direction is close to the traced one (mean angle, radians; this
+# small field includes silhouette rays: the accuracy itself is tested in tests/embree).
+paste -d ' ' traced.txt queried.txt | awk '
+  $7 == "hit" && $14 == "hit" { d = $4*$11 + $5*$12 + $6*$13; if (d > 1) d = 1; a = atan2(sqrt(1 - d*d), d); s += a; n++ }
+  END { if (n < 150) { print "too few hits: " n; exit 1 } m = s / n; print "query vs trace: mean " m " rad over " n " rays";
+        if (m > 0.06) exit 1 }' || fail "query is far from trace"
+
+# Parts merge into the single bake, byte for byte.
+for i in 0 1 2; do
+  "$tool" bake --sphere 0,0,0,1 --ior 1.5 --st-res 8 --uv-res 32 --part $i/3 -o part$i.exr --quiet
+done
+"$tool" info part1.exr | grep -q "part 1 of 3" || fail "info: part"
+"$tool" query part1.exr < rays.txt 2> err.txt && fail "query accepted a part file"
+"$tool" merge part0.exr part1.exr part2.exr -o merged.exr > /dev/null
+"$tool" bake --sphere 0,0,0,1 --ior 1.5 --st-res 8 --uv-res 32 -o whole.exr --quiet
+# The statistics' timing differs between runs; compare the samples through query instead of bytes.
+"$tool" query merged.exr < rays.txt > q_merged.txt
+"$tool" query whole.exr < rays.txt > q_whole.txt
+cmp -s q_merged.txt q_whole.txt || fail "merged parts differ from the single bake"
+"$tool" merge part0.exr part2.exr -o bad.exr 2> err.txt && fail "merge accepted a missing part"
+[[ ! -e bad.exr ]] || fail "a failed merge left a file"
+
+# A mesh, a box of six slabs, and 8-bit codes.
+"$tool" bake --mesh "$data/bunny.obj" --ior 1.5 --slab box --st-res 4 --uv-res 16 --precision unorm8 -o bunny.exr > bake.txt
+grep -q "6 slab(s)" bake.txt || fail "box slabs"
+grep -q "leaks" bake.txt || fail "bake summary"
+"$tool" info bunny.exr | grep -q "precision unorm8" || fail "unorm8"
+
+# Refusals: one line on standard error, non-zero exit.
+expect_error() {  # <expected exit> <pattern> <command...>
+  local want=$1 pattern=$2; shift 2
+  set +e; "$@" > /dev/null 2> err.txt; local rc=$?; set -e
+  [[ $rc == "$want" ]] || fail "'$*' exited $rc, want $want"
+  [[ $(wc -l < err.txt) == 1 ]] || { cat err.txt >&2; fail "'$*' printed more than one error line"; }
+  grep -q -- "$pattern" err.txt || { cat err.txt >&2; fail "'$*': message lacks '$pattern'"; }
+}
+expect_error 2 "exactly one of" "$tool" bake --ior 1.5 -o x.exr
+expect_error 2 "excludes" "$tool" bake --sphere 0,0,0,1 --mesh "$data/bunny.obj" -o x.exr
+expect_error 2 "not a finite number" "$tool" bake --sphere 0,0,zero,1 -o x.exr
+expect_error 2 "precision" "$tool" bake --sphere 0,0,0,1 --precision f64 -o x.exr
+expect_error 2 "part" "$tool" bake --sphere 0,0,0,1 --part 3/3 -o x.exr
+expect_error 2 "st-res" "$tool" bake --sphere 0,0,0,1 --st-res 0 -o x.exr
+expect_error 2 "slab" "$tool" bake --sphere 0,0,0,1 --slab sideways -o x.exr
+expect_error 1 "nothing.obj" "$tool" bake --mesh nothing.obj -o x.exr
+expect_error 1 "line 2" sh -c "printf '0 0 5 0 0 -1\n1 2 three\n' | '$tool' trace --sphere 0,0,0,1"
+head -c 2000 sphere.exr > truncated.exr
+expect_error 1 "truncated.exr" "$tool" info truncated.exr
+expect_error 1 "truncated.exr" "$tool" query truncated.exr
+expect_error 1 "missing.exr" "$tool" info missing.exr
+[[ ! -e x.exr ]] || fail "a refused bake wrote a file"
+echo "cli tests passed"

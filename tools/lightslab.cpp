@@ -1,0 +1,487 @@
+// SPDX-License-Identifier: MIT
+// lightslab: the command line.
+//
+//   lightslab bake  (--mesh FILE | --sphere cx,cy,cz,r) --ior N[,N,N] [--mirror] [--slab auto|box|...]
+//                   --st-res S[xT] --uv-res U[xV] [--code dir3|reflection] [--precision f32|f16|unorm16|unorm8]
+//                   [--max-bounces K] [--part i/n] [--threads T] -o F.exr
+//   lightslab trace (--mesh FILE | --sphere ...) --ior N [--mirror] [--max-bounces K]   < rays
+//   lightslab query F.exr                                                             < rays
+//   lightslab info  F.exr [--json]
+//   lightslab merge PART.exr... -o F.exr
+//
+// trace and query read one ray "ox oy oz dx dy dz" per line from standard input and print the
+// outgoing ray "ox oy oz dx dy dz status" per line. status: hit, miss, outside (query: the ray is
+// not covered by the field), and for trace also leak (the mesh is open along the path) and
+// bounce_limit. Where a code stores no position (direction codes), the origin is "nan nan nan".
+// Errors: one line on standard error, exit status 1 (2 for bad arguments, 130 when interrupted).
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+
+#include <lightslab/bake/bake.hpp>
+#include <lightslab/bake/tracer.hpp>
+#include <lightslab/field/slab_set.hpp>
+#include <lightslab/io/field_file.hpp>
+#include <lightslab/io/mesh.hpp>
+#include <lightslab/param/slab_fit.hpp>
+
+namespace ls = lightslab;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::atomic<bool> g_cancel{false};
+extern "C" void on_sigint(int) { g_cancel.store(true); }
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+std::vector<float> parse_floats(const std::string& s, const char* what, std::size_t n_min, std::size_t n_max) {
+  std::vector<float> v;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    char* end = nullptr;
+    const float f = std::strtof(item.c_str(), &end);
+    if (item.empty() || end != item.c_str() + item.size() || !std::isfinite(f))
+      throw UsageError(std::string(what) + ": '" + item + "' is not a finite number");
+    v.push_back(f);
+  }
+  if (v.size() < n_min || v.size() > n_max)
+    throw UsageError(std::string(what) + ": expected " + std::to_string(n_min) +
+                     (n_max != n_min ? " to " + std::to_string(n_max) : std::string()) + " comma-separated numbers, got '" +
+                     s + "'");
+  return v;
+}
+
+glm::uvec2 parse_resolution(const std::string& s, const char* what) {
+  unsigned a = 0, b = 0;
+  char x = 0, extra = 0;
+  const int n = std::sscanf(s.c_str(), "%u%c%u%c", &a, &x, &b, &extra);
+  if (n == 1) b = a;
+  else if (!(n == 3 && (x == 'x' || x == 'X'))) throw UsageError(std::string(what) + ": '" + s + "' is not N or NxM");
+  if (a == 0 || b == 0 || a > 65536 || b > 65536)
+    throw UsageError(std::string(what) + ": '" + s + "' must be between 1 and 65536");
+  return {a, b};
+}
+
+ls::BakePart parse_part(const std::string& s) {
+  unsigned i = 0, n = 0;
+  char slash = 0, extra = 0;
+  if (std::sscanf(s.c_str(), "%u%c%u%c", &i, &slash, &n, &extra) != 3 || slash != '/' || n == 0 || i >= n)
+    throw UsageError("--part: '" + s + "' is not i/n with 0 <= i < n");
+  return {i, n};
+}
+
+/// The scene options shared by bake and trace.
+struct SceneArgs {
+  std::string mesh, sphere, ior = "1.5", translate, scale;
+  bool mirror = false;
+  unsigned max_bounces = 8;
+
+  void add_to(CLI::App* app) {
+    auto* m = app->add_option("--mesh", mesh, "triangle mesh (.obj, .gltf, .glb)");
+    auto* s = app->add_option("--sphere", sphere, "analytic sphere cx,cy,cz,r");
+    m->excludes(s);
+    app->add_option("--ior", ior, "index of refraction, or r,g,b for dispersion (default 1.5)");
+    app->add_flag("--mirror", mirror, "a mirror instead of glass");
+    app->add_option("--max-bounces", max_bounces, "interactions followed per path (default 8)");
+    app->add_option("--translate", translate, "translate the object by x,y,z");
+    app->add_option("--scale", scale, "scale the object uniformly");
+  }
+
+  ls::Material material() const {
+    if (mirror) return ls::Material::mirror();
+    const auto v = parse_floats(ior, "--ior", 1, 3);
+    if (v.size() == 2) throw UsageError("--ior: give one index or three (r,g,b)");
+    for (float f : v)
+      if (!(f > 0.0f)) throw UsageError("--ior: " + std::to_string(f) + " must be positive");
+    return v.size() == 1 ? ls::Material::glass(v[0]) : ls::Material::dispersive({v[0], v[1], v[2]});
+  }
+
+  glm::mat4 transform() const {
+    glm::mat4 m(1.0f);
+    if (!translate.empty()) {
+      const auto t = parse_floats(translate, "--translate", 3, 3);
+      m[3] = glm::vec4(t[0], t[1], t[2], 1.0f);
+    }
+    if (!scale.empty()) {
+      const float s = parse_floats(scale, "--scale", 1, 1)[0];
+      if (!(s > 0.0f)) throw UsageError("--scale: must be positive");
+      m[0] *= s;
+      m[1] *= s;
+      m[2] *= s;
+    }
+    return m;
+  }
+
+  /// Builds the scene; returns the object's name and its bounding sphere.
+  std::pair<std::string, ls::Sphere> build(ls::Scene& scene) const {
+    if (mesh.empty() == sphere.empty()) throw UsageError("give exactly one of --mesh FILE or --sphere cx,cy,cz,r");
+    const ls::Material mat = material();
+    const glm::mat4 xf = transform();
+    std::string name;
+    if (!sphere.empty()) {
+      const auto v = parse_floats(sphere, "--sphere", 4, 4);
+      if (!(v[3] > 0.0f)) throw UsageError("--sphere: the radius must be positive");
+      scene.add(ls::Sphere{{v[0], v[1], v[2]}, v[3]}, mat, xf);
+      name = "sphere";
+    } else {
+      auto m = ls::load_mesh(mesh);
+      name = m.name.empty() ? fs::path(mesh).stem().string() : m.name;
+      scene.add(std::move(m), mat, xf);
+    }
+    scene.commit();
+    const ls::Bounds3 b = scene.bounds();
+    return {name, ls::Sphere{b.center(), b.radius()}};
+  }
+};
+
+// ---- rays on standard input ----------------------------------------------------------------
+
+template <class Fn>
+void for_each_input_ray(Fn&& fn) {
+  std::string line;
+  std::size_t n = 0;
+  while (std::getline(std::cin, line)) {
+    ++n;
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    std::istringstream in(line);
+    float v[6];
+    for (float& x : v)
+      if (!(in >> x)) throw ls::Error("standard input, line " + std::to_string(n) + ": expected 'ox oy oz dx dy dz'");
+    std::string rest;
+    if (in >> rest) throw ls::Error("standard input, line " + std::to_string(n) + ": unexpected '" + rest + "'");
+    fn(ls::Ray{{v[0], v[1], v[2]}, {v[3], v[4], v[5]}});
+  }
+}
+
+void print_ray(const glm::vec3& o, const glm::vec3& d, const char* status) {
+  std::printf("%.9g %.9g %.9g %.9g %.9g %.9g %s\n", o.x, o.y, o.z, d.x, d.y, d.z, status);
+}
+
+// ---- bake ------------------------------------------------------------------------------------
+
+struct BakeArgs {
+  SceneArgs scene;
+  std::string slab = "auto", st_res = "16", uv_res = "64", code = "dir3", precision = "f16", part = "0/1", out;
+  unsigned threads = 0;
+  bool quiet = false;
+};
+
+std::vector<ls::TwoPlane> make_slabs(const std::string& spec, const ls::Sphere& bound, glm::uvec2 st, glm::uvec2 uv) {
+  if (spec == "auto") return {ls::fit_slab(bound, {0, 0, 1}, ls::default_slab_half_angle, st, uv)};
+  if (spec == "box") {
+    const auto b = ls::fit_box_slabs(bound, st, uv);
+    return {b.begin(), b.end()};
+  }
+  if (spec.rfind("auto:", 0) == 0) {  // auto:AX,AY,AZ[,DEG]
+    const auto v = parse_floats(spec.substr(5), "--slab auto:", 3, 4);
+    return {ls::fit_slab(bound, {v[0], v[1], v[2]}, v.size() == 4 ? v[3] : ls::default_slab_half_angle, st, uv)};
+  }
+  if (spec.rfind("planes:", 0) == 0) {  // planes:ST_Z,UV_Z,XMIN,YMIN,XMAX,YMAX (world axes)
+    const auto v = parse_floats(spec.substr(7), "--slab planes:", 6, 6);
+    const glm::vec2 lo{v[2], v[3]}, hi{v[4], v[5]};
+    return {ls::TwoPlane(ls::PlaneRect{v[0], lo, hi, st}, ls::PlaneRect{v[1], lo, hi, uv})};
+  }
+  throw UsageError("--slab: '" + spec + "' is not auto, box, auto:AX,AY,AZ[,DEG] or planes:ST_Z,UV_Z,XMIN,YMIN,XMAX,YMAX");
+}
+
+void progress_bar(const ls::BakeProgress& p) {
+  const double f = p.total ? double(p.done) / double(p.total) : 1.0;
+  const int w = 30, fill = static_cast<int>(f * w + 0.5);
+  std::fprintf(stderr, "\r  [%.*s%*s] %5.1f%%  %.1f s elapsed, %.1f s left ", fill, "##############################",
+               w - fill, "", 100.0 * f, p.elapsed_seconds, p.remaining_seconds);
+  std::fflush(stderr);
+}
+
+template <class Code>
+int bake_as(const BakeArgs& a, ls::Tracer& tracer, const std::vector<ls::TwoPlane>& slabs, const std::string& object) {
+  ls::BakeOptions o;
+  o.exec = ls::Parallel{a.threads, 0};
+  o.cancel = &g_cancel;
+  o.part = parse_part(a.part);
+  const bool tty = isatty(2) && !a.quiet;
+  if (tty) o.progress = progress_bar;
+  const auto result = ls::bake<Code>(tracer, std::span<const ls::TwoPlane>(slabs), o);
+  if (tty) std::fputc('\n', stderr);
+  const auto& st = result.stats;
+  ls::FieldInfo info;
+  info.object = object;
+  const ls::Material& m = tracer.scene().material(0);
+  info.ior = m.ior;
+  info.mirror = m.is_mirror();
+  info.max_bounces = tracer.options().max_interactions;
+  info.part = {o.part.index, o.part.count};
+  info.extra = {{"code", a.code}, {"slab", a.slab}, {"channel", std::to_string(tracer.options().channel)}};
+  // Statistics differ between the parts of a split bake, which must agree on everything to merge:
+  // only a whole bake records them.
+  if (o.part.whole())
+    info.extra.insert({{"stats.lines", std::to_string(st.lines)},
+                {"stats.segments", std::to_string(st.segments)},
+                {"stats.hits", std::to_string(st.hits)},
+                {"stats.misses", std::to_string(st.misses)},
+                {"stats.leaks", std::to_string(st.leaks)},
+                {"stats.bounce_limit", std::to_string(st.bounce_limit)},
+                {"stats.seconds", std::to_string(st.seconds)}});
+  ls::save_field<Code>(a.out, std::span<const ls::LightField<Code, ls::TwoPlane, ls::Cpu<>>>(result.slabs), info);
+  if (!a.quiet) {
+    std::printf("baked %s: %zu slab(s), %llu lines, %llu segments in %.3f s (%.2f M segments/s)\n", object.c_str(),
+                slabs.size(), static_cast<unsigned long long>(st.lines), static_cast<unsigned long long>(st.segments),
+                st.seconds, st.segments_per_second() * 1e-6);
+    std::printf("  hits %llu, misses %llu, leaks %llu, bounce limit %llu\n", static_cast<unsigned long long>(st.hits),
+                static_cast<unsigned long long>(st.misses), static_cast<unsigned long long>(st.leaks),
+                static_cast<unsigned long long>(st.bounce_limit));
+    std::printf("  wrote %s\n", a.out.c_str());
+  }
+  return 0;
+}
+
+template <template <class> class Wrap>
+int bake_precision(const BakeArgs& a, ls::Tracer& t, const std::vector<ls::TwoPlane>& s, const std::string& obj) {
+  if (a.precision == "f32") return bake_as<Wrap<float>>(a, t, s, obj);
+  if (a.precision == "f16") return bake_as<Wrap<ls::Half>>(a, t, s, obj);
+  if (a.precision == "unorm16") return bake_as<Wrap<ls::Unorm16>>(a, t, s, obj);
+  if (a.precision == "unorm8") return bake_as<Wrap<ls::Unorm8>>(a, t, s, obj);
+  throw UsageError("--precision: '" + a.precision + "' is not f32, f16, unorm16 or unorm8");
+}
+
+template <class T>
+using CoveredDir = ls::Covered<ls::Direction3<T>>;
+
+int run_bake(const BakeArgs& a) {
+  if (a.out.empty()) throw UsageError("bake: -o F.exr is required");
+  if (a.code != "dir3") throw UsageError("--code: '" + a.code + "' is not supported (supported: dir3)");
+  const glm::uvec2 st = parse_resolution(a.st_res, "--st-res"), uv = parse_resolution(a.uv_res, "--uv-res");
+  parse_part(a.part);
+  ls::Scene scene;
+  const auto [object, bound] = a.scene.build(scene);
+  const auto slabs = make_slabs(a.slab, bound, st, uv);
+  ls::Tracer tracer(scene, {.max_interactions = a.scene.max_bounces, .channel = 1});
+  if (scene.material(0).is_dispersive())
+    std::fprintf(stderr, "lightslab: note: dispersive IOR; this field holds the green channel (IOR %g)\n",
+                 scene.material(0).ior[1]);
+  return bake_precision<CoveredDir>(a, tracer, slabs, object);
+}
+
+// ---- trace, query, info, merge ----------------------------------------------------------------
+
+int run_trace(const SceneArgs& a) {
+  ls::Scene scene;
+  a.build(scene);
+  ls::Tracer tracer(scene, {.max_interactions = a.max_bounces, .channel = 1});
+  for_each_input_ray([&](const ls::Ray& r) {
+    const auto t = tracer.trace(r);
+    const char* status = t.end == ls::PathEnd::miss ? "miss" : t.end == ls::PathEnd::exit ? "hit" : ls::to_string(t.end);
+    print_ray(t.out.origin, t.out.direction, status);
+  });
+  return 0;
+}
+
+template <class S>
+constexpr bool is_direction_code = false;
+template <class T>
+constexpr bool is_direction_code<ls::Direction3<T>> = true;
+template <class T>
+constexpr bool is_direction_code<ls::Covered<ls::Direction3<T>>> = true;
+
+int run_query(const std::string& path) {
+  const ls::FieldHeader h = ls::read_field_header(path);
+  if (h.code != ls::SampleCode::direction3)
+    throw ls::Error(path + ": query needs a direction code (direction3), this file holds " +
+                    std::string(ls::code_name(h.code, h.covered)));
+  if (!h.info.part.whole())
+    throw ls::Error(path + ": holds part " + std::to_string(h.info.part.index) + " of " +
+                    std::to_string(h.info.part.count) + " of a bake; merge the parts first (lightslab merge)");
+  ls::visit_field_type(h, [&]<class S>(std::type_identity<S>) {
+    if constexpr (is_direction_code<S>) {
+      auto file = ls::load_field<S>(path);
+      const ls::SlabSet<S> set(std::move(file.slabs));
+      const float nan = std::numeric_limits<float>::quiet_NaN();
+      for_each_input_ray([&](const ls::Ray& r) {
+        const float len = glm::length(r.direction);
+        const ls::Ray ray{r.origin, len > 0.0f ? r.direction / len : r.direction};
+        const auto l = set.lookup(ray);
+        if (l.status != ls::QueryStatus::ok) return print_ray(ray.origin, ray.direction, "outside");
+        if constexpr (ls::sample_traits<S>::has_coverage) {
+          if (l.value.coverage < 0.5f) return print_ray(ray.origin, ray.direction, "miss");
+          print_ray(glm::vec3(nan), l.value.value, "hit");
+        } else {
+          print_ray(glm::vec3(nan), l.value, "hit");
+        }
+      });
+    }
+  });
+  return 0;
+}
+
+std::string json_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\', o += c;
+    else if (static_cast<unsigned char>(c) < 0x20) {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\u%04x", c);
+      o += b;
+    } else
+      o += c;
+  }
+  return o;
+}
+
+int run_info(const std::string& path, bool json) {
+  const ls::FieldHeader h = ls::read_field_header(path);
+  auto v3 = [](const glm::vec3& v) {
+    char b[96];
+    std::snprintf(b, sizeof b, "[%.9g, %.9g, %.9g]", v.x, v.y, v.z);
+    return std::string(b);
+  };
+  auto v2 = [](const glm::vec2& v) {
+    char b[64];
+    std::snprintf(b, sizeof b, "[%.9g, %.9g]", v.x, v.y);
+    return std::string(b);
+  };
+  std::uint64_t bytes = 0;
+  ls::visit_field_type(h, [&]<class S>(std::type_identity<S>) { bytes = h.samples() * sizeof(S); });
+  if (json) {
+    std::printf("{\n  \"file\": \"%s\",\n  \"version\": %d,\n  \"code\": \"%s\",\n  \"precision\": \"%s\",\n",
+                json_escape(path).c_str(), h.version, std::string(ls::code_name(h.code, h.covered)).c_str(),
+                std::string(ls::precision_name(h.precision)).c_str());
+    std::printf("  \"parameterization\": \"two_plane\",\n  \"samples\": %llu,\n  \"bytes\": %llu,\n",
+                static_cast<unsigned long long>(h.samples()), static_cast<unsigned long long>(bytes));
+    std::printf("  \"object\": \"%s\",\n  \"ior\": %s,\n  \"mirror\": %s,\n  \"max_bounces\": %u,\n",
+                json_escape(h.info.object).c_str(), v3(h.info.ior).c_str(), h.info.mirror ? "true" : "false",
+                h.info.max_bounces);
+    std::printf("  \"part\": %u,\n  \"parts\": %u,\n  \"slabs\": [\n", h.info.part.index, h.info.part.count);
+    for (std::size_t k = 0; k < h.slabs.size(); ++k) {
+      const auto& p = h.slabs[k];
+      const auto& f = p.frame();
+      std::printf("    {\"origin\": %s, \"x\": %s, \"y\": %s, \"z\": %s,\n", v3(f.origin).c_str(), v3(f.x).c_str(),
+                  v3(f.y).c_str(), v3(f.z).c_str());
+      std::printf("     \"st\": {\"z\": %.9g, \"min\": %s, \"max\": %s, \"resolution\": [%u, %u]},\n", p.st_plane().z,
+                  v2(p.st_plane().min).c_str(), v2(p.st_plane().max).c_str(), p.st_plane().resolution.x,
+                  p.st_plane().resolution.y);
+      std::printf("     \"uv\": {\"z\": %.9g, \"min\": %s, \"max\": %s, \"resolution\": [%u, %u]}}%s\n", p.uv_plane().z,
+                  v2(p.uv_plane().min).c_str(), v2(p.uv_plane().max).c_str(), p.uv_plane().resolution.x,
+                  p.uv_plane().resolution.y, k + 1 < h.slabs.size() ? "," : "");
+    }
+    std::printf("  ],\n  \"extra\": {");
+    std::size_t i = 0;
+    for (const auto& [k, v] : h.info.extra)
+      std::printf("%s\n    \"%s\": \"%s\"", i++ ? "," : "", json_escape(k).c_str(), json_escape(v).c_str());
+    std::printf("%s}\n}\n", h.info.extra.empty() ? "" : "\n  ");
+    return 0;
+  }
+  std::printf("%s: lightslab field, format version %d\n", path.c_str(), h.version);
+  std::printf("  code %s, precision %s, parameterization two_plane\n", std::string(ls::code_name(h.code, h.covered)).c_str(),
+              std::string(ls::precision_name(h.precision)).c_str());
+  std::printf("  %zu slab(s), %llu samples, %.2f MiB in memory\n", h.slabs.size(),
+              static_cast<unsigned long long>(h.samples()), double(bytes) / (1024.0 * 1024.0));
+  std::printf("  object '%s', ior %s, %s, max bounces %u, part %u of %u\n", h.info.object.c_str(), v3(h.info.ior).c_str(),
+              h.info.mirror ? "mirror" : "dielectric", h.info.max_bounces, h.info.part.index, h.info.part.count);
+  for (std::size_t k = 0; k < h.slabs.size(); ++k) {
+    const auto& p = h.slabs[k];
+    const auto& f = p.frame();
+    std::printf("  slab %zu: frame origin %s, x %s, y %s, z %s\n", k, v3(f.origin).c_str(), v3(f.x).c_str(),
+                v3(f.y).c_str(), v3(f.z).c_str());
+    std::printf("    (s,t) plane z %.9g, rect %s to %s, %u x %u samples\n", p.st_plane().z, v2(p.st_plane().min).c_str(),
+                v2(p.st_plane().max).c_str(), p.st_plane().resolution.x, p.st_plane().resolution.y);
+    std::printf("    (u,v) plane z %.9g, rect %s to %s, %u x %u samples\n", p.uv_plane().z, v2(p.uv_plane().min).c_str(),
+                v2(p.uv_plane().max).c_str(), p.uv_plane().resolution.x, p.uv_plane().resolution.y);
+  }
+  for (const auto& [k, v] : h.info.extra) std::printf("  %s = %s\n", k.c_str(), v.c_str());
+  return 0;
+}
+
+int run_merge(const std::vector<std::string>& parts, const std::string& out) {
+  if (parts.empty()) throw UsageError("merge: give the part files");
+  if (out.empty()) throw UsageError("merge: -o F.exr is required");
+  std::vector<fs::path> p(parts.begin(), parts.end());
+  ls::merge_field_parts(std::span<const fs::path>(p), fs::path(out));
+  std::printf("merged %zu part(s) into %s\n", parts.size(), out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"lightslab: bake, trace, query and inspect geometry light fields"};
+  app.require_subcommand(1);
+
+  BakeArgs bake;
+  auto* cb = app.add_subcommand("bake", "bake a geometry light field of a glass or mirror object");
+  bake.scene.add_to(cb);
+  cb->add_option("--slab", bake.slab,
+                 "auto (default: +Z side, 35 degrees), box (six slabs), auto:AX,AY,AZ[,DEG], or "
+                 "planes:ST_Z,UV_Z,XMIN,YMIN,XMAX,YMAX");
+  cb->add_option("--st-res", bake.st_res, "(s,t) resolution, N or NxM (default 16)");
+  cb->add_option("--uv-res", bake.uv_res, "(u,v) resolution, N or NxM (default 64)");
+  cb->add_option("--code", bake.code, "stored code: dir3 (outgoing direction + coverage)");
+  cb->add_option("--precision", bake.precision, "f32, f16 (default), unorm16 or unorm8");
+  cb->add_option("--part", bake.part, "bake part i/n of the (s,t) grid (merge the parts with lightslab merge)");
+  cb->add_option("--threads", bake.threads, "threads (default: all)");
+  cb->add_flag("--quiet", bake.quiet, "no progress and no summary");
+  cb->add_option("-o,--output", bake.out, "output field (.exr)");
+
+  SceneArgs trace;
+  auto* ct = app.add_subcommand("trace", "trace rays from standard input through an object, exactly");
+  trace.add_to(ct);
+
+  std::string query_file;
+  auto* cq = app.add_subcommand("query", "look rays from standard input up in a baked field (quadrilinear)");
+  cq->add_option("field", query_file, "field file")->required();
+
+  std::string info_file;
+  bool info_json = false;
+  auto* ci = app.add_subcommand("info", "print a field file's header");
+  ci->add_option("field", info_file, "field file")->required();
+  ci->add_flag("--json", info_json, "as JSON");
+
+  std::vector<std::string> merge_parts;
+  std::string merge_out;
+  auto* cm = app.add_subcommand("merge", "join the parts of a split bake into one field");
+  cm->add_option("parts", merge_parts, "part files")->required();
+  cm->add_option("-o,--output", merge_out, "output field (.exr)")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) {
+      std::cout << app.help();
+      return 0;
+    }
+    std::cerr << "lightslab: " << e.what() << "\n";
+    return 2;
+  }
+
+  std::signal(SIGINT, on_sigint);
+  try {
+    if (*cb) return run_bake(bake);
+    if (*ct) return run_trace(trace);
+    if (*cq) return run_query(query_file);
+    if (*ci) return run_info(info_file, info_json);
+    if (*cm) return run_merge(merge_parts, merge_out);
+  } catch (const UsageError& e) {
+    std::cerr << "lightslab: " << e.what() << "\n";
+    return 2;
+  } catch (const ls::Cancelled&) {
+    std::cerr << "lightslab: interrupted; no file was written\n";
+    return 130;
+  } catch (const std::exception& e) {
+    std::cerr << "lightslab: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
