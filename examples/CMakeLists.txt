@@ -30,8 +30,13 @@ function(lightslab_add_example name)
   set_tests_properties(example.${name} PROPERTIES LABELS example TIMEOUT 300)
 endfunction()
 
-lightslab_add_example(demo REQUIRES oiio TEST_ARGS --small --out example-output --min-psnr 25)
+# The PSNR floors are regression guards just under the measured values of --small (bunny 19.8 dB,
+# sphere 17.7 dB, both at 12x12 (s,t) x 64x64 (u,v)).
+lightslab_add_example(demo REQUIRES oiio embree mesh TEST_ARGS --small --out example-output --min-psnr 18.5)
 if(TARGET demo)
+  add_test(NAME example.demo_sphere COMMAND demo --small --sphere --out example-output-sphere --min-psnr 16.5
+           WORKING_DIRECTORY "${CMAKE_BINARY_DIR}")
+  set_tests_properties(example.demo_sphere PROPERTIES LABELS example TIMEOUT 300)
   target_compile_definitions(demo PRIVATE LIGHTSLAB_EXAMPLE_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
   # The demo reports speed: build it for this CPU (F16C for Half samples, AVX for 8-lane setup),
   # as a user rendering on it would. The library itself imposes no flags.
