@@ -260,15 +260,22 @@ int bake_precision(const BakeArgs& a, ls::Tracer& t, const std::vector<ls::TwoPl
 
 template <class T>
 using CoveredDir = ls::Covered<ls::Direction3<T>>;
+template <class T>
+using CoveredReflection = ls::Covered<ls::Reflection<T>>;
 
 int run_bake(const BakeArgs& a) {
   if (a.out.empty()) throw UsageError("bake: -o F.exr is required");
-  if (a.code != "dir3") throw UsageError("--code: '" + a.code + "' is not supported (supported: dir3)");
+  if (a.code != "dir3" && a.code != "reflection")
+    throw UsageError("--code: '" + a.code + "' is not dir3 or reflection");
   const glm::uvec2 st = parse_resolution(a.st_res, "--st-res"), uv = parse_resolution(a.uv_res, "--uv-res");
   parse_part(a.part);
   ls::Scene scene;
   const auto [object, bound] = a.scene.build(scene);
   const auto slabs = make_slabs(a.slab, bound, st, uv);
+  if (a.code == "reflection") {  // the first-surface reflection needs only the first hit
+    ls::Tracer first(scene, {.max_interactions = 1, .channel = 1});
+    return bake_precision<CoveredReflection>(a, first, slabs, object);
+  }
   ls::Tracer tracer(scene, {.max_interactions = a.scene.max_bounces, .channel = 1});
   if (scene.material(0).is_dispersive())
     std::fprintf(stderr, "lightslab: note: dispersive IOR; this field holds the green channel (IOR %g)\n",
@@ -296,11 +303,18 @@ template <class T>
 constexpr bool is_direction_code<ls::Direction3<T>> = true;
 template <class T>
 constexpr bool is_direction_code<ls::Covered<ls::Direction3<T>>> = true;
+template <class T>
+constexpr bool is_direction_code<ls::Reflection<T>> = true;
+template <class T>
+constexpr bool is_direction_code<ls::Covered<ls::Reflection<T>>> = true;
+
+glm::vec3 direction_of(const glm::vec3& d) { return d; }
+glm::vec3 direction_of(const ls::ReflectionValue& r) { return r.direction; }
 
 int run_query(const std::string& path) {
   const ls::FieldHeader h = ls::read_field_header(path);
-  if (h.code != ls::SampleCode::direction3)
-    throw ls::Error(path + ": query needs a direction code (direction3), this file holds " +
+  if (h.code != ls::SampleCode::direction3 && h.code != ls::SampleCode::reflection)
+    throw ls::Error(path + ": query needs a direction code (direction3 or reflection), this file holds " +
                     std::string(ls::code_name(h.code, h.covered)));
   if (!h.info.part.whole())
     throw ls::Error(path + ": holds part " + std::to_string(h.info.part.index) + " of " +
@@ -317,9 +331,9 @@ int run_query(const std::string& path) {
         if (l.status != ls::QueryStatus::ok) return print_ray(ray.origin, ray.direction, "outside");
         if constexpr (ls::sample_traits<S>::has_coverage) {
           if (l.value.coverage < 0.5f) return print_ray(ray.origin, ray.direction, "miss");
-          print_ray(glm::vec3(nan), l.value.value, "hit");
+          print_ray(glm::vec3(nan), direction_of(l.value.value), "hit");
         } else {
-          print_ray(glm::vec3(nan), l.value, "hit");
+          print_ray(glm::vec3(nan), direction_of(l.value), "hit");
         }
       });
     }
@@ -428,7 +442,9 @@ int main(int argc, char** argv) {
                  "planes:ST_Z,UV_Z,XMIN,YMIN,XMAX,YMAX");
   cb->add_option("--st-res", bake.st_res, "(s,t) resolution, N or NxM (default 16)");
   cb->add_option("--uv-res", bake.uv_res, "(u,v) resolution, N or NxM (default 64)");
-  cb->add_option("--code", bake.code, "stored code: dir3 (outgoing direction + coverage)");
+  cb->add_option("--code", bake.code,
+                 "stored code: dir3 (outgoing direction + coverage, default) or reflection (first-surface mirror "
+                 "direction + Fresnel reflectance + coverage)");
   cb->add_option("--precision", bake.precision, "f32, f16 (default), unorm16 or unorm8");
   cb->add_option("--part", bake.part, "bake part i/n of the (s,t) grid (merge the parts with lightslab merge)");
   cb->add_option("--threads", bake.threads, "threads (default: all)");

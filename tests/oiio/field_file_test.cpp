@@ -203,7 +203,8 @@ using Samples = ::testing::Types<
     ls::Rgb<float>, ls::Rgb<ls::Half>, ls::Rgb<ls::Unorm8>, ls::Rgb<ls::Unorm16>, ls::Covered<ls::Rgb<ls::Half>>,
     ls::TexCoord2<float>, ls::TexCoord2<ls::Unorm16>, ls::Covered<ls::TexCoord2<ls::Unorm8>>, ls::Direction3<ls::Half>,
     ls::Direction3<ls::Unorm8>, ls::Covered<ls::Direction3<ls::Unorm16>>, ls::Covered<ls::Direction3<float>>,
-    ls::Ray4<ls::Unorm8>, ls::Ray4<float>, ls::Covered<ls::Ray4<ls::Half>>, ls::Covered<ls::Ray4<ls::Unorm16>>>;
+    ls::Ray4<ls::Unorm8>, ls::Ray4<float>, ls::Covered<ls::Ray4<ls::Half>>, ls::Covered<ls::Ray4<ls::Unorm16>>,
+    ls::Reflection<ls::Half>, ls::Covered<ls::Reflection<ls::Unorm8>>, ls::Covered<ls::Reflection<float>>>;
 TYPED_TEST_SUITE(FieldFileTyped, Samples);
 
 // ---- round trips ------------------------------------------------------------------------------

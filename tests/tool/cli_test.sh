@@ -58,6 +58,13 @@ cmp -s q_merged.txt q_whole.txt || fail "merged parts differ from the single bak
 "$tool" merge part0.exr part2.exr -o bad.exr 2> err.txt && fail "merge accepted a missing part"
 [[ ! -e bad.exr ]] || fail "a failed merge left a file"
 
+# The reflection code: first-surface mirror directions.
+"$tool" bake --sphere 0,0,0,1 --ior 1.5 --code reflection --st-res 8 --uv-res 32 -o refl.exr --quiet
+"$tool" info refl.exr | grep -q "code covered_reflection" || fail "reflection code"
+"$tool" query refl.exr < rays.txt > q_refl.txt
+# A ray along -z through the centre reflects straight back.
+echo "0 0 5 0 0 -1" | "$tool" query refl.exr | awk '{ if ($7 != "hit" || $6 < 0.99) exit 1 }' || fail "reflection query"
+
 # A mesh, a box of six slabs, and 8-bit codes.
 "$tool" bake --mesh "$data/bunny.obj" --ior 1.5 --slab box --st-res 4 --uv-res 16 --precision unorm8 -o bunny.exr > bake.txt
 grep -q "6 slab(s)" bake.txt || fail "box slabs"

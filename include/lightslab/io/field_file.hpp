@@ -26,7 +26,8 @@
 ///
 /// **Channels** (in memory order of S), named for the code:
 ///   Rgb: R, G, B;  TexCoord2: tex.u, tex.v;  Direction3: dir.x, dir.y, dir.z;
-///   Ray4: ray.u, ray.v, ray.s, ray.t;  Covered<...>: the inner channels, then A (coverage).
+///   Ray4: ray.u, ray.v, ray.s, ray.t;  Reflection: refl.x, refl.y, refl.z, refl.f (mirror
+///   direction and Fresnel reflectance);  Covered<...>: the inner channels, then A (coverage).
 /// Values are the raw stored scalars (premultiplication as stored; unorm Direction3 as
 /// (d+1)/2 codes): float -> FLOAT, Half -> HALF (its bits), Unorm8/Unorm16 -> UINT holding the
 /// integer code. Round trips are bit-exact. Only finite float/half values are written or read.
@@ -98,13 +99,14 @@
 #include "../sample/covered.hpp"
 #include "../sample/direction3.hpp"
 #include "../sample/ray4.hpp"
+#include "../sample/reflection.hpp"
 #include "../sample/rgb.hpp"
 #include "../sample/texcoord2.hpp"
 
 namespace lightslab {
 
 /// What a sample codes, without its precision or coverage.
-enum class SampleCode : std::uint8_t { rgb, texcoord2, direction3, ray4 };
+enum class SampleCode : std::uint8_t { rgb, texcoord2, direction3, ray4, reflection };
 /// The storage scalar: float, Half, Unorm16, Unorm8.
 enum class Precision : std::uint8_t { f32, f16, unorm16, unorm8 };
 
@@ -145,10 +147,11 @@ inline constexpr std::string_view extra_prefix = "lightslab:extra:";
 
 /// "rgb", "texcoord2", "direction3", "ray4", or "covered_" followed by one of them.
 constexpr std::string_view code_name(SampleCode c, bool covered) noexcept {
-  constexpr std::string_view plain[] = {"rgb", "texcoord2", "direction3", "ray4"};
-  constexpr std::string_view with[] = {"covered_rgb", "covered_texcoord2", "covered_direction3", "covered_ray4"};
+  constexpr std::string_view plain[] = {"rgb", "texcoord2", "direction3", "ray4", "reflection"};
+  constexpr std::string_view with[] = {"covered_rgb", "covered_texcoord2", "covered_direction3", "covered_ray4",
+                                       "covered_reflection"};
   const auto i = static_cast<std::size_t>(c);
-  return i < 4 ? (covered ? with[i] : plain[i]) : std::string_view("?");
+  return i < 5 ? (covered ? with[i] : plain[i]) : std::string_view("?");
 }
 /// "f32", "f16", "unorm16", "unorm8".
 constexpr std::string_view precision_name(Precision p) noexcept {
@@ -164,6 +167,7 @@ inline std::vector<std::string> field_channel_names(SampleCode c, bool covered) 
     case SampleCode::texcoord2: n = {"tex.u", "tex.v"}; break;
     case SampleCode::direction3: n = {"dir.x", "dir.y", "dir.z"}; break;
     case SampleCode::ray4: n = {"ray.u", "ray.v", "ray.s", "ray.t"}; break;
+    case SampleCode::reflection: n = {"refl.x", "refl.y", "refl.z", "refl.f"}; break;
   }
   if (covered) n.emplace_back("A");
   return n;
@@ -282,6 +286,11 @@ struct file_sample<Ray4<T>> : file_scalar<T> {
   static constexpr SampleCode code = SampleCode::ray4;
   static constexpr bool covered = false;
 };
+template <class T>
+struct file_sample<Reflection<T>> : file_scalar<T> {
+  static constexpr SampleCode code = SampleCode::reflection;
+  static constexpr bool covered = false;
+};
 template <class S>
 struct file_sample<Covered<S>> : file_sample<S> {
   static constexpr bool covered = true;
@@ -289,7 +298,7 @@ struct file_sample<Covered<S>> : file_sample<S> {
 
 }  // namespace detail
 
-/// A sample type a field file can hold: Rgb, TexCoord2, Direction3, Ray4 and Covered of each,
+/// A sample type a field file can hold: Rgb, TexCoord2, Direction3, Ray4, Reflection and Covered of each,
 /// over float, Half, Unorm16 and Unorm8.
 template <class S>
 concept FileSample = SampleType<S> && requires {
@@ -321,7 +330,7 @@ namespace detail {
 }
 
 inline std::optional<std::pair<SampleCode, bool>> parse_code(std::string_view s) noexcept {
-  for (int c = 0; c < 4; ++c)
+  for (int c = 0; c < 5; ++c)
     for (bool cov : {false, true})
       if (s == code_name(static_cast<SampleCode>(c), cov)) return std::pair{static_cast<SampleCode>(c), cov};
   return std::nullopt;
@@ -1086,6 +1095,9 @@ decltype(auto) visit_field_type(const FieldHeader& h, F&& f) {
       case SampleCode::ray4:
         if (h.covered) return f(std::type_identity<Covered<Ray4<T>>>{});
         return f(std::type_identity<Ray4<T>>{});
+      case SampleCode::reflection:
+        if (h.covered) return f(std::type_identity<Covered<Reflection<T>>>{});
+        return f(std::type_identity<Reflection<T>>{});
       case SampleCode::rgb:
       default:
         if (h.covered) return f(std::type_identity<Covered<Rgb<T>>>{});
