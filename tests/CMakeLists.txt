@@ -44,6 +44,10 @@ foreach(_comp IN ITEMS oiio embree gl mesh)
     _lightslab_add_suite(lightslab_${_comp}_tests ${_comp} ${_comp} lightslab::${_comp})
     target_compile_definitions(lightslab_${_comp}_tests PRIVATE
       LIGHTSLAB_TEST_DATA="${PROJECT_SOURCE_DIR}/examples/data")
+    if(_comp STREQUAL "embree" AND TARGET lightslab::mesh)  # the tracer tests also trace the shipped meshes
+      target_link_libraries(lightslab_embree_tests PRIVATE lightslab::mesh)
+      target_compile_definitions(lightslab_embree_tests PRIVATE LIGHTSLAB_TEST_HAVE_MESH=1)
+    endif()
   else()
     message(STATUS "lightslab: skipping tests/${_comp} (no lightslab::${_comp})")
   endif()

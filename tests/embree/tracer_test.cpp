@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 
 #include <glm/geometric.hpp>
@@ -303,3 +304,71 @@ TEST(Tracer, TessellatedSphereApproachesTheClosedForm) {
     std::printf("icosphere subdivision %u: worst direction error %.3g rad\n", sub, worst);
   }
 }
+
+TEST(Tracer, GrazingRaysAt89Point9Degrees) {
+  // A parallel-faced slab at 89.9 degrees of incidence: still no turn, and the lateral shift of
+  // the closed form thick * tan(theta_t).
+  ls::Scene scene;
+  const float n = 1.5f, thick = 0.5f;
+  scene.add(ls::make_box({-100, -100, -thick}, {100, 100, 0}), ls::Material::glass(n));
+  ls::Tracer tracer(scene);
+  const double a = 89.9 * std::numbers::pi / 180.0;
+  const glm::vec3 d(static_cast<float>(std::sin(a)), 0.0f, static_cast<float>(-std::cos(a)));
+  const auto r = tracer.trace({-d / std::abs(d.z), d});
+  ASSERT_EQ(r.end, ls::PathEnd::exit);
+  EXPECT_EQ(r.interactions, 2);
+  EXPECT_LT(angle_between(r.out.direction, d), 1e-4);
+  const double tt = std::asin(std::sin(a) / n);
+  EXPECT_NEAR(r.out.origin.x, thick * std::tan(tt), 1e-4);
+  // Fresnel at grazing incidence approaches 1.
+  EXPECT_GT(r.fresnel, 0.98f);
+
+  // Rays grazing the analytic sphere: impact parameters up to 1 - 1e-6 still match the closed
+  // form (the deviation then approaches 2 (90 deg - theta_c)); the error grows as the problem's
+  // conditioning worsens, so the bound is looser than the 1e-5 of the bulk.
+  ls::Scene sphere_scene;
+  sphere_scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(n));
+  ls::Tracer st(sphere_scene);
+  for (double b : {0.999, 0.9999, 0.99999, 0.999999}) {
+    const auto cf = sphere_closed_form(b, 1.0, n);
+    const auto t = st.trace({{static_cast<float>(b), 0.0f, 10.0f}, {0, 0, -1}});
+    ASSERT_EQ(t.end, ls::PathEnd::exit) << b;
+    EXPECT_LT(angle_between(t.out.direction, cf.exit_dir), 2e-3) << b;
+  }
+}
+
+#if defined(LIGHTSLAB_TEST_HAVE_MESH)
+#include <lightslab/io/mesh.hpp>
+
+TEST(Tracer, ShippedMeshesAreClosedAndDoNotLeak) {
+  // The shipped bunny (OBJ, and the Draco-compressed GLB) traced from six sides on dense grids:
+  // both meshes are closed (no boundary edge), so no path may leak. (Open meshes are tested with
+  // a cube missing a face in OpenMeshesAndBounceLimitsAreFlagged.)
+  for (const char* name : {"bunny.obj", "bunny.glb"}) {
+    auto mesh = ls::load_mesh(std::filesystem::path(LIGHTSLAB_TEST_DATA) / name);
+    mesh.compute_vertex_normals();
+    const ls::Bounds3 b = mesh.bounds();
+    ls::Scene scene;
+    scene.add(std::move(mesh), ls::Material::glass(1.5f));
+    ls::Tracer tracer(scene);
+    const glm::vec3 c = b.center();
+    const float r = b.radius();
+    long leaks = 0, hits = 0;
+    for (int axis = 0; axis < 6; ++axis) {
+      glm::vec3 d(0.0f);
+      d[axis / 2] = axis % 2 ? 1.0f : -1.0f;
+      const glm::vec3 e1 = glm::vec3(d.y != 0 || d.z != 0 ? 1 : 0, d.x != 0 ? 1 : 0, 0);
+      const glm::vec3 e2 = glm::cross(d, e1);
+      for (int i = 0; i < 60; ++i)
+        for (int j = 0; j < 60; ++j) {
+          const glm::vec3 o = c - 2.0f * r * d + r * ((i - 29.5f) / 30.0f) * e1 + r * ((j - 29.5f) / 30.0f) * e2;
+          const auto t = tracer.trace({o, d});
+          hits += t.hit();
+          leaks += t.end == ls::PathEnd::leak;
+        }
+    }
+    EXPECT_GT(hits, 3500) << name;
+    EXPECT_EQ(leaks, 0) << name;
+  }
+}
+#endif
