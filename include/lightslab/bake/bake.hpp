@@ -16,7 +16,7 @@
 ///
 /// Each line is traced from outside the scene's bounding sphere (its origin moved back along the
 /// line), so the whole line is followed whatever the slab's placement. Baking runs in parallel
-/// over rows of u (each row a run of coherent rays traced in packets of 16), reports progress with
+/// over blocks of (u,v) rows, their lines traced in coherent packets of 4x4, reports progress with
 /// an estimate of the time left, can be cancelled (throws `Cancelled`), and can bake one part of
 /// the (s,t) grid (`BakePart`): part i of n holds the t rows [floor(i nt / n), floor((i+1) nt / n))
 /// of every slab. Each sample depends only on its own line, so parts merge bit-identically into
@@ -214,19 +214,23 @@ BakeResult<Code> bake(const Tracer& tracer, std::span<const TwoPlane> slabs, con
   result.slabs.reserve(slabs.size());
   for (const auto& p : slabs) result.slabs.emplace_back(p);
 
-  // Work items: rows of u, over every slab's part of the t range.
+  // Work items: blocks of `block` rows of u (consecutive v) at one (s,t), over every slab's part
+  // of the t range. A block's lines are traced in 4x4 (u,v) tiles, so each packet of 16 holds
+  // lines from one eye point through a compact patch of the (u,v) plane: coherent first segments.
+  constexpr std::uint32_t block = 4;
   struct Span {
     std::size_t slab;
     std::uint32_t t0, t1;
-    std::uint64_t first_row;
+    std::uint64_t first_item;
   };
   std::vector<Span> spans;
-  std::uint64_t rows = 0, samples = 0;
+  std::uint64_t items = 0, samples = 0;
   for (std::size_t k = 0; k < slabs.size(); ++k) {
     const auto e = result.slabs[k].extents();
     const auto [t0, t1] = options.part.rows(e[3]);
-    spans.push_back({k, t0, t1, rows});
-    rows += std::uint64_t{t1 - t0} * e[1] * e[2];
+    const std::uint64_t vblocks = (e[1] + block - 1) / block;
+    spans.push_back({k, t0, t1, items});
+    items += std::uint64_t{t1 - t0} * vblocks * e[2];
     samples += std::uint64_t{t1 - t0} * e[1] * e[2] * e[0];
   }
 
@@ -237,7 +241,7 @@ BakeResult<Code> bake(const Tracer& tracer, std::span<const TwoPlane> slabs, con
   BakeStats total;
   std::atomic<bool> stopped{false};
 
-  parallel_for(options.exec, rows, 8, [&](std::size_t begin, std::size_t end) {
+  parallel_for(options.exec, items, 2, [&](std::size_t begin, std::size_t end) {
     if (stopped.load(std::memory_order_relaxed) ||
         (options.cancel && options.cancel->load(std::memory_order_relaxed))) {
       stopped.store(true, std::memory_order_relaxed);
@@ -245,38 +249,43 @@ BakeResult<Code> bake(const Tracer& tracer, std::span<const TwoPlane> slabs, con
     }
     BakeStats local;
     std::vector<Ray> lines, queries;
+    std::vector<Extents<4>> where;
     std::vector<TraceResult> traced;
     std::size_t si = 0;
-    for (std::size_t row = begin; row < end; ++row) {
-      while (si + 1 < spans.size() && spans[si + 1].first_row <= row) ++si;
+    for (std::size_t item = begin; item < end; ++item) {
+      while (si + 1 < spans.size() && spans[si + 1].first_item <= item) ++si;
       const Span& sp = spans[si];
       auto& field = result.slabs[sp.slab];
       const auto e = field.extents();
-      std::uint64_t r = row - sp.first_row;
-      Extents<4> idx{0, static_cast<std::uint32_t>(r % e[1]), 0, 0};
-      r /= e[1];
-      idx[2] = static_cast<std::uint32_t>(r % e[2]);
-      idx[3] = static_cast<std::uint32_t>(sp.t0 + r / e[2]);
-      lines.resize(e[0]);
-      queries.resize(e[0]);
-      traced.resize(e[0]);
-      for (std::uint32_t u = 0; u < e[0]; ++u) {
-        idx[0] = u;
-        queries[u] = field.sample_query(idx);
-        lines[u] = detail::line_from_outside(queries[u], center, radius);
+      const std::uint64_t vblocks = (e[1] + block - 1) / block;
+      std::uint64_t r = item - sp.first_item;
+      const auto v0 = static_cast<std::uint32_t>(r % vblocks * block);
+      r /= vblocks;
+      const auto s_index = static_cast<std::uint32_t>(r % e[2]);
+      const auto t_index = static_cast<std::uint32_t>(sp.t0 + r / e[2]);
+      const std::uint32_t nv = std::min(block, e[1] - v0);
+      where.clear();
+      for (std::uint32_t u0 = 0; u0 < e[0]; u0 += 4)
+        for (std::uint32_t v = v0; v < v0 + nv; ++v)
+          for (std::uint32_t u = u0; u < std::min(u0 + 4, e[0]); ++u) where.push_back({u, v, s_index, t_index});
+      lines.resize(where.size());
+      queries.resize(where.size());
+      traced.resize(where.size());
+      for (std::size_t i = 0; i < where.size(); ++i) {
+        queries[i] = field.sample_query(where[i]);
+        lines[i] = detail::line_from_outside(queries[i], center, radius);
       }
       tracer.trace(lines, traced);
-      for (std::uint32_t u = 0; u < e[0]; ++u) {
-        idx[0] = u;
-        const TraceResult& t = traced[u];
+      for (std::size_t i = 0; i < where.size(); ++i) {
+        const TraceResult& t = traced[i];
         local.segments += t.segments;
         local.hits += t.hit();
         local.misses += !t.hit();
         local.bounce_limit += t.end == PathEnd::bounce_limit;
         local.leaks += t.end == PathEnd::leak;
-        field.set(idx, bake_code<Code>::make(t, queries[u]));
+        field.set(where[i], bake_code<Code>::make(t, queries[i]));
       }
-      local.lines += e[0];
+      local.lines += where.size();
     }
     progress.add(local.lines);
     std::lock_guard lk(stats_m);
