@@ -11,6 +11,7 @@
 /// With a dispersive material (per-channel IOR) each colour channel is traced with its own index.
 #pragma once
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <mutex>
@@ -60,18 +61,30 @@ ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const
   img.pixels.assign(camera.pixel_count(), glm::vec3(0.0f));
   img.coverage.assign(camera.pixel_count(), 0.0f);
   std::mutex m;
-  parallel_for(exec, img.height, 4, [&](std::size_t rb, std::size_t re) {
+  // Work: bands of 4 rows, traced in 4x4 pixel tiles (coherent packets of 16).
+  constexpr std::uint32_t band = 4;
+  const std::uint32_t bands = (img.height + band - 1) / band;
+  parallel_for(exec, bands, 1, [&](std::size_t bb, std::size_t be) {
     BakeStats local;
-    std::vector<Ray> rays(img.width);
-    std::vector<TraceResult> res(img.width);
-    for (std::size_t row = rb; row < re; ++row) {
-      camera.generate_rows(static_cast<std::uint32_t>(row), static_cast<std::uint32_t>(row + 1), rays);
-      glm::vec3* out = img.pixels.data() + row * img.width;
-      float* cov = img.coverage.data() + row * img.width;
+    std::vector<Ray> rays;
+    std::vector<std::uint32_t> where;
+    std::vector<TraceResult> res;
+    for (std::size_t b = bb; b < be; ++b) {
+      const std::uint32_t y0 = static_cast<std::uint32_t>(b) * band, ny = std::min(band, img.height - y0);
+      rays.clear();
+      where.clear();
+      for (std::uint32_t x0 = 0; x0 < img.width; x0 += 4)
+        for (std::uint32_t y = y0; y < y0 + ny; ++y)
+          for (std::uint32_t x = x0; x < std::min(x0 + 4, img.width); ++x) {
+            rays.push_back(camera.ray(x, y));
+            where.push_back(y * img.width + x);
+          }
+      res.resize(rays.size());
       for (std::size_t c = 0; c < tracers.size(); ++c) {
-        tracers[c].trace(rays, res);
-        for (std::uint32_t x = 0; x < img.width; ++x) {
-          const TraceResult& r = res[x];
+        tracers[c].trace(rays, res, Packets::whole_paths);
+        for (std::size_t i = 0; i < rays.size(); ++i) {
+          const TraceResult& r = res[i];
+          const std::size_t k = where[i];
           local.lines += 1;
           local.segments += r.segments;
           local.hits += r.hit();
@@ -80,19 +93,19 @@ ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const
           local.bounce_limit += r.end == PathEnd::bounce_limit;
           glm::vec3 L;
           if (!r.hit()) {
-            L = env(rays[x].direction);
+            L = env(rays[i].direction);
           } else {
             glm::vec3 refl(0.0f), refr(0.0f);
             if constexpr (M::needs_reflection) refl = env(r.reflected);
             if constexpr (M::needs_refraction)
               if (r.valid()) refr = env(r.out.direction);
             L = shading::combine(model, r.fresnel, refl, refr);
-            cov[x] = 1.0f;
+            img.coverage[k] = 1.0f;
           }
           if (tracers.size() == 1)
-            out[x] = L;
+            img.pixels[k] = L;
           else
-            out[x][static_cast<int>(c)] = L[static_cast<int>(c)];
+            img.pixels[k][static_cast<int>(c)] = L[static_cast<int>(c)];
         }
       }
     }

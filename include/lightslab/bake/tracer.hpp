@@ -105,6 +105,13 @@ inline glm::vec3 reflect_direction(const glm::vec3& d, const glm::vec3& n) noexc
   return d - 2.0f * glm::dot(d, n) * n;
 }
 
+/// How the batch interface uses Embree's packets.
+enum class Packets : std::uint8_t {
+  automatic,      ///< whole paths in scenes with analytic geometry, else first segments only
+  first_segment,  ///< the first segment of 16 rays as a packet, the rest of each path ray by ray
+  whole_paths,    ///< every segment in packets (coherent rays that stay coherent: camera views)
+};
+
 class Tracer {
  public:
   /// Rays per packet of the batch interface.
@@ -140,11 +147,13 @@ class Tracer {
   /// Traces a batch, in packets of 16 rays (rtcIntersect16; in scenes of triangles only, the
   /// first segment in packets and the rest of each path ray by ray). out.size() must equal rays.size().
   /// Each result is a deterministic function of its ray and its packet's position in the batch.
-  void trace(std::span<const Ray> rays, std::span<TraceResult> out, bool coherent = true) const {
+  void trace(std::span<const Ray> rays, std::span<TraceResult> out, Packets packets = Packets::automatic) const {
     if (out.size() != rays.size()) throw Error("Tracer::trace: output size differs from input size");
+    const bool whole = packets == Packets::whole_paths ||
+                       (packets == Packets::automatic && scene_->has_user_geometry());
     for (std::size_t b = 0; b < rays.size(); b += packet_size) {
       const std::size_t n = std::min(packet_size, rays.size() - b);
-      trace_packet(rays.subspan(b, n), out.subspan(b, n), coherent);
+      trace_packet(rays.subspan(b, n), out.subspan(b, n), whole);
     }
   }
 
@@ -337,13 +346,13 @@ class Tracer {
     s.result.first_normal = n;
   }
 
-  void trace_packet(std::span<const Ray> rays, std::span<TraceResult> out, bool coherent) const {
+  void trace_packet(std::span<const Ray> rays, std::span<TraceResult> out, bool whole_paths) const {
     std::array<State, packet_size> st;
     const std::size_t n = rays.size();
     for (std::size_t i = 0; i < n; ++i) start(rays[i], st[i]);
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
-    ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     alignas(64) RTCRayHit16 rh;
     alignas(64) int valid[packet_size];
     for (;;) {
@@ -377,7 +386,7 @@ class Tracer {
       }
       // In triangle scenes the paths diverge after the coherent first segment, and Embree's
       // single-ray traversal is then faster than half-empty packets (measured in bench/bake_bench).
-      if (!scene_->has_user_geometry()) {
+      if (!whole_paths) {
         for (std::size_t i = 0; i < n; ++i) continue_single(st[i]);
         break;
       }
