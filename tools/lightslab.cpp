@@ -87,7 +87,7 @@ ls::BakePart parse_part(const std::string& s) {
 /// The scene options shared by bake and trace.
 struct SceneArgs {
   std::string mesh, sphere, ior = "1.5", translate, scale;
-  bool mirror = false;
+  bool mirror = false, flat = false;
   unsigned max_bounces = 8;
 
   void add_to(CLI::App* app) {
@@ -96,6 +96,9 @@ struct SceneArgs {
     m->excludes(s);
     app->add_option("--ior", ior, "index of refraction, or r,g,b for dispersion (default 1.5)");
     app->add_flag("--mirror", mirror, "a mirror instead of glass");
+    app->add_flag("--flat", flat,
+                  "flat facets: ignore the mesh's normals (by default a mesh without normals gets smooth "
+                  "area-weighted vertex normals, since the objects are curved)");
     app->add_option("--max-bounces", max_bounces, "interactions followed per path (default 8)");
     app->add_option("--translate", translate, "translate the object by x,y,z");
     app->add_option("--scale", scale, "scale the object uniformly");
@@ -139,6 +142,10 @@ struct SceneArgs {
       name = "sphere";
     } else {
       auto m = ls::load_mesh(mesh);
+      if (flat)
+        m.normals.clear();
+      else if (!m.has_normals())
+        m.compute_vertex_normals();
       name = m.name.empty() ? fs::path(mesh).stem().string() : m.name;
       scene.add(std::move(m), mat, xf);
     }
@@ -177,6 +184,7 @@ void print_ray(const glm::vec3& o, const glm::vec3& d, const char* status) {
 struct BakeArgs {
   SceneArgs scene;
   std::string slab = "auto", st_res = "16", uv_res = "64", code = "dir3", precision = "f16", part = "0/1", out;
+  std::string channel = "G";
   unsigned threads = 0;
   bool quiet = false;
 };
@@ -272,14 +280,16 @@ int run_bake(const BakeArgs& a) {
   ls::Scene scene;
   const auto [object, bound] = a.scene.build(scene);
   const auto slabs = make_slabs(a.slab, bound, st, uv);
+  unsigned channel = 1;
+  if (a.channel == "R" || a.channel == "0") channel = 0;
+  else if (a.channel == "G" || a.channel == "1") channel = 1;
+  else if (a.channel == "B" || a.channel == "2") channel = 2;
+  else throw UsageError("--channel: '" + a.channel + "' is not R, G or B");
   if (a.code == "reflection") {  // the first-surface reflection needs only the first hit
-    ls::Tracer first(scene, {.max_interactions = 1, .channel = 1});
+    ls::Tracer first(scene, {.max_interactions = 1, .channel = channel});
     return bake_precision<CoveredReflection>(a, first, slabs, object);
   }
-  ls::Tracer tracer(scene, {.max_interactions = a.scene.max_bounces, .channel = 1});
-  if (scene.material(0).is_dispersive())
-    std::fprintf(stderr, "lightslab: note: dispersive IOR; this field holds the green channel (IOR %g)\n",
-                 scene.material(0).ior[1]);
+  ls::Tracer tracer(scene, {.max_interactions = a.scene.max_bounces, .channel = channel});
   return bake_precision<CoveredDir>(a, tracer, slabs, object);
 }
 
@@ -446,6 +456,9 @@ int main(int argc, char** argv) {
                  "stored code: dir3 (outgoing direction + coverage, default) or reflection (first-surface mirror "
                  "direction + Fresnel reflectance + coverage)");
   cb->add_option("--precision", bake.precision, "f32, f16 (default), unorm16 or unorm8");
+  cb->add_option("--channel", bake.channel,
+                 "colour channel whose IOR is baked, R, G (default) or B: with --ior r,g,b (dispersion), bake one "
+                 "field per channel");
   cb->add_option("--part", bake.part, "bake part i/n of the (s,t) grid (merge the parts with lightslab merge)");
   cb->add_option("--threads", bake.threads, "threads (default: all)");
   cb->add_flag("--quiet", bake.quiet, "no progress and no summary");

@@ -65,6 +65,15 @@ cmp -s q_merged.txt q_whole.txt || fail "merged parts differ from the single bak
 # A ray along -z through the centre reflects straight back.
 echo "0 0 5 0 0 -1" | "$tool" query refl.exr | awk '{ if ($7 != "hit" || $6 < 0.99) exit 1 }' || fail "reflection query"
 
+# Dispersion: one field per channel, each with its own index.
+"$tool" bake --sphere 0,0,0,1 --ior 1.45,1.5,1.55 --channel R --st-res 4 --uv-res 16 -o red.exr --quiet
+"$tool" info red.exr | grep -q "channel = 0" || fail "--channel R not recorded"
+"$tool" bake --sphere 0,0,0,1 --ior 1.45,1.5,1.55 --channel B --st-res 4 --uv-res 16 -o blue.exr --quiet
+echo "0.5 0 5 0 0 -1" | "$tool" query red.exr > r.txt
+echo "0.5 0 5 0 0 -1" | "$tool" query blue.exr > b.txt
+# The blue channel (higher index) bends more: its outgoing x component is more negative.
+paste -d ' ' r.txt b.txt | awk '{ if (!($4 > $11)) exit 1 }' || fail "dispersion: blue should bend more than red"
+
 # A mesh, a box of six slabs, and 8-bit codes.
 "$tool" bake --mesh "$data/bunny.obj" --ior 1.5 --slab box --st-res 4 --uv-res 16 --precision unorm8 -o bunny.exr > bake.txt
 grep -q "6 slab(s)" bake.txt || fail "box slabs"
@@ -86,6 +95,7 @@ expect_error 2 "precision" "$tool" bake --sphere 0,0,0,1 --precision f64 -o x.ex
 expect_error 2 "part" "$tool" bake --sphere 0,0,0,1 --part 3/3 -o x.exr
 expect_error 2 "st-res" "$tool" bake --sphere 0,0,0,1 --st-res 0 -o x.exr
 expect_error 2 "slab" "$tool" bake --sphere 0,0,0,1 --slab sideways -o x.exr
+expect_error 2 "channel" "$tool" bake --sphere 0,0,0,1 --channel UV -o x.exr
 expect_error 1 "nothing.obj" "$tool" bake --mesh nothing.obj -o x.exr
 expect_error 1 "line 2" sh -c "printf '0 0 5 0 0 -1\n1 2 three\n' | '$tool' trace --sphere 0,0,0,1"
 head -c 2000 sphere.exr > truncated.exr
