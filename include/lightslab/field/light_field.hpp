@@ -26,6 +26,7 @@
 #include "../backend/cpu.hpp"
 #include "../backend/filter.hpp"
 #include "../backend/reconstruct.hpp"
+#include "../backend/seam.hpp"
 #include "../concepts/backend.hpp"
 #include "../concepts/parameterization.hpp"
 #include "../concepts/sample.hpp"
@@ -141,7 +142,7 @@ class LightField {
   /// Filtered value at normalized coordinates (clamped to the edge outside [0, 1]^rank).
   template <ReconstructionFilter F = Linear>
   value_type at_coord(const coord_type& c, F filter = {}) const noexcept {
-    return traits_type::decode(reconstruct(storage_, param_.to_grid(c), filter));
+    return traits_type::decode(sampler_for(filter)(param_.to_grid(c)));
   }
 
   /// Filtered value along a query, with the query's status. Queries with no coordinates
@@ -160,7 +161,7 @@ class LightField {
     Lookup<S> r;
     r.status = e.status;
     if (has_coordinates(e.status))
-      r.value = NearestSampler<storage_type>(storage_).sample(param_.to_grid(e.coord));
+      r.value = sampler_for(Nearest{}).sample(param_.to_grid(e.coord));
     return r;
   }
 
@@ -184,7 +185,7 @@ class LightField {
                      const E& exec = {}) const {
     LIGHTSLAB_ASSERT(out.size() == coords.size(), "output span size differs from the coordinate count");
     parallel_for(exec, coords.size(), default_grain, [&](std::size_t begin, std::size_t end) {
-      const auto sampler = make_sampler(storage_, filter);
+      const auto sampler = sampler_for(filter);
       for (std::size_t i = begin; i < end; ++i) out[i] = traits_type::decode(sampler(param_.to_grid(coords[i])));
     });
   }
@@ -200,7 +201,7 @@ class LightField {
   template <ReconstructionFilter F>
   void lookup_block(const query_type* q, std::size_t n, value_type* out, QueryStatus* status, F filter) const noexcept {
     constexpr std::size_t W = detail::block_lanes;
-    const auto sampler = make_sampler(storage_, filter);
+    const auto sampler = sampler_for(filter);
     float g[rank][W];
     QueryStatus st[W];
     for (std::size_t i = 0; i < n; i += W) {
@@ -241,6 +242,17 @@ class LightField {
         for (std::size_t d = 0; d < rank; ++d) g[d][k] = gk[static_cast<int>(d)];
         st[k] = e.status;
       }
+    }
+  }
+
+  /// The sampler of every lookup: across the parameterization's seams where it has them
+  /// (backend/seam.hpp), else the storage's own, clamping to the edge.
+  template <ReconstructionFilter F>
+  auto sampler_for(F filter) const noexcept {
+    if constexpr (SeamAware<P>) {
+      return make_seam_sampler(storage_, param_, filter);
+    } else {
+      return make_sampler(storage_, filter);
     }
   }
 

@@ -1,0 +1,137 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// Reconstruction across the seams of a rank-2 parameterization (environment maps).
+///
+/// A parameterization that models `SeamAware` says, through `remap_texel(glm::ivec2)`, which
+/// in-grid texel is the true neighbour of a texel up to one step outside the grid: a lat-long map
+/// wraps around in u and continues over the poles, an octahedral map folds its edges, a cube map
+/// steps onto the adjacent face. The samplers here take the four taps of a bilinear footprint
+/// (or the one of a nearest lookup) and send the ones outside the grid through remap_texel, so a
+/// lookup just across a seam blends the texels that are neighbours on the sphere instead of
+/// clamping to the edge. Positions are first clamped to [-1, n] per dimension (NaN to 0), so a
+/// tap is never more than one texel outside. The arithmetic (lerp along x, then y) is that of
+/// LinearSampler, so away from the seams both give the same values.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <concepts>
+#include <cstdint>
+
+#include <glm/vec2.hpp>
+
+#include "../concepts/backend.hpp"
+#include "../concepts/parameterization.hpp"
+#include "reconstruct.hpp"
+
+namespace lightslab {
+
+/// A rank-2 parameterization whose texel neighbourhoods continue across its seams.
+template <class P>
+concept SeamAware = Parameterization<P> && P::rank == 2 && requires(const P& p, glm::ivec2 t) {
+  { p.remap_texel(t) } -> std::convertible_to<glm::ivec2>;
+};
+
+namespace detail {
+
+/// Lower texel and upper weight of position x on a grid of n texels, x clamped to [-1, n].
+inline void seam_tap(float x, std::uint32_t n, int& i0, float& f) noexcept {
+  const float hi = static_cast<float>(n);
+  if (!(x == x)) x = 0.0f;  // NaN
+  x = x > -1.0f ? x : -1.0f;
+  x = x < hi ? x : hi;
+  const float fl = std::floor(x);
+  i0 = static_cast<int>(fl);
+  f = x - fl;
+  if (i0 >= static_cast<int>(n)) {  // x == n: the footprint [n - 1, n] with all weight on n
+    i0 = static_cast<int>(n) - 1;
+    f = 1.0f;
+  }
+}
+
+template <class St, class P>
+inline typename St::sample_type seam_fetch(const St& st, const P& p, int x, int y) noexcept {
+  const auto& e = st.extents();
+  const int w = static_cast<int>(e[0]), h = static_cast<int>(e[1]);
+  glm::ivec2 t{x, y};
+  if (x < 0 || y < 0 || x >= w || y >= h) t = p.remap_texel(t);
+  t.x = std::clamp(t.x, 0, w - 1);  // a remap that still points outside is clamped, never read out of bounds
+  t.y = std::clamp(t.y, 0, h - 1);
+  return st.fetch(Extents<2>{static_cast<std::uint32_t>(t.x), static_cast<std::uint32_t>(t.y)});
+}
+
+}  // namespace detail
+
+/// Bilinear reconstruction across seams.
+template <class St, SeamAware P>
+  requires(St::rank == 2)
+class SeamLinearSampler {
+ public:
+  using sample_type = typename St::sample_type;
+  using accum_type = sample_accum_t<sample_type>;
+  static constexpr std::size_t rank = 2;
+  using position_type = glm::vec2;
+  static_assert(InterpolableSample<sample_type>, "Linear reconstruction needs an interpolable sample type; use Nearest");
+
+  SeamLinearSampler(const St& st, const P& p) noexcept : st_(&st), p_(&p) {}
+
+  accum_type operator()(const position_type& g) const noexcept {
+    using T = sample_traits<sample_type>;
+    const auto& e = st_->extents();
+    int x0, y0;
+    float fx, fy;
+    detail::seam_tap(g.x, e[0], x0, fx);
+    detail::seam_tap(g.y, e[1], y0, fy);
+    const auto a = detail::lerp_accum(T::load(detail::seam_fetch(*st_, *p_, x0, y0)),
+                                      T::load(detail::seam_fetch(*st_, *p_, x0 + 1, y0)), fx);
+    const auto b = detail::lerp_accum(T::load(detail::seam_fetch(*st_, *p_, x0, y0 + 1)),
+                                      T::load(detail::seam_fetch(*st_, *p_, x0 + 1, y0 + 1)), fx);
+    return detail::lerp_accum(a, b, fy);
+  }
+
+ private:
+  const St* st_;
+  const P* p_;
+};
+
+/// Nearest-texel reconstruction across seams (a position just outside the grid returns the texel
+/// across the seam).
+template <class St, SeamAware P>
+  requires(St::rank == 2)
+class SeamNearestSampler {
+ public:
+  using sample_type = typename St::sample_type;
+  using accum_type = sample_accum_t<sample_type>;
+  static constexpr std::size_t rank = 2;
+  using position_type = glm::vec2;
+
+  SeamNearestSampler(const St& st, const P& p) noexcept : st_(&st), p_(&p) {}
+
+  sample_type sample(const position_type& g) const noexcept {
+    const auto& e = st_->extents();
+    auto near = [](float x, std::uint32_t n) {
+      const float hi = static_cast<float>(n) - 0.5f;
+      if (!(x == x)) x = 0.0f;  // NaN
+      x = x > -1.0f ? x : -1.0f;
+      x = x < hi ? x : hi;
+      return static_cast<int>(std::floor(x + 0.5f));
+    };
+    return detail::seam_fetch(*st_, *p_, near(g.x, e[0]), near(g.y, e[1]));
+  }
+  accum_type operator()(const position_type& g) const noexcept { return sample_traits<sample_type>::load(sample(g)); }
+
+ private:
+  const St* st_;
+  const P* p_;
+};
+
+template <class St, SeamAware P>
+SeamLinearSampler<St, P> make_seam_sampler(const St& st, const P& p, Linear) noexcept {
+  return {st, p};
+}
+template <class St, SeamAware P>
+SeamNearestSampler<St, P> make_seam_sampler(const St& st, const P& p, Nearest) noexcept {
+  return {st, p};
+}
+
+}  // namespace lightslab
