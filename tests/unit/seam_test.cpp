@@ -7,6 +7,8 @@
 
 #include <cmath>
 
+#include <glm/geometric.hpp>
+
 #include <lightslab/field/light_field.hpp>
 #include <lightslab/sample/rgb.hpp>
 
@@ -108,4 +110,64 @@ TEST(Seams, NaNAndFarPositionsStayInTheGrid) {
   EXPECT_TRUE(std::isfinite(a.x));
   const glm::vec3 b = f.at_coord({-100.0f, 100.0f});
   EXPECT_TRUE(std::isfinite(b.x));
+}
+
+#include <lightslab/param/cube_map.hpp>
+#include <lightslab/param/lat_long.hpp>
+#include <lightslab/param/octahedral.hpp>
+
+namespace {
+
+/// A smooth function of direction: looked up through a map, it must stay smooth across every
+/// seam, so the error of bilinear filtering is bounded by the texel size everywhere.
+glm::vec3 smooth(const glm::vec3& d) { return {0.5f + 0.5f * d.x, 0.5f + 0.5f * d.y * d.z, 0.5f + 0.3f * d.z}; }
+
+/// The same map with its seams hidden from the sampler: clamp-to-edge filtering.
+template <class P>
+struct NoSeams {
+  static constexpr std::size_t rank = 2;
+  using query_type = typename P::query_type;
+  using coord_type = typename P::coord_type;
+  P p;
+  ls::Extents<2> extents() const noexcept { return p.extents(); }
+  ls::Encoded<2> encode(const query_type& q) const noexcept { return p.encode(q); }
+  query_type decode(const coord_type& c) const noexcept { return p.decode(c); }
+  coord_type to_grid(const coord_type& c) const noexcept { return p.to_grid(c); }
+  coord_type from_grid(const coord_type& g) const noexcept { return p.from_grid(g); }
+  float jacobian(const coord_type& c) const noexcept { return p.jacobian(c); }
+};
+
+template <class P>
+double worst_filtered_error(const P& param) {
+  ls::LightField<ls::Rgb<float>, P, ls::Cpu<>> f(param);
+  f.fill(smooth, ls::Serial{});
+  ls::test::Rng rng("seam-maps");
+  double worst = 0.0;
+  for (int i = 0; i < 20000; ++i) {
+    const glm::vec3 d = glm::normalize(glm::vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)));
+    const auto l = f.lookup(d);
+    worst = std::max(worst, double(glm::length(l.value - smooth(d))));
+  }
+  return worst;
+}
+
+}  // namespace
+
+TEST(Seams, SmoothFunctionsStaySmoothAcrossEveryMapsSeams) {
+  // Without seam handling a lookup near a seam clamps to the edge or, in the cube strip, blends
+  // texels of unrelated faces; with it the error is that of bilinear interpolation everywhere.
+  const double ll = worst_filtered_error(ls::LatLong(64, 32));
+  const double oct = worst_filtered_error(ls::Octahedral(48, 48));
+  const double cube = worst_filtered_error(ls::CubeMap(6 * 24, 24));
+  const double ll0 = worst_filtered_error(NoSeams<ls::LatLong>{ls::LatLong(64, 32)});
+  const double oct0 = worst_filtered_error(NoSeams<ls::Octahedral>{ls::Octahedral(48, 48)});
+  const double cube0 = worst_filtered_error(NoSeams<ls::CubeMap>{ls::CubeMap(6 * 24, 24)});
+  std::printf("worst filtered error with seams / clamped: lat-long %.4f / %.4f, octahedral %.4f / %.4f, cube %.4f / %.4f\n",
+              ll, ll0, oct, oct0, cube, cube0);
+  EXPECT_LT(ll, 0.02);
+  EXPECT_LT(oct, 0.02);
+  EXPECT_LT(cube, 0.02);
+  static_assert(!ls::SeamAware<NoSeams<ls::LatLong>>);
+  EXPECT_GT(ll0, 3.0 * ll);
+  EXPECT_GT(cube0, 3.0 * cube);
 }

@@ -5,7 +5,9 @@
 /// A parameterization that models `SeamAware` says, through `remap_texel(glm::ivec2)`, which
 /// in-grid texel is the true neighbour of a texel up to one step outside the grid: a lat-long map
 /// wraps around in u and continues over the poles, an octahedral map folds its edges, a cube map
-/// steps onto the adjacent face. The samplers here take the four taps of a bilinear footprint
+/// steps onto the adjacent face (a cube map's strip also needs `remap_tap(anchor, t)`: its inner
+/// face boundaries are not neighbours on the sphere, so every tap is continued from the face of
+/// the texel holding the lookup position). The samplers here take the four taps of a bilinear footprint
 /// (or the one of a nearest lookup) and send the ones outside the grid through remap_texel, so a
 /// lookup just across a seam blends the texels that are neighbours on the sphere instead of
 /// clamping to the edge. Positions are first clamped to [-1, n] per dimension (NaN to 0), so a
@@ -49,12 +51,33 @@ inline void seam_tap(float x, std::uint32_t n, int& i0, float& f) noexcept {
   }
 }
 
+/// A parameterization whose taps depend on where the footprint is anchored (a cube map's strip:
+/// a tap beside a face belongs to the neighbouring face on the sphere, not in the strip).
+template <class P>
+concept AnchoredSeams = requires(const P& p, glm::ivec2 a, glm::ivec2 t) {
+  { p.remap_tap(a, t) } -> std::convertible_to<glm::ivec2>;
+};
+
+/// The texel holding grid position (gx, gy), clamped to the grid: the anchor of its footprint.
+inline glm::ivec2 seam_anchor(float gx, float gy, std::uint32_t w, std::uint32_t h) noexcept {
+  auto a = [](float g, std::uint32_t n) {
+    if (!(g == g)) g = 0.0f;
+    const float r = std::floor(std::clamp(g, -1.0f, static_cast<float>(n)) + 0.5f);
+    return std::clamp(static_cast<int>(r), 0, static_cast<int>(n) - 1);
+  };
+  return {a(gx, w), a(gy, h)};
+}
+
 template <class St, class P>
-inline typename St::sample_type seam_fetch(const St& st, const P& p, int x, int y) noexcept {
+inline typename St::sample_type seam_fetch(const St& st, const P& p, int x, int y, glm::ivec2 anchor) noexcept {
   const auto& e = st.extents();
   const int w = static_cast<int>(e[0]), h = static_cast<int>(e[1]);
   glm::ivec2 t{x, y};
-  if (x < 0 || y < 0 || x >= w || y >= h) t = p.remap_texel(t);
+  if constexpr (AnchoredSeams<P>) {
+    t = p.remap_tap(anchor, t);
+  } else if (x < 0 || y < 0 || x >= w || y >= h) {
+    t = p.remap_texel(t);
+  }
   t.x = std::clamp(t.x, 0, w - 1);  // a remap that still points outside is clamped, never read out of bounds
   t.y = std::clamp(t.y, 0, h - 1);
   return st.fetch(Extents<2>{static_cast<std::uint32_t>(t.x), static_cast<std::uint32_t>(t.y)});
@@ -82,10 +105,11 @@ class SeamLinearSampler {
     float fx, fy;
     detail::seam_tap(g.x, e[0], x0, fx);
     detail::seam_tap(g.y, e[1], y0, fy);
-    const auto a = detail::lerp_accum(T::load(detail::seam_fetch(*st_, *p_, x0, y0)),
-                                      T::load(detail::seam_fetch(*st_, *p_, x0 + 1, y0)), fx);
-    const auto b = detail::lerp_accum(T::load(detail::seam_fetch(*st_, *p_, x0, y0 + 1)),
-                                      T::load(detail::seam_fetch(*st_, *p_, x0 + 1, y0 + 1)), fx);
+    const glm::ivec2 an = detail::seam_anchor(g.x, g.y, e[0], e[1]);
+    const auto a = detail::lerp_accum(T::load(detail::seam_fetch(*st_, *p_, x0, y0, an)),
+                                      T::load(detail::seam_fetch(*st_, *p_, x0 + 1, y0, an)), fx);
+    const auto b = detail::lerp_accum(T::load(detail::seam_fetch(*st_, *p_, x0, y0 + 1, an)),
+                                      T::load(detail::seam_fetch(*st_, *p_, x0 + 1, y0 + 1, an)), fx);
     return detail::lerp_accum(a, b, fy);
   }
 
@@ -116,7 +140,7 @@ class SeamNearestSampler {
       x = x < hi ? x : hi;
       return static_cast<int>(std::floor(x + 0.5f));
     };
-    return detail::seam_fetch(*st_, *p_, near(g.x, e[0]), near(g.y, e[1]));
+    return detail::seam_fetch(*st_, *p_, near(g.x, e[0]), near(g.y, e[1]), detail::seam_anchor(g.x, g.y, e[0], e[1]));
   }
   accum_type operator()(const position_type& g) const noexcept { return sample_traits<sample_type>::load(sample(g)); }
 

@@ -1,0 +1,144 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// lightslab::LatLong: the latitude-longitude (equirectangular) environment map, a rank-2
+/// parameterization of directions (the layout of most HDR panoramas).
+///
+/// Conventions:
+///  - Axes: +Y is up. Longitude phi = atan2(d.x, -d.z) in [-pi, pi], zero at -Z; polar angle
+///    theta = angle from +Y in [0, pi].
+///  - Coordinates: u = 0.5 + phi / (2 pi) to the right, v = theta / pi downwards, so the centre
+///    of the image looks along -Z, +X is at u = 0.75, -X at u = 0.25, and row 0 (the top) is
+///    +Y, as in image files. Any width/height ratio is allowed (2:1 gives square texels at the
+///    equator).
+///  - Domain: the whole sphere; every finite non-zero direction is `ok` with coordinates in
+///    [0, 1]^2. NaN, infinite or zero directions are `invalid` with coordinates 0. encode
+///    normalizes its argument (any finite length, including tiny and huge ones).
+///  - Seam: u = 0 and u = 1 are the same meridian, the half-plane towards +Z (d = +Z itself
+///    encodes to u = 1 or u = 0 by the sign of d.x, either decodes to +Z). Singular points: the
+///    poles v = 0 (+Y) and v = 1 (-Y), each a whole row of the texture; encode puts a pole at
+///    the u that atan2 gives for its (zero) x and z.
+///  - Texel centres: texels are cells, as in image files: texel k of n covers [k/n, (k+1)/n],
+///    its centre at (k + 0.5) / n, so to_grid(c) = c * n - 0.5 per dimension (unlike TwoPlane,
+///    whose samples sit on grid vertices). The edges u = 0, 1 and v = 0, 1 lie half a texel
+///    outside the outermost centres.
+///  - decode(c) is the unit direction at c. u outside [0, 1] wraps (it is periodic); v outside
+///    [0, 1] is clamped (the nearest valid direction, a pole); NaN coordinates read as 0.
+///  - jacobian(c) = 2 pi^2 sin(pi v): steradians per unit normalized texture area (exact).
+///  - remap_texel: wraps x modulo the width; past a pole (y = -1 or y = height) it reflects y
+///    back into the grid and moves x by width / 2 (the texel on the far side of the pole; exact
+///    for even widths, half a texel to one side for odd widths). `wraps` is true.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <numbers>
+#include <string>
+
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+
+#include "../concepts/parameterization.hpp"
+#include "../core/error.hpp"
+
+namespace lightslab {
+
+class LatLong {
+ public:
+  static constexpr std::size_t rank = 2;
+  using query_type = glm::vec3;  ///< a direction (any length; encode normalizes it)
+  using coord_type = glm::vec2;  ///< (u, v), u to the right, v downwards
+  /// remap_texel continues the texture across its seams (the u seam and the poles).
+  static constexpr bool wraps = true;
+  /// Largest width or height accepted: beyond 2^24 texels float coordinates cannot address a texel.
+  static constexpr std::uint32_t max_resolution = 1u << 24;
+
+  /// @throws Error when width or height is 0 or above max_resolution.
+  LatLong(std::uint32_t width, std::uint32_t height) : w_(width), h_(height) {
+    if (width < 1 || height < 1 || width > max_resolution || height > max_resolution)
+      throw Error("lightslab::LatLong: resolution must be between 1 and 2^24 texels in each dimension, got " +
+                  std::to_string(width) + " x " + std::to_string(height));
+  }
+
+  std::uint32_t width() const noexcept { return w_; }
+  std::uint32_t height() const noexcept { return h_; }
+  Extents<2> extents() const noexcept { return {w_, h_}; }
+
+  Encoded<2> encode(const glm::vec3& d) const noexcept {
+    Encoded<2> e;
+    glm::vec3 n;
+    if (!unit(d, n)) return e;  // invalid, coordinates 0
+    const float phi = std::atan2(n.x, -n.z);
+    // atan2 of the horizontal length and y: accurate at the poles, where acos(y) is not
+    const float theta = std::atan2(std::sqrt(n.x * n.x + n.z * n.z), n.y);
+    e.coord = {clamp01(0.5f + phi * inv_two_pi), clamp01(theta * inv_pi)};
+    e.status = QueryStatus::ok;
+    return e;
+  }
+
+  glm::vec3 decode(const glm::vec2& c) const noexcept {
+    float u = std::isfinite(c.x) ? c.x : 0.0f;
+    u -= std::floor(u);  // periodic
+    const float phi = (u - 0.5f) * two_pi;
+    const float theta = clamp01(c.y) * pi;
+    const float st = std::sin(theta);
+    return {st * std::sin(phi), std::cos(theta), -st * std::cos(phi)};
+  }
+
+  glm::vec2 to_grid(const glm::vec2& c) const noexcept {
+    return {c.x * static_cast<float>(w_) - 0.5f, c.y * static_cast<float>(h_) - 0.5f};
+  }
+  glm::vec2 from_grid(const glm::vec2& g) const noexcept {
+    return {(g.x + 0.5f) / static_cast<float>(w_), (g.y + 0.5f) / static_cast<float>(h_)};
+  }
+
+  /// Steradians per unit normalized texture area: dw = sin(theta) dtheta dphi, theta = pi v,
+  /// phi = 2 pi u.
+  float jacobian(const glm::vec2& c) const noexcept { return 2.0f * pi * pi * std::sin(pi * clamp01(c.y)); }
+
+  /// The in-grid texel that neighbours `texel` across a seam. @pre texel is at most one texel
+  /// outside the grid in x and in y (further out, y is clamped into the grid after the pole
+  /// reflection). In-grid texels come back unchanged.
+  glm::ivec2 remap_texel(glm::ivec2 t) const noexcept {
+    const int w = static_cast<int>(w_), h = static_cast<int>(h_);
+    if (t.y < 0) {  // over the north pole
+      t.y = -1 - t.y;
+      t.x += w / 2;
+    } else if (t.y >= h) {  // over the south pole
+      t.y = 2 * h - 1 - t.y;
+      t.x += w / 2;
+    }
+    t.y = t.y < 0 ? 0 : (t.y >= h ? h - 1 : t.y);
+    t.x %= w;
+    if (t.x < 0) t.x += w;
+    return t;
+  }
+
+  friend bool operator==(const LatLong&, const LatLong&) noexcept = default;
+
+ private:
+  static constexpr float pi = std::numbers::pi_v<float>;
+  static constexpr float two_pi = 2.0f * std::numbers::pi_v<float>;
+  static constexpr float inv_pi = std::numbers::inv_pi_v<float>;
+  static constexpr float inv_two_pi = 0.5f * std::numbers::inv_pi_v<float>;
+
+  /// Clamps to [0, 1]; NaN becomes 0.
+  static float clamp01(float x) noexcept { return x > 0.0f ? (x < 1.0f ? x : 1.0f) : 0.0f; }
+
+  /// The unit vector along d, robust to tiny and huge finite lengths; false for a zero, NaN or
+  /// infinite d.
+  static bool unit(const glm::vec3& d, glm::vec3& n) noexcept {
+    if (!std::isfinite(d.x) || !std::isfinite(d.y) || !std::isfinite(d.z)) return false;
+    const float m = std::fmax(std::fabs(d.x), std::fmax(std::fabs(d.y), std::fabs(d.z)));
+    if (!(m > 0.0f)) return false;
+    const glm::vec3 s = d / m;  // largest component +-1: no overflow or underflow below
+    n = s / std::sqrt(s.x * s.x + s.y * s.y + s.z * s.z);
+    return true;
+  }
+
+  std::uint32_t w_, h_;
+};
+
+static_assert(Parameterization<LatLong>);
+
+}  // namespace lightslab

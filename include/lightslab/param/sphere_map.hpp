@@ -1,0 +1,156 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// lightslab::SphereMap: the sphere map (the image of a mirrored ball seen from far away along
+/// -Z; OpenGL's GL_SPHERE_MAP), a rank-2 parameterization of directions: the paper's Fig. 2 and
+/// section 4 code for environment maps.
+///
+/// Conventions:
+///  - Axes: the viewer looks along -Z, so +Z points towards the viewer; +X is to the right and +Y
+///    up in the image. The texture point of a direction d is given by the normalized halfway
+///    vector h = normalize(d + Z) (the ball's normal that reflects the view ray into d):
+///    u = 0.5 + 0.5 h.x to the right, v = 0.5 - 0.5 h.y downwards (row 0, the top, is the +Y
+///    side of the ball, as in an image file of the photographed ball).
+///  - Domain: the whole sphere, inside the disk of radius 0.5 around (0.5, 0.5): +Z at the
+///    centre, the equator z = 0 on the circle of radius 0.5 / sqrt(2), -Z on the rim. Every
+///    finite non-zero direction is `ok`; NaN, infinite or zero directions are `invalid` with
+///    coordinates 0. encode normalizes its argument.
+///  - Singular point: d = -Z maps to the whole rim circle. encode gives exactly -Z the rim point
+///    (1, 0.5) (h = +X); directions near -Z go to the rim point along their own (x, y), computed
+///    without cancellation (in double, so that the coordinates are rounded once). Near the rim
+///    the map is ill-conditioned: a direction at angle a from -Z lies about a^2 / 16 inside the
+///    rim in u, so float coordinates (steps of 6e-8 there) resolve it to about 2.4e-7 / a
+///    radians (measured decode(encode(d)): within 3.5e-7 / a; about 1e-3 rad next to -Z, and
+///    exactly -Z at -Z).
+///  - Outside the disk: decode of a texture point outside the disk (the corners of the square)
+///    gives the nearest valid direction, that of the nearest rim point, which is -Z. jacobian is
+///    0 there.
+///  - Texel centres: texels are cells, as in image files: texel k of n covers [k/n, (k+1)/n],
+///    its centre at (k + 0.5) / n, so to_grid(c) = c * n - 0.5 per dimension (unlike TwoPlane,
+///    whose samples sit on grid vertices).
+///  - jacobian(c) = 16 sr per unit normalized texture area inside the disk: the sphere map is
+///    equal-area (dw = 4 dA in h coordinates: the doubled angle gives 4 h.z, the projection of the
+///    hemisphere of h onto its disk 1 / h.z), so 4 pi over the disk's area pi / 4.
+///  - remap_texel clamps to the grid: the map has no seam inside the square, and its rim is
+///    handled by the decode-to-nearest rule above (texels past the rim hold -Z). `wraps` is
+///    false.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+
+#include "../concepts/parameterization.hpp"
+#include "../core/error.hpp"
+
+namespace lightslab {
+
+class SphereMap {
+ public:
+  static constexpr std::size_t rank = 2;
+  using query_type = glm::vec3;  ///< a direction (any length; encode normalizes it)
+  using coord_type = glm::vec2;  ///< (u, v), u to the right, v downwards
+  /// remap_texel clamps: there is no seam to continue across.
+  static constexpr bool wraps = false;
+  /// Largest width or height accepted: beyond 2^24 texels float coordinates cannot address a texel.
+  static constexpr std::uint32_t max_resolution = 1u << 24;
+
+  /// @throws Error when width or height is 0 or above max_resolution. A square texture gives
+  ///         round texels' footprints; other ratios are allowed.
+  SphereMap(std::uint32_t width, std::uint32_t height) : w_(width), h_(height) {
+    if (width < 1 || height < 1 || width > max_resolution || height > max_resolution)
+      throw Error("lightslab::SphereMap: resolution must be between 1 and 2^24 texels in each dimension, got " +
+                  std::to_string(width) + " x " + std::to_string(height));
+  }
+
+  std::uint32_t width() const noexcept { return w_; }
+  std::uint32_t height() const noexcept { return h_; }
+  Extents<2> extents() const noexcept { return {w_, h_}; }
+
+  Encoded<2> encode(const glm::vec3& d) const noexcept {
+    Encoded<2> e;
+    glm::vec3 n;
+    if (!unit(d, n)) return e;  // invalid, coordinates 0
+    double hx, hy;  // the halfway vector, in double: the coordinates are rounded once
+    if (n.z >= 0.0f) {
+      // |d + Z| = sqrt(2 (1 + z)) for a unit d
+      const double k = 1.0 / std::sqrt(2.0 + 2.0 * n.z);
+      hx = n.x * k;
+      hy = n.y * k;
+    } else {
+      // 1 + z = r^2 / (1 - z) with r = |(x, y)|, so h.xy = (x, y) / r / sqrt(1 + (r / (1 - z))^2):
+      // no cancellation near -Z, and (x, y) / r keeps its azimuth however small r is
+      const double x = n.x, y = n.y, r2 = x * x + y * y;
+      if (!(r2 > 0.0)) {
+        hx = 1.0;  // d = -Z: the rim point (1, 0.5)
+        hy = 0.0;
+      } else {
+        const double k2 = r2 / ((1.0 - n.z) * (1.0 - n.z));
+        const double s = 1.0 / std::sqrt(r2 * (1.0 + k2));
+        hx = x * s;
+        hy = y * s;
+      }
+    }
+    e.coord = {clamp01(static_cast<float>(0.5 + 0.5 * hx)), clamp01(static_cast<float>(0.5 - 0.5 * hy))};
+    e.status = QueryStatus::ok;
+    return e;
+  }
+
+  /// The unit direction at c: the reflection of Z about h = (2u - 1, 1 - 2v, sqrt(1 - |h.xy|^2)).
+  /// Points on or outside the rim give -Z (see the file comment); NaN coordinates read as 0.
+  glm::vec3 decode(const glm::vec2& c) const noexcept {
+    const float hx = 2.0f * clamp01(c.x) - 1.0f;
+    const float hy = 1.0f - 2.0f * clamp01(c.y);
+    // 1 - |h.xy|^2 in double: the products of floats are exact there, so h.z is as accurate as
+    // the coordinates allow even next to the rim
+    const double hz2 = 1.0 - static_cast<double>(hx) * hx - static_cast<double>(hy) * hy;
+    if (!(hz2 > 0.0)) return {0.0f, 0.0f, -1.0f};
+    const double hz = std::sqrt(hz2);
+    return {static_cast<float>(2.0 * hz * hx), static_cast<float>(2.0 * hz * hy), static_cast<float>(2.0 * hz2 - 1.0)};
+  }
+
+  glm::vec2 to_grid(const glm::vec2& c) const noexcept {
+    return {c.x * static_cast<float>(w_) - 0.5f, c.y * static_cast<float>(h_) - 0.5f};
+  }
+  glm::vec2 from_grid(const glm::vec2& g) const noexcept {
+    return {(g.x + 0.5f) / static_cast<float>(w_), (g.y + 0.5f) / static_cast<float>(h_)};
+  }
+
+  /// Steradians per unit normalized texture area: 16 inside the disk, 0 outside.
+  float jacobian(const glm::vec2& c) const noexcept {
+    const float hx = 2.0f * c.x - 1.0f, hy = 1.0f - 2.0f * c.y;
+    return hx * hx + hy * hy <= 1.0f ? 16.0f : 0.0f;
+  }
+
+  /// `texel` clamped to the grid (no seams: see the file comment).
+  glm::ivec2 remap_texel(glm::ivec2 t) const noexcept {
+    const int w = static_cast<int>(w_), h = static_cast<int>(h_);
+    return {t.x < 0 ? 0 : (t.x >= w ? w - 1 : t.x), t.y < 0 ? 0 : (t.y >= h ? h - 1 : t.y)};
+  }
+
+  friend bool operator==(const SphereMap&, const SphereMap&) noexcept = default;
+
+ private:
+  /// Clamps to [0, 1]; NaN becomes 0.
+  static float clamp01(float x) noexcept { return x > 0.0f ? (x < 1.0f ? x : 1.0f) : 0.0f; }
+
+  /// The unit vector along d, robust to tiny and huge finite lengths; false for a zero, NaN or
+  /// infinite d.
+  static bool unit(const glm::vec3& d, glm::vec3& n) noexcept {
+    if (!std::isfinite(d.x) || !std::isfinite(d.y) || !std::isfinite(d.z)) return false;
+    const float m = std::fmax(std::fabs(d.x), std::fmax(std::fabs(d.y), std::fabs(d.z)));
+    if (!(m > 0.0f)) return false;
+    const glm::vec3 s = d / m;  // largest component +-1: no overflow or underflow below
+    n = s / std::sqrt(s.x * s.x + s.y * s.y + s.z * s.z);
+    return true;
+  }
+
+  std::uint32_t w_, h_;
+};
+
+static_assert(Parameterization<SphereMap>);
+
+}  // namespace lightslab
