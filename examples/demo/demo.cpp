@@ -4,16 +4,19 @@
 // paper's geometry light fields over an automatically fitted slab: per ray, the outgoing
 // direction with coverage (refraction), and the first-surface mirror direction with its Fresnel
 // reflectance (reflection). A camera placed between the (s,t) samples is then rendered in two
-// passes (pass 1: quadrilinear lookup of the codes; pass 2: environment lookups), as pure
+// passes by lightslab::TwoPassRenderer (pass 1: quadrilinear lookup of the codes; pass 2: lookups
+// in the lat-long environment map, seams filtered across), as pure
 // refraction and as the paper's Fresnel combination F * reflection + (1 - F) * refraction, and
 // each image is measured against the direct Embree ray-traced reference of the same view.
 //   demo [--small] [--sphere | --mesh FILE] [--env FILE.exr] [--out DIR] [--threads N] [--min-psnr DB]
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/bake/reference.hpp>
+#include <lightslab/io/environment.hpp>
 #include <lightslab/io/image.hpp>
 #include <lightslab/io/mesh.hpp>
 #include <lightslab/lightslab.hpp>
 #include <lightslab/param/slab_fit.hpp>
+#include <lightslab/render/two_pass.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -28,26 +31,6 @@ namespace ls = lightslab;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-
-// Bilinear lat-long lookup with wrap-around in u (a stand-in until the environment-map issue):
-// +Y up, u = 0.5 + atan2(d.x, -d.z) / 2pi, v = acos(d.y) / pi, row 0 at the top.
-struct LatLong {
-  ls::Image img;
-  glm::vec3 texel(int x, int y) const {
-    x = (x % static_cast<int>(img.width) + static_cast<int>(img.width)) % static_cast<int>(img.width);
-    y = std::clamp(y, 0, static_cast<int>(img.height) - 1);
-    const float* p = img.pixel(static_cast<std::uint32_t>(x), static_cast<std::uint32_t>(y));
-    return img.channels >= 3 ? glm::vec3(p[0], p[1], p[2]) : glm::vec3(p[0]);
-  }
-  glm::vec3 operator()(const glm::vec3& d) const {
-    const float u = 0.5f + std::atan2(d.x, -d.z) / (2.0f * 3.14159265f);
-    const float v = std::acos(std::clamp(d.y, -1.0f, 1.0f)) / 3.14159265f;
-    const float x = u * static_cast<float>(img.width) - 0.5f, y = v * static_cast<float>(img.height) - 0.5f;
-    const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-    const float fx = x - static_cast<float>(x0), fy = y - static_cast<float>(y0);
-    return glm::mix(glm::mix(texel(x0, y0), texel(x0 + 1, y0), fx), glm::mix(texel(x0, y0 + 1), texel(x0 + 1, y0 + 1), fx), fy);
-  }
-};
 
 float srgb(float x) {
   x = std::clamp(x, 0.0f, 1.0f);
@@ -96,6 +79,20 @@ ls::Image to_image(const std::vector<glm::vec3>& px, std::uint32_t w, std::uint3
   return img;
 }
 
+// Side by side, as displayed: the light-field image, the reference, and 4x their absolute difference.
+ls::Image side_by_side(const std::vector<glm::vec3>& a, const std::vector<glm::vec3>& b, std::uint32_t w, std::uint32_t h) {
+  ls::Image img(3 * w, h, 3);
+  for (std::uint32_t y = 0; y < h; ++y)
+    for (std::uint32_t x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const float va = srgb(a[y * w + x][c]), vb = srgb(b[y * w + x][c]);
+        img.pixel(x, y)[c] = va;
+        img.pixel(w + x, y)[c] = vb;
+        img.pixel(2 * w + x, y)[c] = std::min(1.0f, 4.0f * std::abs(va - vb));
+      }
+  return img;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) try {
@@ -125,7 +122,8 @@ int main(int argc, char** argv) try {
   }
   const std::uint32_t st_res = small ? 12 : 32, uv_res = small ? 64 : 192, image = small ? 192 : 512;
   const ls::Parallel exec{.threads = threads};
-  const LatLong env{ls::read_image(env_path)};
+  const ls::EnvironmentMap<ls::LatLong> env = ls::load_environment(env_path);
+  const auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };  // for the reference
 
   // The object, normalized to a unit bounding sphere at the origin.
   ls::Scene scene;
@@ -159,70 +157,44 @@ int main(int argc, char** argv) try {
 
   // A camera whose eye lies between (s,t) samples, so every pixel interpolates in all four dimensions.
   const ls::PinholeCamera camera({0.137f, 0.213f, 3.6f}, {0.0f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f}, 36.0f, image, image);
-  const std::vector<ls::Ray> rays = camera.generate();
-  const std::size_t n = rays.size();
-  std::vector<glm::vec3> frame(n), fresnel_frame(n);
-  std::vector<ls::CoveredValue<glm::vec3>> codes(n);
-  std::vector<ls::CoveredValue<ls::ReflectionValue>> refl_codes(n);
-  std::vector<ls::QueryStatus> status(n);
-
-  // Rays outside the slab cannot meet the object (the slab covers its bounding sphere for these
-  // views): they see the environment directly. A zero direction (a path that never got out) is dark.
-  auto shade = [&](const glm::vec3& d) { return glm::dot(d, d) > 0.0f ? env(d) : glm::vec3(0.0f); };
-  auto pass1 = [&] {
-    refr_field.lookup(std::span<const ls::Ray>(rays), std::span(codes), std::span(status), ls::Linear{}, exec);
-  };
+  const std::size_t n = camera.pixel_count();
+  using RefrField = std::decay_t<decltype(refr_field)>;
+  using ReflField = std::decay_t<decltype(refl_field)>;
+  ls::TwoPassRenderer<RefrField, ReflField, ls::EnvironmentMap<ls::LatLong>> renderer(refr_field, &refl_field, env);
+  std::vector<glm::vec3> frame, fresnel_frame;
+  double pass1_ms = 0.0, pass2_ms = 0.0;
   auto render = [&] {
-    pass1();
-    ls::parallel_for(exec, n, 4096, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) {
-        const float c = status[i] == ls::QueryStatus::ok ? codes[i].coverage : 0.0f;
-        const glm::vec3 background = env(rays[i].direction);
-        frame[i] = c > 0.0f ? c * shade(codes[i].value) + (1.0f - c) * background : background;
-      }
-    });
+    const auto& f = renderer.render(camera, ls::shading::Refract{}, exec);
+    pass1_ms = f.pass1_ms;
+    pass2_ms = f.pass2_ms;
   };
-  auto render_fresnel = [&] {
-    pass1();
-    refl_field.lookup(std::span<const ls::Ray>(rays), std::span(refl_codes), {}, ls::Linear{}, exec);
-    ls::parallel_for(exec, n, 4096, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) {
-        const float c = status[i] == ls::QueryStatus::ok ? codes[i].coverage : 0.0f;
-        const glm::vec3 background = env(rays[i].direction);
-        if (!(c > 0.0f)) {
-          fresnel_frame[i] = background;
-          continue;
-        }
-        const float F = refl_codes[i].value.fresnel;
-        const glm::vec3 L = ls::shading::combine(ls::shading::Fresnel{}, F, shade(refl_codes[i].value.direction),
-                                                 shade(codes[i].value));
-        fresnel_frame[i] = c * L + (1.0f - c) * background;
-      }
-    });
-  };
+  auto render_fresnel = [&] { renderer.render(camera, ls::shading::Fresnel{}, exec); };
   const int repeats = small ? 3 : 7;
   ls::ReferenceImage reference, reference_fresnel;
   const double trace_ms = time_ms(small ? 1 : 3, [&] {
-    reference = ls::render_reference(scene, camera, env, ls::shading::Refract{}, trace_options, exec);
+    reference = ls::render_reference(scene, camera, env_fn, ls::shading::Refract{}, trace_options, exec);
   });
   const double trace_fresnel_ms = time_ms(small ? 1 : 3, [&] {
-    reference_fresnel = ls::render_reference(scene, camera, env, ls::shading::Fresnel{}, trace_options, exec);
+    reference_fresnel = ls::render_reference(scene, camera, env_fn, ls::shading::Fresnel{}, trace_options, exec);
   });
-  const double frame_ms = time_ms(repeats, render);
   const double fresnel_ms = time_ms(repeats, render_fresnel);
-  const double pass1_ms = time_ms(repeats, pass1);
+  fresnel_frame = renderer.frame().pixels;
+  const double frame_ms = time_ms(repeats, render);
+  frame = renderer.frame().pixels;
   std::size_t in_slab = 0;
-  for (auto s : status) in_slab += s == ls::QueryStatus::ok;
+  for (float c : renderer.frame().coverage) in_slab += c > 0.0f;
 
   std::filesystem::create_directories(out_dir);
   const auto png = out_dir / "lightslab-demo.png", exr = out_dir / "lightslab-demo.exr",
              fresnel_png = out_dir / "lightslab-demo-fresnel.png", reference_png = out_dir / "lightslab-demo-reference.png",
-             reference_fresnel_png = out_dir / "lightslab-demo-reference-fresnel.png";
+             reference_fresnel_png = out_dir / "lightslab-demo-reference-fresnel.png",
+             compare_png = out_dir / "lightslab-demo-compare.png";
   ls::write_image(png, to_image(frame, image, image, true));
   ls::write_image(exr, to_image(frame, image, image, false));
   ls::write_image(fresnel_png, to_image(fresnel_frame, image, image, true));
   ls::write_image(reference_png, to_image(reference.pixels, image, image, true));
   ls::write_image(reference_fresnel_png, to_image(reference_fresnel.pixels, image, image, true));
+  ls::write_image(compare_png, side_by_side(fresnel_frame, reference_fresnel.pixels, image, image));
 
   const Error err = measure(frame, reference.pixels), fresnel_err = measure(fresnel_frame, reference_fresnel.pixels);
   const auto& bs = refraction.stats;
@@ -233,7 +205,7 @@ int main(int argc, char** argv) try {
               st_res, st_res, uv_res, uv_res, static_cast<unsigned long long>(bs.lines), bs.segments_per_second() * 1e-6,
               bs.seconds, reflection.stats.seconds, static_cast<unsigned long long>(bs.leaks),
               static_cast<unsigned long long>(bs.bounce_limit));
-  std::printf("  camera between (s,t) samples; %zu of %zu rays inside the slab; %u threads\n", in_slab, n,
+  std::printf("  camera between (s,t) samples; %zu of %zu pixels cover the object; %u threads\n", in_slab, n,
               threads ? threads : ls::hardware_threads());
   std::printf("  %-40s %9s %10s %9s %9s %8s %9s\n", "technique", "MiB", "frame ms", "speed-up", "PSNR dB", "max", "rel RMSE");
   std::printf("  %-40s %9s %10.2f %9s %9s %8s %9s\n", "direct Embree trace, refraction (ref.)", "-", trace_ms, "1", "-", "-", "-");
@@ -243,11 +215,12 @@ int main(int argc, char** argv) try {
   std::printf("  %-40s %9.1f %10.2f %8.1fx %9.2f %8.3f %9.4f\n", "geometry fields, Fresnel combination",
               (refr_field.size_bytes() + refl_field.size_bytes()) / 1048576.0, fresnel_ms, trace_fresnel_ms / fresnel_ms,
               fresnel_err.psnr, fresnel_err.max, fresnel_err.rel_rmse);
-  std::printf("  pass 1 alone (quadrilinear lookup of the refraction codes): %.3f ms\n", pass1_ms);
-  std::printf("  (frame ms: medians, including the demo's scalar lat-long lookups; PSNR and max on sRGB of clamped\n"
-              "   radiance, relative RMSE on linear radiance)\n");
-  std::printf("  wrote %s, %s, %s, %s, %s\n", png.string().c_str(), exr.string().c_str(), fresnel_png.string().c_str(),
-              reference_png.string().c_str(), reference_fresnel_png.string().c_str());
+  std::printf("  refraction frame: pass 1 (quadrilinear lookup of the codes) %.3f ms, pass 2 (lat-long lookups) %.3f ms\n",
+              pass1_ms, pass2_ms);
+  std::printf("  (frame ms: medians; PSNR and max on sRGB of clamped radiance, relative RMSE on linear radiance)\n");
+  std::printf("  wrote %s, %s, %s, %s, %s and %s (Fresnel: light field | reference | 4x difference)\n",
+              png.string().c_str(), exr.string().c_str(), fresnel_png.string().c_str(), reference_png.string().c_str(),
+              reference_fresnel_png.string().c_str(), compare_png.string().c_str());
   if (err.psnr < min_psnr || fresnel_err.psnr < min_psnr) {
     std::fprintf(stderr, "demo: PSNR %.2f / %.2f dB is below the required %.2f dB\n", err.psnr, fresnel_err.psnr, min_psnr);
     return 2;
