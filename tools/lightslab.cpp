@@ -8,13 +8,19 @@
 //   lightslab query F.exr                                                             < rays
 //   lightslab info  F.exr [--json]
 //   lightslab merge PART.exr... -o F.exr
+//   lightslab render F.exr [--reflect R.exr] --env MAP.exr [--material refract|mirror|fresnel] CAMERA -o OUT [--repeat N]
+//   lightslab reference (--mesh FILE | --sphere ...) --ior N [--material ...] --env MAP.exr CAMERA -o OUT [--spp N] [--repeat N]
+//   lightslab compare A B [--peak P]
+//     CAMERA: --eye x,y,z --target x,y,z --up x,y,z --fov DEG --size WxH; OUT: .exr (linear) or .png (sRGB)
 //
 // trace and query read one ray "ox oy oz dx dy dz" per line from standard input and print the
 // outgoing ray "ox oy oz dx dy dz status" per line. status: hit, miss, outside (query: the ray is
 // not covered by the field), and for trace also leak (the mesh is open along the path) and
 // bounce_limit. Where a code stores no position (direction codes), the origin is "nan nan nan".
 // Errors: one line on standard error, exit status 1 (2 for bad arguments, 130 when interrupted).
+#include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -31,9 +37,14 @@
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/bake/tracer.hpp>
 #include <lightslab/field/slab_set.hpp>
+#include <lightslab/bake/reference.hpp>
+#include <lightslab/io/environment.hpp>
 #include <lightslab/io/field_file.hpp>
+#include <lightslab/io/image.hpp>
 #include <lightslab/io/mesh.hpp>
 #include <lightslab/param/slab_fit.hpp>
+#include <lightslab/render/metrics.hpp>
+#include <lightslab/render/two_pass.hpp>
 
 namespace ls = lightslab;
 namespace fs = std::filesystem;
@@ -438,6 +449,186 @@ int run_merge(const std::vector<std::string>& parts, const std::string& out) {
   return 0;
 }
 
+
+// ---- render, reference, compare ---------------------------------------------------------------
+
+struct CameraArgs {
+  std::string eye = "0,0,4", target = "0,0,0", up = "0,1,0", size = "512x512";
+  float fov = 35.0f;
+  void add_to(CLI::App* app) {
+    app->add_option("--eye", eye, "camera position x,y,z (default 0,0,4)");
+    app->add_option("--target", target, "point looked at (default 0,0,0)");
+    app->add_option("--up", up, "up vector (default 0,1,0)");
+    app->add_option("--fov", fov, "vertical field of view, degrees (default 35)");
+    app->add_option("--size", size, "image size WxH (default 512x512)");
+  }
+  ls::PinholeCamera camera() const {
+    auto v3 = [](const std::string& s, const char* what) {
+      const auto v = parse_floats(s, what, 3, 3);
+      return glm::vec3(v[0], v[1], v[2]);
+    };
+    const glm::uvec2 wh = parse_resolution(size, "--size");
+    return ls::PinholeCamera(v3(eye, "--eye"), v3(target, "--target"), v3(up, "--up"), fov, wh.x, wh.y);
+  }
+};
+
+/// Writes linear radiance: .exr as is, .png/.jpg tone-mapped (clamped, sRGB).
+void write_radiance(const std::string& path, const std::vector<glm::vec3>& px, std::uint32_t w, std::uint32_t h) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const bool display = ext == ".png" || ext == ".jpg" || ext == ".jpeg";
+  if (!display && ext != ".exr") throw UsageError("-o: '" + path + "' must end in .exr, .png or .jpg");
+  ls::Image img(w, h, 3);
+  for (std::size_t i = 0; i < px.size(); ++i)
+    for (int c = 0; c < 3; ++c)
+      img.pixels[i * 3 + c] = display ? static_cast<float>(ls::detail::srgb_encode(px[i][c])) : px[i][c];
+  ls::write_image(path, img);
+}
+
+template <class Fn>
+double median_frame_ms(unsigned repeat, Fn&& fn) {
+  std::vector<double> t;
+  for (unsigned i = 0; i < std::max(1u, repeat); ++i) {
+    const auto a = std::chrono::steady_clock::now();
+    fn();
+    t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count());
+  }
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
+
+struct RenderArgs {
+  std::string field, reflect, env, material = "refract", out;
+  CameraArgs cam;
+  unsigned repeat = 0;
+};
+
+template <class S>
+constexpr bool is_covered_direction = false;
+template <class T>
+constexpr bool is_covered_direction<ls::Covered<ls::Direction3<T>>> = true;
+template <class S>
+constexpr bool is_covered_reflection = false;
+template <class T>
+constexpr bool is_covered_reflection<ls::Covered<ls::Reflection<T>>> = true;
+
+template <class Fn>
+void visit_material(const std::string& m, Fn&& fn) {
+  if (m == "refract") return fn(ls::shading::Refract{});
+  if (m == "mirror") return fn(ls::shading::Mirror{});
+  if (m == "fresnel") return fn(ls::shading::Fresnel{});
+  throw UsageError("--material: '" + m + "' is not refract, mirror or fresnel");
+}
+
+template <class S>
+ls::SlabSet<S> load_slabs(const std::string& path) {
+  auto file = ls::load_field<S>(path);
+  if (!file.info.part.whole())
+    throw ls::Error(path + ": holds part " + std::to_string(file.info.part.index) + " of " +
+                    std::to_string(file.info.part.count) + " of a bake; merge the parts first (lightslab merge)");
+  return ls::SlabSet<S>(std::move(file.slabs));
+}
+
+int run_render(const RenderArgs& a) {
+  if (a.out.empty()) throw UsageError("render: -o OUT is required");
+  if (a.env.empty()) throw UsageError("render: --env MAP is required");
+  const ls::PinholeCamera camera = a.cam.camera();
+  visit_material(a.material, [&]<class M>(M model) {
+    if (M::needs_reflection && a.reflect.empty())
+      throw UsageError("--material " + std::string(M::name) + " needs --reflect R.exr (bake it with --code reflection)");
+    const auto env = ls::load_environment(a.env);
+    const ls::FieldHeader h = ls::read_field_header(a.field);
+    ls::visit_field_type(h, [&]<class S>(std::type_identity<S>) {
+      if constexpr (!is_covered_direction<S>) {
+        throw ls::Error(a.field + ": render needs a covered_direction3 field, this one holds " +
+                        std::string(ls::code_name(h.code, h.covered)));
+      } else {
+        const auto refr = load_slabs<S>(a.field);
+        auto go = [&](const auto* refl) {
+          using R = std::remove_cvref_t<decltype(*refl)>;
+          ls::TwoPassRenderer<ls::SlabSet<S>, R, ls::EnvironmentMap<ls::LatLong>> renderer(refr, refl, env);
+          const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, model); });
+          const auto& f = renderer.frame();
+          write_radiance(a.out, f.pixels, f.width, f.height);
+          if (a.repeat) std::printf("frame_ms %.3f\n", ms);
+        };
+        if (a.reflect.empty()) {
+          go(static_cast<const ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>*>(nullptr));
+        } else {
+          const ls::FieldHeader hr = ls::read_field_header(a.reflect);
+          ls::visit_field_type(hr, [&]<class SR>(std::type_identity<SR>) {
+            if constexpr (!is_covered_reflection<SR>) {
+              throw ls::Error(a.reflect + ": --reflect needs a covered_reflection field, this one holds " +
+                              std::string(ls::code_name(hr.code, hr.covered)));
+            } else {
+              const auto refl = load_slabs<SR>(a.reflect);
+              go(&refl);
+            }
+          });
+        }
+      }
+    });
+  });
+  return 0;
+}
+
+struct ReferenceArgs {
+  SceneArgs scene;
+  std::string env, material = "refract", out;
+  CameraArgs cam;
+  unsigned repeat = 0, spp = 1;
+};
+
+int run_reference(const ReferenceArgs& a) {
+  if (a.out.empty()) throw UsageError("reference: -o OUT is required");
+  if (a.env.empty()) throw UsageError("reference: --env MAP is required");
+  if (a.spp != 1) throw UsageError("--spp: only 1 (one ray through each pixel centre, as the light-field render) is supported so far");
+  const ls::PinholeCamera camera = a.cam.camera();
+  ls::Scene scene;
+  a.scene.build(scene);
+  const auto env = ls::load_environment(a.env);
+  const auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
+  visit_material(a.material, [&]<class M>(M model) {
+    ls::ReferenceImage img;
+    const double ms = median_frame_ms(a.repeat, [&] {
+      img = ls::render_reference(scene, camera, env_fn, model, {.max_interactions = a.scene.max_bounces});
+    });
+    write_radiance(a.out, img.pixels, img.width, img.height);
+    if (a.repeat) std::printf("frame_ms %.3f\n", ms);
+  });
+  return 0;
+}
+
+std::vector<glm::vec3> read_rgb(const std::string& path, std::uint32_t& w, std::uint32_t& h) {
+  const ls::Image img = ls::read_image(path);
+  w = img.width;
+  h = img.height;
+  std::vector<glm::vec3> px(std::size_t{w} * h);
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const bool display = ext == ".png" || ext == ".jpg" || ext == ".jpeg";
+  auto linear = [&](float v) {  // PNG/JPEG hold sRGB: back to linear
+    if (!display) return v;
+    return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
+  };
+  for (std::size_t i = 0; i < px.size(); ++i) {
+    const float* p = img.pixel(static_cast<std::uint32_t>(i % w), static_cast<std::uint32_t>(i / w));
+    px[i] = img.channels >= 3 ? glm::vec3(linear(p[0]), linear(p[1]), linear(p[2])) : glm::vec3(linear(p[0]));
+  }
+  return px;
+}
+
+int run_compare(const std::string& a, const std::string& b, double peak) {
+  std::uint32_t wa, ha, wb, hb;
+  const auto pa = read_rgb(a, wa, ha), pb = read_rgb(b, wb, hb);
+  if (wa != wb || ha != hb)
+    throw ls::Error("compare: " + a + " is " + std::to_string(wa) + "x" + std::to_string(ha) + " but " + b + " is " +
+                    std::to_string(wb) + "x" + std::to_string(hb));
+  const auto m = ls::compare_images(pa, pb, wa, ha, peak);
+  std::printf("rmse %.9g\npsnr_linear %.6g\npeak %.6g\npsnr_8bit %.6g\nmax_error %.9g\nssim %.6g\n", m.rmse,
+              m.psnr_linear, m.peak, m.psnr_8bit, m.max_error, m.ssim);
+  return 0;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -484,6 +675,33 @@ int main(int argc, char** argv) {
   cm->add_option("parts", merge_parts, "part files")->required();
   cm->add_option("-o,--output", merge_out, "output field (.exr)")->required();
 
+  RenderArgs render;
+  auto* cr = app.add_subcommand("render", "render a baked field in an environment map, in two passes");
+  cr->add_option("field", render.field, "geometry field (covered_direction3)")->required();
+  cr->add_option("--reflect", render.reflect, "reflection field (bake --code reflection), for mirror and fresnel");
+  cr->add_option("--env", render.env, "lat-long environment map (.exr, .hdr, ...)");
+  cr->add_option("--material", render.material, "refract (default), mirror or fresnel");
+  render.cam.add_to(cr);
+  cr->add_option("--repeat", render.repeat, "render N frames and print frame_ms, their median");
+  cr->add_option("-o,--output", render.out, "output image (.exr linear, .png sRGB)");
+
+  ReferenceArgs reference;
+  auto* cf = app.add_subcommand("reference", "ray trace the same view directly with Embree (the ground truth)");
+  reference.scene.add_to(cf);
+  cf->add_option("--env", reference.env, "lat-long environment map");
+  cf->add_option("--material", reference.material, "refract (default), mirror or fresnel");
+  reference.cam.add_to(cf);
+  cf->add_option("--spp", reference.spp, "rays per pixel (1: through the pixel centre)");
+  cf->add_option("--repeat", reference.repeat, "render N frames and print frame_ms, their median");
+  cf->add_option("-o,--output", reference.out, "output image (.exr linear, .png sRGB)");
+
+  std::string cmp_a, cmp_b;
+  double cmp_peak = 1.0;
+  auto* cc = app.add_subcommand("compare", "error metrics of image A against reference B, one 'name value' per line");
+  cc->add_option("a", cmp_a, "image")->required();
+  cc->add_option("b", cmp_b, "reference image")->required();
+  cc->add_option("--peak", cmp_peak, "peak for the linear PSNR (default 1)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -502,6 +720,9 @@ int main(int argc, char** argv) {
     if (*cq) return run_query(query_file);
     if (*ci) return run_info(info_file, info_json);
     if (*cm) return run_merge(merge_parts, merge_out);
+    if (*cr) return run_render(render);
+    if (*cf) return run_reference(reference);
+    if (*cc) return run_compare(cmp_a, cmp_b, cmp_peak);
   } catch (const UsageError& e) {
     std::cerr << "lightslab: " << e.what() << "\n";
     return 2;

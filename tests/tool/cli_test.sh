@@ -74,6 +74,20 @@ echo "0.5 0 5 0 0 -1" | "$tool" query blue.exr > b.txt
 # The blue channel (higher index) bends more: its outgoing x component is more negative.
 paste -d ' ' r.txt b.txt | awk '{ if (!($4 > $11)) exit 1 }' || fail "dispersion: blue should bend more than red"
 
+# render, reference and compare: the two-pass render of the baked sphere against the direct trace.
+cam=(--size 64x64 --eye 0.1,0.05,4 --fov 35)
+"$tool" render sphere.exr --reflect refl.exr --material fresnel --env "$data/studio.exr" "${cam[@]}" -o lf.exr --repeat 3 > render.txt
+grep -qE '^frame_ms [0-9.]+$' render.txt || fail "render --repeat prints frame_ms"
+"$tool" reference --sphere 0,0,0,1 --ior 1.5 --material fresnel --env "$data/studio.exr" "${cam[@]}" -o ref.exr --repeat 2 > reference.txt
+grep -qE '^frame_ms [0-9.]+$' reference.txt || fail "reference --repeat prints frame_ms"
+"$tool" render sphere.exr --env "$data/studio.exr" "${cam[@]}" -o lf.png
+[[ -s lf.png ]] || fail "render wrote no PNG"
+"$tool" compare lf.exr ref.exr > cmp.txt
+[[ $(wc -l < cmp.txt) == 6 ]] || fail "compare prints six metrics"
+awk '$1 == "psnr_8bit" { if ($2 < 10) exit 1 } $1 == "ssim" { if ($2 < 0.3 || $2 > 1) exit 1 }' cmp.txt || fail "compare: implausible metrics"
+"$tool" compare ref.exr ref.exr | grep -q '^psnr_8bit inf$' || fail "compare of an image with itself"
+"$tool" compare lf.exr lf.png > /dev/null || fail "compare EXR against PNG"
+
 # A mesh, a box of six slabs, and 8-bit codes.
 "$tool" bake --mesh "$data/bunny.obj" --ior 1.5 --slab box --st-res 4 --uv-res 16 --precision unorm8 -o bunny.exr > bake.txt
 grep -q "6 slab(s)" bake.txt || fail "box slabs"
@@ -102,5 +116,10 @@ head -c 2000 sphere.exr > truncated.exr
 expect_error 1 "truncated.exr" "$tool" info truncated.exr
 expect_error 1 "truncated.exr" "$tool" query truncated.exr
 expect_error 1 "missing.exr" "$tool" info missing.exr
+expect_error 2 "needs --reflect" "$tool" render sphere.exr --material fresnel --env "$data/studio.exr" -o x.png
+expect_error 1 "covered_direction3" "$tool" render refl.exr --env "$data/studio.exr" -o x.png
+expect_error 2 "material" "$tool" render sphere.exr --material glossy --env "$data/studio.exr" -o x.png
+expect_error 2 ".exr, .png" "$tool" render sphere.exr --env "$data/studio.exr" -o x.tiff
+expect_error 1 "64x64" "$tool" compare lf.exr "$data/studio.exr"
 [[ ! -e x.exr ]] || fail "a refused bake wrote a file"
 echo "cli tests passed"
