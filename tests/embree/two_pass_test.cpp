@@ -12,7 +12,11 @@
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/bake/reference.hpp>
 #include <lightslab/field/aliases.hpp>
+#include <lightslab/param/cube_map.hpp>
+#include <lightslab/param/dual_paraboloid.hpp>
 #include <lightslab/param/lat_long.hpp>
+#include <lightslab/param/octahedral.hpp>
+#include <lightslab/param/sphere_map.hpp>
 #include <lightslab/param/slab_fit.hpp>
 #include <lightslab/render/two_pass.hpp>
 
@@ -125,4 +129,29 @@ TEST(TwoPass, FresnelIsTheWeightedSumOfReflectionAndRefraction) {
   EXPECT_GT(covered, 300);
   ls::TwoPassRenderer<Refr, Refl, Env> no_reflection(refr, nullptr, env);
   EXPECT_THROW(no_reflection.render(cam, ls::shading::Fresnel{}), ls::Error);
+}
+
+TEST(TwoPass, AConstantEnvironmentGivesAConstantImage) {
+  // Every map: with the same radiance from every direction, refraction, reflection and Fresnel
+  // (weights summing to 1) all give that radiance, at silhouettes and seams included.
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  ls::Tracer tracer(scene), first(scene, {.max_interactions = 1});
+  const auto slab = ls::fit_slab({{0, 0, 0}, 1.0f}, {0, 0, 1}, 35.0f, {6, 6}, {24, 24});
+  const auto refr = std::move(ls::bake<ls::Covered<ls::Direction3<float>>>(tracer, slab).slabs[0]);
+  const auto refl = std::move(ls::bake<ls::Covered<ls::Reflection<float>>>(first, slab).slabs[0]);
+  const ls::PinholeCamera cam({0.0f, 0.1f, 4.0f}, {0, 0, 0}, {0, 1, 0}, 35.0f, 32, 32);
+  const glm::vec3 c(0.25f, 0.5f, 2.0f);
+  auto check = [&]<class P>(const P& param) {
+    ls::EnvironmentMap<P> env(param);
+    env.fill([&](const glm::vec3&) { return c; });
+    ls::TwoPassRenderer<Refr, Refl, ls::EnvironmentMap<P>> r(refr, &refl, env);
+    for (const auto& px : r.render(cam, ls::shading::Fresnel{}).pixels) ASSERT_LT(glm::length(px - c), 2e-3f);
+    for (const auto& px : r.render(cam, ls::shading::Refract{}).pixels) ASSERT_LT(glm::length(px - c), 2e-3f);
+  };
+  check(ls::LatLong(64, 32));
+  check(ls::CubeMap(6 * 16, 16));
+  check(ls::Octahedral(32, 32));
+  check(ls::DualParaboloid(64, 32));
+  check(ls::SphereMap(32, 32));
 }
