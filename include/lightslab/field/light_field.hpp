@@ -208,10 +208,16 @@ class LightField {
       const std::size_t m = n - i < W ? n - i : W;
       if (m == W) {
         encode_grid_block(q + i, g, st);
-      } else {
+      } else if constexpr (requires { param_.encode_grid_block(q, g, st); }) {
         query_type pad[W];
         for (std::size_t k = 0; k < W; ++k) pad[k] = q[i + (k < m ? k : m - 1)];
         encode_grid_block(pad, g, st);
+      } else {  // one query at a time anyway: encode only the m real ones, copy the last into the rest
+        encode_grid_lanes(q + i, m, g, st);
+        for (std::size_t k = m; k < W; ++k) {
+          for (std::size_t d = 0; d < rank; ++d) g[d][k] = g[d][m - 1];
+          st[k] = st[m - 1];
+        }
       }
       if constexpr (requires { sampler.taps(g, std::declval<typename decltype(sampler)::TapBlock&>()); }) {
         typename decltype(sampler)::TapBlock taps;
@@ -236,12 +242,16 @@ class LightField {
     if constexpr (requires { param_.encode_grid_block(q, g, st); }) {
       param_.encode_grid_block(q, g, st);
     } else {
-      for (std::size_t k = 0; k < detail::block_lanes; ++k) {
-        const Encoded<rank> e = param_.encode(q[k]);
-        const coord_type gk = param_.to_grid(e.coord);
-        for (std::size_t d = 0; d < rank; ++d) g[d][k] = gk[static_cast<int>(d)];
-        st[k] = e.status;
-      }
+      encode_grid_lanes(q, detail::block_lanes, g, st);
+    }
+  }
+  void encode_grid_lanes(const query_type* q, std::size_t m, float (&g)[rank][detail::block_lanes],
+                         QueryStatus* st) const noexcept {
+    for (std::size_t k = 0; k < m; ++k) {
+      const Encoded<rank> e = param_.encode(q[k]);
+      const coord_type gk = param_.to_grid(e.coord);
+      for (std::size_t d = 0; d < rank; ++d) g[d][k] = gk[static_cast<int>(d)];
+      st[k] = e.status;
     }
   }
 
