@@ -179,6 +179,12 @@ int main(int argc, char** argv) try {
   });
   const double fresnel_ms = time_ms(repeats, render_fresnel);
   fresnel_frame = renderer.frame().pixels;
+  // Pass 1's lookup alone, on rays generated once (the renderer's pass 1 also generates them).
+  const std::vector<ls::Ray> rays = camera.generate();
+  std::vector<ls::CoveredValue<glm::vec3>> codes(n);
+  const double lookup_ms = time_ms(repeats, [&] {
+    refr_field.lookup(std::span<const ls::Ray>(rays), std::span(codes), {}, ls::Linear{}, exec);
+  });
   const double frame_ms = time_ms(repeats, render);
   frame = renderer.frame().pixels;
   std::size_t in_slab = 0;
@@ -215,8 +221,9 @@ int main(int argc, char** argv) try {
   std::printf("  %-40s %9.1f %10.2f %8.1fx %9.2f %8.3f %9.4f\n", "geometry fields, Fresnel combination",
               (refr_field.size_bytes() + refl_field.size_bytes()) / 1048576.0, fresnel_ms, trace_fresnel_ms / fresnel_ms,
               fresnel_err.psnr, fresnel_err.max, fresnel_err.rel_rmse);
-  std::printf("  refraction frame: pass 1 (quadrilinear lookup of the codes) %.3f ms, pass 2 (lat-long lookups) %.3f ms\n",
-              pass1_ms, pass2_ms);
+  std::printf("  refraction frame: pass 1 (camera rays + quadrilinear lookup of the codes) %.3f ms (the lookup alone\n"
+              "  %.3f ms), pass 2 (lat-long lookups, background and refraction) %.3f ms\n",
+              pass1_ms, lookup_ms, pass2_ms);
   std::printf("  (frame ms: medians; PSNR and max on sRGB of clamped radiance, relative RMSE on linear radiance)\n");
   std::printf("  wrote %s, %s, %s, %s, %s and %s (Fresnel: light field | reference | 4x difference)\n",
               png.string().c_str(), exr.string().c_str(), fresnel_png.string().c_str(), reference_png.string().c_str(),

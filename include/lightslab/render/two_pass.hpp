@@ -64,7 +64,11 @@ class TwoPassRenderer {
     frame_.height = camera.height();
     resize(n);
     const auto t0 = std::chrono::steady_clock::now();
-    camera.generate_rows(0, camera.height(), rays_);
+    parallel_for(exec, camera.height(), 16, [&](std::size_t b, std::size_t e) {
+      const std::size_t w = camera.width();
+      camera.generate_rows(static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(e),
+                           std::span(rays_).subspan(b * w, (e - b) * w));
+    });
     // Pass 1: the codes.
     refraction_->lookup(std::span<const Ray>(rays_), std::span(refr_), std::span(refr_status_), Linear{}, exec);
     if constexpr (M::needs_reflection)
@@ -75,7 +79,8 @@ class TwoPassRenderer {
       for (std::size_t i = b; i < e; ++i) {
         const bool ok = refr_status_[i] == QueryStatus::ok;
         cov_[i] = ok ? refr_[i].coverage : 0.0f;
-        bg_dir_[i] = rays_[i].direction;
+        // A fully covered pixel needs no background: a zero direction looks up nothing.
+        bg_dir_[i] = cov_[i] < 1.0f ? rays_[i].direction : glm::vec3(0.0f);
         refr_dir_[i] = cov_[i] > 0.0f ? refr_[i].value : glm::vec3(0.0f);
         if constexpr (M::needs_reflection)
           refl_dir_[i] = cov_[i] > 0.0f && refl_status_[i] == QueryStatus::ok ? refl_[i].value.direction : glm::vec3(0.0f);
@@ -100,7 +105,8 @@ class TwoPassRenderer {
           refl = refl_rgb_[i];
           F = refl_[i].value.fresnel;
         }
-        frame_.pixels[i] = c * shading::combine(model, F, refl, refr) + (1.0f - c) * bg_[i];
+        const glm::vec3 L = shading::combine(model, F, refl, refr);
+        frame_.pixels[i] = c < 1.0f ? c * L + (1.0f - c) * bg_[i] : L;
       }
     });
     frame_.coverage = cov_;
