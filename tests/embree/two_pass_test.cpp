@@ -64,7 +64,7 @@ TEST(TwoPass, ConvergesToTheDirectReferenceAndMissesSeeTheEnvironment) {
   const auto ref = ls::render_reference(scene, cam, env_fn);
   double previous = 1e9;
   for (unsigned k : {0u, 1u, 2u}) {
-    const unsigned st = 8u << k, uv = 32u << k;
+    const unsigned st = 4u << k, uv = 16u << k;  // up to 16x16 x 64x64: cheap enough under the sanitizers
     const auto slab = ls::fit_slab({{0, 0, 0}, 1.0f}, {0, 0, 1}, 35.0f, {st, st}, {uv, uv});
     const auto refr = std::move(ls::bake<ls::Covered<ls::Direction3<float>>>(tracer, slab).slabs[0]);
     ls::TwoPassRenderer<Refr, Refl, Env> r(refr, nullptr, env);
