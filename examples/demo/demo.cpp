@@ -228,6 +228,28 @@ int main(int argc, char** argv) try {
   std::printf("  wrote %s, %s, %s, %s, %s and %s (Fresnel: light field | reference | 4x difference)\n",
               png.string().c_str(), exr.string().c_str(), fresnel_png.string().c_str(), reference_png.string().c_str(),
               reference_fresnel_png.string().c_str(), compare_png.string().c_str());
+
+  // The same baked fields in every shipped HDRI: the environment is exchanged at run time.
+  std::printf("  the same fields in each shipped environment (Fresnel combination, no re-bake):\n");
+  std::printf("  %-12s %12s %12s %9s %9s\n", "environment", "field ms", "trace ms", "speed-up", "PSNR dB");
+  for (const char* name : {"studio.exr", "city.exr", "sunset.exr"}) {
+    const auto path = std::filesystem::path(LIGHTSLAB_EXAMPLE_DATA) / name;
+    const ls::EnvironmentMap<ls::LatLong> other = ls::load_environment(path);
+    renderer.set_environment(other);
+    const double ms = time_ms(repeats, render_fresnel);
+    const std::vector<glm::vec3> img = renderer.frame().pixels;
+    const auto other_fn = [&](const glm::vec3& d) { return other.lookup(d).value; };
+    ls::ReferenceImage ref_img;
+    const double ref_ms = time_ms(small ? 1 : 3, [&] {
+      ref_img = ls::render_reference(scene, camera, other_fn, ls::shading::Fresnel{}, trace_options, exec);
+    });
+    const Error e = measure(img, ref_img.pixels);
+    const auto out = out_dir / ("lightslab-demo-" + std::filesystem::path(name).stem().string() + ".png");
+    ls::write_image(out, side_by_side(img, ref_img.pixels, image, image));
+    std::printf("  %-12s %12.2f %12.2f %8.1fx %9.2f   %s\n", name, ms, ref_ms, ref_ms / ms, e.psnr, out.string().c_str());
+  }
+  renderer.set_environment(env);
+
   if (err.psnr < min_psnr || fresnel_err.psnr < min_psnr) {
     std::fprintf(stderr, "demo: PSNR %.2f / %.2f dB is below the required %.2f dB\n", err.psnr, fresnel_err.psnr, min_psnr);
     return 2;
