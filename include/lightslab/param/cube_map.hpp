@@ -62,6 +62,7 @@
 
 #include "../concepts/parameterization.hpp"
 #include "../core/error.hpp"
+#include "../detail/env_map.hpp"
 
 namespace lightslab {
 
@@ -152,7 +153,7 @@ class CubeMap {
   Encoded<2> encode(const glm::vec3& d) const noexcept {
     Encoded<2> e;
     glm::vec3 q;
-    if (!unit(d, q)) return e;  // invalid, coordinates 0
+    if (!detail::unit_direction(d, q)) return e;  // invalid, coordinates 0
     const float ax = std::fabs(q.x), ay = std::fabs(q.y), az = std::fabs(q.z);
     int f;
     float ma;
@@ -168,7 +169,7 @@ class CubeMap {
     }
     const float sc = dot(q, frames[static_cast<std::size_t>(f)].s) / ma,
                 tc = dot(q, frames[static_cast<std::size_t>(f)].t) / ma;
-    const float s = clamp01(0.5f + 0.5f * sc), t = clamp01(0.5f + 0.5f * tc);
+    const float s = detail::clamp01(0.5f + 0.5f * sc), t = detail::clamp01(0.5f + 0.5f * tc);
     float u = (static_cast<float>(f) + s) / 6.0f;
     // keep u on its own face, as decode reads it
     while (face_of(u) > f) u = std::nextafter(u, 0.0f);
@@ -180,27 +181,27 @@ class CubeMap {
 
   /// The unit direction at c: the point (sc, tc) of face floor(6 u) (see the file comment).
   glm::vec3 decode(const glm::vec2& c) const noexcept {
-    const float u = clamp01(c.x);
+    const float u = detail::clamp01(c.x);
     const int f = face_of(u);
-    const float s = clamp01(u * 6.0f - static_cast<float>(f));
-    const float sc = 2.0f * s - 1.0f, tc = 2.0f * clamp01(c.y) - 1.0f;
+    const float s = detail::clamp01(u * 6.0f - static_cast<float>(f));
+    const float sc = 2.0f * s - 1.0f, tc = 2.0f * detail::clamp01(c.y) - 1.0f;
     const Frame& fr = frames[static_cast<std::size_t>(f)];
     const glm::vec3 p = vec(fr.a) + sc * vec(fr.s) + tc * vec(fr.t);
     return p / std::sqrt(1.0f + sc * sc + tc * tc);
   }
 
   glm::vec2 to_grid(const glm::vec2& c) const noexcept {
-    return {c.x * static_cast<float>(w_) - 0.5f, c.y * static_cast<float>(n_) - 0.5f};
+    return detail::texel_to_grid(c, w_, n_);
   }
   glm::vec2 from_grid(const glm::vec2& g) const noexcept {
-    return {(g.x + 0.5f) / static_cast<float>(w_), (g.y + 0.5f) / static_cast<float>(n_)};
+    return detail::texel_from_grid(g, w_, n_);
   }
 
   /// Steradians per unit normalized texture area: 24 / (1 + sc^2 + tc^2)^(3/2).
   float jacobian(const glm::vec2& c) const noexcept {
-    const float u = clamp01(c.x);
-    const float s = clamp01(u * 6.0f - static_cast<float>(face_of(u)));
-    const float sc = 2.0f * s - 1.0f, tc = 2.0f * clamp01(c.y) - 1.0f;
+    const float u = detail::clamp01(c.x);
+    const float s = detail::clamp01(u * 6.0f - static_cast<float>(face_of(u)));
+    const float sc = 2.0f * s - 1.0f, tc = 2.0f * detail::clamp01(c.y) - 1.0f;
     const float r2 = 1.0f + sc * sc + tc * tc;
     return 24.0f / (r2 * std::sqrt(r2));
   }
@@ -217,7 +218,7 @@ class CubeMap {
 
   /// The face (0..5, order +X, -X, +Y, -Y, +Z, -Z) that decode reads at u.
   static int face_of(float u) noexcept {
-    const float x = std::floor(clamp01(u) * 6.0f);
+    const float x = std::floor(detail::clamp01(u) * 6.0f);
     return x >= 5.0f ? 5 : static_cast<int>(x);
   }
 
@@ -268,19 +269,7 @@ class CubeMap {
     return static_cast<float>(a[0]) * q.x + static_cast<float>(a[1]) * q.y + static_cast<float>(a[2]) * q.z;
   }
 
-  /// Clamps to [0, 1]; NaN becomes 0.
-  static float clamp01(float x) noexcept { return x > 0.0f ? (x < 1.0f ? x : 1.0f) : 0.0f; }
 
-  /// The unit vector along d, robust to tiny and huge finite lengths; false for a zero, NaN or
-  /// infinite d.
-  static bool unit(const glm::vec3& d, glm::vec3& n) noexcept {
-    if (!std::isfinite(d.x) || !std::isfinite(d.y) || !std::isfinite(d.z)) return false;
-    const float m = std::fmax(std::fabs(d.x), std::fmax(std::fabs(d.y), std::fabs(d.z)));
-    if (!(m > 0.0f)) return false;
-    const glm::vec3 s = d / m;  // largest component +-1: no overflow or underflow below
-    n = s / std::sqrt(s.x * s.x + s.y * s.y + s.z * s.z);
-    return true;
-  }
 
   std::uint32_t w_, n_;
 };

@@ -44,6 +44,7 @@
 
 #include "../concepts/parameterization.hpp"
 #include "../core/error.hpp"
+#include "../detail/env_map.hpp"
 
 namespace lightslab {
 
@@ -75,7 +76,7 @@ class DualParaboloid {
   Encoded<2> encode(const glm::vec3& d) const noexcept {
     Encoded<2> e;
     glm::vec3 n;
-    if (!unit(d, n)) return e;  // invalid, coordinates 0
+    if (!detail::unit_direction(d, n)) return e;  // invalid, coordinates 0
     if (n.z >= 0.0f) {
       const glm::vec2 p = glm::vec2(n.x, n.y) / (1.0f + n.z);
       const float u = clamp(0.25f + 0.25f * p.x, 0.0f, front_max_u);
@@ -105,10 +106,10 @@ class DualParaboloid {
   }
 
   glm::vec2 to_grid(const glm::vec2& c) const noexcept {
-    return {c.x * static_cast<float>(w_) - 0.5f, c.y * static_cast<float>(h_) - 0.5f};
+    return detail::texel_to_grid(c, w_, h_);
   }
   glm::vec2 from_grid(const glm::vec2& g) const noexcept {
-    return {(g.x + 0.5f) / static_cast<float>(w_), (g.y + 0.5f) / static_cast<float>(h_)};
+    return detail::texel_from_grid(g, w_, h_);
   }
 
   /// Steradians per unit normalized texture area: 32 / (1 + |p|^2)^2 inside either disk, 0
@@ -136,16 +137,6 @@ class DualParaboloid {
   /// Clamps to [lo, hi]; NaN becomes lo.
   static float clamp(float x, float lo, float hi) noexcept { return x > lo ? (x < hi ? x : hi) : lo; }
 
-  /// The unit vector along d, robust to tiny and huge finite lengths; false for a zero, NaN or
-  /// infinite d.
-  static bool unit(const glm::vec3& d, glm::vec3& n) noexcept {
-    if (!std::isfinite(d.x) || !std::isfinite(d.y) || !std::isfinite(d.z)) return false;
-    const float m = std::fmax(std::fabs(d.x), std::fmax(std::fabs(d.y), std::fabs(d.z)));
-    if (!(m > 0.0f)) return false;
-    const glm::vec3 s = d / m;  // largest component +-1: no overflow or underflow below
-    n = s / std::sqrt(s.x * s.x + s.y * s.y + s.z * s.z);
-    return true;
-  }
 
   std::uint32_t w_, h_;
 };

@@ -40,6 +40,7 @@
 
 #include "../concepts/parameterization.hpp"
 #include "../core/error.hpp"
+#include "../detail/env_map.hpp"
 
 namespace lightslab {
 
@@ -67,11 +68,11 @@ class LatLong {
   Encoded<2> encode(const glm::vec3& d) const noexcept {
     Encoded<2> e;
     glm::vec3 n;
-    if (!unit(d, n)) return e;  // invalid, coordinates 0
+    if (!detail::unit_direction(d, n)) return e;  // invalid, coordinates 0
     const float phi = std::atan2(n.x, -n.z);
     // atan2 of the horizontal length and y: accurate at the poles, where acos(y) is not
     const float theta = std::atan2(std::sqrt(n.x * n.x + n.z * n.z), n.y);
-    e.coord = {clamp01(0.5f + phi * inv_two_pi), clamp01(theta * inv_pi)};
+    e.coord = {detail::clamp01(0.5f + phi * inv_two_pi), detail::clamp01(theta * inv_pi)};
     e.status = QueryStatus::ok;
     return e;
   }
@@ -80,21 +81,21 @@ class LatLong {
     float u = std::isfinite(c.x) ? c.x : 0.0f;
     u -= std::floor(u);  // periodic
     const float phi = (u - 0.5f) * two_pi;
-    const float theta = clamp01(c.y) * pi;
+    const float theta = detail::clamp01(c.y) * pi;
     const float st = std::sin(theta);
     return {st * std::sin(phi), std::cos(theta), -st * std::cos(phi)};
   }
 
   glm::vec2 to_grid(const glm::vec2& c) const noexcept {
-    return {c.x * static_cast<float>(w_) - 0.5f, c.y * static_cast<float>(h_) - 0.5f};
+    return detail::texel_to_grid(c, w_, h_);
   }
   glm::vec2 from_grid(const glm::vec2& g) const noexcept {
-    return {(g.x + 0.5f) / static_cast<float>(w_), (g.y + 0.5f) / static_cast<float>(h_)};
+    return detail::texel_from_grid(g, w_, h_);
   }
 
   /// Steradians per unit normalized texture area: dw = sin(theta) dtheta dphi, theta = pi v,
   /// phi = 2 pi u.
-  float jacobian(const glm::vec2& c) const noexcept { return 2.0f * pi * pi * std::sin(pi * clamp01(c.y)); }
+  float jacobian(const glm::vec2& c) const noexcept { return 2.0f * pi * pi * std::sin(pi * detail::clamp01(c.y)); }
 
   /// The in-grid texel that neighbours `texel` across a seam. @pre texel is at most one texel
   /// outside the grid in x and in y (further out, y is clamped into the grid after the pole
@@ -122,19 +123,7 @@ class LatLong {
   static constexpr float inv_pi = std::numbers::inv_pi_v<float>;
   static constexpr float inv_two_pi = 0.5f * std::numbers::inv_pi_v<float>;
 
-  /// Clamps to [0, 1]; NaN becomes 0.
-  static float clamp01(float x) noexcept { return x > 0.0f ? (x < 1.0f ? x : 1.0f) : 0.0f; }
 
-  /// The unit vector along d, robust to tiny and huge finite lengths; false for a zero, NaN or
-  /// infinite d.
-  static bool unit(const glm::vec3& d, glm::vec3& n) noexcept {
-    if (!std::isfinite(d.x) || !std::isfinite(d.y) || !std::isfinite(d.z)) return false;
-    const float m = std::fmax(std::fabs(d.x), std::fmax(std::fabs(d.y), std::fabs(d.z)));
-    if (!(m > 0.0f)) return false;
-    const glm::vec3 s = d / m;  // largest component +-1: no overflow or underflow below
-    n = s / std::sqrt(s.x * s.x + s.y * s.y + s.z * s.z);
-    return true;
-  }
 
   std::uint32_t w_, h_;
 };

@@ -45,6 +45,7 @@
 
 #include "../concepts/parameterization.hpp"
 #include "../core/error.hpp"
+#include "../detail/env_map.hpp"
 
 namespace lightslab {
 
@@ -72,7 +73,7 @@ class Octahedral {
   Encoded<2> encode(const glm::vec3& d) const noexcept {
     Encoded<2> e;
     glm::vec3 n;
-    if (!unit(d, n)) return e;  // invalid, coordinates 0
+    if (!detail::unit_direction(d, n)) return e;  // invalid, coordinates 0
     const float l1 = std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z);
     float px = n.x / l1, py = n.y / l1;
     if (n.z < 0.0f) {
@@ -80,7 +81,7 @@ class Octahedral {
       py = (1.0f - std::fabs(px)) * sgn(py);
       px = fx;
     }
-    e.coord = {clamp01(0.5f + 0.5f * px), clamp01(0.5f - 0.5f * py)};
+    e.coord = {detail::clamp01(0.5f + 0.5f * px), detail::clamp01(0.5f - 0.5f * py)};
     e.status = QueryStatus::ok;
     return e;
   }
@@ -91,10 +92,10 @@ class Octahedral {
   }
 
   glm::vec2 to_grid(const glm::vec2& c) const noexcept {
-    return {c.x * static_cast<float>(w_) - 0.5f, c.y * static_cast<float>(h_) - 0.5f};
+    return detail::texel_to_grid(c, w_, h_);
   }
   glm::vec2 from_grid(const glm::vec2& g) const noexcept {
-    return {(g.x + 0.5f) / static_cast<float>(w_), (g.y + 0.5f) / static_cast<float>(h_)};
+    return detail::texel_from_grid(g, w_, h_);
   }
 
   /// Steradians per unit normalized texture area: 4 / |q|^3.
@@ -131,7 +132,7 @@ class Octahedral {
  private:
   /// The point of the octahedron |x| + |y| + |z| = 1 at c, with the corners unfolded.
   static glm::vec3 octahedron_point(const glm::vec2& c) noexcept {
-    float px = 2.0f * clamp01(c.x) - 1.0f, py = 1.0f - 2.0f * clamp01(c.y);
+    float px = 2.0f * detail::clamp01(c.x) - 1.0f, py = 1.0f - 2.0f * detail::clamp01(c.y);
     const float pz = 1.0f - std::fabs(px) - std::fabs(py);
     if (pz < 0.0f) {
       const float fx = (1.0f - std::fabs(py)) * sgn(px);
@@ -143,19 +144,7 @@ class Octahedral {
 
   static float sgn(float x) noexcept { return x >= 0.0f ? 1.0f : -1.0f; }
 
-  /// Clamps to [0, 1]; NaN becomes 0.
-  static float clamp01(float x) noexcept { return x > 0.0f ? (x < 1.0f ? x : 1.0f) : 0.0f; }
 
-  /// The unit vector along d, robust to tiny and huge finite lengths; false for a zero, NaN or
-  /// infinite d.
-  static bool unit(const glm::vec3& d, glm::vec3& n) noexcept {
-    if (!std::isfinite(d.x) || !std::isfinite(d.y) || !std::isfinite(d.z)) return false;
-    const float m = std::fmax(std::fabs(d.x), std::fmax(std::fabs(d.y), std::fabs(d.z)));
-    if (!(m > 0.0f)) return false;
-    const glm::vec3 s = d / m;  // largest component +-1: no overflow or underflow below
-    n = s / std::sqrt(s.x * s.x + s.y * s.y + s.z * s.z);
-    return true;
-  }
 
   std::uint32_t w_, h_;
 };

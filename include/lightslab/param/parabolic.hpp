@@ -38,6 +38,7 @@
 
 #include "../concepts/parameterization.hpp"
 #include "../core/error.hpp"
+#include "../detail/env_map.hpp"
 
 namespace lightslab {
 
@@ -65,7 +66,7 @@ class Parabolic {
   Encoded<2> encode(const glm::vec3& d) const noexcept {
     Encoded<2> e;
     glm::vec3 n;
-    if (!unit(d, n)) return e;  // invalid, coordinates 0
+    if (!detail::unit_direction(d, n)) return e;  // invalid, coordinates 0
     glm::vec2 p;
     if (n.z >= 0.0f) {
       p = glm::vec2(n.x, n.y) / (1.0f + n.z);
@@ -74,14 +75,14 @@ class Parabolic {
       p = rim(n.x, n.y);
       e.status = QueryStatus::outside;
     }
-    e.coord = {clamp01(0.5f + 0.5f * p.x), clamp01(0.5f - 0.5f * p.y)};
+    e.coord = {detail::clamp01(0.5f + 0.5f * p.x), detail::clamp01(0.5f - 0.5f * p.y)};
     return e;
   }
 
   /// The unit direction (2p, 1 - |p|^2) / (1 + |p|^2) at c, p = (2u - 1, 1 - 2v); a point outside
   /// the disk is first moved to the nearest rim point. NaN coordinates read as 0.
   glm::vec3 decode(const glm::vec2& c) const noexcept {
-    glm::vec2 p{2.0f * clamp01(c.x) - 1.0f, 1.0f - 2.0f * clamp01(c.y)};
+    glm::vec2 p{2.0f * detail::clamp01(c.x) - 1.0f, 1.0f - 2.0f * detail::clamp01(c.y)};
     float s = p.x * p.x + p.y * p.y;
     if (s > 1.0f) {
       p /= std::sqrt(s);
@@ -92,10 +93,10 @@ class Parabolic {
   }
 
   glm::vec2 to_grid(const glm::vec2& c) const noexcept {
-    return {c.x * static_cast<float>(w_) - 0.5f, c.y * static_cast<float>(h_) - 0.5f};
+    return detail::texel_to_grid(c, w_, h_);
   }
   glm::vec2 from_grid(const glm::vec2& g) const noexcept {
-    return {(g.x + 0.5f) / static_cast<float>(w_), (g.y + 0.5f) / static_cast<float>(h_)};
+    return detail::texel_from_grid(g, w_, h_);
   }
 
   /// Steradians per unit normalized texture area: 16 / (1 + |p|^2)^2 inside the disk, 0 outside.
@@ -126,19 +127,7 @@ class Parabolic {
     return {a / l, b / l};
   }
 
-  /// Clamps to [0, 1]; NaN becomes 0.
-  static float clamp01(float x) noexcept { return x > 0.0f ? (x < 1.0f ? x : 1.0f) : 0.0f; }
 
-  /// The unit vector along d, robust to tiny and huge finite lengths; false for a zero, NaN or
-  /// infinite d.
-  static bool unit(const glm::vec3& d, glm::vec3& n) noexcept {
-    if (!std::isfinite(d.x) || !std::isfinite(d.y) || !std::isfinite(d.z)) return false;
-    const float m = std::fmax(std::fabs(d.x), std::fmax(std::fabs(d.y), std::fabs(d.z)));
-    if (!(m > 0.0f)) return false;
-    const glm::vec3 s = d / m;  // largest component +-1: no overflow or underflow below
-    n = s / std::sqrt(s.x * s.x + s.y * s.y + s.z * s.z);
-    return true;
-  }
 
   std::uint32_t w_, h_;
 };

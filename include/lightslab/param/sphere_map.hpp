@@ -45,6 +45,7 @@
 
 #include "../concepts/parameterization.hpp"
 #include "../core/error.hpp"
+#include "../detail/env_map.hpp"
 
 namespace lightslab {
 
@@ -73,7 +74,7 @@ class SphereMap {
   Encoded<2> encode(const glm::vec3& d) const noexcept {
     Encoded<2> e;
     glm::vec3 n;
-    if (!unit(d, n)) return e;  // invalid, coordinates 0
+    if (!detail::unit_direction(d, n)) return e;  // invalid, coordinates 0
     double hx, hy;  // the halfway vector, in double: the coordinates are rounded once
     if (n.z >= 0.0f) {
       // |d + Z| = sqrt(2 (1 + z)) for a unit d
@@ -94,7 +95,7 @@ class SphereMap {
         hy = y * s;
       }
     }
-    e.coord = {clamp01(static_cast<float>(0.5 + 0.5 * hx)), clamp01(static_cast<float>(0.5 - 0.5 * hy))};
+    e.coord = {detail::clamp01(static_cast<float>(0.5 + 0.5 * hx)), detail::clamp01(static_cast<float>(0.5 - 0.5 * hy))};
     e.status = QueryStatus::ok;
     return e;
   }
@@ -102,8 +103,8 @@ class SphereMap {
   /// The unit direction at c: the reflection of Z about h = (2u - 1, 1 - 2v, sqrt(1 - |h.xy|^2)).
   /// Points on or outside the rim give -Z (see the file comment); NaN coordinates read as 0.
   glm::vec3 decode(const glm::vec2& c) const noexcept {
-    const float hx = 2.0f * clamp01(c.x) - 1.0f;
-    const float hy = 1.0f - 2.0f * clamp01(c.y);
+    const float hx = 2.0f * detail::clamp01(c.x) - 1.0f;
+    const float hy = 1.0f - 2.0f * detail::clamp01(c.y);
     // 1 - |h.xy|^2 in double: the products of floats are exact there, so h.z is as accurate as
     // the coordinates allow even next to the rim
     const double hz2 = 1.0 - static_cast<double>(hx) * hx - static_cast<double>(hy) * hy;
@@ -113,10 +114,10 @@ class SphereMap {
   }
 
   glm::vec2 to_grid(const glm::vec2& c) const noexcept {
-    return {c.x * static_cast<float>(w_) - 0.5f, c.y * static_cast<float>(h_) - 0.5f};
+    return detail::texel_to_grid(c, w_, h_);
   }
   glm::vec2 from_grid(const glm::vec2& g) const noexcept {
-    return {(g.x + 0.5f) / static_cast<float>(w_), (g.y + 0.5f) / static_cast<float>(h_)};
+    return detail::texel_from_grid(g, w_, h_);
   }
 
   /// Steradians per unit normalized texture area: 16 inside the disk, 0 outside.
@@ -134,19 +135,7 @@ class SphereMap {
   friend bool operator==(const SphereMap&, const SphereMap&) noexcept = default;
 
  private:
-  /// Clamps to [0, 1]; NaN becomes 0.
-  static float clamp01(float x) noexcept { return x > 0.0f ? (x < 1.0f ? x : 1.0f) : 0.0f; }
 
-  /// The unit vector along d, robust to tiny and huge finite lengths; false for a zero, NaN or
-  /// infinite d.
-  static bool unit(const glm::vec3& d, glm::vec3& n) noexcept {
-    if (!std::isfinite(d.x) || !std::isfinite(d.y) || !std::isfinite(d.z)) return false;
-    const float m = std::fmax(std::fabs(d.x), std::fmax(std::fabs(d.y), std::fabs(d.z)));
-    if (!(m > 0.0f)) return false;
-    const glm::vec3 s = d / m;  // largest component +-1: no overflow or underflow below
-    n = s / std::sqrt(s.x * s.x + s.y * s.y + s.z * s.z);
-    return true;
-  }
 
   std::uint32_t w_, h_;
 };
