@@ -243,7 +243,7 @@ int bake_as(const BakeArgs& a, ls::Tracer& tracer, const std::vector<ls::TwoPlan
   info.ior = m.ior;
   info.mirror = m.is_mirror();
   info.max_bounces = tracer.options().max_interactions;
-  info.part = {o.part.index, o.part.count};
+  info.part = o.part;
   info.extra = {{"code", a.code}, {"slab", a.slab}, {"channel", std::to_string(tracer.options().channel)}};
   // Statistics differ between the parts of a split bake, which must agree on everything to merge:
   // only a whole bake records them.

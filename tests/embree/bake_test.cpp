@@ -148,7 +148,7 @@ TEST(Bake, PartsAreBitIdenticalToOneBake) {
       o.part = {i, n};
       const auto part = ls::bake<ls::Covered<ls::Direction3<ls::Half>>>(tracer, slab, o);
       lines += part.stats.lines;
-      const auto [t0, t1] = o.part.rows(7);
+      const auto [t0, t1] = o.part.t_rows(7);
       const auto e = merged.extents();
       for (std::uint32_t t = t0; t < t1; ++t)
         for (std::uint32_t s = 0; s < e[2]; ++s)

@@ -38,6 +38,7 @@
 #include "../core/error.hpp"
 #include "../core/parallel.hpp"
 #include "../field/light_field.hpp"
+#include "../field/part.hpp"
 #include "../field/slab_set.hpp"
 #include "../param/two_plane.hpp"
 #include "../sample/covered.hpp"
@@ -95,18 +96,8 @@ concept BakeableCode = SampleType<Code> && requires(const TraceResult& r, const 
   { bake_code<Code>::make(r, l) } -> std::same_as<Code>;
 };
 
-/// Part `index` of `count` of a bake over the (s,t) grid.
-struct BakePart {
-  unsigned index = 0;
-  unsigned count = 1;
-  /// The t rows [first, second) of a slab with nt rows that this part holds.
-  std::pair<std::uint32_t, std::uint32_t> rows(std::uint32_t nt) const noexcept {
-    const auto f = [&](unsigned i) { return static_cast<std::uint32_t>(std::uint64_t{i} * nt / count); };
-    return {f(index), f(index + 1)};
-  }
-  bool whole() const noexcept { return count == 1; }
-  friend constexpr bool operator==(const BakePart&, const BakePart&) noexcept = default;
-};
+/// Part `index` of `count` of a bake over the (s,t) grid (field/part.hpp).
+using BakePart = PartRange;
 
 /// Thrown when a bake is cancelled; the field is then partly written and must not be used.
 class Cancelled : public Error {
@@ -227,7 +218,7 @@ BakeResult<Code> bake(const Tracer& tracer, std::span<const TwoPlane> slabs, con
   std::uint64_t items = 0, samples = 0;
   for (std::size_t k = 0; k < slabs.size(); ++k) {
     const auto e = result.slabs[k].extents();
-    const auto [t0, t1] = options.part.rows(e[3]);
+    const auto [t0, t1] = options.part.t_rows(e[3]);
     const std::uint64_t vblocks = (e[1] + block - 1) / block;
     spans.push_back({k, t0, t1, items});
     items += std::uint64_t{t1 - t0} * vblocks * e[2];

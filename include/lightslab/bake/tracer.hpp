@@ -217,10 +217,7 @@ class Tracer {
   void finish(State& s, PathEnd end) const {
     s.active = false;
     s.result.end = end;
-    if (end == PathEnd::exit) {
-      s.result.out.origin = to_world(s.last_point);
-      s.result.out.direction = s.d;
-    } else if (end != PathEnd::miss) {
+    if (end != PathEnd::miss) {  // a miss keeps the incoming ray
       s.result.out.origin = to_world(s.last_point);
       s.result.out.direction = s.d;
     }

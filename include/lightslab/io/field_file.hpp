@@ -95,6 +95,7 @@
 #include "../core/error.hpp"
 #include "../core/ray.hpp"
 #include "../field/light_field.hpp"
+#include "../field/part.hpp"
 #include "../param/two_plane.hpp"
 #include "../sample/covered.hpp"
 #include "../sample/direction3.hpp"
@@ -172,26 +173,6 @@ inline std::vector<std::string> field_channel_names(SampleCode c, bool covered) 
   if (covered) n.emplace_back("A");
   return n;
 }
-
-/// Rows [begin, end) of a grid dimension.
-struct RowRange {
-  std::uint32_t begin = 0, end = 0;
-  friend constexpr bool operator==(const RowRange&, const RowRange&) noexcept = default;
-};
-
-/// Part `index` of `count` of a field split over its t rows; {0, 1} is the whole field.
-struct PartRange {
-  std::uint32_t index = 0;
-  std::uint32_t count = 1;
-  /// The t rows of this part in a slab of nt rows: [floor(index*nt/count), floor((index+1)*nt/count)).
-  constexpr RowRange t_rows(std::uint32_t nt) const noexcept {
-    const std::uint64_t n = count ? count : 1;
-    return {static_cast<std::uint32_t>(std::uint64_t{index} * nt / n),
-            static_cast<std::uint32_t>((std::uint64_t{index} + 1) * nt / n)};
-  }
-  constexpr bool whole() const noexcept { return index == 0 && count == 1; }
-  friend constexpr bool operator==(const PartRange&, const PartRange&) noexcept = default;
-};
 
 /// What a field file says about its field besides the samples.
 struct FieldInfo {
