@@ -155,3 +155,110 @@ TEST(TwoPass, AConstantEnvironmentGivesAConstantImage) {
   check(ls::DualParaboloid(64, 32));
   check(ls::SphereMap(32, 32));
 }
+
+namespace {
+
+template <class P>
+using CoordField = ls::LightField<ls::Covered<ls::TexCoord2<float>>, ls::TwoPlane, ls::Cpu<>>;
+
+double covered_rmse(const ls::RenderedFrame& a, const ls::RenderedFrame& b) {
+  return rmse(a.pixels, b.pixels, &a.coverage);
+}
+
+}  // namespace
+
+TEST(TwoPass, CoordinateCodesInEveryMapMatchDirectionCodes) {
+  // A field of environment-map coordinates (EnvCoordCode) read by a plain texture lookup in pass 2
+  // gives the image of the direction-coded field: where the taps are continuous the two differ by
+  // the map's own bilinear interpolation, and at seams the Detect policy blends directions.
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  ls::Tracer tracer(scene);
+  const auto slab = ls::fit_slab({{0, 0, 0}, 1.0f}, {0, 0, 1}, 35.0f, {8, 8}, {32, 32});
+  const auto dirs = std::move(ls::bake<ls::Covered<ls::Direction3<float>>>(tracer, slab).slabs[0]);
+  const ls::PinholeCamera cam({0.05f, 0.12f, 4.0f}, {0, 0, 0}, {0, 1, 0}, 35.0f, 48, 48);
+  auto check = [&]<class P>(const P& param, double bound) {
+    ls::EnvironmentMap<P> env(param);
+    env.fill([](const glm::vec3& d) { return glm::max(glm::vec3(0.6f + 0.4f * d.x, 0.5f + 0.5f * d.y, 0.7f - 0.3f * d.z), glm::vec3(0.0f)); });
+    const auto coords = std::move(ls::bake(tracer, slab, {}, ls::EnvCoordCode<float, P>{param}).slabs[0]);
+    ls::TwoPassRenderer<Refr, Refl, ls::EnvironmentMap<P>> by_dir(dirs, nullptr, env);
+    ls::TwoPassRenderer<CoordField<P>, Refl, ls::EnvironmentMap<P>> detect(coords, nullptr, env);
+    ls::TwoPassRenderer<CoordField<P>, Refl, ls::EnvironmentMap<P>, ls::blend::Directions> directions(coords, nullptr, env);
+    const ls::RenderedFrame a = by_dir.render(cam);
+    const ls::RenderedFrame b = detect.render(cam);
+    const ls::RenderedFrame c = directions.render(cam);
+    ASSERT_EQ(a.coverage.size(), b.coverage.size());
+    for (std::size_t i = 0; i < a.coverage.size(); ++i) ASSERT_NEAR(a.coverage[i], b.coverage[i], 1e-5f) << i;
+    EXPECT_LT(covered_rmse(a, b), bound) << typeid(P).name();
+    // Blending decoded directions is the direction code's own interpolation (measured: < 4e-7).
+    EXPECT_LT(covered_rmse(a, c), 2e-6) << typeid(P).name();
+    EXPECT_EQ(a.direction_blended, 0u);
+    std::size_t covered = 0;
+    for (float v : c.coverage) covered += v > 0.0f;
+    EXPECT_EQ(c.direction_blended, covered);  // Directions blends every covered pixel so
+  };
+  // Blending coordinates differs from blending directions by the map's curvature (measured RMSE:
+  // lat-long 0.0032, cube 7e-8 (faces are planar), octahedral 0.0035, dual paraboloid 0.0017,
+  // sphere map 0.0125, the most distorted).
+  check(ls::LatLong(128, 64), 0.005);
+  check(ls::CubeMap(6 * 32, 32), 1e-5);
+  check(ls::Octahedral(64, 64), 0.005);
+  check(ls::DualParaboloid(128, 64), 0.003);
+  check(ls::SphereMap(64, 64), 0.016);
+}
+
+TEST(TwoPass, DetectBlendsDirectionsAcrossTheLatLongSeam) {
+  // Looking through the sphere at the lat-long seam (u = 0 | 1 lies towards +Z, behind the
+  // camera's view of -Z... so look along +Z): refracted rays leave near +Z, on both sides of the
+  // seam. Blending coordinates there reads the middle of the map (u ~ 0.5, the opposite
+  // direction): a large error; Detect and Directions do not.
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  ls::Tracer tracer(scene);
+  const ls::LatLong param(128, 64);
+  const auto slab = ls::fit_slab({{0, 0, 0}, 1.0f}, {0, 0, -1}, 35.0f, {8, 8}, {32, 32});
+  const auto dirs = std::move(ls::bake<ls::Covered<ls::Direction3<float>>>(tracer, slab).slabs[0]);
+  const auto coords = std::move(ls::bake(tracer, slab, {}, ls::EnvCoordCode<float, ls::LatLong>{param}).slabs[0]);
+  Env env(param);
+  env.fill([](const glm::vec3& d) { return glm::vec3(0.5f + 0.5f * d.z, 0.5f + 0.4f * d.x, 0.3f); });  // dark at -Z (u = 0.5)
+  const ls::PinholeCamera cam({0.03f, 0.02f, -4.0f}, {0, 0, 0}, {0, 1, 0}, 35.0f, 48, 48);
+  ls::TwoPassRenderer<Refr, Refl, Env> by_dir(dirs, nullptr, env);
+  ls::TwoPassRenderer<CoordField<ls::LatLong>, Refl, Env, ls::blend::Codes> codes(coords, nullptr, env);
+  ls::TwoPassRenderer<CoordField<ls::LatLong>, Refl, Env> detect(coords, nullptr, env);
+  const ls::RenderedFrame a = by_dir.render(cam), b = codes.render(cam), c = detect.render(cam);
+  const double e_codes = covered_rmse(a, b), e_detect = covered_rmse(a, c);
+  EXPECT_GT(e_codes, 0.05);   // garbage along the seam
+  EXPECT_LT(e_detect, 0.01);  // blended in direction space there
+  EXPECT_GT(c.direction_blended, 0u);
+  EXPECT_EQ(b.direction_blended, 0u);
+}
+
+TEST(TwoPass, ADispersiveObjectRendersEachChannelThroughItsOwnField) {
+  // Three fields baked with the red, green and blue indices: each pixel channel comes from its own
+  // field, so the image equals, channel by channel, three single-field renders.
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::dispersive({1.45f, 1.5f, 1.6f}));
+  const auto slab = ls::fit_slab({{0, 0, 0}, 1.0f}, {0, 0, 1}, 35.0f, {6, 6}, {24, 24});
+  std::vector<Refr> fields;
+  for (unsigned c = 0; c < 3; ++c) {
+    ls::Tracer t(scene, {.channel = c});
+    fields.push_back(std::move(ls::bake<ls::Covered<ls::Direction3<float>>>(t, slab).slabs[0]));
+  }
+  const Env env = make_env(0, 128);
+  const ls::PinholeCamera cam({0.1f, 0.05f, 4.0f}, {0, 0, 0}, {0, 1, 0}, 35.0f, 40, 40);
+  ls::TwoPassRenderer<ls::PerChannel<Refr>, Refl, Env> disp(ls::PerChannel<Refr>{{&fields[0], &fields[1], &fields[2]}},
+                                                              nullptr, env);
+  const ls::RenderedFrame d = disp.render(cam);
+  double spread = 0.0;
+  std::vector<ls::RenderedFrame> single;
+  for (unsigned c = 0; c < 3; ++c) {
+    ls::TwoPassRenderer<Refr, Refl, Env> r(fields[c], nullptr, env);
+    single.push_back(r.render(cam));
+  }
+  for (std::size_t i = 0; i < d.pixels.size(); ++i) {
+    for (int c = 0; c < 3; ++c) ASSERT_EQ(d.pixels[i][c], single[static_cast<std::size_t>(c)].pixels[i][c]) << i;
+    spread = std::max<double>(spread, std::abs(single[0].pixels[i].x - single[2].pixels[i].x));
+  }
+  EXPECT_GT(spread, 0.01);  // the channels really differ: the object disperses
+  EXPECT_THROW((ls::TwoPassRenderer<ls::PerChannel<Refr>, Refl, Env>(ls::PerChannel<Refr>{}, nullptr, env)), ls::Error);
+}

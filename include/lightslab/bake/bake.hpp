@@ -11,8 +11,10 @@
 ///  - `Direction3<T>`: the outgoing direction everywhere (the incoming one for misses).
 ///  - `Covered<Reflection<T>>` / `Reflection<T>`: the reflection part (first-surface mirror
 ///    direction and its Fresnel reflectance), for the paper's section 4.2 combination.
+///  - `Covered<TexCoord2<T>>` in an environment map's coordinates: made by the code maker
+///    `EnvCoordCode<T, P>{param}`, passed to `bake(tracer, slabs, options, maker)`.
 /// A user adds a code by specializing `bake_code` (a static `Code make(const TraceResult&, const
-/// Ray& line)`).
+/// Ray& line)`), or with a code maker (any callable object of (TraceResult, Ray) -> code).
 ///
 /// Each line is traced from outside the scene's bounding sphere (its origin moved back along the
 /// line), so the whole line is followed whatever the slab's placement. Baking runs in parallel
@@ -30,6 +32,7 @@
 #include <mutex>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -44,6 +47,7 @@
 #include "../sample/covered.hpp"
 #include "../sample/direction3.hpp"
 #include "../sample/reflection.hpp"
+#include "../sample/texcoord2.hpp"
 #include "tracer.hpp"
 
 namespace lightslab {
@@ -96,6 +100,45 @@ concept BakeableCode = SampleType<Code> && requires(const TraceResult& r, const 
   { bake_code<Code>::make(r, l) } -> std::same_as<Code>;
 };
 
+/// A code maker: an object (it may hold state, e.g. the environment map parameterization the code
+/// is written in) that turns a trace and its line into a stored code. `code_maker_result_t<M>` is
+/// the code. Makers are called concurrently and must be safe to call from several threads.
+template <class M>
+concept CodeMaker = std::copy_constructible<M> && requires(const M& m, const TraceResult& r, const Ray& l) {
+  { m(r, l) } -> SampleType;
+};
+
+template <class M>
+using code_maker_result_t = std::remove_cvref_t<decltype(std::declval<const M&>()(std::declval<const TraceResult&>(),
+                                                                                   std::declval<const Ray&>()))>;
+
+/// The maker of a BakeableCode: `bake_code<Code>::make`.
+template <BakeableCode Code>
+struct DefaultCode {
+  Code operator()(const TraceResult& r, const Ray& line) const noexcept { return bake_code<Code>::make(r, line); }
+};
+
+/// `Covered<TexCoord2<T>>` in the coordinates of the environment-map parameterization P: the
+/// outgoing direction, encoded by P (param/), so pass 2 is a plain 2D texture lookup in a map of
+/// the same parameterization, with no per-pixel trigonometry (the paper's codes). Coverage is 1
+/// where the line hit and 0 where it missed. A coordinate code cannot say "dark": paths that end
+/// `leak` or `bounce_limit` are stored at the coordinates of the direction the path last
+/// travelled in (counted in BakeStats, as always); bake a `Covered<Direction3<T>>` code where
+/// they matter. The coordinates are P's normalized ones, so they do not depend on P's resolution:
+/// any map of parameterization P may be used with the field.
+template <StorageScalar T, Parameterization P>
+  requires(P::rank == 2 && std::same_as<typename P::query_type, glm::vec3>)
+struct EnvCoordCode {
+  P param;
+  using code_type = Covered<TexCoord2<T>>;
+  code_type operator()(const TraceResult& r, const Ray&) const noexcept {
+    using tr = sample_traits<code_type>;
+    if (!r.hit()) return tr::encode({glm::vec2(0.0f), 0.0f});
+    const Encoded<2> e = param.encode(r.out.direction);
+    return tr::encode({e.coord, 1.0f});
+  }
+};
+
 /// Part `index` of `count` of a bake over the (s,t) grid (field/part.hpp).
 using BakePart = PartRange;
 
@@ -142,7 +185,7 @@ struct BakeOptions {
   BakePart part{};
 };
 
-template <BakeableCode Code>
+template <SampleType Code>
 struct BakeResult {
   std::vector<LightField<Code, TwoPlane, Cpu<>>> slabs;
   BakeStats stats;
@@ -193,10 +236,11 @@ class ProgressReporter {
 
 }  // namespace detail
 
-/// Bakes every slab (the part `options.part` of each) with one tracer.
+/// Bakes every slab (the part `options.part` of each) with one tracer, each sample made by `make`.
 /// @throws Error for a bad part, Cancelled when cancelled.
-template <BakeableCode Code>
-BakeResult<Code> bake(const Tracer& tracer, std::span<const TwoPlane> slabs, const BakeOptions& options = {}) {
+template <CodeMaker Maker, class Code = code_maker_result_t<Maker>>
+BakeResult<Code> bake(const Tracer& tracer, std::span<const TwoPlane> slabs, const BakeOptions& options,
+                      const Maker& make) {
   if (options.part.count == 0 || options.part.index >= options.part.count)
     throw Error("bake: part " + std::to_string(options.part.index) + "/" + std::to_string(options.part.count) +
                 " is not a part (want 0 <= i < n)");
@@ -274,7 +318,7 @@ BakeResult<Code> bake(const Tracer& tracer, std::span<const TwoPlane> slabs, con
         local.misses += !t.hit();
         local.bounce_limit += t.end == PathEnd::bounce_limit;
         local.leaks += t.end == PathEnd::leak;
-        field.set(where[i], bake_code<Code>::make(t, queries[i]));
+        field.set(where[i], make(t, queries[i]));
       }
       local.lines += where.size();
     }
@@ -289,10 +333,23 @@ BakeResult<Code> bake(const Tracer& tracer, std::span<const TwoPlane> slabs, con
   return result;
 }
 
+/// Bakes every slab with the code's own maker (`bake_code<Code>`).
+template <BakeableCode Code>
+BakeResult<Code> bake(const Tracer& tracer, std::span<const TwoPlane> slabs, const BakeOptions& options = {}) {
+  return bake(tracer, slabs, options, DefaultCode<Code>{});
+}
+
 /// Bakes one slab.
 template <BakeableCode Code>
 BakeResult<Code> bake(const Tracer& tracer, const TwoPlane& slab, const BakeOptions& options = {}) {
   return bake<Code>(tracer, std::span<const TwoPlane>(&slab, 1), options);
+}
+
+/// Bakes one slab with a code maker.
+template <CodeMaker Maker>
+BakeResult<code_maker_result_t<Maker>> bake(const Tracer& tracer, const TwoPlane& slab, const BakeOptions& options,
+                                            const Maker& make) {
+  return bake(tracer, std::span<const TwoPlane>(&slab, 1), options, make);
 }
 
 }  // namespace lightslab

@@ -13,16 +13,29 @@
 ///    pivots rays about points inside the object (in the demo's glass sphere, 17.7 dB against
 ///    14.7 dB with the plane behind, at equal resolution).
 ///    The library's default (the command line's `--slab auto`) is axis +Z, 35 degrees.
+///  - `fit_view_slab(bound, eye_center, eye_half_size, st_res, uv_res, uv_height)`: the paper's
+///    and the Lumigraph's placement, for viewers in a known region: the (s,t) plane is the plane
+///    of eye points. It passes through `eye_center`, perpendicular to the direction from the
+///    sphere's centre to it, and its rectangle is the square of eye positions the field serves
+///    (half-size `eye_half_size`, sides along the frame's x and y axes, frame_for_axis(eye_center -
+///    centre)); the (u,v) plane is at height `uv_height` * r above the centre towards the eyes
+///    (0: through the centre, the default). Every ray from an eye in that square through the
+///    bounding sphere is inside both rectangles; see fit_view_slab for the (u,v) size. A camera
+///    whose eye is on the (s,t) plane then looks up only the 2x2 (s,t) samples around its eye, so
+///    all of the (u,v) resolution goes to its view and the (s,t) resolution to the density of
+///    eye points: 32 x 32 (s,t) samples over a half-size of 0.05 r at 3.6 r are 0.9 mrad apart.
 ///  - `fit_box_slabs(bound, ...)`: the six slabs of a box (axes +-X, +-Y, +-Z) at
 ///    atan(sqrt 2) = 54.74 degrees, which together cover every direction: each direction is within
 ///    that angle of its dominant axis. A SlabSet picks the slab for each ray.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <string>
 
 #include <glm/geometric.hpp>
+#include <glm/vec2.hpp>
 #include <glm/trigonometric.hpp>
 #include <glm/vec3.hpp>
 
@@ -66,6 +79,71 @@ inline TwoPlane fit_slab(const Sphere& bound, const glm::vec3& axis = {0, 0, 1},
   const PlaneRect st{r, glm::vec2(-half), glm::vec2(half), st_res};
   const float half_uv = r / std::cos(a) * (1.0f + 1e-3f);
   const PlaneRect uv{0.0f, glm::vec2(-half_uv), glm::vec2(half_uv), uv_res};
+  return TwoPlane(frame, st, uv);
+}
+
+/// One slab for eyes in a square region (see the file comment).
+///
+/// In the slab's frame (origin at the centre c of `bound`, z towards `eye_center`, at distance
+/// D = |eye_center - c|), the (s,t) rectangle is [-e, e]^2 at z = D with e = eye_half_size, and
+/// the (u,v) rectangle [-w, w]^2 at z = h = uv_height * r. The size w is exact: project onto the
+/// (x, z) plane (the sphere becomes the disk of radius r, a line through the sphere a line
+/// through the disk); a line from the eye point (a, D) that meets the disk crosses z = 0 at
+/// x0 <= X(a) = (r D sqrt(a^2 + D^2 - r^2) - r^2 a) / (D^2 - r^2) (the tangent), so it crosses
+/// z = h at x = (1 - h / D) x0 + (h / D) a <= (1 - h / D) X(a) + (h / D) a. That bound is convex
+/// in a, so its maximum over |a| <= e is at a = +-e: w = max over a = +-e, and by symmetry the
+/// same in y. Each rectangle gets a margin (e, then w, scaled by 1.001, plus 8 float epsilons of
+/// D + the largest coordinate of the centres), so eyes on the square's edges and tangent rays
+/// encode `ok` after rounding.
+///
+/// With an even (s,t) resolution `eye_center` itself lies midway between samples (its
+/// coordinates are 0.5); the sample nearest to a world point p of the plane is at
+/// to_grid(encode(...)). A camera on the (s,t) plane (its eye in the square) sees the object
+/// through the field wherever it looks; eyes off the plane are served where their rays cross
+/// both rectangles.
+/// @param uv_height the (u,v) plane's height above the centre towards the eyes, in radii, in
+///        [-1, 1] (-1: the back of the sphere, 1: its front).
+/// @throws Error for a non-positive or non-finite radius, a non-finite centre or eye centre, an
+///         eye centre not outside the sphere (D <= r), a non-positive or non-finite half-size, a
+///         uv_height outside [-1, 1], or a zero resolution.
+inline TwoPlane fit_view_slab(const Sphere& bound, const glm::vec3& eye_center, float eye_half_size,
+                              glm::uvec2 st_res = {32, 32}, glm::uvec2 uv_res = {256, 256},
+                              float uv_height = 0.0f) {
+  auto fail = [](const std::string& what) { throw Error("fit_view_slab: " + what); };
+  if (!(bound.radius > 0.0f) || !std::isfinite(bound.radius))
+    fail("the bounding sphere's radius " + std::to_string(bound.radius) + " must be positive");
+  if (!all_finite(bound.center)) fail("the bounding sphere's centre is not finite");
+  if (!all_finite(eye_center)) fail("the eye centre is not finite");
+  if (!(eye_half_size > 0.0f) || !std::isfinite(eye_half_size))
+    fail("the eye region's half-size " + std::to_string(eye_half_size) + " must be positive");
+  if (!(uv_height >= -1.0f && uv_height <= 1.0f))
+    fail("uv_height " + std::to_string(uv_height) + " is not in [-1, 1] (radii above the centre)");
+  if (st_res.x == 0 || st_res.y == 0 || uv_res.x == 0 || uv_res.y == 0) fail("resolutions must be at least 1x1");
+  const glm::dvec3 to_eye = glm::dvec3(eye_center) - glm::dvec3(bound.center);
+  const double D = glm::length(to_eye), r = bound.radius;
+  if (!(D > r))
+    fail("the eye centre must be outside the bounding sphere (distance " + std::to_string(D) + ", radius " +
+         std::to_string(r) + ")");
+  // The margin: relative 1e-3, plus a few float roundings of the coordinates involved (so that a
+  // tiny region far from the origin still holds its own eyes once encode has rounded them).
+  const double magnitude = D + double(std::max({std::abs(bound.center.x), std::abs(bound.center.y),
+                                                std::abs(bound.center.z), std::abs(eye_center.x),
+                                                std::abs(eye_center.y), std::abs(eye_center.z)}));
+  const double slack = 8.0 * 1.1920929e-7 * magnitude;
+  const double e = double(eye_half_size) * (1.0 + 1e-3) + slack, h = double(uv_height) * r;
+  const double k = (D - r) * (D + r);  // D^2 - r^2, without cancellation
+  // Where the tangent from eye point a meets z = h, through its crossing of z = 0 (file comment).
+  auto reach = [&](double a) {
+    const double x0 = (r * D * std::sqrt(a * a + k) - r * r * a) / k;
+    return (1.0 - h / D) * x0 + (h / D) * a;
+  };
+  const double w = std::max(reach(e), reach(-e)) * (1.0 + 1e-3) + slack;
+  const float ef = static_cast<float>(e), wf = static_cast<float>(w);
+  if (!std::isfinite(ef) || !std::isfinite(wf) || !std::isfinite(static_cast<float>(D)))
+    fail("the slab's rectangles overflow float (an eye centre too close to the sphere, or too far)");
+  const Frame frame = frame_for_axis(glm::vec3(to_eye), bound.center);
+  const PlaneRect st{static_cast<float>(D), glm::vec2(-ef), glm::vec2(ef), st_res};
+  const PlaneRect uv{static_cast<float>(h), glm::vec2(-wf), glm::vec2(wf), uv_res};
   return TwoPlane(frame, st, uv);
 }
 

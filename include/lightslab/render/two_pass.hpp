@@ -16,15 +16,40 @@
 /// whose value is `CoveredValue<glm::vec3>` (refraction: `Covered<Direction3<T>>`) or
 /// `CoveredValue<ReflectionValue>` (reflection: `Covered<Reflection<T>>`): a LightField over a
 /// TwoPlane or a SlabSet.
+///
+/// Coordinate codes: a refraction field of `Covered<TexCoord2<T>>` (baked with
+/// `EnvCoordCode<T, P>`, bake/bake.hpp) holds coordinates in the environment's own
+/// parameterization P, and pass 2 is then a bilinear texture read at those coordinates, with no
+/// direction encoding (the paper's pass 2). The field must have been baked in the coordinates of
+/// the environment's parameterization type (any resolution): the renderer cannot check it.
+/// Interpolating coordinates is wrong where the 16 taps of a pixel point to far-apart places of
+/// the map (a seam: lat-long's u = 0 | 1, a cube map's faces; or a silhouette of the refracted
+/// image): the `CodeBlend` policy says what pass 1 does about it:
+///   - `blend::Codes`: interpolate the coordinates (the field's batch lookup; fastest, and wrong
+///     at seams: a pixel straddling lat-long's seam reads the middle of the map);
+///   - `blend::Directions`: decode every tap to its direction, blend the directions, normalize,
+///     encode (continuous everywhere; 16 decodes and one encode per pixel);
+///   - `blend::Detect{max_spread}` (the default): blend coordinates, unless the covered taps'
+///     coordinates spread over more than `max_spread` in u or v, then blend directions.
+/// Their cost and error are measured in examples/ and bench/ (README).
+///
+/// Dispersion: `PerChannel<Field>` holds three refraction fields, one per colour channel (each
+/// baked with that channel's index of refraction); pass 1 and pass 2 run once per channel and
+/// each channel of the pixel is taken from its own field. Coverage comes from the green field.
 #pragma once
 
+#include <algorithm>
+#include <array>
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <glm/geometric.hpp>
+#include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
 #include "../backend/filter.hpp"
@@ -33,6 +58,7 @@
 #include "../core/error.hpp"
 #include "../core/parallel.hpp"
 #include "../sample/covered.hpp"
+#include "../field/taps.hpp"
 #include "../sample/reflection.hpp"
 #include "shading.hpp"
 
@@ -43,15 +69,74 @@ struct RenderedFrame {
   std::vector<glm::vec3> pixels;  ///< linear radiance, row-major, row 0 at the top
   std::vector<float> coverage;    ///< interpolated coverage of the object per pixel
   double pass1_ms = 0.0, pass2_ms = 0.0;
+  /// Pixels whose coordinate code was blended in direction space (blend::Detect found a seam;
+  /// every covered pixel for blend::Directions; 0 for direction codes).
+  std::size_t direction_blended = 0;
 };
 
+/// How pass 1 blends the taps of a coordinate code (see the file comment).
+namespace blend {
+struct Codes {
+  static constexpr std::string_view name = "codes";
+};
+struct Directions {
+  static constexpr std::string_view name = "directions";
+};
+struct Detect {
+  static constexpr std::string_view name = "detect";
+  float max_spread = 0.25f;  ///< in normalized map coordinates, per axis
+};
+}  // namespace blend
+
+template <class B>
+concept CodeBlend = std::same_as<B, blend::Codes> || std::same_as<B, blend::Directions> || std::same_as<B, blend::Detect>;
+
+/// Three refraction fields of one type, one per colour channel (R, G, B), for a dispersive object.
+template <class Field>
+struct PerChannel {
+  std::array<const Field*, 3> fields{};
+};
+
+namespace detail {
+template <class F>
+struct channel_fields {
+  using field_type = F;
+  static constexpr std::size_t count = 1;
+};
+template <class F>
+struct channel_fields<PerChannel<F>> {
+  using field_type = F;
+  static constexpr std::size_t count = 3;
+};
+}  // namespace detail
+
 /// Pass 1 and pass 2 of one frame, into reusable buffers (allocate once, render many frames).
-template <class RefractionField, class ReflectionField, class Environment>
+template <class RefractionField, class ReflectionField, class Environment, CodeBlend Blend = blend::Detect>
 class TwoPassRenderer {
+  using channels = detail::channel_fields<RefractionField>;
+  using refr_field = typename channels::field_type;
+  using refr_value = typename refr_field::value_type;
+  static constexpr std::size_t nch = channels::count;
+
  public:
+  /// Whether the refraction codes are environment-map coordinates (else directions).
+  static constexpr bool coordinate_codes = std::same_as<refr_value, CoveredValue<glm::vec2>>;
+  static_assert(coordinate_codes || std::same_as<refr_value, CoveredValue<glm::vec3>>,
+                "TwoPassRenderer: the refraction field's value must be CoveredValue<vec3> (a direction code) or "
+                "CoveredValue<vec2> (environment-map coordinates)");
+
   /// `reflection` may be null for shading::Refract.
-  TwoPassRenderer(const RefractionField& refraction, const ReflectionField* reflection, const Environment& env)
-      : refraction_(&refraction), reflection_(reflection), env_(&env) {}
+  TwoPassRenderer(const RefractionField& refraction, const ReflectionField* reflection, const Environment& env,
+                  Blend blend = {})
+      : reflection_(reflection), env_(&env), blend_(blend) {
+    if constexpr (nch == 3) {
+      for (std::size_t c = 0; c < 3; ++c)
+        if (!refraction.fields[c]) throw Error("TwoPassRenderer: PerChannel needs three refraction fields");
+      fields_ = refraction.fields;
+    } else {
+      fields_[0] = &refraction;
+    }
+  }
 
   void set_environment(const Environment& env) noexcept { env_ = &env; }
 
@@ -70,25 +155,36 @@ class TwoPassRenderer {
                            std::span(rays_).subspan(b * w, (e - b) * w));
     });
     // Pass 1: the codes.
-    refraction_->lookup(std::span<const Ray>(rays_), std::span(refr_), std::span(refr_status_), Linear{}, exec);
+    // The refraction field also gives the coverage: a model without refraction still looks up
+    // the channel whose coverage counts.
+    const std::size_t cc = nch == 3 ? 1 : 0;
+    std::size_t blended = 0;
+    for (std::size_t c = 0; c < nch; ++c)
+      if (M::needs_refraction || c == cc) blended += pass1_refraction(c, exec);
     if constexpr (M::needs_reflection)
       reflection_->lookup(std::span<const Ray>(rays_), std::span(refl_), std::span(refl_status_), Linear{}, exec);
     const auto t1 = std::chrono::steady_clock::now();
-    // Pass 2: the directions they point in, looked up in the environment.
+    // Pass 2: the directions (or coordinates) they point at, looked up in the environment.
     parallel_for(exec, n, 4096, [&](std::size_t b, std::size_t e) {
       for (std::size_t i = b; i < e; ++i) {
-        const bool ok = refr_status_[i] == QueryStatus::ok;
-        cov_[i] = ok ? refr_[i].coverage : 0.0f;
+        const bool ok = refr_status_[cc][i] == QueryStatus::ok;
+        cov_[i] = ok ? refr_[cc][i].coverage : 0.0f;
         // A fully covered pixel needs no background: a zero direction looks up nothing.
         bg_dir_[i] = cov_[i] < 1.0f ? rays_[i].direction : glm::vec3(0.0f);
-        refr_dir_[i] = cov_[i] > 0.0f ? refr_[i].value : glm::vec3(0.0f);
+        if constexpr (!coordinate_codes)
+          for (std::size_t c = 0; c < nch; ++c) refr_dir_[c][i] = cov_[i] > 0.0f ? refr_[c][i].value : glm::vec3(0.0f);
         if constexpr (M::needs_reflection)
           refl_dir_[i] = cov_[i] > 0.0f && refl_status_[i] == QueryStatus::ok ? refl_[i].value.direction : glm::vec3(0.0f);
       }
     });
     env_->lookup(std::span<const glm::vec3>(bg_dir_), std::span(bg_), {}, Linear{}, exec);
     if constexpr (M::needs_refraction)
-      env_->lookup(std::span<const glm::vec3>(refr_dir_), std::span(refr_rgb_), {}, Linear{}, exec);
+      for (std::size_t c = 0; c < nch; ++c) {
+        if constexpr (coordinate_codes)
+          env_->lookup_coords(std::span<const glm::vec2>(refr_uv_[c]), std::span(refr_rgb_[c]), Linear{}, exec);
+        else
+          env_->lookup(std::span<const glm::vec3>(refr_dir_[c]), std::span(refr_rgb_[c]), {}, Linear{}, exec);
+      }
     if constexpr (M::needs_reflection)
       env_->lookup(std::span<const glm::vec3>(refl_dir_), std::span(refl_rgb_), {}, Linear{}, exec);
     parallel_for(exec, n, 4096, [&](std::size_t b, std::size_t e) {
@@ -100,7 +196,15 @@ class TwoPassRenderer {
         }
         glm::vec3 refl(0.0f), refr(0.0f);
         float F = 0.0f;
-        if constexpr (M::needs_refraction) refr = refr_rgb_[i];
+        if constexpr (M::needs_refraction) {
+          if constexpr (nch == 3)
+            refr = glm::vec3(refr_rgb_[0][i].r, refr_rgb_[1][i].g, refr_rgb_[2][i].b);
+          else
+            refr = refr_rgb_[0][i];
+          if constexpr (coordinate_codes)  // a pixel no channel's taps covered looks up nothing
+            for (std::size_t k = 0; k < nch; ++k)
+              if (!(refr_[k][i].coverage > 0.0f)) refr[static_cast<int>(nch == 3 ? k : 0)] = 0.0f;
+        }
         if constexpr (M::needs_reflection) {
           refl = refl_rgb_[i];
           F = refl_[i].value.fresnel;
@@ -110,6 +214,7 @@ class TwoPassRenderer {
       }
     });
     frame_.coverage = cov_;
+    frame_.direction_blended = blended;
     const auto t2 = std::chrono::steady_clock::now();
     frame_.pass1_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
     frame_.pass2_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
@@ -119,37 +224,139 @@ class TwoPassRenderer {
   const RenderedFrame& frame() const noexcept { return frame_; }
 
  private:
-  using refr_value = typename RefractionField::value_type;
   using refl_value = typename ReflectionField::value_type;
   using env_value = typename Environment::value_type;
 
+  /// Pass 1 of one refraction field into `out` (and, for coordinate codes, refr_uv_ of its
+  /// channel). Returns how many pixels were blended in direction space.
+  template <ExecutionPolicy E>
+  std::size_t pass1_refraction(std::size_t c, const E& exec) {
+    const refr_field& field = *fields_[c];
+    auto& out = refr_[c];
+    auto& status = refr_status_[c];
+    const std::size_t n = rays_.size();
+    if constexpr (!coordinate_codes || std::same_as<Blend, blend::Codes>) {
+      field.lookup(std::span<const Ray>(rays_), std::span(out), std::span(status), Linear{}, exec);
+      if constexpr (coordinate_codes)
+        parallel_for(exec, n, 4096, [&](std::size_t b, std::size_t e) {
+          for (std::size_t i = b; i < e; ++i) refr_uv_[c][i] = out[i].value;
+        });
+      return 0;
+    } else {
+      std::atomic<std::size_t> blended{0};
+      const auto& env_param = env_->param();
+      parallel_for(exec, n, 1024, [&](std::size_t b, std::size_t e) {
+        std::size_t local = 0;
+        for (std::size_t i = b; i < e; ++i) {
+          const auto r = blend_pixel(field, env_param, rays_[i]);
+          out[i] = r.value;
+          status[i] = r.status;
+          refr_uv_[c][i] = r.value.value;
+          local += r.by_direction;
+        }
+        blended.fetch_add(local, std::memory_order_relaxed);
+      });
+      return blended.load();
+    }
+  }
+
+  struct Blended {
+    refr_value value{};
+    QueryStatus status = QueryStatus::invalid;
+    bool by_direction = false;
+  };
+
+  template <class EnvParam>
+  Blended blend_pixel(const refr_field& field, const EnvParam& env_param, const Ray& ray) const {
+    using code = typename refr_field::sample_type;
+    using tr = sample_traits<code>;
+    struct TapValue {
+      glm::vec2 uv;
+      float w;  // weight * coverage
+    };
+    std::array<TapValue, 16> taps;
+    std::size_t k = 0;
+    float cov = 0.0f;
+    glm::vec2 lo(2.0f), hi(-2.0f), sum(0.0f);
+    Blended r;
+    r.status = visit_taps(field, ray, [&](const code& s, float w) {
+      const auto a = tr::load(s);  // premultiplied: (u c, v c, c)
+      const float cw = a[2] * w;
+      cov += cw;
+      if (!(a[2] > 0.0f)) return;
+      const glm::vec2 uv(a[0] / a[2], a[1] / a[2]);
+      sum += w * glm::vec2(a[0], a[1]);
+      lo = glm::min(lo, uv);
+      hi = glm::max(hi, uv);
+      if (k < taps.size()) taps[k++] = {uv, cw};
+    });
+    if (!has_coordinates(r.status) || !(cov > 0.0f)) {
+      r.value = {glm::vec2(0.0f), has_coordinates(r.status) ? cov : 0.0f};
+      return r;
+    }
+    bool by_direction = std::same_as<Blend, blend::Directions>;
+    if constexpr (std::same_as<Blend, blend::Detect>) {
+      const glm::vec2 spread = hi - lo;
+      by_direction = spread.x > blend_.max_spread || spread.y > blend_.max_spread;
+    }
+    if (!by_direction) {
+      r.value = {sum / cov, cov};
+      return r;
+    }
+    glm::vec3 d(0.0f);
+    for (std::size_t j = 0; j < k; ++j) d += taps[j].w * env_param.decode(taps[j].uv);
+    const Encoded<2> e = env_param.encode(d);
+    // Directions that cancel out (taps pointing in opposite ways) have no blend: take the
+    // heaviest tap's coordinates.
+    if (e.status != QueryStatus::ok) {
+      std::size_t best = 0;
+      for (std::size_t j = 1; j < k; ++j)
+        if (taps[j].w > taps[best].w) best = j;
+      r.value = {taps[best].uv, cov};
+    } else {
+      r.value = {e.coord, cov};
+    }
+    r.by_direction = true;
+    return r;
+  }
+
   void resize(std::size_t n) {
     rays_.resize(n);
-    refr_.resize(n);
-    refr_status_.resize(n);
+    for (std::size_t c = 0; c < nch; ++c) {
+      refr_[c].resize(n);
+      refr_status_[c].resize(n);
+      if constexpr (coordinate_codes)
+        refr_uv_[c].resize(n);
+      else
+        refr_dir_[c].resize(n);
+      refr_rgb_[c].resize(n);
+    }
     refl_.resize(n);
     refl_status_.resize(n);
     cov_.resize(n);
     bg_dir_.resize(n);
-    refr_dir_.resize(n);
     refl_dir_.resize(n);
     bg_.resize(n);
-    refr_rgb_.resize(n);
     refl_rgb_.resize(n);
     frame_.pixels.resize(n);
   }
 
-  const RefractionField* refraction_;
+  std::array<const refr_field*, nch> fields_{};
   const ReflectionField* reflection_;
   const Environment* env_;
+  Blend blend_;
   RenderedFrame frame_;
   std::vector<Ray> rays_;
-  std::vector<refr_value> refr_;
+  std::array<std::vector<refr_value>, nch> refr_;
+  std::array<std::vector<QueryStatus>, nch> refr_status_;
+  std::array<std::vector<glm::vec2>, nch> refr_uv_;
+  std::array<std::vector<glm::vec3>, nch> refr_dir_;
+  std::array<std::vector<env_value>, nch> refr_rgb_;
   std::vector<refl_value> refl_;
-  std::vector<QueryStatus> refr_status_, refl_status_;
+  std::vector<QueryStatus> refl_status_;
   std::vector<float> cov_;
-  std::vector<glm::vec3> bg_dir_, refr_dir_, refl_dir_;
-  std::vector<env_value> bg_, refr_rgb_, refl_rgb_;
+  std::vector<glm::vec3> bg_dir_, refl_dir_;
+  std::vector<env_value> bg_, refl_rgb_;
 };
 
 }  // namespace lightslab
