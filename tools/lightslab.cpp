@@ -25,6 +25,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <type_traits>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -42,6 +43,7 @@
 #include <lightslab/io/field_file.hpp>
 #include <lightslab/io/image.hpp>
 #include <lightslab/io/mesh.hpp>
+#include <lightslab/param/env_params.hpp>
 #include <lightslab/param/slab_fit.hpp>
 #include <lightslab/render/metrics.hpp>
 #include <lightslab/render/two_pass.hpp>
@@ -226,15 +228,16 @@ void progress_bar(const ls::BakeProgress& p) {
   std::fflush(stderr);
 }
 
-template <class Code>
-int bake_as(const BakeArgs& a, ls::Tracer& tracer, const std::vector<ls::TwoPlane>& slabs, const std::string& object) {
+template <class Code, class Maker = ls::DefaultCode<Code>>
+int bake_as(const BakeArgs& a, ls::Tracer& tracer, const std::vector<ls::TwoPlane>& slabs, const std::string& object,
+            const Maker& maker = {}) {
   ls::BakeOptions o;
   o.exec = ls::Parallel{a.threads, 0};
   o.cancel = &g_cancel;
   o.part = parse_part(a.part);
   const bool tty = isatty(2) && !a.quiet;
   if (tty) o.progress = progress_bar;
-  const auto result = ls::bake<Code>(tracer, std::span<const ls::TwoPlane>(slabs), o);
+  const auto result = ls::bake(tracer, std::span<const ls::TwoPlane>(slabs), o, maker);
   if (tty) std::fputc('\n', stderr);
   const auto& st = result.stats;
   ls::FieldInfo info;
@@ -277,6 +280,21 @@ int bake_precision(const BakeArgs& a, ls::Tracer& t, const std::vector<ls::TwoPl
   throw UsageError("--precision: '" + a.precision + "' is not f32, f16, unorm16 or unorm8");
 }
 
+/// A coordinate code in the map called `map`: EnvCoordCode at each precision.
+int bake_coords(const BakeArgs& a, ls::Tracer& t, const std::vector<ls::TwoPlane>& s, const std::string& obj,
+                const std::string& map) {
+  return ls::visit_env_param(map, 1, [&]<class P>(const P& param) {
+    auto go = [&]<class T>(std::type_identity<T>) {
+      return bake_as<ls::Covered<ls::TexCoord2<T>>>(a, t, s, obj, ls::EnvCoordCode<T, P>{param});
+    };
+    if (a.precision == "f32") return go(std::type_identity<float>{});
+    if (a.precision == "f16") return go(std::type_identity<ls::Half>{});
+    if (a.precision == "unorm16") return go(std::type_identity<ls::Unorm16>{});
+    if (a.precision == "unorm8") return go(std::type_identity<ls::Unorm8>{});
+    throw UsageError("--precision: '" + a.precision + "' is not f32, f16, unorm16 or unorm8");
+  });
+}
+
 template <class T>
 using CoveredDir = ls::Covered<ls::Direction3<T>>;
 template <class T>
@@ -284,8 +302,15 @@ using CoveredReflection = ls::Covered<ls::Reflection<T>>;
 
 int run_bake(const BakeArgs& a) {
   if (a.out.empty()) throw UsageError("bake: -o F.exr is required");
-  if (a.code != "dir3" && a.code != "reflection")
-    throw UsageError("--code: '" + a.code + "' is not dir3 or reflection");
+  const bool coords = a.code.rfind("texcoord:", 0) == 0;
+  if (a.code != "dir3" && a.code != "reflection" && !coords)
+    throw UsageError("--code: '" + a.code + "' is not dir3, reflection or texcoord:MAP");
+  if (coords) {
+    const std::string map = a.code.substr(9);
+    if (std::find(ls::env_param_names.begin(), ls::env_param_names.end(), map) == ls::env_param_names.end())
+      throw UsageError("--code texcoord:MAP: '" + map + "' is not lat_long, sphere_map, parabolic, dual_paraboloid, "
+                       "cube_map or octahedral");
+  }
   const glm::uvec2 st = parse_resolution(a.st_res, "--st-res"), uv = parse_resolution(a.uv_res, "--uv-res");
   parse_part(a.part);
   ls::Scene scene;
@@ -301,6 +326,7 @@ int run_bake(const BakeArgs& a) {
     return bake_precision<CoveredReflection>(a, first, slabs, object);
   }
   ls::Tracer tracer(scene, {.max_interactions = a.scene.max_bounces, .channel = channel});
+  if (coords) return bake_coords(a, tracer, slabs, object, a.code.substr(9));
   return bake_precision<CoveredDir>(a, tracer, slabs, object);
 }
 
@@ -644,8 +670,10 @@ int main(int argc, char** argv) {
   cb->add_option("--st-res", bake.st_res, "(s,t) resolution, N or NxM (default 16)");
   cb->add_option("--uv-res", bake.uv_res, "(u,v) resolution, N or NxM (default 64)");
   cb->add_option("--code", bake.code,
-                 "stored code: dir3 (outgoing direction + coverage, default) or reflection (first-surface mirror "
-                 "direction + Fresnel reflectance + coverage)");
+                 "stored code: dir3 (outgoing direction + coverage, default), reflection (first-surface mirror "
+                 "direction + Fresnel reflectance + coverage), or texcoord:MAP (the outgoing direction's coordinates "
+                 "in environment map MAP: lat_long, sphere_map, parabolic, dual_paraboloid, cube_map, octahedral; "
+                 "pass 2 is then a plain texture read)");
   cb->add_option("--precision", bake.precision, "f32, f16 (default), unorm16 or unorm8");
   cb->add_option("--channel", bake.channel,
                  "colour channel whose IOR is baked, R, G (default) or B: with --ior r,g,b (dispersion), bake one "

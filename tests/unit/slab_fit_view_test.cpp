@@ -123,6 +123,25 @@ TEST(FitViewSlab, EveryRayFromTheRegionThroughTheSphereIsInside) {
   }
 }
 
+TEST(FitViewSlab, ATinyRegionFarFromTheOriginHoldsItsEyes) {
+  // Eyes 1e-3 apart 1000 units from the origin: float rounding of the eye positions is larger than
+  // a relative margin of the region; the absolute part of the margin keeps them inside.
+  SCOPED_TRACE(lightslab::test::seed_trace());
+  Rng rng("FitViewSlab.ATinyRegionFarFromTheOriginHoldsItsEyes");
+  const ls::Sphere bound{{1000, -700, 300}, 1.0f};
+  const glm::vec3 eye_center = bound.center + glm::vec3(0.5f, 1.0f, 3.0f);
+  const ls::TwoPlane slab = ls::fit_view_slab(bound, eye_center, 1e-3f, {32, 32}, {256, 256});
+  const ls::Frame& f = slab.frame();
+  for (int i = 0; i < 2000; ++i) {
+    const double sx = rng.coin() ? rng.uniform(-1, 1) : (rng.coin() ? 1.0 : -1.0), sy = rng.uniform(-1, 1);
+    const glm::dvec3 eye = glm::dvec3(eye_center) + 1e-3 * (sx * glm::dvec3(f.x) + sy * glm::dvec3(f.y));
+    const glm::dvec3 q = glm::dvec3(bound.center) + double(bound.radius) * random_unit(rng);
+    const ls::Encoded<4> e = slab.encode({glm::vec3(eye), glm::vec3(glm::normalize(q - eye))});
+    ASSERT_EQ(e.status, QueryStatus::ok) << "eye offset (" << sx << ", " << sy << ")";
+    ASSERT_TRUE(in_unit_cube(e.coord));
+  }
+}
+
 TEST(FitViewSlab, TheUvRectangleIsTight) {
   // In the frame's (x, z) plane, the tangents to the sphere from the eye points (+-e, 0, D): one
   // of them must reach the (u,v) rectangle's border (up to the 1e-3 margin), and all encode ok.

@@ -10,7 +10,8 @@
 /// sum of `sample_traits<S>::load(tap)` is the field's own `Linear` reconstruction (up to the
 /// order of float additions). Weights are products of per-dimension linear weights; they sum to
 /// 1 and may be 0 (a corner beyond a grid of one sample in a dimension is the same sample, with
-/// weight 0). Queries without coordinates (parallel, backward, invalid) visit nothing.
+/// weight 0). Queries without coordinates (parallel, backward, invalid) visit nothing. A SlabSet
+/// visits the taps of the slab it selects for the ray.
 /// Seam-aware (wrapping) parameterizations are not continued across their seams here: the taps
 /// clamp, as TwoPlane's do.
 #pragma once
@@ -18,9 +19,11 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 
 #include "../backend/reconstruct.hpp"
 #include "light_field.hpp"
+#include "slab_set.hpp"
 
 namespace lightslab {
 
@@ -52,6 +55,12 @@ QueryStatus visit_taps(const LightField<S, P, B>& field, const typename P::query
     fn(field.storage().fetch(idx), w);
   }
   return e.status;
+}
+
+/// The taps of a ray in a SlabSet: those of the slab the set selects for it (as its lookup does).
+template <SampleType S, class B, class Fn>
+QueryStatus visit_taps(const SlabSet<S, B>& set, const Ray& ray, Fn&& fn) {
+  return visit_taps(set[set.select(ray)], ray, std::forward<Fn>(fn));
 }
 
 }  // namespace lightslab
