@@ -45,6 +45,7 @@
 #include <lightslab/io/mesh.hpp>
 #include <lightslab/param/env_params.hpp>
 #include <lightslab/param/slab_fit.hpp>
+#include <lightslab/render/env_resample.hpp>
 #include <lightslab/render/metrics.hpp>
 #include <lightslab/render/two_pass.hpp>
 
@@ -524,7 +525,8 @@ double median_frame_ms(unsigned repeat, Fn&& fn) {
 }
 
 struct RenderArgs {
-  std::string field, reflect, env, material = "refract", out;
+  std::vector<std::string> fields;
+  std::string reflect, env, material = "refract", out;
   CameraArgs cam;
   unsigned repeat = 0;
 };
@@ -555,42 +557,109 @@ ls::SlabSet<S> load_slabs(const std::string& path) {
   return ls::SlabSet<S>(std::move(file.slabs));
 }
 
+template <class S>
+constexpr bool is_covered_coords = false;
+template <class T>
+constexpr bool is_covered_coords<ls::Covered<ls::TexCoord2<T>>> = true;
+
+/// The map a coordinate-coded field was baked in ("texcoord:MAP" in its metadata).
+std::string coordinate_map(const std::string& path) {
+  const auto info = ls::read_field_header(path).info;
+  const auto it = info.extra.find("code");
+  if (it == info.extra.end() || it->second.rfind("texcoord:", 0) != 0)
+    throw ls::Error(path + ": a covered_texcoord2 field without 'code = texcoord:MAP' metadata: its map is unknown");
+  return it->second.substr(9);
+}
+
+/// The lat-long environment, resampled into parameterization P where the codes need it.
+template <class P>
+ls::EnvironmentMap<P> environment_in(const ls::EnvironmentMap<ls::LatLong>& env, const P& shape) {
+  if constexpr (std::is_same_v<P, ls::LatLong>) {
+    (void)shape;
+    return env;
+  } else {
+    // About the source's texel count (2 h^2 texels over the sphere; a hemisphere map gets half).
+    const double h = env.param().height();
+    double n = h;  // dual paraboloid 2n^2, parabolic n^2 over one hemisphere
+    if constexpr (std::is_same_v<P, ls::CubeMap>) n = h / std::sqrt(3.0);
+    if constexpr (std::is_same_v<P, ls::Octahedral> || std::is_same_v<P, ls::SphereMap>) n = h * std::sqrt(2.0);
+    const auto n_texels = static_cast<std::uint32_t>(std::max(16.0, std::round(n)));
+    return ls::visit_env_param(ls::env_param_name<P>, n_texels, [&](const auto& param) -> ls::EnvironmentMap<P> {
+      if constexpr (std::is_same_v<std::remove_cvref_t<decltype(param)>, P>)
+        return ls::resample(env, param);
+      else
+        throw ls::Error("internal: parameterization mismatch");
+    });
+  }
+}
+
 int run_render(const RenderArgs& a) {
   if (a.out.empty()) throw UsageError("render: -o OUT is required");
   if (a.env.empty()) throw UsageError("render: --env MAP is required");
+  if (a.fields.size() != 1 && a.fields.size() != 3)
+    throw UsageError("render: give one geometry field, or three (R G B: one per channel of a dispersive object)");
   const ls::PinholeCamera camera = a.cam.camera();
+  const std::string& first = a.fields[0];
   visit_material(a.material, [&]<class M>(M model) {
     if (M::needs_reflection && a.reflect.empty())
       throw UsageError("--material " + std::string(M::name) + " needs --reflect R.exr (bake it with --code reflection)");
-    const auto env = ls::load_environment(a.env);
-    const ls::FieldHeader h = ls::read_field_header(a.field);
+    const auto latlong = ls::load_environment(a.env);
+    const ls::FieldHeader h = ls::read_field_header(first);
+    for (const auto& f : a.fields) {
+      const ls::FieldHeader hf = ls::read_field_header(f);
+      if (hf.code != h.code || hf.covered != h.covered || hf.precision != h.precision)
+        throw ls::Error(f + ": holds " + std::string(ls::code_name(hf.code, hf.covered)) + " but " + first + " holds " +
+                        std::string(ls::code_name(h.code, h.covered)) + " (the three fields must agree)");
+    }
     ls::visit_field_type(h, [&]<class S>(std::type_identity<S>) {
-      if constexpr (!is_covered_direction<S>) {
-        throw ls::Error(a.field + ": render needs a covered_direction3 field, this one holds " +
+      if constexpr (!is_covered_direction<S> && !is_covered_coords<S>) {
+        throw ls::Error(first + ": render needs a covered_direction3 or covered_texcoord2 field, this one holds " +
                         std::string(ls::code_name(h.code, h.covered)));
       } else {
-        const auto refr = load_slabs<S>(a.field);
-        auto go = [&](const auto* refl) {
-          using R = std::remove_cvref_t<decltype(*refl)>;
-          ls::TwoPassRenderer<ls::SlabSet<S>, R, ls::EnvironmentMap<ls::LatLong>> renderer(refr, refl, env);
-          const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, model); });
-          const auto& f = renderer.frame();
-          write_radiance(a.out, f.pixels, f.width, f.height);
-          if (a.repeat) std::printf("frame_ms %.3f\n", ms);
-        };
-        if (a.reflect.empty()) {
-          go(static_cast<const ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>*>(nullptr));
-        } else {
-          const ls::FieldHeader hr = ls::read_field_header(a.reflect);
-          ls::visit_field_type(hr, [&]<class SR>(std::type_identity<SR>) {
-            if constexpr (!is_covered_reflection<SR>) {
-              throw ls::Error(a.reflect + ": --reflect needs a covered_reflection field, this one holds " +
-                              std::string(ls::code_name(hr.code, hr.covered)));
+        std::vector<ls::SlabSet<S>> refr;
+        for (const auto& f : a.fields) refr.push_back(load_slabs<S>(f));
+        auto with_env = [&](const auto& env) {
+          using Env = std::remove_cvref_t<decltype(env)>;
+          auto go = [&](const auto* refl) {
+            using R = std::remove_cvref_t<decltype(*refl)>;
+            auto run = [&](auto& renderer) {
+              const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, model); });
+              const auto& f = renderer.frame();
+              write_radiance(a.out, f.pixels, f.width, f.height);
+              if (a.repeat) std::printf("frame_ms %.3f\n", ms);
+            };
+            if (refr.size() == 3) {
+              using PC = ls::PerChannel<ls::SlabSet<S>>;
+              ls::TwoPassRenderer<PC, R, Env> renderer(PC{{&refr[0], &refr[1], &refr[2]}}, refl, env);
+              run(renderer);
             } else {
-              const auto refl = load_slabs<SR>(a.reflect);
-              go(&refl);
+              ls::TwoPassRenderer<ls::SlabSet<S>, R, Env> renderer(refr[0], refl, env);
+              run(renderer);
             }
-          });
+          };
+          if (a.reflect.empty()) {
+            go(static_cast<const ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>*>(nullptr));
+          } else {
+            const ls::FieldHeader hr = ls::read_field_header(a.reflect);
+            ls::visit_field_type(hr, [&]<class SR>(std::type_identity<SR>) {
+              if constexpr (!is_covered_reflection<SR>) {
+                throw ls::Error(a.reflect + ": --reflect needs a covered_reflection field, this one holds " +
+                                std::string(ls::code_name(hr.code, hr.covered)));
+              } else {
+                const auto refl = load_slabs<SR>(a.reflect);
+                go(&refl);
+              }
+            });
+          }
+        };
+        if constexpr (is_covered_coords<S>) {
+          const std::string map = coordinate_map(first);
+          for (const auto& f : a.fields)
+            if (coordinate_map(f) != map)
+              throw ls::Error(f + ": codes in " + coordinate_map(f) + ", but " + first + "'s are in " + map);
+          ls::visit_env_param(map, 1, [&](const auto& shape) { with_env(environment_in(latlong, shape)); });
+        } else {
+          with_env(latlong);
         }
       }
     });
@@ -705,7 +774,11 @@ int main(int argc, char** argv) {
 
   RenderArgs render;
   auto* cr = app.add_subcommand("render", "render a baked field in an environment map, in two passes");
-  cr->add_option("field", render.field, "geometry field (covered_direction3)")->required();
+  cr->add_option("fields", render.fields,
+                 "geometry field (covered_direction3, or covered_texcoord2 from bake --code texcoord:MAP: the "
+                 "environment is then resampled into MAP), or three fields R G B of a dispersive object (bake each "
+                 "with --channel)")
+      ->required();
   cr->add_option("--reflect", render.reflect, "reflection field (bake --code reflection), for mirror and fresnel");
   cr->add_option("--env", render.env, "lat-long environment map (.exr, .hdr, ...)");
   cr->add_option("--material", render.material, "refract (default), mirror or fresnel");

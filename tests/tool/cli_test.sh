@@ -88,6 +88,17 @@ awk '$1 == "psnr_8bit" { if ($2 < 10) exit 1 } $1 == "ssim" { if ($2 < 0.3 || $2
 "$tool" compare ref.exr ref.exr | grep -q '^psnr_8bit inf$' || fail "compare of an image with itself"
 "$tool" compare lf.exr lf.png > /dev/null || fail "compare EXR against PNG"
 
+# Coordinate codes: a cube-map code, rendered after the lat-long environment is resampled into a
+# cube map, agrees with the direction-coded render; three per-channel fields render a dispersive sphere.
+"$tool" bake --sphere 0,0,0,1 --ior 1.5 --st-res 8 --uv-res 32 --code texcoord:cube_map -o cube.exr --quiet
+"$tool" info cube.exr | grep -q "code = texcoord:cube_map" || fail "texcoord code not recorded"
+"$tool" render cube.exr --env "$data/studio.exr" "${cam[@]}" -o cube_lf.exr
+"$tool" render sphere.exr --env "$data/studio.exr" "${cam[@]}" -o dir_lf.exr
+"$tool" compare cube_lf.exr dir_lf.exr | awk '$1 == "psnr_8bit" { if ($2 < 35) exit 1 }' || fail "cube-map codes differ from direction codes"
+"$tool" bake --sphere 0,0,0,1 --ior 1.45,1.5,1.55 --channel G --st-res 4 --uv-res 16 -o green.exr --quiet
+"$tool" render red.exr green.exr blue.exr --env "$data/studio.exr" "${cam[@]}" -o disp.exr
+[[ -s disp.exr ]] || fail "dispersive render wrote nothing"
+
 # A mesh, a box of six slabs, and 8-bit codes.
 "$tool" bake --mesh "$data/bunny.obj" --ior 1.5 --slab box --st-res 4 --uv-res 16 --precision unorm8 -o bunny.exr > bake.txt
 grep -q "6 slab(s)" bake.txt || fail "box slabs"
@@ -117,7 +128,10 @@ expect_error 1 "truncated.exr" "$tool" info truncated.exr
 expect_error 1 "truncated.exr" "$tool" query truncated.exr
 expect_error 1 "missing.exr" "$tool" info missing.exr
 expect_error 2 "needs --reflect" "$tool" render sphere.exr --material fresnel --env "$data/studio.exr" -o x.png
-expect_error 1 "covered_direction3" "$tool" render refl.exr --env "$data/studio.exr" -o x.png
+expect_error 1 "covered_direction3 or covered_texcoord2" "$tool" render refl.exr --env "$data/studio.exr" -o x.png
+expect_error 2 "three" "$tool" render sphere.exr sphere.exr --env "$data/studio.exr" -o x.png
+expect_error 1 "must agree" "$tool" render sphere.exr cube.exr refl.exr --env "$data/studio.exr" -o x.png
+expect_error 2 "texcoord:MAP" "$tool" bake --sphere 0,0,0,1 --code texcoord:mercator -o x.exr
 expect_error 2 "material" "$tool" render sphere.exr --material glossy --env "$data/studio.exr" -o x.png
 expect_error 2 ".exr, .png" "$tool" render sphere.exr --env "$data/studio.exr" -o x.tiff
 expect_error 1 "64x64" "$tool" compare lf.exr "$data/studio.exr"

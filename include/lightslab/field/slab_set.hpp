@@ -30,7 +30,9 @@ template <SampleType S, class B = Cpu<>>
 class SlabSet {
  public:
   using field_type = LightField<S, TwoPlane, B>;
+  using sample_type = S;
   using value_type = typename field_type::value_type;
+  using query_type = Ray;
 
   SlabSet() = default;
   /// @throws Error when `slabs` is empty.
