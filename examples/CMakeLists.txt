@@ -6,6 +6,8 @@
 #   lightslab_add_example(<name> [REQUIRES <component>...] [LIBS <library>...] [TEST_ARGS <arg>...])
 #
 # An example whose components are missing is skipped with a STATUS line.
+option(LIGHTSLAB_EXAMPLES_NATIVE "Build the examples with -march=native" ON)
+
 function(lightslab_add_example name)
   cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "REQUIRES;LIBS;TEST_ARGS")
   set(_src "${CMAKE_CURRENT_SOURCE_DIR}/${name}/${name}.cpp")
@@ -25,6 +27,12 @@ function(lightslab_add_example name)
     target_link_libraries(${name} PRIVATE lightslab::${_c})
   endforeach()
   target_link_libraries(${name} PRIVATE ${arg_LIBS})
+  target_compile_definitions(${name} PRIVATE LIGHTSLAB_EXAMPLE_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  # The examples report speed: build them for this CPU (F16C for Half samples, AVX for 8-lane
+  # setup), as a user rendering on it would. The library itself imposes no flags.
+  if(LIGHTSLAB_EXAMPLES_NATIVE AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${name} PRIVATE -march=native)
+  endif()
   lightslab_own_target(${name})
   add_test(NAME example.${name} COMMAND ${name} ${arg_TEST_ARGS} WORKING_DIRECTORY "${CMAKE_BINARY_DIR}")
   set_tests_properties(example.${name} PROPERTIES LABELS example TIMEOUT 300)
@@ -37,11 +45,14 @@ if(TARGET demo)
   add_test(NAME example.demo_sphere COMMAND demo --small --sphere --out example-output-sphere --min-psnr 16.5
            WORKING_DIRECTORY "${CMAKE_BINARY_DIR}")
   set_tests_properties(example.demo_sphere PROPERTIES LABELS example TIMEOUT 300)
-  target_compile_definitions(demo PRIVATE LIGHTSLAB_EXAMPLE_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
-  # The demo reports speed: build it for this CPU (F16C for Half samples, AVX for 8-lane setup),
-  # as a user rendering on it would. The library itself imposes no flags.
-  option(LIGHTSLAB_EXAMPLES_NATIVE "Build the examples with -march=native" ON)
-  if(LIGHTSLAB_EXAMPLES_NATIVE AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(demo PRIVATE -march=native)
-  endif()
 endif()
+
+# The compile-time configured examples (examples/common/configured.hpp): each configuration is a
+# type. Their tests run the --small size (8x8 x 48x48 fields, 128x128 frames); the PSNR floors are
+# regression guards just under the values measured there.
+set(_floors paper_parabolic 17.5 octahedral_half 16 mirror 18 prism 15.5)  # measured 18.97, 17.42, 19.61, 17.07
+while(_floors)
+  list(POP_FRONT _floors _ex _floor)
+  lightslab_add_example(${_ex} REQUIRES oiio embree mesh
+                        TEST_ARGS --small --out example-output/${_ex} --min-psnr ${_floor})
+endwhile()

@@ -501,15 +501,10 @@ struct CameraArgs {
 
 /// Writes linear radiance: .exr as is, .png/.jpg tone-mapped (clamped, sRGB).
 void write_radiance(const std::string& path, const std::vector<glm::vec3>& px, std::uint32_t w, std::uint32_t h) {
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  const bool display = ext == ".png" || ext == ".jpg" || ext == ".jpeg";
-  if (!display && ext != ".exr") throw UsageError("-o: '" + path + "' must end in .exr, .png or .jpg");
-  ls::Image img(w, h, 3);
-  for (std::size_t i = 0; i < px.size(); ++i)
-    for (int c = 0; c < 3; ++c)
-      img.pixels[i * 3 + c] = display ? static_cast<float>(ls::detail::srgb_encode(px[i][c])) : px[i][c];
-  ls::write_image(path, img);
+  const std::string ext = ls::detail::lower_extension(path);
+  if (ext != ".exr" && ext != ".png" && ext != ".jpg" && ext != ".jpeg")
+    throw UsageError("-o: '" + path + "' must end in .exr, .png or .jpg");
+  ls::write_radiance(path, px, w, h);
 }
 
 template <class Fn>

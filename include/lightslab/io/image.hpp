@@ -8,13 +8,22 @@
 /// the destination only once complete, so a failure keeps any previous file intact. The pixel
 /// format follows the extension: 8-bit for PNG/JPEG/BMP/TGA (values clamped to [0, 1], written as
 /// given: apply a display transform first), half float for EXR, float otherwise.
+///
+/// Rendered radiance: `radiance_image(pixels, w, h, encoding)` makes an RGB Image of linear
+/// radiance, either as is or sRGB-encoded for display (clamped to [0, 1], the encoding the 8-bit
+/// PSNR of render/metrics.hpp uses); `write_radiance(path, ...)` picks by extension (EXR: linear
+/// half floats; PNG/JPEG: sRGB); `side_by_side(a, b, w, h)` is a display image of a | b | 4x
+/// their absolute difference.
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <cstddef>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <span>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -22,8 +31,10 @@
 #include <unistd.h>
 
 #include <OpenImageIO/imageio.h>
+#include <glm/vec3.hpp>
 
 #include "../core/error.hpp"
+#include "../render/metrics.hpp"
 
 namespace lightslab {
 
@@ -117,6 +128,52 @@ inline void write_image(const std::filesystem::path& path, const Image& img) {
     remove_tmp();
     detail::image_error("write_image", path, "cannot rename the temporary file into place: " + ec.message());
   }
+}
+
+enum class Encoding { linear, srgb };
+
+/// An RGB Image of rendered radiance (row-major, row 0 at the top), linear or sRGB for display.
+/// @throws Error when the pixel count is not w * h.
+inline Image radiance_image(std::span<const glm::vec3> px, std::uint32_t w, std::uint32_t h, Encoding e) {
+  if (px.size() != std::size_t{w} * h)
+    throw Error("lightslab::radiance_image: " + std::to_string(px.size()) + " pixels for a " + std::to_string(w) + "x" +
+                std::to_string(h) + " image");
+  Image img(w, h, 3);
+  for (std::size_t i = 0; i < px.size(); ++i)
+    for (int c = 0; c < 3; ++c)
+      img.pixels[i * 3 + static_cast<std::size_t>(c)] =
+          e == Encoding::srgb ? static_cast<float>(detail::srgb_encode(px[i][c])) : px[i][c];
+  return img;
+}
+
+/// True for the extensions written as 8-bit display images (sRGB).
+inline bool is_display_format(const std::filesystem::path& p) {
+  const std::string e = detail::lower_extension(p);
+  return e == ".png" || e == ".jpg" || e == ".jpeg" || e == ".bmp" || e == ".tga";
+}
+
+/// Writes rendered radiance: linear for EXR (and other float formats), sRGB for display formats.
+inline void write_radiance(const std::filesystem::path& path, std::span<const glm::vec3> px, std::uint32_t w,
+                           std::uint32_t h) {
+  write_image(path, radiance_image(px, w, h, is_display_format(path) ? Encoding::srgb : Encoding::linear));
+}
+
+/// a | b | 4 |a - b| side by side, sRGB-encoded for display.
+inline Image side_by_side(std::span<const glm::vec3> a, std::span<const glm::vec3> b, std::uint32_t w, std::uint32_t h) {
+  if (a.size() != std::size_t{w} * h || b.size() != a.size())
+    throw Error("lightslab::side_by_side: both images must hold " + std::to_string(w) + "x" + std::to_string(h) + " pixels");
+  Image img(3 * w, h, 3);
+  for (std::uint32_t y = 0; y < h; ++y)
+    for (std::uint32_t x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const std::size_t i = std::size_t{y} * w + x;
+        const float va = static_cast<float>(detail::srgb_encode(a[i][c]));
+        const float vb = static_cast<float>(detail::srgb_encode(b[i][c]));
+        img.pixel(x, y)[c] = va;
+        img.pixel(w + x, y)[c] = vb;
+        img.pixel(2 * w + x, y)[c] = std::min(1.0f, 4.0f * std::abs(va - vb));
+      }
+  return img;
 }
 
 }  // namespace lightslab
