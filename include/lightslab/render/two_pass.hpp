@@ -30,7 +30,9 @@
 ///   - `blend::Directions`: decode every tap to its direction, blend the directions, normalize,
 ///     encode (continuous everywhere; 16 decodes and one encode per pixel);
 ///   - `blend::Detect{max_spread}` (the default): blend coordinates, unless the covered taps'
-///     coordinates spread over more than `max_spread` in u or v, then blend directions.
+///     coordinates spread over more than `max_spread` in u or v, then blend directions. The
+///     renderer finds those pixels through a SeamMask of each field (render/seam_mask.hpp, built
+///     when the renderer is constructed), so the others keep the fast batch lookup.
 /// Their cost and error are measured in examples/ and bench/ (README).
 ///
 /// Dispersion: `PerChannel<Field>` holds three refraction fields, one per colour channel (each
@@ -60,6 +62,7 @@
 #include "../sample/covered.hpp"
 #include "../field/taps.hpp"
 #include "../sample/reflection.hpp"
+#include "seam_mask.hpp"
 #include "shading.hpp"
 
 namespace lightslab {
@@ -136,6 +139,14 @@ class TwoPassRenderer {
     } else {
       fields_[0] = &refraction;
     }
+    if constexpr (coordinate_codes && std::same_as<Blend, blend::Detect>)
+      for (std::size_t c = 0; c < nch; ++c) {
+        const refr_field& f = *fields_[c];
+        if constexpr (requires { f.slabs(); })
+          for (const auto& slab : f.slabs()) masks_[c].emplace_back(slab, blend_.max_spread);
+        else
+          masks_[c].emplace_back(f, blend_.max_spread);
+      }
   }
 
   void set_environment(const Environment& env) noexcept { env_ = &env; }
@@ -242,6 +253,36 @@ class TwoPassRenderer {
           for (std::size_t i = b; i < e; ++i) refr_uv_[c][i] = out[i].value;
         });
       return 0;
+    } else if constexpr (std::same_as<Blend, blend::Detect>) {
+      // The batch lookup, then direction blending where the pixel's cell is flagged.
+      field.lookup(std::span<const Ray>(rays_), std::span(out), std::span(status), Linear{}, exec);
+      std::atomic<std::size_t> blended{0};
+      const auto& env_param = env_->param();
+      const auto& masks = masks_[c];
+      parallel_for(exec, n, 4096, [&](std::size_t b, std::size_t e) {
+        std::size_t local = 0;
+        for (std::size_t i = b; i < e; ++i) {
+          refr_uv_[c][i] = out[i].value;
+          if (!has_coordinates(status[i]) || !(out[i].coverage > 0.0f)) continue;
+          const Ray& ray = rays_[i];
+          std::size_t k = 0;
+          const TwoPlane* param;
+          if constexpr (requires { field.slabs(); }) {
+            k = field.select(ray);
+            param = &field[k].param();
+          } else {
+            param = &field.param();
+          }
+          const Encoded<4> en = param->encode(ray);
+          if (!masks[k].flagged_at(param->to_grid(en.coord))) continue;
+          const auto r = blend_pixel(field, env_param, ray);
+          out[i] = r.value;
+          refr_uv_[c][i] = r.value.value;
+          local += r.by_direction;
+        }
+        blended.fetch_add(local, std::memory_order_relaxed);
+      });
+      return blended.load();
     } else {
       std::atomic<std::size_t> blended{0};
       const auto& env_param = env_->param();
@@ -342,6 +383,7 @@ class TwoPassRenderer {
   }
 
   std::array<const refr_field*, nch> fields_{};
+  std::array<std::vector<SeamMask>, nch> masks_;  // blend::Detect: per field (per slab of a SlabSet)
   const ReflectionField* reflection_;
   const Environment* env_;
   Blend blend_;

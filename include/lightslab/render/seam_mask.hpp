@@ -1,0 +1,124 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// lightslab::SeamMask: one bit per cell of a two-plane field of coordinate codes
+/// (`Covered<TexCoord2<T>>`), set where the cell's covered samples spread over more than
+/// `max_spread` in u or in v of the environment map: the cells whose linear interpolation of
+/// coordinates is not meaningful (a seam of the map, or far-apart places of it, between the
+/// taps). A cell is the 2^4 samples that `Linear` blends for a position in it (the taps of
+/// field/taps.hpp; at the grid's last sample the cell below, as the samplers clamp). The
+/// renderer's `blend::Detect` builds one per field and blends in direction space only the pixels
+/// whose cell is flagged, so the other pixels keep the fast batch lookup.
+///
+/// Building it reads every sample four times (the four (s,t) corners of each (s,t) cell) and runs
+/// in parallel over the (s,t) cells; memory is one bit per cell.
+#pragma once
+
+#include <algorithm>
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include <glm/vec2.hpp>
+
+#include "../backend/reconstruct.hpp"
+#include "../core/error.hpp"
+#include "../core/parallel.hpp"
+#include "../field/light_field.hpp"
+#include "../param/two_plane.hpp"
+#include "../sample/covered.hpp"
+#include "../sample/texcoord2.hpp"
+
+namespace lightslab {
+
+class SeamMask {
+ public:
+  SeamMask() = default;
+
+  /// @throws Error when max_spread is not positive.
+  template <StorageScalar T, class B, ExecutionPolicy E = Parallel>
+  SeamMask(const LightField<Covered<TexCoord2<T>>, TwoPlane, B>& field, float max_spread, const E& exec = {}) {
+    if (!(max_spread > 0.0f)) throw Error("SeamMask: max_spread must be positive");
+    using tr = sample_traits<Covered<TexCoord2<T>>>;
+    const Extents<4> n = field.extents();
+    for (std::size_t d = 0; d < 4; ++d) {
+      cells_[d] = n[d] > 1 ? n[d] - 1 : 1;
+      next_[d] = n[d] > 1 ? 1 : 0;
+    }
+    const std::size_t plane = std::size_t{cells_[0]} * cells_[1];
+    words_per_plane_ = (plane + 63) / 64;
+    bits_.assign(words_per_plane_ * cells_[2] * cells_[3], 0);
+    constexpr float inf = std::numeric_limits<float>::infinity();
+    struct Range {
+      glm::vec2 lo{inf}, hi{-inf};
+    };
+    parallel_for(exec, std::size_t{cells_[2]} * cells_[3], 1, [&](std::size_t begin, std::size_t end) {
+      std::vector<Range> mm(std::size_t{n[0]} * n[1]);
+      for (std::size_t st = begin; st < end; ++st) {
+        const auto cs = static_cast<std::uint32_t>(st % cells_[2]), ct = static_cast<std::uint32_t>(st / cells_[2]);
+        // The (u,v) image of per-sample ranges over the cell's four (s,t) corners (covered only).
+        std::fill(mm.begin(), mm.end(), Range{});
+        for (std::uint32_t k = 0; k < 4; ++k) {
+          const std::uint32_t s = cs + ((k & 1) ? next_[2] : 0), t = ct + ((k & 2) ? next_[3] : 0);
+          for (std::uint32_t v = 0; v < n[1]; ++v)
+            for (std::uint32_t u = 0; u < n[0]; ++u) {
+              const auto a = tr::load(field.at({u, v, s, t}));
+              if (!(a[2] > 0.0f)) continue;
+              const glm::vec2 c(a[0] / a[2], a[1] / a[2]);
+              Range& r = mm[std::size_t{v} * n[0] + u];
+              r.lo = glm::min(r.lo, c);
+              r.hi = glm::max(r.hi, c);
+            }
+        }
+        std::uint64_t* out = bits_.data() + st * words_per_plane_;
+        for (std::uint32_t cv = 0; cv < cells_[1]; ++cv)
+          for (std::uint32_t cu = 0; cu < cells_[0]; ++cu) {
+            Range r;
+            for (std::uint32_t k = 0; k < 4; ++k) {
+              const Range& q = mm[std::size_t{cv + ((k & 2) ? next_[1] : 0)} * n[0] + cu + ((k & 1) ? next_[0] : 0)];
+              r.lo = glm::min(r.lo, q.lo);
+              r.hi = glm::max(r.hi, q.hi);
+            }
+            if (r.hi.x - r.lo.x > max_spread || r.hi.y - r.lo.y > max_spread) {
+              const std::size_t i = std::size_t{cv} * cells_[0] + cu;
+              out[i / 64] |= std::uint64_t{1} << (i % 64);
+            }
+          }
+      }
+    });
+  }
+
+  /// Whether the cell with lower corner `i0` (as axis_tap gives it) is flagged.
+  bool flagged(const Extents<4>& i0) const noexcept {
+    const std::size_t i = std::size_t{i0[1]} * cells_[0] + i0[0];
+    const std::size_t st = std::size_t{i0[3]} * cells_[2] + i0[2];
+    return (bits_[st * words_per_plane_ + i / 64] >> (i % 64)) & 1u;
+  }
+
+  /// Whether the cell that linear reconstruction of grid position g reads is flagged.
+  bool flagged_at(const glm::vec4& g) const noexcept {
+    Extents<4> i0;
+    for (std::size_t d = 0; d < 4; ++d) {
+      const detail::Axis a = detail::make_axis(cells_[d] + next_[d]);
+      i0[d] = detail::axis_tap(g[static_cast<int>(d)], a).i0;
+    }
+    return flagged(i0);
+  }
+
+  /// Number of flagged cells, and of cells.
+  std::size_t count() const noexcept {
+    std::size_t c = 0;
+    for (std::uint64_t w : bits_) c += static_cast<std::size_t>(std::popcount(w));
+    return c;
+  }
+  std::size_t cells() const noexcept { return std::size_t{cells_[0]} * cells_[1] * cells_[2] * cells_[3]; }
+  bool empty() const noexcept { return bits_.empty(); }
+
+ private:
+  Extents<4> cells_{}, next_{};
+  std::size_t words_per_plane_ = 0;
+  std::vector<std::uint64_t> bits_;
+};
+
+}  // namespace lightslab
