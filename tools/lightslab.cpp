@@ -27,6 +27,7 @@
 #include <filesystem>
 #include <type_traits>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -47,6 +48,7 @@
 #include <lightslab/param/slab_fit.hpp>
 #include <lightslab/render/env_resample.hpp>
 #include <lightslab/render/metrics.hpp>
+#include <lightslab/render/prefilter.hpp>
 #include <lightslab/render/two_pass.hpp>
 
 namespace ls = lightslab;
@@ -524,6 +526,7 @@ struct RenderArgs {
   std::string reflect, env, material = "refract", out;
   CameraArgs cam;
   unsigned repeat = 0;
+  float roughness = 0.0f;
 };
 
 template <class S>
@@ -588,7 +591,32 @@ ls::EnvironmentMap<P> environment_in(const ls::EnvironmentMap<ls::LatLong>& env,
   }
 }
 
+void check_roughness(float r) {
+  if (!(r >= 0.0f && r <= 1.0f)) throw UsageError("--roughness: " + std::to_string(r) + " is not in [0, 1]");
+}
+
+/// The environment prefiltered with a GGX lobe of roughness r, for glossy reflection, in the
+/// same parameterization. Its size follows the lobe: about four texels across the lobe's width
+/// alpha = r^2 radians (n = 4 pi / alpha texels over pi radians), between 16 and 256 texels per
+/// disk, face side or lat-long row count, and never more than the source's.
+template <class P>
+ls::EnvironmentMap<P> glossy_map(const ls::EnvironmentMap<P>& env, float r) {
+  const auto e = env.param().extents();
+  const double alpha = std::max(1e-4, double(r) * double(r));
+  const std::uint32_t src_n =
+      std::is_same_v<P, ls::Octahedral> || std::is_same_v<P, ls::SphereMap> || std::is_same_v<P, ls::Parabolic> ? e[0] : e[1];
+  const double want = std::clamp(std::ceil(4.0 * 3.14159265358979 / alpha), 16.0, 256.0);
+  const std::uint32_t n = std::min<std::uint32_t>(src_n, static_cast<std::uint32_t>(want));
+  return ls::visit_env_param(ls::env_param_name<P>, n, [&](const auto& param) -> ls::EnvironmentMap<P> {
+    if constexpr (std::is_same_v<std::remove_cvref_t<decltype(param)>, P>)
+      return ls::prefilter_ggx(env, param, r);
+    else
+      throw ls::Error("internal: parameterization mismatch");
+  });
+}
+
 int run_render(const RenderArgs& a) {
+  check_roughness(a.roughness);
   if (a.out.empty()) throw UsageError("render: -o OUT is required");
   if (a.env.empty()) throw UsageError("render: --env MAP is required");
   if (a.fields.size() != 1 && a.fields.size() != 3)
@@ -617,7 +645,10 @@ int run_render(const RenderArgs& a) {
           using Env = std::remove_cvref_t<decltype(env)>;
           auto go = [&](const auto* refl) {
             using R = std::remove_cvref_t<decltype(*refl)>;
+            std::optional<Env> glossy;
+            if (a.roughness > 0.0f && M::needs_reflection) glossy.emplace(glossy_map(env, a.roughness));
             auto run = [&](auto& renderer) {
+              if (glossy) renderer.set_reflection_environment(&*glossy);
               const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, model); });
               const auto& f = renderer.frame();
               write_radiance(a.out, f.pixels, f.width, f.height);
@@ -667,21 +698,26 @@ struct ReferenceArgs {
   std::string env, material = "refract", out;
   CameraArgs cam;
   unsigned repeat = 0, spp = 1;
+  float roughness = 0.0f;
 };
 
 int run_reference(const ReferenceArgs& a) {
   if (a.out.empty()) throw UsageError("reference: -o OUT is required");
   if (a.env.empty()) throw UsageError("reference: --env MAP is required");
   if (a.spp != 1) throw UsageError("--spp: only 1 (one ray through each pixel centre, as the light-field render) is supported so far");
+  check_roughness(a.roughness);
   const ls::PinholeCamera camera = a.cam.camera();
   ls::Scene scene;
   a.scene.build(scene);
   const auto env = ls::load_environment(a.env);
   const auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
   visit_material(a.material, [&]<class M>(M model) {
+    std::optional<ls::EnvironmentMap<ls::LatLong>> glossy;
+    if (a.roughness > 0.0f && M::needs_reflection) glossy.emplace(glossy_map(env, a.roughness));
+    const auto refl_fn = [&](const glm::vec3& d) { return (glossy ? *glossy : env).lookup(d).value; };
     ls::ReferenceImage img;
     const double ms = median_frame_ms(a.repeat, [&] {
-      img = ls::render_reference(scene, camera, env_fn, model, {.max_interactions = a.scene.max_bounces});
+      img = ls::render_reference(scene, camera, env_fn, refl_fn, model, {.max_interactions = a.scene.max_bounces});
     });
     write_radiance(a.out, img.pixels, img.width, img.height);
     if (a.repeat) std::printf("frame_ms %.3f\n", ms);
@@ -777,6 +813,9 @@ int main(int argc, char** argv) {
   cr->add_option("--reflect", render.reflect, "reflection field (bake --code reflection), for mirror and fresnel");
   cr->add_option("--env", render.env, "lat-long environment map (.exr, .hdr, ...)");
   cr->add_option("--material", render.material, "refract (default), mirror or fresnel");
+  cr->add_option("--roughness", render.roughness,
+                 "glossy reflection: the reflection part (mirror, fresnel) reads the environment prefiltered with a "
+                 "GGX lobe of this roughness in [0, 1] (default 0: a sharp mirror)");
   render.cam.add_to(cr);
   cr->add_option("--repeat", render.repeat, "render N frames and print frame_ms, their median");
   cr->add_option("-o,--output", render.out, "output image (.exr linear, .png sRGB)");
@@ -786,6 +825,8 @@ int main(int argc, char** argv) {
   reference.scene.add_to(cf);
   cf->add_option("--env", reference.env, "lat-long environment map");
   cf->add_option("--material", reference.material, "refract (default), mirror or fresnel");
+  cf->add_option("--roughness", reference.roughness,
+                 "glossy reflection, as render --roughness (the same prefiltered map)");
   reference.cam.add_to(cf);
   cf->add_option("--spp", reference.spp, "rays per pixel (1: through the pixel centre)");
   cf->add_option("--repeat", reference.repeat, "render N frames and print frame_ms, their median");

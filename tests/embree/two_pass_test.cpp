@@ -262,3 +262,42 @@ TEST(TwoPass, ADispersiveObjectRendersEachChannelThroughItsOwnField) {
   EXPECT_GT(spread, 0.01);  // the channels really differ: the object disperses
   EXPECT_THROW((ls::TwoPassRenderer<ls::PerChannel<Refr>, Refl, Env>(ls::PerChannel<Refr>{}, nullptr, env)), ls::Error);
 }
+
+TEST(TwoPass, TheReflectionReadsItsOwnEnvironmentWhenGiven) {
+  // Glossy reflection reads a prefiltered map: with a constant reflection environment the mirror
+  // model gives that constant on the object and the environment itself elsewhere; the Fresnel
+  // model mixes it with the refraction by F, as the reference with the same two maps does.
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  ls::Tracer tracer(scene), first(scene, {.max_interactions = 1});
+  const auto slab = ls::fit_slab({{0, 0, 0}, 1.0f}, {0, 0, 1}, 35.0f, {8, 8}, {32, 32});
+  const auto refr = std::move(ls::bake<ls::Covered<ls::Direction3<float>>>(tracer, slab).slabs[0]);
+  const auto refl = std::move(ls::bake<ls::Covered<ls::Reflection<float>>>(first, slab).slabs[0]);
+  const Env env = make_env(0, 128);
+  Env flat(ls::LatLong(64, 32));
+  const glm::vec3 c(0.2f, 0.9f, 0.4f);
+  flat.fill([&](const glm::vec3&) { return c; });
+  const ls::PinholeCamera cam({0.05f, 0.1f, 4.0f}, {0, 0, 0}, {0, 1, 0}, 35.0f, 40, 40);
+  ls::TwoPassRenderer<Refr, Refl, Env> r(refr, &refl, env);
+  r.set_reflection_environment(&flat);
+  const ls::RenderedFrame m = r.render(cam, ls::shading::Mirror{});
+  const ls::RenderedFrame sharp = [&] {
+    ls::TwoPassRenderer<Refr, Refl, Env> s(refr, &refl, env);
+    return s.render(cam, ls::shading::Mirror{});
+  }();
+  std::size_t full = 0;
+  for (std::size_t i = 0; i < m.pixels.size(); ++i) {
+    if (m.coverage[i] >= 1.0f) {
+      ASSERT_LT(glm::length(m.pixels[i] - c), 2e-3f) << i;
+      ++full;
+    } else if (m.coverage[i] <= 0.0f) {
+      ASSERT_EQ(m.pixels[i], sharp.pixels[i]) << i;  // the background is the environment's
+    }
+  }
+  EXPECT_GT(full, 100u);
+  auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
+  auto flat_fn = [&](const glm::vec3& d) { return flat.lookup(d).value; };
+  const auto ref = ls::render_reference(scene, cam, env_fn, flat_fn, ls::shading::Fresnel{});
+  const ls::RenderedFrame f = r.render(cam, ls::shading::Fresnel{});
+  EXPECT_LT(rmse(f.pixels, ref.pixels, &f.coverage), 0.03);
+}

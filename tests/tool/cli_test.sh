@@ -99,6 +99,13 @@ awk '$1 == "psnr_8bit" { if ($2 < 10) exit 1 } $1 == "ssim" { if ($2 < 0.3 || $2
 "$tool" render red.exr green.exr blue.exr --env "$data/studio.exr" "${cam[@]}" -o disp.exr
 [[ -s disp.exr ]] || fail "dispersive render wrote nothing"
 
+# Glossy reflection: the reflection part reads the environment prefiltered with a GGX lobe; the
+# light field agrees with the reference given the same roughness, and differs from the sharp one.
+"$tool" render sphere.exr --reflect refl.exr --material fresnel --roughness 0.5 --env "$data/studio.exr" "${cam[@]}" -o glossy.exr
+"$tool" reference --sphere 0,0,0,1 --ior 1.5 --material fresnel --roughness 0.5 --env "$data/studio.exr" "${cam[@]}" -o glossy_ref.exr
+"$tool" compare glossy.exr glossy_ref.exr | awk '$1 == "psnr_8bit" { if ($2 < 12) exit 1 }' || fail "glossy render vs glossy reference"
+"$tool" compare glossy.exr lf.exr | awk '$1 == "rmse" { if ($2 < 0.01) exit 1 }' || fail "roughness changed nothing"
+
 # A mesh, a box of six slabs, and 8-bit codes.
 "$tool" bake --mesh "$data/bunny.obj" --ior 1.5 --slab box --st-res 4 --uv-res 16 --precision unorm8 -o bunny.exr > bake.txt
 grep -q "6 slab(s)" bake.txt || fail "box slabs"
@@ -132,6 +139,7 @@ expect_error 1 "covered_direction3 or covered_texcoord2" "$tool" render refl.exr
 expect_error 2 "three" "$tool" render sphere.exr sphere.exr --env "$data/studio.exr" -o x.png
 expect_error 1 "must agree" "$tool" render sphere.exr cube.exr refl.exr --env "$data/studio.exr" -o x.png
 expect_error 2 "texcoord:MAP" "$tool" bake --sphere 0,0,0,1 --code texcoord:mercator -o x.exr
+expect_error 2 "roughness" "$tool" render sphere.exr --roughness 1.5 --env "$data/studio.exr" -o x.png
 expect_error 2 "material" "$tool" render sphere.exr --material glossy --env "$data/studio.exr" -o x.png
 expect_error 2 ".exr, .png" "$tool" render sphere.exr --env "$data/studio.exr" -o x.tiff
 expect_error 1 "64x64" "$tool" compare lf.exr "$data/studio.exr"

@@ -43,9 +43,12 @@ inline bool scene_is_dispersive(const Scene& s) {
 }
 }  // namespace detail
 
-template <shading::Model M = shading::Refract, class Env>
-ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const Env& env, M model = {},
-                                const TraceOptions& trace = {}, const Parallel& exec = {}) {
+/// The reference with the first-surface reflection looked up in its own environment
+/// `reflection_env` (a map prefiltered for glossy reflection, render/prefilter.hpp), and
+/// everything else (misses, refracted paths) in `env`.
+template <shading::Model M, class Env, class ReflEnv>
+ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const Env& env, const ReflEnv& reflection_env,
+                                M model, const TraceOptions& trace = {}, const Parallel& exec = {}) {
   const auto t0 = std::chrono::steady_clock::now();
   scene.commit();
   const bool dispersive = detail::scene_is_dispersive(scene);
@@ -96,7 +99,7 @@ ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const
             L = env(rays[i].direction);
           } else {
             glm::vec3 refl(0.0f), refr(0.0f);
-            if constexpr (M::needs_reflection) refl = env(r.reflected);
+            if constexpr (M::needs_reflection) refl = reflection_env(r.reflected);
             if constexpr (M::needs_refraction)
               if (r.valid()) refr = env(r.out.direction);
             L = shading::combine(model, r.fresnel, refl, refr);
@@ -115,6 +118,12 @@ ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const
   img.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   img.stats.seconds = img.seconds;
   return img;
+}
+
+template <shading::Model M = shading::Refract, class Env>
+ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const Env& env, M model = {},
+                                const TraceOptions& trace = {}, const Parallel& exec = {}) {
+  return render_reference(scene, camera, env, env, model, trace, exec);
 }
 
 }  // namespace lightslab

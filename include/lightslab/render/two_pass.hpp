@@ -150,6 +150,10 @@ class TwoPassRenderer {
   }
 
   void set_environment(const Environment& env) noexcept { env_ = &env; }
+  /// The map the first-surface reflection is looked up in (mirror and Fresnel models), e.g. one
+  /// prefiltered for glossy reflection (render/prefilter.hpp: prefilter_ggx); null (the
+  /// default): the environment itself.
+  void set_reflection_environment(const Environment* env) noexcept { refl_env_ = env; }
 
   template <shading::Model M = shading::Refract, ExecutionPolicy E = Parallel>
   const RenderedFrame& render(const PinholeCamera& camera, M model = {}, const E& exec = {}) {
@@ -197,7 +201,7 @@ class TwoPassRenderer {
           env_->lookup(std::span<const glm::vec3>(refr_dir_[c]), std::span(refr_rgb_[c]), {}, Linear{}, exec);
       }
     if constexpr (M::needs_reflection)
-      env_->lookup(std::span<const glm::vec3>(refl_dir_), std::span(refl_rgb_), {}, Linear{}, exec);
+      (refl_env_ ? refl_env_ : env_)->lookup(std::span<const glm::vec3>(refl_dir_), std::span(refl_rgb_), {}, Linear{}, exec);
     parallel_for(exec, n, 4096, [&](std::size_t b, std::size_t e) {
       for (std::size_t i = b; i < e; ++i) {
         const float c = cov_[i];
@@ -386,6 +390,7 @@ class TwoPassRenderer {
   std::array<std::vector<SeamMask>, nch> masks_;  // blend::Detect: per field (per slab of a SlabSet)
   const ReflectionField* reflection_;
   const Environment* env_;
+  const Environment* refl_env_ = nullptr;
   Blend blend_;
   RenderedFrame frame_;
   std::vector<Ray> rays_;
