@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Image IO through OpenImageIO: round trips per format, clear errors naming the file, and
 // writes that never leave a partial file or damage the previous one.
+#include <lightslab/io/environment.hpp>
 #include <lightslab/io/image.hpp>
 
 #include <gtest/gtest.h>
@@ -8,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <string>
 
 namespace fs = std::filesystem;
@@ -74,6 +76,30 @@ TEST_F(ImageIo, ShippedHdriReadsAsLatLong) {
     max = std::max(max, v);
   }
   EXPECT_GT(max, 1.0f) << "an HDR map has values above 1";
+}
+
+TEST_F(ImageIo, EnvironmentsMustBeLatLongAndFinite) {
+  // The shipped maps load; a square image is no panorama, and a NaN texel is refused, each with a
+  // message naming the file and what is wrong.
+  const auto env = ls::load_environment(fs::path(LIGHTSLAB_TEST_DATA) / "studio.exr");
+  EXPECT_EQ(env.param().width(), 2 * env.param().height());
+  auto refused = [&](const ls::Image& img, const char* name, const char* why) {
+    const fs::path p = dir_ / name;
+    ls::write_image(p, img);
+    try {
+      (void)ls::load_environment(p);
+      ADD_FAILURE() << "expected lightslab::Error for " << name;
+    } catch (const ls::Error& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+  };
+  refused(gradient(16, 16), "square.exr", "twice as wide");
+  ls::Image nan = gradient(16, 8);
+  nan.pixel(3, 2)[1] = std::numeric_limits<float>::quiet_NaN();
+  refused(nan, "nan.exr", "pixel (3, 2)");
+  ls::write_image(dir_ / "ok.png", gradient(16, 8));  // PNG works too (as stored: 8-bit values)
+  EXPECT_EQ(ls::load_environment(dir_ / "ok.png").param().height(), 8u);
 }
 
 TEST_F(ImageIo, MissingFileErrorNamesTheFile) {

@@ -4,6 +4,8 @@
 /// (EXR, HDR, PNG, ...) as a lat-long (equirectangular) map, the format HDR environment files
 /// come in (+Y up, row 0 at the top; param/lat_long.hpp), into `EnvironmentMap<LatLong>`
 /// (RGB half floats). One- and two-channel images are read as grey; a fourth channel is ignored.
+/// A lat-long panorama is twice as wide as it is high (360 by 180 degrees); any other shape is
+/// refused, since it is not one (a cube cross, a single photograph, a light probe).
 #pragma once
 
 #include <cmath>
@@ -16,10 +18,14 @@
 
 namespace lightslab {
 
-/// @throws Error naming the file when it cannot be read, or holds NaN, infinite or (beyond half
-///         precision) overflowing values.
+/// @throws Error naming the file when it cannot be read, is not 2:1, or holds NaN, infinite or
+///         (beyond half precision) overflowing values.
 inline EnvironmentMap<LatLong> load_environment(const std::filesystem::path& path) {
   const Image img = read_image(path);
+  if (img.width != 2 * img.height)
+    throw Error("lightslab::load_environment: " + path.string() + ": a lat-long environment map must be twice as wide "
+                "as high (360 x 180 degrees), this image is " + std::to_string(img.width) + " x " +
+                std::to_string(img.height));
   EnvironmentMap<LatLong> env(LatLong(img.width, img.height));
   for (std::uint32_t y = 0; y < img.height; ++y)
     for (std::uint32_t x = 0; x < img.width; ++x) {
