@@ -16,6 +16,7 @@
 #include <lightslab/io/mesh.hpp>
 #include <lightslab/lightslab.hpp>
 #include <lightslab/param/slab_fit.hpp>
+#include <lightslab/render/metrics.hpp>
 #include <lightslab/render/two_pass.hpp>
 
 #include <algorithm>
@@ -31,11 +32,6 @@ namespace ls = lightslab;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-
-float srgb(float x) {
-  x = std::clamp(x, 0.0f, 1.0f);
-  return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
-}
 
 double median_ms(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -54,43 +50,19 @@ double time_ms(int repeats, F&& f) {
 }
 
 struct Error {
-  double psnr, max, rel_rmse;
+  double psnr, max, ssim;
 };
 
-// PSNR and max error on what the PNG shows (sRGB of clamped radiance), relative RMSE in linear radiance.
-Error measure(const std::vector<glm::vec3>& frame, const std::vector<glm::vec3>& reference) {
-  double se = 0.0, se_lin = 0.0, ref2 = 0.0, max_err = 0.0;
+// PSNR (8-bit sRGB), max error (sRGB) and SSIM, by the library's metrics (render/metrics.hpp).
+Error measure(const std::vector<glm::vec3>& frame, const std::vector<glm::vec3>& reference, std::uint32_t w,
+              std::uint32_t h) {
+  const ls::ImageMetrics m = ls::compare_images(frame, reference, w, h);
+  // max_error is on linear values; the display error is what a viewer sees.
+  double max_err = 0.0;
   for (std::size_t i = 0; i < frame.size(); ++i)
-    for (int c = 0; c < 3; ++c) {
-      const double d = srgb(frame[i][c]) - srgb(reference[i][c]);
-      se += d * d;
-      max_err = std::max(max_err, std::abs(d));
-      se_lin += (frame[i][c] - reference[i][c]) * double(frame[i][c] - reference[i][c]);
-      ref2 += reference[i][c] * double(reference[i][c]);
-    }
-  const double mse = se / (3.0 * static_cast<double>(frame.size()));
-  return {10.0 * std::log10(1.0 / std::max(mse, 1e-20)), max_err, std::sqrt(se_lin / std::max(ref2, 1e-30))};
-}
-
-ls::Image to_image(const std::vector<glm::vec3>& px, std::uint32_t w, std::uint32_t h, bool display) {
-  ls::Image img(w, h, 3);
-  for (std::size_t i = 0; i < px.size(); ++i)
-    for (int c = 0; c < 3; ++c) img.pixels[i * 3 + c] = display ? srgb(px[i][c]) : px[i][c];
-  return img;
-}
-
-// Side by side, as displayed: the light-field image, the reference, and 4x their absolute difference.
-ls::Image side_by_side(const std::vector<glm::vec3>& a, const std::vector<glm::vec3>& b, std::uint32_t w, std::uint32_t h) {
-  ls::Image img(3 * w, h, 3);
-  for (std::uint32_t y = 0; y < h; ++y)
-    for (std::uint32_t x = 0; x < w; ++x)
-      for (int c = 0; c < 3; ++c) {
-        const float va = srgb(a[y * w + x][c]), vb = srgb(b[y * w + x][c]);
-        img.pixel(x, y)[c] = va;
-        img.pixel(w + x, y)[c] = vb;
-        img.pixel(2 * w + x, y)[c] = std::min(1.0f, 4.0f * std::abs(va - vb));
-      }
-  return img;
+    for (int c = 0; c < 3; ++c)
+      max_err = std::max(max_err, std::abs(ls::detail::srgb_encode(frame[i][c]) - ls::detail::srgb_encode(reference[i][c])));
+  return {m.psnr_8bit, max_err, m.ssim};
 }
 
 }  // namespace
@@ -195,14 +167,15 @@ int main(int argc, char** argv) try {
              fresnel_png = out_dir / "lightslab-demo-fresnel.png", reference_png = out_dir / "lightslab-demo-reference.png",
              reference_fresnel_png = out_dir / "lightslab-demo-reference-fresnel.png",
              compare_png = out_dir / "lightslab-demo-compare.png";
-  ls::write_image(png, to_image(frame, image, image, true));
-  ls::write_image(exr, to_image(frame, image, image, false));
-  ls::write_image(fresnel_png, to_image(fresnel_frame, image, image, true));
-  ls::write_image(reference_png, to_image(reference.pixels, image, image, true));
-  ls::write_image(reference_fresnel_png, to_image(reference_fresnel.pixels, image, image, true));
-  ls::write_image(compare_png, side_by_side(fresnel_frame, reference_fresnel.pixels, image, image));
+  ls::write_radiance(png, frame, image, image);
+  ls::write_radiance(exr, frame, image, image);
+  ls::write_radiance(fresnel_png, fresnel_frame, image, image);
+  ls::write_radiance(reference_png, reference.pixels, image, image);
+  ls::write_radiance(reference_fresnel_png, reference_fresnel.pixels, image, image);
+  ls::write_image(compare_png, ls::side_by_side(fresnel_frame, reference_fresnel.pixels, image, image));
 
-  const Error err = measure(frame, reference.pixels), fresnel_err = measure(fresnel_frame, reference_fresnel.pixels);
+  const Error err = measure(frame, reference.pixels, image, image),
+              fresnel_err = measure(fresnel_frame, reference_fresnel.pixels, image, image);
   const auto& bs = refraction.stats;
   std::printf("lightslab demo: solid glass %s (IOR 1.5, up to %u interactions) in %s, %u x %u frame\n", object.c_str(),
               trace_options.max_interactions, env_path.filename().string().c_str(), image, image);
@@ -213,18 +186,18 @@ int main(int argc, char** argv) try {
               static_cast<unsigned long long>(bs.bounce_limit));
   std::printf("  camera between (s,t) samples; %zu of %zu pixels cover the object; %u threads\n", in_slab, n,
               threads ? threads : ls::hardware_threads());
-  std::printf("  %-40s %9s %10s %9s %9s %8s %9s\n", "technique", "MiB", "frame ms", "speed-up", "PSNR dB", "max", "rel RMSE");
+  std::printf("  %-40s %9s %10s %9s %9s %8s %9s\n", "technique", "MiB", "frame ms", "speed-up", "PSNR dB", "max", "SSIM");
   std::printf("  %-40s %9s %10.2f %9s %9s %8s %9s\n", "direct Embree trace, refraction (ref.)", "-", trace_ms, "1", "-", "-", "-");
   std::printf("  %-40s %9.1f %10.2f %8.1fx %9.2f %8.3f %9.4f\n", "geometry field, refraction",
-              refr_field.size_bytes() / 1048576.0, frame_ms, trace_ms / frame_ms, err.psnr, err.max, err.rel_rmse);
+              refr_field.size_bytes() / 1048576.0, frame_ms, trace_ms / frame_ms, err.psnr, err.max, err.ssim);
   std::printf("  %-40s %9s %10.2f %9s %9s %8s %9s\n", "direct Embree trace, Fresnel (ref.)", "-", trace_fresnel_ms, "1", "-", "-", "-");
   std::printf("  %-40s %9.1f %10.2f %8.1fx %9.2f %8.3f %9.4f\n", "geometry fields, Fresnel combination",
               (refr_field.size_bytes() + refl_field.size_bytes()) / 1048576.0, fresnel_ms, trace_fresnel_ms / fresnel_ms,
-              fresnel_err.psnr, fresnel_err.max, fresnel_err.rel_rmse);
+              fresnel_err.psnr, fresnel_err.max, fresnel_err.ssim);
   std::printf("  refraction frame: pass 1 (camera rays + quadrilinear lookup of the codes) %.3f ms (the lookup alone\n"
               "  %.3f ms), pass 2 (lat-long lookups, background and refraction) %.3f ms\n",
               pass1_ms, lookup_ms, pass2_ms);
-  std::printf("  (frame ms: medians; PSNR and max on sRGB of clamped radiance, relative RMSE on linear radiance)\n");
+  std::printf("  (frame ms: medians; PSNR on the 8-bit sRGB image, max on sRGB of clamped radiance, SSIM on 8-bit luma)\n");
   std::printf("  wrote %s, %s, %s, %s, %s and %s (Fresnel: light field | reference | 4x difference)\n",
               png.string().c_str(), exr.string().c_str(), fresnel_png.string().c_str(), reference_png.string().c_str(),
               reference_fresnel_png.string().c_str(), compare_png.string().c_str());
@@ -243,9 +216,9 @@ int main(int argc, char** argv) try {
     const double ref_ms = time_ms(small ? 1 : 3, [&] {
       ref_img = ls::render_reference(scene, camera, other_fn, ls::shading::Fresnel{}, trace_options, exec);
     });
-    const Error e = measure(img, ref_img.pixels);
+    const Error e = measure(img, ref_img.pixels, image, image);
     const auto out = out_dir / ("lightslab-demo-" + std::filesystem::path(name).stem().string() + ".png");
-    ls::write_image(out, side_by_side(img, ref_img.pixels, image, image));
+    ls::write_image(out, ls::side_by_side(img, ref_img.pixels, image, image));
     std::printf("  %-12s %12.2f %12.2f %8.1fx %9.2f   %s\n", name, ms, ref_ms, ref_ms / ms, e.psnr, out.string().c_str());
   }
   renderer.set_environment(env);
