@@ -20,29 +20,42 @@
 //    eye is on that plane, at (s,t) grid position (16.37, 16.61) ("between": between samples, the
 //    eye centre itself is at 15.5, 15.5), or exactly on the sample (17, 17) ("node").
 //
+// Groups: (a) fit_slab; (b) view slabs by region size, eye between samples, with (c) the eye on a
+// sample; (d) the (u,v) plane's height; (e) (u,v) 384 and 512; (e') (u,v) 256 to 4096 (stand-ins,
+// below); (f) one budget (~67 M samples) split as 16 x 362, 32 x 256, 64 x 181; (g) Half storage;
+// (h) a partial bake against the whole one; (r) the reference against itself: the camera moved by
+// a tiny parallel shift, which says how much any field can hope to match a point-sampled
+// reference; (s) the same on the analytic glass sphere (no internal reflections); (i) the bunny
+// with at most 2 and 4 interactions per path.
+//
 // Partial bakes. A camera whose eye lies on the (s,t) plane sends every ray through one (s,t)
 // point, so its lookups touch only the 2 x 2 (s,t) samples around it. The view-slab rows bake only
 // the (s,t) rows that the cameras need (BakePart, the library's split bake: a sample depends only
 // on its own line, so the baked samples are bit-identical to a whole bake's, and the rest are never
-// read); each row checks that every camera ray stays inside the baked rows, and one row ("check")
-// bakes the whole field to show the same numbers. "bake s" is the time of the part baked, "full s"
-// the same rate over the whole field. The rows with (s,t) 8 x 8 over 7/31 of the region have the
-// same (s,t) spacing as 32 x 32 (and the camera the same offset from its samples), so they stand
-// for 32 x 32 fields whose (u,v) planes would not fit in memory here (32 x 32 x 1024^2 floats is
-// 16 GiB); a row at 256 shows that the equivalence holds.
+// read); each row checks that every camera ray stays inside the baked rows (the run fails
+// otherwise), and group (h) shows a partial and a whole bake giving the same numbers. "bake s" is
+// the time of the part baked, "full s" the same rate over the whole field. The rows "st2-equiv"
+// are 2 x 2 (s,t) fields over 1/31 of the region: the same (s,t) spacing as 32 x 32, the camera
+// between the samples at the same fractions (0.37, 0.61), so they read the same kind of 2 x 2
+// (s,t) neighbourhood and stand for 32 x 32 fields whose (u,v) planes would not fit in memory here
+// (32 x 32 x 1024^2 floats is 16 GiB); the row at 256 shows how close the stand-in is.
 //
-// Columns: PSNR8 (psnr_8bit: tone-mapped 8-bit images), PSNRlin (linear, peak 1), SSIM
-// (render/metrics.hpp); then where the error is: pixels are "silhouette" where the field's
-// coverage is strictly between 0 and 1 or the field and the reference disagree about coverage,
-// "interior" where both say covered, "background" where both say missed (exact by construction);
-// for each, its pixel count, its own PSNR8 (mean over its pixels) and its share of the image's
-// total 8-bit squared error; "top1%" is the share of the interior's error held by its worst 1% of
-// pixels. "hard" is a what-if, not the renderer: the PSNR8 the same lookups would give if pass 2
-// composited with a hard edge (object where the interpolated coverage >= 0.5, background elsewhere)
-// instead of blending, to match a reference that point-samples each pixel. "out" counts camera
-// rays that hit the object but are outside the slab. LF ms / ref ms: median frame times of the
-// two-pass render (5 runs) and of the direct Embree reference (3 runs), 2 threads.
-//   slab_accuracy_bench [--images DIR] [--quick]
+// Columns: PSNR8 (psnr_8bit: tone-mapped 8-bit images), PSNRln (linear radiance, peak = the
+// reference's largest value, which the studio's lights make ~3000), SSIM (render/metrics.hpp);
+// then where the error is: pixels are "silhouette" where the field's coverage is strictly between
+// 0 and 1 or the field and the reference disagree about coverage, "interior" where both say
+// covered, "background" where both say missed (exact by construction); for silhouette and
+// interior, the pixel count, their own PSNR8 (mean over those pixels) and their share of the
+// image's total 8-bit squared error; "top1%": the share of the interior's error in its worst 1% of
+// pixels; "2-ref": the PSNR8 of the interior pixels whose reference path is two refractions (in,
+// out), "multi": the share of the interior's error in the others (internal reflections, or the
+// bounce limit). What-ifs, not the renderer: "hard", the PSNR8 the same lookups would give if
+// pass 2 composited with a hard edge (object where the interpolated coverage >= 0.5, background
+// elsewhere) instead of blending, as the point-sampled reference does; "aa4x4", the PSNR8 with
+// both images 4 x 4 supersampled and box-filtered. "out": camera rays that hit the object but are
+// outside the slab. LF ms / ref ms: median frame times of the two-pass render (5 runs) and of the
+// direct Embree reference (3 runs), 2 threads, on a shared machine (they move by 2x between runs).
+//   slab_accuracy_bench [--images DIR] [--quick] [--groups abdeEfghrsi]   (the groups to run; E is (e'))
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/bake/reference.hpp>
 #include <lightslab/io/environment.hpp>
@@ -96,6 +109,11 @@ double psnr8(double se, std::size_t n) {
   return ls::detail::psnr_of(se / (3.0 * static_cast<double>(n)), 255.0);
 }
 
+std::uint64_t next_world_id() {
+  static std::uint64_t n = 0;
+  return ++n;
+}
+
 struct World {
   ls::Scene& scene;
   const ls::Tracer& tracer;
@@ -104,6 +122,7 @@ struct World {
   const ls::EnvironmentMap<ls::LatLong>& env;
   ls::Parallel exec;
   std::optional<std::filesystem::path> images;
+  std::uint64_t id = next_world_id();  // keys the reference cache (scene, trace options)
 };
 
 ls::PinholeCamera camera_at(const World& w, const glm::vec3& eye) {
@@ -112,6 +131,7 @@ ls::PinholeCamera camera_at(const World& w, const glm::vec3& eye) {
 
 // The direct reference of a camera, cached by eye (several fields share a camera).
 struct Reference {
+  std::uint64_t world;
   glm::vec3 eye;
   ls::ReferenceImage image;
   double ms = 0.0;
@@ -138,8 +158,9 @@ std::vector<std::unique_ptr<Reference>> g_references;
 
 const Reference& reference_for(World& w, const glm::vec3& eye) {
   for (const auto& r : g_references)
-    if (r->eye == eye) return *r;
+    if (r->world == w.id && r->eye == eye) return *r;
   auto r = std::make_unique<Reference>();
+  r->world = w.id;
   r->eye = eye;
   const ls::PinholeCamera cam = camera_at(w, eye);
   const auto env_fn = [&](const glm::vec3& d) { return w.env.lookup(d).value; };
@@ -379,25 +400,71 @@ std::vector<Row> view(World& w, const std::string& label, std::uint32_t st, std:
                    : run_slab<Float>(w, label, slab, eyes, half, uv_h, whole);
 }
 
-// (s,t) 8 x 8 with the spacing of 32 x 32 over `half` (the camera at the same offset from its samples).
-std::vector<Row> view_equivalent8(World& w, const std::string& label, std::uint32_t uv, float half, float uv_h) {
-  const float h8 = half * 7.0f / 31.0f;
-  const ls::TwoPlane slab = ls::fit_view_slab(w.bound, kDemoEye, h8 * w.bound.radius, {8, 8}, {uv, uv}, uv_h);
-  // 16.37 - 15.5 = 0.87 samples from the centre in 32 x 32; the centre of 8 x 8 is 3.5.
-  return run_slab<Float>(w, label, slab, {{"between", {4.37f, 4.61f}}}, h8, uv_h);
+// (s,t) 2 x 2 with the spacing of 32 x 32 over `half`: the camera between the two samples of each
+// axis reads the same 2 x 2 (s,t) neighbourhood as in 32 x 32, whatever the (u,v) resolution.
+std::vector<Row> view_equivalent2(World& w, const std::string& label, std::uint32_t uv, float half, float uv_h) {
+  const float h2 = half / 31.0f;
+  const ls::TwoPlane slab = ls::fit_view_slab(w.bound, kDemoEye, h2 * w.bound.radius, {2, 2}, {uv, uv}, uv_h);
+  return run_slab<Float>(w, label, slab, {{"between", {0.37f, 0.61f}}}, h2, uv_h);
+}
+
+// The reference against itself (group r).
+void stability(World& w) {
+  // How stable the target itself is: the reference of an eye moved by delta (in the image plane's
+  // right + up direction, a parallel shift of every ray by delta at the object) against the
+  // reference of the eye: how far the image moves when every ray moves by delta. A field's lookup
+  // errs by about its sample spacing times the local variation; where the image changes this much
+  // under a shift of 1e-5 r (a few float roundings of the eye), no interpolation between samples
+  // can be expected to match a point-sampled reference.
+  std::printf("-- (r) the reference against itself: the eye moved by delta radii (parallel rays; pixel = %.4f r "
+              "at the object)\n",
+              2.0 * std::tan(0.5 * double(kFov) * 3.14159265358979 / 180.0) * double(glm::length(kDemoEye)) / kImage);
+  const auto env_fn = [&](const glm::vec3& d) { return w.env.lookup(d).value; };
+  const Reference& base = reference_for(w, kDemoEye);
+  const ls::PinholeCamera c0 = camera_at(w, kDemoEye);
+  const glm::vec3 dir = glm::normalize(c0.right() + c0.true_up());
+  std::printf("  %-10s %8s %8s %8s %8s %8s\n", "delta", "PSNR8", "SSIM", "int", "2-ref", "aa4x4");
+  for (const float delta : {1e-6f, 1e-5f, 1e-4f, 1e-3f, 3e-3f}) {
+    const glm::vec3 eye = kDemoEye + delta * dir;
+    // Same direction of view: the target moves with the eye.
+    const ls::PinholeCamera cam(eye, w.bound.center + delta * dir, {0.0f, 1.0f, 0.0f}, kFov, kImage, kImage);
+    const ls::ReferenceImage img = ls::render_reference(w.scene, cam, env_fn, ls::shading::Refract{}, w.trace, w.exec);
+    const ls::PinholeCamera big(eye, w.bound.center + delta * dir, {0.0f, 1.0f, 0.0f}, kFov, kAA * kImage,
+                                kAA * kImage);
+    const std::vector<glm::vec3> aa =
+        downsample(ls::render_reference(w.scene, big, env_fn, ls::shading::Refract{}, w.trace, w.exec).pixels);
+    const ls::ImageMetrics m = ls::compare_images(img.pixels, base.image.pixels, kImage, kImage, 1.0);
+    double se_int = 0, se_simple = 0;
+    std::size_t n_int = 0, n_simple = 0;
+    for (std::size_t i = 0; i < img.pixels.size(); ++i) {
+      if (!(img.coverage[i] > 0.5f && base.image.coverage[i] > 0.5f)) continue;
+      double se = 0;
+      for (int k = 0; k < 3; ++k) {
+        const double d = ls::detail::to_8bit(img.pixels[i][k]) - ls::detail::to_8bit(base.image.pixels[i][k]);
+        se += d * d;
+      }
+      se_int += se;
+      ++n_int;
+      if (base.simple[i]) se_simple += se, ++n_simple;
+    }
+    std::printf("  %-10.0e %8.2f %8.3f %8.2f %8.2f %8.2f\n", double(delta), m.psnr_8bit, m.ssim, psnr8(se_int, n_int),
+                psnr8(se_simple, n_simple), ls::compare_images(aa, base.aa, kImage, kImage, 1.0).psnr_8bit);
+  }
 }
 
 }  // namespace
 
 int main(int argc, char** argv) try {
   bool quick = false;
+  std::string groups = "abdeEfghrsi";  // E: (e'); (c) runs with (b)
   std::optional<std::filesystem::path> images;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--quick") quick = true;
     else if (a == "--images" && i + 1 < argc) images = argv[++i];
+    else if (a == "--groups" && i + 1 < argc) groups = argv[++i];
     else {
-      std::fprintf(stderr, "usage: slab_accuracy_bench [--images DIR] [--quick]\n");
+      std::fprintf(stderr, "usage: slab_accuracy_bench [--images DIR] [--quick] [--groups abdeEfghrsi]\n");
       return 2;
     }
   }
@@ -430,9 +497,10 @@ int main(int argc, char** argv) try {
 
   std::vector<Row> all;
   auto add = [&](std::vector<Row> r) { all.insert(all.end(), r.begin(), r.end()); };
+  auto run = [&](char g) { return groups.find(g) != std::string::npos; };
   // (a) the automatic slab
-  std::printf("-- (a) fit_slab (+Z, 35 deg): (s,t) touching the sphere, (u,v) through the centre\n");
-  {
+  if (run('a')) {
+    std::printf("-- (a) fit_slab (+Z, 35 deg): (s,t) touching the sphere, (u,v) through the centre\n");
     const ls::TwoPlane slab = ls::fit_slab(w.bound, {0, 0, 1}, ls::default_slab_half_angle, {32, 32}, {256, 256});
     ls::BakeOptions opt;
     opt.exec = w.exec;
@@ -450,29 +518,94 @@ int main(int argc, char** argv) try {
     all.push_back(row);
   }
   // (b), (c) view slabs: the size of the eye region
-  std::printf("-- (b) fit_view_slab, eye between (s,t) samples, and (c) on a sample: region half-size (radii)\n");
-  const std::vector<float> halves = quick ? std::vector<float>{0.05f, 0.2f} : std::vector<float>{0.02f, 0.05f, 0.1f, 0.2f, 0.5f};
-  for (const float h : halves) add(view(w, "view", 32, 256, h, 0.0f, kBoth));
-  // (d) the height of the (u,v) plane
-  std::printf("-- (d) fit_view_slab: height of the (u,v) plane above the centre (radii; +1 = front of the sphere)\n");
-  for (const float half : quick ? std::vector<float>{0.2f} : std::vector<float>{0.05f, 0.2f, 0.5f})
-    for (const float uvh : {-0.5f, 0.5f, 1.0f}) add(view(w, "view uv height", 32, 256, half, uvh));
-  // (e) (u,v) resolution
-  std::printf("-- (e) fit_view_slab: (u,v) resolution (8x8 rows: the (s,t) spacing of 32x32, see the header)\n");
-  for (const float half : quick ? std::vector<float>{0.2f} : std::vector<float>{0.05f, 0.2f}) {
-    add(view(w, "view uv 384", 32, 384, half, 0.0f));
-    add(view(w, "view uv 512", 32, 512, half, 0.0f));
+  if (run('b')) {
+    std::printf("-- (b) fit_view_slab, eye between (s,t) samples, and (c) on a sample: region half-size (radii)\n");
+    const std::vector<float> halves =
+        quick ? std::vector<float>{0.05f, 0.2f} : std::vector<float>{0.02f, 0.05f, 0.1f, 0.2f, 0.5f};
+    for (const float h : halves) add(view(w, "view", 32, 256, h, 0.0f, kBoth));
   }
-  add(view_equivalent8(w, "view st8-equiv (check)", 256, 0.05f, 0.0f));
-  add(view_equivalent8(w, "view st8-equiv uv 1024", 1024, 0.05f, 0.0f));
+  // (d) the height of the (u,v) plane
+  if (run('d')) {
+    std::printf("-- (d) fit_view_slab: height of the (u,v) plane above the centre (radii; +1 = front of the sphere)\n");
+    for (const float half : quick ? std::vector<float>{0.2f} : std::vector<float>{0.05f, 0.2f})
+      for (const float uvh : {-0.5f, 0.5f, 1.0f}) add(view(w, "view uv height", 32, 256, half, uvh));
+  }
+  // (e) (u,v) resolution
+  if (run('e')) {
+    std::printf("-- (e) fit_view_slab: (u,v) resolution\n");
+    add(view(w, "view uv 384", 32, 384, 0.2f, 0.0f));
+    add(view(w, "view uv 512", 32, 512, 0.2f, 0.0f));
+    if (!quick) add(view(w, "view uv 512", 32, 512, 0.05f, 0.0f));
+  }
+  if (run('E')) {
+    std::printf("-- (e') (u,v) resolution alone: (s,t) 2x2 with the spacing of 32x32 over 0.05 r (see the header)\n");
+    const std::vector<std::uint32_t> uvs =
+        quick ? std::vector<std::uint32_t>{256, 1024} : std::vector<std::uint32_t>{256, 512, 1024, 2048, 4096};
+    for (const std::uint32_t uv : uvs)
+      add(view_equivalent2(w, "view st2-equiv", uv, 0.05f, 0.0f));
+  }
   // (f) the same budget split differently
-  std::printf("-- (f) fit_view_slab, about 67 M samples split between (s,t) and (u,v), region 0.2 r\n");
-  add(view(w, "view budget", 16, 362, 0.2f, 0.0f, {{"between", {8.37f, 8.61f}}}));
-  add(view(w, "view budget", 64, 181, 0.2f, 0.0f, {{"between", {32.37f, 32.61f}}}));
+  if (run('f')) {
+    std::printf("-- (f) fit_view_slab, about 67 M samples split between (s,t) and (u,v), region 0.2 r\n");
+    add(view(w, "view budget", 16, 362, 0.2f, 0.0f, {{"between", {8.37f, 8.61f}}}));
+    add(view(w, "view budget", 64, 181, 0.2f, 0.0f, {{"between", {32.37f, 32.61f}}}));
+  }
   // (g) storage precision, (h) the partial bake against the whole one
-  std::printf("-- (g) Half storage; (h) the whole field baked (must match the partial bake above)\n");
-  add(view(w, "view Half", 32, 256, 0.2f, 0.0f, kBetween, false, true));
-  if (!quick) add(view(w, "view whole bake (check)", 32, 256, 0.2f, 0.0f, kBetween, true));
+  if (run('g') || run('h'))
+    std::printf("-- (g) Half storage; (h) a partial bake against the whole one (8x8 (s,t): must be identical)\n");
+  if (run('g')) add(view(w, "view Half", 32, 256, 0.2f, 0.0f, kBetween, false, true));
+  if (run('h')) {
+    // 8 x 8 (s,t) to keep the whole bake short; the two rows must be identical.
+    const std::vector<Eye> eye8{{"between", {4.37f, 4.61f}}};
+    add(view(w, "view st8 part bake", 8, 256, 0.2f, 0.0f, eye8));
+    add(view(w, "view st8 whole bake (check)", 8, 256, 0.2f, 0.0f, eye8, true));
+  }
+
+  if (run('r')) stability(w);
+  if (run('s')) {
+    // The same slabs around the analytic glass sphere (no internal reflection: every covered
+    // path is two refractions).
+    std::printf("-- (s) the analytic glass sphere (radius 1, IOR 1.5), same camera and environment\n");
+    ls::Scene sphere_scene;
+    sphere_scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+    const ls::Tracer sphere_tracer(sphere_scene, trace);
+    World ws{sphere_scene, sphere_tracer, trace, {sphere_scene.bounds().center(), sphere_scene.bounds().radius()},
+             env, {}, images};
+    {
+      const ls::TwoPlane slab = ls::fit_slab(ws.bound, {0, 0, 1}, ls::default_slab_half_angle, {32, 32}, {256, 256});
+      ls::BakeOptions opt;
+      opt.exec = ws.exec;
+      const auto t0 = Clock::now();
+      auto baked = ls::bake<Float>(ws.tracer, slab, opt);
+      Row row;
+      row.label = "sphere fit_slab 35deg";
+      row.st = 32;
+      row.uv = 256;
+      row.eye = "demo";
+      row.mib = baked.slabs[0].size_bytes() / 1048576.0;
+      row.bake_s = row.full_s = seconds_since(t0);
+      measure(ws, baked.slabs[0], kDemoEye, {0, 32}, row);
+      print_row(row);
+      all.push_back(row);
+    }
+    for (const float h : {0.05f, 0.2f}) add(view(ws, "sphere view", 32, 256, h, 0.0f, kBoth));
+    add(view(ws, "sphere view uv 512", 32, 512, 0.2f, 0.0f));
+    for (const std::uint32_t uv : {1024u, 2048u}) add(view_equivalent2(ws, "sphere view st2-equiv", uv, 0.2f, 0.0f));
+    stability(ws);
+  }
+
+  if (run('i')) {
+    // The bunny with fewer interactions per path (paths still inside at the limit are dark in both).
+    for (const unsigned k : {2u, 4u}) {
+      std::printf("-- (i) the bunny with at most %u interactions per path\n", k);
+      const ls::TraceOptions tk{.max_interactions = k};
+      const ls::Tracer tracer_k(scene, tk);
+      World wk{scene, tracer_k, tk, w.bound, env, {}, images};
+      add(view(wk, "view max " + std::to_string(k) + " interactions", 32, 256, 0.05f, 0.0f));
+      add(view_equivalent2(wk, "st2-equiv max " + std::to_string(k), 1024, 0.05f, 0.0f));
+      stability(wk);
+    }
+  }
 
   std::size_t unbaked = 0;
   for (const Row& r : all) unbaked += r.unbaked;
@@ -485,7 +618,8 @@ int main(int argc, char** argv) try {
               }());
   double pmin = 1e30, pmax = 0;
   for (const Row& r : all) pmin = std::min(pmin, r.peak), pmax = std::max(pmax, r.peak);
-  std::printf("(PSNRln: linear radiance, peak = the reference's largest channel value, %.1f to %.1f)\n", pmin, pmax);
+  if (!all.empty())
+    std::printf("(PSNRln: linear radiance, peak = the reference's largest channel value, %.1f to %.1f)\n", pmin, pmax);
   std::printf("total %.0f s; %zu lookups read unbaked rows\n", seconds_since(start), unbaked);
   return unbaked ? 1 : 0;
 } catch (const std::exception& e) {

@@ -24,6 +24,16 @@
 ///    whose eye is on the (s,t) plane then looks up only the 2x2 (s,t) samples around its eye, so
 ///    all of the (u,v) resolution goes to its view and the (s,t) resolution to the density of
 ///    eye points: 32 x 32 (s,t) samples over a half-size of 0.05 r at 3.6 r are 0.9 mrad apart.
+///    Measured (bench/slab_accuracy_bench.cpp: the demo's glass bunny, 512 x 512 at 3.6 r, camera
+///    between (s,t) samples, against the direct reference): 32 x 32 x 256 x 256 gives 24.2 dB
+///    (PSNR of the 8-bit images) against fit_slab's 21.2 dB, the analytic sphere 28.0 dB against
+///    21.1 dB. The region's size (0.02 r to 0.5 r) and the eye on or between (s,t) samples move it
+///    by less than 0.5 dB, the (u,v) plane through the centre or 0.5 r either side by 0.1 dB, at the
+///    sphere's front it is up to 0.4 dB worse; at a fixed budget (u,v) samples pay more than (s,t)
+///    ones (16 x 16 x 362^2: 24.7 dB, 64 x 64 x 181^2: 23.5 dB). What remains is (u,v)
+///    interpolation: about 1 dB per doubling of the (u,v) resolution for the bunny, whose paths
+///    with internal reflections are chaotic (its reference itself moves to 37 dB when the camera
+///    moves by 1e-5 r), and the silhouettes for the sphere.
 ///  - `fit_box_slabs(bound, ...)`: the six slabs of a box (axes +-X, +-Y, +-Z) at
 ///    atan(sqrt 2) = 54.74 degrees, which together cover every direction: each direction is within
 ///    that angle of its dominant axis. A SlabSet picks the slab for each ray.
