@@ -18,6 +18,7 @@
 #include <lightslab/param/octahedral.hpp>
 #include <lightslab/param/sphere_map.hpp>
 #include <lightslab/param/slab_fit.hpp>
+#include <lightslab/render/metrics.hpp>
 #include <lightslab/render/two_pass.hpp>
 
 namespace ls = lightslab;
@@ -300,4 +301,36 @@ TEST(TwoPass, TheReflectionReadsItsOwnEnvironmentWhenGiven) {
   const auto ref = ls::render_reference(scene, cam, env_fn, flat_fn, ls::shading::Fresnel{});
   const ls::RenderedFrame f = r.render(cam, ls::shading::Fresnel{});
   EXPECT_LT(rmse(f.pixels, ref.pixels, &f.coverage), 0.03);
+}
+
+TEST(TwoPass, HardSilhouettesMatchTheOneRayReferenceBetter) {
+  // The glass sphere on a view slab in a high-contrast environment: with silhouette::Hard every
+  // pixel is all object or all background, and against the one-ray-per-pixel reference the 8-bit
+  // PSNR is higher than with blended (antialiased) edges, since the sphere's error sits at its
+  // silhouette.
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  ls::Tracer tracer(scene);
+  const glm::vec3 eye(0.013f, 0.021f, 3.6f);
+  const auto slab = ls::fit_view_slab({{0, 0, 0}, 1.0f}, {0, 0, 3.6f}, 0.05f, {4, 4}, {192, 192});
+  const auto refr = std::move(ls::bake<ls::Covered<ls::Direction3<float>>>(tracer, slab).slabs[0]);
+  Env env(ls::LatLong(512, 256));  // high contrast: bright sky bands over a dark ground
+  env.fill([](const glm::vec3& d) {
+    return d.y > 0.0f ? glm::vec3(2.0f + 2.0f * std::sin(6.0f * d.x), 1.5f, 1.0f) : glm::vec3(0.05f, 0.04f, 0.03f);
+  });
+  const ls::PinholeCamera cam(eye, {0, 0, 0}, {0, 1, 0}, 36.0f, 96, 96);
+  auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
+  const auto ref = ls::render_reference(scene, cam, env_fn);
+  ls::TwoPassRenderer<Refr, Refl, Env> soft(refr, nullptr, env);
+  ls::TwoPassRenderer<Refr, Refl, Env, ls::blend::Detect, ls::silhouette::Hard> hard(refr, nullptr, env);
+  const ls::RenderedFrame a = soft.render(cam), b = hard.render(cam);
+  for (float c : b.coverage) ASSERT_TRUE(c == 0.0f || c == 1.0f);
+  std::size_t partial = 0;
+  for (float c : a.coverage) partial += c > 0.0f && c < 1.0f;
+  EXPECT_GT(partial, 50u);  // the soft image has a blended edge
+  const double e_soft = ls::compare_images(a.pixels, ref.pixels, 96, 96).psnr_8bit,
+               e_hard = ls::compare_images(b.pixels, ref.pixels, 96, 96).psnr_8bit;
+  // Measured: 27.3 dB blended, 28.7 dB hard (PSNR of the 8-bit images). In a smooth, low-contrast
+  // environment the edge matters less and blending can win on linear RMSE.
+  EXPECT_GT(e_hard, e_soft + 0.7) << e_hard << " vs " << e_soft;
 }

@@ -35,6 +35,9 @@
 ///     when the renderer is constructed), so the others keep the fast batch lookup.
 /// Their cost and error are measured in examples/ and bench/ (README).
 ///
+/// Silhouettes: the `Silhouette` policy blends the object over the background by coverage
+/// (`silhouette::Blend`, the default) or cuts at a coverage threshold (`silhouette::Hard`).
+///
 /// Dispersion: `PerChannel<Field>` holds three refraction fields, one per colour channel (each
 /// baked with that channel's index of refraction); pass 1 and pass 2 run once per channel and
 /// each channel of the pixel is taken from its own field. Coverage comes from the green field.
@@ -70,7 +73,7 @@ namespace lightslab {
 struct RenderedFrame {
   std::uint32_t width = 0, height = 0;
   std::vector<glm::vec3> pixels;  ///< linear radiance, row-major, row 0 at the top
-  std::vector<float> coverage;    ///< interpolated coverage of the object per pixel
+  std::vector<float> coverage;    ///< interpolated coverage of the object per pixel (0 or 1 for silhouette::Hard)
   double pass1_ms = 0.0, pass2_ms = 0.0;
   /// Pixels whose coordinate code was blended in direction space (blend::Detect found a seam;
   /// every covered pixel for blend::Directions; 0 for direction codes).
@@ -90,6 +93,26 @@ struct Detect {
   float max_spread = 0.25f;  ///< in normalized map coordinates, per axis
 };
 }  // namespace blend
+
+/// How a pixel at the object's silhouette (interpolated coverage strictly between 0 and 1) is
+/// composited over the background.
+namespace silhouette {
+/// Blend by coverage: c * object + (1 - c) * background, an antialiased edge (the default).
+struct Blend {
+  static constexpr std::string_view name = "blend";
+};
+/// All object where coverage >= threshold, else all background: the hard edge of one ray per
+/// pixel, as the direct reference traces it (render_reference), so the error against it is not
+/// dominated by the edge's antialiasing (the glass sphere at 32 x 32 x 512 x 512 on a view slab:
+/// 30.2 dB blended, 34.4 dB hard; bench/results/slab_accuracy.txt).
+struct Hard {
+  static constexpr std::string_view name = "hard";
+  float threshold = 0.5f;
+};
+}  // namespace silhouette
+
+template <class S>
+concept SilhouettePolicy = std::same_as<S, silhouette::Blend> || std::same_as<S, silhouette::Hard>;
 
 template <class B>
 concept CodeBlend = std::same_as<B, blend::Codes> || std::same_as<B, blend::Directions> || std::same_as<B, blend::Detect>;
@@ -114,7 +137,8 @@ struct channel_fields<PerChannel<F>> {
 }  // namespace detail
 
 /// Pass 1 and pass 2 of one frame, into reusable buffers (allocate once, render many frames).
-template <class RefractionField, class ReflectionField, class Environment, CodeBlend Blend = blend::Detect>
+template <class RefractionField, class ReflectionField, class Environment, CodeBlend Blend = blend::Detect,
+          SilhouettePolicy Silhouette = silhouette::Blend>
 class TwoPassRenderer {
   using channels = detail::channel_fields<RefractionField>;
   using refr_field = typename channels::field_type;
@@ -130,8 +154,8 @@ class TwoPassRenderer {
 
   /// `reflection` may be null for shading::Refract.
   TwoPassRenderer(const RefractionField& refraction, const ReflectionField* reflection, const Environment& env,
-                  Blend blend = {})
-      : reflection_(reflection), env_(&env), blend_(blend) {
+                  Blend blend = {}, Silhouette silhouette = {})
+      : reflection_(reflection), env_(&env), blend_(blend), silhouette_(silhouette) {
     if constexpr (nch == 3) {
       for (std::size_t c = 0; c < 3; ++c)
         if (!refraction.fields[c]) throw Error("TwoPassRenderer: PerChannel needs three refraction fields");
@@ -184,6 +208,8 @@ class TwoPassRenderer {
       for (std::size_t i = b; i < e; ++i) {
         const bool ok = refr_status_[cc][i] == QueryStatus::ok;
         cov_[i] = ok ? refr_[cc][i].coverage : 0.0f;
+        if constexpr (std::same_as<Silhouette, silhouette::Hard>)
+          cov_[i] = cov_[i] >= silhouette_.threshold && cov_[i] > 0.0f ? 1.0f : 0.0f;
         // A fully covered pixel needs no background: a zero direction looks up nothing.
         bg_dir_[i] = cov_[i] < 1.0f ? rays_[i].direction : glm::vec3(0.0f);
         if constexpr (!coordinate_codes)
@@ -392,6 +418,7 @@ class TwoPassRenderer {
   const Environment* env_;
   const Environment* refl_env_ = nullptr;
   Blend blend_;
+  Silhouette silhouette_;
   RenderedFrame frame_;
   std::vector<Ray> rays_;
   std::array<std::vector<refr_value>, nch> refr_;
