@@ -11,35 +11,42 @@
 /// cannot shrink. A coarse texel holds the solid-angle weighted mean of the finer texels it
 /// overlaps: weight = (overlapped fraction of the fine texel) * (the fine texel's solid angle),
 /// so a lat-long map's tiny polar texels count for what they cover, and texels outside a disk
-/// map's domain (jacobian 0) count for nothing. Level 0 texel solid angles are the q x q midpoint
-/// rule of the jacobian over each texel (MipOptions::quadrature); a coarse texel's is the sum of
-/// its weights, so every level has the same solid-angle weighted mean radiance, exactly up to
-/// float rounding. A coarse texel with no solid angle at all (outside the disk of a SphereMap,
-/// Parabolic or DualParaboloid) holds the finer level's bilinear value along the direction its
-/// centre decodes to, as LightField::fill would give it (the domain's nearest direction), so
-/// bilinear taps on the rim see rim radiance.
+/// map's domain (jacobian 0) count for nothing. Level 0 texel solid angles integrate the jacobian
+/// over each texel (q x q Gauss-Legendre points, MipOptions::quadrature; a finer midpoint rule on
+/// a disk's rim); a coarse texel's is the sum of its weights, so every level has the same
+/// solid-angle weighted mean radiance, exactly up to float rounding. A coarse texel with no
+/// solid angle at all (outside the disk of a SphereMap, Parabolic or DualParaboloid) holds the
+/// finer level's bilinear value along the direction its centre decodes to, as LightField::fill
+/// would give it (the domain's nearest direction), so bilinear taps on the rim see rim radiance.
 ///
 /// Lookups. `lookup(d, lod)` is trilinear: bilinear within a level through the seam-aware
 /// samplers (backend/seam.hpp: across the lat-long seam and poles, the cube's edges, the
 /// octahedral folds), linear between levels floor(lod) and floor(lod) + 1. `lod(d, omega)` is the
-/// level whose texel at d covers the solid angle omega: the texel solid angles of d's texel at
-/// each level (the larger of the tabulated texel mean and the jacobian at d over the texel count,
-/// which matters on a disk's rim) are interpolated in log2. Footprints are isotropic: where a map
-/// is strongly anisotropic (a lat-long map near its poles, a sphere map near -Z) the footprint is
-/// matched by area, blurring more than needed along the long axis of the texels.
+/// level whose texel at d covers the solid angle omega: the solid angles of d's texel at each
+/// level (the larger of the texel's tabulated solid angle and jacobian(d) over the texel count,
+/// which matters on a disk's rim) are interpolated in log2. Footprints are isotropic, matched by
+/// area: where a map's texels are long and thin (a lat-long map's first rows around the poles,
+/// 2 H / pi : 1 in row 0; a sphere map towards -Z) a lookup blurs along their long side more than
+/// its footprint asks, and one level of a cube corner has no true fourth bilinear tap
+/// (backend/seam.hpp), so lookups there are continuous only to within the corner texels'
+/// difference.
 ///
 /// Resampling: the filter. A destination texel's value is the mean radiance over the solid angle
 /// it covers. Its square is split into n x n strata (ResampleOptions::samples; at the stratum
 /// centres, or jittered in them with a hash of seed and position, deterministic either way); each
 /// sub-sample c gets the weight dst.jacobian(c) (steradians per unit texture area), decodes to a
 /// direction and reads the source's mip chain trilinearly at the lod whose texel covers the
-/// sub-sample's own solid angle, jacobian(c) / (W H n^2). So each sub-sample is a bilinear tent
-/// the size of its stratum, and the texel's filter is the box of the texel convolved with that
-/// tent: no aliasing when a 4k lat-long map shrinks to a 64 x 64 cube face, plain bilinear
-/// interpolation when the destination is finer than the source. Texels with no solid angle (off
-/// a disk) take the value along the direction their centre decodes to. Directions outside the
-/// source's domain (the lower hemisphere of a Parabolic source) read its clamped edge, the
-/// equator's radiance.
+/// sub-sample's own solid angle, jacobian(c) / (W H n^2), times 4^ResampleOptions::lod_bias (1 by
+/// default: one level coarser). So each sub-sample is a bilinear tent spanning two strata, and
+/// the texel's filter is the box of the texel convolved with that tent (a tent of half a texel's
+/// width for n = 4): no aliasing when a 4k lat-long map shrinks to a 64 x 64 cube face, plain
+/// bilinear interpolation when the destination is finer than the source (the footprint is then
+/// below level 0's texels and reads level 0). Texels with no solid angle (off a disk) take the
+/// value along the direction their centre decodes to. Directions outside the source's domain
+/// (the lower hemisphere of a Parabolic source) read its clamped edge, the equator's radiance.
+/// Measured (tests/unit/env_resample_test.cpp): the solid-angle weighted mean is preserved to
+/// 0.1% between any two parameterizations; a smooth function matches its texel means to 0.2%
+/// away from a lat-long source's poles (2% at them).
 ///
 /// @code
 ///   lightslab::EnvironmentMap<lightslab::LatLong> pano = ...;          // 4096 x 2048
@@ -54,8 +61,8 @@
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <numbers>
-#include <sstream>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -159,8 +166,9 @@ std::string extents_string(const P& p) {
 
 /// How a mip chain is built.
 struct MipOptions {
-  /// Midpoint rule of q x q points per level-0 texel for its solid angle (1 to 16).
-  unsigned quadrature = 4;
+  /// Gauss-Legendre points per axis for each level-0 texel's solid angle (1 to 4; texels on a
+  /// disk map's rim take a 4q x 4q midpoint rule instead).
+  unsigned quadrature = 2;
   /// At most this many levels, level 0 included (0: down to the level that cannot shrink).
   std::size_t max_levels = 0;
 };
@@ -179,11 +187,11 @@ class EnvMipChain {
   using traits_type = sample_traits<S>;
 
   /// Builds the levels above `base` (which becomes level 0). Runs in parallel by default; the
-  /// result does not depend on the policy. @throws Error when opt.quadrature is not in [1, 16].
+  /// result does not depend on the policy. @throws Error when opt.quadrature is not in [1, 4].
   template <ExecutionPolicy E = Parallel>
   explicit EnvMipChain(level_type base, const MipOptions& opt = {}, const E& exec = {}) {
-    if (opt.quadrature < 1 || opt.quadrature > 16)
-      throw Error("lightslab::EnvMipChain: MipOptions::quadrature must be between 1 and 16, got " +
+    if (opt.quadrature < 1 || opt.quadrature > 4)
+      throw Error("lightslab::EnvMipChain: MipOptions::quadrature must be between 1 and 4, got " +
                   std::to_string(opt.quadrature));
     levels_.push_back(std::move(base));
     omega_.push_back(level0_solid_angles(levels_[0].param(), opt.quadrature, exec));
@@ -192,6 +200,12 @@ class EnvMipChain {
       const P next = mip_param(levels_.back().param());
       if (next.extents() == levels_.back().param().extents()) break;
       add_level(next, exec);
+    }
+    // lookups use log2 of the solid angles: one log2 per lookup instead of one per level
+    for (std::size_t l = 0; l < levels_.size(); ++l) {
+      for (float& o : omega_[l]) o = o > 0.0f ? std::log2(o) : -std::numeric_limits<float>::infinity();
+      const auto e = levels_[l].extents();
+      log2_count_.push_back(std::log2(static_cast<float>(e[0]) * static_cast<float>(e[1])));
     }
   }
 
@@ -210,7 +224,7 @@ class EnvMipChain {
     LIGHTSLAB_ASSERT(l < levels_.size(), "mip level out of range");
     const auto e = levels_[l].extents();
     LIGHTSLAB_ASSERT(x < e[0] && y < e[1], "texel out of range");
-    return omega_[l][std::size_t{y} * e[0] + x];
+    return std::exp2(omega_[l][std::size_t{y} * e[0] + x]);
   }
 
   /// The continuous level, in [0, levels() - 1], whose texel along d covers `solid_angle`
@@ -231,13 +245,15 @@ class EnvMipChain {
     return r;
   }
 
-  /// Trilinear lookup along d over a footprint of `solid_angle` steradians:
-  /// lookup(d, lod(d, solid_angle) + lod_bias).
+  /// Trilinear lookup along d over a footprint of `solid_angle` steradians, the footprint first
+  /// scaled by 4^lod_bias: lookup(d, lod(d, solid_angle * 4^lod_bias)). So a bias b reads b
+  /// levels coarser where the footprint is above level 0's texels, while a footprint more than
+  /// b levels below them still reads level 0.
   Lookup<glm::vec3> lookup_solid_angle(const glm::vec3& d, float solid_angle, float lod_bias = 0.0f) const noexcept {
     Lookup<glm::vec3> r;
     const Encoded<2> e = param().encode(d);
     r.status = e.status;
-    if (has_coordinates(e.status)) r.value = at_coord(e.coord, lod_at(e.coord, solid_angle) + lod_bias);
+    if (has_coordinates(e.status)) r.value = at_coord(e.coord, lod_at(e.coord, solid_angle * std::exp2(2.0f * lod_bias)));
     return r;
   }
 
@@ -260,10 +276,11 @@ class EnvMipChain {
     if (!(solid_angle > 0.0f) || levels_.size() < 2) return 0.0f;
     const float target = std::log2(solid_angle);
     const float j = param().jacobian(c);
-    float prev = log2_texel_omega(0, c, j);
+    const float lj = j > 0.0f ? std::log2(j) : -std::numeric_limits<float>::infinity();
+    float prev = log2_texel_omega(0, c, lj);
     if (target <= prev) return 0.0f;
     for (std::size_t l = 1; l < levels_.size(); ++l) {
-      const float cur = log2_texel_omega(l, c, j);
+      const float cur = log2_texel_omega(l, c, lj);
       if (cur >= target) {
         if (!(cur > prev)) return static_cast<float>(l);
         return static_cast<float>(l - 1) + (target - prev) / (cur - prev);
@@ -275,34 +292,58 @@ class EnvMipChain {
 
  private:
   /// log2 of the solid angle of the texel of level l holding c: the larger of its tabulated mean
-  /// and jacobian(c) / texel count (the local density, which counts on a disk's rim).
-  float log2_texel_omega(std::size_t l, const glm::vec2& c, float jacobian) const noexcept {
+  /// and jacobian(c) / texel count (the local density, which counts on a disk's rim), given
+  /// log2_jacobian = log2(jacobian(c)).
+  float log2_texel_omega(std::size_t l, const glm::vec2& c, float log2_jacobian) const noexcept {
     const auto e = levels_[l].extents();
     auto index = [](float x, std::uint32_t n) {
       const float g = std::floor((x > 0.0f ? x : 0.0f) * static_cast<float>(n));
       return std::min(static_cast<std::uint32_t>(g), n - 1);
     };
     const float tab = omega_[l][std::size_t{index(c.y, e[1])} * e[0] + index(c.x, e[0])];
-    const float om = std::max(tab, jacobian / (static_cast<float>(e[0]) * static_cast<float>(e[1])));
-    return om > 0.0f ? std::log2(om) : -200.0f;  // no solid angle at all: below any footprint
+    const float om = std::max(tab, log2_jacobian - log2_count_[l]);
+    return om > -200.0f ? om : -200.0f;  // no solid angle at all (-inf): below any footprint
   }
 
+  /// Level 0's texel solid angles: q x q Gauss-Legendre points of the jacobian per texel, exact
+  /// for a jacobian polynomial of degree 2q - 1 in each coordinate; a texel where some points
+  /// see jacobian 0 and some do not (it straddles a disk map's rim) takes a 4q x 4q midpoint rule
+  /// instead.
   template <class E>
   static std::vector<float> level0_solid_angles(const P& p, unsigned q, const E& exec) {
+    static constexpr double nodes[4][4] = {{0.0}, {-0.5773502691896258}, {-0.7745966692414834, 0.0},
+                                           {-0.8611363115940526, -0.3399810435848563}};
+    static constexpr double weights[4][4] = {{2.0}, {1.0}, {0.5555555555555556, 0.8888888888888888},
+                                             {0.3478548451374538, 0.6521451548625461}};
+    double t[4], w[4];  // nodes on [0, 1] and weights summing to 1
+    for (unsigned i = 0; i < q; ++i) {
+      const unsigned k = i < (q + 1) / 2 ? i : q - 1 - i;
+      t[i] = 0.5 + 0.5 * (i < (q + 1) / 2 ? nodes[q - 1][k] : -nodes[q - 1][k]);
+      w[i] = 0.5 * weights[q - 1][k];
+    }
     const auto e = p.extents();
+    const double fw = e[0], fh = e[1];
     std::vector<float> om(std::size_t{e[0]} * e[1]);
-    const double inv = 1.0 / (static_cast<double>(e[0]) * e[1] * q * q);
     parallel_for(exec, e[1], std::max<std::size_t>(1, 16384 / e[0]), [&](std::size_t y0, std::size_t y1) {
       for (std::size_t y = y0; y < y1; ++y)
         for (std::uint32_t x = 0; x < e[0]; ++x) {
           double s = 0.0;
+          unsigned zero = 0;
           for (unsigned j = 0; j < q; ++j)
             for (unsigned i = 0; i < q; ++i) {
-              const glm::vec2 c{static_cast<float>((x + (i + 0.5) / q) / e[0]),
-                                static_cast<float>((static_cast<double>(y) + (j + 0.5) / q) / e[1])};
-              s += static_cast<double>(p.jacobian(c));
+              const double jac = p.jacobian({static_cast<float>((x + t[i]) / fw), static_cast<float>((y + t[j]) / fh)});
+              s += w[i] * w[j] * jac;
+              zero += !(jac > 0.0);
             }
-          om[y * e[0] + x] = static_cast<float>(s * inv);
+          if (zero != 0 && zero != q * q) {  // on a rim: the midpoint rule, finer
+            const unsigned m = 4 * q;
+            s = 0.0;
+            for (unsigned j = 0; j < m; ++j)
+              for (unsigned i = 0; i < m; ++i)
+                s += p.jacobian({static_cast<float>((x + (i + 0.5) / m) / fw), static_cast<float>((y + (j + 0.5) / m) / fh)});
+            s /= static_cast<double>(m) * m;
+          }
+          om[y * e[0] + x] = static_cast<float>(s / (fw * fh));
         }
     });
     return om;
@@ -315,7 +356,7 @@ class EnvMipChain {
     double frac[4] = {0, 0, 0, 0};
   };
   static Overlap overlap(std::uint32_t k, std::uint32_t n, std::uint32_t m) noexcept {
-    // coarse texel k covers fine [k m / n, (k + 1) m / n]; m / n < 3 here (n = max(1, m / 2)), so at most 4 texels
+    // coarse texel k covers fine [k m / n, (k + 1) m / n]; m / n <= 3 (add_level checks), so at most 4 texels
     const double a = static_cast<double>(k) * m / n, b = static_cast<double>(k + 1) * m / n;
     Overlap o;
     o.first = static_cast<std::uint32_t>(std::floor(a));
@@ -332,9 +373,9 @@ class EnvMipChain {
     const std::vector<float>& fom = omega_.back();
     const auto fe = fine.extents();
     const auto ce = next.extents();
-    if (fe[0] > 3 * std::max(1u, ce[0]) || fe[1] > 3 * std::max(1u, ce[1]))
-      throw Error("lightslab::EnvMipChain: mip_param must at least halve each dimension's texel count, got " +
-                  detail::extents_string(fine.param()) + " -> " + detail::extents_string(next));
+    if (ce[0] > fe[0] || ce[1] > fe[1] || fe[0] > 3 * ce[0] || fe[1] > 3 * ce[1])
+      throw Error("lightslab::EnvMipChain: mip_param must shrink each dimension by a factor of at most 3 and grow "
+                  "none, got " + detail::extents_string(fine.param()) + " -> " + detail::extents_string(next));
     level_type coarse(next);
     std::vector<float> com(std::size_t{ce[0]} * ce[1]);
     parallel_for(exec, ce[1], std::max<std::size_t>(1, 16384 / ce[0]), [&](std::size_t y0, std::size_t y1) {
@@ -371,7 +412,9 @@ class EnvMipChain {
   }
 
   std::vector<level_type> levels_;
-  std::vector<std::vector<float>> omega_;  ///< texel solid angles per level, row-major
+  /// Texel solid angles per level, row-major: while building, then their log2 (-inf for 0).
+  std::vector<std::vector<float>> omega_;
+  std::vector<float> log2_count_;  ///< log2 of each level's texel count
 };
 
 /// The mip chain of an environment map (a copy of `env` is its level 0; move a map into the
@@ -391,9 +434,13 @@ struct ResampleOptions {
   /// instead of taking its centre.
   bool jitter = false;
   std::uint64_t seed = 0x6c696768'74736c62u;
-  /// Added to every lod: > 0 blurs, < 0 sharpens (and aliases).
-  float lod_bias = 0.0f;
-  /// false: bilinear lookups in the source itself (no mip levels; aliases when shrinking).
+  /// Each sub-sample's footprint is its solid angle times 4^lod_bias. The default 1 reads each
+  /// sub-sample one level coarser than its own solid angle, so its tent spans two sub-sample
+  /// spacings and the n x n quadrature of the texel's box does not alias (0: sharper, aliases
+  /// patterns near the source's Nyquist rate; a 1-texel checker shrunk to 16-texel cube faces
+  /// deviates by up to 14% at 0, not at 1).
+  float lod_bias = 1.0f;
+  /// false: bilinear lookups in the source itself, level 0 only (aliases when shrinking).
   bool mips = true;
   /// How the source's mip chain is built (when resample is given a map rather than a chain).
   MipOptions mip{};
@@ -403,6 +450,11 @@ namespace detail {
 
 template <class SOut, class S>
 using resample_out_t = std::conditional_t<std::is_void_v<SOut>, S, SOut>;
+
+/// What resample and the prefilters can write: any rank-2 parameterization of directions.
+template <class PDst>
+concept EnvDestination =
+    Parameterization<PDst> && (PDst::rank == 2) && std::same_as<typename PDst::query_type, glm::vec3>;
 
 inline void check(const ResampleOptions& opt, const char* who) {
   if (opt.samples < 1 || opt.samples > 64)
@@ -420,9 +472,9 @@ inline void check(const ResampleOptions& opt, const char* who) {
 /// not depend on the policy.
 /// @tparam SOut the destination's sample type (void: the source's)
 /// @throws Error on bad options
-template <class SOut = void, RadianceSample S, EnvParameterization PSrc, class PDst, ExecutionPolicy E = Parallel>
-  requires Parameterization<PDst> && (PDst::rank == 2) && std::same_as<typename PDst::query_type, glm::vec3> &&
-           RadianceSample<detail::resample_out_t<SOut, S>>
+template <class SOut = void, RadianceSample S, EnvParameterization PSrc, detail::EnvDestination PDst,
+          ExecutionPolicy E = Parallel>
+  requires RadianceSample<detail::resample_out_t<SOut, S>>
 LightField<detail::resample_out_t<SOut, S>, PDst, Cpu<>> resample(const EnvMipChain<S, PSrc>& src, const PDst& dst,
                                                                   const ResampleOptions& opt = {}, const E& exec = {}) {
   using Out = detail::resample_out_t<SOut, S>;
@@ -452,14 +504,16 @@ LightField<detail::resample_out_t<SOut, S>, PDst, Cpu<>> resample(const EnvMipCh
                               (static_cast<float>(y) + (static_cast<float>(j) + jy) / static_cast<float>(n)) / fh};
             const float jac = static_cast<float>(dst.jacobian(c));
             if (!(jac > 0.0f)) continue;
-            const glm::vec3 v = src.lookup_solid_angle(dst.decode(c), jac * per_sample, opt.lod_bias).value;
+            const glm::vec3 d = dst.decode(c);
+            const glm::vec3 v = (opt.mips ? src.lookup_solid_angle(d, jac * per_sample, opt.lod_bias) : src.lookup(d, 0.0f)).value;
             dacc += static_cast<double>(jac) * glm::dvec3(v);
             wsum += jac;
           }
         if (wsum > 0.0) {
           acc = glm::vec3(dacc / wsum);
         } else {  // no solid angle (off a disk): the value along the centre's direction
-          acc = src.lookup_solid_angle(out.sample_query({x, static_cast<std::uint32_t>(y)}), nominal, opt.lod_bias).value;
+          const glm::vec3 d = out.sample_query({x, static_cast<std::uint32_t>(y)});
+          acc = (opt.mips ? src.lookup_solid_angle(d, nominal, opt.lod_bias) : src.lookup(d, 0.0f)).value;
         }
         out.set({x, static_cast<std::uint32_t>(y)}, OT::encode(acc));
       }
@@ -468,9 +522,9 @@ LightField<detail::resample_out_t<SOut, S>, PDst, Cpu<>> resample(const EnvMipCh
 }
 
 /// resample of a map: builds its mip chain first (opt.mip; a single level when opt.mips is false).
-template <class SOut = void, RadianceSample S, EnvParameterization PSrc, class PDst, ExecutionPolicy E = Parallel>
-  requires Parameterization<PDst> && (PDst::rank == 2) && std::same_as<typename PDst::query_type, glm::vec3> &&
-           RadianceSample<detail::resample_out_t<SOut, S>>
+template <class SOut = void, RadianceSample S, EnvParameterization PSrc, detail::EnvDestination PDst,
+          ExecutionPolicy E = Parallel>
+  requires RadianceSample<detail::resample_out_t<SOut, S>>
 LightField<detail::resample_out_t<SOut, S>, PDst, Cpu<>> resample(const LightField<S, PSrc, Cpu<>>& src, const PDst& dst,
                                                                   const ResampleOptions& opt = {}, const E& exec = {}) {
   detail::check(opt, "lightslab::resample");

@@ -19,11 +19,19 @@
 /// Sample k sits at a point c of the texel (weight jacobian(c): the texel's mean over its solid
 /// angle, as in resample), takes r = decode(c), draws h from D(h)(n . h) and l = reflect(-r, h)
 /// (pdf(l) = D(h) / 4), weighs by (r . l), and reads the source's mip chain over the sample's
-/// footprint, max(1 / (N pdf(l)), texel solid angle / N) steradians, at lod bias
-/// PrefilterOptions::lod_bias (default 1, as Colbert and Krivanek): a wide lobe reads coarse
-/// levels, so few samples give a smooth result, and a lobe narrower than a texel integrates the
-/// texel's area instead. Roughness 0 (Phong exponent +infinity) is the map itself: resample with
-/// PrefilterOptions::resample.
+/// footprint, max(1 / (N pdf(l)), texel solid angle / N) steradians, scaled by
+/// 4^PrefilterOptions::lod_bias (default 0.5; Colbert and Krivanek use 1): a wide lobe reads
+/// coarse levels, so few samples give a smooth result, and a lobe narrower than a texel
+/// integrates the texel's area instead. Roughness 0 (Phong exponent +infinity) is the map itself:
+/// resample with PrefilterOptions::resample.
+///
+/// Accuracy. The mean radiance is preserved to 0.5%. Against a quadrature of the convolution the
+/// error falls about as samples^-0.8: on a smooth map with bright lobes (tests/unit/
+/// env_resample_test.cpp) within 5% per texel at the default 128 samples, 3% at 256, 0.7% at
+/// 4096 (noise, plus the blur of large footprints, which brightens dark texels next to bright
+/// regions). A small bright source (a sun) is seen by only a few samples' footprints, so its
+/// glossy image is noisy: a disk of 0.01 sr differs from the reference by 15% to 20% (L1) at 128
+/// samples, though its width matches to 2%. Raise samples (or lod_bias) for maps with a sun.
 ///
 /// @code
 ///   auto mips = lightslab::build_mips(pano);                            // EnvironmentMap<LatLong>
@@ -57,10 +65,12 @@ namespace lightslab {
 
 /// How the prefilters sample a lobe (see the file comment).
 struct PrefilterOptions {
-  /// Lobe samples per output texel (1 to 65536).
-  unsigned samples = 64;
-  /// Added to every sample's lod: more blur, less noise.
-  float lod_bias = 1.0f;
+  /// Lobe samples per output texel (1 to 65536). The error falls about as samples^-0.8: see
+  /// the file comment.
+  unsigned samples = 128;
+  /// Each sample's footprint is scaled by 4^lod_bias (about lod_bias levels coarser): more
+  /// blur (bias), less noise.
+  float lod_bias = 0.5f;
   std::uint64_t seed = 0x676c6f73'73790001u;
   /// What roughness 0 (exponent +infinity) resamples with.
   ResampleOptions resample{};
@@ -184,10 +194,6 @@ LightField<Out, PDst, Cpu<>> prefilter_lobe(const EnvMipChain<S, PSrc>& src, con
 
 template <class SOut, class S>
 concept PrefilterOutput = RadianceSample<resample_out_t<SOut, S>>;
-
-template <class PDst>
-concept EnvDestination =
-    Parameterization<PDst> && (PDst::rank == 2) && std::same_as<typename PDst::query_type, glm::vec3>;
 
 }  // namespace detail
 
