@@ -38,11 +38,11 @@ function(lightslab_add_example name)
   set_tests_properties(example.${name} PROPERTIES LABELS example TIMEOUT 300)
 endfunction()
 
-# The PSNR floors are regression guards just under the measured values of --small (bunny 19.8 dB,
-# sphere 17.7 dB, both at 12x12 (s,t) x 64x64 (u,v)).
-lightslab_add_example(demo REQUIRES oiio embree mesh TEST_ARGS --small --out example-output --min-psnr 18.5)
+# The PSNR floors are regression guards just under the measured values of --small (bunny 20.7 dB,
+# sphere 20.6 dB, both at 12x12 (s,t) x 64x64 (u,v) on a view slab; the lowest row counts).
+lightslab_add_example(demo REQUIRES oiio embree mesh TEST_ARGS --small --out example-output --min-psnr 19.5)
 if(TARGET demo)
-  add_test(NAME example.demo_sphere COMMAND demo --small --sphere --out example-output-sphere --min-psnr 16.5
+  add_test(NAME example.demo_sphere COMMAND demo --small --sphere --out example-output-sphere --min-psnr 19.5
            WORKING_DIRECTORY "${CMAKE_BINARY_DIR}")
   set_tests_properties(example.demo_sphere PROPERTIES LABELS example TIMEOUT 300)
 endif()

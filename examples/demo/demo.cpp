@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The lightslab demo, the library's main job end to end: a solid glass object (the shipped
 // Stanford bunny, IOR 1.5; or the analytic sphere with --sphere) is baked once with Embree into the
-// paper's geometry light fields over an automatically fitted slab: per ray, the outgoing
+// paper's geometry light fields over a view slab (the (s,t) plane through the viewing region): per ray, the outgoing
 // direction with coverage (refraction), and the first-surface mirror direction with its Fresnel
 // reflectance (reflection). A camera placed between the (s,t) samples is then rendered in two
 // passes by lightslab::TwoPassRenderer (pass 1: quadrilinear lookup of the codes; pass 2: lookups
@@ -116,8 +116,12 @@ int main(int argc, char** argv) try {
   ls::Tracer tracer(scene, trace_options);
   const ls::Sphere bound{scene.bounds().center(), scene.bounds().radius()};
 
-  // Bake: the default automatic slab (viewers on +Z within 35 degrees), both codes.
-  const ls::TwoPlane slab = ls::fit_slab(bound, {0, 0, 1}, ls::default_slab_half_angle, {st_res, st_res}, {uv_res, uv_res});
+  // Bake over a view slab (the paper's and the Lumigraph's placement): the (s,t) plane is a square
+  // of eye positions, 0.6 wide at distance 3.6 in front of the object, the (u,v) plane through the
+  // object (param/slab_fit.hpp: fit_view_slab; at equal size it beats the all-round fit_slab by
+  // 3 dB, bench/results/slab_accuracy.txt). Both codes.
+  const ls::TwoPlane slab = ls::fit_view_slab(bound, bound.center + glm::vec3(0.0f, 0.0f, 3.6f), 0.3f, {st_res, st_res},
+                                              {uv_res, uv_res});
   ls::BakeOptions bake_options;
   bake_options.exec = exec;
   auto refraction = ls::bake<ls::Covered<ls::Direction3<ls::Half>>>(tracer, slab, bake_options);
@@ -127,8 +131,10 @@ int main(int argc, char** argv) try {
   const auto& refr_field = refraction.slabs[0];
   const auto& refl_field = reflection.slabs[0];
 
-  // A camera whose eye lies between (s,t) samples, so every pixel interpolates in all four dimensions.
-  const ls::PinholeCamera camera({0.137f, 0.213f, 3.6f}, {0.0f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f}, 36.0f, image, image);
+  // A camera whose eye lies in the region, between (s,t) samples (at grid position 23.25, 25.83
+  // of 32; 8.25, 9.17 of 12), so every pixel interpolates in all four dimensions.
+  const ls::PinholeCamera camera(bound.center + glm::vec3(0.15f, 0.2f, 3.6f), bound.center, {0.0f, 1.0f, 0.0f}, 36.0f,
+                                 image, image);
   const std::size_t n = camera.pixel_count();
   using RefrField = std::decay_t<decltype(refr_field)>;
   using ReflField = std::decay_t<decltype(refl_field)>;
@@ -159,6 +165,18 @@ int main(int argc, char** argv) try {
   });
   const double frame_ms = time_ms(repeats, render);
   frame = renderer.frame().pixels;
+  // The same field with hard silhouettes (coverage cut at 0.5, as the one-ray reference's edge).
+  ls::TwoPassRenderer<RefrField, ReflField, ls::EnvironmentMap<ls::LatLong>, ls::blend::Detect, ls::silhouette::Hard>
+      hard_renderer(refr_field, &refl_field, env);
+  const double hard_ms = time_ms(repeats, [&] { hard_renderer.render(camera, ls::shading::Refract{}, exec); });
+  const std::vector<glm::vec3> hard_frame = hard_renderer.frame().pixels;
+  // The paper's codes: lat-long coordinates instead of directions (pass 2 is a texture read).
+  auto coords = ls::bake(tracer, slab, bake_options, ls::EnvCoordCode<ls::Half, ls::LatLong>{env.param()});
+  using CoordField = std::decay_t<decltype(coords.slabs[0])>;
+  ls::TwoPassRenderer<CoordField, ReflField, ls::EnvironmentMap<ls::LatLong>> coord_renderer(coords.slabs[0], nullptr, env);
+  const double coord_ms = time_ms(repeats, [&] { coord_renderer.render(camera, ls::shading::Refract{}, exec); });
+  const std::vector<glm::vec3> coord_frame = coord_renderer.frame().pixels;
+  const double coord_pass1 = coord_renderer.frame().pass1_ms, coord_pass2 = coord_renderer.frame().pass2_ms;
   std::size_t in_slab = 0;
   for (float c : renderer.frame().coverage) in_slab += c > 0.0f;
 
@@ -190,13 +208,21 @@ int main(int argc, char** argv) try {
   std::printf("  %-40s %9s %10.2f %9s %9s %8s %9s\n", "direct Embree trace, refraction (ref.)", "-", trace_ms, "1", "-", "-", "-");
   std::printf("  %-40s %9.1f %10.2f %8.1fx %9.2f %8.3f %9.4f\n", "geometry field, refraction",
               refr_field.size_bytes() / 1048576.0, frame_ms, trace_ms / frame_ms, err.psnr, err.max, err.ssim);
+  const Error hard_err = measure(hard_frame, reference.pixels, image, image),
+              coord_err = measure(coord_frame, reference.pixels, image, image);
+  std::printf("  %-40s %9.1f %10.2f %8.1fx %9.2f %8.3f %9.4f\n", "  the same, hard silhouettes",
+              refr_field.size_bytes() / 1048576.0, hard_ms, trace_ms / hard_ms, hard_err.psnr, hard_err.max, hard_err.ssim);
+  std::printf("  %-40s %9.1f %10.2f %8.1fx %9.2f %8.3f %9.4f\n", "  lat-long coordinate codes",
+              coords.slabs[0].size_bytes() / 1048576.0, coord_ms, trace_ms / coord_ms, coord_err.psnr, coord_err.max,
+              coord_err.ssim);
   std::printf("  %-40s %9s %10.2f %9s %9s %8s %9s\n", "direct Embree trace, Fresnel (ref.)", "-", trace_fresnel_ms, "1", "-", "-", "-");
   std::printf("  %-40s %9.1f %10.2f %8.1fx %9.2f %8.3f %9.4f\n", "geometry fields, Fresnel combination",
               (refr_field.size_bytes() + refl_field.size_bytes()) / 1048576.0, fresnel_ms, trace_fresnel_ms / fresnel_ms,
               fresnel_err.psnr, fresnel_err.max, fresnel_err.ssim);
   std::printf("  refraction frame: pass 1 (camera rays + quadrilinear lookup of the codes) %.3f ms (the lookup alone\n"
-              "  %.3f ms), pass 2 (lat-long lookups, background and refraction) %.3f ms\n",
-              pass1_ms, lookup_ms, pass2_ms);
+              "  %.3f ms), pass 2 (lat-long lookups, background and refraction) %.3f ms; with coordinate codes\n"
+              "  pass 1 %.3f ms (%zu pixels blended as directions across a seam), pass 2 %.3f ms\n",
+              pass1_ms, lookup_ms, pass2_ms, coord_pass1, coord_renderer.frame().direction_blended, coord_pass2);
   std::printf("  (frame ms: medians; PSNR on the 8-bit sRGB image, max on sRGB of clamped radiance, SSIM on 8-bit luma)\n");
   std::printf("  wrote %s, %s, %s, %s, %s and %s (Fresnel: light field | reference | 4x difference)\n",
               png.string().c_str(), exr.string().c_str(), fresnel_png.string().c_str(), reference_png.string().c_str(),
@@ -223,8 +249,9 @@ int main(int argc, char** argv) try {
   }
   renderer.set_environment(env);
 
-  if (err.psnr < min_psnr || fresnel_err.psnr < min_psnr) {
-    std::fprintf(stderr, "demo: PSNR %.2f / %.2f dB is below the required %.2f dB\n", err.psnr, fresnel_err.psnr, min_psnr);
+  if (err.psnr < min_psnr || fresnel_err.psnr < min_psnr || coord_err.psnr < min_psnr) {
+    std::fprintf(stderr, "demo: PSNR %.2f / %.2f / %.2f dB is below the required %.2f dB\n", err.psnr, fresnel_err.psnr,
+                 coord_err.psnr, min_psnr);
     return 2;
   }
   return 0;
