@@ -50,7 +50,7 @@ endif()
 # The compile-time configured examples (examples/common/configured.hpp): each configuration is a
 # type. Their tests run the --small size (8x8 x 48x48 fields, 128x128 frames); the PSNR floors are
 # regression guards just under the values measured there.
-set(_floors paper_parabolic 17.5 octahedral_half 16 mirror 18 prism 15.5)  # measured 18.97, 17.42, 19.61, 17.07
+set(_floors paper_parabolic 18.5 octahedral_half 18.5 mirror 20 prism 33)  # measured 20.19, 19.96, 21.80, 35.98
 while(_floors)
   list(POP_FRONT _floors _ex _floor)
   lightslab_add_example(${_ex} REQUIRES oiio embree mesh

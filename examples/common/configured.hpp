@@ -65,6 +65,18 @@ inline void add_normalized(Scene& scene, TriangleMesh mesh, const Material& m) {
   scene.add(std::move(mesh), m, t);
 }
 
+/// The examples' view: 3.6 units from the object's centre on the +Z side (side = -1: the -Z
+/// side, looking along +Z), 36 degrees, the eye between (s,t) samples of front_slab (at grid
+/// position 23.25, 25.83 of 32 samples; 5.25, 5.83 of 8).
+inline PinholeCamera front_camera(std::uint32_t n, float side = 1.0f) {
+  return {{side * 0.15f, 0.2f, side * 3.6f}, {0, 0, 0}, {0, 1, 0}, 36.0f, n, n};
+}
+/// A view slab for front_camera: a square of eye points 0.6 wide around (0, 0, 3.6 side), the
+/// (u,v) plane through the object (param/slab_fit.hpp).
+inline TwoPlane front_slab(const Sphere& b, unsigned st, unsigned uv, float side = 1.0f) {
+  return fit_view_slab(b, b.center + glm::vec3(0.0f, 0.0f, side * 3.6f), 0.3f, {st, st}, {uv, uv});
+}
+
 namespace detail {
 
 template <class Code>

@@ -16,10 +16,8 @@ struct Mirror {
   static void build(ls::Scene& s, const std::filesystem::path& data) {
     ls::examples::add_normalized(s, ls::load_mesh(data / "suzanne.obj"), ls::Material::mirror());
   }
-  static ls::PinholeCamera camera(std::uint32_t n) { return {{0.137f, 0.213f, 3.6f}, {0, 0, 0}, {0, 1, 0}, 36.0f, n, n}; }
-  static ls::TwoPlane slab(const ls::Sphere& b, unsigned st, unsigned uv) {
-    return ls::fit_slab(b, {0, 0, 1}, ls::default_slab_half_angle, {st, st}, {uv, uv});
-  }
+  static ls::PinholeCamera camera(std::uint32_t n) { return ls::examples::front_camera(n); }
+  static ls::TwoPlane slab(const ls::Sphere& b, unsigned st, unsigned uv) { return ls::examples::front_slab(b, st, uv); }
 };
 
 int main(int argc, char** argv) try {

@@ -19,10 +19,8 @@ struct PaperParabolic {
     ls::examples::add_normalized(s, ls::load_mesh(data / "bunny.obj"), ls::Material::glass(1.5f));
   }
   // From -Z, looking along +Z (the hemisphere the map holds); the eye between (s,t) samples.
-  static ls::PinholeCamera camera(std::uint32_t n) { return {{-0.137f, 0.213f, -3.6f}, {0, 0, 0}, {0, 1, 0}, 36.0f, n, n}; }
-  static ls::TwoPlane slab(const ls::Sphere& b, unsigned st, unsigned uv) {
-    return ls::fit_slab(b, {0, 0, -1}, ls::default_slab_half_angle, {st, st}, {uv, uv});
-  }
+  static ls::PinholeCamera camera(std::uint32_t n) { return ls::examples::front_camera(n, -1.0f); }
+  static ls::TwoPlane slab(const ls::Sphere& b, unsigned st, unsigned uv) { return ls::examples::front_slab(b, st, uv, -1.0f); }
 };
 
 int main(int argc, char** argv) try {

@@ -20,10 +20,8 @@ struct Prism {
     const glm::mat4 turn = glm::mat4(glm::vec4(0, 0, -1, 0), glm::vec4(0, 1, 0, 0), glm::vec4(1, 0, 0, 0), glm::vec4(0, 0, 0, 1));
     s.add(std::move(m), ls::Material::dispersive({1.60f, 1.62f, 1.66f}), turn);
   }
-  static ls::PinholeCamera camera(std::uint32_t n) { return {{0.137f, 0.213f, 3.6f}, {0, 0, 0}, {0, 1, 0}, 36.0f, n, n}; }
-  static ls::TwoPlane slab(const ls::Sphere& b, unsigned st, unsigned uv) {
-    return ls::fit_slab(b, {0, 0, 1}, ls::default_slab_half_angle, {st, st}, {uv, uv});
-  }
+  static ls::PinholeCamera camera(std::uint32_t n) { return ls::examples::front_camera(n); }
+  static ls::TwoPlane slab(const ls::Sphere& b, unsigned st, unsigned uv) { return ls::examples::front_slab(b, st, uv); }
 };
 
 int main(int argc, char** argv) try {
