@@ -215,12 +215,17 @@ std::vector<ls::TwoPlane> make_slabs(const std::string& spec, const ls::Sphere& 
     const auto v = parse_floats(spec.substr(5), "--slab auto:", 3, 4);
     return {ls::fit_slab(bound, {v[0], v[1], v[2]}, v.size() == 4 ? v[3] : ls::default_slab_half_angle, st, uv)};
   }
+  if (spec.rfind("view:", 0) == 0) {  // view:EX,EY,EZ,HALF: fit_view_slab, eyes in a square around E
+    const auto v = parse_floats(spec.substr(5), "--slab view:", 4, 4);
+    return {ls::fit_view_slab(bound, {v[0], v[1], v[2]}, v[3], st, uv)};
+  }
   if (spec.rfind("planes:", 0) == 0) {  // planes:ST_Z,UV_Z,XMIN,YMIN,XMAX,YMAX (world axes)
     const auto v = parse_floats(spec.substr(7), "--slab planes:", 6, 6);
     const glm::vec2 lo{v[2], v[3]}, hi{v[4], v[5]};
     return {ls::TwoPlane(ls::PlaneRect{v[0], lo, hi, st}, ls::PlaneRect{v[1], lo, hi, uv})};
   }
-  throw UsageError("--slab: '" + spec + "' is not auto, box, auto:AX,AY,AZ[,DEG] or planes:ST_Z,UV_Z,XMIN,YMIN,XMAX,YMAX");
+  throw UsageError("--slab: '" + spec +
+                   "' is not auto, box, auto:AX,AY,AZ[,DEG], view:EX,EY,EZ,HALF or planes:ST_Z,UV_Z,XMIN,YMIN,XMAX,YMAX");
 }
 
 void progress_bar(const ls::BakeProgress& p) {
@@ -765,8 +770,9 @@ int main(int argc, char** argv) {
   auto* cb = app.add_subcommand("bake", "bake a geometry light field of a glass or mirror object");
   bake.scene.add_to(cb);
   cb->add_option("--slab", bake.slab,
-                 "auto (default: +Z side, 35 degrees), box (six slabs), auto:AX,AY,AZ[,DEG], or "
-                 "planes:ST_Z,UV_Z,XMIN,YMIN,XMAX,YMAX");
+                 "auto (default: +Z side, 35 degrees), box (six slabs), auto:AX,AY,AZ[,DEG], "
+                 "view:EX,EY,EZ,HALF (the (s,t) plane a square of eye points of half-size HALF around E, the most "
+                 "accurate for views from there), or planes:ST_Z,UV_Z,XMIN,YMIN,XMAX,YMAX");
   cb->add_option("--st-res", bake.st_res, "(s,t) resolution, N or NxM (default 16)");
   cb->add_option("--uv-res", bake.uv_res, "(u,v) resolution, N or NxM (default 64)");
   cb->add_option("--code", bake.code,

@@ -92,7 +92,7 @@ int main(int argc, char** argv) try {
       return 0;
     } else throw ls::Error("demo: unknown argument '" + a + "' (try --help)");
   }
-  const std::uint32_t st_res = small ? 12 : 32, uv_res = small ? 64 : 192, image = small ? 192 : 512;
+  const std::uint32_t st_res = small ? 12 : 32, uv_res = small ? 64 : 256, image = small ? 192 : 512;
   const ls::Parallel exec{.threads = threads};
   const ls::EnvironmentMap<ls::LatLong> env = ls::load_environment(env_path);
   const auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };  // for the reference

@@ -99,6 +99,14 @@ awk '$1 == "psnr_8bit" { if ($2 < 10) exit 1 } $1 == "ssim" { if ($2 < 0.3 || $2
 "$tool" render red.exr green.exr blue.exr --env "$data/studio.exr" "${cam[@]}" -o disp.exr
 [[ -s disp.exr ]] || fail "dispersive render wrote nothing"
 
+# A view slab: more accurate for a camera in its region than the all-round automatic slab.
+"$tool" bake --sphere 0,0,0,1 --ior 1.5 --st-res 8 --uv-res 32 --slab view:0,0,4,0.2 -o view.exr --quiet
+"$tool" render view.exr --env "$data/studio.exr" "${cam[@]}" -o view_lf.exr
+"$tool" reference --sphere 0,0,0,1 --ior 1.5 --env "$data/studio.exr" "${cam[@]}" -o refr_ref.exr
+"$tool" compare view_lf.exr refr_ref.exr | awk '$1 == "psnr_8bit" { print $2 }' > view_psnr.txt
+"$tool" compare dir_lf.exr refr_ref.exr | awk '$1 == "psnr_8bit" { print $2 }' > auto_psnr.txt
+awk -v a="$(cat auto_psnr.txt)" '{ if (!($1 > a)) exit 1 }' view_psnr.txt || fail "view slab not better than auto ($(cat view_psnr.txt) vs $(cat auto_psnr.txt))"
+
 # Glossy reflection: the reflection part reads the environment prefiltered with a GGX lobe; the
 # light field agrees with the reference given the same roughness, and differs from the sharp one.
 "$tool" render sphere.exr --reflect refl.exr --material fresnel --roughness 0.5 --env "$data/studio.exr" "${cam[@]}" -o glossy.exr

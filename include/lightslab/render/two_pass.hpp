@@ -203,31 +203,56 @@ class TwoPassRenderer {
     if constexpr (M::needs_reflection)
       reflection_->lookup(std::span<const Ray>(rays_), std::span(refl_), std::span(refl_status_), Linear{}, exec);
     const auto t1 = std::chrono::steady_clock::now();
-    // Pass 2: the directions (or coordinates) they point at, looked up in the environment.
+    // Pass 2: the directions (or coordinates) they point at, looked up in the environment, each
+    // only where it is needed: the background where coverage < 1, the object's codes where > 0.
     parallel_for(exec, n, 4096, [&](std::size_t b, std::size_t e) {
       for (std::size_t i = b; i < e; ++i) {
         const bool ok = refr_status_[cc][i] == QueryStatus::ok;
         cov_[i] = ok ? refr_[cc][i].coverage : 0.0f;
         if constexpr (std::same_as<Silhouette, silhouette::Hard>)
           cov_[i] = cov_[i] >= silhouette_.threshold && cov_[i] > 0.0f ? 1.0f : 0.0f;
-        // A fully covered pixel needs no background: a zero direction looks up nothing.
-        bg_dir_[i] = cov_[i] < 1.0f ? rays_[i].direction : glm::vec3(0.0f);
-        if constexpr (!coordinate_codes)
-          for (std::size_t c = 0; c < nch; ++c) refr_dir_[c][i] = cov_[i] > 0.0f ? refr_[c][i].value : glm::vec3(0.0f);
-        if constexpr (M::needs_reflection)
-          refl_dir_[i] = cov_[i] > 0.0f && refl_status_[i] == QueryStatus::ok ? refl_[i].value.direction : glm::vec3(0.0f);
       }
     });
-    env_->lookup(std::span<const glm::vec3>(bg_dir_), std::span(bg_), {}, Linear{}, exec);
+    bg_idx_.clear();
+    obj_idx_.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (cov_[i] < 1.0f) bg_idx_.push_back(static_cast<std::uint32_t>(i));
+      if (cov_[i] > 0.0f) obj_idx_.push_back(static_cast<std::uint32_t>(i));
+    }
+    // Gathers query(i) for the listed pixels, looks them up, scatters the values into out.
+    auto compact = [&](const std::vector<std::uint32_t>& idx, auto&& query, auto&& lookup, std::vector<env_value>& out) {
+      using Q = std::remove_cvref_t<decltype(query(std::size_t{0}))>;
+      auto& q = [&]() -> std::vector<Q>& {
+        if constexpr (std::same_as<Q, glm::vec2>) return q2_;
+        else return q3_;
+      }();
+      q.resize(idx.size());
+      vals_.resize(idx.size());
+      parallel_for(exec, idx.size(), 4096, [&](std::size_t b, std::size_t e) {
+        for (std::size_t k = b; k < e; ++k) q[k] = query(idx[k]);
+      });
+      lookup(std::span<const Q>(q), std::span(vals_));
+      parallel_for(exec, idx.size(), 4096, [&](std::size_t b, std::size_t e) {
+        for (std::size_t k = b; k < e; ++k) out[idx[k]] = vals_[k];
+      });
+    };
+    auto by_direction = [&](const Environment* env) {
+      return [&, env](std::span<const glm::vec3> q, std::span<env_value> v) { env->lookup(q, v, {}, Linear{}, exec); };
+    };
+    compact(bg_idx_, [&](std::size_t i) { return rays_[i].direction; }, by_direction(env_), bg_);
     if constexpr (M::needs_refraction)
       for (std::size_t c = 0; c < nch; ++c) {
         if constexpr (coordinate_codes)
-          env_->lookup_coords(std::span<const glm::vec2>(refr_uv_[c]), std::span(refr_rgb_[c]), Linear{}, exec);
-        else
-          env_->lookup(std::span<const glm::vec3>(refr_dir_[c]), std::span(refr_rgb_[c]), {}, Linear{}, exec);
+          compact(obj_idx_, [&](std::size_t i) { return refr_[c][i].value; },
+                  [&](std::span<const glm::vec2> q, std::span<env_value> v) { env_->lookup_coords(q, v, Linear{}, exec); },
+                  refr_rgb_[c]);
+        else  // a zero direction (a path that never got out) looks up nothing: black
+          compact(obj_idx_, [&](std::size_t i) { return refr_[c][i].value; }, by_direction(env_), refr_rgb_[c]);
       }
     if constexpr (M::needs_reflection)
-      (refl_env_ ? refl_env_ : env_)->lookup(std::span<const glm::vec3>(refl_dir_), std::span(refl_rgb_), {}, Linear{}, exec);
+      compact(obj_idx_,
+              [&](std::size_t i) { return refl_status_[i] == QueryStatus::ok ? refl_[i].value.direction : glm::vec3(0.0f); },
+              by_direction(refl_env_ ? refl_env_ : env_), refl_rgb_);
     parallel_for(exec, n, 4096, [&](std::size_t b, std::size_t e) {
       for (std::size_t i = b; i < e; ++i) {
         const float c = cov_[i];
@@ -268,8 +293,8 @@ class TwoPassRenderer {
   using refl_value = typename ReflectionField::value_type;
   using env_value = typename Environment::value_type;
 
-  /// Pass 1 of one refraction field into `out` (and, for coordinate codes, refr_uv_ of its
-  /// channel). Returns how many pixels were blended in direction space.
+  /// Pass 1 of one refraction field into refr_[c] and refr_status_[c] (channel c).
+  /// Returns how many pixels were blended in direction space.
   template <ExecutionPolicy E>
   std::size_t pass1_refraction(std::size_t c, const E& exec) {
     const refr_field& field = *fields_[c];
@@ -278,10 +303,6 @@ class TwoPassRenderer {
     const std::size_t n = rays_.size();
     if constexpr (!coordinate_codes || std::same_as<Blend, blend::Codes>) {
       field.lookup(std::span<const Ray>(rays_), std::span(out), std::span(status), Linear{}, exec);
-      if constexpr (coordinate_codes)
-        parallel_for(exec, n, 4096, [&](std::size_t b, std::size_t e) {
-          for (std::size_t i = b; i < e; ++i) refr_uv_[c][i] = out[i].value;
-        });
       return 0;
     } else if constexpr (std::same_as<Blend, blend::Detect>) {
       // The batch lookup, then direction blending where the pixel's cell is flagged.
@@ -292,7 +313,6 @@ class TwoPassRenderer {
       parallel_for(exec, n, 4096, [&](std::size_t b, std::size_t e) {
         std::size_t local = 0;
         for (std::size_t i = b; i < e; ++i) {
-          refr_uv_[c][i] = out[i].value;
           if (!has_coordinates(status[i]) || !(out[i].coverage > 0.0f)) continue;
           const Ray& ray = rays_[i];
           std::size_t k = 0;
@@ -307,7 +327,6 @@ class TwoPassRenderer {
           if (!masks[k].flagged_at(param->to_grid(en.coord))) continue;
           const auto r = blend_pixel(field, env_param, ray);
           out[i] = r.value;
-          refr_uv_[c][i] = r.value.value;
           local += r.by_direction;
         }
         blended.fetch_add(local, std::memory_order_relaxed);
@@ -322,7 +341,6 @@ class TwoPassRenderer {
           const auto r = blend_pixel(field, env_param, rays_[i]);
           out[i] = r.value;
           status[i] = r.status;
-          refr_uv_[c][i] = r.value.value;
           local += r.by_direction;
         }
         blended.fetch_add(local, std::memory_order_relaxed);
@@ -396,17 +414,11 @@ class TwoPassRenderer {
     for (std::size_t c = 0; c < nch; ++c) {
       refr_[c].resize(n);
       refr_status_[c].resize(n);
-      if constexpr (coordinate_codes)
-        refr_uv_[c].resize(n);
-      else
-        refr_dir_[c].resize(n);
       refr_rgb_[c].resize(n);
     }
     refl_.resize(n);
     refl_status_.resize(n);
     cov_.resize(n);
-    bg_dir_.resize(n);
-    refl_dir_.resize(n);
     bg_.resize(n);
     refl_rgb_.resize(n);
     frame_.pixels.resize(n);
@@ -423,13 +435,14 @@ class TwoPassRenderer {
   std::vector<Ray> rays_;
   std::array<std::vector<refr_value>, nch> refr_;
   std::array<std::vector<QueryStatus>, nch> refr_status_;
-  std::array<std::vector<glm::vec2>, nch> refr_uv_;
-  std::array<std::vector<glm::vec3>, nch> refr_dir_;
   std::array<std::vector<env_value>, nch> refr_rgb_;
   std::vector<refl_value> refl_;
   std::vector<QueryStatus> refl_status_;
   std::vector<float> cov_;
-  std::vector<glm::vec3> bg_dir_, refl_dir_;
+  std::vector<std::uint32_t> bg_idx_, obj_idx_;  // pixels that need the background / the object's codes
+  std::vector<glm::vec2> q2_;                     // compact queries and values of one pass-2 lookup
+  std::vector<glm::vec3> q3_;
+  std::vector<env_value> vals_;
   std::vector<env_value> bg_, refl_rgb_;
 };
 
