@@ -709,7 +709,7 @@ struct ReferenceArgs {
 int run_reference(const ReferenceArgs& a) {
   if (a.out.empty()) throw UsageError("reference: -o OUT is required");
   if (a.env.empty()) throw UsageError("reference: --env MAP is required");
-  if (a.spp != 1) throw UsageError("--spp: only 1 (one ray through each pixel centre, as the light-field render) is supported so far");
+  if (a.spp < 1 || a.spp > 4096) throw UsageError("--spp: " + std::to_string(a.spp) + " is not in [1, 4096]");
   check_roughness(a.roughness);
   const ls::PinholeCamera camera = a.cam.camera();
   ls::Scene scene;
@@ -722,7 +722,8 @@ int run_reference(const ReferenceArgs& a) {
     const auto refl_fn = [&](const glm::vec3& d) { return (glossy ? *glossy : env).lookup(d).value; };
     ls::ReferenceImage img;
     const double ms = median_frame_ms(a.repeat, [&] {
-      img = ls::render_reference(scene, camera, env_fn, refl_fn, model, {.max_interactions = a.scene.max_bounces});
+      img = ls::render_reference(scene, camera, env_fn, refl_fn, model, {.max_interactions = a.scene.max_bounces}, {},
+                                 a.spp);
     });
     write_radiance(a.out, img.pixels, img.width, img.height);
     if (a.repeat) std::printf("frame_ms %.3f\n", ms);
@@ -834,7 +835,9 @@ int main(int argc, char** argv) {
   cf->add_option("--roughness", reference.roughness,
                  "glossy reflection, as render --roughness (the same prefiltered map)");
   reference.cam.add_to(cf);
-  cf->add_option("--spp", reference.spp, "rays per pixel (1: through the pixel centre)");
+  cf->add_option("--spp", reference.spp,
+                 "rays per pixel (default 1: through the pixel centre, as render looks up; N > 1: N points of a "
+                 "stratified set in the pixel, averaged)");
   cf->add_option("--repeat", reference.repeat, "render N frames and print frame_ms, their median");
   cf->add_option("-o,--output", reference.out, "output image (.exr linear, .png sRGB)");
 

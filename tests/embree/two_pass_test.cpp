@@ -334,3 +334,32 @@ TEST(TwoPass, HardSilhouettesMatchTheOneRayReferenceBetter) {
   // environment the edge matters less and blending can win on linear RMSE.
   EXPECT_GT(e_hard, e_soft + 0.7) << e_hard << " vs " << e_soft;
 }
+
+TEST(Reference, SeveralRaysPerPixelAntialiasTheSilhouetteAndAgreeInside) {
+  // spp 1 traces the pixel centre; spp 16 averages 16 points of the pixel: fractional coverage
+  // along the silhouette only, the same image inside (smooth environment) and outside.
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  const Env env = make_env(0, 128);
+  auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
+  const ls::PinholeCamera cam({0.0f, 0.1f, 4.0f}, {0, 0, 0}, {0, 1, 0}, 35.0f, 48, 48);
+  const auto one = ls::render_reference(scene, cam, env_fn);
+  const auto many = ls::render_reference(scene, cam, env_fn, ls::shading::Refract{}, {}, {}, 16);
+  std::size_t partial = 0, inside = 0;
+  for (std::size_t i = 0; i < one.pixels.size(); ++i) {
+    const float c = many.coverage[i];
+    ASSERT_GE(c, 0.0f);
+    ASSERT_LE(c, 1.0f);
+    if (c > 0.0f && c < 1.0f) {
+      ++partial;
+    } else {
+      ASSERT_EQ(c, one.coverage[i]) << i;  // whole pixels agree with their centre
+      if (c == 1.0f) ++inside;
+      ASSERT_LT(glm::length(many.pixels[i] - one.pixels[i]), c == 1.0f ? 0.08f : 0.02f) << i;
+    }
+  }
+  EXPECT_GT(partial, 40u);
+  EXPECT_GT(inside, 200u);
+  EXPECT_EQ(many.stats.lines, 16u * one.stats.lines);
+  EXPECT_THROW(ls::render_reference(scene, cam, env_fn, ls::shading::Refract{}, {}, {}, 0), ls::Error);
+}

@@ -80,6 +80,8 @@ cam=(--size 64x64 --eye 0.1,0.05,4 --fov 35)
 grep -qE '^frame_ms [0-9.]+$' render.txt || fail "render --repeat prints frame_ms"
 "$tool" reference --sphere 0,0,0,1 --ior 1.5 --material fresnel --env "$data/studio.exr" "${cam[@]}" -o ref.exr --repeat 2 > reference.txt
 grep -qE '^frame_ms [0-9.]+$' reference.txt || fail "reference --repeat prints frame_ms"
+"$tool" reference --sphere 0,0,0,1 --ior 1.5 --env "$data/studio.exr" "${cam[@]}" --spp 4 -o ref4.exr
+[[ -s ref4.exr ]] || fail "reference --spp 4 wrote nothing"
 "$tool" render sphere.exr --env "$data/studio.exr" "${cam[@]}" -o lf.png
 [[ -s lf.png ]] || fail "render wrote no PNG"
 "$tool" compare lf.exr ref.exr > cmp.txt
@@ -147,6 +149,7 @@ expect_error 1 "covered_direction3 or covered_texcoord2" "$tool" render refl.exr
 expect_error 2 "three" "$tool" render sphere.exr sphere.exr --env "$data/studio.exr" -o x.png
 expect_error 1 "must agree" "$tool" render sphere.exr cube.exr refl.exr --env "$data/studio.exr" -o x.png
 expect_error 2 "texcoord:MAP" "$tool" bake --sphere 0,0,0,1 --code texcoord:mercator -o x.exr
+expect_error 2 "spp" "$tool" reference --sphere 0,0,0,1 --env "$data/studio.exr" --spp 0 -o x.exr
 expect_error 2 "roughness" "$tool" render sphere.exr --roughness 1.5 --env "$data/studio.exr" -o x.png
 expect_error 2 "material" "$tool" render sphere.exr --material glossy --env "$data/studio.exr" -o x.png
 expect_error 2 ".exr, .png" "$tool" render sphere.exr --env "$data/studio.exr" -o x.tiff

@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <mutex>
 #include <vector>
@@ -46,10 +47,25 @@ inline bool scene_is_dispersive(const Scene& s) {
 /// The reference with the first-surface reflection looked up in its own environment
 /// `reflection_env` (a map prefiltered for glossy reflection, render/prefilter.hpp), and
 /// everything else (misses, refracted paths) in `env`.
+///
+/// `spp` rays per pixel (default 1: one ray through the pixel's centre, as the light-field
+/// render looks up) at the points ((k + 1/2) / spp, frac(phi2(k) + 1/(2 spp))) of the pixel,
+/// k < spp, phi2 the base-2 radical inverse (a shifted Hammersley set, deterministic), averaged
+/// with equal weights; coverage is then the fraction of them that hit.
+/// @throws Error when spp is 0 or above 4096.
 template <shading::Model M, class Env, class ReflEnv>
 ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const Env& env, const ReflEnv& reflection_env,
-                                M model, const TraceOptions& trace = {}, const Parallel& exec = {}) {
+                                M model, const TraceOptions& trace = {}, const Parallel& exec = {}, unsigned spp = 1) {
+  if (spp < 1 || spp > 4096) throw Error("render_reference: " + std::to_string(spp) + " samples per pixel is not in [1, 4096]");
   const auto t0 = std::chrono::steady_clock::now();
+  std::vector<glm::vec2> offsets(spp);
+  for (unsigned k = 0; k < spp; ++k) {
+    unsigned bits = k, rev = 0;
+    for (int b = 0; b < 32; ++b, bits >>= 1) rev = (rev << 1) | (bits & 1u);
+    const double y = std::fmod(double(rev) / 4294967296.0 + 0.5 / spp, 1.0);
+    offsets[k] = {static_cast<float>((k + 0.5) / spp), static_cast<float>(y)};
+  }
+  const float inv_spp = 1.0f / static_cast<float>(spp);
   scene.commit();
   const bool dispersive = detail::scene_is_dispersive(scene);
   std::vector<Tracer> tracers;
@@ -78,10 +94,13 @@ ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const
       where.clear();
       for (std::uint32_t x0 = 0; x0 < img.width; x0 += 4)
         for (std::uint32_t y = y0; y < y0 + ny; ++y)
-          for (std::uint32_t x = x0; x < std::min(x0 + 4, img.width); ++x) {
-            rays.push_back(camera.ray(x, y));
-            where.push_back(y * img.width + x);
-          }
+          for (std::uint32_t x = x0; x < std::min(x0 + 4, img.width); ++x)
+            for (const glm::vec2& o : offsets) {
+              rays.push_back(spp == 1 ? camera.ray(x, y)
+                                      : camera.ray_at((static_cast<float>(x) + o.x) / static_cast<float>(img.width),
+                                                      (static_cast<float>(y) + o.y) / static_cast<float>(img.height)));
+              where.push_back(y * img.width + x);
+            }
       res.resize(rays.size());
       for (std::size_t c = 0; c < tracers.size(); ++c) {
         tracers[c].trace(rays, res, Packets::whole_paths);
@@ -103,12 +122,18 @@ ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const
             if constexpr (M::needs_refraction)
               if (r.valid()) refr = env(r.out.direction);
             L = shading::combine(model, r.fresnel, refl, refr);
-            img.coverage[k] = 1.0f;
+            if (c == 0) img.coverage[k] += inv_spp;
           }
-          if (tracers.size() == 1)
-            img.pixels[k] = L;
-          else
-            img.pixels[k][static_cast<int>(c)] = L[static_cast<int>(c)];
+          if (spp == 1) {
+            if (tracers.size() == 1)
+              img.pixels[k] = L;
+            else
+              img.pixels[k][static_cast<int>(c)] = L[static_cast<int>(c)];
+          } else if (tracers.size() == 1) {
+            img.pixels[k] += inv_spp * L;
+          } else {
+            img.pixels[k][static_cast<int>(c)] += inv_spp * L[static_cast<int>(c)];
+          }
         }
       }
     }
@@ -122,8 +147,8 @@ ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const
 
 template <shading::Model M = shading::Refract, class Env>
 ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const Env& env, M model = {},
-                                const TraceOptions& trace = {}, const Parallel& exec = {}) {
-  return render_reference(scene, camera, env, env, model, trace, exec);
+                                const TraceOptions& trace = {}, const Parallel& exec = {}, unsigned spp = 1) {
+  return render_reference(scene, camera, env, env, model, trace, exec, spp);
 }
 
 }  // namespace lightslab
