@@ -620,6 +620,43 @@ ls::EnvironmentMap<P> glossy_map(const ls::EnvironmentMap<P>& env, float r) {
   });
 }
 
+/// The field file `path` as a SlabSet of Dst, converting from whatever precision it was stored
+/// in: the renderer is instantiated for half-float codes only (one per code and map instead of
+/// one per precision as well, which multiplied the command line's compile time and memory).
+/// Half holds every unorm8 and unorm16 code to within a twentieth of its step.
+template <class Dst, template <class> class Kind>
+ls::SlabSet<Dst> load_as(const std::string& path, const char* want) {
+  const ls::FieldHeader h = ls::read_field_header(path);
+  std::optional<ls::SlabSet<Dst>> out;
+  ls::visit_field_type(h, [&]<class S>(std::type_identity<S>) {
+    if constexpr (!Kind<S>::value) {
+      throw ls::Error(path + ": needs a " + std::string(want) + " field, this one holds " +
+                      std::string(ls::code_name(h.code, h.covered)));
+    } else if constexpr (std::is_same_v<S, Dst>) {
+      out.emplace(load_slabs<S>(path));
+    } else {
+      const auto src = load_slabs<S>(path);
+      std::vector<ls::LightField<Dst, ls::TwoPlane, ls::Cpu<>>> slabs;
+      for (const auto& f : src.slabs()) {
+        auto& d = slabs.emplace_back(f.param());
+        d.fill_index([&](const ls::Extents<4>& i) {
+          using ts = ls::sample_traits<S>;
+          return ls::sample_traits<Dst>::encode(ts::decode(ts::load(f.at(i))));
+        });
+      }
+      out.emplace(std::move(slabs));
+    }
+  });
+  return std::move(*out);
+}
+
+template <class S>
+struct covered_direction_kind : std::bool_constant<is_covered_direction<S>> {};
+template <class S>
+struct covered_coords_kind : std::bool_constant<is_covered_coords<S>> {};
+template <class S>
+struct covered_reflection_kind : std::bool_constant<is_covered_reflection<S>> {};
+
 int run_render(const RenderArgs& a) {
   check_roughness(a.roughness);
   if (a.out.empty()) throw UsageError("render: -o OUT is required");
@@ -628,72 +665,63 @@ int run_render(const RenderArgs& a) {
     throw UsageError("render: give one geometry field, or three (R G B: one per channel of a dispersive object)");
   const ls::PinholeCamera camera = a.cam.camera();
   const std::string& first = a.fields[0];
+  const ls::FieldHeader h = ls::read_field_header(first);
+  for (const auto& f : a.fields) {
+    const ls::FieldHeader hf = ls::read_field_header(f);
+    if (hf.code != h.code || hf.covered != h.covered || hf.precision != h.precision)
+      throw ls::Error(f + ": holds " + std::string(ls::code_name(hf.code, hf.covered)) + " but " + first + " holds " +
+                      std::string(ls::code_name(h.code, h.covered)) + " (the three fields must agree)");
+  }
+  const bool coords = h.covered && h.code == ls::SampleCode::texcoord2;
+  if (!coords && !(h.covered && h.code == ls::SampleCode::direction3))
+    throw ls::Error(first + ": render needs a covered_direction3 or covered_texcoord2 field, this one holds " +
+                    std::string(ls::code_name(h.code, h.covered)));
+  using Refl = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>;
   visit_material(a.material, [&]<class M>(M model) {
     if (M::needs_reflection && a.reflect.empty())
       throw UsageError("--material " + std::string(M::name) + " needs --reflect R.exr (bake it with --code reflection)");
     const auto latlong = ls::load_environment(a.env);
-    const ls::FieldHeader h = ls::read_field_header(first);
-    for (const auto& f : a.fields) {
-      const ls::FieldHeader hf = ls::read_field_header(f);
-      if (hf.code != h.code || hf.covered != h.covered || hf.precision != h.precision)
-        throw ls::Error(f + ": holds " + std::string(ls::code_name(hf.code, hf.covered)) + " but " + first + " holds " +
-                        std::string(ls::code_name(h.code, h.covered)) + " (the three fields must agree)");
-    }
-    ls::visit_field_type(h, [&]<class S>(std::type_identity<S>) {
-      if constexpr (!is_covered_direction<S> && !is_covered_coords<S>) {
-        throw ls::Error(first + ": render needs a covered_direction3 or covered_texcoord2 field, this one holds " +
-                        std::string(ls::code_name(h.code, h.covered)));
-      } else {
-        std::vector<ls::SlabSet<S>> refr;
-        for (const auto& f : a.fields) refr.push_back(load_slabs<S>(f));
-        auto with_env = [&](const auto& env) {
-          using Env = std::remove_cvref_t<decltype(env)>;
-          auto go = [&](const auto* refl) {
-            using R = std::remove_cvref_t<decltype(*refl)>;
-            std::optional<Env> glossy;
-            if (a.roughness > 0.0f && M::needs_reflection) glossy.emplace(glossy_map(env, a.roughness));
-            auto run = [&](auto& renderer) {
-              if (glossy) renderer.set_reflection_environment(&*glossy);
-              const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, model); });
-              const auto& f = renderer.frame();
-              write_radiance(a.out, f.pixels, f.width, f.height);
-              if (a.repeat) std::printf("frame_ms %.3f\n", ms);
-            };
-            if (refr.size() == 3) {
-              using PC = ls::PerChannel<ls::SlabSet<S>>;
-              ls::TwoPassRenderer<PC, R, Env> renderer(PC{{&refr[0], &refr[1], &refr[2]}}, refl, env);
-              run(renderer);
-            } else {
-              ls::TwoPassRenderer<ls::SlabSet<S>, R, Env> renderer(refr[0], refl, env);
-              run(renderer);
-            }
-          };
-          if (a.reflect.empty()) {
-            go(static_cast<const ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>*>(nullptr));
-          } else {
-            const ls::FieldHeader hr = ls::read_field_header(a.reflect);
-            ls::visit_field_type(hr, [&]<class SR>(std::type_identity<SR>) {
-              if constexpr (!is_covered_reflection<SR>) {
-                throw ls::Error(a.reflect + ": --reflect needs a covered_reflection field, this one holds " +
-                                std::string(ls::code_name(hr.code, hr.covered)));
-              } else {
-                const auto refl = load_slabs<SR>(a.reflect);
-                go(&refl);
-              }
-            });
-          }
-        };
-        if constexpr (is_covered_coords<S>) {
-          const std::string map = coordinate_map(first);
-          for (const auto& f : a.fields)
-            if (coordinate_map(f) != map)
-              throw ls::Error(f + ": codes in " + coordinate_map(f) + ", but " + first + "'s are in " + map);
-          ls::visit_env_param(map, 1, [&](const auto& shape) { with_env(environment_in(latlong, shape)); });
-        } else {
-          with_env(latlong);
-        }
+    std::optional<Refl> refl;
+    if (!a.reflect.empty()) refl.emplace(load_as<ls::Covered<ls::Reflection<ls::Half>>, covered_reflection_kind>(a.reflect, "covered_reflection"));
+    auto render_with = [&]<class S>(std::type_identity<S>, const auto& env) {
+      using Env = std::remove_cvref_t<decltype(env)>;
+      std::vector<ls::SlabSet<S>> refr;
+      for (const auto& f : a.fields) {
+        if constexpr (is_covered_coords<S>)
+          refr.push_back(load_as<S, covered_coords_kind>(f, "covered_texcoord2"));
+        else
+          refr.push_back(load_as<S, covered_direction_kind>(f, "covered_direction3"));
       }
-    });
+      std::optional<Env> glossy;
+      if (a.roughness > 0.0f && M::needs_reflection) glossy.emplace(glossy_map(env, a.roughness));
+      auto run = [&](auto& renderer) {
+        if (glossy) renderer.set_reflection_environment(&*glossy);
+        const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, model); });
+        const auto& f = renderer.frame();
+        write_radiance(a.out, f.pixels, f.width, f.height);
+        if (a.repeat) std::printf("frame_ms %.3f\n", ms);
+      };
+      const Refl* r = refl ? &*refl : nullptr;
+      if (refr.size() == 3) {
+        using PC = ls::PerChannel<ls::SlabSet<S>>;
+        ls::TwoPassRenderer<PC, Refl, Env> renderer(PC{{&refr[0], &refr[1], &refr[2]}}, r, env);
+        run(renderer);
+      } else {
+        ls::TwoPassRenderer<ls::SlabSet<S>, Refl, Env> renderer(refr[0], r, env);
+        run(renderer);
+      }
+    };
+    if (coords) {
+      const std::string map = coordinate_map(first);
+      for (const auto& f : a.fields)
+        if (coordinate_map(f) != map)
+          throw ls::Error(f + ": codes in " + coordinate_map(f) + ", but " + first + "'s are in " + map);
+      ls::visit_env_param(map, 1, [&](const auto& shape) {
+        render_with(std::type_identity<ls::Covered<ls::TexCoord2<ls::Half>>>{}, environment_in(latlong, shape));
+      });
+    } else {
+      render_with(std::type_identity<ls::Covered<ls::Direction3<ls::Half>>>{}, latlong);
+    }
   });
   return 0;
 }
