@@ -391,7 +391,7 @@ TYPED_TEST(EnvParam, EncodeDecodeIsTheIdentityAtTexelCentres) {
   std::printf("[ measured ] %s texel-centre coordinate round trip: max %.3g\n", Named<TypeParam>::name, worst);
 }
 
-// decode(encode(d)) = d for 20000 uniform random directions and the special ones (axes, cube
+// decode(encode(d)) = d for 100000 uniform random directions and the special ones (axes, cube
 // edges and corners, seams, poles, singular points, grazing the equator). Measured: 6.8e-7 rad
 // (CubeMap; 2.4e-7 to 4.8e-7 for the others), asserted 1e-6, except SphereMap within 1 rad of its
 // singular point -Z, where float coordinates resolve a direction at angle a from -Z to about
@@ -404,7 +404,7 @@ TYPED_TEST(EnvParam, DecodeEncodeIsTheIdentityOnDirections) {
   SCOPED_TRACE(lightslab::test::seed_trace());
   const P p = Env<P>::params().front();
   std::vector<glm::vec3> dirs = special_directions();
-  for (int i = 0; i < 20000; ++i) dirs.push_back(glm::vec3(uniform_direction(rng)));
+  for (int i = 0; i < 100000; ++i) dirs.push_back(glm::vec3(uniform_direction(rng)));
   double worst = 0.0, worst_scaled = 0.0;
   for (const glm::vec3& df : dirs) {
     const glm::dvec3 d = glm::normalize(glm::dvec3(df));
