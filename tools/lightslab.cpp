@@ -576,24 +576,11 @@ std::string coordinate_map(const std::string& path) {
 
 /// The lat-long environment, resampled into parameterization P where the codes need it.
 template <class P>
-ls::EnvironmentMap<P> environment_in(const ls::EnvironmentMap<ls::LatLong>& env, const P& shape) {
-  if constexpr (std::is_same_v<P, ls::LatLong>) {
-    (void)shape;
+ls::EnvironmentMap<P> environment_in(const ls::EnvironmentMap<ls::LatLong>& env, const P&) {
+  if constexpr (std::is_same_v<P, ls::LatLong>)
     return env;
-  } else {
-    // About the source's texel count (2 h^2 texels over the sphere; a hemisphere map gets half).
-    const double h = env.param().height();
-    double n = h;  // dual paraboloid 2n^2, parabolic n^2 over one hemisphere
-    if constexpr (std::is_same_v<P, ls::CubeMap>) n = h / std::sqrt(3.0);
-    if constexpr (std::is_same_v<P, ls::Octahedral> || std::is_same_v<P, ls::SphereMap>) n = h * std::sqrt(2.0);
-    const auto n_texels = static_cast<std::uint32_t>(std::max(16.0, std::round(n)));
-    return ls::visit_env_param(ls::env_param_name<P>, n_texels, [&](const auto& param) -> ls::EnvironmentMap<P> {
-      if constexpr (std::is_same_v<std::remove_cvref_t<decltype(param)>, P>)
-        return ls::resample(env, param);
-      else
-        throw ls::Error("internal: parameterization mismatch");
-    });
-  }
+  else
+    return ls::resample(env, ls::env_param_like<P>(env.param()));
 }
 
 void check_roughness(float r) {
@@ -612,12 +599,7 @@ ls::EnvironmentMap<P> glossy_map(const ls::EnvironmentMap<P>& env, float r) {
       std::is_same_v<P, ls::Octahedral> || std::is_same_v<P, ls::SphereMap> || std::is_same_v<P, ls::Parabolic> ? e[0] : e[1];
   const double want = std::clamp(std::ceil(4.0 * 3.14159265358979 / alpha), 16.0, 256.0);
   const std::uint32_t n = std::min<std::uint32_t>(src_n, static_cast<std::uint32_t>(want));
-  return ls::visit_env_param(ls::env_param_name<P>, n, [&](const auto& param) -> ls::EnvironmentMap<P> {
-    if constexpr (std::is_same_v<std::remove_cvref_t<decltype(param)>, P>)
-      return ls::prefilter_ggx(env, param, r);
-    else
-      throw ls::Error("internal: parameterization mismatch");
-  });
+  return ls::prefilter_ggx(env, ls::make_env_param<P>(n), r);
 }
 
 /// The field file `path` as a SlabSet of Dst, converting from whatever precision it was stored

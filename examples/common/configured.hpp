@@ -99,21 +99,10 @@ double median_ms(int repeats, Fn&& fn) {
 /// The lat-long source resampled into P at about the same texel count (LatLong: the source).
 template <class P>
 EnvironmentMap<P> environment_in(const EnvironmentMap<LatLong>& src, const Parallel& exec) {
-  if constexpr (std::is_same_v<P, LatLong>) {
+  if constexpr (std::is_same_v<P, LatLong>)
     return src;
-  } else {
-    const double h = src.param().height();
-    double n = h;  // dual paraboloid: 2 n^2 texels; parabolic: n^2 over one hemisphere
-    if constexpr (std::is_same_v<P, CubeMap>) n = h / std::sqrt(3.0);
-    if constexpr (std::is_same_v<P, Octahedral> || std::is_same_v<P, SphereMap>) n = h * std::sqrt(2.0);
-    return visit_env_param(env_param_name<P>, static_cast<std::uint32_t>(std::max(16.0, std::round(n))),
-                           [&](const auto& param) -> EnvironmentMap<P> {
-                             if constexpr (std::is_same_v<std::remove_cvref_t<decltype(param)>, P>)
-                               return resample(src, param, {}, exec);
-                             else
-                               throw Error("internal: parameterization mismatch");
-                           });
-  }
+  else
+    return resample(src, env_param_like<P>(src.param()), {}, exec);
 }
 
 }  // namespace detail

@@ -355,6 +355,9 @@ class TwoPassRenderer {
     bool by_direction = false;
   };
 
+  /// The direction-space blend of one pixel: every covered tap decoded to its direction, the
+  /// directions blended with the taps' weights, encoded back (blend::Directions; blend::Detect for
+  /// the pixels its SeamMask flags).
   template <class EnvParam>
   Blended blend_pixel(const refr_field& field, const EnvParam& env_param, const Ray& ray) const {
     using code = typename refr_field::sample_type;
@@ -366,30 +369,16 @@ class TwoPassRenderer {
     std::array<TapValue, 16> taps;
     std::size_t k = 0;
     float cov = 0.0f;
-    glm::vec2 lo(2.0f), hi(-2.0f), sum(0.0f);
     Blended r;
     r.status = visit_taps(field, ray, [&](const code& s, float w) {
       const auto a = tr::load(s);  // premultiplied: (u c, v c, c)
       const float cw = a[2] * w;
       cov += cw;
       if (!(a[2] > 0.0f)) return;
-      const glm::vec2 uv(a[0] / a[2], a[1] / a[2]);
-      sum += w * glm::vec2(a[0], a[1]);
-      lo = glm::min(lo, uv);
-      hi = glm::max(hi, uv);
-      if (k < taps.size()) taps[k++] = {uv, cw};
+      if (k < taps.size()) taps[k++] = {glm::vec2(a[0] / a[2], a[1] / a[2]), cw};
     });
     if (!has_coordinates(r.status) || !(cov > 0.0f)) {
       r.value = {glm::vec2(0.0f), has_coordinates(r.status) ? cov : 0.0f};
-      return r;
-    }
-    bool by_direction = std::same_as<Blend, blend::Directions>;
-    if constexpr (std::same_as<Blend, blend::Detect>) {
-      const glm::vec2 spread = hi - lo;
-      by_direction = spread.x > blend_.max_spread || spread.y > blend_.max_spread;
-    }
-    if (!by_direction) {
-      r.value = {sum / cov, cov};
       return r;
     }
     glm::vec3 d(0.0f);
