@@ -149,7 +149,7 @@ void args(benchmark::internal::Benchmark* b) {
   b->ArgNames({"random", "threads"});
   for (int random : {0, 1})
     for (int threads : {1, 2}) b->Args({random, threads});
-  b->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.5)->Repetitions(5)->ReportAggregatesOnly(true);
+  b->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.5)->Repetitions(9)->ReportAggregatesOnly(true);
 }
 
 BENCHMARK_TEMPLATE(BM_library, float)->Apply(args);

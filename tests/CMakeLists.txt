@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
 # lightslab tests. Labels: unit, <component>, header_check, compile_fail, package.
 #   tests/unit/*_test.cpp              -> lightslab_unit_tests   (core only)
+#   tests/simd/*_test.cpp              -> lightslab_simd_tests   (core, built with -mavx2 -mfma -mf16c; x86-64)
 #   tests/<component>/*_test.cpp       -> lightslab_<component>_tests, for component oiio, embree, gl, mesh,
 #                                         built only when lightslab::<component> exists
 #   tests/support/                     -> shared helpers: #include "support/x.hpp" or "x.hpp"
@@ -35,6 +36,14 @@ function(_lightslab_add_suite target dir label)   # ARGN: extra libraries
 endfunction()
 
 _lightslab_add_suite(lightslab_unit_tests unit unit)
+# tests/simd: the vector kernels, compiled with the instruction sets they need whatever the
+# build's flags (the kernels are chosen at compile time), skipped at run time on CPUs without them.
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag("-mavx2 -mfma -mf16c" LIGHTSLAB_CXX_HAS_AVX2_FLAGS)
+if(LIGHTSLAB_CXX_HAS_AVX2_FLAGS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+  _lightslab_add_suite(lightslab_simd_tests simd unit)
+  target_compile_options(lightslab_simd_tests PRIVATE -mavx2 -mfma -mf16c)
+endif()
 foreach(_comp IN ITEMS oiio embree gl mesh)
   file(GLOB _have CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${_comp}/*_test.cpp")
   if(NOT _have)

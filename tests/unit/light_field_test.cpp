@@ -42,6 +42,20 @@ TEST(LightField, ExtentsSizeAndZeroInitializedAlignedStorage) {
   EXPECT_EQ(st[3], 30u);
 }
 
+TEST(LightField, LargeStorageIsHugePageAlignedAndCopiesDeeply) {
+  // 4 MiB and up: aligned to 2 MiB (and advised as huge pages on Linux); below, 64 bytes.
+  ls::Cpu<ls::ImageMajor>::storage<ls::TexCoord2<float>, 4> big({64, 64, 8, 17});  // 4.25 MiB
+  ASSERT_GE(big.size_bytes(), std::size_t{4} << 20);
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(big.data()) % (std::size_t{2} << 20), 0u);
+  big.store({63, 63, 7, 16}, {0.5f, 0.25f});
+  auto copy = big;
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(copy.data()) % (std::size_t{2} << 20), 0u);
+  EXPECT_TRUE((copy.fetch({63, 63, 7, 16}) == ls::TexCoord2<float>{0.5f, 0.25f}));
+  EXPECT_TRUE((copy.fetch({0, 0, 0, 0}) == ls::TexCoord2<float>{}));
+  auto moved = std::move(copy);
+  EXPECT_TRUE((moved.fetch({63, 63, 7, 16}) == ls::TexCoord2<float>{0.5f, 0.25f}));
+}
+
 TEST(LightField, SetAtAndDeepCopies) {
   ls::LightField<ls::TexCoord2<float>, ls::TwoPlane> a(slab());
   a.set({4, 1, 2, 3}, {0.25f, 0.75f});

@@ -13,7 +13,10 @@
 ///    coherent in (u,v) along a row and nearly constant in (s,t), so neighbouring rays reuse
 ///    the same lines; bench/lookup_bench measures both coherent and random rays.
 /// Storage is zero-initialized; its size is checked for overflow before allocating, and a failed
-/// allocation throws lightslab::Error naming the size.
+/// allocation throws lightslab::Error naming the size. On Linux, storage of 4 MiB or more is
+/// aligned to 2 MiB and advised as huge pages (madvise MADV_HUGEPAGE, honoured where transparent
+/// huge pages are enabled "always" or "madvise"): a 4D lookup's taps lie in four images far
+/// apart, and 4 KiB pages made TLB misses a large part of a lookup's cost.
 #pragma once
 
 #include <algorithm>
@@ -24,6 +27,10 @@
 #include <memory>
 #include <new>
 #include <sstream>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 #include "../concepts/backend.hpp"
 #include "../core/error.hpp"
@@ -48,8 +55,13 @@ struct ImageMajor {
 namespace detail {
 
 struct AlignedFree {
-  void operator()(void* p) const noexcept { ::operator delete(p, std::align_val_t{64}); }
+  std::align_val_t align{64};
+  void operator()(void* p) const noexcept { ::operator delete(p, align); }
 };
+
+/// Bytes from which storage is aligned to and advised as huge pages.
+inline constexpr std::size_t huge_page_threshold = std::size_t{4} << 20;
+inline constexpr std::size_t huge_page_bytes = std::size_t{2} << 20;
 
 /// Number of elements of the extents, or throws when it (or its size in bytes) overflows.
 template <std::size_t R>
@@ -122,13 +134,21 @@ struct Cpu {
 
    private:
     void allocate() {
+      const std::size_t bytes = size_ * sizeof(S);
+      const std::align_val_t align{bytes >= detail::huge_page_threshold ? detail::huge_page_bytes : 64};
       try {
-        data_.reset(static_cast<S*>(::operator new(size_ * sizeof(S), std::align_val_t{64})));
+        data_ = std::unique_ptr<S[], detail::AlignedFree>(static_cast<S*>(::operator new(bytes, align)),
+                                                          detail::AlignedFree{align});
       } catch (const std::bad_alloc&) {
         std::ostringstream s;
         s << "lightslab::Cpu storage: cannot allocate " << size_ * sizeof(S) << " bytes";
         throw Error(s.str());
       }
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+      if (bytes >= detail::huge_page_threshold)  // advice only: failure changes nothing but speed
+        (void)::madvise(static_cast<void*>(data_.get()), bytes / detail::huge_page_bytes * detail::huge_page_bytes,
+                        MADV_HUGEPAGE);
+#endif
     }
 
     Extents<R> extents_;

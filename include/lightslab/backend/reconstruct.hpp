@@ -26,8 +26,15 @@
 #include <glm/vec4.hpp>
 
 #include "../concepts/backend.hpp"
+#include "../core/scalar.hpp"
 #include "../detail/simd.hpp"
+#include "../detail/vector_sample.hpp"
 #include "filter.hpp"
+
+#if defined(__AVX__) && defined(__FMA__)
+#include <immintrin.h>
+#define LIGHTSLAB_QUAD_AVX 1
+#endif
 
 namespace lightslab {
 
@@ -89,6 +96,108 @@ inline sample_accum_t<S> lerp_dense(const S* p, const std::array<std::size_t, R>
     return lerp_accum(lerp_dense<S, R, D - 1>(p, step, f), lerp_dense<S, R, D - 1>(p + step[D], step, f), f[D]);
   }
 }
+
+/// Samples of N float or Half channels whose accumulator is the channels themselves, in memory
+/// order (TexCoord2, Ray4 of float or Half; not unorm, whose load scales): the quadrilinear
+/// kernels below read a pair of dimension-0 neighbours with one vector load.
+template <class S>
+inline constexpr bool raw_float_channels = [] {
+  using Tr = sample_traits<S>;
+  using T = typename Tr::scalar_type;
+  if constexpr (!std::is_same_v<T, float> && !std::is_same_v<T, Half>) {
+    return false;
+  } else {
+    return std::is_base_of_v<VectorSampleTraits<S, T, Tr::channels, false>, Tr> ||
+           std::is_base_of_v<VectorSampleTraits<S, T, Tr::channels, true>, Tr>;
+  }
+}();
+
+#if defined(LIGHTSLAB_QUAD_AVX)
+/// Quadrilinear interpolation in AVX registers, for rank 4 and 2 or 4 raw float/Half channels,
+/// when the upper dimension-0 neighbour is the next sample (step[0] == 1). Lane for lane the
+/// same operations as lerp_dense (fma(f, b, (1 - f) * a) at each of the four levels, in the same
+/// nesting), so the result is bit-identical to it and to the fetch path.
+template <class S>
+inline constexpr bool has_quad_kernel =
+    raw_float_channels<S> && (sample_traits<S>::channels == 2 || sample_traits<S>::channels == 4) &&
+    (std::is_same_v<typename sample_traits<S>::scalar_type, float>
+#if defined(__F16C__)
+     || std::is_same_v<typename sample_traits<S>::scalar_type, Half>
+#endif
+    );
+
+/// The channels of the sample at q and of its successor, as floats: 2 channels -> 4 floats,
+/// 4 channels -> 8 floats (low half: q, high half: q + 1).
+template <class S>
+inline __m128 load_pair2(const S* q) noexcept {
+  if constexpr (std::is_same_v<typename sample_traits<S>::scalar_type, float>) {
+    return _mm_loadu_ps(reinterpret_cast<const float*>(q));
+  } else {
+    return _mm_cvtph_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(q)));
+  }
+}
+template <class S>
+inline __m256 load_pair4(const S* q) noexcept {
+  if constexpr (std::is_same_v<typename sample_traits<S>::scalar_type, float>) {
+    return _mm256_loadu_ps(reinterpret_cast<const float*>(q));
+  } else {
+    return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(q)));
+  }
+}
+inline __m256 lerp8(__m256 a, __m256 b, float f) noexcept {
+  return _mm256_fmadd_ps(_mm256_set1_ps(f), b, _mm256_mul_ps(_mm256_set1_ps(1.0f - f), a));
+}
+inline __m128 lerp4(__m128 a, __m128 b, float f) noexcept {
+  return _mm_fmadd_ps(_mm_set1_ps(f), b, _mm_mul_ps(_mm_set1_ps(1.0f - f), a));
+}
+
+template <class S>
+inline sample_accum_t<S> lerp_quad_avx(const S* p, const std::array<std::size_t, 4>& step,
+                                       const std::array<float, 4>& f) noexcept {
+  constexpr std::size_t N = sample_traits<S>::channels;
+  // Corner c: bit 2 = upper in dimension 1, bit 1 = dimension 2, bit 0 = dimension 3.
+  const std::size_t s1 = step[1], s2 = step[2], s3 = step[3];
+  const S* q[8] = {p, p + s3, p + s2, p + s2 + s3, p + s1, p + s1 + s3, p + s1 + s2, p + s1 + s2 + s3};
+  sample_accum_t<S> r;
+  if constexpr (N == 2) {
+    // [a_c b_c] per corner (a: lower dimension-0 tap, b: upper), two corners per register.
+    const __m256 y0 = _mm256_set_m128(load_pair2(q[1]), load_pair2(q[0]));
+    const __m256 y1 = _mm256_set_m128(load_pair2(q[3]), load_pair2(q[2]));
+    const __m256 y2 = _mm256_set_m128(load_pair2(q[5]), load_pair2(q[4]));
+    const __m256 y3 = _mm256_set_m128(load_pair2(q[7]), load_pair2(q[6]));
+    // Level 0 (dimension 0): a = [a0 a2 | a1 a3], b likewise; corners 4..7 in the second pair.
+    const __m256 r03 = lerp8(_mm256_shuffle_ps(y0, y1, 0x44), _mm256_shuffle_ps(y0, y1, 0xEE), f[0]);
+    const __m256 r47 = lerp8(_mm256_shuffle_ps(y2, y3, 0x44), _mm256_shuffle_ps(y2, y3, 0xEE), f[0]);
+    // Level 1 (dimension 1): corner c with c + 4 -> [s0 s2 | s1 s3].
+    const __m256 l1 = lerp8(r03, r47, f[1]);
+    // Level 2 (dimension 2): s0 with s2, s1 with s3 -> [t0 t0 | t1 t1].
+    const __m256 l2 = lerp8(_mm256_shuffle_ps(l1, l1, 0x44), _mm256_shuffle_ps(l1, l1, 0xEE), f[2]);
+    // Level 3 (dimension 3): t0 with t1.
+    const __m128 l3 = lerp4(_mm256_castps256_ps128(l2), _mm256_extractf128_ps(l2, 1), f[3]);
+    alignas(16) float out[4];
+    _mm_store_ps(out, l3);
+    r[0] = out[0];
+    r[1] = out[1];
+  } else {
+    __m256 y[8];
+    for (int c = 0; c < 8; ++c) y[c] = load_pair4(q[c]);  // [a_c | b_c]
+    // Level 0: [r_c | r_c+1] for c = 0, 2, 4, 6.
+    __m256 l0[4];
+    for (int k = 0; k < 4; ++k)
+      l0[k] = lerp8(_mm256_permute2f128_ps(y[2 * k], y[2 * k + 1], 0x20),
+                    _mm256_permute2f128_ps(y[2 * k], y[2 * k + 1], 0x31), f[0]);
+    // Level 1: corners c and c + 4 -> [s0 | s1], [s2 | s3]; level 2: [t0 | t1]; level 3.
+    const __m256 s01 = lerp8(l0[0], l0[2], f[1]);
+    const __m256 s23 = lerp8(l0[1], l0[3], f[1]);
+    const __m256 t01 = lerp8(s01, s23, f[2]);
+    const __m128 l3 = lerp4(_mm256_castps256_ps128(t01), _mm256_extractf128_ps(t01, 1), f[3]);
+    alignas(16) float out[4];
+    _mm_store_ps(out, l3);
+    for (int k = 0; k < 4; ++k) r[static_cast<std::size_t>(k)] = out[k];
+  }
+  return r;
+}
+#endif
 
 /// Generic path through fetch(index).
 template <class St, SampleType S, std::size_t R, std::size_t D>
@@ -200,8 +309,7 @@ class LinearSampler {
     std::array<float, rank> f;
     for (std::size_t d = 0; d < rank; ++d) f[d] = t.f[d][k];
     if constexpr (detail::DenseStorage<St>) {
-      if (small_offsets_)
-        return detail::lerp_dense<sample_type, rank, rank - 1>(st_->data() + t.base[k], step_, f);
+      if (small_offsets_) return dense_at(st_->data() + t.base[k], f);
     }
     Extents<rank> i0;
     for (std::size_t d = 0; d < rank; ++d) i0[d] = static_cast<std::uint32_t>(t.i0[d][k]);
@@ -214,10 +322,22 @@ class LinearSampler {
     if constexpr (detail::DenseStorage<St>) {
       std::size_t base = 0;
       for (std::size_t d = 0; d < rank; ++d) base += std::size_t{i0[d]} * stride_[d];
-      return detail::lerp_dense<sample_type, rank, rank - 1>(st_->data() + base, step_, f);
+      return dense_at(st_->data() + base, f);
     } else {
       return detail::lerp_fetch<St, sample_type, rank, rank - 1>(*st_, i0, next_, f);
     }
+  }
+
+  /// The dense interpolation from the lower corner sample p: the vector kernel where the
+  /// sample type, rank and layout allow it (same result, bit for bit), else the nested one.
+  template <class Ptr>
+  accum_type dense_at(Ptr p, const std::array<float, rank>& f) const noexcept {
+#if defined(LIGHTSLAB_QUAD_AVX)
+    if constexpr (rank == 4 && detail::has_quad_kernel<sample_type>) {
+      if (step_[0] == 1) return detail::lerp_quad_avx(p, step_, f);
+    }
+#endif
+    return detail::lerp_dense<sample_type, rank, rank - 1>(p, step_, f);
   }
 
   const St* st_;

@@ -1,0 +1,122 @@
+// SPDX-License-Identifier: MIT
+// The AVX quadrilinear kernel (backend/reconstruct.hpp, LIGHTSLAB_QUAD_AVX) against the generic
+// fetch path, bit for bit. This suite is compiled with -mavx2 -mfma -mf16c (tests/CMakeLists.txt),
+// the rest of the tests without: so the kernel is tested whatever the build's own flags.
+#include <cstring>
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include <lightslab/backend/cpu.hpp>
+#include <lightslab/backend/reconstruct.hpp>
+#include <lightslab/sample/ray4.hpp>
+#include <lightslab/sample/texcoord2.hpp>
+
+#include "archetypes.hpp"
+#include "random.hpp"
+
+namespace ls = lightslab;
+
+#if !defined(LIGHTSLAB_QUAD_AVX) || !defined(__F16C__)
+#error "tests/simd must be compiled with AVX, FMA and F16C"
+#endif
+
+static_assert(ls::detail::has_quad_kernel<ls::TexCoord2<float>> && ls::detail::has_quad_kernel<ls::TexCoord2<ls::Half>> &&
+              ls::detail::has_quad_kernel<ls::Ray4<float>> && ls::detail::has_quad_kernel<ls::Ray4<ls::Half>>);
+static_assert(!ls::detail::has_quad_kernel<ls::TexCoord2<ls::Unorm8>>, "unorm loads scale: no raw kernel");
+
+namespace {
+
+bool cpu_has_kernel_isa() {
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
+}
+
+template <class S>
+class QuadKernel : public ::testing::Test {};
+using KernelSamples = ::testing::Types<ls::TexCoord2<float>, ls::TexCoord2<ls::Half>, ls::Ray4<float>, ls::Ray4<ls::Half>>;
+TYPED_TEST_SUITE(QuadKernel, KernelSamples);
+
+/// Dense (kernel) and fetch-only (nested, generic) samplers over the same samples agree bit for
+/// bit at random positions in and around the grid, through both the per-position and the block
+/// entry points, for ordinary extents and for extents of 1 in each dimension.
+TYPED_TEST(QuadKernel, BitIdenticalToFetchPath) {
+  if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";
+  using S = TypeParam;
+  using T = ls::sample_traits<S>;
+  constexpr std::size_t N = T::channels;
+  ls::test::Rng rng("quad_kernel_bits");
+  const std::vector<ls::Extents<4>> shapes = {{7, 5, 4, 6}, {2, 2, 2, 2}, {5, 1, 3, 2}, {4, 3, 1, 1}, {1, 4, 3, 2}};
+  std::size_t compared = 0, kernel_shapes = 0;
+  for (const auto& e : shapes) {
+    ls::Cpu<ls::ImageMajor>::storage<S, 4> dense(e);
+    std::vector<S> samples(dense.size());
+    for (auto& s : samples) {
+      ls::Accum<N> a;
+      for (auto& c : a) c = rng.uniformf(-3.0f, 3.0f);
+      s = T::store(a);
+    }
+    std::memcpy(static_cast<void*>(dense.data()), samples.data(), samples.size() * sizeof(S));
+    const ls::test::detail::NamedFetchOnlyStorage<S, 4> fetch(e, samples);
+    const auto kernel = ls::make_sampler(dense, ls::Linear{});
+    const auto generic = ls::make_sampler(fetch, ls::Linear{});
+    if (e[0] > 1) ++kernel_shapes;  // the kernel needs an upper dimension-0 neighbour
+    using Sampler = decltype(kernel);
+    for (int block = 0; block < 200; ++block) {
+      float g[4][ls::detail::block_lanes];
+      for (std::size_t k = 0; k < ls::detail::block_lanes; ++k)
+        for (std::size_t d = 0; d < 4; ++d)
+          g[d][k] = rng.uniformf(-0.5f, static_cast<float>(e[d]) - 0.5f);
+      typename Sampler::TapBlock taps;
+      kernel.taps(g, taps);
+      for (std::size_t k = 0; k < ls::detail::block_lanes; ++k) {
+        const glm::vec4 p(g[0][k], g[1][k], g[2][k], g[3][k]);
+        const auto want = generic(p);
+        const auto direct = kernel(p);
+        const auto blocked = kernel(taps, k);
+        ASSERT_EQ(std::memcmp(&want, &direct, sizeof want), 0) << "at grid position " << p.x << "," << p.y << "," << p.z << "," << p.w;
+        ASSERT_EQ(std::memcmp(&want, &blocked, sizeof want), 0) << "block lane " << k;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_EQ(compared, shapes.size() * 200 * ls::detail::block_lanes);
+  EXPECT_EQ(kernel_shapes, 4u);
+}
+
+/// The kernel reproduces a multilinear function exactly (to float rounding) in the interior,
+/// like the generic path: an independent check that the corners are combined with the right weights.
+TYPED_TEST(QuadKernel, ReproducesMultilinearFunctions) {
+  if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";
+  using S = TypeParam;
+  using T = ls::sample_traits<S>;
+  constexpr std::size_t N = T::channels;
+  const ls::Extents<4> e{6, 5, 4, 3};
+  ls::Cpu<ls::ImageMajor>::storage<S, 4> dense(e);
+  // f_c(x) = (1 + c) * x0 / 8 - x1 / 4 + x2 * x3 / 16 + c / 2, multilinear; exact in half at the grid points.
+  auto f = [](std::size_t c, float x0, float x1, float x2, float x3) {
+    return (1.0f + static_cast<float>(c)) * x0 / 8.0f - x1 / 4.0f + x2 * x3 / 16.0f + static_cast<float>(c) / 2.0f;
+  };
+  for (std::uint32_t l = 0; l < e[3]; ++l)
+    for (std::uint32_t k = 0; k < e[2]; ++k)
+      for (std::uint32_t j = 0; j < e[1]; ++j)
+        for (std::uint32_t i = 0; i < e[0]; ++i) {
+          ls::Accum<N> a;
+          for (std::size_t c = 0; c < N; ++c)
+            a[c] = f(c, static_cast<float>(i), static_cast<float>(j), static_cast<float>(k), static_cast<float>(l));
+          dense.store({i, j, k, l}, T::store(a));
+        }
+  const auto sampler = ls::make_sampler(dense, ls::Linear{});
+  ls::test::Rng rng("quad_kernel_multilinear");
+  float worst = 0.0f;
+  for (int n = 0; n < 2000; ++n) {
+    glm::vec4 p;
+    for (int d = 0; d < 4; ++d) p[d] = rng.uniformf(0.0f, static_cast<float>(e[static_cast<std::size_t>(d)] - 1));
+    const auto got = sampler(p);
+    for (std::size_t c = 0; c < N; ++c) worst = std::max(worst, std::abs(got[c] - f(c, p.x, p.y, p.z, p.w)));
+  }
+  EXPECT_LT(worst, 2e-5f);
+}
+
+}  // namespace
