@@ -11,6 +11,8 @@
 
 #include <lightslab/backend/cpu.hpp>
 #include <lightslab/backend/reconstruct.hpp>
+#include <lightslab/sample/covered.hpp>
+#include <lightslab/sample/direction3.hpp>
 #include <lightslab/sample/ray4.hpp>
 #include <lightslab/sample/texcoord2.hpp>
 
@@ -24,7 +26,10 @@ namespace ls = lightslab;
 #endif
 
 static_assert(ls::detail::has_quad_kernel<ls::TexCoord2<float>> && ls::detail::has_quad_kernel<ls::TexCoord2<ls::Half>> &&
-              ls::detail::has_quad_kernel<ls::Ray4<float>> && ls::detail::has_quad_kernel<ls::Ray4<ls::Half>>);
+              ls::detail::has_quad_kernel<ls::Ray4<float>> && ls::detail::has_quad_kernel<ls::Ray4<ls::Half>> &&
+              ls::detail::has_quad_kernel<ls::Covered<ls::Direction3<ls::Half>>> &&
+              ls::detail::has_quad_kernel<ls::Covered<ls::Direction3<float>>>);
+static_assert(!ls::detail::has_quad_kernel<ls::Covered<ls::TexCoord2<ls::Half>>>, "3 channels: no kernel");
 static_assert(!ls::detail::has_quad_kernel<ls::TexCoord2<ls::Unorm8>>, "unorm loads scale: no raw kernel");
 
 namespace {
@@ -35,7 +40,8 @@ bool cpu_has_kernel_isa() {
 
 template <class S>
 class QuadKernel : public ::testing::Test {};
-using KernelSamples = ::testing::Types<ls::TexCoord2<float>, ls::TexCoord2<ls::Half>, ls::Ray4<float>, ls::Ray4<ls::Half>>;
+using KernelSamples = ::testing::Types<ls::TexCoord2<float>, ls::TexCoord2<ls::Half>, ls::Ray4<float>, ls::Ray4<ls::Half>,
+                                       ls::Covered<ls::Direction3<float>>, ls::Covered<ls::Direction3<ls::Half>>>;
 TYPED_TEST_SUITE(QuadKernel, KernelSamples);
 
 /// Dense (kernel) and fetch-only (nested, generic) samplers over the same samples agree bit for
@@ -95,7 +101,9 @@ TYPED_TEST(QuadKernel, ReproducesMultilinearFunctions) {
   const ls::Extents<4> e{6, 5, 4, 3};
   ls::Cpu<ls::ImageMajor>::storage<S, 4> dense(e);
   // f_c(x) = (1 + c) * x0 / 8 - x1 / 4 + x2 * x3 / 16 + c / 2, multilinear; exact in half at the grid points.
+  // Covered samples: coverage 1 everywhere, so the premultiplied channels are f itself.
   auto f = [](std::size_t c, float x0, float x1, float x2, float x3) {
+    if (T::has_coverage && c == N - 1) return 1.0f;
     return (1.0f + static_cast<float>(c)) * x0 / 8.0f - x1 / 4.0f + x2 * x3 / 16.0f + static_cast<float>(c) / 2.0f;
   };
   for (std::uint32_t l = 0; l < e[3]; ++l)

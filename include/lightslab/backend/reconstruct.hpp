@@ -29,6 +29,7 @@
 #include "../core/scalar.hpp"
 #include "../detail/simd.hpp"
 #include "../detail/vector_sample.hpp"
+#include "../sample/covered.hpp"
 #include "filter.hpp"
 
 #if defined(__AVX__) && defined(__FMA__)
@@ -118,13 +119,24 @@ inline constexpr bool raw_float_channels = [] {
 /// same operations as lerp_dense (fma(f, b, (1 - f) * a) at each of the four levels, in the same
 /// nesting), so the result is bit-identical to it and to the fetch path.
 template <class S>
-inline constexpr bool has_quad_kernel =
-    raw_float_channels<S> && (sample_traits<S>::channels == 2 || sample_traits<S>::channels == 4) &&
+inline constexpr bool raw_half_or_float_lanes =
+    raw_float_channels<S> &&
     (std::is_same_v<typename sample_traits<S>::scalar_type, float>
 #if defined(__F16C__)
      || std::is_same_v<typename sample_traits<S>::scalar_type, Half>
 #endif
     );
+/// Covered<S> of a raw 3-channel S (Covered<Direction3<Half>>, the renderer's direction code):
+/// four channels, premultiplied by coverage on load.
+template <class S>
+struct covered_raw3 : std::false_type {};
+template <class S>
+struct covered_raw3<Covered<S>> : std::bool_constant<raw_half_or_float_lanes<S> && sample_traits<S>::channels == 3> {};
+
+template <class S>
+inline constexpr bool has_quad_kernel =
+    (raw_half_or_float_lanes<S> && (sample_traits<S>::channels == 2 || sample_traits<S>::channels == 4)) ||
+    covered_raw3<S>::value;
 
 /// The channels of the sample at q and of its successor, as floats: 2 channels -> 4 floats,
 /// 4 channels -> 8 floats (low half: q, high half: q + 1).
@@ -138,11 +150,17 @@ inline __m128 load_pair2(const S* q) noexcept {
 }
 template <class S>
 inline __m256 load_pair4(const S* q) noexcept {
+  __m256 y;
   if constexpr (std::is_same_v<typename sample_traits<S>::scalar_type, float>) {
-    return _mm256_loadu_ps(reinterpret_cast<const float*>(q));
+    y = _mm256_loadu_ps(reinterpret_cast<const float*>(q));
   } else {
-    return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(q)));
+    y = _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(q)));
   }
+  if constexpr (covered_raw3<S>::value) {  // (x c, y c, z c, c), as sample_traits<Covered<S>>::load
+    const __m256 c = _mm256_permute_ps(y, 0xFF);
+    y = _mm256_mul_ps(y, _mm256_blend_ps(c, _mm256_set1_ps(1.0f), 0x88));
+  }
+  return y;
 }
 inline __m256 lerp8(__m256 a, __m256 b, float f) noexcept {
   return _mm256_fmadd_ps(_mm256_set1_ps(f), b, _mm256_mul_ps(_mm256_set1_ps(1.0f - f), a));
