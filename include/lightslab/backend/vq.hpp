@@ -1,0 +1,237 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// lightslab::Vq<Index, Shape>: vector-quantized storage of a field (the paper's section 5), a
+/// backend policy like Cpu, so a compressed field is still one `LightField<Sample, Param, Vq<>>`.
+///
+/// The grid is cut into blocks of `Shape` samples (default 2 in every dimension: 2x2x2x2 = 16
+/// samples of a two-plane field). Each block is replaced by the index of a *codeword*, a block of
+/// samples from a codebook of K entries. The storage holds
+///  - the index array: one `Index` per block, extents ceil(n_d / b_d), dimension 0 fastest;
+///  - the codebook, as the paper's *parity tables*: for each position inside a block (its
+///    "parity", the grid index modulo the block shape; 16 of them for 2x2x2x2 blocks) one table of
+///    K samples, table[parity][k] = sample `parity` of codeword k.
+/// So fetch(idx) = table[idx mod b][index[idx / b]]: a table lookup, and reconstruction (nearest or
+/// quadrilinear, backend/reconstruct.hpp) samples the compressed form directly through fetch, with
+/// no decompressed copy. Since reconstruction evaluates the same arithmetic for every storage, a
+/// lookup in a Vq field is bit-identical to the same lookup in its decompressed Cpu copy
+/// (`decompress`, for tests and tools) for every sample type.
+/// Where n_d is not a multiple of b_d, the last blocks hang over the edge; the samples outside
+/// the grid are never fetched (the trainer fills them by clamping to the edge).
+///
+/// Sizes: K <= 2^bits(Index) (a `std::uint16_t` index, the paper's, allows 65,536 codewords), and
+/// size_bytes() = indices + codebook, the memory the compressed field occupies. A storage made
+/// from extents alone has one all-zero codeword and every index 0 (a zero field, like Cpu's).
+/// Codebook and index arrays are checked for consistency (every index below K) by `validate`,
+/// which the readers call; fetch itself trusts them.
+#pragma once
+
+#include <array>
+#include <concepts>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "../concepts/backend.hpp"
+#include "../core/error.hpp"
+#include "cpu.hpp"
+
+namespace lightslab {
+
+/// Blocks of Side samples in every dimension (the paper's: CubicBlock<2>).
+template <std::uint32_t Side>
+  requires(Side >= 1)
+struct CubicBlock {
+  template <std::size_t R>
+  static constexpr Extents<R> shape() noexcept {
+    Extents<R> e{};
+    for (auto& x : e) x = Side;
+    return e;
+  }
+};
+
+/// Blocks of the given extents, one per dimension (dimension 0 first), e.g. BlockShape<2, 2, 1, 1>
+/// for 2x2 blocks in (u,v) only.
+template <std::uint32_t... Sides>
+  requires(sizeof...(Sides) >= 1 && ((Sides >= 1) && ...))
+struct BlockShape {
+  template <std::size_t R>
+    requires(R == sizeof...(Sides))
+  static constexpr Extents<R> shape() noexcept {
+    return Extents<R>{Sides...};
+  }
+};
+
+template <std::unsigned_integral Index = std::uint16_t, class Shape = CubicBlock<2>>
+struct Vq {
+  using index_type = Index;
+  using shape_type = Shape;
+
+  template <SampleType S, std::size_t R>
+  class storage {
+   public:
+    using sample_type = S;
+    using index_type = Index;
+    static constexpr std::size_t rank = R;
+    /// Samples per block along each dimension.
+    static constexpr Extents<R> block = Shape::template shape<R>();
+    /// Samples per block (the number of parity tables).
+    static constexpr std::size_t block_volume = [] {
+      std::size_t v = 1;
+      for (auto b : block) v *= b;
+      return v;
+    }();
+    /// The largest codebook an Index can address.
+    static constexpr std::size_t max_codebook_size = std::size_t{std::numeric_limits<Index>::max()} + 1;
+
+    /// A zero field: one all-zero codeword, every index 0.
+    explicit storage(const Extents<R>& extents) : storage(extents, 1) {}
+
+    /// Extents and a codebook of `codebook_size` all-zero codewords, every index 0; fill with
+    /// set_codeword and set_index. @throws Error on a zero extent, overflow or a codebook size
+    /// of 0 or above max_codebook_size.
+    storage(const Extents<R>& extents, std::size_t codebook_size) : extents_(extents) {
+      (void)detail::checked_count(extents, sizeof(S), "lightslab::Vq storage");
+      for (std::size_t d = 0; d < R; ++d) blocks_[d] = (extents[d] + block[d] - 1) / block[d];
+      const std::size_t n_blocks = detail::checked_count(blocks_, sizeof(Index), "lightslab::Vq storage (index array)");
+      check_codebook_size(codebook_size);
+      k_ = codebook_size;
+      std::size_t acc = 1, pacc = 1;
+      for (std::size_t d = 0; d < R; ++d) {
+        index_stride_[d] = acc;
+        acc *= blocks_[d];
+        parity_stride_[d] = pacc;
+        pacc *= block[d];
+      }
+      indices_.assign(n_blocks, Index{0});
+      tables_.assign(block_volume * k_, S{});
+    }
+
+    const Extents<R>& extents() const noexcept { return extents_; }
+    /// Extents of the index array: blocks along each dimension.
+    const Extents<R>& block_extents() const noexcept { return blocks_; }
+    /// Samples of the field (the grid's, not the compressed size).
+    std::size_t size() const noexcept {
+      std::size_t n = 1;
+      for (auto e : extents_) n *= e;
+      return n;
+    }
+    /// Bytes of the compressed form: the index array plus the codebook.
+    std::size_t size_bytes() const noexcept { return index_bytes() + codebook_bytes(); }
+    std::size_t index_bytes() const noexcept { return indices_.size() * sizeof(Index); }
+    std::size_t codebook_bytes() const noexcept { return tables_.size() * sizeof(S); }
+    std::size_t codebook_size() const noexcept { return k_; }
+    std::size_t block_count() const noexcept { return indices_.size(); }
+
+    /// The stored sample at grid index idx: table[parity][index of its block].
+    /// @pre idx[d] < extents()[d]
+    S fetch(const Extents<R>& idx) const noexcept {
+      std::size_t o = 0, p = 0;
+      for (std::size_t d = 0; d < R; ++d) {
+        o += std::size_t{idx[d] / block[d]} * index_stride_[d];
+        p += std::size_t{idx[d] % block[d]} * parity_stride_[d];
+      }
+      return tables_[p * k_ + indices_[o]];
+    }
+
+    // ---- the index array ----------------------------------------------------------------------
+    std::size_t block_offset(const Extents<R>& b) const noexcept {
+      std::size_t o = 0;
+      for (std::size_t d = 0; d < R; ++d) o += std::size_t{b[d]} * index_stride_[d];
+      return o;
+    }
+    /// The codeword index of block b (a block-grid index). @pre b[d] < block_extents()[d]
+    Index index(const Extents<R>& b) const noexcept { return indices_[block_offset(b)]; }
+    /// @pre b inside block_extents(), k < codebook_size()
+    void set_index(const Extents<R>& b, Index k) noexcept { indices_[block_offset(b)] = k; }
+    /// Every block's index, dimension 0 fastest.
+    std::span<const Index> indices() const noexcept { return indices_; }
+    std::span<Index> indices() noexcept { return indices_; }
+
+    // ---- the codebook ---------------------------------------------------------------------------
+    /// Parity p of a position inside a block (o[d] < block[d]): sum of o[d] * parity stride.
+    static constexpr std::size_t parity_of(const Extents<R>& o) noexcept {
+      std::size_t p = 0, acc = 1;
+      for (std::size_t d = 0; d < R; ++d) {
+        p += std::size_t{o[d]} * acc;
+        acc *= block[d];
+      }
+      return p;
+    }
+    /// The paper's parity table p: sample p of every codeword. @pre p < block_volume
+    std::span<const S> table(std::size_t p) const noexcept { return {tables_.data() + p * k_, k_}; }
+    std::span<S> table(std::size_t p) noexcept { return {tables_.data() + p * k_, k_}; }
+    /// Sample p of codeword k.
+    S codeword_sample(std::size_t k, std::size_t p) const noexcept { return tables_[p * k_ + k]; }
+    /// Sets codeword k from block_volume samples in parity order (dimension 0 fastest).
+    void set_codeword(std::size_t k, std::span<const S> samples) noexcept {
+      for (std::size_t p = 0; p < block_volume; ++p) tables_[p * k_ + k] = samples[p];
+    }
+
+    /// Throws Error naming the first index at or above codebook_size(), if any.
+    void validate(const std::string& where = "lightslab::Vq storage") const {
+      for (std::size_t i = 0; i < indices_.size(); ++i)
+        if (std::size_t{indices_[i]} >= k_) {
+          std::ostringstream s;
+          s << where << ": block " << i << " has codeword index " << std::size_t{indices_[i]}
+            << ", but the codebook has " << k_ << " entries";
+          throw Error(s.str());
+        }
+    }
+
+   private:
+    static void check_codebook_size(std::size_t k) {
+      if (k == 0 || k > max_codebook_size) {
+        std::ostringstream s;
+        s << "lightslab::Vq storage: codebook size " << k << " outside 1.." << max_codebook_size
+          << " (the index type's range)";
+        throw Error(s.str());
+      }
+    }
+
+    Extents<R> extents_{};
+    Extents<R> blocks_{};
+    std::array<std::size_t, R> index_stride_{}, parity_stride_{};
+    std::size_t k_ = 0;
+    std::vector<Index> indices_;
+    std::vector<S> tables_;  ///< block_volume tables of k_ samples, table p at p * k_
+  };
+};
+
+/// The paper's configuration: 16-bit indices, 2x2x2x2 blocks.
+using PaperVq = Vq<std::uint16_t, CubicBlock<2>>;
+
+/// Whether B is a Vq backend.
+template <class B>
+struct is_vq_backend : std::false_type {};
+template <std::unsigned_integral I, class Shape>
+struct is_vq_backend<Vq<I, Shape>> : std::true_type {};
+template <class B>
+inline constexpr bool is_vq_backend_v = is_vq_backend<B>::value;
+
+/// A dense Cpu copy of a Vq storage's samples (for tests and tools: rendering reads the
+/// compressed form directly and never makes one).
+template <class Layout = ImageMajor, class VqStorage>
+  requires requires(const VqStorage& v) { v.table(0); VqStorage::block_volume; }
+typename Cpu<Layout>::template storage<typename VqStorage::sample_type, VqStorage::rank> decompress_storage(
+    const VqStorage& vq) {
+  constexpr std::size_t R = VqStorage::rank;
+  typename Cpu<Layout>::template storage<typename VqStorage::sample_type, R> out(vq.extents());
+  const Extents<R> e = vq.extents();
+  Extents<R> idx{};
+  const std::size_t n = out.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    out.store(idx, vq.fetch(idx));
+    for (std::size_t d = 0; d < R; ++d) {
+      if (++idx[d] < e[d]) break;
+      idx[d] = 0;
+    }
+  }
+  return out;
+}
+
+}  // namespace lightslab
