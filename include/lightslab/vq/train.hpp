@@ -1,0 +1,597 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// Training a vector quantizer for a field and compressing it: `compress(field, options)` turns any
+/// LightField into a `LightField<S, P, Vq<I, Shape>>` (backend/vq.hpp) of the same samples, blocks
+/// replaced by the nearest of K codewords.
+///
+/// @code
+///   lightslab::VqReport report;
+///   auto vq = lightslab::compress(field, {.codebook_size = 4096}, &report);   // PaperVq
+///   // report.distortion: mean squared error per channel after seeding and each Lloyd iteration
+///   auto back = lightslab::decompress(vq);                                    // tests and tools only
+/// @endcode
+///
+/// **Vectors.** A block is the vector of its block_volume samples, parity order (dimension 0
+/// fastest), each sample as its float accumulator (sample_traits::load: decoded unorm, coverage-
+/// premultiplied codes), so distortion is measured where interpolation works. Samples of blocks
+/// that hang over the grid's edge are clamped to the edge.
+///
+/// **Training** (the generalized Lloyd algorithm, LBG / k-means) runs on a sample of the blocks
+/// (`training_blocks`; all of them when there are fewer), drawn without replacement from a
+/// generator seeded with `seed`:
+///  - *Seeding*: k-means++ (each new codeword drawn with probability proportional to the squared
+///    distance to the nearest codeword so far), over at most max(16 K, 8192) evenly spaced
+///    training blocks; with no more training blocks than K, every block is a codeword. For large
+///    codebooks (the pruned search), where N * K distance updates
+///    would dominate, seeding is hierarchical: k-means++ picks sqrt(K) coarse centres, a few
+///    coarse Lloyd steps group the sample into cells, each cell gets a share of the K codewords in
+///    proportion to its distortion (at most one per member), and k-means++ seeds each cell's share
+///    among its members.
+///  - *Iterations*: assign every training block to its nearest codeword (kept on its previous one
+///    unless the search finds a closer one, so that the distortion never increases, even with the
+///    approximate search), then move each codeword to the mean of its blocks; a codeword left
+///    empty moves to the training block farthest from its codeword. Stops after `max_iterations`
+///    or when the distortion falls by less than `min_improvement` (relative).
+///  - *Encoding*: every block of the field, against the codewords as they are stored (quantized
+///    to S and loaded back), so the reported distortion is what rendering sees.
+///
+/// **Search.** `VqSearch::exhaustive` compares a block with every codeword (partial distance
+/// search: it stops summing a codeword once it is farther than the best so far).
+/// `VqSearch::pruned` is an inverted file: the codewords are grouped into sqrt(K) cells around
+/// coarse centres; a block is compared with the coarse centres, then with the codewords of its
+/// `probes` nearest cells only. That is approximate; `verify_blocks` measures how much it costs:
+/// the same subset of blocks encoded both ways (VqReport::verify_*). `automatic` picks exhaustive
+/// up to 1024 codewords.
+///
+/// **Determinism.** The output (codebook, indices, report distortions) depends only on the field,
+/// the options and the seed, never on the number of threads: every block's search is independent,
+/// sums are taken in a fixed order (per fixed chunk, then over chunks), codewords are averaged over
+/// their blocks in block order.
+#pragma once
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <span>
+#include <sstream>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "../backend/vq.hpp"
+#include "../core/error.hpp"
+#include "../core/parallel.hpp"
+#include "../field/light_field.hpp"
+
+namespace lightslab {
+
+enum class VqSearch { automatic, exhaustive, pruned };
+
+/// What compress reports while it runs (for a progress bar).
+struct VqProgress {
+  std::string_view stage;  ///< "seeding", "training" or "encoding"
+  unsigned iteration = 0;  ///< training iteration (1-based), 0 outside training
+  unsigned max_iterations = 0;
+  double fraction = 0.0;      ///< of the whole job done, estimated from work counts
+  double seconds = 0.0;       ///< since compress started
+  double seconds_left = 0.0;  ///< estimate: seconds * (1 - fraction) / fraction
+  double distortion = 0.0;    ///< the last distortion measured (0 before the first)
+};
+
+struct VqOptions {
+  std::size_t codebook_size = 65536;  ///< K, at most the index type's range
+  std::size_t training_blocks = 0;    ///< blocks to train on; 0: min(all, max(2^18, 4 K))
+  unsigned max_iterations = 12;
+  double min_improvement = 1e-3;  ///< stop when the distortion falls by less (relative)
+  std::uint64_t seed = 0x5eed;
+  VqSearch search = VqSearch::automatic;
+  std::size_t probes = 12;        ///< cells searched by VqSearch::pruned
+  std::size_t verify_blocks = 0;  ///< blocks encoded both pruned and exhaustively, for the report
+  std::function<void(const VqProgress&)> progress{};  ///< called from the calling thread
+};
+
+struct VqReport {
+  std::size_t blocks = 0, training_blocks = 0, codebook_size = 0;
+  std::size_t dimension = 0;  ///< floats per block vector
+  bool pruned = false;        ///< the search used
+  /// Mean squared error per float of the training blocks: [0] after seeding, [i] after
+  /// iteration i's assignment. Never increases (up to the rounding of the sums, about 1e-15
+  /// relative: each block's distance can only fall, each codeword's sum too).
+  std::vector<double> distortion;
+  std::size_t reseeded = 0;       ///< empty codewords moved, over all iterations
+  double encode_distortion = 0.0;  ///< mean squared error per float over every sample of the field
+  double seed_seconds = 0.0, train_seconds = 0.0, encode_seconds = 0.0;
+  /// verify_blocks > 0: the mean squared error per float of that many blocks (evenly spaced)
+  /// encoded by the search used and by exhaustive search.
+  std::size_t verify_blocks = 0;
+  double verify_search_distortion = 0.0, verify_exhaustive_distortion = 0.0;
+};
+
+namespace detail::vq {
+
+/// Squared distance of two D-float vectors (D a multiple of 8), giving up once it exceeds
+/// `bound` (checked every 16 floats): the result is then some value > bound.
+inline float dist2(const float* a, const float* b, std::size_t D, float bound) noexcept {
+  float acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  std::size_t i = 0;
+  while (i < D) {
+    const std::size_t end = std::min(D, i + 16);
+    for (; i < end; i += 8)
+      for (std::size_t k = 0; k < 8; ++k) {
+        const float d = a[i + k] - b[i + k];
+        acc[k] += d * d;
+      }
+    const float s = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+    if (s > bound) return s;
+  }
+  return ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+}
+
+/// A set of D-float vectors, row-major, rows padded to a multiple of 8 floats with zeros.
+struct Matrix {
+  std::size_t rows = 0, dim = 0, stride = 0;
+  std::vector<float> data;
+  Matrix() = default;
+  Matrix(std::size_t n, std::size_t d) : rows(n), dim(d), stride((d + 7) / 8 * 8), data(n * stride, 0.0f) {}
+  float* row(std::size_t i) noexcept { return data.data() + i * stride; }
+  const float* row(std::size_t i) const noexcept { return data.data() + i * stride; }
+};
+
+struct Match {
+  std::uint32_t index = 0;
+  float d2 = std::numeric_limits<float>::infinity();
+};
+
+/// Exhaustive nearest row of `c` to x, ties to the lower index.
+inline Match nearest_exhaustive(const Matrix& c, const float* x, Match best = {}) noexcept {
+  for (std::size_t k = 0; k < c.rows; ++k) {
+    const float d = dist2(x, c.row(k), c.stride, best.d2);
+    if (d < best.d2 || (d == best.d2 && k < best.index)) best = {static_cast<std::uint32_t>(k), d};
+  }
+  return best;
+}
+
+/// The inverted file over a codebook: cells around coarse centres, each listing its codewords.
+struct InvertedFile {
+  Matrix centres;
+  std::vector<std::uint32_t> cell_start, members;  ///< members of cell c: [cell_start[c], cell_start[c+1])
+  Matrix grouped;                                  ///< the codewords, in members order
+
+  /// Groups codebook `c` around `centres` (each codeword to its nearest centre), then moves each
+  /// centre to the mean of its codewords (one coarse Lloyd step, warm-started across calls).
+  template <class E>
+  void build(const Matrix& c, const E& exec) {
+    const std::size_t nc = centres.rows;
+    std::vector<std::uint32_t> cell(c.rows);
+    parallel_for(exec, c.rows, 256, [&](std::size_t b, std::size_t e) {
+      for (std::size_t k = b; k < e; ++k) cell[k] = nearest_exhaustive(centres, c.row(k)).index;
+    });
+    cell_start.assign(nc + 1, 0);
+    for (auto x : cell) ++cell_start[x + 1];
+    for (std::size_t i = 0; i < nc; ++i) cell_start[i + 1] += cell_start[i];
+    members.assign(c.rows, 0);
+    std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
+    for (std::size_t k = 0; k < c.rows; ++k) members[fill[cell[k]]++] = static_cast<std::uint32_t>(k);
+    grouped = Matrix(c.rows, c.dim);
+    for (std::size_t i = 0; i < c.rows; ++i) std::copy_n(c.row(members[i]), c.stride, grouped.row(i));
+    for (std::size_t q = 0; q < nc; ++q) {
+      const std::size_t n = cell_start[q + 1] - cell_start[q];
+      if (n == 0) continue;
+      std::vector<double> sum(c.stride, 0.0);
+      for (std::size_t i = cell_start[q]; i < cell_start[q + 1]; ++i)
+        for (std::size_t j = 0; j < c.dim; ++j) sum[j] += grouped.row(i)[j];
+      for (std::size_t j = 0; j < c.dim; ++j) centres.row(q)[j] = static_cast<float>(sum[j] / static_cast<double>(n));
+    }
+  }
+
+  /// Match codeword among the cells of the `probes` nearest centres (or `best` if none is closer).
+  Match search(const float* x, std::size_t probes, Match best) const noexcept {
+    constexpr std::size_t max_probes = 64;
+    probes = std::min({probes, centres.rows, max_probes});
+    std::pair<float, std::uint32_t> near[max_probes];
+    std::size_t have = 0;
+    for (std::size_t q = 0; q < centres.rows; ++q) {
+      const float bound = have == probes ? near[have - 1].first : std::numeric_limits<float>::infinity();
+      const float d = dist2(x, centres.row(q), centres.stride, bound);
+      if (have == probes && !(d < bound)) continue;
+      std::size_t i = have == probes ? have - 1 : have++;
+      while (i > 0 && near[i - 1].first > d) {
+        near[i] = near[i - 1];
+        --i;
+      }
+      near[i] = {d, static_cast<std::uint32_t>(q)};
+    }
+    for (std::size_t p = 0; p < have; ++p) {
+      const std::uint32_t q = near[p].second;
+      for (std::size_t i = cell_start[q]; i < cell_start[q + 1]; ++i) {
+        const float d = dist2(x, grouped.row(i), grouped.stride, best.d2);
+        const std::uint32_t k = members[i];
+        if (d < best.d2 || (d == best.d2 && k < best.index)) best = {k, d};
+      }
+    }
+    return best;
+  }
+};
+
+/// k-means++ seeding of k rows of `c` from the rows `pool` of `x` (indices into x), drawing with
+/// `rng`. Returns how many distinct codewords it could seed (fewer than k when the pool has
+/// fewer distinct vectors; the rest are copies of the first).
+inline std::size_t kmeanspp(const Matrix& x, std::span<const std::uint32_t> pool, Matrix& c, std::size_t first_row,
+                            std::size_t k, std::mt19937_64& rng) {
+  if (k == 0 || pool.empty()) return 0;
+  std::vector<float> d2(pool.size(), std::numeric_limits<float>::infinity());
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::size_t pick = std::uniform_int_distribution<std::size_t>(0, pool.size() - 1)(rng);
+  std::size_t seeded = 0;
+  for (; seeded < k; ++seeded) {
+    const float* chosen = x.row(pool[pick]);
+    std::copy_n(chosen, x.stride, c.row(first_row + seeded));
+    double total = 0.0;
+    for (std::size_t i = 0; i < pool.size(); ++i) {
+      const float d = dist2(x.row(pool[i]), chosen, x.stride, d2[i]);
+      if (d < d2[i]) d2[i] = d;
+      total += d2[i];
+    }
+    if (seeded + 1 == k) {
+      ++seeded;
+      break;
+    }
+    if (!(total > 0.0)) {  // every pool vector is a codeword already
+      ++seeded;
+      break;
+    }
+    double r = unit(rng) * total;
+    pick = pool.size() - 1;
+    for (std::size_t i = 0; i < pool.size(); ++i) {
+      r -= d2[i];
+      if (r < 0.0 && d2[i] > 0.0f) {
+        pick = i;
+        break;
+      }
+    }
+    while (pick > 0 && !(d2[pick] > 0.0f)) --pick;  // rounding at the end: never re-pick a codeword
+  }
+  for (std::size_t i = seeded; i < k; ++i) std::copy_n(c.row(first_row), c.stride, c.row(first_row + i));
+  return seeded;
+}
+
+}  // namespace detail::vq
+
+/// Compresses a field into a Vq field (see the file comment). @throws Error when the codebook
+/// size is 0 or beyond the index type.
+template <std::unsigned_integral I = std::uint16_t, class Shape = CubicBlock<2>, SampleType S, Parameterization P,
+          class B, ExecutionPolicy E = Parallel>
+LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const VqOptions& opt = {},
+                                        VqReport* report = nullptr, const E& exec = {}) {
+  using namespace detail::vq;
+  using Out = typename Vq<I, Shape>::template storage<S, P::rank>;
+  using T = sample_traits<S>;
+  constexpr std::size_t R = P::rank;
+  constexpr std::size_t N = T::channels;
+  constexpr std::size_t V = Out::block_volume;
+  const auto clock_start = std::chrono::steady_clock::now();
+  auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count(); };
+
+  const std::size_t K = opt.codebook_size;
+  Out out(field.extents(), K == 0 ? 0 : K);  // throws on a bad codebook size
+  const Extents<R> e = field.extents();
+  const Extents<R> nb = out.block_extents();
+  const std::size_t n_blocks = out.block_count();
+  const std::size_t D = V * N;
+
+  // block b's vector: its samples' accumulators in parity order, clamped to the grid
+  auto block_vector = [&](std::size_t b, float* dst) {
+    Extents<R> bi;
+    std::size_t rest = b;
+    for (std::size_t d = 0; d < R; ++d) {
+      bi[d] = static_cast<std::uint32_t>(rest % nb[d]);
+      rest /= nb[d];
+    }
+    Extents<R> o{};
+    for (std::size_t p = 0; p < V; ++p) {
+      Extents<R> idx;
+      for (std::size_t d = 0; d < R; ++d) idx[d] = std::min(bi[d] * Out::block[d] + o[d], e[d] - 1);
+      const auto a = T::load(field.storage().fetch(idx));
+      for (std::size_t c = 0; c < N; ++c) dst[p * N + c] = a[c];
+      for (std::size_t d = 0; d < R; ++d) {
+        if (++o[d] < Out::block[d]) break;
+        o[d] = 0;
+      }
+    }
+  };
+
+  // ---- the training sample -------------------------------------------------------------------
+  std::mt19937_64 rng(opt.seed);
+  const std::size_t n_train =
+      std::min(n_blocks, opt.training_blocks ? opt.training_blocks : std::max<std::size_t>(std::size_t{1} << 18, 4 * K));
+  std::vector<std::uint32_t> train_ids(n_train);
+  if (n_train == n_blocks) {
+    std::iota(train_ids.begin(), train_ids.end(), 0u);
+  } else {  // Floyd's sampling without replacement, then sorted (block order: coherent reads)
+    std::vector<std::uint32_t> chosen;
+    chosen.reserve(n_train);
+    std::vector<bool> taken(n_blocks, false);
+    for (std::size_t j = n_blocks - n_train; j < n_blocks; ++j) {
+      std::size_t t = std::uniform_int_distribution<std::size_t>(0, j)(rng);
+      if (taken[t]) t = j;
+      taken[t] = true;
+    }
+    std::size_t w = 0;
+    for (std::size_t i = 0; i < n_blocks; ++i)
+      if (taken[i]) train_ids[w++] = static_cast<std::uint32_t>(i);
+  }
+  Matrix x(n_train, D);
+  parallel_for(exec, n_train, 1024, [&](std::size_t b, std::size_t end) {
+    for (std::size_t i = b; i < end; ++i) block_vector(train_ids[i], x.row(i));
+  });
+
+  const bool pruned = opt.search == VqSearch::pruned || (opt.search == VqSearch::automatic && K > 1024);
+  const std::size_t n_cells = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(std::sqrt(double(K)))));
+  const unsigned total_iterations = std::max(1u, opt.max_iterations);
+  // work estimate for progress: seeding ~ 1 iteration, each iteration 1, encoding n_blocks / n_train
+  const double work_total = 2.0 + total_iterations + static_cast<double>(n_blocks) / static_cast<double>(n_train);
+  VqReport rep;
+  rep.blocks = n_blocks;
+  rep.training_blocks = n_train;
+  rep.codebook_size = K;
+  rep.dimension = D;
+  rep.pruned = pruned;
+  auto tell = [&](std::string_view stage, unsigned it, double work_done) {
+    if (!opt.progress) return;
+    VqProgress p;
+    p.stage = stage;
+    p.iteration = it;
+    p.max_iterations = total_iterations;
+    p.fraction = std::clamp(work_done / work_total, 0.0, 1.0);
+    p.seconds = seconds();
+    p.seconds_left = p.fraction > 0.0 ? p.seconds * (1.0 - p.fraction) / p.fraction : 0.0;
+    p.distortion = rep.distortion.empty() ? 0.0 : rep.distortion.back();
+    opt.progress(p);
+  };
+  tell("seeding", 0, 0.0);
+
+  // ---- seeding ----------------------------------------------------------------------------------
+  Matrix c(K, D);
+  std::vector<std::uint32_t> all(n_train);
+  std::iota(all.begin(), all.end(), 0u);
+  InvertedFile ivf;
+  if (n_train <= K) {  // every training block can be a codeword of its own
+    for (std::size_t k = 0; k < K; ++k) std::copy_n(x.row(k < n_train ? k : 0), x.stride, c.row(k));
+  } else if (!pruned || n_cells < 2) {
+    // k-means++ over an evenly spaced pool of at most max(16 K, 8192) training blocks
+    const std::size_t n_pool = std::min(n_train, std::max<std::size_t>(16 * K, 8192));
+    std::vector<std::uint32_t> pool(n_pool);
+    for (std::size_t i = 0; i < n_pool; ++i) pool[i] = static_cast<std::uint32_t>(i * n_train / n_pool);
+    kmeanspp(x, pool, c, 0, K, rng);
+  } else {
+    // coarse centres by k-means++ and a few Lloyd steps on the training sample
+    ivf.centres = Matrix(n_cells, D);
+    kmeanspp(x, all, ivf.centres, 0, n_cells, rng);
+    std::vector<std::uint32_t> cell(n_train);
+    for (int step = 0; step < 4; ++step) {
+      parallel_for(exec, n_train, 1024, [&](std::size_t b, std::size_t end) {
+        for (std::size_t i = b; i < end; ++i) cell[i] = nearest_exhaustive(ivf.centres, x.row(i)).index;
+      });
+      std::vector<double> sum(n_cells * D, 0.0);
+      std::vector<std::size_t> count(n_cells, 0);
+      for (std::size_t i = 0; i < n_train; ++i) {
+        ++count[cell[i]];
+        for (std::size_t j = 0; j < D; ++j) sum[cell[i] * D + j] += x.row(i)[j];
+      }
+      for (std::size_t q = 0; q < n_cells; ++q)
+        if (count[q])
+          for (std::size_t j = 0; j < D; ++j) ivf.centres.row(q)[j] = static_cast<float>(sum[q * D + j] / double(count[q]));
+    }
+    // members and distortion of each cell
+    std::vector<std::vector<std::uint32_t>> pools(n_cells);
+    std::vector<double> cell_d(n_cells, 0.0);
+    for (std::size_t i = 0; i < n_train; ++i) {
+      pools[cell[i]].push_back(static_cast<std::uint32_t>(i));
+      cell_d[cell[i]] += dist2(x.row(i), ivf.centres.row(cell[i]), D, std::numeric_limits<float>::infinity());
+    }
+    // shares of K in proportion to distortion (largest remainder), at least 1 for a non-empty
+    // cell, at most its member count; what cannot be placed goes to the cells with room
+    std::vector<std::size_t> share(n_cells, 0);
+    const double dtot = std::accumulate(cell_d.begin(), cell_d.end(), 0.0);
+    std::size_t placed = 0;
+    std::vector<std::pair<double, std::size_t>> rem;
+    for (std::size_t q = 0; q < n_cells; ++q) {
+      if (pools[q].empty()) continue;
+      const double want = dtot > 0.0 ? double(K) * cell_d[q] / dtot : double(K) / double(n_cells);
+      share[q] = std::clamp<std::size_t>(static_cast<std::size_t>(want), 1, pools[q].size());
+      placed += share[q];
+      rem.push_back({want - std::floor(want), q});
+    }
+    std::stable_sort(rem.begin(), rem.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    while (placed > K) {  // too many minimum shares: trim the largest
+      const auto q = static_cast<std::size_t>(std::max_element(share.begin(), share.end()) - share.begin());
+      --share[q];
+      --placed;
+    }
+    for (bool progress_made = true; placed < K && progress_made;) {
+      progress_made = false;
+      for (const auto& [r, q] : rem) {
+        if (placed == K) break;
+        if (share[q] < pools[q].size()) {
+          ++share[q];
+          ++placed;
+          progress_made = true;
+        }
+      }
+    }
+    // each cell seeds its share from its own generator (seed, cell): in parallel, deterministic
+    std::vector<std::size_t> first(n_cells + 1, 0);
+    for (std::size_t q = 0; q < n_cells; ++q) first[q + 1] = first[q] + share[q];
+    const std::uint64_t cell_seed = rng();
+    parallel_for(exec, n_cells, 4, [&](std::size_t qb, std::size_t qe) {
+      for (std::size_t q = qb; q < qe; ++q) {
+        if (!share[q]) continue;
+        std::mt19937_64 cell_rng(cell_seed + 0x9e3779b97f4a7c15ull * (q + 1));
+        kmeanspp(x, pools[q], c, first[q], share[q], cell_rng);
+      }
+    });
+    for (std::size_t row = first[n_cells]; row < K; ++row) std::copy_n(c.row(0), c.stride, c.row(row));
+  }
+  if (pruned && ivf.centres.rows == 0) {
+    ivf.centres = Matrix(n_cells, D);
+    for (std::size_t q = 0; q < n_cells; ++q) std::copy_n(c.row(q * K / n_cells), c.stride, ivf.centres.row(q));
+  }
+  rep.seed_seconds = seconds();
+
+  // ---- Lloyd iterations -----------------------------------------------------------------------
+  auto search = [&](const float* v, Match start) {
+    return pruned ? ivf.search(v, opt.probes, start) : nearest_exhaustive(c, v, start);
+  };
+  constexpr std::size_t chunk = 2048;  // fixed chunks: sums in an order independent of threads
+  const std::size_t n_chunks = (n_train + chunk - 1) / chunk;
+  std::vector<std::uint32_t> assign(n_train, 0);
+  std::vector<float> dist(n_train, 0.0f);
+  bool have_assignment = false;
+  double previous = std::numeric_limits<double>::infinity();
+  for (unsigned it = 0; it <= total_iterations; ++it) {
+    if (pruned) ivf.build(c, exec);
+    std::vector<double> partial(n_chunks, 0.0);
+    parallel_for(exec, n_chunks, 1, [&](std::size_t cb, std::size_t ce) {
+      for (std::size_t ch = cb; ch < ce; ++ch) {
+        double s = 0.0;
+        for (std::size_t i = ch * chunk; i < std::min(n_train, (ch + 1) * chunk); ++i) {
+          Match start;
+          if (have_assignment)
+            start = {assign[i], dist2(x.row(i), c.row(assign[i]), c.stride, std::numeric_limits<float>::infinity())};
+          const Match n = search(x.row(i), start);
+          assign[i] = n.index;
+          dist[i] = n.d2;
+          s += n.d2;
+        }
+        partial[ch] = s;
+      }
+    });
+    have_assignment = true;
+    const double d = std::accumulate(partial.begin(), partial.end(), 0.0) / (double(n_train) * double(D));
+    rep.distortion.push_back(d);
+    tell("training", it, 1.0 + it);
+    if (it == total_iterations) break;
+    if (it > 0 && previous - d <= opt.min_improvement * previous) break;
+    previous = d;
+    // update: each codeword to the mean of its blocks, in block order
+    std::vector<std::uint32_t> start(K + 1, 0), order(n_train);
+    for (auto a : assign) ++start[a + 1];
+    for (std::size_t k = 0; k < K; ++k) start[k + 1] += start[k];
+    {
+      std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+      for (std::size_t i = 0; i < n_train; ++i) order[fill[assign[i]]++] = static_cast<std::uint32_t>(i);
+    }
+    parallel_for(exec, K, 256, [&](std::size_t kb, std::size_t ke) {
+      std::vector<double> sum(D);
+      std::vector<float> mean(c.stride, 0.0f);
+      for (std::size_t k = kb; k < ke; ++k) {
+        const std::size_t n = start[k + 1] - start[k];
+        if (n == 0) continue;
+        std::fill(sum.begin(), sum.end(), 0.0);
+        for (std::size_t m = start[k]; m < start[k + 1]; ++m)
+          for (std::size_t j = 0; j < D; ++j) sum[j] += x.row(order[m])[j];
+        for (std::size_t j = 0; j < D; ++j) mean[j] = static_cast<float>(sum[j] / double(n));
+        // the mean is optimal in exact arithmetic; keep the old codeword where float rounding
+        // would make the members' distortion grow
+        double before = 0.0, after = 0.0;
+        for (std::size_t m = start[k]; m < start[k + 1]; ++m) {
+          before += dist[order[m]];
+          after += dist2(x.row(order[m]), mean.data(), c.stride, std::numeric_limits<float>::infinity());
+        }
+        if (after <= before) std::copy_n(mean.data(), c.stride, c.row(k));
+      }
+    });
+    // empty codewords: to the blocks farthest from their codewords (distinct ones, ties by index)
+    std::vector<std::uint32_t> empty;
+    for (std::size_t k = 0; k < K; ++k)
+      if (start[k + 1] == start[k]) empty.push_back(static_cast<std::uint32_t>(k));
+    if (!empty.empty()) {
+      std::vector<std::uint32_t> far(n_train);
+      std::iota(far.begin(), far.end(), 0u);
+      const std::size_t m = std::min(empty.size(), n_train);
+      std::partial_sort(far.begin(), far.begin() + static_cast<std::ptrdiff_t>(m), far.end(),
+                        [&](std::uint32_t a, std::uint32_t b) { return dist[a] > dist[b] || (dist[a] == dist[b] && a < b); });
+      for (std::size_t j = 0; j < m; ++j) {
+        if (!(dist[far[j]] > 0.0f)) break;  // nothing left to improve
+        std::copy_n(x.row(far[j]), x.stride, c.row(empty[j]));
+        ++rep.reseeded;
+      }
+    }
+  }
+  rep.train_seconds = seconds() - rep.seed_seconds;
+
+  // ---- encoding, against the codewords as stored --------------------------------------------------
+  {
+    std::vector<S> samples(V);
+    for (std::size_t k = 0; k < K; ++k) {
+      for (std::size_t p = 0; p < V; ++p) {
+        Accum<N> a;
+        for (std::size_t ch = 0; ch < N; ++ch) a[ch] = c.row(k)[p * N + ch];
+        samples[p] = T::store(a);
+        const auto back = T::load(samples[p]);
+        for (std::size_t ch = 0; ch < N; ++ch) c.row(k)[p * N + ch] = back[ch];
+      }
+      out.set_codeword(k, samples);
+    }
+  }
+  if (pruned) ivf.build(c, exec);
+  const double encode_start = seconds();
+  tell("encoding", 0, 2.0 + total_iterations);
+  const std::size_t n_enc_chunks = (n_blocks + chunk - 1) / chunk;
+  std::vector<double> partial(n_enc_chunks, 0.0);
+  auto indices = out.indices();
+  const std::size_t report_every = std::max<std::size_t>(1, n_enc_chunks / 100);
+  for (std::size_t cb = 0; cb < n_enc_chunks; cb += report_every) {  // slices between progress reports
+    const std::size_t ce = std::min(n_enc_chunks, cb + report_every);
+    parallel_for(exec, ce - cb, 1, [&](std::size_t b0, std::size_t b1) {
+      std::vector<float> v(c.stride, 0.0f);
+      for (std::size_t ch = cb + b0; ch < cb + b1; ++ch) {
+        double s = 0.0;
+        for (std::size_t b = ch * chunk; b < std::min(n_blocks, (ch + 1) * chunk); ++b) {
+          block_vector(b, v.data());
+          const Match n = search(v.data(), Match{});
+          indices[b] = static_cast<I>(n.index);
+          s += n.d2;
+        }
+        partial[ch] = s;
+      }
+    });
+    tell("encoding", 0, 2.0 + total_iterations + double(ce) * chunk / double(n_train));
+  }
+  rep.encode_distortion = std::accumulate(partial.begin(), partial.end(), 0.0) / (double(n_blocks) * double(D));
+  rep.encode_seconds = seconds() - encode_start;
+
+  if (opt.verify_blocks > 0) {
+    const std::size_t m = std::min(opt.verify_blocks, n_blocks);
+    std::vector<double> ds(m, 0.0), de(m, 0.0);
+    parallel_for(exec, m, 64, [&](std::size_t b0, std::size_t b1) {
+      std::vector<float> v(c.stride, 0.0f);
+      for (std::size_t j = b0; j < b1; ++j) {
+        const std::size_t b = j * n_blocks / m;
+        block_vector(b, v.data());
+        ds[j] = search(v.data(), Match{}).d2;
+        de[j] = nearest_exhaustive(c, v.data()).d2;
+      }
+    });
+    rep.verify_blocks = m;
+    rep.verify_search_distortion = std::accumulate(ds.begin(), ds.end(), 0.0) / (double(m) * double(D));
+    rep.verify_exhaustive_distortion = std::accumulate(de.begin(), de.end(), 0.0) / (double(m) * double(D));
+  }
+  tell("encoding", 0, work_total);
+  if (report) *report = std::move(rep);
+  return LightField<S, P, Vq<I, Shape>>(field.param(), std::move(out));
+}
+
+/// A dense Cpu copy of a Vq field (tests and tools; rendering samples the Vq field directly).
+template <SampleType S, Parameterization P, std::unsigned_integral I, class Shape>
+LightField<S, P, Cpu<>> decompress(const LightField<S, P, Vq<I, Shape>>& field) {
+  return LightField<S, P, Cpu<>>(field.param(), decompress_storage(field.storage()));
+}
+
+}  // namespace lightslab

@@ -1,0 +1,172 @@
+// SPDX-License-Identifier: MIT
+// Vector quantizer training (vq/train.hpp): a field of exactly N distinct blocks comes back
+// exactly from N codewords; the Lloyd distortion never increases; the same seed gives the same
+// codebook and indices on 1 and 2 threads; the pruned search against exhaustive search; the
+// reported encode distortion equals the one measured on the decompressed field; progress reports.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include <lightslab/lightslab.hpp>
+#include <lightslab/vq/train.hpp>
+
+#include "support/random.hpp"
+
+namespace ls = lightslab;
+using lightslab::test::Rng;
+
+namespace {
+
+ls::TwoPlane slab(glm::uvec2 st, glm::uvec2 uv) {
+  return ls::TwoPlane(ls::PlaneRect{0.0f, {-1.0f, -1.0f}, {1.0f, 1.0f}, st},
+                      ls::PlaneRect{2.0f, {-2.0f, -1.5f}, {2.0f, 1.5f}, uv});
+}
+
+/// A smooth RGB field with some noise: the kind of data VQ is for.
+ls::LightField<ls::Rgb<ls::Half>, ls::TwoPlane> smooth_field(glm::uvec2 st, glm::uvec2 uv, Rng& rng) {
+  ls::LightField<ls::Rgb<ls::Half>, ls::TwoPlane> f(slab(st, uv));
+  const float a = rng.uniformf(2.0f, 5.0f), b = rng.uniformf(1.0f, 3.0f);
+  std::vector<float> noise(f.size());
+  for (auto& n : noise) n = rng.uniformf(-0.02f, 0.02f);
+  f.fill_index([&](const ls::Extents<4>& i) {
+    const float u = float(i[0]) / 8.0f, v = float(i[1]) / 8.0f, s = float(i[2]) / 4.0f, t = float(i[3]) / 4.0f;
+    const std::size_t o = i[0] + f.extents()[0] * (i[1] + f.extents()[1] * (i[2] + f.extents()[2] * std::size_t{i[3]}));
+    const float r = 0.5f + 0.4f * std::sin(a * u + s) * std::cos(b * v - t) + noise[o];
+    return ls::sample_traits<ls::Rgb<ls::Half>>::encode({r, 0.5f * r + 0.2f * s, 1.0f - r});
+  }, ls::Serial{});
+  return f;
+}
+
+template <class F1, class F2>
+bool same_samples(const F1& a, const F2& b) {
+  const auto e = a.extents();
+  for (std::uint32_t t = 0; t < e[3]; ++t)
+    for (std::uint32_t s = 0; s < e[2]; ++s)
+      for (std::uint32_t v = 0; v < e[1]; ++v)
+        for (std::uint32_t u = 0; u < e[0]; ++u) {
+          const auto x = a.at({u, v, s, t}), y = b.at({u, v, s, t});
+          if (std::memcmp(&x, &y, sizeof x) != 0) return false;
+        }
+  return true;
+}
+
+}  // namespace
+
+TEST(VqTrain, NDistinctBlocksWithNCodewordsAreExact) {
+  Rng rng("vq_exact");
+  const auto param = slab({8, 6}, {16, 10});  // 8 x 5 x 4 x 3 = 480 blocks
+  constexpr std::size_t n_distinct = 40;
+  // N distinct random blocks, each block of the field a copy of one of them
+  ls::PaperVq::storage<ls::Rgb<ls::Half>, 4> truth(param.extents(), n_distinct);
+  std::vector<ls::Rgb<ls::Half>> block(16);
+  for (std::size_t k = 0; k < n_distinct; ++k) {
+    for (auto& s : block)
+      s = ls::sample_traits<ls::Rgb<ls::Half>>::encode({rng.uniformf(0.0f, 4.0f), rng.uniformf(0.0f, 1.0f), rng.uniformf(0.0f, 1.0f)});
+    truth.set_codeword(k, block);
+  }
+  for (std::size_t i = 0; i < truth.block_count(); ++i)
+    truth.indices()[i] = static_cast<std::uint16_t>(i < n_distinct ? i : rng.integer<std::size_t>(0, n_distinct - 1));
+  const ls::LightField<ls::Rgb<ls::Half>, ls::TwoPlane> field(param, ls::decompress_storage(truth));
+  ls::VqReport rep;
+  const auto vq = ls::compress(field, {.codebook_size = n_distinct, .search = ls::VqSearch::exhaustive}, &rep);
+  EXPECT_EQ(rep.encode_distortion, 0.0);
+  EXPECT_TRUE(same_samples(vq, field));
+  EXPECT_TRUE(same_samples(ls::decompress(vq), field));
+}
+
+TEST(VqTrain, DistortionNeverIncreasesAndReportIsWhatRenderingSees) {
+  for (auto search : {ls::VqSearch::exhaustive, ls::VqSearch::pruned}) {
+    Rng rng("vq_monotone");
+    const auto field = smooth_field({8, 8}, {32, 32}, rng);  // 4096 blocks
+    ls::VqReport rep;
+    const auto vq = ls::compress(field, {.codebook_size = 256, .max_iterations = 10, .min_improvement = 0.0, .search = search}, &rep);
+    ASSERT_GE(rep.distortion.size(), 3u);
+    for (std::size_t i = 1; i < rep.distortion.size(); ++i)
+      EXPECT_LE(rep.distortion[i], rep.distortion[i - 1] * (1.0 + 1e-12)) << "iteration " << i;
+    EXPECT_LT(rep.distortion.back(), 0.8 * rep.distortion.front());
+    EXPECT_EQ(rep.pruned, search == ls::VqSearch::pruned);
+    EXPECT_EQ(rep.blocks, 4096u);
+    EXPECT_EQ(rep.dimension, 48u);
+    // encode_distortion: the mean squared error per channel of the decompressed field
+    const auto back = ls::decompress(vq);
+    double se = 0.0;
+    for (std::size_t i = 0; i < field.size(); ++i) {
+      const auto a = ls::sample_traits<ls::Rgb<ls::Half>>::load(field.storage().data()[i]);
+      const auto b = ls::sample_traits<ls::Rgb<ls::Half>>::load(back.storage().data()[i]);
+      for (int c = 0; c < 3; ++c) se += double(a[c] - b[c]) * double(a[c] - b[c]);
+    }
+    EXPECT_NEAR(rep.encode_distortion, se / (3.0 * double(field.size())), 1e-6 * rep.encode_distortion);
+    EXPECT_GT(rep.encode_distortion, 0.0);
+  }
+}
+
+TEST(VqTrain, SameSeedSameOutputOnOneAndTwoThreads) {
+  Rng rng("vq_threads");
+  const auto field = smooth_field({6, 8}, {20, 24}, rng);
+  for (auto search : {ls::VqSearch::exhaustive, ls::VqSearch::pruned}) {
+    const ls::VqOptions opt{.codebook_size = 100, .max_iterations = 6, .seed = 7, .search = search};
+    ls::VqReport r1, r2, r3;
+    const auto a = ls::compress(field, opt, &r1, ls::Parallel{.threads = 1});
+    const auto b = ls::compress(field, opt, &r2, ls::Parallel{.threads = 2, .grain = 3});
+    const auto c = ls::compress(field, opt, &r3, ls::Serial{});
+    ASSERT_TRUE(std::equal(a.storage().indices().begin(), a.storage().indices().end(), b.storage().indices().begin()));
+    ASSERT_TRUE(std::equal(a.storage().indices().begin(), a.storage().indices().end(), c.storage().indices().begin()));
+    for (std::size_t p = 0; p < 16; ++p) {
+      ASSERT_EQ(std::memcmp(a.storage().table(p).data(), b.storage().table(p).data(), 100 * sizeof(ls::Rgb<ls::Half>)), 0);
+      ASSERT_EQ(std::memcmp(a.storage().table(p).data(), c.storage().table(p).data(), 100 * sizeof(ls::Rgb<ls::Half>)), 0);
+    }
+    EXPECT_EQ(r1.distortion, r2.distortion);
+    EXPECT_EQ(r1.encode_distortion, r2.encode_distortion);
+    // another seed gives another codebook
+    const auto d = ls::compress(field, ls::VqOptions{.codebook_size = 100, .max_iterations = 6, .seed = 8, .search = search});
+    EXPECT_FALSE(std::equal(a.storage().indices().begin(), a.storage().indices().end(), d.storage().indices().begin()));
+  }
+}
+
+TEST(VqTrain, PrunedSearchAgainstExhaustiveAndProgress) {
+  Rng rng("vq_pruned");
+  const auto field = smooth_field({8, 8}, {32, 32}, rng);
+  std::vector<ls::VqProgress> seen;
+  ls::VqReport rep;
+  (void)ls::compress(field,
+                     {.codebook_size = 1024, .max_iterations = 4, .search = ls::VqSearch::pruned, .probes = 8,
+                      .verify_blocks = 2000, .progress = [&](const ls::VqProgress& p) { seen.push_back(p); }},
+                     &rep);
+  EXPECT_EQ(rep.verify_blocks, 2000u);
+  EXPECT_GE(rep.verify_search_distortion, rep.verify_exhaustive_distortion);
+  // within 0.2 dB of exhaustive search: MSE ratio below 10^0.02
+  EXPECT_LT(rep.verify_search_distortion, rep.verify_exhaustive_distortion * std::pow(10.0, 0.02));
+  ASSERT_GE(seen.size(), 4u);
+  EXPECT_EQ(seen.front().stage, "seeding");
+  EXPECT_EQ(seen.back().stage, "encoding");
+  EXPECT_DOUBLE_EQ(seen.back().fraction, 1.0);
+  for (std::size_t i = 1; i < seen.size(); ++i) EXPECT_GE(seen[i].fraction, seen[i - 1].fraction);
+}
+
+TEST(VqTrain, EveryCodeCompressesAndRendersLikeItsDecompressedCopy) {
+  Rng rng("vq_codes");
+  ls::LightField<ls::Covered<ls::Direction3<ls::Half>>, ls::TwoPlane> field(slab({6, 6}, {16, 16}));
+  field.fill([&](const ls::Ray& r) {
+    const bool hit = r.direction.x > -0.1f;
+    return ls::CoveredValue<glm::vec3>{glm::normalize(r.direction + glm::vec3(0.2f, 0.0f, 0.0f)), hit ? 1.0f : 0.0f};
+  });
+  const auto vq = ls::compress(field, {.codebook_size = 64});
+  const auto back = ls::decompress(vq);
+  for (int i = 0; i < 500; ++i) {
+    const glm::vec3 a(rng.uniformf(-1.0f, 1.0f), rng.uniformf(-1.0f, 1.0f), 0.0f);
+    const glm::vec3 b(rng.uniformf(-2.0f, 2.0f), rng.uniformf(-1.5f, 1.5f), 2.0f);
+    const ls::Ray r{a, glm::normalize(b - a)};
+    const auto x = vq.lookup(r).value, y = back.lookup(r).value;
+    ASSERT_EQ(std::memcmp(&x, &y, sizeof x), 0);
+  }
+}
+
+TEST(VqTrain, RefusesBadCodebookSizes) {
+  Rng rng("vq_bad");
+  const auto field = smooth_field({4, 4}, {8, 8}, rng);
+  EXPECT_THROW((void)ls::compress(field, {.codebook_size = 0}), ls::Error);
+  EXPECT_THROW((void)ls::compress<std::uint8_t>(field, {.codebook_size = 257}), ls::Error);
+  EXPECT_NO_THROW((void)ls::compress<std::uint8_t>(field, {.codebook_size = 256}));
+}
