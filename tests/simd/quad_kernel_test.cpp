@@ -11,6 +11,7 @@
 
 #include <lightslab/backend/cpu.hpp>
 #include <lightslab/backend/reconstruct.hpp>
+#include <lightslab/backend/vq.hpp>
 #include <lightslab/sample/covered.hpp>
 #include <lightslab/sample/direction3.hpp>
 #include <lightslab/sample/ray4.hpp>
@@ -89,6 +90,40 @@ TYPED_TEST(QuadKernel, BitIdenticalToFetchPath) {
   }
   EXPECT_EQ(compared, shapes.size() * 200 * ls::detail::block_lanes);
   EXPECT_EQ(kernel_shapes, 4u);
+}
+
+/// Gathered corners (Vq storage: corner addresses into the parity tables, each dimension-0 pair
+/// loaded from two places) give the same bits as the fetch path too.
+TYPED_TEST(QuadKernel, VqCornersBitIdenticalToFetchPath) {
+  if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";
+  using S = TypeParam;
+  using T = ls::sample_traits<S>;
+  constexpr std::size_t N = T::channels;
+  ls::test::Rng rng("quad_kernel_vq");
+  for (const ls::Extents<4> e : {ls::Extents<4>{7, 5, 4, 6}, ls::Extents<4>{4, 1, 3, 2}}) {
+    ls::PaperVq::storage<S, 4> vq(e, 23);
+    std::vector<S> block(16);
+    for (std::size_t k = 0; k < 23; ++k) {
+      for (auto& smp : block) {
+        ls::Accum<N> a;
+        for (auto& c : a) c = rng.uniformf(-3.0f, 3.0f);
+        smp = T::store(a);
+      }
+      vq.set_codeword(k, block);
+    }
+    for (auto& i : vq.indices()) i = static_cast<std::uint16_t>(rng.integer<std::size_t>(0, 22));
+    const auto dense = ls::decompress_storage(vq);
+    std::vector<S> samples(dense.data(), dense.data() + dense.size());
+    const ls::test::detail::NamedFetchOnlyStorage<S, 4> fetch(e, samples);
+    const auto kernel = ls::make_sampler(vq, ls::Linear{});
+    const auto generic = ls::make_sampler(fetch, ls::Linear{});
+    for (int n = 0; n < 1000; ++n) {
+      glm::vec4 p;
+      for (int d = 0; d < 4; ++d) p[d] = rng.uniformf(-0.5f, static_cast<float>(e[static_cast<std::size_t>(d)]) - 0.5f);
+      const auto want = generic(p), got = kernel(p);
+      ASSERT_EQ(std::memcmp(&want, &got, sizeof want), 0) << "at " << p.x << "," << p.y << "," << p.z << "," << p.w;
+    }
+  }
 }
 
 /// The kernel reproduces a multilinear function exactly (to float rounding) in the interior,

@@ -19,6 +19,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <type_traits>
 
@@ -169,20 +170,19 @@ inline __m128 lerp4(__m128 a, __m128 b, float f) noexcept {
   return _mm_fmadd_ps(_mm_set1_ps(f), b, _mm_mul_ps(_mm_set1_ps(1.0f - f), a));
 }
 
-template <class S>
-inline sample_accum_t<S> lerp_quad_avx(const S* p, const std::array<std::size_t, 4>& step,
-                                       const std::array<float, 4>& f) noexcept {
+/// The kernel over any source of corner pairs: pair(j) is the [a | b] vector (lower and upper
+/// dimension-0 tap) of corner j of dimensions 1..3 (bit 2: dimension 1, bit 1: 2, bit 0: 3),
+/// 4 floats (2 channels) or 8 (4 channels).
+template <class S, class Pair>
+inline sample_accum_t<S> lerp_quad_avx_pairs(Pair&& pair, const std::array<float, 4>& f) noexcept {
   constexpr std::size_t N = sample_traits<S>::channels;
-  // Corner c: bit 2 = upper in dimension 1, bit 1 = dimension 2, bit 0 = dimension 3.
-  const std::size_t s1 = step[1], s2 = step[2], s3 = step[3];
-  const S* q[8] = {p, p + s3, p + s2, p + s2 + s3, p + s1, p + s1 + s3, p + s1 + s2, p + s1 + s2 + s3};
   sample_accum_t<S> r;
   if constexpr (N == 2) {
     // [a_c b_c] per corner (a: lower dimension-0 tap, b: upper), two corners per register.
-    const __m256 y0 = _mm256_set_m128(load_pair2(q[1]), load_pair2(q[0]));
-    const __m256 y1 = _mm256_set_m128(load_pair2(q[3]), load_pair2(q[2]));
-    const __m256 y2 = _mm256_set_m128(load_pair2(q[5]), load_pair2(q[4]));
-    const __m256 y3 = _mm256_set_m128(load_pair2(q[7]), load_pair2(q[6]));
+    const __m256 y0 = _mm256_set_m128(pair(1), pair(0));
+    const __m256 y1 = _mm256_set_m128(pair(3), pair(2));
+    const __m256 y2 = _mm256_set_m128(pair(5), pair(4));
+    const __m256 y3 = _mm256_set_m128(pair(7), pair(6));
     // Level 0 (dimension 0): a = [a0 a2 | a1 a3], b likewise; corners 4..7 in the second pair.
     const __m256 r03 = lerp8(_mm256_shuffle_ps(y0, y1, 0x44), _mm256_shuffle_ps(y0, y1, 0xEE), f[0]);
     const __m256 r47 = lerp8(_mm256_shuffle_ps(y2, y3, 0x44), _mm256_shuffle_ps(y2, y3, 0xEE), f[0]);
@@ -198,7 +198,7 @@ inline sample_accum_t<S> lerp_quad_avx(const S* p, const std::array<std::size_t,
     r[1] = out[1];
   } else {
     __m256 y[8];
-    for (int c = 0; c < 8; ++c) y[c] = load_pair4(q[c]);  // [a_c | b_c]
+    for (int c = 0; c < 8; ++c) y[c] = pair(c);  // [a_c | b_c]
     // Level 0: [r_c | r_c+1] for c = 0, 2, 4, 6.
     __m256 l0[4];
     for (int k = 0; k < 4; ++k)
@@ -214,6 +214,62 @@ inline sample_accum_t<S> lerp_quad_avx(const S* p, const std::array<std::size_t,
     for (int k = 0; k < 4; ++k) r[static_cast<std::size_t>(k)] = out[k];
   }
   return r;
+}
+
+/// Dense samples: corner pairs are neighbours in memory, one load each.
+template <class S>
+inline sample_accum_t<S> lerp_quad_avx(const S* p, const std::array<std::size_t, 4>& step,
+                                       const std::array<float, 4>& f) noexcept {
+  constexpr std::size_t N = sample_traits<S>::channels;
+  const std::size_t s1 = step[1], s2 = step[2], s3 = step[3];
+  const S* q[8] = {p, p + s3, p + s2, p + s2 + s3, p + s1, p + s1 + s3, p + s1 + s2, p + s1 + s2 + s3};
+  if constexpr (N == 2) {
+    return lerp_quad_avx_pairs<S>([&](int j) { return load_pair2(q[j]); }, f);
+  } else {
+    return lerp_quad_avx_pairs<S>([&](int j) { return load_pair4(q[j]); }, f);
+  }
+}
+
+/// [a | b] as floats from two samples at separate addresses (gathered corners, Vq): a's 2 or 4
+/// channels in the low lanes, b's in the high ones, as load_pair2 / load_pair4 give them.
+template <class S>
+inline __m128 load_split2(const S* a, const S* b) noexcept {
+  if constexpr (std::is_same_v<typename sample_traits<S>::scalar_type, float>) {
+    return _mm_castpd_ps(_mm_loadh_pd(_mm_load_sd(reinterpret_cast<const double*>(a)), reinterpret_cast<const double*>(b)));
+  } else {
+    std::uint32_t x, y;
+    std::memcpy(&x, a, 4);
+    std::memcpy(&y, b, 4);
+    return _mm_cvtph_ps(_mm_unpacklo_epi32(_mm_cvtsi32_si128(static_cast<int>(x)), _mm_cvtsi32_si128(static_cast<int>(y))));
+  }
+}
+template <class S>
+inline __m256 load_split4(const S* a, const S* b) noexcept {
+  __m256 y;
+  if constexpr (std::is_same_v<typename sample_traits<S>::scalar_type, float>) {
+    y = _mm256_set_m128(_mm_loadu_ps(reinterpret_cast<const float*>(b)), _mm_loadu_ps(reinterpret_cast<const float*>(a)));
+  } else {
+    y = _mm256_cvtph_ps(_mm_unpacklo_epi64(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(a)),
+                                           _mm_loadl_epi64(reinterpret_cast<const __m128i*>(b))));
+  }
+  if constexpr (covered_raw3<S>::value) {
+    const __m256 c = _mm256_permute_ps(y, 0xFF);
+    y = _mm256_mul_ps(y, _mm256_blend_ps(c, _mm256_set1_ps(1.0f), 0x88));
+  }
+  return y;
+}
+
+/// Gathered corners: corner[c] points at the sample i0 + bits of c (bit d: dimension d).
+template <class S>
+inline sample_accum_t<S> lerp_quad_avx_corners(const S* const* corner, const std::array<float, 4>& f) noexcept {
+  constexpr std::size_t N = sample_traits<S>::channels;
+  // kernel corner j (bit 2: dimension 1, bit 1: 2, bit 0: 3) -> corner index of its lower tap
+  constexpr int lower[8] = {0, 8, 4, 12, 2, 10, 6, 14};
+  if constexpr (N == 2) {
+    return lerp_quad_avx_pairs<S>([&](int j) { return load_split2(corner[lower[j]], corner[lower[j] + 1]); }, f);
+  } else {
+    return lerp_quad_avx_pairs<S>([&](int j) { return load_split4(corner[lower[j]], corner[lower[j] + 1]); }, f);
+  }
 }
 #endif
 
@@ -238,6 +294,25 @@ concept DenseStorage = requires(const St& st) {
   { st.data() };
   { st.strides() };
 };
+
+/// A storage that finds the 2^R corner samples of a linear footprint in one call (Vq: one index
+/// and parity computation per dimension instead of one per tap): corners(i0, next, out) sets
+/// out[c] to the address of the sample at i0 + (bit d of c) * next[d], dimension 0 in the lowest bit.
+template <class St, std::size_t R>
+concept CornerStorage = requires(const St& st, const Extents<R>& i0, const std::array<std::uint32_t, R>& next,
+                                 const typename St::sample_type** out) { st.corners(i0, next, out); };
+
+/// lerp_fetch's nesting over corner addresses (corner c: bit d = upper in dimension d).
+template <SampleType S, std::size_t R, std::size_t D>
+inline sample_accum_t<S> lerp_corner_ptrs(const S* const* c, std::size_t base, const std::array<float, R>& f) noexcept {
+  using T = sample_traits<S>;
+  if constexpr (D == 0) {
+    return lerp_accum(T::load(*c[base]), T::load(*c[base + 1]), f[0]);
+  } else {
+    return lerp_accum(lerp_corner_ptrs<S, R, D - 1>(c, base, f),
+                      lerp_corner_ptrs<S, R, D - 1>(c, base + (std::size_t{1} << D), f), f[D]);
+  }
+}
 
 }  // namespace detail
 
@@ -341,6 +416,14 @@ class LinearSampler {
       std::size_t base = 0;
       for (std::size_t d = 0; d < rank; ++d) base += std::size_t{i0[d]} * stride_[d];
       return dense_at(st_->data() + base, f);
+    } else if constexpr (detail::CornerStorage<St, rank>) {
+      // the same nesting as lerp_fetch over the same samples, so the same bits
+      const sample_type* c[std::size_t{1} << rank];
+      st_->corners(i0, next_, c);
+#if defined(LIGHTSLAB_QUAD_AVX)
+      if constexpr (rank == 4 && detail::has_quad_kernel<sample_type>) return detail::lerp_quad_avx_corners(c, f);
+#endif
+      return detail::lerp_corner_ptrs<sample_type, rank, rank - 1>(c, 0, f);
     } else {
       return detail::lerp_fetch<St, sample_type, rank, rank - 1>(*st_, i0, next_, f);
     }

@@ -138,6 +138,38 @@ struct Vq {
       return tables_[p * k_ + indices_[o]];
     }
 
+    /// The addresses of the 2^R samples at i0 + (bit d of c) * next[d], into out[c] (dimension 0
+    /// in the lowest bit): the footprint of a linear lookup, with one block/parity split per
+    /// dimension. @pre i0[d] + next[d] < extents()[d], next[d] in {0, 1}
+    void corners(const Extents<R>& i0, const std::array<std::uint32_t, R>& next, const S** out) const noexcept {
+      constexpr std::size_t C = std::size_t{1} << R;
+      // offsets of the index (o) and of the table entry (p) of every corner, built by doubling:
+      // after dimension d, corners [0, 2^(d+1)) are set
+      std::size_t o[C], p[C];
+      o[0] = std::size_t{i0[0] / block[0]} * index_stride_[0];
+      p[0] = std::size_t{i0[0] % block[0]} * parity_stride_[0] * k_;
+      {
+        const std::uint32_t hi = i0[0] + next[0];
+        o[1] = std::size_t{hi / block[0]} * index_stride_[0];
+        p[1] = std::size_t{hi % block[0]} * parity_stride_[0] * k_;
+      }
+      for (std::size_t d = 1; d < R; ++d) {
+        const std::uint32_t lo = i0[d], hi = i0[d] + next[d];
+        const std::size_t olo = std::size_t{lo / block[d]} * index_stride_[d];
+        const std::size_t ohi = std::size_t{hi / block[d]} * index_stride_[d];
+        const std::size_t plo = std::size_t{lo % block[d]} * parity_stride_[d] * k_;
+        const std::size_t phi = std::size_t{hi % block[d]} * parity_stride_[d] * k_;
+        const std::size_t n = std::size_t{1} << d;
+        for (std::size_t c = 0; c < n; ++c) {
+          o[c + n] = o[c] + ohi;
+          p[c + n] = p[c] + phi;
+          o[c] += olo;
+          p[c] += plo;
+        }
+      }
+      for (std::size_t c = 0; c < C; ++c) out[c] = tables_.data() + p[c] + indices_[o[c]];
+    }
+
     // ---- the index array ----------------------------------------------------------------------
     std::size_t block_offset(const Extents<R>& b) const noexcept {
       std::size_t o = 0;
