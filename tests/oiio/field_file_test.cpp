@@ -26,6 +26,7 @@
 
 #include <lightslab/io/image.hpp>
 
+#include "support/exr_parts.hpp"
 #include "support/random.hpp"
 #include "support/slab.hpp"
 
@@ -33,6 +34,9 @@ namespace fs = std::filesystem;
 namespace ls = lightslab;
 using ::testing::AllOf;
 using ::testing::HasSubstr;
+using lightslab::test::channel_index;
+using lightslab::test::ExrPart;
+using lightslab::test::rewrite;
 
 namespace {
 
@@ -110,52 +114,7 @@ std::string error_of(Fn&& fn) {
   return {};
 }
 
-// ---- rewriting an EXR with OpenImageIO directly ------------------------------------------------
-
-struct ExrPart {
-  OIIO::ImageSpec spec;
-  std::vector<unsigned char> pixels;  ///< native data, of type `type`
-  OIIO::TypeDesc type;
-};
-
-std::vector<ExrPart> read_exr(const fs::path& p) {
-  auto in = OIIO::ImageInput::open(p.string());
-  if (!in) throw std::runtime_error("test: cannot open " + p.string());
-  std::vector<ExrPart> parts;
-  for (int k = 0; in->seek_subimage(k, 0); ++k) {
-    ExrPart part{in->spec(), {}, in->spec().format};
-    part.pixels.resize(part.spec.image_bytes(true));
-    if (!in->read_image(k, 0, 0, part.spec.nchannels, part.type, part.pixels.data()))
-      throw std::runtime_error("test: cannot read " + p.string() + ": " + in->geterror());
-    part.spec.erase_attribute("openexr:chunkCount");
-    part.spec.erase_attribute("oiio:subimages");
-    parts.push_back(std::move(part));
-  }
-  (void)in->geterror();
-  return parts;
-}
-
-void write_exr(const fs::path& p, std::vector<ExrPart>& parts) {
-  auto out = OIIO::ImageOutput::create("openexr");
-  std::vector<OIIO::ImageSpec> specs;
-  for (const ExrPart& part : parts) specs.push_back(part.spec);
-  if (!out->open(p.string(), static_cast<int>(specs.size()), specs.data()))
-    throw std::runtime_error("test: cannot create " + p.string() + ": " + out->geterror());
-  for (std::size_t k = 0; k < parts.size(); ++k) {
-    if (k > 0 && !out->open(p.string(), specs[k], OIIO::ImageOutput::AppendSubimage))
-      throw std::runtime_error("test: cannot append: " + out->geterror());
-    if (!out->write_image(parts[k].type, parts[k].pixels.data()))
-      throw std::runtime_error("test: cannot write: " + out->geterror());
-  }
-  out->close();
-}
-
-/// Copies src to dst, changing what `mutate` changes on the way.
-void rewrite(const fs::path& src, const fs::path& dst, const std::function<void(std::vector<ExrPart>&)>& mutate) {
-  std::vector<ExrPart> parts = read_exr(src);
-  mutate(parts);
-  write_exr(dst, parts);
-}
+// ---- rewriting an EXR with OpenImageIO directly (support/exr_parts.hpp) ------------------------
 
 /// Removes channel j of a part (its name and its values).
 void drop_channel(ExrPart& part, int j) {
@@ -170,12 +129,6 @@ void drop_channel(ExrPart& part, int j) {
   part.spec.channelnames.erase(part.spec.channelnames.begin() + j);
   part.spec.nchannels = n - 1;
   part.spec.alpha_channel = -1;
-}
-
-int channel_index(const OIIO::ImageSpec& s, const std::string& name) {
-  for (int j = 0; j < s.nchannels; ++j)
-    if (s.channelnames[static_cast<std::size_t>(j)] == name) return j;
-  return -1;
 }
 
 class FieldFile : public ::testing::Test {

@@ -44,6 +44,12 @@
 ///   lightslab:extra:<key> (string) for each entry of FieldInfo::extra.
 /// Other attributes are ignored.
 ///
+/// **Storage.** These files hold dense samples and carry no lightslab:storage key (a value
+/// "dense" is accepted too). lightslab:storage = "vq" marks a vector-quantized field
+/// (io/vq_file.hpp: an index part and a codebook part per slab, load_vq_field); read_field_header
+/// reads both and says which (FieldHeader::storage, FieldHeader::vq), load_field and
+/// merge_field_parts refuse a VQ file and name the function to use instead.
+///
 /// **Parts.** A bake split over its (s,t) grid saves part i of n (FieldInfo::part) holding t-rows
 /// [floor(i*nt/n), floor((i+1)*nt/n)) of every slab (with each slab's own nt); the part's EXR data
 /// window covers only those atlas rows (the display window is the full atlas). n may not exceed
@@ -144,7 +150,24 @@ inline constexpr const char* max_bounces = "lightslab:max_bounces";
 inline constexpr const char* part = "lightslab:part";
 inline constexpr const char* parts = "lightslab:parts";
 inline constexpr std::string_view extra_prefix = "lightslab:extra:";
+// vector-quantized files (io/vq_file.hpp)
+inline constexpr const char* storage = "lightslab:storage";
+inline constexpr const char* vq_codebook_size = "lightslab:vq.codebook_size";
+inline constexpr const char* vq_block_uv = "lightslab:vq.block.uv";
+inline constexpr const char* vq_block_st = "lightslab:vq.block.st";
+inline constexpr const char* vq_index_bits = "lightslab:vq.index_bits";
 }  // namespace field_key
+
+/// How a file stores its samples: dense (this header) or vector-quantized (io/vq_file.hpp).
+enum class FieldStorage : std::uint8_t { dense, vq };
+/// "dense", "vq": the values of lightslab:storage.
+constexpr std::string_view storage_name(FieldStorage s) noexcept {
+  return s == FieldStorage::vq ? std::string_view("vq") : std::string_view("dense");
+}
+/// The most samples in one block of a VQ file (the number of its parity tables).
+inline constexpr std::uint64_t max_vq_block_samples = std::uint64_t{1} << 20;
+/// The channel name of a VQ file's index parts.
+inline constexpr std::string_view vq_index_channel = "index";
 
 /// "rgb", "texcoord2", "direction3", "ray4", or "covered_" followed by one of them.
 constexpr std::string_view code_name(SampleCode c, bool covered) noexcept {
@@ -186,12 +209,22 @@ struct FieldInfo {
   friend bool operator==(const FieldInfo&, const FieldInfo&) = default;
 };
 
+/// What a VQ file says about its storage (FieldHeader::vq; empty for a dense file).
+struct VqHeader {
+  Extents<4> block{};                         ///< the block shape, (u, v, s, t) samples
+  std::uint32_t index_bits = 0;               ///< 8, 16 or 32: the index type's width
+  std::vector<std::uint64_t> codebook_sizes;  ///< per slab, in file order: K
+  friend bool operator==(const VqHeader&, const VqHeader&) = default;
+};
+
 /// Everything a file says, without its samples: read_field_header's result.
 struct FieldHeader {
   int version = field_format_version;
   SampleCode code = SampleCode::rgb;
   bool covered = false;
   Precision precision = Precision::f32;
+  FieldStorage storage = FieldStorage::dense;  ///< vq: a vector-quantized file (load_vq_field)
+  VqHeader vq{};                               ///< for storage == vq only
   std::vector<TwoPlane> slabs;  ///< the slabs' parameterizations, in file order
   FieldInfo info;
   /// Samples of all slabs together.
@@ -396,32 +429,14 @@ inline OIIO::TypeDesc v3f_type() {
   return OIIO::TypeDesc(OIIO::TypeDesc::FLOAT, OIIO::TypeDesc::VEC3, OIIO::TypeDesc::VECTOR);
 }
 
-/// The EXR spec of slab k of n; `display` is the display window shared by all parts (OpenEXR
-/// requires one). Sizes checked before.
-inline OIIO::ImageSpec slab_spec(const TwoPlane& p, std::uint32_t k, std::uint32_t n, glm::ivec2 display, SampleCode code,
-                                 bool covered, Precision precision, const FieldInfo& info) {
-  const Extents<4> e = p.extents();
-  const int nu = static_cast<int>(e[0]), nv = static_cast<int>(e[1]);
-  const int ns = static_cast<int>(e[2]), nt = static_cast<int>(e[3]);
-  const std::vector<std::string> names = field_channel_names(code, covered);
-  const RowRange rows = info.part.t_rows(e[3]);
-  OIIO::ImageSpec s(ns * nu, nt * nv, static_cast<int>(names.size()), precision_type(precision));
-  s.channelnames = names;
-  s.alpha_channel = covered ? static_cast<int>(names.size()) - 1 : -1;
-  s.full_x = 0;
-  s.full_y = 0;
-  s.full_width = display.x;
-  s.full_height = display.y;
-  s.x = 0;
-  s.y = (nt - static_cast<int>(rows.end)) * nv;
-  s.height = static_cast<int>(rows.end - rows.begin) * nv;
-  const glm::ivec2 tile = tile_size(e[0], e[1]);
-  s.tile_width = tile.x;
-  s.tile_height = tile.y;
-  s.tile_depth = 1;
+/// Sets ZIP compression, no time stamp, the part name and every metadata key of slab k of n
+/// (the file-wide keys and the slab's parameterization) on a part's spec.
+inline void put_slab_attributes(OIIO::ImageSpec& s, const std::string& part_name, const TwoPlane& p, std::uint32_t k,
+                                std::uint32_t n, SampleCode code, bool covered, Precision precision,
+                                const FieldInfo& info) {
   s.attribute("compression", "zip");
   s.attribute("DateTime", "");  // else OpenImageIO stamps the time, and equal fields give unequal files
-  s.attribute("oiio:subimagename", "slab" + std::to_string(k));
+  s.attribute("oiio:subimagename", part_name);
   s.attribute(field_key::version, field_format_version);
   s.attribute(field_key::code, std::string(code_name(code, covered)));
   s.attribute(field_key::precision, std::string(precision_name(precision)));
@@ -455,6 +470,32 @@ inline OIIO::ImageSpec slab_spec(const TwoPlane& p, std::uint32_t k, std::uint32
     name += key;
     s.attribute(name, value);
   }
+}
+
+/// The EXR spec of slab k of n; `display` is the display window shared by all parts (OpenEXR
+/// requires one). Sizes checked before.
+inline OIIO::ImageSpec slab_spec(const TwoPlane& p, std::uint32_t k, std::uint32_t n, glm::ivec2 display, SampleCode code,
+                                 bool covered, Precision precision, const FieldInfo& info) {
+  const Extents<4> e = p.extents();
+  const int nu = static_cast<int>(e[0]), nv = static_cast<int>(e[1]);
+  const int ns = static_cast<int>(e[2]), nt = static_cast<int>(e[3]);
+  const std::vector<std::string> names = field_channel_names(code, covered);
+  const RowRange rows = info.part.t_rows(e[3]);
+  OIIO::ImageSpec s(ns * nu, nt * nv, static_cast<int>(names.size()), precision_type(precision));
+  s.channelnames = names;
+  s.alpha_channel = covered ? static_cast<int>(names.size()) - 1 : -1;
+  s.full_x = 0;
+  s.full_y = 0;
+  s.full_width = display.x;
+  s.full_height = display.y;
+  s.x = 0;
+  s.y = (nt - static_cast<int>(rows.end)) * nv;
+  s.height = static_cast<int>(rows.end - rows.begin) * nv;
+  const glm::ivec2 tile = tile_size(e[0], e[1]);
+  s.tile_width = tile.x;
+  s.tile_height = tile.y;
+  s.tile_depth = 1;
+  put_slab_attributes(s, "slab" + std::to_string(k), p, k, n, code, covered, precision, info);
   return s;
 }
 
@@ -570,6 +611,7 @@ struct CommonHeader {
   SampleCode code{};
   bool covered = false;
   Precision precision{};
+  FieldStorage storage = FieldStorage::dense;
   std::uint32_t slabs = 0;
   FieldInfo info;
 };
@@ -597,6 +639,14 @@ inline CommonHeader read_common(const AttrReader& a) {
   if (slabs < 1 || static_cast<std::uint32_t>(slabs) > max_field_slabs)
     a.fail(field_key::slabs, std::to_string(slabs) + " slabs (must be 1 to " + std::to_string(max_field_slabs) + ")");
   h.slabs = static_cast<std::uint32_t>(slabs);
+  // Absent in dense files.
+  if (a.find(field_key::storage)) {
+    const std::string storage = a.get_string(field_key::storage);
+    if (storage == storage_name(FieldStorage::vq))
+      h.storage = FieldStorage::vq;
+    else if (storage != storage_name(FieldStorage::dense))
+      a.fail(field_key::storage, "unknown storage '" + storage + "' (expected dense or vq)");
+  }
 
   // OpenImageIO drops empty strings on reading: an absent object name is the empty one.
   if (a.find(field_key::object)) h.info.object = a.get_string(field_key::object);
@@ -621,6 +671,7 @@ inline CommonHeader read_common(const AttrReader& a) {
 
 /// The first file-wide key on which two parts differ, or nullptr.
 inline const char* common_difference(const CommonHeader& a, const CommonHeader& b) {
+  if (a.storage != b.storage) return field_key::storage;
   if (a.code != b.code || a.covered != b.covered) return field_key::code;
   if (a.precision != b.precision) return field_key::precision;
   if (a.slabs != b.slabs) return field_key::slabs;
@@ -634,16 +685,23 @@ inline const char* common_difference(const CommonHeader& a, const CommonHeader& 
   return nullptr;
 }
 
-/// Where one slab's pixels sit in the file and how its channels map to the sample's.
+/// Where one part's pixels sit in the file and how its channels map to the sample's (for a
+/// dense file the slab's atlas; for a VQ file an index atlas or a codebook).
 struct SlabLayout {
-  int width = 0, height = 0;          ///< the full atlas
+  int width = 0, height = 0;          ///< the full image (atlas, index atlas or codebook)
   int y_begin = 0, y_end = 0;         ///< the data window's rows
   int tile_height = 0;                ///< 0: scanlines
+  int channels = 0;                   ///< channels in the part
   std::array<int, 4> display{};       ///< the part's display window: x, y, width, height
   std::array<int, 8> channel_of{};    ///< file channel of sample channel c
 };
 
-/// An open field file whose header has been read and checked against its parts.
+/// Samples in a block.
+inline std::uint64_t block_samples(const Extents<4>& b) noexcept {
+  return std::uint64_t{b[0]} * b[1] * b[2] * b[3];
+}
+
+/// An open field file (dense or VQ) whose header has been read and checked against its parts.
 class FieldReader {
  public:
   FieldReader(const std::filesystem::path& path, std::string_view who) : path_(path), who_(who) {
@@ -665,6 +723,17 @@ class FieldReader {
   const FieldHeader& header() const noexcept { return header_; }
   [[noreturn]] void fail(const std::string& why) const { field_error(who_, path_, why); }
 
+  /// Refuses a file stored otherwise than `want`, naming the function that loads it.
+  void require_storage(FieldStorage want) const {
+    if (header_.storage == want) return;
+    if (header_.storage == FieldStorage::vq)
+      fail(std::string(field_key::storage) +
+           ": the file holds a vector-quantized (VQ) field, not a dense one; load it with load_vq_field "
+           "(lightslab/io/vq_file.hpp)");
+    fail(std::string(field_key::storage) +
+         ": the file holds a dense field, not a vector-quantized (VQ) one; load it with load_field");
+  }
+
   /// Refuses a file whose samples are not of type S.
   template <FileSample S>
   void require_type() const {
@@ -677,7 +746,32 @@ class FieldReader {
            " samples, not the requested " + std::string(precision_name(F::precision)));
   }
 
+  /// Part (subimage) i's layout: slab i of a dense file; of a VQ file, slab k's index atlas is
+  /// part 2k and its codebook part 2k + 1.
+  const SlabLayout& layout(std::uint32_t part) const noexcept { return layouts_[part]; }
+  /// Rows to read from a part at a time: a row of tiles, or 64 scanlines (at most its rows).
+  int band_rows(std::uint32_t part) const noexcept {
+    const SlabLayout& L = layouts_[part];
+    return std::min(L.tile_height > 0 ? L.tile_height : 64, L.y_end - L.y_begin);
+  }
+  /// Reads rows [y0, y1) of a part, every column and channel in file order, as `type`, into
+  /// buf. @pre y0 is the part's first row plus a multiple of band_rows(part), y1 is y0 plus
+  /// band_rows(part) or the part's last row + 1. `what` names the part in an error.
+  void read_rows(std::uint32_t part, int y0, int y1, OIIO::TypeDesc type, void* buf, const std::string& what) {
+    const SlabLayout& L = layouts_[part];
+    const int sub = static_cast<int>(part);
+    const bool ok = L.tile_height > 0
+                        ? in_->read_tiles(sub, 0, 0, L.width, y0, y1, 0, 1, 0, L.channels, type, buf)
+                        : in_->read_scanlines(sub, 0, y0, y1, 0, 0, L.channels, type, buf);
+    if (!ok) {
+      std::string why = in_->geterror();
+      fail(what + ": cannot read pixel rows " + std::to_string(y0) + " to " + std::to_string(y1) + ": " +
+           (why.empty() ? std::string("read failed") : why));
+    }
+  }
+
   /// Reads slab k's rows (the part's) into `field`, whose parameterization is the header's.
+  /// @pre a dense file (require_storage)
   template <FileSample S>
   void read_slab(std::uint32_t k, LightField<S, TwoPlane, Cpu<>>& field) {
     using F = file_sample<S>;
@@ -689,7 +783,7 @@ class FieldReader {
     const Extents<4> e = field.extents();
     const std::uint32_t nu = e[0], nv = e[1], ns = e[2];
     const std::uint32_t H = static_cast<std::uint32_t>(L.height);
-    const int band = L.tile_height > 0 ? std::min(L.tile_height, L.y_end - L.y_begin) : std::min(64, L.y_end - L.y_begin);
+    const int band = band_rows(k);
     const std::vector<std::string> names = field_channel_names(F::code, F::covered);
     std::vector<FT> buf;
     try {
@@ -700,16 +794,7 @@ class FieldReader {
     auto& storage = field.storage();
     for (int y0 = L.y_begin; y0 < L.y_end; y0 += band) {
       const int y1 = std::min(y0 + band, L.y_end);
-      const bool ok = L.tile_height > 0
-                          ? in_->read_tiles(static_cast<int>(k), 0, 0, L.width, y0, y1, 0, 1, 0, static_cast<int>(C),
-                                            F::type(), buf.data())
-                          : in_->read_scanlines(static_cast<int>(k), 0, y0, y1, 0, 0, static_cast<int>(C), F::type(),
-                                                buf.data());
-      if (!ok) {
-        std::string why = in_->geterror();
-        fail("slab " + std::to_string(k) + ": cannot read pixel rows " + std::to_string(y0) + " to " +
-             std::to_string(y1) + ": " + (why.empty() ? std::string("read failed") : why));
-      }
+      read_rows(k, y0, y1, F::type(), buf.data(), "slab " + std::to_string(k));
       const FT* px = buf.data();
       for (int y = y0; y < y1; ++y) {
         const std::uint32_t r = H - 1u - static_cast<std::uint32_t>(y);
@@ -747,50 +832,77 @@ class FieldReader {
     }
   }
 
+  bool vq() const noexcept { return header_.storage == FieldStorage::vq; }
+  /// How errors name part i: "slab k: " (dense), "slab k indices: " or "slab k codebook: " (VQ).
+  std::string part_context(std::uint32_t i) const {
+    if (!vq()) return "slab " + std::to_string(i) + ": ";
+    return "slab " + std::to_string(i / 2) + (i % 2 ? " codebook: " : " indices: ");
+  }
+  std::string slab_count_claim(std::uint32_t slabs) const {
+    std::string m = std::string(field_key::slabs) + " says " + std::to_string(slabs) + " slabs";
+    if (vq()) m += " (" + std::to_string(2 * std::uint64_t{slabs}) + " parts: an index part and a codebook part each)";
+    return m;
+  }
+
   void read_header() {
     CommonHeader first;
-    std::uint64_t total = 0;
-    for (std::uint32_t k = 0; k == 0 || k < first.slabs; ++k) {
-      if (k > 0 && !in_->seek_subimage(static_cast<int>(k), 0)) {
+    std::uint64_t total = 0, codebook_total = 0;
+    std::uint32_t n_parts = 1;  // known once part 0 is read
+    for (std::uint32_t i = 0; i < n_parts; ++i) {
+      if (i > 0 && !in_->seek_subimage(static_cast<int>(i), 0)) {
         (void)in_->geterror();
-        fail(std::string(field_key::slabs) + " says " + std::to_string(first.slabs) + " slabs but the file has only " +
-             std::to_string(k) + " parts (subimages)");
+        fail(slab_count_claim(first.slabs) + " but the file has only " + std::to_string(i) + " parts (subimages)");
       }
       const OIIO::ImageSpec spec = in_->spec();
       // File-wide keys of part 0 are reported without a slab, those of later parts with theirs.
-      const AttrReader a(spec, path_, who_, "slab " + std::to_string(k) + ": ");
-      const AttrReader file_wide(spec, path_, who_, k == 0 ? std::string() : a.context());
+      const AttrReader file_wide(spec, path_, who_, i == 0 ? std::string() : part_context(i));
       CommonHeader c = read_common(file_wide);
       read_extras(file_wide, spec, c.info);
-      if (k == 0) {
+      if (i == 0) {
         first = c;
         header_.code = c.code;
         header_.covered = c.covered;
         header_.precision = c.precision;
+        header_.storage = c.storage;
         header_.info = c.info;
+        n_parts = vq() ? 2 * c.slabs : c.slabs;
+        if (vq() && !c.info.part.whole())
+          file_wide.fail(field_key::parts, "part " + std::to_string(c.info.part.index) + " of " +
+                                               std::to_string(c.info.part.count) +
+                                               ": a VQ field file holds a whole field (part 0 of 1)");
       } else if (const char* key = common_difference(c, first)) {
-        a.fail(key, "differs from slab 0's");
+        file_wide.fail(key, vq() ? "differs from the first part's (slab 0 indices)" : "differs from slab 0's");
       }
+      const AttrReader a(spec, path_, who_, part_context(i));
+      const std::uint32_t k = vq() ? i / 2 : i;
       const int index = a.get_int(field_key::slab);
-      if (index != static_cast<int>(k)) a.fail(field_key::slab, std::to_string(index) + " in part " + std::to_string(k));
-      header_.slabs.push_back(read_plane(a, total));
-      layouts_.push_back(read_layout(a, spec, header_.slabs.back()));
+      if (index != static_cast<int>(k)) a.fail(field_key::slab, std::to_string(index) + " in part " + std::to_string(i));
+      if (vq()) {
+        read_vq_part(file_wide, a, spec, i, total, codebook_total);
+      } else {
+        header_.slabs.push_back(read_plane(a, total));
+        layouts_.push_back(read_layout(a, spec, header_.slabs.back()));
+      }
     }
-    if (in_->seek_subimage(static_cast<int>(first.slabs), 0))
-      fail(std::string(field_key::slabs) + " says " + std::to_string(first.slabs) + " slabs but the file has more parts");
+    if (in_->seek_subimage(static_cast<int>(n_parts), 0))
+      fail(slab_count_claim(first.slabs) + " but the file has more parts");
     (void)in_->geterror();
     std::array<int, 4> display{0, 0, 0, 0};
     for (const SlabLayout& L : layouts_) {
       display[2] = std::max(display[2], L.width);
       display[3] = std::max(display[3], L.height);
     }
-    for (std::size_t k = 0; k < layouts_.size(); ++k)
-      if (layouts_[k].display != display) {
-        const auto& d = layouts_[k].display;
+    for (std::size_t i = 0; i < layouts_.size(); ++i)
+      if (layouts_[i].display != display) {
+        const auto& d = layouts_[i].display;
         std::ostringstream m;
-        m << "slab " << k << ": display window " << d[2] << " x " << d[3] << " at (" << d[0] << ", " << d[1]
-          << ") differs from the largest atlas of the slabs' " << field_key::st_resolution << " times "
-          << field_key::uv_resolution << ", " << display[2] << " x " << display[3] << " at (0, 0)";
+        m << part_context(static_cast<std::uint32_t>(i)) << "display window " << d[2] << " x " << d[3] << " at ("
+          << d[0] << ", " << d[1] << ") differs from the largest ";
+        if (vq())
+          m << "image of the parts (index atlases and codebooks)";
+        else
+          m << "atlas of the slabs' " << field_key::st_resolution << " times " << field_key::uv_resolution;
+        m << ", " << display[2] << " x " << display[3] << " at (0, 0)";
         fail(m.str());
       }
   }
@@ -838,28 +950,17 @@ class FieldReader {
     return *p;
   }
 
-  SlabLayout read_layout(const AttrReader& a, const OIIO::ImageSpec& spec, const TwoPlane& p) const {
-    const std::vector<std::string> names = field_channel_names(header_.code, header_.covered);
-    const OIIO::TypeDesc type = precision_type(header_.precision);
-    const Extents<4> e = p.extents();
-    SlabLayout L;
-    L.width = static_cast<int>(e[2] * e[0]);
-    L.height = static_cast<int>(e[3] * e[1]);
-    const RowRange rows = header_.info.part.t_rows(e[3]);
-    L.y_begin = static_cast<int>((e[3] - rows.end) * e[1]);
-    L.y_end = static_cast<int>((e[3] - rows.begin) * e[1]);
-    std::ostringstream s;
-    auto refuse = [&](const std::string& why) { a.fail("", why); };
+  static void check_flat(const AttrReader& a, const OIIO::ImageSpec& spec) {
     if (spec.deep || spec.depth != 1 || spec.full_depth != 1 || spec.z != 0 || spec.full_z != 0)
-      refuse("not a flat 2D image");
-    if (spec.x != 0 || spec.width != L.width || spec.y != L.y_begin || spec.height != L.y_end - L.y_begin) {
-      s << "data window " << spec.width << " x " << spec.height << " at (" << spec.x << ", " << spec.y
-        << ") differs from the rows of " << field_key::part << " " << header_.info.part.index << " of "
-        << header_.info.part.count << " in the atlas of " << field_key::st_resolution << " (" << e[2] << ", " << e[3]
-        << ") times " << field_key::uv_resolution << " (" << e[0] << ", " << e[1] << "): " << L.width << " x "
-        << (L.y_end - L.y_begin) << " at (0, " << L.y_begin << ")";
-      refuse(s.str());
-    }
+      a.fail("", "not a flat 2D image");
+  }
+
+  /// The display window, tiles and channels of a part whose data window is checked; `expected`
+  /// says which channels the part needs, `type_of` what its pixel type follows.
+  static void finish_layout(const AttrReader& a, const OIIO::ImageSpec& spec, SlabLayout& L,
+                            const std::vector<std::string>& names, OIIO::TypeDesc type, const std::string& expected,
+                            const std::string& type_of) {
+    auto refuse = [&](const std::string& why) { a.fail("", why); };
     L.display = {spec.full_x, spec.full_y, spec.full_width, spec.full_height};
     if (spec.tile_width < 0 || spec.tile_height < 0 || (spec.tile_width > 0) != (spec.tile_height > 0) ||
         spec.tile_depth > 1)
@@ -870,22 +971,184 @@ class FieldReader {
       for (const std::string& n : v) r.append(r.empty() ? "" : ", ").append(n);
       return r;
     };
-    const std::string expected = std::string(code_name(header_.code, header_.covered)) + " needs channels " + list(names);
     if (spec.nchannels != static_cast<int>(names.size()) || spec.channelnames.size() != names.size())
       refuse("channels: the file has " + std::to_string(spec.nchannels) + " (" + list(spec.channelnames) + "); " +
-           expected);
+             expected + list(names));
+    L.channels = spec.nchannels;
     for (std::size_t c = 0; c < names.size(); ++c) {
       int found = -1;
       for (std::size_t j = 0; j < spec.channelnames.size(); ++j)
         if (spec.channelnames[j] == names[c]) found = static_cast<int>(j);
       if (found < 0)
-        refuse("channels: '" + names[c] + "' is missing (the file has " + list(spec.channelnames) + "); " + expected);
+        refuse("channels: '" + names[c] + "' is missing (the file has " + list(spec.channelnames) + "); " + expected +
+               list(names));
       L.channel_of[c] = found;
       const OIIO::TypeDesc t = spec.channelformat(found);
       if (t != type)
-        refuse("channel " + names[c] + ": pixel type " + t.c_str() + " does not match " + field_key::precision + " " +
-             std::string(precision_name(header_.precision)) + " (needs " + type.c_str() + ")");
+        refuse("channel " + names[c] + ": pixel type " + t.c_str() + " does not match " + type_of + " (needs " +
+               type.c_str() + ")");
     }
+  }
+
+  /// What the channels of a part holding samples need, and what their type follows.
+  std::string sample_channels_expected() const {
+    return std::string(code_name(header_.code, header_.covered)) + " needs channels ";
+  }
+  std::string sample_type_of() const {
+    return std::string(field_key::precision) + " " + std::string(precision_name(header_.precision));
+  }
+
+  SlabLayout read_layout(const AttrReader& a, const OIIO::ImageSpec& spec, const TwoPlane& p) const {
+    const Extents<4> e = p.extents();
+    SlabLayout L;
+    L.width = static_cast<int>(e[2] * e[0]);
+    L.height = static_cast<int>(e[3] * e[1]);
+    const RowRange rows = header_.info.part.t_rows(e[3]);
+    L.y_begin = static_cast<int>((e[3] - rows.end) * e[1]);
+    L.y_end = static_cast<int>((e[3] - rows.begin) * e[1]);
+    check_flat(a, spec);
+    if (spec.x != 0 || spec.width != L.width || spec.y != L.y_begin || spec.height != L.y_end - L.y_begin) {
+      std::ostringstream s;
+      s << "data window " << spec.width << " x " << spec.height << " at (" << spec.x << ", " << spec.y
+        << ") differs from the rows of " << field_key::part << " " << header_.info.part.index << " of "
+        << header_.info.part.count << " in the atlas of " << field_key::st_resolution << " (" << e[2] << ", " << e[3]
+        << ") times " << field_key::uv_resolution << " (" << e[0] << ", " << e[1] << "): " << L.width << " x "
+        << (L.y_end - L.y_begin) << " at (0, " << L.y_begin << ")";
+      a.fail("", s.str());
+    }
+    finish_layout(a, spec, L, field_channel_names(header_.code, header_.covered), precision_type(header_.precision),
+                  sample_channels_expected(), sample_type_of());
+    return L;
+  }
+
+  // ---- VQ files: parts 2k (slab k's index atlas) and 2k + 1 (its codebook) ---------------------
+
+  /// The block shape and index width, file-wide; checked on every part.
+  static VqHeader read_vq_common(const AttrReader& a) {
+    VqHeader v;
+    const int bits = a.get_int(field_key::vq_index_bits);
+    if (bits != 8 && bits != 16 && bits != 32)
+      a.fail(field_key::vq_index_bits, std::to_string(bits) + " (must be 8, 16 or 32)");
+    v.index_bits = static_cast<std::uint32_t>(bits);
+    const char* keys[2] = {field_key::vq_block_uv, field_key::vq_block_st};
+    for (int i = 0; i < 2; ++i) {
+      const glm::ivec2 b = a.get_ivec2(keys[i]);
+      if (b.x < 1 || b.y < 1)
+        a.fail(keys[i], "(" + std::to_string(b.x) + ", " + std::to_string(b.y) + ") must be at least (1, 1)");
+      v.block[2 * i] = static_cast<std::uint32_t>(b.x);
+      v.block[2 * i + 1] = static_cast<std::uint32_t>(b.y);
+    }
+    std::uint64_t n = 1;
+    for (const std::uint32_t b : v.block) {
+      n *= b;  // below 2^20 * 2^31
+      if (n > max_vq_block_samples) {
+        std::ostringstream s;
+        s << "blocks of (" << v.block[0] << ", " << v.block[1] << ", " << v.block[2] << ", " << v.block[3]
+          << ") samples: more than 2^20 samples a block";
+        a.fail("lightslab:vq.block.*", s.str());
+      }
+    }
+    return v;
+  }
+
+  std::string block_desc() const {
+    const Extents<4>& b = header_.vq.block;
+    std::ostringstream s;
+    s << field_key::vq_block_uv << " (" << b[0] << ", " << b[1] << ") and " << field_key::vq_block_st << " (" << b[2]
+      << ", " << b[3] << ")";
+    return s.str();
+  }
+
+  void read_vq_part(const AttrReader& file_wide, const AttrReader& a, const OIIO::ImageSpec& spec, std::uint32_t i,
+                    std::uint64_t& total, std::uint64_t& codebook_total) {
+    const std::uint32_t k = i / 2;
+    const bool codebook = i % 2 == 1;
+    const VqHeader v = read_vq_common(file_wide);
+    if (i == 0) {
+      header_.vq.block = v.block;
+      header_.vq.index_bits = v.index_bits;
+    } else if (v.index_bits != header_.vq.index_bits) {
+      file_wide.fail(field_key::vq_index_bits, "differs from the first part's (slab 0 indices)");
+    } else if (v.block[0] != header_.vq.block[0] || v.block[1] != header_.vq.block[1]) {
+      file_wide.fail(field_key::vq_block_uv, "differs from the first part's (slab 0 indices)");
+    } else if (v.block != header_.vq.block) {
+      file_wide.fail(field_key::vq_block_st, "differs from the first part's (slab 0 indices)");
+    }
+    const std::string want = "slab" + std::to_string(k) + (codebook ? ".codebook" : ".indices");
+    const std::string name = spec.get_string_attribute("oiio:subimagename");
+    if (name != want)
+      a.fail("", "part name '" + name + "' where '" + want +
+                     "' belongs (a VQ file holds each slab's index part, then its codebook part)");
+    const int kk = a.get_int(field_key::vq_codebook_size);
+    const std::uint64_t max_k = std::uint64_t{1} << header_.vq.index_bits;
+    if (kk < 1 || static_cast<std::uint64_t>(kk) > max_k)
+      a.fail(field_key::vq_codebook_size, std::to_string(kk) + " codewords (must be 1 to " + std::to_string(max_k) +
+                                              " for " + field_key::vq_index_bits + " " +
+                                              std::to_string(header_.vq.index_bits) + ")");
+    const auto K = static_cast<std::uint64_t>(kk);
+    if (!codebook) {
+      header_.slabs.push_back(read_plane(a, total));
+      header_.vq.codebook_sizes.push_back(K);
+      layouts_.push_back(read_index_layout(a, spec, header_.slabs.back()));
+      return;
+    }
+    std::uint64_t unused = 0;
+    if (!(read_plane(a, unused) == header_.slabs.back()))
+      a.fail("lightslab:frame.*, lightslab:st.*, lightslab:uv.*", "differ from the slab's index part");
+    if (K != header_.vq.codebook_sizes.back())
+      a.fail(field_key::vq_codebook_size, std::to_string(K) + " differs from the slab's index part (" +
+                                              std::to_string(header_.vq.codebook_sizes.back()) + ")");
+    const std::uint64_t n = K * block_samples(header_.vq.block);  // below 2^31 * 2^20
+    if (n > max_field_samples || codebook_total + n > max_field_samples)
+      a.fail(field_key::vq_codebook_size, std::to_string(K) + " codewords of " +
+                                              std::to_string(block_samples(header_.vq.block)) +
+                                              " samples: codebooks too large (" + std::to_string(codebook_total + n) +
+                                              " samples in the file so far; at most 2^34)");
+    codebook_total += n;
+    layouts_.push_back(read_codebook_layout(a, spec, K));
+  }
+
+  SlabLayout read_index_layout(const AttrReader& a, const OIIO::ImageSpec& spec, const TwoPlane& p) const {
+    const Extents<4> e = p.extents(), b = header_.vq.block;
+    Extents<4> n{};
+    for (std::size_t d = 0; d < 4; ++d) n[d] = e[d] / b[d] + (e[d] % b[d] != 0 ? 1u : 0u);
+    SlabLayout L;
+    L.width = static_cast<int>(n[2] * n[0]);  // at most the atlas's
+    L.height = static_cast<int>(n[3] * n[1]);
+    L.y_begin = 0;
+    L.y_end = L.height;
+    check_flat(a, spec);
+    if (spec.x != 0 || spec.y != 0 || spec.width != L.width || spec.height != L.height) {
+      std::ostringstream s;
+      s << "data window " << spec.width << " x " << spec.height << " at (" << spec.x << ", " << spec.y
+        << ") differs from the index atlas of " << field_key::st_resolution << " (" << e[2] << ", " << e[3]
+        << ") times " << field_key::uv_resolution << " (" << e[0] << ", " << e[1] << ") in blocks of "
+        << block_desc() << ": " << L.width << " x " << L.height << " at (0, 0)";
+      a.fail("", s.str());
+    }
+    finish_layout(a, spec, L, {std::string(vq_index_channel)}, OIIO::TypeDesc::UINT, "an index part needs channel ",
+                  "a VQ index");
+    return L;
+  }
+
+  SlabLayout read_codebook_layout(const AttrReader& a, const OIIO::ImageSpec& spec, std::uint64_t K) const {
+    const std::uint64_t V = block_samples(header_.vq.block);
+    SlabLayout L;
+    L.width = static_cast<int>(K);  // an int attribute
+    L.height = static_cast<int>(V);  // at most 2^20
+    L.y_begin = 0;
+    L.y_end = L.height;
+    check_flat(a, spec);
+    if (spec.x != 0 || spec.y != 0 || spec.width != L.width || spec.height != L.height) {
+      std::ostringstream s;
+      s << "data window " << spec.width << " x " << spec.height << " at (" << spec.x << ", " << spec.y
+        << ") differs from the codebook of " << field_key::vq_codebook_size << " " << K
+        << " codewords (columns) by the " << V << " samples of a block (rows: the parity tables; " << block_desc()
+        << "): " << K << " x " << V << " at (0, 0)";
+      a.fail("", s.str());
+    }
+    finish_layout(a, spec, L, field_channel_names(header_.code, header_.covered), precision_type(header_.precision),
+                  sample_channels_expected(), sample_type_of());
     return L;
   }
 
@@ -893,7 +1156,7 @@ class FieldReader {
   std::string_view who_;
   std::unique_ptr<OIIO::ImageInput> in_;
   FieldHeader header_;
-  std::vector<SlabLayout> layouts_;
+  std::vector<SlabLayout> layouts_;  ///< per part (subimage)
 };
 
 template <FileSample S>
@@ -914,6 +1177,7 @@ std::vector<LightField<S, TwoPlane, Cpu<>>> allocate_slabs(const FieldReader& r)
 
 /// The first field (other than the part index) on which two headers differ, or empty.
 inline std::string header_difference(const FieldHeader& a, const FieldHeader& b) {
+  if (a.storage != b.storage || a.vq != b.vq) return field_key::storage;
   if (a.code != b.code || a.covered != b.covered) return field_key::code;
   if (a.precision != b.precision) return field_key::precision;
   if (a.slabs.size() != b.slabs.size()) return field_key::slabs;
@@ -1040,7 +1304,9 @@ void save_field(const std::filesystem::path& path, const FieldFile<S>& file) {
 }
 
 /// Reads a file's metadata and checks it against the file's structure (parts, sizes, channels,
-/// pixel types), without reading samples or knowing their type.
+/// pixel types), without reading samples or knowing their type. Reads dense and VQ files alike:
+/// FieldHeader::storage says which (and FieldHeader::vq, for a VQ file, its block shape, index
+/// width and codebook sizes), so a tool can choose load_field or load_vq_field.
 /// @throws Error naming the file and what is wrong.
 inline FieldHeader read_field_header(const std::filesystem::path& path) {
   return detail::FieldReader(path, "read_field_header").header();
@@ -1048,10 +1314,12 @@ inline FieldHeader read_field_header(const std::filesystem::path& path) {
 
 /// Loads a file of samples S. For a part file, rows outside the part are zero.
 /// @throws Error naming the file and the field that is wrong, also when the file holds another
-///         sample type (lightslab:code or lightslab:precision).
+///         sample type (lightslab:code or lightslab:precision) or a VQ field (lightslab:storage:
+///         load_vq_field reads those).
 template <FileSample S>
 FieldFile<S> load_field(const std::filesystem::path& path) {
   detail::FieldReader r(path, "load_field");
+  r.require_storage(FieldStorage::dense);
   r.template require_type<S>();
   FieldFile<S> f{detail::allocate_slabs<S>(r), r.header().info};
   for (std::size_t k = 0; k < f.slabs.size(); ++k) r.read_slab<S>(static_cast<std::uint32_t>(k), f.slabs[k]);
@@ -1104,6 +1372,7 @@ FieldFile<S> merge_field_parts(std::span<const std::filesystem::path> parts) {
   std::vector<FieldHeader> headers;
   for (std::size_t i = 0; i < parts.size(); ++i) {
     detail::FieldReader r(parts[i], who);
+    r.require_storage(FieldStorage::dense);
     if (i == 0) r.template require_type<S>();  // the others must agree with it
     headers.push_back(r.header());
   }
@@ -1127,6 +1396,7 @@ FieldFile<S> merge_field_parts(std::span<const std::filesystem::path> parts) {
   FieldFile<S> out;
   for (std::size_t i = 0; i < parts.size(); ++i) {
     detail::FieldReader r(parts[i], who);
+    r.require_storage(FieldStorage::dense);
     r.template require_type<S>();
     if (std::string key = detail::header_difference(r.header(), headers[0]); !key.empty() ||
         r.header().info.part != headers[i].info.part)
