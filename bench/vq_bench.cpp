@@ -197,7 +197,7 @@ int main(int argc, char** argv) {
                   rep.seed_seconds + rep.train_seconds, rep.encode_seconds, rep.distortion.size() - 1,
                   double(geo.size_bytes()) / double(vq.storage().index_bytes()),
                   double(geo.size_bytes()) / double(vq.size_bytes()), a.psnr_8bit, b.psnr_8bit, ms, ms / geo_ms,
-                  10.0 * std::log10(rep.verify_search_distortion / rep.verify_exhaustive_distortion));
+                  rep.verify_exhaustive_distortion > 0.0 ? 10.0 * std::log10(rep.verify_search_distortion / rep.verify_exhaustive_distortion) : 0.0);
       std::fflush(stdout);
     }
     {
@@ -210,7 +210,7 @@ int main(int argc, char** argv) {
                   rep.seed_seconds + rep.train_seconds, rep.encode_seconds, rep.distortion.size() - 1,
                   double(rad.size_bytes()) / double(vq.storage().index_bytes()),
                   double(rad.size_bytes()) / double(vq.size_bytes()), a.psnr_8bit, ms, ms / rad_ms,
-                  10.0 * std::log10(rep.verify_search_distortion / rep.verify_exhaustive_distortion));
+                  rep.verify_exhaustive_distortion > 0.0 ? 10.0 * std::log10(rep.verify_search_distortion / rep.verify_exhaustive_distortion) : 0.0);
       std::fflush(stdout);
     }
   }

@@ -35,11 +35,17 @@
 ///  - *Encoding*: every block of the field, against the codewords as they are stored (quantized
 ///    to S and loaded back), so the reported distortion is what rendering sees.
 ///
+/// **Coordinates.** Training and search run in the principal axes of the training blocks (a
+/// rotation: distances are unchanged, but the leading coordinates carry most of each distance,
+/// so the partial distance search gives up on most codewords after the first 16 floats).
+/// Encode and verify distortions are measured in the field's own coordinates.
+///
 /// **Search.** `VqSearch::exhaustive` compares a block with every codeword (partial distance
 /// search: it stops summing a codeword once it is farther than the best so far).
 /// `VqSearch::pruned` is an inverted file: the codewords are grouped into sqrt(K) cells around
 /// coarse centres; a block is compared with the coarse centres, then with the codewords of its
-/// `probes` nearest cells only. That is approximate; `verify_blocks` measures how much it costs:
+/// nearest cells, nearest first, until about `probes` * sqrt(K) codewords have been compared
+/// (a budget in codewords, not cells: cells are uneven). That is approximate; `verify_blocks` measures how much it costs:
 /// the same subset of blocks encoded both ways (VqReport::verify_*). `automatic` picks exhaustive
 /// up to 1024 codewords.
 ///
@@ -54,6 +60,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <numeric>
@@ -91,7 +98,7 @@ struct VqOptions {
   double min_improvement = 1e-3;  ///< stop when the distortion falls by less (relative)
   std::uint64_t seed = 0x5eed;
   VqSearch search = VqSearch::automatic;
-  std::size_t probes = 12;        ///< cells searched by VqSearch::pruned
+  std::size_t probes = 12;        ///< VqSearch::pruned compares about probes * sqrt(K) codewords
   std::size_t verify_blocks = 0;  ///< blocks encoded both pruned and exhaustively, for the report
   std::function<void(const VqProgress&)> progress{};  ///< called from the calling thread
 };
@@ -163,61 +170,217 @@ struct InvertedFile {
   std::vector<std::uint32_t> cell_start, members;  ///< members of cell c: [cell_start[c], cell_start[c+1])
   Matrix grouped;                                  ///< the codewords, in members order
 
-  /// Groups codebook `c` around `centres` (each codeword to its nearest centre), then moves each
-  /// centre to the mean of its codewords (one coarse Lloyd step, warm-started across calls).
+  /// Groups codebook `c` around `centres`: one coarse Lloyd step (warm-started across calls),
+  /// then each codeword into the cell of its nearest centre.
   template <class E>
   void build(const Matrix& c, const E& exec) {
     const std::size_t nc = centres.rows;
     std::vector<std::uint32_t> cell(c.rows);
-    parallel_for(exec, c.rows, 256, [&](std::size_t b, std::size_t e) {
-      for (std::size_t k = b; k < e; ++k) cell[k] = nearest_exhaustive(centres, c.row(k)).index;
-    });
+    auto assign = [&] {
+      parallel_for(exec, c.rows, 256, [&](std::size_t b, std::size_t e) {
+        for (std::size_t k = b; k < e; ++k) cell[k] = nearest_exhaustive(centres, c.row(k)).index;
+      });
+    };
+    // one coarse Lloyd step (centres to the mean of their codewords), then the final grouping:
+    // every codeword lies in the cell of its nearest centre, so a block equal to a codeword
+    // always finds it in the first cell it visits
+    assign();
+    {
+      std::vector<double> sum(nc * c.dim, 0.0);
+      std::vector<std::size_t> count(nc, 0);
+      for (std::size_t k = 0; k < c.rows; ++k) {
+        ++count[cell[k]];
+        for (std::size_t j = 0; j < c.dim; ++j) sum[cell[k] * c.dim + j] += c.row(k)[j];
+      }
+      for (std::size_t q = 0; q < nc; ++q)
+        if (count[q])
+          for (std::size_t j = 0; j < c.dim; ++j)
+            centres.row(q)[j] = static_cast<float>(sum[q * c.dim + j] / static_cast<double>(count[q]));
+    }
+    assign();
     cell_start.assign(nc + 1, 0);
     for (auto x : cell) ++cell_start[x + 1];
     for (std::size_t i = 0; i < nc; ++i) cell_start[i + 1] += cell_start[i];
-    members.assign(c.rows, 0);
-    std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
-    for (std::size_t k = 0; k < c.rows; ++k) members[fill[cell[k]]++] = static_cast<std::uint32_t>(k);
-    grouped = Matrix(c.rows, c.dim);
-    for (std::size_t i = 0; i < c.rows; ++i) std::copy_n(c.row(members[i]), c.stride, grouped.row(i));
-    for (std::size_t q = 0; q < nc; ++q) {
-      const std::size_t n = cell_start[q + 1] - cell_start[q];
-      if (n == 0) continue;
-      std::vector<double> sum(c.stride, 0.0);
-      for (std::size_t i = cell_start[q]; i < cell_start[q + 1]; ++i)
-        for (std::size_t j = 0; j < c.dim; ++j) sum[j] += grouped.row(i)[j];
-      for (std::size_t j = 0; j < c.dim; ++j) centres.row(q)[j] = static_cast<float>(sum[j] / static_cast<double>(n));
+    std::vector<std::uint32_t> all(c.rows, 0);
+    {
+      std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
+      for (std::size_t k = 0; k < c.rows; ++k) all[fill[cell[k]]++] = static_cast<std::uint32_t>(k);
     }
+    // Drop exact duplicates of a lower-numbered codeword: they never win (ties go to the lower
+    // index), and a codebook larger than the data's distinct blocks holds many of them, which
+    // would make one cell huge.
+    auto hash = [&](std::uint32_t k) {
+      std::uint64_t h = 1469598103934665603ull;
+      const auto* b = reinterpret_cast<const unsigned char*>(c.row(k));
+      for (std::size_t i = 0; i < c.stride * sizeof(float); ++i) h = (h ^ b[i]) * 1099511628211ull;
+      return h;
+    };
+    std::vector<std::uint64_t> hashes(c.rows);
+    parallel_for(exec, c.rows, 1024, [&](std::size_t b, std::size_t e) {
+      for (std::size_t k = b; k < e; ++k) hashes[k] = hash(static_cast<std::uint32_t>(k));
+    });
+    members.clear();
+    members.reserve(c.rows);
+    std::vector<std::uint32_t> new_start(nc + 1, 0), run;
+    for (std::size_t q = 0; q < nc; ++q) {
+      run.assign(all.begin() + cell_start[q], all.begin() + cell_start[q + 1]);
+      std::sort(run.begin(), run.end(), [&](std::uint32_t a, std::uint32_t b) {
+        return hashes[a] < hashes[b] || (hashes[a] == hashes[b] && a < b);
+      });
+      const std::size_t first = members.size();
+      for (std::size_t i = 0; i < run.size(); ++i) {
+        bool dup = false;
+        for (std::size_t j = i; j-- > 0 && hashes[run[j]] == hashes[run[i]];)
+          if (std::memcmp(c.row(run[j]), c.row(run[i]), c.stride * sizeof(float)) == 0) {
+            dup = true;
+            break;
+          }
+        if (!dup) members.push_back(run[i]);
+      }
+      std::sort(members.begin() + static_cast<std::ptrdiff_t>(first), members.end());
+      new_start[q + 1] = static_cast<std::uint32_t>(members.size());
+    }
+    grouped = Matrix(members.size(), c.dim);
+    for (std::size_t i = 0; i < members.size(); ++i) std::copy_n(c.row(members[i]), c.stride, grouped.row(i));
+    cell_start = std::move(new_start);
   }
 
-  /// Match codeword among the cells of the `probes` nearest centres (or `best` if none is closer).
-  Match search(const float* x, std::size_t probes, Match best) const noexcept {
-    constexpr std::size_t max_probes = 64;
-    probes = std::min({probes, centres.rows, max_probes});
-    std::pair<float, std::uint32_t> near[max_probes];
+  /// The nearest codeword among the cells nearest to x, visited nearest first until `budget`
+  /// codewords have been compared (whole cells; at least 2, at most 64), or `best` if none is closer.
+  /// A budget in codewords rather than a number of cells bounds the work when cells are uneven.
+  Match search(const float* x, std::size_t budget, Match best) const noexcept {
+    constexpr std::size_t max_cells = 64;
+    const std::size_t keep = std::min(centres.rows, max_cells);
+    std::pair<float, std::uint32_t> near[max_cells];
     std::size_t have = 0;
     for (std::size_t q = 0; q < centres.rows; ++q) {
-      const float bound = have == probes ? near[have - 1].first : std::numeric_limits<float>::infinity();
+      if (cell_start[q + 1] == cell_start[q]) continue;  // empty cell
+      const float bound = have == keep ? near[have - 1].first : std::numeric_limits<float>::infinity();
       const float d = dist2(x, centres.row(q), centres.stride, bound);
-      if (have == probes && !(d < bound)) continue;
-      std::size_t i = have == probes ? have - 1 : have++;
+      if (have == keep && !(d < bound)) continue;
+      std::size_t i = have == keep ? have - 1 : have++;
       while (i > 0 && near[i - 1].first > d) {
         near[i] = near[i - 1];
         --i;
       }
       near[i] = {d, static_cast<std::uint32_t>(q)};
     }
-    for (std::size_t p = 0; p < have; ++p) {
+    std::size_t visited = 0;
+    for (std::size_t p = 0; p < have && (visited < budget || p < 2); ++p) {  // at least 2 cells
       const std::uint32_t q = near[p].second;
       for (std::size_t i = cell_start[q]; i < cell_start[q + 1]; ++i) {
         const float d = dist2(x, grouped.row(i), grouped.stride, best.d2);
         const std::uint32_t k = members[i];
         if (d < best.d2 || (d == best.d2 && k < best.index)) best = {k, d};
       }
+      visited += cell_start[q + 1] - cell_start[q];
     }
     return best;
   }
 };
+
+/// The principal axes of a set of vectors: training and search run in these coordinates
+/// (x' = R (x - mean), R orthonormal, rows by decreasing variance), where distances are the same
+/// but the leading coordinates carry most of them, so the partial distance search gives up after
+/// the first 16 on most codewords.
+struct Pca {
+  std::size_t dim = 0, stride = 0;
+  std::vector<double> mean;
+  std::vector<float> r;  ///< dim x dim, row i = axis i
+  void rotate(const float* v, float* out) const noexcept {
+    for (std::size_t i = 0; i < dim; ++i) {
+      double a = 0.0;
+      for (std::size_t j = 0; j < dim; ++j) a += double(r[i * dim + j]) * (double(v[j]) - mean[j]);
+      out[i] = static_cast<float>(a);
+    }
+    for (std::size_t i = dim; i < stride; ++i) out[i] = 0.0f;
+  }
+  void unrotate(const float* v, float* out) const noexcept {
+    for (std::size_t j = 0; j < dim; ++j) {
+      double a = mean[j];
+      for (std::size_t i = 0; i < dim; ++i) a += double(r[i * dim + j]) * double(v[i]);
+      out[j] = static_cast<float>(a);
+    }
+    for (std::size_t j = dim; j < stride; ++j) out[j] = 0.0f;
+  }
+};
+
+/// Mean and principal axes of the rows of x (covariance summed per fixed chunk, then over
+/// chunks in order: independent of threads; eigenvectors by cyclic Jacobi rotations).
+template <class E>
+Pca fit_pca(const Matrix& x, const E& exec) {
+  const std::size_t D = x.dim, n = x.rows;
+  Pca p;
+  p.dim = D;
+  p.stride = x.stride;
+  p.mean.assign(D, 0.0);
+  constexpr std::size_t chunk = 4096;
+  const std::size_t n_chunks = (n + chunk - 1) / chunk;
+  std::vector<double> part_mean(n_chunks * D, 0.0), part_cov(n_chunks * D * D, 0.0);
+  parallel_for(exec, n_chunks, 1, [&](std::size_t cb, std::size_t ce) {
+    for (std::size_t ch = cb; ch < ce; ++ch)
+      for (std::size_t i = ch * chunk; i < std::min(n, (ch + 1) * chunk); ++i)
+        for (std::size_t a = 0; a < D; ++a) part_mean[ch * D + a] += x.row(i)[a];
+  });
+  for (std::size_t ch = 0; ch < n_chunks; ++ch)
+    for (std::size_t a = 0; a < D; ++a) p.mean[a] += part_mean[ch * D + a];
+  for (auto& m : p.mean) m /= double(std::max<std::size_t>(n, 1));
+  parallel_for(exec, n_chunks, 1, [&](std::size_t cb, std::size_t ce) {
+    std::vector<double> v(D);
+    for (std::size_t ch = cb; ch < ce; ++ch)
+      for (std::size_t i = ch * chunk; i < std::min(n, (ch + 1) * chunk); ++i) {
+        for (std::size_t a = 0; a < D; ++a) v[a] = x.row(i)[a] - p.mean[a];
+        double* c = part_cov.data() + ch * D * D;
+        for (std::size_t a = 0; a < D; ++a)
+          for (std::size_t b = a; b < D; ++b) c[a * D + b] += v[a] * v[b];
+      }
+  });
+  std::vector<double> A(D * D, 0.0), V(D * D, 0.0);
+  for (std::size_t ch = 0; ch < n_chunks; ++ch)
+    for (std::size_t a = 0; a < D; ++a)
+      for (std::size_t b = a; b < D; ++b) A[a * D + b] += part_cov[ch * D * D + a * D + b];
+  for (std::size_t a = 0; a < D; ++a)
+    for (std::size_t b = 0; b < a; ++b) A[a * D + b] = A[b * D + a];
+  for (std::size_t a = 0; a < D; ++a) V[a * D + a] = 1.0;
+  for (int sweep = 0; sweep < 60; ++sweep) {
+    double off = 0.0, diag = 0.0;
+    for (std::size_t a = 0; a < D; ++a) {
+      diag += A[a * D + a] * A[a * D + a];
+      for (std::size_t b = a + 1; b < D; ++b) off += A[a * D + b] * A[a * D + b];
+    }
+    if (!(off > 1e-24 * diag)) break;
+    for (std::size_t a = 0; a < D; ++a)
+      for (std::size_t b = a + 1; b < D; ++b) {
+        const double apq = A[a * D + b];
+        if (std::abs(apq) < 1e-300) continue;
+        const double theta = (A[b * D + b] - A[a * D + a]) / (2.0 * apq);
+        const double t = (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1.0));
+        const double cs = 1.0 / std::sqrt(t * t + 1.0), sn = t * cs;
+        for (std::size_t k = 0; k < D; ++k) {  // columns a, b
+          const double ka = A[k * D + a], kb = A[k * D + b];
+          A[k * D + a] = cs * ka - sn * kb;
+          A[k * D + b] = sn * ka + cs * kb;
+        }
+        for (std::size_t k = 0; k < D; ++k) {  // rows a, b
+          const double ak = A[a * D + k], bk = A[b * D + k];
+          A[a * D + k] = cs * ak - sn * bk;
+          A[b * D + k] = sn * ak + cs * bk;
+        }
+        for (std::size_t k = 0; k < D; ++k) {
+          const double ka = V[k * D + a], kb = V[k * D + b];
+          V[k * D + a] = cs * ka - sn * kb;
+          V[k * D + b] = sn * ka + cs * kb;
+        }
+      }
+  }
+  std::vector<std::size_t> order(D);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return A[a * D + a] > A[b * D + b]; });
+  p.r.assign(D * D, 0.0f);
+  for (std::size_t i = 0; i < D; ++i)
+    for (std::size_t j = 0; j < D; ++j) p.r[i * D + j] = static_cast<float>(V[j * D + order[i]]);
+  return p;
+}
 
 /// k-means++ seeding of k rows of `c` from the rows `pool` of `x` (indices into x), drawing with
 /// `rng`. Returns how many distinct codewords it could seed (fewer than k when the pool has
@@ -329,6 +492,15 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
   Matrix x(n_train, D);
   parallel_for(exec, n_train, 1024, [&](std::size_t b, std::size_t end) {
     for (std::size_t i = b; i < end; ++i) block_vector(train_ids[i], x.row(i));
+  });
+  // training and search in principal coordinates (distances unchanged, partial sums decisive early)
+  const Pca pca = fit_pca(x, exec);
+  parallel_for(exec, n_train, 1024, [&](std::size_t b, std::size_t end) {
+    std::vector<float> t(x.stride);
+    for (std::size_t i = b; i < end; ++i) {
+      pca.rotate(x.row(i), t.data());
+      std::copy_n(t.data(), x.stride, x.row(i));
+    }
   });
 
   const bool pruned = opt.search == VqSearch::pruned || (opt.search == VqSearch::automatic && K > 1024);
@@ -445,8 +617,9 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
   rep.seed_seconds = seconds();
 
   // ---- Lloyd iterations -----------------------------------------------------------------------
+  const std::size_t budget = std::max<std::size_t>(1, opt.probes * ((K + n_cells - 1) / n_cells));
   auto search = [&](const float* v, Match start) {
-    return pruned ? ivf.search(v, opt.probes, start) : nearest_exhaustive(c, v, start);
+    return pruned ? ivf.search(v, budget, start) : nearest_exhaustive(c, v, start);
   };
   constexpr std::size_t chunk = 2048;  // fixed chunks: sums in an order independent of threads
   const std::size_t n_chunks = (n_train + chunk - 1) / chunk;
@@ -527,17 +700,21 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
   rep.train_seconds = seconds() - rep.seed_seconds;
 
   // ---- encoding, against the codewords as stored --------------------------------------------------
+  Matrix cq(K, D);  // the codewords as stored, in the field's own coordinates
   {
     std::vector<S> samples(V);
+    std::vector<float> orig(c.stride);
     for (std::size_t k = 0; k < K; ++k) {
+      pca.unrotate(c.row(k), orig.data());
       for (std::size_t p = 0; p < V; ++p) {
         Accum<N> a;
-        for (std::size_t ch = 0; ch < N; ++ch) a[ch] = c.row(k)[p * N + ch];
+        for (std::size_t ch = 0; ch < N; ++ch) a[ch] = orig[p * N + ch];
         samples[p] = T::store(a);
         const auto back = T::load(samples[p]);
-        for (std::size_t ch = 0; ch < N; ++ch) c.row(k)[p * N + ch] = back[ch];
+        for (std::size_t ch = 0; ch < N; ++ch) cq.row(k)[p * N + ch] = back[ch];
       }
       out.set_codeword(k, samples);
+      pca.rotate(cq.row(k), c.row(k));
     }
   }
   if (pruned) ivf.build(c, exec);
@@ -550,14 +727,15 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
   for (std::size_t cb = 0; cb < n_enc_chunks; cb += report_every) {  // slices between progress reports
     const std::size_t ce = std::min(n_enc_chunks, cb + report_every);
     parallel_for(exec, ce - cb, 1, [&](std::size_t b0, std::size_t b1) {
-      std::vector<float> v(c.stride, 0.0f);
+      std::vector<float> v(c.stride, 0.0f), vr(c.stride, 0.0f);
       for (std::size_t ch = cb + b0; ch < cb + b1; ++ch) {
         double s = 0.0;
         for (std::size_t b = ch * chunk; b < std::min(n_blocks, (ch + 1) * chunk); ++b) {
           block_vector(b, v.data());
-          const Match n = search(v.data(), Match{});
+          pca.rotate(v.data(), vr.data());
+          const Match n = search(vr.data(), Match{});
           indices[b] = static_cast<I>(n.index);
-          s += n.d2;
+          s += dist2(v.data(), cq.row(n.index), cq.stride, std::numeric_limits<float>::infinity());
         }
         partial[ch] = s;
       }
@@ -571,12 +749,14 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
     const std::size_t m = std::min(opt.verify_blocks, n_blocks);
     std::vector<double> ds(m, 0.0), de(m, 0.0);
     parallel_for(exec, m, 64, [&](std::size_t b0, std::size_t b1) {
-      std::vector<float> v(c.stride, 0.0f);
+      std::vector<float> v(c.stride, 0.0f), vr(c.stride, 0.0f);
+      constexpr float inf = std::numeric_limits<float>::infinity();
       for (std::size_t j = b0; j < b1; ++j) {
         const std::size_t b = j * n_blocks / m;
         block_vector(b, v.data());
-        ds[j] = search(v.data(), Match{}).d2;
-        de[j] = nearest_exhaustive(c, v.data()).d2;
+        pca.rotate(v.data(), vr.data());
+        ds[j] = dist2(v.data(), cq.row(search(vr.data(), Match{}).index), cq.stride, inf);
+        de[j] = dist2(v.data(), cq.row(nearest_exhaustive(c, vr.data()).index), cq.stride, inf);
       }
     });
     rep.verify_blocks = m;
