@@ -9,6 +9,9 @@
 
 #include <glm/geometric.hpp>
 
+#include <cstring>
+#include <type_traits>
+
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/bake/reference.hpp>
 #include <lightslab/field/aliases.hpp>
@@ -20,6 +23,7 @@
 #include <lightslab/param/slab_fit.hpp>
 #include <lightslab/render/metrics.hpp>
 #include <lightslab/render/two_pass.hpp>
+#include <lightslab/vq/train.hpp>
 
 namespace ls = lightslab;
 
@@ -362,4 +366,41 @@ TEST(Reference, SeveralRaysPerPixelAntialiasTheSilhouetteAndAgreeInside) {
   EXPECT_GT(inside, 200u);
   EXPECT_EQ(many.stats.lines, 16u * one.stats.lines);
   EXPECT_THROW(ls::render_reference(scene, cam, env_fn, ls::shading::Refract{}, {}, {}, 0), ls::Error);
+}
+
+TEST(TwoPass, AVectorQuantizedFieldRendersLikeItsDecompressedCopy) {
+  // A baked glass sphere's direction field (Half and float codes), compressed, rendered from the
+  // indices and parity tables directly: the frame equals the frame of its decompressed copy bit
+  // for bit, and a bigger codebook lands nearer the uncompressed frame.
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  ls::Tracer tracer(scene);
+  const auto slab = ls::fit_slab({{0, 0, 0}, 1.0f}, {0, 0, 1}, 35.0f, {8, 8}, {32, 32});
+  const Env env = make_env(0);
+  const ls::PinholeCamera cam({0.05f, 0.1f, 4.0f}, {0, 0, 0}, {0, 1, 0}, 35.0f, 48, 48);
+  using H = ls::LightField<ls::Covered<ls::Direction3<ls::Half>>, ls::TwoPlane, ls::Cpu<>>;
+  const H dense = std::move(ls::bake<ls::Covered<ls::Direction3<ls::Half>>>(tracer, slab).slabs[0]);
+  const auto dense_frame = ls::TwoPassRenderer<H, Refl, Env>(dense, nullptr, env).render(cam).pixels;
+  double previous = 1e30;
+  for (std::size_t k : {16u, 256u}) {
+    const auto vq = ls::compress(dense, {.codebook_size = k});
+    using V = std::remove_cvref_t<decltype(vq)>;
+    const auto back = ls::decompress(vq);
+    const auto from_vq = ls::TwoPassRenderer<V, Refl, Env>(vq, nullptr, env).render(cam).pixels;
+    const auto from_copy = ls::TwoPassRenderer<H, Refl, Env>(back, nullptr, env).render(cam).pixels;
+    ASSERT_EQ(from_vq.size(), from_copy.size());
+    EXPECT_EQ(std::memcmp(from_vq.data(), from_copy.data(), from_vq.size() * sizeof(glm::vec3)), 0) << "K = " << k;
+    const double e = rmse(from_vq, dense_frame);
+    EXPECT_LT(e, previous) << "K = " << k;
+    previous = e;
+  }
+  EXPECT_LT(previous, 0.05);
+  // float codes too
+  const Refr dense_f = std::move(ls::bake<ls::Covered<ls::Direction3<float>>>(tracer, slab).slabs[0]);
+  const auto vq_f = ls::compress(dense_f, {.codebook_size = 64});
+  using VF = std::remove_cvref_t<decltype(vq_f)>;
+  const auto back_f = ls::decompress(vq_f);
+  const auto a = ls::TwoPassRenderer<VF, Refl, Env>(vq_f, nullptr, env).render(cam).pixels;
+  const auto b = ls::TwoPassRenderer<Refr, Refl, Env>(back_f, nullptr, env).render(cam).pixels;
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(glm::vec3)), 0);
 }
