@@ -23,7 +23,7 @@
 // plus, on 20,000 evenly spaced blocks, the pruned search's distortion against exhaustive search's
 // (dB = 10 log10 of their ratio: the cost of the approximate search).
 //
-//   vq_bench [--quick] [--threads N] [--k K1,K2,...]
+//   vq_bench [--quick] [--threads N] [--k K1,K2,...] [--field geometry|radiance|both]
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/bake/reference.hpp>
 #include <lightslab/io/environment.hpp>
@@ -115,17 +115,20 @@ int main(int argc, char** argv) {
   bool quick = false;
   unsigned threads = 2;
   std::vector<std::size_t> ks;
+  std::string which = "both";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--quick") {
       quick = true;
     } else if (a == "--threads" && i + 1 < argc) {
       threads = static_cast<unsigned>(std::stoul(argv[++i]));
+    } else if (a == "--field" && i + 1 < argc) {
+      which = argv[++i];
     } else if (a == "--k" && i + 1 < argc) {
       std::stringstream s(argv[++i]);
       for (std::string k; std::getline(s, k, ',');) ks.push_back(std::stoull(k));
     } else {
-      std::fprintf(stderr, "usage: vq_bench [--quick] [--threads N] [--k K1,K2,...]\n");
+      std::fprintf(stderr, "usage: vq_bench [--quick] [--threads N] [--k K1,K2,...] [--field geometry|radiance|both]\n");
       return 2;
     }
   }
@@ -186,7 +189,7 @@ int main(int argc, char** argv) {
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::fflush(stdout);
   for (const std::size_t k : ks) {
-    {
+    if (which != "radiance") {
       ls::VqReport rep;
       std::fprintf(stderr, "compress geometry, K = %zu ...\n", k);
       const auto vq = ls::compress(geo, {.codebook_size = k, .verify_blocks = 20000}, &rep, exec);
@@ -200,7 +203,7 @@ int main(int argc, char** argv) {
                   rep.verify_exhaustive_distortion > 0.0 ? 10.0 * std::log10(rep.verify_search_distortion / rep.verify_exhaustive_distortion) : 0.0);
       std::fflush(stdout);
     }
-    {
+    if (which != "geometry") {
       ls::VqReport rep;
       std::fprintf(stderr, "compress radiance, K = %zu ...\n", k);
       const auto vq = ls::compress(rad, {.codebook_size = k, .verify_blocks = 20000}, &rep, exec);

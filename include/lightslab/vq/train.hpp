@@ -26,7 +26,7 @@
 ///    would dominate, seeding is hierarchical: k-means++ picks sqrt(K) coarse centres, a few
 ///    coarse Lloyd steps group the sample into cells, each cell gets a share of the K codewords in
 ///    proportion to its distortion (at most one per member), and k-means++ seeds each cell's share
-///    among its members.
+///    among its members (at most max(4 x share, 256) of them, evenly spaced).
 ///  - *Iterations*: assign every training block to its nearest codeword (kept on its previous one
 ///    unless the search finds a closer one, so that the distortion never increases, even with the
 ///    approximate search), then move each codeword to the mean of its blocks; a codeword left
@@ -605,7 +605,16 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
       for (std::size_t q = qb; q < qe; ++q) {
         if (!share[q]) continue;
         std::mt19937_64 cell_rng(cell_seed + 0x9e3779b97f4a7c15ull * (q + 1));
-        kmeanspp(x, pools[q], c, first[q], share[q], cell_rng);
+        // k-means++ costs pool x share distances: seed from at most max(4 share, 256) of the
+        // cell's blocks, evenly spaced, so that one big cell cannot dominate
+        const std::size_t cap = std::max<std::size_t>(4 * share[q], 256);
+        if (pools[q].size() > cap) {
+          std::vector<std::uint32_t> sub(cap);
+          for (std::size_t i = 0; i < cap; ++i) sub[i] = pools[q][i * pools[q].size() / cap];
+          kmeanspp(x, sub, c, first[q], share[q], cell_rng);
+        } else {
+          kmeanspp(x, pools[q], c, first[q], share[q], cell_rng);
+        }
       }
     });
     for (std::size_t row = first[n_cells]; row < K; ++row) std::copy_n(c.row(0), c.stride, c.row(row));
