@@ -170,3 +170,35 @@ TEST(VqTrain, RefusesBadCodebookSizes) {
   EXPECT_THROW((void)ls::compress<std::uint8_t>(field, {.codebook_size = 257}), ls::Error);
   EXPECT_NO_THROW((void)ls::compress<std::uint8_t>(field, {.codebook_size = 256}));
 }
+
+TEST(VqTrain, ACodebookAsLargeAsTheFieldIsLosslessForFloatCodes) {
+  // float samples, coverage 0 and 1: codewords are the means of their blocks in the field's own
+  // coordinates, so equal blocks come back bit for bit (no rounding through the principal axes)
+  // as the renderer reads them: the loaded (coverage-premultiplied) accumulators. A sample of
+  // coverage 0 loads as zeros whatever direction it stores, and comes back storing zeros.
+  Rng rng("vq_lossless_float");
+  ls::LightField<ls::Covered<ls::Direction3<float>>, ls::TwoPlane> field(slab({4, 4}, {8, 8}));
+  field.fill([&](const ls::Ray& r) {
+    const bool hit = r.direction.y > 0.0f;
+    return ls::CoveredValue<glm::vec3>{glm::normalize(r.direction + glm::vec3(0.3f, rng.uniformf(-0.1f, 0.1f), 0.0f)),
+                                       hit ? 1.0f : 0.0f};
+  }, ls::Serial{});
+  for (auto search : {ls::VqSearch::exhaustive, ls::VqSearch::pruned}) {
+    ls::VqReport rep;
+    const auto vq = ls::compress(field, {.codebook_size = 256, .search = search}, &rep);  // 256 blocks
+    EXPECT_EQ(rep.encode_distortion, 0.0);
+    using T = ls::sample_traits<ls::Covered<ls::Direction3<float>>>;
+    const auto e = field.extents();
+    std::size_t differing = 0;
+    for (std::uint32_t t = 0; t < e[3]; ++t)
+      for (std::uint32_t s = 0; s < e[2]; ++s)
+        for (std::uint32_t v = 0; v < e[1]; ++v)
+          for (std::uint32_t u = 0; u < e[0]; ++u) {
+            const auto a = T::load(vq.at({u, v, s, t})), b = T::load(field.at({u, v, s, t}));
+            if (a != b && differing++ == 0)  // == on floats: -0 (a negative value times coverage 0) equals +0
+              ADD_FAILURE() << "first at " << u << "," << v << "," << s << "," << t << ": " << a[0] << " " << a[1] << " "
+                            << a[2] << " " << a[3] << " vs " << b[0] << " " << b[1] << " " << b[2] << " " << b[3];
+          }
+    EXPECT_EQ(differing, 0u);
+  }
+}

@@ -493,7 +493,9 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
   parallel_for(exec, n_train, 1024, [&](std::size_t b, std::size_t end) {
     for (std::size_t i = b; i < end; ++i) block_vector(train_ids[i], x.row(i));
   });
-  // training and search in principal coordinates (distances unchanged, partial sums decisive early)
+  // training and search in principal coordinates (distances unchanged, partial sums decisive early);
+  // the blocks in the field's own coordinates are kept for the final codewords
+  const Matrix x0 = x;
   const Pca pca = fit_pca(x, exec);
   parallel_for(exec, n_train, 1024, [&](std::size_t b, std::size_t end) {
     std::vector<float> t(x.stride);
@@ -711,10 +713,28 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
   // ---- encoding, against the codewords as stored --------------------------------------------------
   Matrix cq(K, D);  // the codewords as stored, in the field's own coordinates
   {
+    // each codeword: the mean of its training blocks in the field's own coordinates (exact where
+    // they are all equal, which rotating back would not be); unused ones rotated back
+    std::vector<std::uint32_t> start(K + 1, 0), order(n_train);
+    for (auto a : assign) ++start[a + 1];
+    for (std::size_t k = 0; k < K; ++k) start[k + 1] += start[k];
+    {
+      std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+      for (std::size_t i = 0; i < n_train; ++i) order[fill[assign[i]]++] = static_cast<std::uint32_t>(i);
+    }
     std::vector<S> samples(V);
     std::vector<float> orig(c.stride);
+    std::vector<double> sum(D);
     for (std::size_t k = 0; k < K; ++k) {
-      pca.unrotate(c.row(k), orig.data());
+      const std::size_t n = start[k + 1] - start[k];
+      if (n == 0) {
+        pca.unrotate(c.row(k), orig.data());
+      } else {
+        std::fill(sum.begin(), sum.end(), 0.0);
+        for (std::size_t m = start[k]; m < start[k + 1]; ++m)
+          for (std::size_t j = 0; j < D; ++j) sum[j] += x0.row(order[m])[j];
+        for (std::size_t j = 0; j < D; ++j) orig[j] = static_cast<float>(sum[j] / double(n));
+      }
       for (std::size_t p = 0; p < V; ++p) {
         Accum<N> a;
         for (std::size_t ch = 0; ch < N; ++ch) a[ch] = orig[p * N + ch];
