@@ -8,6 +8,8 @@
 //   lightslab query F.exr                                                             < rays
 //   lightslab info  F.exr [--json]
 //   lightslab merge PART.exr... -o F.exr
+//   lightslab compress F.exr --codebook N [--block 2] [--seed S] [--iterations I] [--training-blocks B]
+//                   [--search auto|exhaustive|pruned] [--probes P] [--verify B] [--threads T] [--quiet] -o F.vq.exr
 //   lightslab render F.exr [--reflect R.exr] --env MAP.exr [--material refract|mirror|fresnel] CAMERA -o OUT [--repeat N]
 //   lightslab reference (--mesh FILE | --sphere ...) --ior N [--material ...] --env MAP.exr CAMERA -o OUT [--spp N] [--repeat N]
 //   lightslab compare A B [--peak P]
@@ -17,6 +19,19 @@
 // outgoing ray "ox oy oz dx dy dz status" per line. status: hit, miss, outside (query: the ray is
 // not covered by the field), and for trace also leak (the mesh is open along the path) and
 // bounce_limit. Where a code stores no position (direction codes), the origin is "nan nan nan".
+//
+// compress vector-quantizes a dense field (the paper's section 5: 2x2x2x2 blocks, 16-bit
+// indices, vq/train.hpp) into a VQ file (io/vq_file.hpp), slab by slab, keeping its FieldInfo.
+// It reads the codes bake writes (covered_direction3, covered_reflection, covered_texcoord2)
+// and compresses their half-float variant, as render renders it: f16 stays f16, f32, unorm16 and
+// unorm8 samples are converted first (it says so, and records vq.source_precision). It prints
+// one line per slab (codebook, blocks, iterations, distortions, seconds, memory ratio) and the
+// file sizes; progress goes to standard error (a bar on a terminal, else a line per stage).
+// info, query and render read VQ files as they read dense ones, and query and render look rays
+// up in the compressed form directly, without decompressing: the f16 VQ files of 16-bit indices
+// and 2x2x2x2 blocks that compress writes (query: covered_direction3 or covered_reflection;
+// render: one covered_direction3 or covered_texcoord2 field, whose --reflect must then be a VQ
+// file too; the three fields of a dispersive render stay dense).
 // Errors: one line on standard error, exit status 1 (2 for bad arguments, 130 when interrupted).
 #include <algorithm>
 #include <atomic>
@@ -44,12 +59,14 @@
 #include <lightslab/io/field_file.hpp>
 #include <lightslab/io/image.hpp>
 #include <lightslab/io/mesh.hpp>
+#include <lightslab/io/vq_file.hpp>
 #include <lightslab/param/env_params.hpp>
 #include <lightslab/param/slab_fit.hpp>
 #include <lightslab/render/env_resample.hpp>
 #include <lightslab/render/metrics.hpp>
 #include <lightslab/render/prefilter.hpp>
 #include <lightslab/render/two_pass.hpp>
+#include <lightslab/vq/train.hpp>
 
 namespace ls = lightslab;
 namespace fs = std::filesystem;
@@ -366,6 +383,73 @@ constexpr bool is_direction_code<ls::Covered<ls::Reflection<T>>> = true;
 glm::vec3 direction_of(const glm::vec3& d) { return d; }
 glm::vec3 direction_of(const ls::ReflectionValue& r) { return r.direction; }
 
+// ---- VQ files ----------------------------------------------------------------------------------
+
+/// The VQ storage the tool reads and writes: the paper's 16-bit indices and 2x2x2x2 blocks.
+using ToolVq = ls::PaperVq;
+constexpr ls::Extents<4> tool_vq_block{2, 2, 2, 2};
+
+bool is_vq(const ls::FieldHeader& h) { return h.storage == ls::FieldStorage::vq; }
+
+std::string block_shape(const ls::Extents<4>& b) {
+  return std::to_string(b[0]) + "x" + std::to_string(b[1]) + "x" + std::to_string(b[2]) + "x" + std::to_string(b[3]);
+}
+
+std::string code_and_precision(const ls::FieldHeader& h) {
+  return std::string(ls::code_name(h.code, h.covered)) + " at precision " +
+         std::string(ls::precision_name(h.precision));
+}
+
+/// Refuses a VQ file that `who` cannot read: a code other than `codes` (code_ok false), a
+/// precision other than f16, or indices and blocks other than ToolVq's (what compress writes).
+void require_tool_vq(const std::string& path, const ls::FieldHeader& h, const std::string& who, bool code_ok,
+                     const std::string& codes) {
+  if (!code_ok || h.precision != ls::Precision::f16)
+    throw ls::Error(path + ": " + who + " reads VQ files of " + codes + " at precision f16 (what lightslab compress " +
+                    "writes); this one holds " + code_and_precision(h));
+  if (h.vq.index_bits != 16 || h.vq.block != tool_vq_block)
+    throw ls::Error(path + ": " + who + " reads VQ files of 16-bit indices and 2x2x2x2 blocks (what lightslab " +
+                    "compress writes); this one has " + std::to_string(h.vq.index_bits) + "-bit indices and " +
+                    block_shape(h.vq.block) + " blocks");
+}
+
+/// A VQ file's slabs as stored, compressed (lookups read the codebook directly).
+template <class S>
+ls::SlabSet<S, ToolVq> load_vq_slabs(const std::string& path) {
+  auto file = ls::load_vq_field<S, ToolVq::index_type, ToolVq::shape_type>(path);
+  return ls::SlabSet<S, ToolVq>(std::move(file.slabs));
+}
+
+/// The bytes a VQ file's slab k occupies in memory (indices + codebook) for samples of
+/// `sample_bytes` bytes.
+std::uint64_t vq_slab_bytes(const ls::FieldHeader& h, std::size_t k, std::size_t sample_bytes) {
+  const ls::Extents<4> e = h.slabs[k].extents();
+  std::uint64_t blocks = 1, volume = 1;
+  for (std::size_t d = 0; d < 4; ++d) {
+    blocks *= (e[d] + h.vq.block[d] - 1) / h.vq.block[d];
+    volume *= h.vq.block[d];
+  }
+  return blocks * (h.vq.index_bits / 8) + h.vq.codebook_sizes[k] * volume * sample_bytes;
+}
+
+template <class Set>
+void query_rays(const Set& set) {
+  using S = typename Set::sample_type;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for_each_input_ray([&](const ls::Ray& r) {
+    const float len = glm::length(r.direction);
+    const ls::Ray ray{r.origin, len > 0.0f ? r.direction / len : r.direction};
+    const auto l = set.lookup(ray);
+    if (l.status != ls::QueryStatus::ok) return print_ray(ray.origin, ray.direction, "outside");
+    if constexpr (ls::sample_traits<S>::has_coverage) {
+      if (l.value.coverage < 0.5f) return print_ray(ray.origin, ray.direction, "miss");
+      print_ray(glm::vec3(nan), direction_of(l.value.value), "hit");
+    } else {
+      print_ray(glm::vec3(nan), direction_of(l.value), "hit");
+    }
+  });
+}
+
 int run_query(const std::string& path) {
   const ls::FieldHeader h = ls::read_field_header(path);
   if (h.code != ls::SampleCode::direction3 && h.code != ls::SampleCode::reflection)
@@ -374,23 +458,18 @@ int run_query(const std::string& path) {
   if (!h.info.part.whole())
     throw ls::Error(path + ": holds part " + std::to_string(h.info.part.index) + " of " +
                     std::to_string(h.info.part.count) + " of a bake; merge the parts first (lightslab merge)");
+  if (is_vq(h)) {  // looked up in the compressed form, no decompressed copy
+    require_tool_vq(path, h, "query", h.covered, "covered_direction3 or covered_reflection");
+    if (h.code == ls::SampleCode::direction3)
+      query_rays(load_vq_slabs<ls::Covered<ls::Direction3<ls::Half>>>(path));
+    else
+      query_rays(load_vq_slabs<ls::Covered<ls::Reflection<ls::Half>>>(path));
+    return 0;
+  }
   ls::visit_field_type(h, [&]<class S>(std::type_identity<S>) {
     if constexpr (is_direction_code<S>) {
       auto file = ls::load_field<S>(path);
-      const ls::SlabSet<S> set(std::move(file.slabs));
-      const float nan = std::numeric_limits<float>::quiet_NaN();
-      for_each_input_ray([&](const ls::Ray& r) {
-        const float len = glm::length(r.direction);
-        const ls::Ray ray{r.origin, len > 0.0f ? r.direction / len : r.direction};
-        const auto l = set.lookup(ray);
-        if (l.status != ls::QueryStatus::ok) return print_ray(ray.origin, ray.direction, "outside");
-        if constexpr (ls::sample_traits<S>::has_coverage) {
-          if (l.value.coverage < 0.5f) return print_ray(ray.origin, ray.direction, "miss");
-          print_ray(glm::vec3(nan), direction_of(l.value.value), "hit");
-        } else {
-          print_ray(glm::vec3(nan), direction_of(l.value), "hit");
-        }
-      });
+      query_rays(ls::SlabSet<S>(std::move(file.slabs)));
     }
   });
   return 0;
@@ -422,12 +501,28 @@ int run_info(const std::string& path, bool json) {
     std::snprintf(b, sizeof b, "[%.9g, %.9g]", v.x, v.y);
     return std::string(b);
   };
-  std::uint64_t bytes = 0;
-  ls::visit_field_type(h, [&]<class S>(std::type_identity<S>) { bytes = h.samples() * sizeof(S); });
+  std::size_t sample_bytes = 0;
+  ls::visit_field_type(h, [&]<class S>(std::type_identity<S>) { sample_bytes = sizeof(S); });
+  const std::uint64_t bytes = h.samples() * sample_bytes;  // dense, in memory
+  const bool vq = is_vq(h);
+  std::vector<std::uint64_t> vq_bytes;  // per slab: indices + codebook, in memory
+  std::uint64_t vq_total = 0;
+  if (vq)
+    for (std::size_t k = 0; k < h.slabs.size(); ++k)
+      vq_total += vq_bytes.emplace_back(vq_slab_bytes(h, k, sample_bytes));
+  const auto& b = h.vq.block;
   if (json) {
     std::printf("{\n  \"file\": \"%s\",\n  \"version\": %d,\n  \"code\": \"%s\",\n  \"precision\": \"%s\",\n",
                 json_escape(path).c_str(), h.version, std::string(ls::code_name(h.code, h.covered)).c_str(),
                 std::string(ls::precision_name(h.precision)).c_str());
+    std::printf("  \"storage\": \"%s\",\n", std::string(ls::storage_name(h.storage)).c_str());
+    if (vq) {
+      std::printf("  \"vq\": {\"block\": [%u, %u, %u, %u], \"index_bits\": %u, \"codebook_sizes\": [", b[0], b[1], b[2],
+                  b[3], h.vq.index_bits);
+      for (std::size_t k = 0; k < h.vq.codebook_sizes.size(); ++k)
+        std::printf("%s%llu", k ? ", " : "", static_cast<unsigned long long>(h.vq.codebook_sizes[k]));
+      std::printf("], \"bytes\": %llu},\n", static_cast<unsigned long long>(vq_total));
+    }
     std::printf("  \"parameterization\": \"two_plane\",\n  \"samples\": %llu,\n  \"bytes\": %llu,\n",
                 static_cast<unsigned long long>(h.samples()), static_cast<unsigned long long>(bytes));
     std::printf("  \"object\": \"%s\",\n  \"ior\": %s,\n  \"mirror\": %s,\n  \"max_bounces\": %u,\n",
@@ -456,8 +551,16 @@ int run_info(const std::string& path, bool json) {
   std::printf("%s: lightslab field, format version %d\n", path.c_str(), h.version);
   std::printf("  code %s, precision %s, parameterization two_plane\n", std::string(ls::code_name(h.code, h.covered)).c_str(),
               std::string(ls::precision_name(h.precision)).c_str());
-  std::printf("  %zu slab(s), %llu samples, %.2f MiB in memory\n", h.slabs.size(),
-              static_cast<unsigned long long>(h.samples()), double(bytes) / (1024.0 * 1024.0));
+  if (vq) {
+    std::printf("  storage vq: blocks of %u x %u x %u x %u samples (u, v, s, t), %u-bit indices\n", b[0], b[1], b[2],
+                b[3], h.vq.index_bits);
+    std::printf("  %zu slab(s), %llu samples, %.2f MiB in memory compressed (%.2f MiB dense, ratio %.2f)\n",
+                h.slabs.size(), static_cast<unsigned long long>(h.samples()), double(vq_total) / (1024.0 * 1024.0),
+                double(bytes) / (1024.0 * 1024.0), double(bytes) / double(vq_total));
+  } else {
+    std::printf("  %zu slab(s), %llu samples, %.2f MiB in memory\n", h.slabs.size(),
+                static_cast<unsigned long long>(h.samples()), double(bytes) / (1024.0 * 1024.0));
+  }
   std::printf("  object '%s', ior %s, %s, max bounces %u, part %u of %u\n", h.info.object.c_str(), v3(h.info.ior).c_str(),
               h.info.mirror ? "mirror" : "dielectric", h.info.max_bounces, h.info.part.index, h.info.part.count);
   for (std::size_t k = 0; k < h.slabs.size(); ++k) {
@@ -469,6 +572,14 @@ int run_info(const std::string& path, bool json) {
                 v2(p.st_plane().max).c_str(), p.st_plane().resolution.x, p.st_plane().resolution.y);
     std::printf("    (u,v) plane z %.9g, rect %s to %s, %u x %u samples\n", p.uv_plane().z, v2(p.uv_plane().min).c_str(),
                 v2(p.uv_plane().max).c_str(), p.uv_plane().resolution.x, p.uv_plane().resolution.y);
+    if (vq) {
+      const ls::Extents<4> e = p.extents();
+      std::uint64_t blocks = 1;
+      for (std::size_t d = 0; d < 4; ++d) blocks *= (e[d] + b[d] - 1) / b[d];
+      std::printf("    codebook %llu codewords, %llu blocks, %.3f MiB compressed\n",
+                  static_cast<unsigned long long>(h.vq.codebook_sizes[k]), static_cast<unsigned long long>(blocks),
+                  double(vq_bytes[k]) / (1024.0 * 1024.0));
+    }
   }
   for (const auto& [k, v] : h.info.extra) std::printf("  %s = %s\n", k.c_str(), v.c_str());
   return 0;
@@ -658,22 +769,40 @@ int run_render(const RenderArgs& a) {
   if (!coords && !(h.covered && h.code == ls::SampleCode::direction3))
     throw ls::Error(first + ": render needs a covered_direction3 or covered_texcoord2 field, this one holds " +
                     std::string(ls::code_name(h.code, h.covered)));
+  // A VQ geometry field renders from its compressed form (TwoPassRenderer over Vq slabs), with
+  // a VQ reflection field: one renderer type per storage, not per combination of storages.
+  const bool vq = is_vq(h);
+  if (a.fields.size() == 3)
+    for (const auto& f : a.fields)
+      if (is_vq(ls::read_field_header(f)))
+        throw ls::Error(f + ": a VQ field; the three fields of a dispersive render must be dense (bake them)");
+  if (vq) require_tool_vq(first, h, "render", true, "covered_direction3 or covered_texcoord2");
+  if (!a.reflect.empty()) {
+    const ls::FieldHeader hr = ls::read_field_header(a.reflect);
+    if (is_vq(hr) != vq)
+      throw ls::Error(a.reflect + ": --reflect is a " + (vq ? "dense" : "VQ") + " field but " + first + " is " +
+                      (vq ? "a VQ" : "a dense") + " one: give both dense or both VQ (lightslab compress)");
+    if (vq)
+      require_tool_vq(a.reflect, hr, "render --reflect", hr.covered && hr.code == ls::SampleCode::reflection,
+                      "covered_reflection");
+  }
   using Refl = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>;
+  using VqRefl = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>, ToolVq>;
   visit_material(a.material, [&]<class M>(M model) {
     if (M::needs_reflection && a.reflect.empty())
       throw UsageError("--material " + std::string(M::name) + " needs --reflect R.exr (bake it with --code reflection)");
     const auto latlong = ls::load_environment(a.env);
     std::optional<Refl> refl;
-    if (!a.reflect.empty()) refl.emplace(load_as<ls::Covered<ls::Reflection<ls::Half>>, covered_reflection_kind>(a.reflect, "covered_reflection"));
+    std::optional<VqRefl> vq_refl;
+    if (!a.reflect.empty()) {
+      if (vq)
+        vq_refl.emplace(load_vq_slabs<ls::Covered<ls::Reflection<ls::Half>>>(a.reflect));
+      else
+        refl.emplace(load_as<ls::Covered<ls::Reflection<ls::Half>>, covered_reflection_kind>(a.reflect,
+                                                                                             "covered_reflection"));
+    }
     auto render_with = [&]<class S>(std::type_identity<S>, const auto& env) {
       using Env = std::remove_cvref_t<decltype(env)>;
-      std::vector<ls::SlabSet<S>> refr;
-      for (const auto& f : a.fields) {
-        if constexpr (is_covered_coords<S>)
-          refr.push_back(load_as<S, covered_coords_kind>(f, "covered_texcoord2"));
-        else
-          refr.push_back(load_as<S, covered_direction_kind>(f, "covered_direction3"));
-      }
       std::optional<Env> glossy;
       if (a.roughness > 0.0f && M::needs_reflection) glossy.emplace(glossy_map(env, a.roughness));
       auto run = [&](auto& renderer) {
@@ -683,6 +812,19 @@ int run_render(const RenderArgs& a) {
         write_radiance(a.out, f.pixels, f.width, f.height);
         if (a.repeat) std::printf("frame_ms %.3f\n", ms);
       };
+      if (vq) {
+        const auto refr = load_vq_slabs<S>(first);
+        ls::TwoPassRenderer<ls::SlabSet<S, ToolVq>, VqRefl, Env> renderer(refr, vq_refl ? &*vq_refl : nullptr, env);
+        run(renderer);
+        return;
+      }
+      std::vector<ls::SlabSet<S>> refr;
+      for (const auto& f : a.fields) {
+        if constexpr (is_covered_coords<S>)
+          refr.push_back(load_as<S, covered_coords_kind>(f, "covered_texcoord2"));
+        else
+          refr.push_back(load_as<S, covered_direction_kind>(f, "covered_direction3"));
+      }
       const Refl* r = refl ? &*refl : nullptr;
       if (refr.size() == 3) {
         using PC = ls::PerChannel<ls::SlabSet<S>>;
@@ -706,6 +848,156 @@ int run_render(const RenderArgs& a) {
     }
   });
   return 0;
+}
+
+// ---- compress ---------------------------------------------------------------------------------
+
+struct CompressArgs {
+  std::string input, out, codebook, block = "2", search = "auto";
+  std::uint64_t seed = ls::VqOptions{}.seed;
+  unsigned iterations = ls::VqOptions{}.max_iterations, threads = 0;
+  std::size_t training_blocks = 0, probes = ls::VqOptions{}.probes, verify = 0;
+  bool quiet = false;
+};
+
+/// --codebook: 1 to 65536 codewords (16-bit indices).
+std::size_t parse_codebook(const std::string& s) {
+  if (s.empty()) throw UsageError("compress: --codebook N is required (1 to 65536 codewords per slab)");
+  if (s.find_first_not_of("0123456789") != std::string::npos)
+    throw UsageError("--codebook: '" + s + "' is not a whole number of codewords (1 to 65536)");
+  constexpr std::size_t most = std::size_t{std::numeric_limits<ToolVq::index_type>::max()} + 1;
+  const std::size_t digits = s.find_first_not_of('0');
+  const std::size_t k = digits == std::string::npos || s.size() - digits > 9 ? 0 : std::stoul(s.substr(digits));
+  if (k == 0 || k > most)  // 0, or above (also far above: more than nine digits)
+    throw UsageError("--codebook: " + s + " is not between 1 and 65536 (the 16-bit indices' range)");
+  return k;
+}
+
+std::string human_bytes(std::uint64_t n) {
+  char b[32];
+  if (n < 1024) std::snprintf(b, sizeof b, "%llu B", static_cast<unsigned long long>(n));
+  else if (n < 1024ull * 1024) std::snprintf(b, sizeof b, "%.1f KiB", double(n) / 1024.0);
+  else if (n < 1024ull * 1024 * 1024) std::snprintf(b, sizeof b, "%.2f MiB", double(n) / (1024.0 * 1024.0));
+  else std::snprintf(b, sizeof b, "%.2f GiB", double(n) / (1024.0 * 1024.0 * 1024.0));
+  return b;
+}
+
+/// compress's progress on standard error: a bar updated in place on a terminal, else one line
+/// per stage. Checks for Ctrl-C (compress calls it from the calling thread, between steps).
+struct VqProgressPrinter {
+  bool tty = false;
+  std::size_t slab = 0, slabs = 1;
+  std::string stage;
+  void operator()(const ls::VqProgress& p) {
+    if (g_cancel.load()) throw ls::Cancelled();
+    std::string what(p.stage);
+    if (p.stage == "training" && p.iteration > 0)
+      what += " " + std::to_string(p.iteration) + "/" + std::to_string(p.max_iterations);
+    if (tty) {
+      const int w = 30, fill = static_cast<int>(p.fraction * w + 0.5);
+      std::fprintf(stderr, "\r  slab %zu [%zu/%zu] %-14s [%.*s%*s] %5.1f%%  %.1f s elapsed, %.1f s left ", slab,
+                   slab + 1, slabs, what.c_str(), fill, "##############################", w - fill, "",
+                   100.0 * p.fraction, p.seconds, p.seconds_left);
+      std::fflush(stderr);
+    } else if (p.stage != stage) {
+      std::fprintf(stderr, "  slab %zu [%zu/%zu] %s (%.1f s elapsed)\n", slab, slab + 1, slabs,
+                   std::string(p.stage).c_str(), p.seconds);
+    }
+    stage = p.stage;
+  }
+};
+
+/// Compresses every slab of `set` (samples S, f16) into PaperVq slabs, writes them with the
+/// input's info and prints one line per slab and the file sizes.
+template <class S>
+int compress_as(const CompressArgs& a, const ls::FieldHeader& h, const ls::SlabSet<S>& set, ls::VqOptions opt,
+                std::size_t input_sample_bytes) {
+  const ls::Parallel exec{a.threads, 0};
+  const bool tty = isatty(2) && !a.quiet;
+  const std::size_t asked = opt.codebook_size;
+  if (h.precision != ls::Precision::f16 && !a.quiet)
+    std::printf("converted %s samples to f16 first (compress writes half-float codes)\n",
+                std::string(ls::precision_name(h.precision)).c_str());
+  std::vector<ls::LightField<S, ls::TwoPlane, ToolVq>> slabs;
+  for (std::size_t k = 0; k < set.size(); ++k) {
+    const auto& field = set[k];
+    const std::uint64_t dense_bytes = std::uint64_t{field.size()} * input_sample_bytes;
+    {
+      std::uint64_t blocks = 1;
+      for (std::size_t d = 0; d < 4; ++d) blocks *= (field.extents()[d] + tool_vq_block[d] - 1) / tool_vq_block[d];
+      opt.codebook_size = static_cast<std::size_t>(std::min<std::uint64_t>(asked, blocks));  // no unused codewords
+    }
+    VqProgressPrinter printer{tty, k, set.size(), {}};
+    if (!a.quiet) opt.progress = std::ref(printer);
+    ls::VqReport rep;
+    slabs.push_back(ls::compress<ToolVq::index_type, ToolVq::shape_type>(field, opt, &rep, exec));
+    if (tty) std::fputc('\n', stderr);
+    if (a.quiet) continue;
+    const std::size_t vq_bytes = slabs.back().size_bytes();
+    std::printf("slab %zu: codebook %zu", k, rep.codebook_size);
+    if (rep.codebook_size < asked) std::printf(" (--codebook %zu, but the slab has %zu blocks)", asked, rep.blocks);
+    std::printf(", %zu blocks, %zu training blocks, %zu iteration(s), distortion %.6g seeded -> %.6g last, "
+                "encode distortion %.6g, %s search, train %.3f s, encode %.3f s, memory %s dense -> %s vq (ratio %.2f)",
+                rep.blocks, rep.training_blocks, rep.distortion.size() - 1, rep.distortion.front(),
+                rep.distortion.back(), rep.encode_distortion, rep.pruned ? "pruned" : "exhaustive",
+                rep.seed_seconds + rep.train_seconds, rep.encode_seconds, human_bytes(dense_bytes).c_str(),
+                human_bytes(vq_bytes).c_str(), double(dense_bytes) / double(vq_bytes));
+    if (rep.verify_blocks)
+      std::printf(", verify %zu blocks: distortion %.6g searched vs %.6g exhaustive", rep.verify_blocks,
+                  rep.verify_search_distortion, rep.verify_exhaustive_distortion);
+    std::printf("\n");
+  }
+  ls::FieldInfo info = h.info;
+  if (h.precision != ls::Precision::f16)
+    info.extra["vq.source_precision"] = std::string(ls::precision_name(h.precision));
+  const auto in = fs::file_size(a.input);  // before writing: -o may name the input
+  ls::save_vq_field(a.out, slabs, info);
+  if (!a.quiet) {
+    const auto out = fs::file_size(a.out);
+    std::printf("file %s -> %s (ratio %.2f)\n  wrote %s\n", human_bytes(in).c_str(), human_bytes(out).c_str(),
+                double(in) / double(out), a.out.c_str());
+  }
+  return 0;
+}
+
+int run_compress(const CompressArgs& a) {
+  ls::VqOptions opt;
+  opt.codebook_size = parse_codebook(a.codebook);
+  if (a.block != "2")
+    throw UsageError("--block: '" + a.block + "': only 2 (blocks of 2x2x2x2 samples, the paper's) is supported");
+  if (a.search == "auto") opt.search = ls::VqSearch::automatic;
+  else if (a.search == "exhaustive") opt.search = ls::VqSearch::exhaustive;
+  else if (a.search == "pruned") opt.search = ls::VqSearch::pruned;
+  else throw UsageError("--search: '" + a.search + "' is not auto, exhaustive or pruned");
+  if (a.iterations == 0) throw UsageError("--iterations: must be at least 1");
+  if (a.probes == 0) throw UsageError("--probes: must be at least 1");
+  if (a.out.empty()) throw UsageError("compress: -o F.vq.exr is required");
+  opt.max_iterations = a.iterations;
+  opt.training_blocks = a.training_blocks;
+  opt.seed = a.seed;
+  opt.probes = a.probes;
+  opt.verify_blocks = a.verify;
+
+  const ls::FieldHeader h = ls::read_field_header(a.input);
+  if (is_vq(h)) throw ls::Error(a.input + ": is a VQ file already; compress needs a dense field");
+  if (!h.info.part.whole())
+    throw ls::Error(a.input + ": holds part " + std::to_string(h.info.part.index) + " of " +
+                    std::to_string(h.info.part.count) + " of a bake; merge the parts first (lightslab merge)");
+  std::size_t sample_bytes = 0;
+  ls::visit_field_type(h, [&]<class S>(std::type_identity<S>) { sample_bytes = sizeof(S); });
+  // The codes lightslab bake writes, converted to f16 as render converts them (load_as): the
+  // compressor, the writer and the readers are instantiated for those three sample types only.
+  using Dir = ls::Covered<ls::Direction3<ls::Half>>;
+  using Refl = ls::Covered<ls::Reflection<ls::Half>>;
+  using Coords = ls::Covered<ls::TexCoord2<ls::Half>>;
+  if (h.covered && h.code == ls::SampleCode::direction3)
+    return compress_as(a, h, load_as<Dir, covered_direction_kind>(a.input, "covered_direction3"), opt, sample_bytes);
+  if (h.covered && h.code == ls::SampleCode::reflection)
+    return compress_as(a, h, load_as<Refl, covered_reflection_kind>(a.input, "covered_reflection"), opt, sample_bytes);
+  if (h.covered && h.code == ls::SampleCode::texcoord2)
+    return compress_as(a, h, load_as<Coords, covered_coords_kind>(a.input, "covered_texcoord2"), opt, sample_bytes);
+  throw ls::Error(a.input + ": compress reads covered_direction3, covered_reflection and covered_texcoord2 fields " +
+                  "(the codes lightslab bake writes); this one holds " + std::string(ls::code_name(h.code, h.covered)));
 }
 
 struct ReferenceArgs {
@@ -774,7 +1066,7 @@ int run_compare(const std::string& a, const std::string& b, double peak) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"lightslab: bake, trace, query and inspect geometry light fields"};
+  CLI::App app{"lightslab: bake, trace, query, compress and inspect geometry light fields"};
   app.require_subcommand(1);
 
   BakeArgs bake;
@@ -806,12 +1098,18 @@ int main(int argc, char** argv) {
 
   std::string query_file;
   auto* cq = app.add_subcommand("query", "look rays from standard input up in a baked field (quadrilinear)");
-  cq->add_option("field", query_file, "field file")->required();
+  cq->add_option("field", query_file,
+                 "field file: dense, or VQ (from lightslab compress: covered_direction3 or covered_reflection, f16), "
+                 "looked up in its compressed form")
+      ->required();
 
   std::string info_file;
   bool info_json = false;
   auto* ci = app.add_subcommand("info", "print a field file's header");
-  ci->add_option("field", info_file, "field file")->required();
+  ci->add_option("field", info_file,
+                 "field file, dense or VQ (then also its storage, block shape, index bits and each slab's codebook "
+                 "size)")
+      ->required();
   ci->add_flag("--json", info_json, "as JSON");
 
   std::vector<std::string> merge_parts;
@@ -820,14 +1118,43 @@ int main(int argc, char** argv) {
   cm->add_option("parts", merge_parts, "part files")->required();
   cm->add_option("-o,--output", merge_out, "output field (.exr)")->required();
 
+  CompressArgs compress_args;
+  auto* cz = app.add_subcommand(
+      "compress",
+      "vector-quantize a dense field (the paper's section 5: 2x2x2x2 blocks, 16-bit indices) into a VQ file that "
+      "info, query and render read directly; reads covered_direction3, covered_reflection and covered_texcoord2 "
+      "fields (lightslab bake's codes) and converts f32, unorm16 and unorm8 samples to f16 first");
+  cz->add_option("field", compress_args.input, "dense field file (.exr)")->required();
+  cz->add_option("--codebook", compress_args.codebook,
+                 "codewords per slab, 1 to 65536 (required; clamped to the slab's block count)");
+  cz->add_option("--block", compress_args.block, "block side in samples: 2 (2x2x2x2 blocks, the only one supported)");
+  cz->add_option("--seed", compress_args.seed, "seed of the training sample and of the seeding (default 24301)");
+  cz->add_option("--iterations", compress_args.iterations,
+                 "most Lloyd iterations (default 12; it stops earlier when the distortion falls by less than 0.1%)");
+  cz->add_option("--training-blocks", compress_args.training_blocks,
+                 "blocks to train on (default 0: all, up to max(262144, 4 x codebook))");
+  cz->add_option("--search", compress_args.search,
+                 "nearest-codeword search: auto (default: exhaustive up to 1024 codewords, else pruned), exhaustive, "
+                 "or pruned (approximate: an inverted file of sqrt(codebook) cells, searched nearest first; see "
+                 "--probes)");
+  cz->add_option("--probes", compress_args.probes,
+                 "the pruned search compares about P x sqrt(codebook) codewords per block (default 12)");
+  cz->add_option("--verify", compress_args.verify,
+                 "encode this many blocks both with the search used and exhaustively, and print both distortions");
+  cz->add_option("--threads", compress_args.threads, "threads (default: all)");
+  cz->add_flag("--quiet", compress_args.quiet, "no progress and no summary");
+  cz->add_option("-o,--output", compress_args.out, "output VQ field (.exr)");
+
   RenderArgs render;
   auto* cr = app.add_subcommand("render", "render a baked field in an environment map, in two passes");
   cr->add_option("fields", render.fields,
                  "geometry field (covered_direction3, or covered_texcoord2 from bake --code texcoord:MAP: the "
-                 "environment is then resampled into MAP), or three fields R G B of a dispersive object (bake each "
-                 "with --channel)")
+                 "environment is then resampled into MAP), dense or VQ (lightslab compress: rendered from its "
+                 "compressed form), or three dense fields R G B of a dispersive object (bake each with --channel)")
       ->required();
-  cr->add_option("--reflect", render.reflect, "reflection field (bake --code reflection), for mirror and fresnel");
+  cr->add_option("--reflect", render.reflect,
+                 "reflection field (bake --code reflection), for mirror and fresnel: VQ when the geometry field is, "
+                 "dense when it is dense");
   cr->add_option("--env", render.env, "lat-long environment map (.exr, .hdr, ...)");
   cr->add_option("--material", render.material, "refract (default), mirror or fresnel");
   cr->add_option("--roughness", render.roughness,
@@ -876,6 +1203,7 @@ int main(int argc, char** argv) {
     if (*cq) return run_query(query_file);
     if (*ci) return run_info(info_file, info_json);
     if (*cm) return run_merge(merge_parts, merge_out);
+    if (*cz) return run_compress(compress_args);
     if (*cr) return run_render(render);
     if (*cf) return run_reference(reference);
     if (*cc) return run_compare(cmp_a, cmp_b, cmp_peak);

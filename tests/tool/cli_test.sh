@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# End-to-end tests of the `lightslab` command line: bake, info, trace, query, parts + merge, and
-# the refusals. Usage: cli_test.sh <lightslab executable> <data dir> <scratch dir>
+# End-to-end tests of the `lightslab` command line: bake, info, trace, query, parts + merge,
+# render, compress (vector quantization) and the refusals.
+# Usage: cli_test.sh <lightslab executable> <data dir> <scratch dir>
 set -euo pipefail
 tool=$1 data=$2 work=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
@@ -122,6 +123,61 @@ grep -q "6 slab(s)" bake.txt || fail "box slabs"
 grep -q "leaks" bake.txt || fail "bake summary"
 "$tool" info bunny.exr | grep -q "precision unorm8" || fail "unorm8"
 
+# Vector quantization (the paper's section 5): compress, then info, query and render straight
+# from the VQ file. A small codebook is lossy: 64 codewords for the 4096 blocks of this small
+# field, whose directions change much from one sample to the next, are off by about 0.15 rad on
+# average (random directions would be off by about 1.5; the compression's accuracy on real
+# fields is measured in bench/vq_bench); the lossless case below is exact.
+"$tool" compress sphere.exr --codebook 64 --seed 7 --iterations 4 -o sphere.vq.exr > compress.txt 2> compress_err.txt
+grep -qE '^slab 0: codebook 64, 4096 blocks, 4096 training blocks, [1-4] iteration\(s\), distortion [0-9.e+-]+ seeded -> [0-9.e+-]+ last, encode distortion [0-9.e+-]+, exhaustive search, train [0-9.]+ s, encode [0-9.]+ s, memory 512.0 KiB dense -> [0-9.]+ KiB vq \(ratio [0-9.]+\)$' compress.txt || { cat compress.txt >&2; fail "compress: slab line"; }
+grep -qE '^file [0-9.]+ KiB -> [0-9.]+ KiB \(ratio [0-9.]+\)$' compress.txt || fail "compress: file sizes"
+grep -q "converted" compress.txt && fail "compress converted an f16 field"
+for stage in seeding training encoding; do grep -q "slab 0 \[1/1\] $stage" compress_err.txt || fail "compress: no '$stage' line on stderr"; done
+"$tool" info sphere.vq.exr > vq_info.txt
+grep -q "code covered_direction3, precision f16" vq_info.txt || fail "info (VQ): code/precision"
+grep -q "storage vq: blocks of 2 x 2 x 2 x 2 samples (u, v, s, t), 16-bit indices" vq_info.txt || fail "info (VQ): storage"
+grep -q "codebook 64 codewords, 4096 blocks" vq_info.txt || fail "info (VQ): codebook"
+grep -q "stats.segments" vq_info.txt || fail "compress did not keep the field's info"
+grep -q "storage" info.txt && fail "info (dense) prints a VQ storage line"
+"$tool" info sphere.vq.exr --json > vq_info.json
+grep -q '"storage": "vq"' vq_info.json && grep -q '"codebook_sizes": \[64\]' vq_info.json || fail "info --json (VQ)"
+if command -v python3 >/dev/null; then python3 -m json.tool vq_info.json > /dev/null || fail "info --json (VQ) is not JSON"; fi
+"$tool" query sphere.vq.exr < rays.txt > q_vq.txt
+[[ $(wc -l < q_vq.txt) == $(wc -l < rays.txt) ]] || fail "query (VQ): one line per ray"
+tail -n 1 q_vq.txt | grep -q ' outside$' || fail "query (VQ): outside"
+paste -d ' ' queried.txt q_vq.txt | awk '
+  $7 == "hit" && $14 == "hit" { d = $4*$11 + $5*$12 + $6*$13; if (d > 1) d = 1; a = atan2(sqrt(1 - d*d), d); s += a; n++ }
+  $7 != $14 { diff++ }
+  END { if (n < 150) { print "too few hits: " n; exit 1 } m = s / n; print "query VQ vs dense: mean " m " rad over " n " rays, " diff + 0 " statuses differ";
+        if (m > 0.25 || diff > 10) exit 1 }' || fail "VQ query is far from the dense one"
+# A codebook as large as the field's block count ((s,t) 4x4, (u,v) 16x16: 256 blocks) holds every
+# block: the VQ file is lossless, its lookups identical to the dense file's.
+"$tool" compress red.exr --codebook 1000 -o red.vq.exr > compress_red.txt 2> /dev/null
+grep -q "codebook 256 (--codebook 1000, but the slab has 256 blocks)" compress_red.txt || fail "compress: codebook not clamped to the blocks"
+grep -oE 'encode distortion [0-9.e+-]+' compress_red.txt | awk '{ if ($3 > 1e-12) exit 1 }' || fail "compress: a full codebook is not lossless"
+"$tool" query red.exr < rays.txt > q_red.txt
+"$tool" query red.vq.exr < rays.txt > q_red_vq.txt
+cmp -s q_red.txt q_red_vq.txt || fail "query of a lossless VQ file differs from the dense file's"
+"$tool" render red.exr --env "$data/studio.exr" "${cam[@]}" -o red_lf.exr
+"$tool" render red.vq.exr --env "$data/studio.exr" "${cam[@]}" -o red_vq_lf.exr
+"$tool" compare red_vq_lf.exr red_lf.exr | grep -q '^psnr_8bit inf$' || fail "render of a lossless VQ file differs from the dense one"
+# Rendering a lossy VQ geometry and reflection field pair, and a VQ cube-map code field: held to
+# the bound the dense render of these small fields is held to against the direct trace (the
+# dense renders reach about 15.5 dB, the VQ ones about 12).
+"$tool" compress refl.exr --codebook 64 --search pruned --verify 100 -o refl.vq.exr > compress_refl.txt 2> /dev/null
+grep -q "pruned search.*verify 100 blocks" compress_refl.txt || fail "compress --search pruned --verify"
+"$tool" render sphere.vq.exr --reflect refl.vq.exr --material fresnel --env "$data/studio.exr" "${cam[@]}" -o vq_lf.exr
+"$tool" compare vq_lf.exr ref.exr | awk '$1 == "psnr_8bit" { print "render VQ vs reference: " $2 " dB"; if ($2 < 10) exit 1 }' || fail "VQ render vs reference"
+"$tool" compress cube.exr --codebook 32 --iterations 2 --quiet -o cube.vq.exr > quiet.txt 2>&1
+[[ ! -s quiet.txt ]] || fail "compress --quiet printed something"
+"$tool" render cube.vq.exr --env "$data/studio.exr" "${cam[@]}" -o cube_vq_lf.exr
+"$tool" compare cube_vq_lf.exr refr_ref.exr | awk '$1 == "psnr_8bit" { if ($2 < 10) exit 1 }' || fail "VQ cube-map render vs reference"
+# Other precisions are converted to f16 (and say so); every slab of a box is compressed.
+"$tool" compress bunny.exr --codebook 16 -o bunny.vq.exr > compress_bunny.txt 2> /dev/null
+grep -q "converted unorm8 samples to f16" compress_bunny.txt || fail "compress: conversion not reported"
+[[ $(grep -c '^slab [0-5]: codebook 16,' compress_bunny.txt) == 6 ]] || fail "compress: one line per slab"
+"$tool" info bunny.vq.exr | grep -q "vq.source_precision = unorm8" || fail "compress: source precision not recorded"
+
 # Refusals: one line on standard error, non-zero exit.
 expect_error() {  # <expected exit> <pattern> <command...>
   local want=$1 pattern=$2; shift 2
@@ -154,5 +210,14 @@ expect_error 2 "roughness" "$tool" render sphere.exr --roughness 1.5 --env "$dat
 expect_error 2 "material" "$tool" render sphere.exr --material glossy --env "$data/studio.exr" -o x.png
 expect_error 2 ".exr, .png" "$tool" render sphere.exr --env "$data/studio.exr" -o x.tiff
 expect_error 1 "64x64" "$tool" compare lf.exr "$data/studio.exr"
+expect_error 2 "codebook: 0 is not between 1 and 65536" "$tool" compress sphere.exr --codebook 0 -o x.exr
+expect_error 2 "codebook: 65537 is not between 1 and 65536" "$tool" compress sphere.exr --codebook 65537 -o x.exr
+expect_error 2 "codebook: 'many' is not a whole number" "$tool" compress sphere.exr --codebook many -o x.exr
+expect_error 2 "block" "$tool" compress sphere.exr --codebook 4 --block 4 -o x.exr
+expect_error 1 "VQ file already" "$tool" compress sphere.vq.exr --codebook 4 -o x.exr
+expect_error 1 "missing.exr" "$tool" compress missing.exr --codebook 4 -o x.exr
+expect_error 1 "merge the parts first" "$tool" compress part1.exr --codebook 4 -o x.exr
+expect_error 1 "both dense or both VQ" "$tool" render sphere.vq.exr --reflect refl.exr --material fresnel --env "$data/studio.exr" -o x.png
+expect_error 1 "dispersive render must be dense" "$tool" render red.vq.exr green.exr blue.exr --env "$data/studio.exr" -o x.png
 [[ ! -e x.exr ]] || fail "a refused bake wrote a file"
 echo "cli tests passed"
