@@ -164,6 +164,22 @@ inline Match nearest_exhaustive(const Matrix& c, const float* x, Match best = {}
   return best;
 }
 
+/// Items grouped by label, stably: members of group g are order[start[g] .. start[g + 1]), in
+/// item order (a counting sort; labels below `groups`).
+struct Groups {
+  std::vector<std::uint32_t> start, order;
+};
+inline Groups group_by(std::span<const std::uint32_t> label, std::size_t groups) {
+  Groups g;
+  g.start.assign(groups + 1, 0);
+  g.order.resize(label.size());
+  for (auto l : label) ++g.start[l + 1];
+  for (std::size_t k = 0; k < groups; ++k) g.start[k + 1] += g.start[k];
+  std::vector<std::uint32_t> fill(g.start.begin(), g.start.end() - 1);
+  for (std::size_t i = 0; i < label.size(); ++i) g.order[fill[label[i]]++] = static_cast<std::uint32_t>(i);
+  return g;
+}
+
 /// The inverted file over a codebook: cells around coarse centres, each listing its codewords.
 struct InvertedFile {
   Matrix centres;
@@ -198,14 +214,9 @@ struct InvertedFile {
             centres.row(q)[j] = static_cast<float>(sum[q * c.dim + j] / static_cast<double>(count[q]));
     }
     assign();
-    cell_start.assign(nc + 1, 0);
-    for (auto x : cell) ++cell_start[x + 1];
-    for (std::size_t i = 0; i < nc; ++i) cell_start[i + 1] += cell_start[i];
-    std::vector<std::uint32_t> all(c.rows, 0);
-    {
-      std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
-      for (std::size_t k = 0; k < c.rows; ++k) all[fill[cell[k]]++] = static_cast<std::uint32_t>(k);
-    }
+    Groups byc = group_by(cell, nc);
+    cell_start = std::move(byc.start);
+    const std::vector<std::uint32_t> all = std::move(byc.order);
     // Drop exact duplicates of a lower-numbered codeword: they never win (ties go to the lower
     // index), and a codebook larger than the data's distinct blocks holds many of them, which
     // would make one cell huge.
@@ -664,13 +675,9 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
     if (it > 0 && previous - d <= opt.min_improvement * previous) break;
     previous = d;
     // update: each codeword to the mean of its blocks, in block order
-    std::vector<std::uint32_t> start(K + 1, 0), order(n_train);
-    for (auto a : assign) ++start[a + 1];
-    for (std::size_t k = 0; k < K; ++k) start[k + 1] += start[k];
-    {
-      std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-      for (std::size_t i = 0; i < n_train; ++i) order[fill[assign[i]]++] = static_cast<std::uint32_t>(i);
-    }
+    const Groups by_codeword = group_by(assign, K);
+    const std::vector<std::uint32_t>& start = by_codeword.start;
+    const std::vector<std::uint32_t>& order = by_codeword.order;
     parallel_for(exec, K, 256, [&](std::size_t kb, std::size_t ke) {
       std::vector<double> sum(D);
       std::vector<float> mean(c.stride, 0.0f);
@@ -715,13 +722,9 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
   {
     // each codeword: the mean of its training blocks in the field's own coordinates (exact where
     // they are all equal, which rotating back would not be); unused ones rotated back
-    std::vector<std::uint32_t> start(K + 1, 0), order(n_train);
-    for (auto a : assign) ++start[a + 1];
-    for (std::size_t k = 0; k < K; ++k) start[k + 1] += start[k];
-    {
-      std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-      for (std::size_t i = 0; i < n_train; ++i) order[fill[assign[i]]++] = static_cast<std::uint32_t>(i);
-    }
+    const Groups by_codeword = group_by(assign, K);
+    const std::vector<std::uint32_t>& start = by_codeword.start;
+    const std::vector<std::uint32_t>& order = by_codeword.order;
     std::vector<S> samples(V);
     std::vector<float> orig(c.stride);
     std::vector<double> sum(D);
