@@ -24,6 +24,10 @@
 #include <type_traits>
 #include <vector>
 
+#include <csignal>
+
+#include <sys/resource.h>
+
 #include <lightslab/io/image.hpp>
 
 #include "support/exr_parts.hpp"
@@ -651,7 +655,7 @@ TEST_F(FieldCorrupt, ForeignFilesAreRefused) {
   ls::write_image(dir_ / "image.png", ls::Image(4, 4, 3));
   fs::rename(dir_ / "image.png", png);
   EXPECT_THAT(error_of([&] { (void)ls::read_field_header(png); }),
-              AllOf(HasSubstr(png.string()), HasSubstr("cannot open as OpenEXR")));
+              AllOf(HasSubstr(png.string()), HasSubstr("not an OpenEXR file (wrong magic number)")));
   const fs::path none = dir_ / "none.exr";
   EXPECT_THAT(error_of([&] { (void)ls::load_field<S>(none); }), HasSubstr(none.string()));
 }
@@ -707,6 +711,109 @@ TEST_F(FieldFile, AFailedWriteKeepsTheOldFile) {
               AllOf(HasSubstr(folder.string()), HasSubstr("cannot rename")));
   EXPECT_TRUE(fs::is_directory(folder));
   EXPECT_EQ(files(), (std::vector<std::string>{"f.exr", "folder.exr"}));
+}
+
+// ---- what a reader believes before it allocates ----------------------------------------------
+
+/// `good` with the 4 bytes at `at` replaced by `value` (little endian), written to `bad`.
+void patch_i32(const fs::path& good, const fs::path& bad, std::size_t at, std::int32_t value) {
+  std::vector<char> b = bytes_of(good);
+  ASSERT_LE(at + 4, b.size());
+  std::memcpy(b.data() + at, &value, 4);
+  std::ofstream(bad, std::ios::binary | std::ios::trunc).write(b.data(), static_cast<std::streamsize>(b.size()));
+}
+
+/// The offset of the size field of the first attribute `name` of type `type` in the file.
+std::size_t attribute_size_at(const fs::path& p, const std::string& name, const std::string& type) {
+  const std::vector<char> b = bytes_of(p);
+  const std::string key = name + std::string(1, '\0') + type + std::string(1, '\0');
+  const auto it = std::search(b.begin(), b.end(), key.begin(), key.end());
+  EXPECT_NE(it, b.end()) << name;
+  return static_cast<std::size_t>(it - b.begin()) + key.size();
+}
+
+TEST_F(FieldCorrupt, ReadLimitsRefuseAFieldBeforeAllocatingIt) {
+  const auto loaded = ls::load_field<S>(good_);
+  std::uint64_t bytes = 0;
+  for (const auto& f : loaded.slabs) bytes += f.size() * sizeof(S);
+  ls::ReadLimits tight;
+  tight.max_bytes = bytes - 1;
+  EXPECT_THAT(error_of([&] { (void)ls::load_field<S>(good_, tight); }),
+              AllOf(HasSubstr(good_.string()), HasSubstr("ReadLimits::max_bytes"), HasSubstr("of memory")));
+  tight.max_bytes = bytes;
+  EXPECT_NO_THROW((void)ls::load_field<S>(good_, tight));
+  // The default allows this machine's memory.
+  EXPECT_EQ(ls::ReadLimits{}.max_bytes, ls::physical_memory_bytes());
+  EXPECT_GT(ls::physical_memory_bytes(), std::uint64_t{1} << 26);
+}
+
+TEST_F(FieldCorrupt, HeadersOpenExrWouldBelieveAreRefusedBeforeItReadsThem) {
+  auto header_error = [&] { return error_of([&] { (void)ls::read_field_header(bad_); }); };
+  const std::size_t window = attribute_size_at(good_, "dataWindow", "box2i");
+
+  // An attribute claiming more bytes than the file has (OpenEXR would allocate them).
+  patch_i32(good_, bad_, window, 900'000'000);
+  EXPECT_THAT(header_error(), AllOf(HasSubstr(bad_.string()), HasSubstr("attribute 'dataWindow' (box2i) claims 900000000 bytes")));
+  // A fixed-size type whose declared size differs (OpenEXR would read on from the wrong place).
+  patch_i32(good_, bad_, window, 17);
+  EXPECT_THAT(header_error(), HasSubstr("attribute 'dataWindow' of type box2i declares 17 bytes, not 16"));
+  // A data window far larger than the file could hold, and an inverted one.
+  patch_i32(good_, bad_, window + 4 + 12, 1 << 30);  // ymax
+  EXPECT_THAT(header_error(), AllOf(HasSubstr("OpenEXR part 0: the data window is"), HasSubstr("a corrupt header")));
+  patch_i32(good_, bad_, window + 4 + 12, -5);
+  EXPECT_THAT(header_error(), HasSubstr("OpenEXR part 0: the data window is empty or inverted"));
+  // Not an OpenEXR file at all.
+  patch_i32(good_, bad_, 0, 0x12345678);
+  EXPECT_THAT(header_error(), HasSubstr("not an OpenEXR file (wrong magic number)"));
+  // The untouched file passes the same check.
+  EXPECT_EQ(ls::detail::exr_structure_problem(good_), "");
+}
+
+// ---- faults while writing ----------------------------------------------------------------------
+
+/// Makes writes beyond `bytes` fail (RLIMIT_FSIZE: write() returns EFBIG, SIGXFSZ ignored) for
+/// its lifetime: a disk that fills up half-way through a file.
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(rlim_t bytes) {
+    getrlimit(RLIMIT_FSIZE, &old_);
+    old_handler_ = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit l = old_;
+    l.rlim_cur = bytes;
+    ok_ = setrlimit(RLIMIT_FSIZE, &l) == 0;
+  }
+  ~FileSizeLimit() {
+    setrlimit(RLIMIT_FSIZE, &old_);
+    std::signal(SIGXFSZ, old_handler_);
+  }
+  bool ok() const { return ok_; }
+
+ private:
+  rlimit old_{};
+  void (*old_handler_)(int) = nullptr;
+  bool ok_ = false;
+};
+
+TEST_F(FieldFile, AWriteThatFailsHalfWayKeepsTheOldFileAndLeavesNoTemporary) {
+  ls::test::Rng rng("field-file-disk-full");
+  std::vector<Field<ls::Rgb<float>>> slabs;
+  for (const auto& p : file_slabs(rng)) slabs.push_back(random_field<ls::Rgb<float>>(p, rng));
+  const fs::path path = dir_ / "f.exr";
+  ls::save_field(path, std::vector<Field<ls::Rgb<float>>>(slabs.begin(), slabs.begin() + 1));
+  const std::vector<char> before = bytes_of(path);
+  std::string error;
+  {
+    const std::uintmax_t full = 4096;  // the new file is larger: random floats do not compress
+    FileSizeLimit limit(full);
+    ASSERT_TRUE(limit.ok());
+    error = error_of([&] { ls::save_field(path, slabs); });
+  }
+  EXPECT_THAT(error, AllOf(HasSubstr("lightslab::save_field"), HasSubstr(path.string())));
+  EXPECT_EQ(bytes_of(path), before);
+  EXPECT_EQ(files(), std::vector<std::string>{"f.exr"});
+  // And with room again, the same save succeeds.
+  ls::save_field(path, slabs);
+  EXPECT_GT(fs::file_size(path), 4096u);
 }
 
 }  // namespace

@@ -109,6 +109,7 @@
 #include "../sample/reflection.hpp"
 #include "../sample/rgb.hpp"
 #include "../sample/texcoord2.hpp"
+#include "exr_check.hpp"
 
 namespace lightslab {
 
@@ -122,6 +123,25 @@ inline constexpr std::uint64_t max_field_samples = std::uint64_t{1} << 34;
 inline constexpr std::uint32_t max_field_slabs = 4096;
 /// The format version this library writes and reads.
 inline constexpr int field_format_version = 1;
+
+/// This machine's physical memory in bytes (2^40 where the system does not say).
+inline std::uint64_t physical_memory_bytes() noexcept {
+#if defined(_SC_PHYS_PAGES) && defined(_SC_PAGESIZE)
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+  if (pages > 0 && page > 0) return std::uint64_t(pages) * std::uint64_t(page);
+#endif
+  return std::uint64_t{1} << 40;
+}
+
+/// What a reader may believe of a file before it allocates: the samples of a file are
+/// allocated only when they need at most `max_bytes` of memory, and at most `max_expansion`
+/// bytes of memory per byte of file (no lossless OpenEXR compression comes near: zlib's bound
+/// is about 1032:1), so a small file claiming a huge field (a corrupt header or a decompression
+/// bomb) is refused with a message instead of attempted.
+struct ReadLimits {
+  std::uint64_t max_bytes = physical_memory_bytes();
+  std::uint64_t max_expansion = 4096;
+};
 
 /// The metadata keys.
 namespace field_key {
@@ -707,8 +727,13 @@ class FieldReader {
   FieldReader(const std::filesystem::path& path, std::string_view who) : path_(path), who_(who) {
     in_ = OIIO::ImageInput::create("openexr");
     if (!in_) fail("no OpenEXR reader: " + OIIO::geterror());
+    // OpenEXR allocates what a header declares: check it against the file's size first.
+    if (std::string why = exr_structure_problem(path); !why.empty()) fail(why);
     OIIO::ImageSpec first;
     if (!in_->open(path.string(), first)) fail("cannot open as OpenEXR: " + in_->geterror());
+    std::error_code ec;
+    file_bytes_ = std::filesystem::file_size(path, ec);
+    if (ec) fail("cannot stat: " + ec.message());
     read_header();
   }
   FieldReader(const FieldReader&) = delete;
@@ -722,6 +747,25 @@ class FieldReader {
 
   const FieldHeader& header() const noexcept { return header_; }
   [[noreturn]] void fail(const std::string& why) const { field_error(who_, path_, why); }
+
+  /// Refuses to allocate `bytes` for the file's samples beyond what `limits` allow.
+  void check_allocation(std::uint64_t bytes, const ReadLimits& limits) const {
+    auto mib = [](std::uint64_t b) {
+      std::ostringstream s;
+      s.precision(4);
+      s << double(b) / double(1 << 20) << " MiB";
+      return s.str();
+    };
+    if (bytes > limits.max_bytes)
+      fail("the field needs " + mib(bytes) + " of memory, more than the " + mib(limits.max_bytes) +
+           " a load may take (ReadLimits::max_bytes" +
+           (limits.max_bytes == physical_memory_bytes() ? ": this machine's memory)" : ")"));
+    const std::uint64_t slack = std::uint64_t{1} << 20;
+    if (bytes > slack && bytes / limits.max_expansion > file_bytes_)
+      fail("the header claims " + mib(bytes) + " of samples, but the file has only " + std::to_string(file_bytes_) +
+           " bytes: more than " + std::to_string(limits.max_expansion) +
+           " times as much as any lossless compression gives (ReadLimits::max_expansion): a corrupt header");
+  }
 
   /// Refuses a file stored otherwise than `want`, naming the function that loads it.
   void require_storage(FieldStorage want) const {
@@ -1154,13 +1198,20 @@ class FieldReader {
 
   std::filesystem::path path_;
   std::string_view who_;
+  std::uint64_t file_bytes_ = 0;
   std::unique_ptr<OIIO::ImageInput> in_;
   FieldHeader header_;
   std::vector<SlabLayout> layouts_;  ///< per part (subimage)
 };
 
 template <FileSample S>
-std::vector<LightField<S, TwoPlane, Cpu<>>> allocate_slabs(const FieldReader& r) {
+std::vector<LightField<S, TwoPlane, Cpu<>>> allocate_slabs(const FieldReader& r, const ReadLimits& limits) {
+  std::uint64_t bytes = 0;
+  for (const TwoPlane& p : r.header().slabs) {
+    const auto e = p.extents();
+    bytes += std::uint64_t{e[0]} * e[1] * e[2] * e[3] * sizeof(S);  // each below 2^34 samples: no overflow
+  }
+  r.check_allocation(bytes, limits);
   std::vector<LightField<S, TwoPlane, Cpu<>>> slabs;
   slabs.reserve(r.header().slabs.size());
   for (std::size_t k = 0; k < r.header().slabs.size(); ++k) {
@@ -1316,12 +1367,13 @@ inline FieldHeader read_field_header(const std::filesystem::path& path) {
 /// @throws Error naming the file and the field that is wrong, also when the file holds another
 ///         sample type (lightslab:code or lightslab:precision) or a VQ field (lightslab:storage:
 ///         load_vq_field reads those).
+///         Refuses, before allocating, a field beyond `limits` (by default this machine's memory).
 template <FileSample S>
-FieldFile<S> load_field(const std::filesystem::path& path) {
+FieldFile<S> load_field(const std::filesystem::path& path, const ReadLimits& limits = {}) {
   detail::FieldReader r(path, "load_field");
   r.require_storage(FieldStorage::dense);
   r.template require_type<S>();
-  FieldFile<S> f{detail::allocate_slabs<S>(r), r.header().info};
+  FieldFile<S> f{detail::allocate_slabs<S>(r, limits), r.header().info};
   for (std::size_t k = 0; k < f.slabs.size(); ++k) r.read_slab<S>(static_cast<std::uint32_t>(k), f.slabs[k]);
   return f;
 }
@@ -1401,7 +1453,7 @@ FieldFile<S> merge_field_parts(std::span<const std::filesystem::path> parts) {
     if (std::string key = detail::header_difference(r.header(), headers[0]); !key.empty() ||
         r.header().info.part != headers[i].info.part)
       r.fail("changed while merging");
-    if (i == 0) out.slabs = detail::allocate_slabs<S>(r);
+    if (i == 0) out.slabs = detail::allocate_slabs<S>(r, ReadLimits{});
     for (std::size_t k = 0; k < out.slabs.size(); ++k) r.read_slab<S>(static_cast<std::uint32_t>(k), out.slabs[k]);
   }
   out.info = headers[0].info;

@@ -294,7 +294,7 @@ void save_vq_field(const std::filesystem::path& path, const VqFieldFile<S, Index
 ///         sample type, another index width (lightslab:vq.index_bits) or block shape
 ///         (lightslab:vq.block.*), or a dense field (lightslab:storage: load_field reads those).
 template <FileSample S, std::unsigned_integral Index = std::uint16_t, class Shape = CubicBlock<2>>
-VqFieldFile<S, Index, Shape> load_vq_field(const std::filesystem::path& path) {
+VqFieldFile<S, Index, Shape> load_vq_field(const std::filesystem::path& path, const ReadLimits& limits = {}) {
   using F = detail::file_sample<S>;
   using T = typename sample_traits<S>::scalar_type;
   using FT = typename F::file_type;
@@ -319,6 +319,16 @@ VqFieldFile<S, Index, Shape> load_vq_field(const std::filesystem::path& path) {
     };
     r.fail("lightslab:vq.block.*: the file's blocks are " + shape(h.vq.block) + " (u, v, s, t) samples, not the " +
            "requested " + shape(St::block) + " (the Shape type)");
+  }
+  {
+    std::uint64_t bytes = 0;  // indices and codebooks; each count below 2^34: no overflow
+    for (std::uint32_t k = 0; k < h.slabs.size(); ++k) {
+      const auto e = h.slabs[k].extents();
+      std::uint64_t blocks = 1;
+      for (std::size_t a = 0; a < 4; ++a) blocks *= (e[a] + St::block[a] - 1) / St::block[a];
+      bytes += blocks * sizeof(Index) + h.vq.codebook_sizes[k] * St::block_volume * sizeof(S);
+    }
+    r.check_allocation(bytes, limits);
   }
   const std::vector<std::string> names = field_channel_names(F::code, F::covered);
   VqFieldFile<S, Index, Shape> out;

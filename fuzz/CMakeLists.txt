@@ -1,0 +1,51 @@
+# SPDX-License-Identifier: MIT
+# Fuzz targets (libFuzzer). Each <name>_fuzz.cpp defines LLVMFuzzerTestOneInput and is built
+#   - with the tests (any compiler): lightslab_fuzz_<name>_replay, which runs it over the seed
+#     corpus fuzz/corpus/<name>/ and the regressions fuzz/regressions/<name>/ (ctest fuzz.<name>,
+#     label fuzz): every input that ever crashed stays a test, in every sanitizer build;
+#   - with LIGHTSLAB_BUILD_FUZZERS=ON (Clang): lightslab_fuzz_<name>, the libFuzzer binary with
+#     AddressSanitizer and UndefinedBehaviorSanitizer, which scripts/fuzz runs for a bounded time.
+# A target is built only when the lightslab components it reads with exist.
+if(NOT COMMAND lightslab_own_target)
+  include("${PROJECT_SOURCE_DIR}/cmake/LightslabTesting.cmake")
+endif()
+
+set(_fuzz_targets "")
+function(_lightslab_fuzz name)  # ARGN: libraries
+  foreach(_lib IN LISTS ARGN)
+    if(NOT TARGET ${_lib})
+      message(STATUS "lightslab: skipping fuzz target ${name} (no ${_lib})")
+      return()
+    endif()
+  endforeach()
+  set(_src "${CMAKE_CURRENT_SOURCE_DIR}/${name}_fuzz.cpp")
+  if(LIGHTSLAB_BUILD_TESTS)
+    add_executable(lightslab_fuzz_${name}_replay ${_src} replay_main.cpp)
+    target_include_directories(lightslab_fuzz_${name}_replay PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+    target_link_libraries(lightslab_fuzz_${name}_replay PRIVATE lightslab::lightslab ${ARGN})
+    lightslab_own_target(lightslab_fuzz_${name}_replay)
+    set(_inputs "${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name}")
+    if(IS_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name}")
+      list(APPEND _inputs "${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name}")
+    endif()
+    add_test(NAME fuzz.${name} COMMAND lightslab_fuzz_${name}_replay ${_inputs})
+    set_tests_properties(fuzz.${name} PROPERTIES LABELS fuzz TIMEOUT 300)
+  endif()
+  if(LIGHTSLAB_BUILD_FUZZERS)
+    if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+      message(FATAL_ERROR "lightslab: LIGHTSLAB_BUILD_FUZZERS needs Clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}")
+    endif()
+    add_executable(lightslab_fuzz_${name} ${_src})
+    target_include_directories(lightslab_fuzz_${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+    target_link_libraries(lightslab_fuzz_${name} PRIVATE lightslab::lightslab ${ARGN})
+    lightslab_own_target(lightslab_fuzz_${name})
+    target_compile_options(lightslab_fuzz_${name} PRIVATE
+      -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g -O1)
+    target_link_options(lightslab_fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  endif()
+  set(_fuzz_targets ${_fuzz_targets} ${name} PARENT_SCOPE)
+endfunction()
+
+_lightslab_fuzz(field_file lightslab::oiio)
+_lightslab_fuzz(vq_file lightslab::oiio)
+message(STATUS "lightslab: fuzz targets: ${_fuzz_targets}")
