@@ -6,6 +6,8 @@
 #include <cmath>
 #include <filesystem>
 #include <numbers>
+#include <atomic>
+#include <string>
 
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
@@ -372,3 +374,32 @@ TEST(Tracer, ShippedMeshesAreClosedAndDoNotLeak) {
   }
 }
 #endif
+
+// ---- faults --------------------------------------------------------------------------------
+
+TEST(Faults, EmbreeRunningOutOfMemoryIsAnErrorNamingTheCall) {
+  // Embree's memory monitor may refuse an allocation: Embree then fails with
+  // RTC_ERROR_OUT_OF_MEMORY, as on a machine without memory. Refuse everything past a budget.
+  static std::atomic<long long> budget{0};
+  ls::EmbreeDevice device;
+  rtcSetDeviceMemoryMonitorFunction(
+      device.get(),
+      [](void*, ssize_t bytes, bool) -> bool { return bytes <= 0 || budget.fetch_sub(bytes) - bytes >= 0; }, nullptr);
+  budget = 0;
+  ls::Scene scene(device);
+  scene.add(ls::make_icosphere({{0, 0, 0}, 1}, 4), ls::Material::glass(1.5f));
+  std::string error;
+  try {
+    scene.commit();
+  } catch (const ls::Error& e) {
+    error = e.what();
+  }
+  EXPECT_NE(error.find("Embree: "), std::string::npos) << error;
+  EXPECT_NE(error.find("out of memory"), std::string::npos) << error;
+  // The same scene on a device with memory commits and traces.
+  budget = 1LL << 40;
+  ls::Scene ok(device);
+  ok.add(ls::make_icosphere({{0, 0, 0}, 1}, 4), ls::Material::glass(1.5f));
+  ok.commit();
+  EXPECT_EQ(ls::Tracer(ok).trace({{0, 0, 3}, {0, 0, -1}}).end, ls::PathEnd::exit);
+}

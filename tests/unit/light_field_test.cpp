@@ -165,3 +165,20 @@ TEST(CpuStorage, ThrowsOnZeroExtentAndOverflow) {
     EXPECT_NE(std::string(e.what()).find("overflow"), std::string::npos) << e.what();
   }
 }
+
+TEST(Faults, AnAllocationThatFailsIsAnErrorSayingHowMuch) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "the sanitizers' allocators abort on a failed allocation instead of throwing std::bad_alloc";
+#else
+  // 2^46 samples of 12 bytes: no allocator gives 768 TiB, but the count itself is valid.
+  const ls::TwoPlane p(ls::PlaneRect{1.0f, {-1.0f, -1.0f}, {1.0f, 1.0f}, {4096, 4096}},
+                       ls::PlaneRect{0.0f, {-1.0f, -1.0f}, {1.0f, 1.0f}, {2048, 2048}});
+  std::string error;
+  try {
+    ls::LightField<ls::Rgb<float>, ls::TwoPlane, ls::Cpu<>> f(p);
+  } catch (const ls::Error& e) {
+    error = e.what();
+  }
+  EXPECT_NE(error.find("cannot allocate 844424930131968 bytes"), std::string::npos) << error;
+#endif
+}
