@@ -7,6 +7,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <iterator>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -116,6 +119,27 @@ TEST_F(ImageIo, GarbageFileIsRefused) {
   const fs::path p = dir_ / "garbage.exr";
   std::ofstream(p) << "this is not an OpenEXR file";
   EXPECT_THROW((void)ls::read_image(p), ls::Error);
+}
+
+TEST_F(ImageIo, AnExrWhoseHeaderClaimsMoreThanTheFileHoldsIsRefusedBeforeOpenExrReadsIt) {
+  const fs::path good = dir_ / "good.exr", bad = dir_ / "bad.png";  // an EXR by content, whatever the name
+  ls::write_image(good, gradient(8, 8));
+  std::ifstream in(good, std::ios::binary);
+  std::string b{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const std::string key = std::string("dataWindow") + '\0' + "box2i" + '\0';
+  const std::size_t at = b.find(key);
+  ASSERT_NE(at, std::string::npos);
+  const std::int32_t huge = 1 << 30;
+  std::memcpy(b.data() + at + key.size() + 4 + 12, &huge, 4);  // ymax
+  std::ofstream(bad, std::ios::binary) << b;
+  try {
+    (void)ls::read_image(bad);
+    FAIL() << "expected lightslab::Error";
+  } catch (const ls::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.png: OpenEXR part 0: the data window is 8 x 1073741825 pixels"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_NO_THROW((void)ls::read_image(good));
 }
 
 TEST_F(ImageIo, FailedWriteKeepsThePreviousFileAndLeavesNoTemporary) {

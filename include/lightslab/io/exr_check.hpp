@@ -38,6 +38,14 @@ struct ExrCheckLimits {
   std::uint32_t max_parts = 2 * 4096;
 };
 
+/// True when the file begins with OpenEXR's magic number.
+inline bool starts_with_exr_magic(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  unsigned char b[4] = {};
+  in.read(reinterpret_cast<char*>(b), 4);
+  return in && b[0] == 0x76 && b[1] == 0x2f && b[2] == 0x31 && b[3] == 0x01;
+}
+
 /// The size in bytes of a value of OpenEXR attribute type `type`, or -1 for types of variable
 /// size (string, chlist, preview, vectors) and types this check does not know.
 inline int exr_fixed_size(const std::string& type) noexcept {

@@ -35,6 +35,7 @@
 
 #include "../core/error.hpp"
 #include "../render/metrics.hpp"
+#include "exr_check.hpp"
 
 namespace lightslab {
 
@@ -70,6 +71,10 @@ inline std::string lower_extension(const std::filesystem::path& p) {
 
 /// Reads an image as float. @throws Error naming the file when it cannot be read.
 inline Image read_image(const std::filesystem::path& path) {
+  // OpenEXR allocates what a header declares: an EXR file (by its magic number, whatever its
+  // name) is checked against its own size first.
+  if (detail::starts_with_exr_magic(path))
+    if (std::string why = detail::exr_structure_problem(path); !why.empty()) detail::image_error("read_image", path, why);
   auto in = OIIO::ImageInput::open(path.string());
   if (!in) detail::image_error("read_image", path, OIIO::geterror());
   const OIIO::ImageSpec& spec = in->spec();
