@@ -211,4 +211,9 @@ if(TARGET lightslab_tool)
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tool/cli_test.sh" "$<TARGET_FILE:lightslab_tool>"
             "${PROJECT_SOURCE_DIR}/examples/data" "${CMAKE_CURRENT_BINARY_DIR}/tool-work")
   set_tests_properties(tool.cli PROPERTIES LABELS tool TIMEOUT 300)
+  # bake --checkpoint / --resume, Ctrl-C included (tests/tool/checkpoint_test.sh).
+  add_test(NAME tool.checkpoint
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tool/checkpoint_test.sh" "$<TARGET_FILE:lightslab_tool>"
+            "${PROJECT_SOURCE_DIR}/examples/data" "${CMAKE_CURRENT_BINARY_DIR}/tool-checkpoint-work")
+  set_tests_properties(tool.checkpoint PROPERTIES LABELS tool TIMEOUT 300)
 endif()

@@ -3,7 +3,7 @@
 //
 //   lightslab bake  (--mesh FILE | --sphere cx,cy,cz,r) --ior N[,N,N] [--mirror] [--slab auto|box|...]
 //                   --st-res S[xT] --uv-res U[xV] [--code dir3|reflection] [--precision f32|f16|unorm16|unorm8]
-//                   [--max-bounces K] [--part i/n] [--threads T] -o F.exr
+//                   [--max-bounces K] [--part i/n] [--threads T] [--checkpoint SECONDS] [--resume] -o F.exr
 //   lightslab trace (--mesh FILE | --sphere ...) --ior N [--mirror] [--max-bounces K]   < rays
 //   lightslab query F.exr                                                             < rays
 //   lightslab info  F.exr [--json]
@@ -220,6 +220,8 @@ struct BakeArgs {
   std::string channel = "G";
   unsigned threads = 0;
   bool quiet = false;
+  double checkpoint = 0.0;  ///< seconds between checkpoints (0: none)
+  bool resume = false;      ///< continue from <out>.checkpoint.exr
 };
 
 std::vector<ls::TwoPlane> make_slabs(const std::string& spec, const ls::Sphere& bound, glm::uvec2 st, glm::uvec2 uv) {
@@ -253,18 +255,165 @@ void progress_bar(const ls::BakeProgress& p) {
   std::fflush(stderr);
 }
 
+// ---- bake checkpoints (--checkpoint SECONDS, --resume) ----------------------------------------
+//
+// A checkpointed bake runs in chunks: chunk j of N is part (i N + j)/(n N) of the t rows, which
+// for j = 0..N-1 are exactly the rows of the bake's part i/n (the whole field: 0/1). After a chunk,
+// when SECONDS have passed since the last checkpoint, the fields are saved (save_field, atomic) to
+// <output>.checkpoint.exr with the output's FieldInfo plus the extra keys
+//   checkpoint.of       the fingerprint: every option that changes the samples (and a hash of the mesh file)
+//   checkpoint.chunks   "d/N": chunks 0..d-1 are complete
+//   checkpoint.stats.*  the statistics of those chunks (carried into the output's stats.*)
+// --resume loads it, checks that it belongs to this bake and bakes chunks d..N-1 into it. Each
+// sample depends only on its own line, so the output holds exactly the samples of a bake in one go.
+
+/// FNV-1a, 64 bits, of a file's bytes.
+std::uint64_t fnv1a64_file(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw ls::Error(path + ": cannot read the mesh file to fingerprint it");
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  std::vector<unsigned char> buf(1 << 16);
+  std::size_t n = 0;
+  while ((n = std::fread(buf.data(), 1, buf.size(), f)) > 0)
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ buf[i]) * 0x100000001b3ull;
+  const bool bad = std::ferror(f) != 0;
+  std::fclose(f);
+  if (bad) throw ls::Error(path + ": read error while fingerprinting the mesh file");
+  return h;
+}
+
+/// Numbers as the fingerprint writes them (so that "1.5" and "1.50" agree).
+std::string fingerprint_floats(const std::string& s, const char* what, std::size_t n_min, std::size_t n_max) {
+  if (s.empty()) return {};
+  std::string out;
+  for (float f : parse_floats(s, what, n_min, n_max)) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.9g", static_cast<double>(f));
+    out += (out.empty() ? "" : ",") + std::string(b);
+  }
+  return out;
+}
+
+constexpr const char* checkpoint_magic = "lightslab-bake-checkpoint/1";
+constexpr const char* mesh_hash_key = "mesh-fnv1a64";
+
+/// The options that change a bake's samples, as (option, value), in a fixed order.
+using Fingerprint = std::vector<std::pair<std::string, std::string>>;
+
+Fingerprint bake_fingerprint(const BakeArgs& a, glm::uvec2 st, glm::uvec2 uv, unsigned channel) {
+  const SceneArgs& s = a.scene;
+  Fingerprint f;
+  std::string mesh, hash;
+  if (!s.mesh.empty()) {
+    std::error_code ec;
+    const fs::path abs = fs::weakly_canonical(fs::absolute(s.mesh), ec);
+    mesh = ec ? fs::absolute(s.mesh).lexically_normal().string() : abs.string();
+    char b[24];
+    std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(fnv1a64_file(s.mesh)));
+    hash = b;
+  }
+  f.emplace_back("--mesh", mesh);
+  f.emplace_back(mesh_hash_key, hash);
+  f.emplace_back("--sphere", fingerprint_floats(s.sphere, "--sphere", 4, 4));
+  f.emplace_back("--ior", fingerprint_floats(s.ior, "--ior", 1, 3));
+  f.emplace_back("--mirror", s.mirror ? "1" : "0");
+  f.emplace_back("--flat", s.flat ? "1" : "0");
+  f.emplace_back("--max-bounces", std::to_string(s.max_bounces));
+  f.emplace_back("--translate", fingerprint_floats(s.translate, "--translate", 3, 3));
+  f.emplace_back("--scale", fingerprint_floats(s.scale, "--scale", 1, 1));
+  f.emplace_back("--slab", a.slab);
+  f.emplace_back("--st-res", std::to_string(st.x) + "x" + std::to_string(st.y));
+  f.emplace_back("--uv-res", std::to_string(uv.x) + "x" + std::to_string(uv.y));
+  f.emplace_back("--code", a.code);
+  f.emplace_back("--precision", a.precision);
+  f.emplace_back("--channel", std::to_string(channel));
+  const ls::BakePart part = parse_part(a.part);
+  f.emplace_back("--part", std::to_string(part.index) + "/" + std::to_string(part.count));
+  return f;
+}
+
+/// One string: "magic;key=value;...", with '\' and ';' in values escaped by '\'.
+std::string serialize_fingerprint(const Fingerprint& f) {
+  std::string out = checkpoint_magic;
+  for (const auto& [k, v] : f) {
+    out += ';' + k + '=';
+    for (char c : v) {
+      if (c == '\\' || c == ';') out += '\\';
+      out += c;
+    }
+  }
+  return out;
+}
+
+/// The inverse of serialize_fingerprint; nullopt when `s` is not one.
+std::optional<Fingerprint> parse_fingerprint(const std::string& s) {
+  std::vector<std::string> fields(1);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s[i] == '\\' && i + 1 < s.size()) fields.back() += s[++i];
+    else if (s[i] == ';') fields.emplace_back();
+    else fields.back() += s[i];
+  }
+  if (fields[0] != checkpoint_magic) return std::nullopt;
+  Fingerprint f;
+  for (std::size_t i = 1; i < fields.size(); ++i) {
+    const auto eq = fields[i].find('=');
+    if (eq == std::string::npos) return std::nullopt;
+    f.emplace_back(fields[i].substr(0, eq), fields[i].substr(eq + 1));
+  }
+  return f;
+}
+
+/// What a checkpointed bake knows before it starts.
+struct CheckpointPlan {
+  bool active = false;           ///< --checkpoint > 0 or --resume: bake in chunks, save on Ctrl-C
+  double interval = 0.0;         ///< seconds between checkpoints; 0: only on Ctrl-C (--resume alone)
+  std::string path;              ///< <output>.checkpoint.exr
+  std::string fingerprint;       ///< serialize_fingerprint(...)
+  std::optional<ls::FieldHeader> header;  ///< the checkpoint's header, for --resume
+};
+
+/// --resume: the checkpoint exists and was written by this bake (the same options, the same mesh).
+ls::FieldHeader check_checkpoint(const std::string& path, const Fingerprint& want) {
+  std::error_code ec;
+  if (!fs::exists(path, ec))
+    throw ls::Error(path + ": no checkpoint to resume from (bake with --checkpoint SECONDS first, or drop --resume)");
+  ls::FieldHeader h = ls::read_field_header(path);
+  const auto it = h.info.extra.find("checkpoint.of");
+  const auto have = it == h.info.extra.end() ? std::nullopt : parse_fingerprint(it->second);
+  if (!have) throw ls::Error(path + ": is not a lightslab bake checkpoint (no valid checkpoint.of)");
+  for (const auto& [key, value] : want) {
+    const auto other = std::find_if(have->begin(), have->end(), [&](const auto& kv) { return kv.first == key; });
+    if (other == have->end())
+      throw ls::Error(path + ": the checkpoint does not record " + key + "; it belongs to another bake");
+    if (other->second == value) continue;
+    const auto shown = [](const std::string& v) { return v.empty() ? std::string("(none)") : v; };
+    if (key == mesh_hash_key)
+      throw ls::Error(path + ": the mesh file changed since the checkpoint was written (its contents differ); "
+                      "bake without --resume to start over");
+    throw ls::Error(path + ": the checkpoint belongs to another bake: " + key + " differs (" + shown(other->second) +
+                    " in the checkpoint, " + shown(value) + " now); rerun with the checkpoint's options, or without "
+                    "--resume to start over");
+  }
+  if (have->size() != want.size()) throw ls::Error(path + ": the checkpoint records other options; it belongs to another bake");
+  return h;
+}
+
+std::string stat_value(const ls::FieldInfo& info, const std::string& path, const std::string& key) {
+  const auto it = info.extra.find(key);
+  if (it == info.extra.end()) throw ls::Error(path + ": the checkpoint lacks " + key);
+  return it->second;
+}
+
 template <class Code, class Maker = ls::DefaultCode<Code>>
 int bake_as(const BakeArgs& a, ls::Tracer& tracer, const std::vector<ls::TwoPlane>& slabs, const std::string& object,
-            const Maker& maker = {}) {
+            const CheckpointPlan& plan, const Maker& maker = {}) {
+  using Field = ls::LightField<Code, ls::TwoPlane, ls::Cpu<>>;
   ls::BakeOptions o;
   o.exec = ls::Parallel{a.threads, 0};
   o.cancel = &g_cancel;
   o.part = parse_part(a.part);
   const bool tty = isatty(2) && !a.quiet;
-  if (tty) o.progress = progress_bar;
-  const auto result = ls::bake(tracer, std::span<const ls::TwoPlane>(slabs), o, maker);
-  if (tty) std::fputc('\n', stderr);
-  const auto& st = result.stats;
+
   ls::FieldInfo info;
   info.object = object;
   const ls::Material& m = tracer.scene().material(0);
@@ -273,17 +422,142 @@ int bake_as(const BakeArgs& a, ls::Tracer& tracer, const std::vector<ls::TwoPlan
   info.max_bounces = tracer.options().max_interactions;
   info.part = o.part;
   info.extra = {{"code", a.code}, {"slab", a.slab}, {"channel", std::to_string(tracer.options().channel)}};
+
+  // Chunks: one (the part itself) without checkpoints; else N = the rows of the part in the slab
+  // with the most, at most 32, chunk j being part (i N + j)/(n N).
+  std::uint32_t chunks = 1;
+  if (plan.active) {
+    std::uint32_t rows = 1;
+    for (const auto& s : slabs) {
+      const auto r = o.part.t_rows(s.extents()[3]);
+      rows = std::max(rows, r.end - r.begin);
+    }
+    chunks = std::min<std::uint32_t>(rows, 32);
+  }
+  const auto chunk_part = [&](std::uint32_t j) { return ls::BakePart{o.part.index * chunks + j, o.part.count * chunks}; };
+  const auto samples_of = [&](ls::BakePart p) {
+    std::uint64_t n = 0;
+    for (const auto& s : slabs) {
+      const auto e = s.extents();
+      const auto r = p.t_rows(e[3]);
+      n += std::uint64_t{r.end - r.begin} * e[0] * e[1] * e[2];
+    }
+    return n;
+  };
+
+  std::vector<Field> fields;
+  std::uint32_t first = 0;  // the first chunk this run bakes
+  ls::BakeStats before;     // the statistics of the chunks a resumed checkpoint holds
+  if (plan.header) {
+    const ls::FieldHeader& h = *plan.header;
+    unsigned d = 0, n = 0;
+    char slash = 0, extra = 0;
+    const std::string c = stat_value(h.info, plan.path, "checkpoint.chunks");
+    if (std::sscanf(c.c_str(), "%u%c%u%c", &d, &slash, &n, &extra) != 3 || slash != '/' || d > n)
+      throw ls::Error(plan.path + ": checkpoint.chunks '" + c + "' is not d/N");
+    if (n != chunks)
+      throw ls::Error(plan.path + ": the checkpoint has " + std::to_string(n) + " chunks, this bake " +
+                      std::to_string(chunks) + "; it belongs to another bake");
+    if (h.slabs != slabs || h.info.part != o.part)
+      throw ls::Error(plan.path + ": the checkpoint's slabs differ from this bake's; it belongs to another bake");
+    const auto u64 = [&](const char* key) {
+      const std::string v = stat_value(h.info, plan.path, std::string("checkpoint.stats.") + key);
+      char* end = nullptr;
+      const unsigned long long x = std::strtoull(v.c_str(), &end, 10);
+      if (v.empty() || *end) throw ls::Error(plan.path + ": checkpoint.stats." + key + " '" + v + "' is not a count");
+      return static_cast<std::uint64_t>(x);
+    };
+    before.lines = u64("lines");
+    before.segments = u64("segments");
+    before.hits = u64("hits");
+    before.misses = u64("misses");
+    before.leaks = u64("leaks");
+    before.bounce_limit = u64("bounce_limit");
+    before.seconds = std::strtod(stat_value(h.info, plan.path, "checkpoint.stats.seconds").c_str(), nullptr);
+    fields = std::move(ls::load_field<Code>(plan.path).slabs);
+    first = d;
+  } else {
+    fields.reserve(slabs.size());
+    for (const auto& p : slabs) fields.emplace_back(p);
+  }
+
+  using clock = std::chrono::steady_clock;
+  const auto start = clock::now();
+  auto last_checkpoint = start;
+  std::uint64_t total_samples = 0, done_samples = 0, run_samples = 0;  // run: baked by this run, in finished chunks
+  for (std::uint32_t j = 0; j < chunks; ++j) {
+    total_samples += samples_of(chunk_part(j));
+    if (j < first) done_samples += samples_of(chunk_part(j));
+  }
+  if (tty)
+    o.progress = [&](const ls::BakeProgress& p) {
+      ls::BakeProgress q;
+      q.total = total_samples;
+      q.done = done_samples + run_samples + p.done;
+      q.elapsed_seconds = std::chrono::duration<double>(clock::now() - start).count();
+      const double rate = double(run_samples + p.done) / std::max(q.elapsed_seconds, 1e-9);
+      q.remaining_seconds = rate > 0.0 ? double(q.total - std::min(q.done, q.total)) / rate : 0.0;
+      progress_bar(q);
+    };
+
+  ls::BakeStats st;  // this run's
+  std::uint32_t saved = plan.header ? first : chunks + 1;  // the chunks the checkpoint file holds (chunks + 1: none)
+  const auto save_checkpoint = [&](std::uint32_t done) {
+    ls::BakeStats all = before;
+    all += st;
+    ls::FieldInfo ci = info;
+    ci.extra.insert({{"checkpoint.of", plan.fingerprint},
+                     {"checkpoint.chunks", std::to_string(done) + "/" + std::to_string(chunks)},
+                     {"checkpoint.stats.lines", std::to_string(all.lines)},
+                     {"checkpoint.stats.segments", std::to_string(all.segments)},
+                     {"checkpoint.stats.hits", std::to_string(all.hits)},
+                     {"checkpoint.stats.misses", std::to_string(all.misses)},
+                     {"checkpoint.stats.leaks", std::to_string(all.leaks)},
+                     {"checkpoint.stats.bounce_limit", std::to_string(all.bounce_limit)},
+                     {"checkpoint.stats.seconds", std::to_string(all.seconds)}});
+    ls::save_field<Code>(plan.path, std::span<const Field>(fields), ci);
+    saved = done;
+  };
+  std::uint32_t j = first;
+  try {
+    for (; j < chunks; ++j) {
+      ls::BakeOptions co = o;
+      co.part = chunk_part(j);
+      st += ls::bake_into(tracer, std::span<Field>(fields), co, maker);
+      run_samples += samples_of(co.part);
+      if (plan.interval > 0.0 && j + 1 < chunks &&
+          std::chrono::duration<double>(clock::now() - last_checkpoint).count() >= plan.interval) {
+        save_checkpoint(j + 1);
+        last_checkpoint = clock::now();
+      }
+    }
+  } catch (const ls::Cancelled&) {
+    if (!plan.active) throw;
+    if (tty) std::fputc('\n', stderr);
+    if (saved != j) save_checkpoint(j);  // chunk j was under way: its rows are baked again on --resume
+    std::cerr << "lightslab: interrupted; checkpoint saved to " << plan.path << " (" << j << " of " << chunks
+              << " chunks); rerun with --resume\n";
+    return 130;
+  }
+  if (tty) std::fputc('\n', stderr);
+
   // Statistics differ between the parts of a split bake, which must agree on everything to merge:
-  // only a whole bake records them.
+  // only a whole bake records them. A resumed bake records those of all its runs.
+  ls::BakeStats all = before;
+  all += st;
   if (o.part.whole())
-    info.extra.insert({{"stats.lines", std::to_string(st.lines)},
-                {"stats.segments", std::to_string(st.segments)},
-                {"stats.hits", std::to_string(st.hits)},
-                {"stats.misses", std::to_string(st.misses)},
-                {"stats.leaks", std::to_string(st.leaks)},
-                {"stats.bounce_limit", std::to_string(st.bounce_limit)},
-                {"stats.seconds", std::to_string(st.seconds)}});
-  ls::save_field<Code>(a.out, std::span<const ls::LightField<Code, ls::TwoPlane, ls::Cpu<>>>(result.slabs), info);
+    info.extra.insert({{"stats.lines", std::to_string(all.lines)},
+                {"stats.segments", std::to_string(all.segments)},
+                {"stats.hits", std::to_string(all.hits)},
+                {"stats.misses", std::to_string(all.misses)},
+                {"stats.leaks", std::to_string(all.leaks)},
+                {"stats.bounce_limit", std::to_string(all.bounce_limit)},
+                {"stats.seconds", std::to_string(all.seconds)}});
+  ls::save_field<Code>(a.out, std::span<const Field>(fields), info);
+  if (plan.active) {
+    std::error_code ec;
+    fs::remove(plan.path, ec);
+  }
   if (!a.quiet) {
     std::printf("baked %s: %zu slab(s), %llu lines, %llu segments in %.3f s (%.2f M segments/s)\n", object.c_str(),
                 slabs.size(), static_cast<unsigned long long>(st.lines), static_cast<unsigned long long>(st.segments),
@@ -291,26 +565,29 @@ int bake_as(const BakeArgs& a, ls::Tracer& tracer, const std::vector<ls::TwoPlan
     std::printf("  hits %llu, misses %llu, leaks %llu, bounce limit %llu\n", static_cast<unsigned long long>(st.hits),
                 static_cast<unsigned long long>(st.misses), static_cast<unsigned long long>(st.leaks),
                 static_cast<unsigned long long>(st.bounce_limit));
+    if (plan.header)
+      std::printf("  resumed from chunk %u of %u (%s); the counts are this run's\n", first, chunks, plan.path.c_str());
     std::printf("  wrote %s\n", a.out.c_str());
   }
   return 0;
 }
 
 template <template <class> class Wrap>
-int bake_precision(const BakeArgs& a, ls::Tracer& t, const std::vector<ls::TwoPlane>& s, const std::string& obj) {
-  if (a.precision == "f32") return bake_as<Wrap<float>>(a, t, s, obj);
-  if (a.precision == "f16") return bake_as<Wrap<ls::Half>>(a, t, s, obj);
-  if (a.precision == "unorm16") return bake_as<Wrap<ls::Unorm16>>(a, t, s, obj);
-  if (a.precision == "unorm8") return bake_as<Wrap<ls::Unorm8>>(a, t, s, obj);
+int bake_precision(const BakeArgs& a, ls::Tracer& t, const std::vector<ls::TwoPlane>& s, const std::string& obj,
+                   const CheckpointPlan& plan) {
+  if (a.precision == "f32") return bake_as<Wrap<float>>(a, t, s, obj, plan);
+  if (a.precision == "f16") return bake_as<Wrap<ls::Half>>(a, t, s, obj, plan);
+  if (a.precision == "unorm16") return bake_as<Wrap<ls::Unorm16>>(a, t, s, obj, plan);
+  if (a.precision == "unorm8") return bake_as<Wrap<ls::Unorm8>>(a, t, s, obj, plan);
   throw UsageError("--precision: '" + a.precision + "' is not f32, f16, unorm16 or unorm8");
 }
 
 /// A coordinate code in the map called `map`: EnvCoordCode at each precision.
 int bake_coords(const BakeArgs& a, ls::Tracer& t, const std::vector<ls::TwoPlane>& s, const std::string& obj,
-                const std::string& map) {
+                const std::string& map, const CheckpointPlan& plan) {
   return ls::visit_env_param(map, 1, [&]<class P>(const P& param) {
     auto go = [&]<class T>(std::type_identity<T>) {
-      return bake_as<ls::Covered<ls::TexCoord2<T>>>(a, t, s, obj, ls::EnvCoordCode<T, P>{param});
+      return bake_as<ls::Covered<ls::TexCoord2<T>>>(a, t, s, obj, plan, ls::EnvCoordCode<T, P>{param});
     };
     if (a.precision == "f32") return go(std::type_identity<float>{});
     if (a.precision == "f16") return go(std::type_identity<ls::Half>{});
@@ -336,23 +613,40 @@ int run_bake(const BakeArgs& a) {
       throw UsageError("--code texcoord:MAP: '" + map + "' is not lat_long, sphere_map, parabolic, dual_paraboloid, "
                        "cube_map or octahedral");
   }
+  if (a.precision != "f32" && a.precision != "f16" && a.precision != "unorm16" && a.precision != "unorm8")
+    throw UsageError("--precision: '" + a.precision + "' is not f32, f16, unorm16 or unorm8");
+  if (!std::isfinite(a.checkpoint) || a.checkpoint < 0.0)
+    throw UsageError("--checkpoint: SECONDS must be a finite number >= 0 (0: no checkpoints)");
   const glm::uvec2 st = parse_resolution(a.st_res, "--st-res"), uv = parse_resolution(a.uv_res, "--uv-res");
   parse_part(a.part);
-  ls::Scene scene;
-  const auto [object, bound] = a.scene.build(scene);
-  const auto slabs = make_slabs(a.slab, bound, st, uv);
   unsigned channel = 1;
   if (a.channel == "R" || a.channel == "0") channel = 0;
   else if (a.channel == "G" || a.channel == "1") channel = 1;
   else if (a.channel == "B" || a.channel == "2") channel = 2;
   else throw UsageError("--channel: '" + a.channel + "' is not R, G or B");
+  CheckpointPlan plan;
+  plan.active = a.checkpoint > 0.0 || a.resume;
+  plan.interval = a.checkpoint;
+  if (plan.active) {
+    if (a.scene.mesh.empty() == a.scene.sphere.empty())
+      throw UsageError("give exactly one of --mesh FILE or --sphere cx,cy,cz,r");
+    a.scene.material();   // usage errors before the mesh is read
+    a.scene.transform();
+    plan.path = a.out + ".checkpoint.exr";
+    const Fingerprint f = bake_fingerprint(a, st, uv, channel);
+    plan.fingerprint = serialize_fingerprint(f);
+    if (a.resume) plan.header = check_checkpoint(plan.path, f);  // before the scene is built
+  }
+  ls::Scene scene;
+  const auto [object, bound] = a.scene.build(scene);
+  const auto slabs = make_slabs(a.slab, bound, st, uv);
   if (a.code == "reflection") {  // the first-surface reflection needs only the first hit
     ls::Tracer first(scene, {.max_interactions = 1, .channel = channel});
-    return bake_precision<CoveredReflection>(a, first, slabs, object);
+    return bake_precision<CoveredReflection>(a, first, slabs, object, plan);
   }
   ls::Tracer tracer(scene, {.max_interactions = a.scene.max_bounces, .channel = channel});
-  if (coords) return bake_coords(a, tracer, slabs, object, a.code.substr(9));
-  return bake_precision<CoveredDir>(a, tracer, slabs, object);
+  if (coords) return bake_coords(a, tracer, slabs, object, a.code.substr(9), plan);
+  return bake_precision<CoveredDir>(a, tracer, slabs, object, plan);
 }
 
 // ---- trace, query, info, merge ----------------------------------------------------------------
@@ -1090,6 +1384,13 @@ int main(int argc, char** argv) {
   cb->add_option("--part", bake.part, "bake part i/n of the (s,t) grid (merge the parts with lightslab merge)");
   cb->add_option("--threads", bake.threads, "threads (default: all)");
   cb->add_flag("--quiet", bake.quiet, "no progress and no summary");
+  cb->add_option("--checkpoint", bake.checkpoint,
+                 "bake in chunks (up to 32, over the t rows of the part) and, after a chunk, when SECONDS have passed "
+                 "since the last checkpoint, save the partial field to OUTPUT.checkpoint.exr; Ctrl-C saves it too; "
+                 "removed when the bake completes (default 0: off)");
+  cb->add_flag("--resume", bake.resume,
+               "continue the bake saved in OUTPUT.checkpoint.exr (refused unless every option that changes the "
+               "samples, and the mesh file, are the same)");
   cb->add_option("-o,--output", bake.out, "output field (.exr)");
 
   SceneArgs trace;

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Baking geometry fields: samples equal the traced lines, quadrilinear queries converge to the
-// sphere's analytic refraction as the resolution grows, parts are bit-identical to one bake,
-// cancellation, progress, statistics, reflection codes and six-slab sets.
+// sphere's analytic refraction as the resolution grows, parts are bit-identical to one bake (also
+// baked into held fields, bake_into), cancellation, progress, statistics, reflection codes and six-slab sets.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -14,6 +14,7 @@
 
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/field/slab_set.hpp>
+#include <lightslab/param/lat_long.hpp>
 #include <lightslab/param/slab_fit.hpp>
 
 namespace ls = lightslab;
@@ -161,6 +162,92 @@ TEST(Bake, PartsAreBitIdenticalToOneBake) {
   ls::BakeOptions bad;
   bad.part = {3, 3};
   EXPECT_THROW(ls::bake<DirCode>(tracer, slab, bad), ls::Error);
+}
+
+TEST(Bake, IntoHeldFieldsPartByPartEqualsOneBake) {
+  // Two slabs with different t rows, and a glass cube open at -z traced with few interactions, so
+  // that every statistic counts something (hits, misses, leaks, bounce limits). Parts baked in
+  // reverse order into fields that start out holding another bake (as a resumed bake's fields hold
+  // stale rows) overwrite exactly their rows.
+  auto cube = ls::make_box({-1, -1, -1}, {1, 1, 1});
+  cube.triangles.erase(cube.triangles.begin() + 2, cube.triangles.begin() + 4);  // open at -z
+  ls::Scene scene;
+  scene.add(cube, ls::Material::glass(1.5f));
+  ls::Tracer tracer(scene, {.max_interactions = 3});
+  using Code = ls::Covered<ls::Direction3<ls::Half>>;
+  using Field = ls::LightField<Code, ls::TwoPlane, ls::Cpu<>>;
+  const std::vector<ls::TwoPlane> slabs{ls::fit_slab({{0, 0, 0}, 1.8f}, {0, 0, 1}, 35.0f, {4, 7}, {10, 8}),
+                                        ls::fit_slab({{0, 0, 0}, 1.8f}, {1, 0.3f, 0.2f}, 35.0f, {3, 5}, {8, 12})};
+  const auto whole = ls::bake<Code>(tracer, slabs);
+  EXPECT_GT(whole.stats.hits, 0u);
+  EXPECT_GT(whole.stats.misses, 0u);
+  EXPECT_GT(whole.stats.leaks, 0u);
+  EXPECT_GT(whole.stats.bounce_limit, 0u);
+  ls::Scene other_scene;  // another object: stale samples
+  other_scene.add(ls::Sphere{{0.2f, 0, 0}, 0.5f}, ls::Material::mirror());
+  const ls::Tracer other(other_scene);
+  for (unsigned n : {1u, 2u, 5u, 7u}) {
+    auto fields = ls::bake<Code>(other, slabs).slabs;
+    ASSERT_NE(bytes_of(fields[0]), bytes_of(whole.slabs[0]));
+    ls::BakeStats sum;
+    for (unsigned i = n; i-- > 0;) {
+      ls::BakeOptions o;
+      o.part = {i, n};
+      sum += ls::bake_into(tracer, std::span<Field>(fields), o);
+    }
+    for (std::size_t k = 0; k < slabs.size(); ++k) {
+      EXPECT_EQ(fields[k].param(), slabs[k]);
+      EXPECT_EQ(bytes_of(fields[k]), bytes_of(whole.slabs[k])) << n << " parts, slab " << k;
+    }
+    EXPECT_EQ(sum.lines, whole.stats.lines) << n;
+    EXPECT_EQ(sum.segments, whole.stats.segments) << n;
+    EXPECT_EQ(sum.hits, whole.stats.hits) << n;
+    EXPECT_EQ(sum.misses, whole.stats.misses) << n;
+    EXPECT_EQ(sum.bounce_limit, whole.stats.bounce_limit) << n;
+    EXPECT_EQ(sum.leaks, whole.stats.leaks) << n;
+  }
+}
+
+TEST(Bake, IntoHeldFieldsWithACodeMaker) {
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  ls::Tracer tracer(scene);
+  const auto slab = ls::fit_slab({{0, 0, 0}, 1.0f}, {0, 0, 1}, 35.0f, {4, 4}, {16, 16});
+  const ls::EnvCoordCode<float, ls::LatLong> maker{ls::LatLong(64, 32)};
+  const auto whole = ls::bake(tracer, slab, {}, maker);
+  std::vector<ls::LightField<ls::Covered<ls::TexCoord2<float>>, ls::TwoPlane, ls::Cpu<>>> fields;
+  fields.emplace_back(slab);
+  std::uint64_t lines = 0;
+  for (unsigned i = 0; i < 3; ++i) {
+    ls::BakeOptions o;
+    o.part = {i, 3};
+    lines += ls::bake_into(tracer, std::span(fields), o, maker).lines;
+  }
+  EXPECT_EQ(lines, whole.stats.lines);
+  EXPECT_EQ(bytes_of(fields[0]), bytes_of(whole.slabs[0]));
+}
+
+TEST(Bake, IntoHeldFieldsRefusesAndCancels) {
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  ls::Tracer tracer(scene);
+  using Field = ls::LightField<DirCode, ls::TwoPlane, ls::Cpu<>>;
+  std::vector<Field> fields;
+  EXPECT_THROW(ls::bake_into(tracer, std::span<Field>(fields)), ls::Error);  // nothing to bake into
+  fields.emplace_back(ls::fit_slab({{0, 0, 0}, 1.0f}, {0, 0, 1}, 35.0f, {4, 4}, {16, 16}));
+  ls::BakeOptions bad;
+  bad.part = {2, 2};
+  EXPECT_THROW(ls::bake_into(tracer, std::span<Field>(fields), bad), ls::Error);
+  bad.part = {0, 0};
+  EXPECT_THROW(ls::bake_into(tracer, std::span<Field>(fields), bad), ls::Error);
+  std::atomic<bool> cancel{true};
+  ls::BakeOptions c;
+  c.cancel = &cancel;
+  c.part = {1, 2};
+  EXPECT_THROW(ls::bake_into(tracer, std::span<Field>(fields), c), ls::Cancelled);
+  cancel = false;
+  const ls::BakeStats st = ls::bake_into(tracer, std::span<Field>(fields), c);  // the same fields, afterwards
+  EXPECT_EQ(st.lines, fields[0].size() / 2);
 }
 
 TEST(Bake, ProgressAndCancellation) {

@@ -22,11 +22,14 @@
 /// an estimate of the time left, can be cancelled (throws `Cancelled`), and can bake one part of
 /// the (s,t) grid (`BakePart`): part i of n holds the t rows [floor(i nt / n), floor((i+1) nt / n))
 /// of every slab. Each sample depends only on its own line, so parts merge bit-identically into
-/// the single bake.
+/// the single bake, and `bake_into` bakes parts into fields the caller already holds (a bake in
+/// chunks, saved between them, resumed later).
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <concepts>
 #include <cstdint>
 #include <functional>
 #include <mutex>
@@ -236,18 +239,33 @@ class ProgressReporter {
 
 }  // namespace detail
 
-/// Bakes every slab (the part `options.part` of each) with one tracer, each sample made by `make`.
-/// @throws Error for a bad part, Cancelled when cancelled.
-template <CodeMaker Maker, class Code = code_maker_result_t<Maker>>
-BakeResult<Code> bake(const Tracer& tracer, std::span<const TwoPlane> slabs, const BakeOptions& options,
-                      const Maker& make) {
-  if (options.part.count == 0 || options.part.index >= options.part.count)
-    throw Error("bake: part " + std::to_string(options.part.index) + "/" + std::to_string(options.part.count) +
+namespace detail {
+
+/// The checks the bakers share: a part that is a part, and something to bake.
+inline void check_bake_request(const char* who, const BakePart& part, std::size_t slabs, const char* none) {
+  if (part.count == 0 || part.index >= part.count)
+    throw Error(std::string(who) + ": part " + std::to_string(part.index) + "/" + std::to_string(part.count) +
                 " is not a part (want 0 <= i < n)");
-  if (slabs.empty()) throw Error("bake: no slabs to bake");
-  BakeResult<Code> result;
-  result.slabs.reserve(slabs.size());
-  for (const auto& p : slabs) result.slabs.emplace_back(p);
+  if (slabs == 0) throw Error(std::string(who) + ": " + none);
+}
+
+}  // namespace detail
+
+/// Bakes into fields the caller already holds: the t rows of the part `options.part` of each
+/// field (each with its own slab, `field.param()`), every sample made by `make`; samples outside
+/// the part are left as they are. This is the one loop of the bakers: `bake` creates zeroed
+/// fields and calls it. Baking the parts 0/n .. n-1/n into the same fields, in any order and
+/// with any n, gives exactly the samples of one whole bake (each sample depends only on its
+/// line), and the parts' statistics add up to the whole bake's (seconds aside), so a long bake
+/// can be done in chunks, saved between them and resumed (lightslab bake --checkpoint).
+/// @returns the statistics of the rows baked by this call only.
+/// @throws Error for a bad part or an empty span of fields; Cancelled when cancelled (the part's
+///         rows are then partly written: bake the part again).
+template <CodeMaker Maker, SampleType Code>
+  requires std::same_as<Code, code_maker_result_t<Maker>>
+BakeStats bake_into(const Tracer& tracer, std::span<LightField<Code, TwoPlane, Cpu<>>> fields,
+                    const BakeOptions& options, const Maker& make) {
+  detail::check_bake_request("bake_into", options.part, fields.size(), "no fields to bake into (an empty span)");
 
   // Work items: blocks of `block` rows of u (consecutive v) at one (s,t), over every slab's part
   // of the t range. A block's lines are traced in 4x4 (u,v) tiles, so each packet of 16 holds
@@ -260,8 +278,8 @@ BakeResult<Code> bake(const Tracer& tracer, std::span<const TwoPlane> slabs, con
   };
   std::vector<Span> spans;
   std::uint64_t items = 0, samples = 0;
-  for (std::size_t k = 0; k < slabs.size(); ++k) {
-    const auto e = result.slabs[k].extents();
+  for (std::size_t k = 0; k < fields.size(); ++k) {
+    const auto e = fields[k].extents();
     const auto [t0, t1] = options.part.t_rows(e[3]);
     const std::uint64_t vblocks = (e[1] + block - 1) / block;
     spans.push_back({k, t0, t1, items});
@@ -288,9 +306,13 @@ BakeResult<Code> bake(const Tracer& tracer, std::span<const TwoPlane> slabs, con
     std::vector<TraceResult> traced;
     std::size_t si = 0;
     for (std::size_t item = begin; item < end; ++item) {
+      if (options.cancel && options.cancel->load(std::memory_order_relaxed)) {  // also within a chunk
+        stopped.store(true, std::memory_order_relaxed);
+        return;
+      }
       while (si + 1 < spans.size() && spans[si + 1].first_item <= item) ++si;
       const Span& sp = spans[si];
-      auto& field = result.slabs[sp.slab];
+      auto& field = fields[sp.slab];
       const auto e = field.extents();
       const std::uint64_t vblocks = (e[1] + block - 1) / block;
       std::uint64_t r = item - sp.first_item;
@@ -329,7 +351,27 @@ BakeResult<Code> bake(const Tracer& tracer, std::span<const TwoPlane> slabs, con
   if (stopped.load() || (options.cancel && options.cancel->load())) throw Cancelled();
   progress.finish();
   total.seconds = progress.elapsed();
-  result.stats = total;
+  return total;
+}
+
+/// Bakes into fields the caller holds with the code's own maker (`bake_code<Code>`).
+template <BakeableCode Code>
+BakeStats bake_into(const Tracer& tracer, std::span<LightField<Code, TwoPlane, Cpu<>>> fields,
+                    const BakeOptions& options = {}) {
+  return bake_into(tracer, fields, options, DefaultCode<Code>{});
+}
+
+/// Bakes every slab (the part `options.part` of each) with one tracer, each sample made by `make`,
+/// into new zeroed fields (rows outside the part stay zero): `bake_into` on fresh fields.
+/// @throws Error for a bad part or no slabs, Cancelled when cancelled.
+template <CodeMaker Maker, class Code = code_maker_result_t<Maker>>
+BakeResult<Code> bake(const Tracer& tracer, std::span<const TwoPlane> slabs, const BakeOptions& options,
+                      const Maker& make) {
+  detail::check_bake_request("bake", options.part, slabs.size(), "no slabs to bake");
+  BakeResult<Code> result;
+  result.slabs.reserve(slabs.size());
+  for (const auto& p : slabs) result.slabs.emplace_back(p);
+  result.stats = bake_into(tracer, std::span<LightField<Code, TwoPlane, Cpu<>>>(result.slabs), options, make);
   return result;
 }
 
