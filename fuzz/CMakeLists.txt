@@ -48,4 +48,6 @@ endfunction()
 
 _lightslab_fuzz(field_file lightslab::oiio)
 _lightslab_fuzz(vq_file lightslab::oiio)
+find_package(CLI11 CONFIG QUIET)
+_lightslab_fuzz(cli lightslab::embree CLI11::CLI11)
 message(STATUS "lightslab: fuzz targets: ${_fuzz_targets}")

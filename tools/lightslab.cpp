@@ -51,6 +51,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "cli.hpp"
+
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/bake/tracer.hpp>
 #include <lightslab/field/slab_set.hpp>
@@ -70,123 +72,36 @@
 
 namespace ls = lightslab;
 namespace fs = std::filesystem;
+using namespace lightslab_tool;
 
 namespace {
 
 std::atomic<bool> g_cancel{false};
 extern "C" void on_sigint(int) { g_cancel.store(true); }
 
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
-std::vector<float> parse_floats(const std::string& s, const char* what, std::size_t n_min, std::size_t n_max) {
-  std::vector<float> v;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    char* end = nullptr;
-    const float f = std::strtof(item.c_str(), &end);
-    if (item.empty() || end != item.c_str() + item.size() || !std::isfinite(f))
-      throw UsageError(std::string(what) + ": '" + item + "' is not a finite number");
-    v.push_back(f);
+/// Builds the scene of checked arguments; returns the object's name and its bounding sphere.
+std::pair<std::string, ls::Sphere> build_scene(const SceneArgs& a, ls::Scene& scene) {
+  a.check();
+  const ls::Material mat = a.material();
+  const glm::mat4 xf = a.transform();
+  std::string name;
+  if (!a.sphere.empty()) {
+    scene.add(a.sphere_geometry(), mat, xf);
+    name = "sphere";
+  } else {
+    auto m = ls::load_mesh(a.mesh);
+    if (a.flat)
+      m.normals.clear();
+    else if (!m.has_normals())
+      m.compute_vertex_normals();
+    name = m.name.empty() ? fs::path(a.mesh).stem().string() : m.name;
+    scene.add(std::move(m), mat, xf);
   }
-  if (v.size() < n_min || v.size() > n_max)
-    throw UsageError(std::string(what) + ": expected " + std::to_string(n_min) +
-                     (n_max != n_min ? " to " + std::to_string(n_max) : std::string()) + " comma-separated numbers, got '" +
-                     s + "'");
-  return v;
+  scene.commit();
+  const ls::Bounds3 b = scene.bounds();
+  return {name, ls::Sphere{b.center(), b.radius()}};
 }
-
-glm::uvec2 parse_resolution(const std::string& s, const char* what) {
-  unsigned a = 0, b = 0;
-  char x = 0, extra = 0;
-  const int n = std::sscanf(s.c_str(), "%u%c%u%c", &a, &x, &b, &extra);
-  if (n == 1) b = a;
-  else if (!(n == 3 && (x == 'x' || x == 'X'))) throw UsageError(std::string(what) + ": '" + s + "' is not N or NxM");
-  if (a == 0 || b == 0 || a > 65536 || b > 65536)
-    throw UsageError(std::string(what) + ": '" + s + "' must be between 1 and 65536");
-  return {a, b};
-}
-
-ls::BakePart parse_part(const std::string& s) {
-  unsigned i = 0, n = 0;
-  char slash = 0, extra = 0;
-  if (std::sscanf(s.c_str(), "%u%c%u%c", &i, &slash, &n, &extra) != 3 || slash != '/' || n == 0 || i >= n)
-    throw UsageError("--part: '" + s + "' is not i/n with 0 <= i < n");
-  return {i, n};
-}
-
-/// The scene options shared by bake and trace.
-struct SceneArgs {
-  std::string mesh, sphere, ior = "1.5", translate, scale;
-  bool mirror = false, flat = false;
-  unsigned max_bounces = 8;
-
-  void add_to(CLI::App* app) {
-    auto* m = app->add_option("--mesh", mesh, "triangle mesh (.obj, .gltf, .glb)");
-    auto* s = app->add_option("--sphere", sphere, "analytic sphere cx,cy,cz,r");
-    m->excludes(s);
-    app->add_option("--ior", ior, "index of refraction, or r,g,b for dispersion (default 1.5)");
-    app->add_flag("--mirror", mirror, "a mirror instead of glass");
-    app->add_flag("--flat", flat,
-                  "flat facets: ignore the mesh's normals (by default a mesh without normals gets smooth "
-                  "area-weighted vertex normals, since the objects are curved)");
-    app->add_option("--max-bounces", max_bounces, "interactions followed per path (default 8)");
-    app->add_option("--translate", translate, "translate the object by x,y,z");
-    app->add_option("--scale", scale, "scale the object uniformly");
-  }
-
-  ls::Material material() const {
-    if (mirror) return ls::Material::mirror();
-    const auto v = parse_floats(ior, "--ior", 1, 3);
-    if (v.size() == 2) throw UsageError("--ior: give one index or three (r,g,b)");
-    for (float f : v)
-      if (!(f > 0.0f)) throw UsageError("--ior: " + std::to_string(f) + " must be positive");
-    return v.size() == 1 ? ls::Material::glass(v[0]) : ls::Material::dispersive({v[0], v[1], v[2]});
-  }
-
-  glm::mat4 transform() const {
-    glm::mat4 m(1.0f);
-    if (!translate.empty()) {
-      const auto t = parse_floats(translate, "--translate", 3, 3);
-      m[3] = glm::vec4(t[0], t[1], t[2], 1.0f);
-    }
-    if (!scale.empty()) {
-      const float s = parse_floats(scale, "--scale", 1, 1)[0];
-      if (!(s > 0.0f)) throw UsageError("--scale: must be positive");
-      m[0] *= s;
-      m[1] *= s;
-      m[2] *= s;
-    }
-    return m;
-  }
-
-  /// Builds the scene; returns the object's name and its bounding sphere.
-  std::pair<std::string, ls::Sphere> build(ls::Scene& scene) const {
-    if (mesh.empty() == sphere.empty()) throw UsageError("give exactly one of --mesh FILE or --sphere cx,cy,cz,r");
-    const ls::Material mat = material();
-    const glm::mat4 xf = transform();
-    std::string name;
-    if (!sphere.empty()) {
-      const auto v = parse_floats(sphere, "--sphere", 4, 4);
-      if (!(v[3] > 0.0f)) throw UsageError("--sphere: the radius must be positive");
-      scene.add(ls::Sphere{{v[0], v[1], v[2]}, v[3]}, mat, xf);
-      name = "sphere";
-    } else {
-      auto m = ls::load_mesh(mesh);
-      if (flat)
-        m.normals.clear();
-      else if (!m.has_normals())
-        m.compute_vertex_normals();
-      name = m.name.empty() ? fs::path(mesh).stem().string() : m.name;
-      scene.add(std::move(m), mat, xf);
-    }
-    scene.commit();
-    const ls::Bounds3 b = scene.bounds();
-    return {name, ls::Sphere{b.center(), b.radius()}};
-  }
-};
 
 // ---- rays on standard input ----------------------------------------------------------------
 
@@ -214,38 +129,7 @@ void print_ray(const glm::vec3& o, const glm::vec3& d, const char* status) {
 
 // ---- bake ------------------------------------------------------------------------------------
 
-struct BakeArgs {
-  SceneArgs scene;
-  std::string slab = "auto", st_res = "16", uv_res = "64", code = "dir3", precision = "f16", part = "0/1", out;
-  std::string channel = "G";
-  unsigned threads = 0;
-  bool quiet = false;
-  double checkpoint = 0.0;  ///< seconds between checkpoints (0: none)
-  bool resume = false;      ///< continue from <out>.checkpoint.exr
-};
 
-std::vector<ls::TwoPlane> make_slabs(const std::string& spec, const ls::Sphere& bound, glm::uvec2 st, glm::uvec2 uv) {
-  if (spec == "auto") return {ls::fit_slab(bound, {0, 0, 1}, ls::default_slab_half_angle, st, uv)};
-  if (spec == "box") {
-    const auto b = ls::fit_box_slabs(bound, st, uv);
-    return {b.begin(), b.end()};
-  }
-  if (spec.rfind("auto:", 0) == 0) {  // auto:AX,AY,AZ[,DEG]
-    const auto v = parse_floats(spec.substr(5), "--slab auto:", 3, 4);
-    return {ls::fit_slab(bound, {v[0], v[1], v[2]}, v.size() == 4 ? v[3] : ls::default_slab_half_angle, st, uv)};
-  }
-  if (spec.rfind("view:", 0) == 0) {  // view:EX,EY,EZ,HALF: fit_view_slab, eyes in a square around E
-    const auto v = parse_floats(spec.substr(5), "--slab view:", 4, 4);
-    return {ls::fit_view_slab(bound, {v[0], v[1], v[2]}, v[3], st, uv)};
-  }
-  if (spec.rfind("planes:", 0) == 0) {  // planes:ST_Z,UV_Z,XMIN,YMIN,XMAX,YMAX (world axes)
-    const auto v = parse_floats(spec.substr(7), "--slab planes:", 6, 6);
-    const glm::vec2 lo{v[2], v[3]}, hi{v[4], v[5]};
-    return {ls::TwoPlane(ls::PlaneRect{v[0], lo, hi, st}, ls::PlaneRect{v[1], lo, hi, uv})};
-  }
-  throw UsageError("--slab: '" + spec +
-                   "' is not auto, box, auto:AX,AY,AZ[,DEG], view:EX,EY,EZ,HALF or planes:ST_Z,UV_Z,XMIN,YMIN,XMAX,YMAX");
-}
 
 void progress_bar(const ls::BakeProgress& p) {
   const double f = p.total ? double(p.done) / double(p.total) : 1.0;
@@ -603,42 +487,21 @@ template <class T>
 using CoveredReflection = ls::Covered<ls::Reflection<T>>;
 
 int run_bake(const BakeArgs& a) {
-  if (a.out.empty()) throw UsageError("bake: -o F.exr is required");
-  const bool coords = a.code.rfind("texcoord:", 0) == 0;
-  if (a.code != "dir3" && a.code != "reflection" && !coords)
-    throw UsageError("--code: '" + a.code + "' is not dir3, reflection or texcoord:MAP");
-  if (coords) {
-    const std::string map = a.code.substr(9);
-    if (std::find(ls::env_param_names.begin(), ls::env_param_names.end(), map) == ls::env_param_names.end())
-      throw UsageError("--code texcoord:MAP: '" + map + "' is not lat_long, sphere_map, parabolic, dual_paraboloid, "
-                       "cube_map or octahedral");
-  }
-  if (a.precision != "f32" && a.precision != "f16" && a.precision != "unorm16" && a.precision != "unorm8")
-    throw UsageError("--precision: '" + a.precision + "' is not f32, f16, unorm16 or unorm8");
-  if (!std::isfinite(a.checkpoint) || a.checkpoint < 0.0)
-    throw UsageError("--checkpoint: SECONDS must be a finite number >= 0 (0: no checkpoints)");
-  const glm::uvec2 st = parse_resolution(a.st_res, "--st-res"), uv = parse_resolution(a.uv_res, "--uv-res");
-  parse_part(a.part);
-  unsigned channel = 1;
-  if (a.channel == "R" || a.channel == "0") channel = 0;
-  else if (a.channel == "G" || a.channel == "1") channel = 1;
-  else if (a.channel == "B" || a.channel == "2") channel = 2;
-  else throw UsageError("--channel: '" + a.channel + "' is not R, G or B");
+  a.check();
+  const bool coords = a.coords();
+  const glm::uvec2 st = a.st(), uv = a.uv();
+  const unsigned channel = a.channel_index();
   CheckpointPlan plan;
   plan.active = a.checkpoint > 0.0 || a.resume;
   plan.interval = a.checkpoint;
   if (plan.active) {
-    if (a.scene.mesh.empty() == a.scene.sphere.empty())
-      throw UsageError("give exactly one of --mesh FILE or --sphere cx,cy,cz,r");
-    a.scene.material();   // usage errors before the mesh is read
-    a.scene.transform();
     plan.path = a.out + ".checkpoint.exr";
     const Fingerprint f = bake_fingerprint(a, st, uv, channel);
     plan.fingerprint = serialize_fingerprint(f);
     if (a.resume) plan.header = check_checkpoint(plan.path, f);  // before the scene is built
   }
   ls::Scene scene;
-  const auto [object, bound] = a.scene.build(scene);
+  const auto [object, bound] = build_scene(a.scene, scene);
   const auto slabs = make_slabs(a.slab, bound, st, uv);
   if (a.code == "reflection") {  // the first-surface reflection needs only the first hit
     ls::Tracer first(scene, {.max_interactions = 1, .channel = channel});
@@ -653,7 +516,7 @@ int run_bake(const BakeArgs& a) {
 
 int run_trace(const SceneArgs& a) {
   ls::Scene scene;
-  a.build(scene);
+  build_scene(a, scene);
   ls::Tracer tracer(scene, {.max_interactions = a.max_bounces, .channel = 1});
   for_each_input_ray([&](const ls::Ray& r) {
     const auto t = tracer.trace(r);
@@ -891,25 +754,6 @@ int run_merge(const std::vector<std::string>& parts, const std::string& out) {
 
 // ---- render, reference, compare ---------------------------------------------------------------
 
-struct CameraArgs {
-  std::string eye = "0,0,4", target = "0,0,0", up = "0,1,0", size = "512x512";
-  float fov = 35.0f;
-  void add_to(CLI::App* app) {
-    app->add_option("--eye", eye, "camera position x,y,z (default 0,0,4)");
-    app->add_option("--target", target, "point looked at (default 0,0,0)");
-    app->add_option("--up", up, "up vector (default 0,1,0)");
-    app->add_option("--fov", fov, "vertical field of view, degrees (default 35)");
-    app->add_option("--size", size, "image size WxH (default 512x512)");
-  }
-  ls::PinholeCamera camera() const {
-    auto v3 = [](const std::string& s, const char* what) {
-      const auto v = parse_floats(s, what, 3, 3);
-      return glm::vec3(v[0], v[1], v[2]);
-    };
-    const glm::uvec2 wh = parse_resolution(size, "--size");
-    return ls::PinholeCamera(v3(eye, "--eye"), v3(target, "--target"), v3(up, "--up"), fov, wh.x, wh.y);
-  }
-};
 
 /// Writes linear radiance: .exr as is, .png/.jpg tone-mapped (clamped, sRGB).
 void write_radiance(const std::string& path, const std::vector<glm::vec3>& px, std::uint32_t w, std::uint32_t h) {
@@ -931,13 +775,6 @@ double median_frame_ms(unsigned repeat, Fn&& fn) {
   return t[t.size() / 2];
 }
 
-struct RenderArgs {
-  std::vector<std::string> fields;
-  std::string reflect, env, material = "refract", out;
-  CameraArgs cam;
-  unsigned repeat = 0;
-  float roughness = 0.0f;
-};
 
 template <class S>
 constexpr bool is_covered_direction = false;
@@ -988,9 +825,6 @@ ls::EnvironmentMap<P> environment_in(const ls::EnvironmentMap<ls::LatLong>& env,
     return ls::resample(env, ls::env_param_like<P>(env.param()));
 }
 
-void check_roughness(float r) {
-  if (!(r >= 0.0f && r <= 1.0f)) throw UsageError("--roughness: " + std::to_string(r) + " is not in [0, 1]");
-}
 
 /// The environment prefiltered with a GGX lobe of roughness r, for glossy reflection, in the
 /// same parameterization. Its size follows the lobe: about four texels across the lobe's width
@@ -1045,11 +879,7 @@ template <class S>
 struct covered_reflection_kind : std::bool_constant<is_covered_reflection<S>> {};
 
 int run_render(const RenderArgs& a) {
-  check_roughness(a.roughness);
-  if (a.out.empty()) throw UsageError("render: -o OUT is required");
-  if (a.env.empty()) throw UsageError("render: --env MAP is required");
-  if (a.fields.size() != 1 && a.fields.size() != 3)
-    throw UsageError("render: give one geometry field, or three (R G B: one per channel of a dispersive object)");
+  a.check();
   const ls::PinholeCamera camera = a.cam.camera();
   const std::string& first = a.fields[0];
   const ls::FieldHeader h = ls::read_field_header(first);
@@ -1146,26 +976,7 @@ int run_render(const RenderArgs& a) {
 
 // ---- compress ---------------------------------------------------------------------------------
 
-struct CompressArgs {
-  std::string input, out, codebook, block = "2", search = "auto";
-  std::uint64_t seed = ls::VqOptions{}.seed;
-  unsigned iterations = ls::VqOptions{}.max_iterations, threads = 0;
-  std::size_t training_blocks = 0, probes = ls::VqOptions{}.probes, verify = 0;
-  bool quiet = false;
-};
 
-/// --codebook: 1 to 65536 codewords (16-bit indices).
-std::size_t parse_codebook(const std::string& s) {
-  if (s.empty()) throw UsageError("compress: --codebook N is required (1 to 65536 codewords per slab)");
-  if (s.find_first_not_of("0123456789") != std::string::npos)
-    throw UsageError("--codebook: '" + s + "' is not a whole number of codewords (1 to 65536)");
-  constexpr std::size_t most = std::size_t{std::numeric_limits<ToolVq::index_type>::max()} + 1;
-  const std::size_t digits = s.find_first_not_of('0');
-  const std::size_t k = digits == std::string::npos || s.size() - digits > 9 ? 0 : std::stoul(s.substr(digits));
-  if (k == 0 || k > most)  // 0, or above (also far above: more than nine digits)
-    throw UsageError("--codebook: " + s + " is not between 1 and 65536 (the 16-bit indices' range)");
-  return k;
-}
 
 std::string human_bytes(std::uint64_t n) {
   char b[32];
@@ -1255,22 +1066,7 @@ int compress_as(const CompressArgs& a, const ls::FieldHeader& h, const ls::SlabS
 }
 
 int run_compress(const CompressArgs& a) {
-  ls::VqOptions opt;
-  opt.codebook_size = parse_codebook(a.codebook);
-  if (a.block != "2")
-    throw UsageError("--block: '" + a.block + "': only 2 (blocks of 2x2x2x2 samples, the paper's) is supported");
-  if (a.search == "auto") opt.search = ls::VqSearch::automatic;
-  else if (a.search == "exhaustive") opt.search = ls::VqSearch::exhaustive;
-  else if (a.search == "pruned") opt.search = ls::VqSearch::pruned;
-  else throw UsageError("--search: '" + a.search + "' is not auto, exhaustive or pruned");
-  if (a.iterations == 0) throw UsageError("--iterations: must be at least 1");
-  if (a.probes == 0) throw UsageError("--probes: must be at least 1");
-  if (a.out.empty()) throw UsageError("compress: -o F.vq.exr is required");
-  opt.max_iterations = a.iterations;
-  opt.training_blocks = a.training_blocks;
-  opt.seed = a.seed;
-  opt.probes = a.probes;
-  opt.verify_blocks = a.verify;
+  const ls::VqOptions opt = a.options();
 
   const ls::FieldHeader h = ls::read_field_header(a.input);
   if (is_vq(h)) throw ls::Error(a.input + ": is a VQ file already; compress needs a dense field");
@@ -1294,22 +1090,12 @@ int run_compress(const CompressArgs& a) {
                   "(the codes lightslab bake writes); this one holds " + std::string(ls::code_name(h.code, h.covered)));
 }
 
-struct ReferenceArgs {
-  SceneArgs scene;
-  std::string env, material = "refract", out;
-  CameraArgs cam;
-  unsigned repeat = 0, spp = 1;
-  float roughness = 0.0f;
-};
 
 int run_reference(const ReferenceArgs& a) {
-  if (a.out.empty()) throw UsageError("reference: -o OUT is required");
-  if (a.env.empty()) throw UsageError("reference: --env MAP is required");
-  if (a.spp < 1 || a.spp > 4096) throw UsageError("--spp: " + std::to_string(a.spp) + " is not in [1, 4096]");
-  check_roughness(a.roughness);
+  a.check();
   const ls::PinholeCamera camera = a.cam.camera();
   ls::Scene scene;
-  a.scene.build(scene);
+  build_scene(a.scene, scene);
   const auto env = ls::load_environment(a.env);
   const auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
   visit_material(a.material, [&]<class M>(M model) {
@@ -1360,132 +1146,18 @@ int run_compare(const std::string& a, const std::string& b, double peak) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"lightslab: bake, trace, query, compress and inspect geometry light fields"};
-  app.require_subcommand(1);
-
-  BakeArgs bake;
-  auto* cb = app.add_subcommand("bake", "bake a geometry light field of a glass or mirror object");
-  bake.scene.add_to(cb);
-  cb->add_option("--slab", bake.slab,
-                 "auto (default: +Z side, 35 degrees), box (six slabs), auto:AX,AY,AZ[,DEG], "
-                 "view:EX,EY,EZ,HALF (the (s,t) plane a square of eye points of half-size HALF around E, the most "
-                 "accurate for views from there), or planes:ST_Z,UV_Z,XMIN,YMIN,XMAX,YMAX");
-  cb->add_option("--st-res", bake.st_res, "(s,t) resolution, N or NxM (default 16)");
-  cb->add_option("--uv-res", bake.uv_res, "(u,v) resolution, N or NxM (default 64)");
-  cb->add_option("--code", bake.code,
-                 "stored code: dir3 (outgoing direction + coverage, default), reflection (first-surface mirror "
-                 "direction + Fresnel reflectance + coverage), or texcoord:MAP (the outgoing direction's coordinates "
-                 "in environment map MAP: lat_long, sphere_map, parabolic, dual_paraboloid, cube_map, octahedral; "
-                 "pass 2 is then a plain texture read)");
-  cb->add_option("--precision", bake.precision, "f32, f16 (default), unorm16 or unorm8");
-  cb->add_option("--channel", bake.channel,
-                 "colour channel whose IOR is baked, R, G (default) or B: with --ior r,g,b (dispersion), bake one "
-                 "field per channel");
-  cb->add_option("--part", bake.part, "bake part i/n of the (s,t) grid (merge the parts with lightslab merge)");
-  cb->add_option("--threads", bake.threads, "threads (default: all)");
-  cb->add_flag("--quiet", bake.quiet, "no progress and no summary");
-  cb->add_option("--checkpoint", bake.checkpoint,
-                 "bake in chunks (up to 32, over the t rows of the part) and, after a chunk, when SECONDS have passed "
-                 "since the last checkpoint, save the partial field to OUTPUT.checkpoint.exr; Ctrl-C saves it too; "
-                 "removed when the bake completes (default 0: off)");
-  cb->add_flag("--resume", bake.resume,
-               "continue the bake saved in OUTPUT.checkpoint.exr (refused unless every option that changes the "
-               "samples, and the mesh file, are the same)");
-  cb->add_option("-o,--output", bake.out, "output field (.exr)");
-
-  SceneArgs trace;
-  auto* ct = app.add_subcommand("trace", "trace rays from standard input through an object, exactly");
-  trace.add_to(ct);
-
-  std::string query_file;
-  auto* cq = app.add_subcommand("query", "look rays from standard input up in a baked field (quadrilinear)");
-  cq->add_option("field", query_file,
-                 "field file: dense, or VQ (from lightslab compress: covered_direction3 or covered_reflection, f16), "
-                 "looked up in its compressed form")
-      ->required();
-
-  std::string info_file;
-  bool info_json = false;
-  auto* ci = app.add_subcommand("info", "print a field file's header");
-  ci->add_option("field", info_file,
-                 "field file, dense or VQ (then also its storage, block shape, index bits and each slab's codebook "
-                 "size)")
-      ->required();
-  ci->add_flag("--json", info_json, "as JSON");
-
-  std::vector<std::string> merge_parts;
-  std::string merge_out;
-  auto* cm = app.add_subcommand("merge", "join the parts of a split bake into one field");
-  cm->add_option("parts", merge_parts, "part files")->required();
-  cm->add_option("-o,--output", merge_out, "output field (.exr)")->required();
-
-  CompressArgs compress_args;
-  auto* cz = app.add_subcommand(
-      "compress",
-      "vector-quantize a dense field (the paper's section 5: 2x2x2x2 blocks, 16-bit indices) into a VQ file that "
-      "info, query and render read directly; reads covered_direction3, covered_reflection and covered_texcoord2 "
-      "fields (lightslab bake's codes) and converts f32, unorm16 and unorm8 samples to f16 first");
-  cz->add_option("field", compress_args.input, "dense field file (.exr)")->required();
-  cz->add_option("--codebook", compress_args.codebook,
-                 "codewords per slab, 1 to 65536 (required; clamped to the slab's block count)");
-  cz->add_option("--block", compress_args.block, "block side in samples: 2 (2x2x2x2 blocks, the only one supported)");
-  cz->add_option("--seed", compress_args.seed, "seed of the training sample and of the seeding (default 24301)");
-  cz->add_option("--iterations", compress_args.iterations,
-                 "most Lloyd iterations (default 12; it stops earlier when the distortion falls by less than 0.1%)");
-  cz->add_option("--training-blocks", compress_args.training_blocks,
-                 "blocks to train on (default 0: all, up to max(262144, 4 x codebook))");
-  cz->add_option("--search", compress_args.search,
-                 "nearest-codeword search: auto (default: exhaustive up to 1024 codewords, else pruned), exhaustive, "
-                 "or pruned (approximate: an inverted file of sqrt(codebook) cells, searched nearest first; see "
-                 "--probes)");
-  cz->add_option("--probes", compress_args.probes,
-                 "the pruned search compares about P x sqrt(codebook) codewords per block (default 12)");
-  cz->add_option("--verify", compress_args.verify,
-                 "encode this many blocks both with the search used and exhaustively, and print both distortions");
-  cz->add_option("--threads", compress_args.threads, "threads (default: all)");
-  cz->add_flag("--quiet", compress_args.quiet, "no progress and no summary");
-  cz->add_option("-o,--output", compress_args.out, "output VQ field (.exr)");
-
-  RenderArgs render;
-  auto* cr = app.add_subcommand("render", "render a baked field in an environment map, in two passes");
-  cr->add_option("fields", render.fields,
-                 "geometry field (covered_direction3, or covered_texcoord2 from bake --code texcoord:MAP: the "
-                 "environment is then resampled into MAP), dense or VQ (lightslab compress: rendered from its "
-                 "compressed form), or three dense fields R G B of a dispersive object (bake each with --channel)")
-      ->required();
-  cr->add_option("--reflect", render.reflect,
-                 "reflection field (bake --code reflection), for mirror and fresnel: VQ when the geometry field is, "
-                 "dense when it is dense");
-  cr->add_option("--env", render.env, "lat-long environment map (.exr, .hdr, ...)");
-  cr->add_option("--material", render.material, "refract (default), mirror or fresnel");
-  cr->add_option("--roughness", render.roughness,
-                 "glossy reflection: the reflection part (mirror, fresnel) reads the environment prefiltered with a "
-                 "GGX lobe of this roughness in [0, 1] (default 0: a sharp mirror)");
-  render.cam.add_to(cr);
-  cr->add_option("--repeat", render.repeat, "render N frames and print frame_ms, their median");
-  cr->add_option("-o,--output", render.out, "output image (.exr linear, .png sRGB)");
-
-  ReferenceArgs reference;
-  auto* cf = app.add_subcommand("reference", "ray trace the same view directly with Embree (the ground truth)");
-  reference.scene.add_to(cf);
-  cf->add_option("--env", reference.env, "lat-long environment map");
-  cf->add_option("--material", reference.material, "refract (default), mirror or fresnel");
-  cf->add_option("--roughness", reference.roughness,
-                 "glossy reflection, as render --roughness (the same prefiltered map)");
-  reference.cam.add_to(cf);
-  cf->add_option("--spp", reference.spp,
-                 "rays per pixel (default 1: through the pixel centre, as render looks up; N > 1: N points of a "
-                 "stratified set in the pixel, averaged)");
-  cf->add_option("--repeat", reference.repeat, "render N frames and print frame_ms, their median");
-  cf->add_option("-o,--output", reference.out, "output image (.exr linear, .png sRGB)");
-
-  std::string cmp_a, cmp_b;
-  double cmp_peak = 1.0;
-  auto* cc = app.add_subcommand("compare", "error metrics of image A against reference B, one 'name value' per line");
-  cc->add_option("a", cmp_a, "image")->required();
-  cc->add_option("b", cmp_b, "reference image")->required();
-  cc->add_option("--peak", cmp_peak, "peak for the linear PSNR (default 1)");
-
+  CommandLine cl;
+  CLI::App& app = cl.app;
+  const BakeArgs& bake = cl.bake;
+  const CompressArgs& compress_args = cl.compress_args;
+  const RenderArgs& render = cl.render;
+  const ReferenceArgs& reference = cl.reference;
+  const SceneArgs& trace = cl.trace;
+  const std::string &query_file = cl.query_file, &info_file = cl.info_file, &merge_out = cl.merge_out;
+  const auto& merge_parts = cl.merge_parts;
+  const std::string &cmp_a = cl.cmp_a, &cmp_b = cl.cmp_b;
+  const bool& info_json = cl.info_json;
+  const double& cmp_peak = cl.cmp_peak;
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -1499,15 +1171,16 @@ int main(int argc, char** argv) {
 
   std::signal(SIGINT, on_sigint);
   try {
-    if (*cb) return run_bake(bake);
-    if (*ct) return run_trace(trace);
-    if (*cq) return run_query(query_file);
-    if (*ci) return run_info(info_file, info_json);
-    if (*cm) return run_merge(merge_parts, merge_out);
-    if (*cz) return run_compress(compress_args);
-    if (*cr) return run_render(render);
-    if (*cf) return run_reference(reference);
-    if (*cc) return run_compare(cmp_a, cmp_b, cmp_peak);
+    cl.check();  // every argument that needs no file, before any file is read
+    if (*cl.cb) return run_bake(bake);
+    if (*cl.ct) return run_trace(trace);
+    if (*cl.cq) return run_query(query_file);
+    if (*cl.ci) return run_info(info_file, info_json);
+    if (*cl.cm) return run_merge(merge_parts, merge_out);
+    if (*cl.cz) return run_compress(compress_args);
+    if (*cl.cr) return run_render(render);
+    if (*cl.cf) return run_reference(reference);
+    if (*cl.cc) return run_compare(cmp_a, cmp_b, cmp_peak);
   } catch (const UsageError& e) {
     std::cerr << "lightslab: " << e.what() << "\n";
     return 2;
