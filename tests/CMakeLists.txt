@@ -216,4 +216,10 @@ if(TARGET lightslab_tool)
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tool/checkpoint_test.sh" "$<TARGET_FILE:lightslab_tool>"
             "${PROJECT_SOURCE_DIR}/examples/data" "${CMAKE_CURRENT_BINARY_DIR}/tool-checkpoint-work")
   set_tests_properties(tool.checkpoint PROPERTIES LABELS tool TIMEOUT 300)
+  # A full disk, Ctrl-C and the fuzzers' findings, end to end (tests/tool/faults_test.sh).
+  add_test(NAME tool.faults
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tool/faults_test.sh" "$<TARGET_FILE:lightslab_tool>"
+            "${PROJECT_SOURCE_DIR}/examples/data" "${CMAKE_CURRENT_BINARY_DIR}/tool-faults-work"
+            "${PROJECT_SOURCE_DIR}/fuzz/regressions")
+  set_tests_properties(tool.faults PROPERTIES LABELS tool TIMEOUT 300)
 endif()

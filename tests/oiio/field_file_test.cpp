@@ -814,6 +814,22 @@ TEST_F(FieldFile, AWriteThatFailsHalfWayKeepsTheOldFileAndLeavesNoTemporary) {
   // And with room again, the same save succeeds.
   ls::save_field(path, slabs);
   EXPECT_GT(fs::file_size(path), 4096u);
+
+  // A file small enough to sit in the writer's buffer until it is closed: the failure comes in
+  // the last flush, which OpenImageIO does not report; the written file is checked instead.
+  const fs::path small = dir_ / "small.exr";
+  const std::vector<Field<ls::Rgb<float>>> one(slabs.begin(), slabs.begin() + 1);
+  ls::save_field(small, one);
+  const auto small_size = fs::file_size(small);
+  fs::remove(small);
+  {
+    FileSizeLimit limit(small_size / 2);
+    ASSERT_TRUE(limit.ok());
+    error = error_of([&] { ls::save_field(small, one); });
+  }
+  EXPECT_THAT(error, AllOf(HasSubstr(small.string()), HasSubstr("not completely written")));
+  EXPECT_FALSE(fs::exists(small));
+  EXPECT_EQ(files(), std::vector<std::string>{"f.exr"});
 }
 
 }  // namespace

@@ -36,6 +36,10 @@ namespace lightslab::detail {
 struct ExrCheckLimits {
   std::uint64_t max_expansion = 4096;
   std::uint32_t max_parts = 2 * 4096;
+  /// Also read every part's offset table and every chunk's header, and require each chunk to lie
+  /// whole inside the file (only the container: the compressed data is not decoded). The
+  /// writers check what they wrote with it (a file cut short shows here).
+  bool chunks = false;
 };
 
 /// True when the file begins with OpenEXR's magic number.
@@ -200,6 +204,7 @@ inline std::string exr_structure_problem(const std::filesystem::path& path, cons
   }
 
   std::uint64_t offsets = 0;
+  std::vector<std::uint64_t> chunk_counts;
   for (std::size_t i = 0; i < parts.size(); ++i) {
     const Part& p = parts[i];
     const std::string where = "OpenEXR part " + std::to_string(i) + ": ";
@@ -230,6 +235,38 @@ inline std::string exr_structure_problem(const std::filesystem::path& path, cons
     if (offsets > file_bytes)
       return where + "its offset table (" + std::to_string(chunks) + " chunks of the data window " + std::to_string(w) +
              " x " + std::to_string(h) + ") is larger than the file: a corrupt header";
+    chunk_counts.push_back(p.chunk_count ? std::uint64_t(*p.chunk_count) : chunks);
+  }
+  if (!limits.chunks) return {};
+
+  // The offset tables follow the headers, one per part, in part order; a chunk is [part number
+  // (multi-part files)] then tile x, y, level x, y (tiled) or y (scanlines), then its data size.
+  const std::uint64_t tables_begin = pos;
+  std::vector<std::uint64_t> offsets_of;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    offsets_of.resize(chunk_counts[i]);
+    for (std::uint64_t c = 0; c < chunk_counts[i]; ++c) {
+      unsigned char b[8];
+      if (!read(b, 8)) return "OpenEXR part " + std::to_string(i) + ": the offset table is cut off: the file is truncated";
+      offsets_of[c] = std::uint64_t(u32(b)) | std::uint64_t(u32(b + 4)) << 32;
+    }
+    const std::size_t chunk_head = (multipart ? 4 : 0) + (parts[i].tiled ? 16 : 4);
+    for (std::uint64_t c = 0; c < chunk_counts[i]; ++c) {
+      const std::uint64_t o = offsets_of[c];
+      const std::string where = "OpenEXR part " + std::to_string(i) + ", chunk " + std::to_string(c) + ": ";
+      if (o < tables_begin || o > file_bytes || file_bytes - o < chunk_head + 4)
+        return where + "at offset " + std::to_string(o) + ", outside the file's " + std::to_string(file_bytes) +
+               " bytes: the file is truncated or corrupt";
+      unsigned char b[24];
+      in.seekg(static_cast<std::streamoff>(o));
+      in.read(reinterpret_cast<char*>(b), static_cast<std::streamsize>(chunk_head + 4));
+      if (!in) return where + "cannot be read";
+      const std::int32_t n = i32(b + chunk_head);
+      if (n < 0 || std::uint64_t(n) > file_bytes - o - chunk_head - 4)
+        return where + std::to_string(n) + " bytes of data at offset " + std::to_string(o) + " run past the end of the " +
+               std::to_string(file_bytes) + "-byte file: it is truncated";
+    }
+    in.seekg(static_cast<std::streamoff>(pos));
   }
   return {};
 }

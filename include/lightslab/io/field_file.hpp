@@ -109,6 +109,7 @@
 #include "../sample/reflection.hpp"
 #include "../sample/rgb.hpp"
 #include "../sample/texcoord2.hpp"
+#include "checked_file.hpp"
 #include "exr_check.hpp"
 
 namespace lightslab {
@@ -562,9 +563,17 @@ class AtomicExr {
     const bool closed = out_->close();
     if (!closed) fail("cannot finish the file: " + out_->geterror());
     out_.reset();
+    // OpenImageIO's OpenEXR writer loses the errors of its last flush (a full disk gives a file
+    // cut short and no error): sync what was written and check that every chunk is there.
+    if (const std::string e = sync_file(tmp_); !e.empty()) fail(e);
+    ExrCheckLimits whole;
+    whole.chunks = true;
+    if (const std::string e = exr_structure_problem(tmp_, whole); !e.empty())
+      fail("the file was not completely written (is the disk full?): " + e);
     std::error_code ec;
     std::filesystem::rename(tmp_, path_, ec);
     if (ec) fail("cannot rename the temporary file into place: " + ec.message());
+    sync_folder(path_.parent_path());
     committed_ = true;
   }
   [[noreturn]] void fail(const std::string& why) const { field_error(who_, path_, why); }

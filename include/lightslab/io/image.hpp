@@ -24,6 +24,7 @@
 #include <filesystem>
 #include <memory>
 #include <span>
+#include <optional>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -35,6 +36,7 @@
 
 #include "../core/error.hpp"
 #include "../render/metrics.hpp"
+#include "checked_file.hpp"
 #include "exr_check.hpp"
 
 namespace lightslab {
@@ -114,25 +116,32 @@ inline void write_image(const std::filesystem::path& path, const Image& img) {
 
   auto out = OIIO::ImageOutput::create(path.string());
   if (!out) detail::image_error("write_image", path, "no writer for this extension: " + OIIO::geterror());
+  // Through a CheckedFile where the writer takes one: a write error is never lost.
+  std::optional<detail::CheckedFile> file;
   OIIO::ImageSpec spec(static_cast<int>(img.width), static_cast<int>(img.height), static_cast<int>(img.channels), type);
-  if (!out->open(tmp.string(), spec)) {
-    const std::string why = out->geterror();
-    remove_tmp();
-    detail::image_error("write_image", path, why);
+  if (out->supports("ioproxy")) {
+    file.emplace(tmp);
+    if (!file->error().empty()) detail::image_error("write_image", path, file->error());
+    OIIO::Filesystem::IOProxy* proxy = &*file;
+    spec.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);  // read by open, not written
   }
-  const bool ok = out->write_image(OIIO::TypeDesc::FLOAT, img.pixels.data());
-  const bool closed = out->close();
-  if (!ok || !closed) {
-    const std::string why = out->geterror();
+  auto fail = [&](std::string why) {
+    if (file && !file->error().empty()) why = file->error();
+    out.reset();
+    file.reset();
     remove_tmp();
     detail::image_error("write_image", path, why.empty() ? "write failed" : why);
-  }
+  };
+  if (!out->open(tmp.string(), spec)) fail(out->geterror());
+  const bool ok = out->write_image(OIIO::TypeDesc::FLOAT, img.pixels.data());
+  const bool closed = out->close();
+  if (!ok || !closed || (file && !file->error().empty())) fail(out->geterror());
+  out.reset();
+  if (file && !file->finish().empty()) fail(file->error());
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    remove_tmp();
-    detail::image_error("write_image", path, "cannot rename the temporary file into place: " + ec.message());
-  }
+  if (ec) fail("cannot rename the temporary file into place: " + ec.message());
+  detail::sync_folder(path.parent_path());
 }
 
 enum class Encoding { linear, srgb };
