@@ -1,11 +1,12 @@
 # SPDX-License-Identifier: MIT
 # Fuzz targets (libFuzzer). Each <name>_fuzz.cpp defines LLVMFuzzerTestOneInput and is built
-#   - with the tests (any compiler): lightslab_fuzz_<name>_replay, which runs it over the seed
+#   - with the tests (any compiler; LIGHTSLAB_FUZZ_REPLAY): lightslab_fuzz_<name>_replay, which runs it over the seed
 #     corpus fuzz/corpus/<name>/ and the regressions fuzz/regressions/<name>/ (ctest fuzz.<name>,
 #     label fuzz): every input that ever crashed stays a test, in every sanitizer build;
 #   - with LIGHTSLAB_BUILD_FUZZERS=ON (Clang): lightslab_fuzz_<name>, the libFuzzer binary with
 #     AddressSanitizer and UndefinedBehaviorSanitizer, which scripts/fuzz runs for a bounded time.
 # A target is built only when the lightslab components it reads with exist.
+option(LIGHTSLAB_FUZZ_REPLAY "With the tests, replay the fuzz corpora (ctest fuzz.<target>)" ON)
 if(NOT COMMAND lightslab_own_target)
   include("${PROJECT_SOURCE_DIR}/cmake/LightslabTesting.cmake")
 endif()
@@ -19,7 +20,7 @@ function(_lightslab_fuzz name)  # ARGN: libraries
     endif()
   endforeach()
   set(_src "${CMAKE_CURRENT_SOURCE_DIR}/${name}_fuzz.cpp")
-  if(LIGHTSLAB_BUILD_TESTS)
+  if(LIGHTSLAB_BUILD_TESTS AND LIGHTSLAB_FUZZ_REPLAY)
     add_executable(lightslab_fuzz_${name}_replay ${_src} replay_main.cpp)
     target_include_directories(lightslab_fuzz_${name}_replay PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
     target_link_libraries(lightslab_fuzz_${name}_replay PRIVATE lightslab::lightslab ${ARGN})
@@ -39,8 +40,10 @@ function(_lightslab_fuzz name)  # ARGN: libraries
     target_include_directories(lightslab_fuzz_${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
     target_link_libraries(lightslab_fuzz_${name} PRIVATE lightslab::lightslab ${ARGN})
     lightslab_own_target(lightslab_fuzz_${name})
+    # -O0: the time goes to OpenEXR (optimized, uninstrumented) and file I/O, so -O1 tried no
+    # more inputs a second here, and took four times as long to compile (every sample type).
     target_compile_options(lightslab_fuzz_${name} PRIVATE
-      -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g -O1)
+      -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g1 -O0)
     target_link_options(lightslab_fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
   endif()
   set(_fuzz_targets ${_fuzz_targets} ${name} PARENT_SCOPE)

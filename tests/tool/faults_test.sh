@@ -44,7 +44,14 @@ only_files f.exr f.orig img.exr img.orig
 # Ctrl-C in the middle of a bake (no checkpoint): exit 130, the old field as it was, nothing new.
 "$tool" bake --sphere 0,0,0,1 --st-res 48 --uv-res 96 --threads 1 --quiet -o f.exr &
 pid=$!
-sleep 1
+# A background job starts with SIGINT ignored, until the tool installs its handler: wait for it
+# (SigCgt in /proc, bit 1 is SIGINT), then let the bake run a little.
+for _ in $(seq 1 600); do
+  caught=$(awk '/^SigCgt:/ { print $2 }' "/proc/$pid/status" 2> /dev/null || echo 0)
+  (( (16#${caught:-0} & 2) != 0 )) && break
+  sleep 0.05
+done
+sleep 0.3
 kill -INT "$pid" 2> /dev/null || true
 set +e; wait "$pid"; rc=$?; set -e
 [[ $rc == 130 ]] || fail "an interrupted bake exited $rc, want 130"
