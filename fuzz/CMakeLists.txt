@@ -12,7 +12,7 @@ if(NOT COMMAND lightslab_own_target)
 endif()
 
 set(_fuzz_targets "")
-function(_lightslab_fuzz name)  # ARGN: libraries
+function(_lightslab_fuzz name opt)  # opt: -O0 or -O1; ARGN: libraries
   foreach(_lib IN LISTS ARGN)
     if(NOT TARGET ${_lib})
       message(STATUS "lightslab: skipping fuzz target ${name} (no ${_lib})")
@@ -40,17 +40,18 @@ function(_lightslab_fuzz name)  # ARGN: libraries
     target_include_directories(lightslab_fuzz_${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
     target_link_libraries(lightslab_fuzz_${name} PRIVATE lightslab::lightslab ${ARGN})
     lightslab_own_target(lightslab_fuzz_${name})
-    # -O0: the time goes to OpenEXR (optimized, uninstrumented) and file I/O, so -O1 tried no
-    # more inputs a second here, and took four times as long to compile (every sample type).
     target_compile_options(lightslab_fuzz_${name} PRIVATE
-      -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g1 -O0)
+      -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g1 ${opt})
     target_link_options(lightslab_fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
   endif()
   set(_fuzz_targets ${_fuzz_targets} ${name} PARENT_SCOPE)
 endfunction()
 
-_lightslab_fuzz(field_file lightslab::oiio)
-_lightslab_fuzz(vq_file lightslab::oiio)
+# The readers at -O0: their time goes to OpenEXR (optimized, uninstrumented) and file I/O, so -O1
+# tried no more inputs a second here and took four times as long to compile (every sample type).
+# The parser at -O1: seven times the inputs a second of -O0, for 30 s of compiling.
+_lightslab_fuzz(field_file -O0 lightslab::oiio)
+_lightslab_fuzz(vq_file -O0 lightslab::oiio)
 find_package(CLI11 CONFIG QUIET)
-_lightslab_fuzz(cli lightslab::embree CLI11::CLI11)
+_lightslab_fuzz(cli -O1 lightslab::embree CLI11::CLI11)
 message(STATUS "lightslab: fuzz targets: ${_fuzz_targets}")

@@ -14,24 +14,17 @@
 
 #include <lightslab/io/field_file.hpp>
 
-#include "fuzz_file.hpp"
 #include "fuzz_limits.hpp"
 
 namespace ls = lightslab;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static lightslab_fuzz::InputFile file;
-  static const bool once = lightslab_fuzz::init_readers();
-  (void)once;
-  const auto& path = file.write(data, size);
-  try {
+  return lightslab_fuzz::read_input(data, size, [](const std::filesystem::path& path) {
     const ls::FieldHeader h = ls::read_field_header(path);
-    if (h.storage != ls::FieldStorage::dense) return 0;
+    if (h.storage != ls::FieldStorage::dense) return;
     ls::visit_field_type(h, [&]<class S>(std::type_identity<S>) {
       const auto loaded = ls::load_field<S>(path, lightslab_fuzz::limits());
       lightslab_fuzz::probe(loaded.slabs);
     });
-  } catch (const ls::Error&) {
-  }
-  return 0;
+  });
 }

@@ -11,6 +11,8 @@
 
 #include <lightslab/io/field_file.hpp>
 
+#include "fuzz_file.hpp"
+
 namespace lightslab_fuzz {
 
 /// One thread in OpenImageIO and OpenEXR (the fuzzer runs one input at a time).
@@ -47,6 +49,21 @@ void probe(const Slabs& slabs) {
       (void)f.lookup(q);
     }
   }
+}
+
+/// Writes the input to this process's file and calls fn(path); lightslab::Error is a refusal,
+/// anything else escapes to libFuzzer.
+template <class Fn>
+int read_input(const std::uint8_t* data, std::size_t size, Fn&& fn) {
+  static InputFile file;
+  static const bool once = init_readers();
+  (void)once;
+  const std::filesystem::path& path = file.write(data, size);
+  try {
+    fn(path);
+  } catch (const lightslab::Error&) {
+  }
+  return 0;
 }
 
 }  // namespace lightslab_fuzz

@@ -12,7 +12,6 @@
 
 #include <lightslab/io/vq_file.hpp>
 
-#include "fuzz_file.hpp"
 #include "fuzz_limits.hpp"
 
 namespace ls = lightslab;
@@ -29,19 +28,13 @@ void load_as(const std::filesystem::path& path, const ls::FieldHeader& h) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static lightslab_fuzz::InputFile file;
-  static const bool once = lightslab_fuzz::init_readers();
-  (void)once;
-  const auto& path = file.write(data, size);
-  try {
+  return lightslab_fuzz::read_input(data, size, [](const std::filesystem::path& path) {
     const ls::FieldHeader h = ls::read_field_header(path);
-    if (h.storage != ls::FieldStorage::vq) return 0;
+    if (h.storage != ls::FieldStorage::vq) return;
     switch (h.vq.index_bits) {
       case 8: load_as<std::uint8_t>(path, h); break;
       case 16: load_as<std::uint16_t>(path, h); break;
       default: load_as<std::uint32_t>(path, h); break;
     }
-  } catch (const ls::Error&) {
-  }
-  return 0;
+  });
 }

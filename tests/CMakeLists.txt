@@ -210,16 +210,18 @@ if(TARGET lightslab_tool)
   add_test(NAME tool.cli
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tool/cli_test.sh" "$<TARGET_FILE:lightslab_tool>"
             "${PROJECT_SOURCE_DIR}/examples/data" "${CMAKE_CURRENT_BINARY_DIR}/tool-work")
-  set_tests_properties(tool.cli PROPERTIES LABELS tool TIMEOUT 300)
+  # COST: the longest tests start first (with -j2 on a clean build, tool.cli used to start last
+  # and run alone for two minutes under ASan).
+  set_tests_properties(tool.cli PROPERTIES LABELS tool TIMEOUT 300 COST 1000)
   # bake --checkpoint / --resume, Ctrl-C included (tests/tool/checkpoint_test.sh).
   add_test(NAME tool.checkpoint
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tool/checkpoint_test.sh" "$<TARGET_FILE:lightslab_tool>"
             "${PROJECT_SOURCE_DIR}/examples/data" "${CMAKE_CURRENT_BINARY_DIR}/tool-checkpoint-work")
-  set_tests_properties(tool.checkpoint PROPERTIES LABELS tool TIMEOUT 300)
+  set_tests_properties(tool.checkpoint PROPERTIES LABELS tool TIMEOUT 300 COST 300)
   # A full disk, Ctrl-C and the fuzzers' findings, end to end (tests/tool/faults_test.sh).
   add_test(NAME tool.faults
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tool/faults_test.sh" "$<TARGET_FILE:lightslab_tool>"
             "${PROJECT_SOURCE_DIR}/examples/data" "${CMAKE_CURRENT_BINARY_DIR}/tool-faults-work"
             "${PROJECT_SOURCE_DIR}/fuzz/regressions")
-  set_tests_properties(tool.faults PROPERTIES LABELS tool TIMEOUT 300)
+  set_tests_properties(tool.faults PROPERTIES LABELS tool TIMEOUT 300 COST 200)
 endif()

@@ -7,16 +7,10 @@
 # too. (Each run of the tool costs about half a second to start in a Debug build: few runs.)
 # Usage: checkpoint_test.sh <lightslab executable> <data dir> <scratch dir>
 set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 tool=$1 data=$2 work=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
-fail() { echo "FAIL: $*" >&2; exit 1; }
-expect_error() {  # <expected exit> <pattern> <command...>: one line on standard error
-  local want=$1 pattern=$2; shift 2
-  set +e; "$@" > /dev/null 2> err.txt; local rc=$?; set -e
-  [[ $rc == "$want" ]] || { cat err.txt >&2; fail "'$*' exited $rc, want $want"; }
-  [[ $(wc -l < err.txt) == 1 ]] || { cat err.txt >&2; fail "'$*' printed more than one error line"; }
-  grep -q -- "$pattern" err.txt || { cat err.txt >&2; fail "'$*': message lacks '$pattern'"; }
-}
+source "$here/common.sh"
 # A field's samples (query of rays.txt) and header (info --json), once per file.
 inspect() {
   [[ -e "$1.q" ]] && return 0

@@ -4,9 +4,10 @@
 # render, compress (vector quantization) and the refusals.
 # Usage: cli_test.sh <lightslab executable> <data dir> <scratch dir>
 set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 tool=$1 data=$2 work=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
-fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$here/common.sh"
 
 # A sphere baked in the default auto slab.
 "$tool" bake --sphere 0,0,0,1 --ior 1.5 --st-res 8 --uv-res 32 -o sphere.exr --quiet
@@ -179,13 +180,6 @@ grep -q "converted unorm8 samples to f16" compress_bunny.txt || fail "compress: 
 "$tool" info bunny.vq.exr | grep -q "vq.source_precision = unorm8" || fail "compress: source precision not recorded"
 
 # Refusals: one line on standard error, non-zero exit.
-expect_error() {  # <expected exit> <pattern> <command...>
-  local want=$1 pattern=$2; shift 2
-  set +e; "$@" > /dev/null 2> err.txt; local rc=$?; set -e
-  [[ $rc == "$want" ]] || fail "'$*' exited $rc, want $want"
-  [[ $(wc -l < err.txt) == 1 ]] || { cat err.txt >&2; fail "'$*' printed more than one error line"; }
-  grep -q -- "$pattern" err.txt || { cat err.txt >&2; fail "'$*': message lacks '$pattern'"; }
-}
 expect_error 2 "exactly one of" "$tool" bake --ior 1.5 -o x.exr
 expect_error 2 "excludes" "$tool" bake --sphere 0,0,0,1 --mesh "$data/bunny.obj" -o x.exr
 expect_error 2 "not a finite number" "$tool" bake --sphere 0,0,zero,1 -o x.exr

@@ -7,16 +7,10 @@
 # temporary file behind.
 # Usage: faults_test.sh <lightslab executable> <data dir> <scratch dir> <fuzz regressions dir>
 set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 tool=$1 data=$2 work=$3 regressions=$4
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
-fail() { echo "FAIL: $*" >&2; exit 1; }
-expect_error() {  # <expected exit> <pattern> <command...>: one line on standard error
-  local want=$1 pattern=$2; shift 2
-  set +e; "$@" > /dev/null 2> err.txt; local rc=$?; set -e
-  [[ $rc == "$want" ]] || { cat err.txt >&2; fail "'$*' exited $rc, want $want"; }
-  [[ $(wc -l < err.txt) == 1 ]] || { cat err.txt >&2; fail "'$*' printed more than one error line"; }
-  grep -q -- "$pattern" err.txt || { cat err.txt >&2; fail "'$*': message lacks '$pattern'"; }
-}
+source "$here/common.sh"
 # Runs a command with files limited to $1 KiB (a disk that is full past that).
 disk_full() { local kib=$1; shift; (trap '' XFSZ; ulimit -f "$kib"; exec "$@"); }
 only_files() {  # <expected names...>: the folder holds exactly these

@@ -1,0 +1,12 @@
+# SPDX-License-Identifier: MIT
+# Shared by the command-line test scripts (sourced after `set -euo pipefail`, in the scratch dir).
+fail() { echo "FAIL: $*" >&2; exit 1; }
+# expect_error <expected exit> <pattern> <command...>: the command exits so, printing one line on
+# standard error that contains the pattern.
+expect_error() {
+  local want=$1 pattern=$2; shift 2
+  set +e; "$@" > /dev/null 2> err.txt; local rc=$?; set -e
+  [[ $rc == "$want" ]] || { cat err.txt >&2; fail "'$*' exited $rc, want $want"; }
+  [[ $(wc -l < err.txt) == 1 ]] || { cat err.txt >&2; fail "'$*' printed more than one error line"; }
+  grep -q -- "$pattern" err.txt || { cat err.txt >&2; fail "'$*': message lacks '$pattern'"; }
+}
