@@ -42,6 +42,7 @@
 #include <filesystem>
 #include <type_traits>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -282,6 +283,18 @@ ls::FieldHeader check_checkpoint(const std::string& path, const Fingerprint& wan
   return h;
 }
 
+/// A bake's statistics as FieldInfo::extra entries <prefix>lines, segments, hits, misses, leaks,
+/// bounce_limit and seconds (the output's "stats.", a checkpoint's "checkpoint.stats.").
+void insert_stats(std::map<std::string, std::string>& extra, const std::string& prefix, const ls::BakeStats& st) {
+  extra.insert({{prefix + "lines", std::to_string(st.lines)},
+                {prefix + "segments", std::to_string(st.segments)},
+                {prefix + "hits", std::to_string(st.hits)},
+                {prefix + "misses", std::to_string(st.misses)},
+                {prefix + "leaks", std::to_string(st.leaks)},
+                {prefix + "bounce_limit", std::to_string(st.bounce_limit)},
+                {prefix + "seconds", std::to_string(st.seconds)}});
+}
+
 std::string stat_value(const ls::FieldInfo& info, const std::string& path, const std::string& key) {
   const auto it = info.extra.find(key);
   if (it == info.extra.end()) throw ls::Error(path + ": the checkpoint lacks " + key);
@@ -391,14 +404,8 @@ int bake_as(const BakeArgs& a, ls::Tracer& tracer, const std::vector<ls::TwoPlan
     all += st;
     ls::FieldInfo ci = info;
     ci.extra.insert({{"checkpoint.of", plan.fingerprint},
-                     {"checkpoint.chunks", std::to_string(done) + "/" + std::to_string(chunks)},
-                     {"checkpoint.stats.lines", std::to_string(all.lines)},
-                     {"checkpoint.stats.segments", std::to_string(all.segments)},
-                     {"checkpoint.stats.hits", std::to_string(all.hits)},
-                     {"checkpoint.stats.misses", std::to_string(all.misses)},
-                     {"checkpoint.stats.leaks", std::to_string(all.leaks)},
-                     {"checkpoint.stats.bounce_limit", std::to_string(all.bounce_limit)},
-                     {"checkpoint.stats.seconds", std::to_string(all.seconds)}});
+                     {"checkpoint.chunks", std::to_string(done) + "/" + std::to_string(chunks)}});
+    insert_stats(ci.extra, "checkpoint.stats.", all);
     ls::save_field<Code>(plan.path, std::span<const Field>(fields), ci);
     saved = done;
   };
@@ -429,14 +436,7 @@ int bake_as(const BakeArgs& a, ls::Tracer& tracer, const std::vector<ls::TwoPlan
   // only a whole bake records them. A resumed bake records those of all its runs.
   ls::BakeStats all = before;
   all += st;
-  if (o.part.whole())
-    info.extra.insert({{"stats.lines", std::to_string(all.lines)},
-                {"stats.segments", std::to_string(all.segments)},
-                {"stats.hits", std::to_string(all.hits)},
-                {"stats.misses", std::to_string(all.misses)},
-                {"stats.leaks", std::to_string(all.leaks)},
-                {"stats.bounce_limit", std::to_string(all.bounce_limit)},
-                {"stats.seconds", std::to_string(all.seconds)}});
+  if (o.part.whole()) insert_stats(info.extra, "stats.", all);
   ls::save_field<Code>(a.out, std::span<const Field>(fields), info);
   if (plan.active) {
     std::error_code ec;
