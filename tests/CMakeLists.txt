@@ -49,10 +49,15 @@ foreach(_comp IN ITEMS oiio embree gl mesh)
   if(NOT _have)
     continue()
   endif()
-  if(TARGET lightslab::${_comp})
+  if(_comp STREQUAL "gl" AND NOT TARGET lightslab::embree)
+    message(STATUS "lightslab: skipping tests/gl (they bake their fields: no lightslab::embree)")
+  elseif(TARGET lightslab::${_comp})
     _lightslab_add_suite(lightslab_${_comp}_tests ${_comp} ${_comp} lightslab::${_comp})
     target_compile_definitions(lightslab_${_comp}_tests PRIVATE
       LIGHTSLAB_TEST_DATA="${PROJECT_SOURCE_DIR}/examples/data")
+    if(_comp STREQUAL "gl")  # the GL tests render fields baked with Embree
+      target_link_libraries(lightslab_gl_tests PRIVATE lightslab::embree)
+    endif()
     if(_comp STREQUAL "embree" AND TARGET lightslab::mesh)  # the tracer tests also trace the shipped meshes
       target_link_libraries(lightslab_embree_tests PRIVATE lightslab::mesh)
       target_compile_definitions(lightslab_embree_tests PRIVATE LIGHTSLAB_TEST_HAVE_MESH=1)

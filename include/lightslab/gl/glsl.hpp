@@ -1,0 +1,497 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// GLSL 4.50 sources of the GL backend, generated per type from the same definitions the CPU
+/// uses, so that the two backends compute the same thing:
+///  - `sample_glsl<S>(name)`: `mat2x4 name_load(mat2x4 texel)` (the sample traits' load: signed
+///    channels 2x - 1, premultiplied coverage) and `void name_decode(vec4 acc, out vec4 value,
+///    out float coverage)` (the traits' decode: a direction renormalized or zero below the
+///    traits' zero length, coverage divided back out);
+///  - `env_glsl<P>(name)`: `bool name_encode(vec3 d, out vec2 c)` (the parameterization's encode,
+///    false for an invalid direction), `vec3 name_texel(...)` seam-correct bilinear lookup in
+///    the padded tiles of gl/texture.hpp, with the CPU's tap arithmetic (backend/seam.hpp);
+///  - `slab_glsl()`: the two-plane encode (TwoPlane::encode's classification: only rays that
+///    cross both rectangles forwards are `ok`) and the exact 16-tap quadrilinear fetch with
+///    the CPU's clamp-to-edge taps (backend/reconstruct.hpp: axis_tap).
+/// Each environment parameterization's header documents its axes and seams; the encoders here
+/// are line-for-line ports (in float where the CPU uses double: the sphere map's halfway vector).
+#pragma once
+
+#include <sstream>
+#include <string>
+#include <type_traits>
+
+#include "../param/cube_map.hpp"
+#include "../param/dual_paraboloid.hpp"
+#include "../param/lat_long.hpp"
+#include "../param/octahedral.hpp"
+#include "../param/parabolic.hpp"
+#include "../param/sphere_map.hpp"
+#include "../sample/covered.hpp"
+#include "../sample/direction3.hpp"
+#include "../sample/reflection.hpp"
+#include "../sample/rgb.hpp"
+#include "../sample/texcoord2.hpp"
+
+namespace lightslab::gl {
+
+namespace detail {
+
+template <class S>
+struct sample_kind;  // 0 plain vector (RGB, coordinates), 1 direction, 2 reflection (direction + Fresnel)
+template <StorageScalar T>
+struct sample_kind<Rgb<T>> : std::integral_constant<int, 0> {};
+template <StorageScalar T>
+struct sample_kind<TexCoord2<T>> : std::integral_constant<int, 0> {};
+template <StorageScalar T>
+struct sample_kind<Direction3<T>> : std::integral_constant<int, 1> {};
+template <StorageScalar T>
+struct sample_kind<Reflection<T>> : std::integral_constant<int, 2> {};
+
+template <class S>
+struct covered_inner {
+  using type = S;
+  static constexpr bool covered = false;
+};
+template <class S>
+struct covered_inner<Covered<S>> {
+  using type = S;
+  static constexpr bool covered = true;
+};
+
+inline std::string glsl_float(float x) {
+  std::ostringstream s;
+  s.precision(9);
+  s << std::scientific << x;
+  return s.str();
+}
+
+}  // namespace detail
+
+/// A sample type the GLSL sources know: Rgb, TexCoord2, Direction3, Reflection, optionally Covered.
+template <class S>
+concept GlslSample = requires { detail::sample_kind<typename detail::covered_inner<S>::type>::value; } &&
+                     sample_traits<S>::channels <= 8;
+
+/// Texture planes a sample needs: one per 4 channels (a 5-channel Covered<Reflection> takes two).
+template <class S>
+inline constexpr int texel_planes = sample_traits<S>::channels > 4 ? 2 : 1;
+
+template <GlslSample S>
+std::string sample_glsl(const std::string& name) {
+  using ci = detail::covered_inner<S>;
+  using inner = typename ci::type;
+  using it = sample_traits<inner>;
+  constexpr std::size_t n = it::channels;  // channels of the inner sample
+  constexpr bool sign = it::signed_channels;
+  constexpr int kind = detail::sample_kind<inner>::value;
+  // Accumulators are mat2x4: channel i is a[i / 4][i % 4] (up to 8 channels, two texture planes).
+  auto ch = [](std::size_t i) { return "a[" + std::to_string(i / 4) + "][" + std::to_string(i % 4) + "]"; };
+  std::ostringstream s;
+  s << "mat2x4 " << name << "_load(mat2x4 a) {\n";
+  if (sign)
+    for (std::size_t i = 0; i < n; ++i) s << "  " << ch(i) << " = 2.0 * " << ch(i) << " - 1.0;\n";
+  if constexpr (ci::covered)
+    for (std::size_t i = 0; i < n; ++i) s << "  " << ch(i) << " *= " << ch(n) << ";\n";
+  s << "  return a;\n}\n";
+  s << "void " << name << "_decode(mat2x4 a, out vec4 value, out float coverage) {\n";
+  if constexpr (ci::covered) {
+    s << "  coverage = " << ch(n) << ";\n"
+      << "  if (!(coverage > 0.0)) { value = vec4(0.0); coverage = 0.0; return; }\n"
+      << "  float inv = 1.0 / coverage;\n";
+    for (std::size_t i = 0; i < n; ++i) s << "  " << ch(i) << " *= inv;\n";
+  } else {
+    s << "  coverage = 1.0;\n";
+  }
+  s << "  value = vec4(0.0);\n";
+  for (std::size_t i = 0; i < n && i < 4; ++i) s << "  value[" << i << "] = " << ch(i) << ";\n";
+  if constexpr (kind != 0) {
+    const float z = sample_traits<inner>::zero_length;
+    s << "  float len2 = dot(value.xyz, value.xyz);\n"
+      << "  value.xyz = (len2 > " << detail::glsl_float(z * z)
+      << " && !isinf(len2)) ? value.xyz * (1.0 / sqrt(len2)) : vec3(0.0);\n";
+  }
+  s << "}\n";
+  return s.str();
+}
+
+/// `mat2x4 <name>_fetch(sampler2DArray t0, sampler2DArray t1, ivec3 p)`: one stored sample's
+/// channels (the second plane read only for samples of more than 4 channels).
+template <GlslSample S>
+std::string fetch_glsl(const std::string& name) {
+  std::ostringstream s;
+  s << "mat2x4 " << name << "_fetch(sampler2DArray t0, sampler2DArray t1, ivec3 p) {\n"
+    << (texel_planes<S> == 2 ? "  return mat2x4(texelFetch(t0, p, 0), texelFetch(t1, p, 0));\n"
+                             : "  return mat2x4(texelFetch(t0, p, 0), vec4(0.0));\n")
+    << "}\n";
+  return s.str();
+}
+
+/// Common GLSL: unit_direction (detail/env_map.hpp) and clamp01.
+inline std::string common_glsl() {
+  return R"(
+float clamp01(float x) { return x > 0.0 ? (x < 1.0 ? x : 1.0) : 0.0; }
+bool unit_direction(vec3 d, out vec3 n) {
+  n = vec3(0.0);
+  if (any(isinf(d)) || any(isnan(d))) return false;
+  float m = max(abs(d.x), max(abs(d.y), abs(d.z)));
+  if (!(m > 0.0)) return false;
+  vec3 s = d / m;
+  n = s / sqrt(dot(s, s));
+  return true;
+}
+float sgn1(float x) { return x >= 0.0 ? 1.0 : -1.0; }
+)";
+}
+
+/// The environment parameterization's encode as `int <name>_encode(vec3 d, out vec2 c)`: 0 for an
+/// invalid direction (no coordinates), 1 ok, 2 outside the map's domain (the parabolic map's lower
+/// hemisphere: coordinates on the rim), the parameterization's QueryStatus.
+template <class P>
+std::string env_encode_glsl(const std::string& name) {
+  std::ostringstream s;
+  s << "int " << name << "_encode(vec3 d, out vec2 c) {\n  vec3 n; c = vec2(0.0); int status = 1;\n"
+    << "  if (!unit_direction(d, n)) return 0;\n";
+  if constexpr (std::is_same_v<P, LatLong>) {
+    s << R"(  float phi = atan(n.x, -n.z);
+  float theta = atan(sqrt(n.x * n.x + n.z * n.z), n.y);
+  c = vec2(clamp01(0.5 + phi * 0.15915494309), clamp01(theta * 0.31830988618));
+)";
+  } else if constexpr (std::is_same_v<P, SphereMap>) {
+    s << R"(  float hx, hy;
+  if (n.z >= 0.0) {
+    float k = 1.0 / sqrt(2.0 + 2.0 * n.z);
+    hx = n.x * k; hy = n.y * k;
+  } else {
+    float r2 = n.x * n.x + n.y * n.y;
+    if (!(r2 > 0.0)) { hx = 1.0; hy = 0.0; }
+    else {
+      float k2 = r2 / ((1.0 - n.z) * (1.0 - n.z));
+      float sc = 1.0 / sqrt(r2 * (1.0 + k2));
+      hx = n.x * sc; hy = n.y * sc;
+    }
+  }
+  c = vec2(clamp01(0.5 + 0.5 * hx), clamp01(0.5 - 0.5 * hy));
+)";
+  } else if constexpr (std::is_same_v<P, Parabolic>) {
+    s << R"(  vec2 p;
+  if (n.z >= 0.0) p = n.xy / (1.0 + n.z);
+  else {
+    float m = max(abs(n.x), abs(n.y));
+    if (!(m > 0.0)) p = vec2(1.0, 0.0);
+    else { vec2 ab = n.xy / m; p = ab / sqrt(dot(ab, ab)); }
+    status = 2;
+  }
+  c = vec2(clamp01(0.5 + 0.5 * p.x), clamp01(0.5 - 0.5 * p.y));
+)";
+  } else if constexpr (std::is_same_v<P, DualParaboloid>) {
+    s << "  const float front_max_u = " << detail::glsl_float(0.5f - 0x1p-25f) << ";  // DualParaboloid's\n"
+      << R"(  if (n.z >= 0.0) {
+    vec2 p = n.xy / (1.0 + n.z);
+    c = vec2(clamp(0.25 + 0.25 * p.x, 0.0, front_max_u), clamp(0.5 - 0.5 * p.y, 0.0, 1.0));
+  } else {
+    vec2 p = vec2(-n.x, n.y) / (1.0 - n.z);
+    c = vec2(clamp(0.75 + 0.25 * p.x, 0.5, 1.0), clamp(0.5 - 0.5 * p.y, 0.0, 1.0));
+  }
+)";
+  } else if constexpr (std::is_same_v<P, Octahedral>) {
+    s << R"(  float l1 = abs(n.x) + abs(n.y) + abs(n.z);
+  float px = n.x / l1, py = n.y / l1;
+  if (n.z < 0.0) {
+    float fx = (1.0 - abs(py)) * sgn1(px);
+    py = (1.0 - abs(px)) * sgn1(py);
+    px = fx;
+  }
+  c = vec2(clamp01(0.5 + 0.5 * px), clamp01(0.5 - 0.5 * py));
+)";
+  } else if constexpr (std::is_same_v<P, CubeMap>) {
+    const auto& fr = lightslab::detail::cube::frames;
+    auto v = [](const std::array<int, 3>& a) {
+      std::ostringstream o;
+      o << "vec3(" << a[0] << ".0, " << a[1] << ".0, " << a[2] << ".0)";
+      return o.str();
+    };
+    s << "  const vec3 fs[6] = vec3[6](";
+    for (int f = 0; f < 6; ++f) s << (f ? ", " : "") << v(fr[static_cast<std::size_t>(f)].s);
+    s << ");\n  const vec3 ft[6] = vec3[6](";
+    for (int f = 0; f < 6; ++f) s << (f ? ", " : "") << v(fr[static_cast<std::size_t>(f)].t);
+    s << ");\n"
+      << R"(  vec3 a = abs(n);
+  int f; float ma;
+  if (a.x >= a.y && a.x >= a.z) { f = n.x >= 0.0 ? 0 : 1; ma = a.x; }
+  else if (a.y >= a.z) { f = n.y >= 0.0 ? 2 : 3; ma = a.y; }
+  else { f = n.z >= 0.0 ? 4 : 5; ma = a.z; }
+  float sc = dot(n, fs[f]) / ma, tc = dot(n, ft[f]) / ma;
+  float s = clamp01(0.5 + 0.5 * sc), t = clamp01(0.5 + 0.5 * tc);
+  float u = (float(f) + s) / 6.0;
+  // keep u on its own face, as the CPU's encode does
+  u = clamp(u, float(f) / 6.0, (float(f) + 1.0) / 6.0);
+  if (f < 5 && floor(u * 6.0) > float(f)) u = uintBitsToFloat(floatBitsToUint(u) - 1u);
+  c = vec2(u, t);
+)";
+  } else {
+    static_assert(sizeof(P) == 0, "gl: no GLSL encoder for this environment parameterization");
+  }
+  s << "  return status;\n}\n";
+  return s.str();
+}
+
+/// The environment parameterization's decode as `vec3 <name>_decode(vec2 c)` (a unit direction).
+template <class P>
+std::string env_decode_glsl(const std::string& name) {
+  std::ostringstream s;
+  s << "vec3 " << name << "_decode(vec2 c) {\n";
+  if constexpr (std::is_same_v<P, LatLong>) {
+    s << R"(  float u = (isinf(c.x) || isnan(c.x)) ? 0.0 : c.x;
+  u -= floor(u);
+  float phi = (u - 0.5) * 6.28318530718, theta = clamp01(c.y) * 3.14159265359;
+  float st = sin(theta);
+  return vec3(st * sin(phi), cos(theta), -st * cos(phi));
+)";
+  } else if constexpr (std::is_same_v<P, SphereMap>) {
+    s << R"(  float hx = 2.0 * clamp01(c.x) - 1.0, hy = 1.0 - 2.0 * clamp01(c.y);
+  float hz2 = 1.0 - hx * hx - hy * hy;
+  if (!(hz2 > 0.0)) return vec3(0.0, 0.0, -1.0);
+  float hz = sqrt(hz2);
+  return vec3(2.0 * hz * hx, 2.0 * hz * hy, 2.0 * hz2 - 1.0);
+)";
+  } else if constexpr (std::is_same_v<P, Parabolic>) {
+    s << R"(  vec2 p = vec2(2.0 * clamp01(c.x) - 1.0, 1.0 - 2.0 * clamp01(c.y));
+  float s = dot(p, p);
+  if (s > 1.0) { p /= sqrt(s); s = 1.0; }
+  float k = 1.0 / (1.0 + s);
+  return vec3(2.0 * p.x * k, 2.0 * p.y * k, (1.0 - s) * k);
+)";
+  } else if constexpr (std::is_same_v<P, DualParaboloid>) {
+    s << R"(  float u = clamp(c.x, 0.0, 1.0);
+  bool front = u < 0.5;
+  vec2 p = vec2(4.0 * (u - (front ? 0.25 : 0.75)), 1.0 - 2.0 * clamp(c.y, 0.0, 1.0));
+  float s = dot(p, p);
+  if (s > 1.0) { p /= sqrt(s); s = 1.0; }
+  float k = 1.0 / (1.0 + s);
+  if (front) return vec3(2.0 * p.x * k, 2.0 * p.y * k, (1.0 - s) * k);
+  return vec3(-2.0 * p.x * k, 2.0 * p.y * k, (s - 1.0) * k);
+)";
+  } else if constexpr (std::is_same_v<P, Octahedral>) {
+    s << R"(  float px = 2.0 * clamp01(c.x) - 1.0, py = 1.0 - 2.0 * clamp01(c.y);
+  float pz = 1.0 - abs(px) - abs(py);
+  if (pz < 0.0) {
+    float fx = (1.0 - abs(py)) * sgn1(px);
+    py = (1.0 - abs(px)) * sgn1(py);
+    px = fx;
+  }
+  vec3 q = vec3(px, py, pz);
+  return q / sqrt(dot(q, q));
+)";
+  } else if constexpr (std::is_same_v<P, CubeMap>) {
+    const auto& fr = lightslab::detail::cube::frames;
+    auto v = [](const std::array<int, 3>& a) {
+      std::ostringstream o;
+      o << "vec3(" << a[0] << ".0, " << a[1] << ".0, " << a[2] << ".0)";
+      return o.str();
+    };
+    for (const char* which : {"fa", "fs", "ft"}) {
+      s << "  const vec3 " << which << "[6] = vec3[6](";
+      for (int f = 0; f < 6; ++f) {
+        const auto& F = fr[static_cast<std::size_t>(f)];
+        s << (f ? ", " : "") << v(which[1] == 'a' ? F.a : which[1] == 's' ? F.s : F.t);
+      }
+      s << ");\n";
+    }
+    s << R"(  float u = clamp01(c.x);
+  int f = min(int(floor(u * 6.0)), 5);
+  float s = clamp01(u * 6.0 - float(f));
+  float sc = 2.0 * s - 1.0, tc = 2.0 * clamp01(c.y) - 1.0;
+  vec3 p = fa[f] + sc * fs[f] + tc * ft[f];
+  return p / sqrt(1.0 + sc * sc + tc * tc);
+)";
+  } else {
+    static_assert(sizeof(P) == 0, "gl: no GLSL decoder for this environment parameterization");
+  }
+  s << "}\n";
+  return s.str();
+}
+
+/// `void <name>_blend(sampler2DArray tex, Slab sl, vec4 g, out vec4 value, out float cov)` for a
+/// coordinate code (Covered<TexCoord2>): with BLEND_DIRECTIONS, the direction-space blend of
+/// TwoPassRenderer::blend_pixel (every covered tap decoded to its direction, blended with the
+/// taps' weights, encoded; the heaviest tap where the blend is not ok); with BLEND_DETECT, that
+/// blend only where the covered taps' coordinates spread over more than `max_spread` in u or v
+/// (SeamMask's criterion, on the same 16 samples), else the coordinates' interpolation. Needs
+/// env_encode, env_decode and <name>_load.
+inline std::string direction_blend_glsl(const std::string& name) {
+  std::ostringstream s;
+  s << "uniform float max_spread;\n"
+    << "void " << name << "_blend(sampler2DArray t0, sampler2DArray t1, Slab sl, vec4 g, out vec4 value, out float cov) {\n"
+    << R"(  ivec4 i0; vec4 f; ivec4 nx;
+  for (int k = 0; k < 4; ++k) {
+    float top = float(sl.ext[k] - 1);
+    int last = sl.ext[k] > 1 ? sl.ext[k] - 2 : 0;
+    float x = g[k] > 0.0 ? g[k] : 0.0;
+    x = x < top ? x : top;
+    int i = min(int(x), last);
+    i0[k] = i;
+    f[k] = x - float(i);
+    nx[k] = sl.ext[k] > 1 ? 1 : 0;
+  }
+  vec2 uv[16]; float tw[16]; int n = 0;
+  mat2x4 acc = mat2x4(0.0);
+  vec2 lo = vec2(1e30), hi = vec2(-1e30);
+  cov = 0.0;
+  for (int corner = 0; corner < 16; ++corner) {
+    ivec4 up = ivec4(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1, (corner >> 3) & 1);
+    vec4 wv = mix(1.0 - f, f, vec4(up));
+    float w = wv.x * wv.y * wv.z * wv.w;
+    ivec4 idx = i0 + up * nx;
+    mat2x4 a = )" << name << R"(_load()" << name << R"(_fetch(t0, t1, ivec3(idx.x, idx.y, sl.layer0 + idx.z + sl.ext.z * idx.w)));
+    acc += w * a;
+    float cw = a[0].z * w;
+    cov += cw;
+    if (a[0].z > 0.0) {
+      vec2 c = a[0].xy / a[0].z;
+      lo = min(lo, c); hi = max(hi, c);
+      uv[n] = c; tw[n] = cw; ++n;
+    }
+  }
+  value = vec4(0.0);
+  if (!(cov > 0.0)) { cov = 0.0; return; }
+#ifdef BLEND_DETECT
+  if (!(hi.x - lo.x > max_spread || hi.y - lo.y > max_spread)) {
+    )" << name << R"(_decode(acc, value, cov);
+    return;
+  }
+#endif
+  vec3 d = vec3(0.0);
+  for (int j = 0; j < n; ++j) d += tw[j] * env_decode(uv[j]);
+  vec2 c;
+  if (env_encode(d, c) == 1) {
+    value.xy = c;
+  } else {
+    int best = 0;
+    for (int j = 1; j < n; ++j) if (tw[j] > tw[best]) best = j;
+    value.xy = uv[best];
+  }
+}
+)";
+  return s.str();
+}
+
+/// Whether the environment's tiles are per cube face (seams anchored to the lookup's face).
+template <class P>
+inline constexpr bool env_faces = lightslab::detail::AnchoredSeams<P>;
+
+/// `vec3 <name>_at(sampler2DArray tex, ivec2 size, vec2 c)`: the seam-aware bilinear lookup at
+/// normalized coordinates c (SeamLinearSampler's arithmetic) in padded tiles; size = the map's
+/// extents (the whole strip for a cube map).
+template <class P>
+std::string env_lookup_glsl(const std::string& name) {
+  std::ostringstream s;
+  s << "vec3 " << name << "_at(sampler2DArray tex, ivec2 size, vec2 c) {\n"
+    << R"(  vec2 g = c * vec2(size) - 0.5;
+  ivec2 i0; vec2 f;
+  for (int k = 0; k < 2; ++k) {
+    float x = g[k];
+    float hi = float(size[k]);
+    if (isnan(x)) x = 0.0;
+    x = x > -1.0 ? x : -1.0;
+    x = x < hi ? x : hi;
+    float fl = floor(x);
+    i0[k] = int(fl);
+    f[k] = x - fl;
+    if (i0[k] >= size[k]) { i0[k] = size[k] - 1; f[k] = 1.0; }
+  }
+  int layer = 0;
+)";
+  if constexpr (env_faces<P>) {
+    s << R"(  // the face of the anchor (the texel nearest the position), as CubeMap::remap_tap
+  float ax = floor(clamp(isnan(g.x) ? 0.0 : g.x, -1.0, float(size.x)) + 0.5);
+  int anchor = clamp(int(ax), 0, size.x - 1);
+  int n = size.y;
+  layer = clamp(anchor / n, 0, 5);
+  i0.x -= layer * n;
+)";
+  }
+  s << R"(  ivec3 b = ivec3(i0 + 1, layer);
+  vec3 t00 = texelFetch(tex, b, 0).rgb, t10 = texelFetch(tex, b + ivec3(1, 0, 0), 0).rgb;
+  vec3 t01 = texelFetch(tex, b + ivec3(0, 1, 0), 0).rgb, t11 = texelFetch(tex, b + ivec3(1, 1, 0), 0).rgb;
+  vec3 a = fma(vec3(f.x), t10, (1.0 - f.x) * t00);
+  vec3 bb = fma(vec3(f.x), t11, (1.0 - f.x) * t01);
+  return fma(vec3(f.y), bb, (1.0 - f.y) * a);
+}
+)";
+  return s.str();
+}
+
+/// The slab struct and the two-plane encode.
+inline std::string slab_glsl() {
+  return R"(
+struct Slab {
+  vec3 origin, x, y, z;     // the frame
+  float st_z, uv_z, dir_sign;
+  vec2 st_min, uv_min, inv_st_size, inv_uv_size;
+  vec4 grid_scale;          // (nu - 1, nv - 1, ns - 1, nt - 1), 0 where n == 1
+  ivec4 ext;                // (nu, nv, ns, nt)
+  int layer0;               // the array layer of sample (s, t) = (0, 0)
+};
+// TwoPlane::encode: true (status ok) when the ray crosses both rectangles forwards; g = to_grid.
+bool slab_encode(Slab sl, vec3 ro, vec3 rd, out vec4 g) {
+  vec3 ol = ro - sl.origin;
+  vec3 o = vec3(dot(ol, sl.x), dot(ol, sl.y), dot(ol, sl.z));
+  vec3 d = vec3(dot(rd, sl.x), dot(rd, sl.y), dot(rd, sl.z));
+  g = vec4(0.0);
+  if (!(d.z * sl.dir_sign > 0.0)) return false;
+  float inv_dz = 1.0 / d.z;
+  float ts = (sl.st_z - o.z) * inv_dz, tu = (sl.uv_z - o.z) * inv_dz;
+  vec4 c = vec4((fma(tu, d.x, o.x) - sl.uv_min.x) * sl.inv_uv_size.x,
+                (fma(tu, d.y, o.y) - sl.uv_min.y) * sl.inv_uv_size.y,
+                (fma(ts, d.x, o.x) - sl.st_min.x) * sl.inv_st_size.x,
+                (fma(ts, d.y, o.y) - sl.st_min.y) * sl.inv_st_size.y);
+  const float tol = 1e-5;
+  if (any(isnan(c)) || any(isinf(c))) return false;
+  if (any(lessThan(c, vec4(-tol))) || any(greaterThan(c, vec4(1.0 + tol)))) return false;
+  g = clamp(c, 0.0, 1.0) * sl.grid_scale;
+  return true;
+}
+)";
+}
+
+/// `mat2x4 <name>_quad(sampler2DArray t0, sampler2DArray t1, Slab sl, vec4 g)`: the 16-tap
+/// quadrilinear reconstruction of loaded samples (premultiplied accumulators), taps and lerps as
+/// LinearSampler's. Needs <name>_load and <name>_fetch.
+inline std::string quad_glsl(const std::string& name) {
+  std::ostringstream s;
+  s << "mat2x4 " << name << "_quad(sampler2DArray t0, sampler2DArray t1, Slab sl, vec4 g) {\n"
+    << R"(  ivec4 i0; vec4 f; ivec4 nx;
+  for (int k = 0; k < 4; ++k) {
+    float top = float(sl.ext[k] - 1);
+    int last = sl.ext[k] > 1 ? sl.ext[k] - 2 : 0;
+    float x = g[k] > 0.0 ? g[k] : 0.0;
+    x = x < top ? x : top;
+    int i = min(int(x), last);
+    i0[k] = i;
+    f[k] = x - float(i);
+    nx[k] = sl.ext[k] > 1 ? 1 : 0;
+  }
+  // nested lerps in u, v, s, t, as the CPU's LinearSampler: fma(f, b, (1 - f) * a)
+  mat2x4 lt[2];
+  for (int dt = 0; dt < 2; ++dt) {
+    mat2x4 ls[2];
+    for (int ds = 0; ds < 2; ++ds) {
+      int layer = sl.layer0 + (i0.z + ds * nx.z) + sl.ext.z * (i0.w + dt * nx.w);
+      mat2x4 lv[2];
+      for (int dv = 0; dv < 2; ++dv) {
+        int v = i0.y + dv * nx.y;
+        mat2x4 a = )" << name << R"(_load()" << name << R"(_fetch(t0, t1, ivec3(i0.x, v, layer)));
+        mat2x4 b = )" << name << R"(_load()" << name << R"(_fetch(t0, t1, ivec3(i0.x + nx.x, v, layer)));
+        lv[dv] = f.x * b + (1.0 - f.x) * a;
+      }
+      ls[ds] = f.y * lv[1] + (1.0 - f.y) * lv[0];
+    }
+    lt[dt] = f.z * ls[1] + (1.0 - f.z) * ls[0];
+  }
+  return f.w * lt[1] + (1.0 - f.w) * lt[0];
+}
+)";
+  return s.str();
+}
+
+}  // namespace lightslab::gl

@@ -1,0 +1,511 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// lightslab::gl::TwoPassRenderer: the two-pass renderer of render/two_pass.hpp on the GPU, with
+/// the same fields, models, policies and output (a RenderedFrame), tested image against image
+/// against the CPU renderer (tests/gl).
+///
+///  - Pass 1 (one fragment-shader pass over the frame): each pixel's camera ray is encoded in
+///    the geometry field's slab (the slab it selects in a SlabSet: the one whose travel axis is
+///    closest to the ray, as SlabSet::select) and reconstructed with exact quadrilinear
+///    interpolation, 16 texelFetch taps with the CPU's clamp-to-edge taps and premultiplied
+///    coverage; the first-surface reflection field likewise. Output: two RGBA32F images, the
+///    code with its coverage and the reflection direction with its Fresnel weight.
+///  - Pass 2 (the modern form of the paper's pixel textures): a second pass reads the coded-ray
+///    images as texture coordinates into the environment map (a dependent texture read):
+///    coordinate codes directly, direction codes through the environment parameterization's
+///    encode ported to GLSL (gl/glsl.hpp), each with the CPU's seam-aware bilinear filter on the
+///    map's padded tiles (gl/texture.hpp). Then the shading model (refract, mirror, Fresnel:
+///    F * reflection + (1 - F) * refraction), glossy reflection from a second (prefiltered) map,
+///    and the silhouette policy, as on the CPU.
+///  - Coordinate codes are blended as `CodeBlend` says: `blend::Codes` (interpolate the
+///    coordinates), `blend::Directions` (decode each covered tap to its direction in the
+///    environment's parameterization, blend, encode) or `blend::Detect` (the default: blend
+///    directions where the covered taps' coordinates spread over more than max_spread in u or
+///    v, the criterion of render/seam_mask.hpp, evaluated per pixel on its 16 taps).
+///
+/// Fields: a LightField over a TwoPlane or a SlabSet of up to `max_slabs` slabs, of any backend
+/// (a `Gl` field keeps its upload, other fields are uploaded when the renderer is made); the
+/// environment any SeamAware map. Not yet on the GPU: PerChannel (dispersion) and VQ storage.
+///
+/// The context must be current on the calling thread for every call (ContextError otherwise,
+/// and when the context was lost).
+#pragma once
+
+#include <array>
+#include <chrono>
+#include <concepts>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+
+#include "../core/camera.hpp"
+#include "../field/slab_set.hpp"
+#include "../render/shading.hpp"
+#include "../render/two_pass.hpp"
+#include "context.hpp"
+#include "glsl.hpp"
+#include "program.hpp"
+#include "texture.hpp"
+
+namespace lightslab::gl {
+
+/// Slabs a SlabSet may have on the GPU.
+inline constexpr std::size_t max_slabs = 8;
+
+namespace detail {
+
+template <class F>
+struct slab_view {  // a single two-plane LightField
+  static constexpr bool is_set = false;
+  using field_type = F;
+  static std::size_t count(const F&) { return 1; }
+  static const F& slab(const F& f, std::size_t) { return f; }
+};
+template <SampleType S, class B>
+struct slab_view<SlabSet<S, B>> {
+  static constexpr bool is_set = true;
+  using field_type = typename SlabSet<S, B>::field_type;
+  static std::size_t count(const SlabSet<S, B>& f) { return f.size(); }
+  static const field_type& slab(const SlabSet<S, B>& f, std::size_t i) { return f[i]; }
+};
+
+/// The slabs of a geometry field in one 2D array texture: slab k's (u,v) images are layers
+/// layer0[k] ... in a texture as large as the largest slab's images.
+struct SlabTexture {
+  Texture texture, texture2;  // texture2: channels 4.. (samples of more than four channels)
+  std::size_t bytes = 0;
+  std::vector<TwoPlane> params;
+  std::vector<std::uint32_t> layer0;
+};
+
+template <class Field>
+SlabTexture upload_slabs(const Context& ctx, const Field& field, const char* what) {
+  using view = slab_view<Field>;
+  using F = typename view::field_type;
+  using S = typename F::sample_type;
+  static_assert(std::same_as<typename F::parameterization_type, TwoPlane>, "gl: geometry fields are two-plane fields");
+  const std::size_t n = view::count(field);
+  if (n == 0 || n > max_slabs)
+    throw Error(std::string("lightslab::gl: ") + what + " has " + std::to_string(n) + " slabs; the GL renderer takes 1 to " +
+                std::to_string(max_slabs));
+  std::uint32_t w = 0, h = 0;
+  std::uint64_t layers = 0;
+  SlabTexture out;
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto e = view::slab(field, k).extents();
+    w = std::max(w, e[0]);
+    h = std::max(h, e[1]);
+    out.layer0.push_back(static_cast<std::uint32_t>(layers));
+    layers += std::uint64_t{e[2]} * e[3];
+    out.params.push_back(view::slab(field, k).param());
+  }
+  std::string name = what;
+  if (n > 1) name += " (" + std::to_string(n) + " slabs)";
+  FieldTexture t = allocate_samples<S>(ctx, name.c_str(), w, h, layers);
+  for (std::size_t k = 0; k < n; ++k) upload_slab_layers(ctx, t, out.layer0[k], view::slab(field, k), name.c_str());
+  out.texture = std::move(t.texture);
+  out.texture2 = std::move(t.texture2);
+  out.bytes = t.bytes;
+  return out;
+}
+
+inline void set_slab_uniforms(GLuint prog, const std::string& prefix, const SlabTexture& st) {
+  for (std::size_t k = 0; k < st.params.size(); ++k) {
+    const TwoPlane& p = st.params[k];
+    const std::string b = prefix + "[" + std::to_string(k) + "].";
+    const auto& fr = p.frame();
+    uniform(prog, b + "origin", fr.origin);
+    uniform(prog, b + "x", fr.x);
+    uniform(prog, b + "y", fr.y);
+    uniform(prog, b + "z", fr.z);
+    uniform(prog, b + "st_z", p.st_plane().z);
+    uniform(prog, b + "uv_z", p.uv_plane().z);
+    uniform(prog, b + "dir_sign", p.uv_plane().z > p.st_plane().z ? 1.0f : -1.0f);
+    uniform(prog, b + "st_min", p.st_plane().min);
+    uniform(prog, b + "uv_min", p.uv_plane().min);
+    uniform(prog, b + "inv_st_size", 1.0f / (p.st_plane().max - p.st_plane().min));
+    uniform(prog, b + "inv_uv_size", 1.0f / (p.uv_plane().max - p.uv_plane().min));
+    const auto e = p.extents();
+    auto sc = [](std::uint32_t n) { return n > 1 ? static_cast<float>(n - 1) : 0.0f; };
+    uniform(prog, b + "grid_scale", glm::vec4(sc(e[0]), sc(e[1]), sc(e[2]), sc(e[3])));
+    uniform(prog, b + "ext", glm::ivec4(e[0], e[1], e[2], e[3]));
+    uniform(prog, b + "layer0", static_cast<int>(st.layer0[k]));
+    uniform(prog, prefix + "_axis[" + std::to_string(k) + "]", travel_axis(p));
+  }
+  uniform(prog, prefix + "_count", static_cast<int>(st.params.size()));
+}
+
+inline const char* fullscreen_vertex_glsl() {
+  return R"(#version 450 core
+void main() {
+  vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
+  gl_Position = vec4(p, 0.0, 1.0);
+}
+)";
+}
+
+inline std::string camera_glsl() {
+  return R"(
+uniform vec3 cam_eye, cam_forward, cam_right, cam_up;
+uniform vec2 cam_half;   // (half width, half height) of the image plane at distance 1
+uniform ivec2 frame_size;
+vec3 camera_dir(ivec2 px) {
+  float x = (float(px.x) + 0.5) / float(frame_size.x), y = (float(px.y) + 0.5) / float(frame_size.y);
+  return normalize(cam_forward + ((2.0 * x - 1.0) * cam_half.x) * cam_right + ((1.0 - 2.0 * y) * cam_half.y) * cam_up);
+}
+)";
+}
+
+}  // namespace detail
+
+template <class RefractionField, class ReflectionField, class Environment, CodeBlend Blend = blend::Detect,
+          SilhouettePolicy Silhouette = silhouette::Blend>
+class TwoPassRenderer {
+  using refr_view = detail::slab_view<RefractionField>;
+  using refl_view = detail::slab_view<ReflectionField>;
+  using refr_sample = typename refr_view::field_type::sample_type;
+  using refl_sample = typename refl_view::field_type::sample_type;
+  using refr_value = typename refr_view::field_type::value_type;
+  using env_param = typename Environment::parameterization_type;
+
+ public:
+  static constexpr bool coordinate_codes = std::same_as<refr_value, CoveredValue<glm::vec2>>;
+  static_assert(coordinate_codes || std::same_as<refr_value, CoveredValue<glm::vec3>>,
+                "gl::TwoPassRenderer: the refraction field's value must be CoveredValue<vec3> (a direction code) or "
+                "CoveredValue<vec2> (environment-map coordinates)");
+  static_assert(GlslSample<refr_sample> && TexelSample<refr_sample>, "gl::TwoPassRenderer: unsupported refraction sample");
+  static_assert(GlslSample<refl_sample> && TexelSample<refl_sample>, "gl::TwoPassRenderer: unsupported reflection sample");
+
+  /// Uploads the fields and the environment. `reflection` may be null for shading::Refract.
+  /// @throws Error when a field does not fit the context; ContextError when the context is not
+  ///         current or lost.
+  TwoPassRenderer(const Context& ctx, const RefractionField& refraction, const ReflectionField* reflection,
+                  const Environment& env, Blend blend = {}, Silhouette silhouette = {})
+      : ctx_(&ctx), blend_(blend), silhouette_(silhouette) {
+    ctx.check("lightslab::gl::TwoPassRenderer");
+    refr_ = detail::upload_slabs(ctx, refraction, "the refraction field");
+    if (reflection) refl_ = detail::upload_slabs(ctx, *reflection, "the reflection field");
+    has_reflection_ = reflection != nullptr;
+    set_environment(env);
+    GLuint vao = 0;
+    glCreateVertexArrays(1, &vao);
+    vao_ = VertexArray(vao);
+    ctx.check_errors("creating the renderer");
+  }
+
+  /// Exchanges the environment (uploads it; no re-bake, no new fields).
+  void set_environment(const Environment& env) {
+    ctx_->check("lightslab::gl::TwoPassRenderer::set_environment");
+    env_ = upload_environment(*ctx_, env);
+    env_size_ = {static_cast<int>(env.extents()[0]), static_cast<int>(env.extents()[1])};
+  }
+  /// The map the first-surface reflection is looked up in (mirror and Fresnel models), e.g. a
+  /// prefiltered one for glossy reflection; null: the environment itself.
+  void set_reflection_environment(const Environment* env) {
+    ctx_->check("lightslab::gl::TwoPassRenderer::set_reflection_environment");
+    if (env) {
+      refl_env_ = upload_environment(*ctx_, *env);
+      refl_env_size_ = {static_cast<int>(env->extents()[0]), static_cast<int>(env->extents()[1])};
+    } else {
+      refl_env_ = {};
+    }
+  }
+
+  /// Bytes the fields and maps take on the GPU.
+  std::size_t gpu_bytes() const noexcept { return refr_.bytes + refl_.bytes + env_.bytes + refl_env_.bytes; }
+
+  /// Renders a frame and reads it back into frame() (pixels, coverage, pass times: GPU time of
+  /// each pass from timer queries).
+  template <shading::Model M = shading::Refract>
+  const RenderedFrame& render(const PinholeCamera& camera, M model = {}) {
+    draw(camera, model);
+    const std::size_t n = camera.pixel_count();
+    readback_.resize(n);
+    glNamedFramebufferReadBuffer(fbo2_.get(), GL_COLOR_ATTACHMENT0);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo2_.get());
+    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    glReadPixels(0, 0, static_cast<GLsizei>(camera.width()), static_cast<GLsizei>(camera.height()), GL_RGBA, GL_FLOAT,
+                 readback_.data());
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+    ctx_->check_errors("reading the frame back");
+    frame_.width = camera.width();
+    frame_.height = camera.height();
+    frame_.pixels.resize(n);
+    frame_.coverage.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      frame_.pixels[i] = glm::vec3(readback_[i]);
+      frame_.coverage[i] = readback_[i].w;
+    }
+    read_times();
+    ctx_->check("lightslab::gl::TwoPassRenderer::render");
+    return frame_;
+  }
+
+  /// Renders a frame into the renderer's own RGBA32F image (radiance, coverage), without
+  /// reading it back: `image()` is the texture, for a viewer to display.
+  template <shading::Model M = shading::Refract>
+  void draw(const PinholeCamera& camera, M = {}) {
+    ctx_->check("lightslab::gl::TwoPassRenderer::render");
+    if constexpr (M::needs_reflection)
+      if (!has_reflection_) throw Error("gl::TwoPassRenderer: the " + std::string(M::name) + " model needs a reflection field");
+    const Limits& lim = ctx_->limits();
+    if (camera.width() > static_cast<std::uint32_t>(lim.max_renderbuffer_size) ||
+        camera.height() > static_cast<std::uint32_t>(lim.max_renderbuffer_size))
+      throw Error("lightslab::gl: a " + std::to_string(camera.width()) + " x " + std::to_string(camera.height()) +
+                  " frame exceeds GL_MAX_RENDERBUFFER_SIZE " + std::to_string(lim.max_renderbuffer_size) + " on " +
+                  ctx_->renderer());
+    ensure_targets(camera.width(), camera.height());
+    Program& p1 = pass1_program(M::needs_reflection);
+    Program& p2 = pass2_program<M>();
+    set_camera(p1.get(), camera);
+    set_camera(p2.get(), camera);
+    glBindVertexArray(vao_.get());
+    glViewport(0, 0, static_cast<GLsizei>(camera.width()), static_cast<GLsizei>(camera.height()));
+    glDisable(GL_BLEND);
+    glDisable(GL_DEPTH_TEST);
+    if (!queries_[0]) {
+      GLuint q[3];
+      glCreateQueries(GL_TIMESTAMP, 3, q);
+      for (int k = 0; k < 3; ++k) queries_[static_cast<std::size_t>(k)] = q[k];
+    }
+    glQueryCounter(queries_[0], GL_TIMESTAMP);
+    // Pass 1
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo1_.get());
+    glUseProgram(p1.get());
+    auto second = [](const detail::SlabTexture& t) { return t.texture2 ? t.texture2.get() : t.texture.get(); };
+    glBindTextureUnit(0, refr_.texture.get());
+    glBindTextureUnit(4, second(refr_));
+    if (M::needs_reflection) {
+      glBindTextureUnit(1, refl_.texture.get());
+      glBindTextureUnit(5, second(refl_));
+    }
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glQueryCounter(queries_[1], GL_TIMESTAMP);
+    // Pass 2: the coded-ray images are texture coordinates into the environment.
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo2_.get());
+    glUseProgram(p2.get());
+    glBindTextureUnit(0, code_.get());
+    glBindTextureUnit(1, refl_code_.get());
+    glBindTextureUnit(2, env_.texture.get());
+    glBindTextureUnit(3, refl_env_.texture ? refl_env_.texture.get() : env_.texture.get());
+    uniform(p2.get(), "env_size", env_size_);
+    uniform(p2.get(), "refl_env_size", refl_env_.texture ? refl_env_size_ : env_size_);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glQueryCounter(queries_[2], GL_TIMESTAMP);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+    glUseProgram(0);
+    glBindVertexArray(0);
+    ctx_->check_errors("rendering a frame");
+  }
+
+  /// The last frame drawn: RGBA32F, radiance and coverage, row 0 at the top of the image.
+  GLuint image() const noexcept { return image_.get(); }
+  const RenderedFrame& frame() const noexcept { return frame_; }
+  const Context& context() const noexcept { return *ctx_; }
+
+  ~TwoPassRenderer() {
+    if (queries_[0]) glDeleteQueries(3, queries_.data());
+  }
+  TwoPassRenderer(const TwoPassRenderer&) = delete;
+  TwoPassRenderer& operator=(const TwoPassRenderer&) = delete;
+
+ private:
+  void ensure_targets(std::uint32_t w, std::uint32_t h) {
+    if (w == target_w_ && h == target_h_ && fbo1_) return;
+    auto make = [&](Texture& t) {
+      GLuint id = 0;
+      glCreateTextures(GL_TEXTURE_2D, 1, &id);
+      t = Texture(id);
+      glTextureStorage2D(id, 1, GL_RGBA32F, static_cast<GLsizei>(w), static_cast<GLsizei>(h));
+      glTextureParameteri(id, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+      glTextureParameteri(id, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    };
+    make(code_);
+    make(refl_code_);
+    make(image_);
+    GLuint f[2];
+    glCreateFramebuffers(2, f);
+    fbo1_ = Framebuffer(f[0]);
+    fbo2_ = Framebuffer(f[1]);
+    glNamedFramebufferTexture(f[0], GL_COLOR_ATTACHMENT0, code_.get(), 0);
+    glNamedFramebufferTexture(f[0], GL_COLOR_ATTACHMENT1, refl_code_.get(), 0);
+    const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+    glNamedFramebufferDrawBuffers(f[0], 2, bufs);
+    glNamedFramebufferTexture(f[1], GL_COLOR_ATTACHMENT0, image_.get(), 0);
+    glNamedFramebufferDrawBuffer(f[1], GL_COLOR_ATTACHMENT0);
+    for (GLuint id : f)
+      if (glCheckNamedFramebufferStatus(id, GL_DRAW_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        throw Error("lightslab::gl: the RGBA32F render targets are incomplete on " + ctx_->renderer());
+    ctx_->check_errors("allocating the " + std::to_string(w) + " x " + std::to_string(h) + " render targets");
+    target_w_ = w;
+    target_h_ = h;
+  }
+
+  void set_camera(GLuint prog, const PinholeCamera& c) {
+    uniform(prog, "cam_eye", c.eye());
+    uniform(prog, "cam_forward", c.forward());
+    uniform(prog, "cam_right", c.right());
+    uniform(prog, "cam_up", c.true_up());
+    const float h = std::tan(0.5f * c.fov_y_degrees() * 0.017453292519943295f);
+    uniform(prog, "cam_half", glm::vec2(h * static_cast<float>(c.width()) / static_cast<float>(c.height()), h));
+    uniform(prog, "frame_size", glm::ivec2(c.width(), c.height()));
+  }
+
+  Program& pass1_program(bool with_reflection) {
+    Program& p = pass1_[with_reflection ? 1 : 0];
+    if (p) return p;
+    std::string fs = "#version 450 core\n";
+    fs += "#define MAX_SLABS " + std::to_string(max_slabs) + "\n";
+    fs += with_reflection ? "#define WITH_REFLECTION 1\n" : "";
+    fs += common_glsl() + detail::camera_glsl() + slab_glsl();
+    fs += sample_glsl<refr_sample>("refr") + fetch_glsl<refr_sample>("refr") + quad_glsl("refr");
+    if (with_reflection) fs += sample_glsl<refl_sample>("refl") + fetch_glsl<refl_sample>("refl") + quad_glsl("refl");
+    constexpr bool blend_dirs = coordinate_codes && !std::same_as<Blend, blend::Codes>;
+    if constexpr (blend_dirs) {
+      fs += env_encode_glsl<env_param>("env") + env_decode_glsl<env_param>("env");
+      fs += std::same_as<Blend, blend::Detect> ? "#define BLEND_DETECT 1\n" : "#define BLEND_DIRECTIONS 1\n";
+      fs += direction_blend_glsl("refr");
+    }
+    fs += R"(
+layout(location = 0) out vec4 o_code;
+layout(location = 1) out vec4 o_refl;
+layout(binding = 0) uniform sampler2DArray refr_tex;
+layout(binding = 4) uniform sampler2DArray refr_tex2;
+uniform Slab refr_slabs[MAX_SLABS];
+uniform vec3 refr_slabs_axis[MAX_SLABS];
+uniform int refr_slabs_count;
+#ifdef WITH_REFLECTION
+layout(binding = 1) uniform sampler2DArray refl_tex;
+layout(binding = 5) uniform sampler2DArray refl_tex2;
+uniform Slab refl_slabs[MAX_SLABS];
+uniform vec3 refl_slabs_axis[MAX_SLABS];
+uniform int refl_slabs_count;
+#endif
+int select_slab(vec3 axis[MAX_SLABS], int count, vec3 d) {
+  int best = 0; float best_dot = -2.0;
+  for (int i = 0; i < count; ++i) { float x = dot(axis[i], d); if (x > best_dot) { best_dot = x; best = i; } }
+  return best;
+}
+void main() {
+  ivec2 px = ivec2(gl_FragCoord.xy);
+  vec3 d = camera_dir(px);
+  vec4 g; vec4 value; float cov;
+  o_code = vec4(0.0);
+  int k = select_slab(refr_slabs_axis, refr_slabs_count, d);
+  if (slab_encode(refr_slabs[k], cam_eye, d, g)) {
+#if defined(BLEND_DETECT) || defined(BLEND_DIRECTIONS)
+    refr_blend(refr_tex, refr_tex2, refr_slabs[k], g, value, cov);
+#else
+    refr_decode(refr_quad(refr_tex, refr_tex2, refr_slabs[k], g), value, cov);
+#endif
+    o_code = vec4(value.xyz, cov);
+  }
+  o_refl = vec4(0.0);
+#ifdef WITH_REFLECTION
+  k = select_slab(refl_slabs_axis, refl_slabs_count, d);
+  if (slab_encode(refl_slabs[k], cam_eye, d, g)) {
+    refl_decode(refl_quad(refl_tex, refl_tex2, refl_slabs[k], g), value, cov);
+    o_refl = value;
+  }
+#endif
+}
+)";
+    p = link_program(*ctx_, "pass 1", detail::fullscreen_vertex_glsl(), fs);
+    detail::set_slab_uniforms(p.get(), "refr_slabs", refr_);
+    if (with_reflection) detail::set_slab_uniforms(p.get(), "refl_slabs", refl_);
+    if constexpr (std::same_as<Blend, blend::Detect>) uniform(p.get(), "max_spread", blend_.max_spread);
+    return p;
+  }
+
+  template <class M>
+  Program& pass2_program() {
+    constexpr int mi = std::same_as<M, shading::Refract> ? 0 : std::same_as<M, shading::Mirror> ? 1 : 2;
+    Program& p = pass2_[mi];
+    if (p) return p;
+    std::string fs = "#version 450 core\n";
+    fs += "#define MODEL " + std::to_string(mi) + "\n";
+    if (coordinate_codes) fs += "#define COORDINATE_CODES 1\n";
+    if (std::same_as<Silhouette, silhouette::Hard>) fs += "#define HARD_SILHOUETTE 1\n";
+    fs += common_glsl() + detail::camera_glsl() + env_encode_glsl<env_param>("env") + env_lookup_glsl<env_param>("env");
+    fs += R"(
+layout(location = 0) out vec4 o_color;
+layout(binding = 0) uniform sampler2D code_img;
+layout(binding = 1) uniform sampler2D refl_img;
+layout(binding = 2) uniform sampler2DArray env_tex;
+layout(binding = 3) uniform sampler2DArray refl_env_tex;
+uniform ivec2 env_size, refl_env_size;
+uniform float hard_threshold;
+vec3 env_dir(sampler2DArray tex, ivec2 size, vec3 d) {
+  vec2 c;
+  if (env_encode(d, c) == 0) return vec3(0.0);   // a zero direction looks up nothing: black
+  return env_at(tex, size, c);
+}
+void main() {
+  ivec2 px = ivec2(gl_FragCoord.xy);
+  vec4 code = texelFetch(code_img, px, 0);
+  float c = code.w;
+#ifdef HARD_SILHOUETTE
+  c = (c >= hard_threshold && c > 0.0) ? 1.0 : 0.0;
+#endif
+  vec3 bg = vec3(0.0);
+  if (c < 1.0) bg = env_dir(env_tex, env_size, camera_dir(px));
+  if (!(c > 0.0)) { o_color = vec4(bg, 0.0); return; }
+  vec3 refr = vec3(0.0), refl = vec3(0.0);
+  float F = 0.0;
+#if MODEL != 1
+#ifdef COORDINATE_CODES
+  refr = env_at(env_tex, env_size, code.xy);
+#else
+  refr = env_dir(env_tex, env_size, code.xyz);
+#endif
+#endif
+#if MODEL != 0
+  vec4 r = texelFetch(refl_img, px, 0);
+  refl = env_dir(refl_env_tex, refl_env_size, r.xyz);
+  F = r.w;
+#endif
+#if MODEL == 0
+  vec3 L = refr;
+#elif MODEL == 1
+  vec3 L = refl;
+#else
+  vec3 L = F * refl + (1.0 - F) * refr;
+#endif
+  o_color = vec4(c < 1.0 ? c * L + (1.0 - c) * bg : L, c);
+}
+)";
+    p = link_program(*ctx_, "pass 2", detail::fullscreen_vertex_glsl(), fs);
+    if constexpr (std::same_as<Silhouette, silhouette::Hard>) uniform(p.get(), "hard_threshold", silhouette_.threshold);
+    return p;
+  }
+
+  void read_times() {
+    GLuint64 t[3] = {0, 0, 0};
+    for (int k = 0; k < 3; ++k) glGetQueryObjectui64v(queries_[static_cast<std::size_t>(k)], GL_QUERY_RESULT, &t[k]);
+    frame_.pass1_ms = static_cast<double>(t[1] - t[0]) * 1e-6;
+    frame_.pass2_ms = static_cast<double>(t[2] - t[1]) * 1e-6;
+  }
+
+  const Context* ctx_;
+  Blend blend_;
+  Silhouette silhouette_;
+  detail::SlabTexture refr_, refl_;
+  bool has_reflection_ = false;
+  FieldTexture env_, refl_env_;
+  glm::ivec2 env_size_{0}, refl_env_size_{0};
+  VertexArray vao_;
+  Texture code_, refl_code_, image_;
+  Framebuffer fbo1_, fbo2_;
+  std::uint32_t target_w_ = 0, target_h_ = 0;
+  std::array<Program, 2> pass1_;
+  std::array<Program, 3> pass2_;
+  std::array<GLuint, 3> queries_{};
+  std::vector<glm::vec4> readback_;
+  RenderedFrame frame_;
+};
+
+}  // namespace lightslab::gl

@@ -1,0 +1,297 @@
+// SPDX-License-Identifier: MIT
+// The GL backend against the CPU backend, image against image: a glass sphere baked with Embree,
+// rendered by gl::TwoPassRenderer and by the CPU TwoPassRenderer with the same fields, maps,
+// models and policies. The CPU is the reference; the bounds below are what float arithmetic in
+// a different order (and GLSL's atan/sin/cos) may differ by, with the measured values beside.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <typeinfo>
+
+#include <lightslab/bake/bake.hpp>
+#include <lightslab/field/aliases.hpp>
+#include <lightslab/field/slab_set.hpp>
+#include <lightslab/gl/renderer.hpp>
+#include <lightslab/gl/texture.hpp>
+#include <lightslab/param/cube_map.hpp>
+#include <lightslab/param/dual_paraboloid.hpp>
+#include <lightslab/param/lat_long.hpp>
+#include <lightslab/param/octahedral.hpp>
+#include <lightslab/param/parabolic.hpp>
+#include <lightslab/param/slab_fit.hpp>
+#include <lightslab/param/sphere_map.hpp>
+#include <lightslab/render/env_resample.hpp>
+#include <lightslab/render/metrics.hpp>
+#include <lightslab/render/prefilter.hpp>
+#include <lightslab/render/two_pass.hpp>
+
+#include "gl_support.hpp"
+
+namespace ls = lightslab;
+using ls::test::compare_frames;
+
+namespace {
+
+using Refr = ls::LightField<ls::Covered<ls::Direction3<ls::Half>>, ls::TwoPlane>;
+using Refl = ls::LightField<ls::Covered<ls::Reflection<ls::Half>>, ls::TwoPlane>;
+using Coord = ls::LightField<ls::Covered<ls::TexCoord2<float>>, ls::TwoPlane>;
+
+/// An environment with detail at every scale the lookups see (bands, a bright spot), so that a
+/// wrong tap or seam shows.
+template <class P>
+ls::EnvironmentMap<P> make_env(const P& p) {
+  ls::EnvironmentMap<P> env(p);
+  env.fill([](const glm::vec3& d) {
+    const float bands = 0.5f + 0.5f * std::sin(9.0f * d.x + 4.0f * d.y);
+    const float spot = std::exp(-20.0f * glm::dot(d - glm::vec3(0.3f, 0.5f, 0.81f), d - glm::vec3(0.3f, 0.5f, 0.81f)));
+    return glm::vec3(0.2f + 0.6f * bands + 2.0f * spot, 0.3f + 0.4f * std::abs(d.z), 0.8f - 0.5f * bands);
+  });
+  return env;
+}
+
+struct Scene {
+  mutable ls::Scene scene;  // a Tracer needs it non-const
+  Refr refr;
+  Refl refl;
+  ls::TwoPlane slab;
+  static ls::TwoPlane make_slab() { return ls::fit_slab({{0, 0, 0}, 1.0f}, {0, 0, 1}, 35.0f, {8, 8}, {48, 48}); }
+  Scene() : refr(make_slab()), refl(make_slab()), slab(make_slab()) {
+    scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+    ls::Tracer tracer(scene), first(scene, {.max_interactions = 1});
+    refr = std::move(ls::bake<ls::Covered<ls::Direction3<ls::Half>>>(tracer, slab).slabs[0]);
+    refl = std::move(ls::bake<ls::Covered<ls::Reflection<ls::Half>>>(first, slab).slabs[0]);
+  }
+  static const Scene& get() {
+    static const Scene s;
+    return s;
+  }
+};
+
+const ls::PinholeCamera camera({0.07f, 0.13f, 4.0f}, {0, 0, 0}, {0, 1, 0}, 35.0f, 64, 64);
+
+}  // namespace
+
+TEST(GlContext, IsOpenGl45CoreAndNamesItsRenderer) {
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  EXPECT_GE(epoxy_gl_version(), 45);
+  EXPECT_FALSE(ctx->renderer().empty());
+  EXPECT_TRUE(ctx->platform() == "surfaceless" || ctx->platform() == "device") << ctx->platform();
+  EXPECT_GE(ctx->limits().max_texture_size, 1024);
+  EXPECT_GE(ctx->limits().max_array_texture_layers, 256);
+  EXPECT_NO_THROW(ctx->check("test"));
+  std::cout << "[ renderer ] " << ctx->renderer() << " | " << ctx->version() << " | " << ctx->platform()
+            << (ctx->robust() ? " | robust" : "") << "\n";
+}
+
+TEST(GlRenderer, DirectionCodesMatchTheCpuInEveryEnvironmentParameterization) {
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  const Scene& s = Scene::get();
+  auto check = [&]<class P>(const P& param) {
+    const auto env = make_env(param);
+    ls::TwoPassRenderer<Refr, Refl, ls::EnvironmentMap<P>> cpu(s.refr, &s.refl, env);
+    ls::gl::TwoPassRenderer<Refr, Refl, ls::EnvironmentMap<P>> gpu(*ctx, s.refr, &s.refl, env);
+    auto run = [&]<class M>(M model) {
+      const ls::RenderedFrame a = cpu.render(camera, model);
+      const ls::RenderedFrame b = gpu.render(camera, model);
+      const auto d = compare_frames(a, b);
+      SCOPED_TRACE(std::string(typeid(P).name()) + " " + std::string(M::name));
+      EXPECT_EQ(d.coverage_mismatch, 0u) << d;
+      // measured on llvmpipe: mean <= 1.1e-6, max <= 1.4e-5 (lat-long: GLSL's atan), edges <= 5.6e-6
+      EXPECT_LT(d.mean, 1e-5) << d;
+      EXPECT_LT(d.max, 1e-3) << d;
+      EXPECT_LT(d.max_silhouette, 1e-3) << d;
+      EXPECT_GT(d.pixels, 1000u);
+    };
+    run(ls::shading::Refract{});
+    run(ls::shading::Mirror{});
+    run(ls::shading::Fresnel{});
+  };
+  check(ls::LatLong(128, 64));
+  check(ls::SphereMap(64, 64));
+  check(ls::Parabolic(64, 64));
+  check(ls::DualParaboloid(128, 64));
+  check(ls::CubeMap(6 * 32, 32));
+  check(ls::Octahedral(64, 64));
+}
+
+TEST(GlRenderer, CoordinateCodesMatchTheCpuWithEveryBlendPolicy) {
+  // Codes interpolate the coordinates; Directions and Detect blend decoded directions (Detect
+  // where the taps' coordinates spread: SeamMask on the CPU, the same criterion per pixel in
+  // the shader). The camera looks along +Z through the sphere at the lat-long seam (u = 0 | 1).
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  const Scene& s = Scene::get();
+  ls::Tracer tracer(s.scene);
+  const auto back = ls::fit_slab({{0, 0, 0}, 1.0f}, {0, 0, -1}, 35.0f, {8, 8}, {48, 48});
+  const ls::PinholeCamera seam_cam({0.03f, 0.02f, -4.0f}, {0, 0, 0}, {0, 1, 0}, 35.0f, 64, 64);
+  auto check = [&]<class P>(const P& param, const ls::TwoPlane& slab, const ls::PinholeCamera& cam) {
+    const auto env = make_env(param);
+    const Coord coords = std::move(ls::bake(tracer, slab, {}, ls::EnvCoordCode<float, P>{param}).slabs[0]);
+    using Env = ls::EnvironmentMap<P>;
+    auto run = [&]<class B>(B) {
+      ls::TwoPassRenderer<Coord, Refl, Env, B> cpu(coords, nullptr, env);
+      ls::gl::TwoPassRenderer<Coord, Refl, Env, B> gpu(*ctx, coords, nullptr, env);
+      const ls::RenderedFrame a = cpu.render(cam), b = gpu.render(cam);
+      const auto d = compare_frames(a, b);
+      SCOPED_TRACE(std::string(typeid(P).name()) + " " + std::string(B::name));
+      EXPECT_EQ(d.coverage_mismatch, 0u) << d;
+      EXPECT_LT(d.mean, 1e-5) << d;
+      EXPECT_LT(d.max, 1e-3) << d;
+      EXPECT_LT(d.max_silhouette, 1e-3) << d;
+      return a.direction_blended;
+    };
+    run(ls::blend::Codes{});
+    run(ls::blend::Directions{});
+    return run(ls::blend::Detect{});
+  };
+  EXPECT_GT(check(ls::LatLong(128, 64), back, seam_cam), 0u);  // the seam is crossed and detected
+  check(ls::LatLong(128, 64), s.slab, camera);
+  check(ls::SphereMap(64, 64), s.slab, camera);
+  check(ls::Parabolic(64, 64), s.slab, camera);
+  check(ls::DualParaboloid(128, 64), s.slab, camera);
+  check(ls::CubeMap(6 * 32, 32), s.slab, camera);
+  check(ls::Octahedral(64, 64), s.slab, camera);
+}
+
+TEST(GlRenderer, HardSilhouettesGlossyReflectionAndExchangedEnvironmentsMatchTheCpu) {
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  const Scene& s = Scene::get();
+  using Env = ls::EnvironmentMap<ls::LatLong>;
+  const Env env = make_env(ls::LatLong(128, 64));
+  Env other(ls::LatLong(64, 32));
+  other.fill([](const glm::vec3& d) { return glm::vec3(0.5f + 0.5f * d.z, 0.4f + 0.3f * d.x * d.y, 0.5f - 0.5f * d.y); });
+  const ls::EnvMipChain<ls::Rgb<ls::Half>, ls::LatLong> mips(env);
+  const Env glossy = ls::prefilter_ggx<ls::Rgb<ls::Half>>(mips, ls::LatLong(64, 32), 0.3f);
+  using Hard = ls::silhouette::Hard;
+  ls::TwoPassRenderer<Refr, Refl, Env, ls::blend::Detect, Hard> cpu(s.refr, &s.refl, env);
+  ls::gl::TwoPassRenderer<Refr, Refl, Env, ls::blend::Detect, Hard> gpu(*ctx, s.refr, &s.refl, env);
+  auto same = [&](const char* what) {
+    const auto a = cpu.render(camera, ls::shading::Fresnel{});
+    const auto b = gpu.render(camera, ls::shading::Fresnel{});
+    const auto d = compare_frames(a, b);
+    EXPECT_EQ(d.coverage_mismatch, 0u) << what << ": " << d;
+    EXPECT_EQ(d.silhouette, 0u) << what << ": hard edges have no partial coverage";
+    EXPECT_LT(d.mean, 1e-5) << what << ": " << d;
+    EXPECT_LT(d.max, 1e-3) << what << ": " << d;
+    return b.pixels;
+  };
+  const auto first = same("hard silhouette");
+  cpu.set_reflection_environment(&glossy);
+  gpu.set_reflection_environment(&glossy);
+  const auto rough = same("glossy reflection");
+  EXPECT_NE(first, rough);
+  cpu.set_environment(other);
+  gpu.set_environment(other);
+  const auto exchanged = same("exchanged environment");
+  EXPECT_NE(rough, exchanged);
+}
+
+TEST(GlRenderer, ASlabSetSelectsItsSlabPerPixelAsTheCpuDoes) {
+  // Two slabs around the sphere (front and side); the camera sees the sphere obliquely, so
+  // pixels select both slabs (SlabSet::select: the travel axis closest to the ray).
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  const Scene& s = Scene::get();
+  ls::Tracer tracer(s.scene);
+  using Set = ls::SlabSet<ls::Covered<ls::Direction3<ls::Half>>>;
+  const std::vector<ls::TwoPlane> slabs = {ls::fit_slab({{0, 0, 0}, 1.0f}, {0, 0, 1}, 60.0f, {8, 8}, {32, 32}),
+                                           ls::fit_slab({{0, 0, 0}, 1.0f}, {1, 0, 0}, 60.0f, {6, 6}, {24, 40})};
+  Set set(std::move(ls::bake<ls::Covered<ls::Direction3<ls::Half>>>(tracer, slabs).slabs));
+  using Env = ls::EnvironmentMap<ls::CubeMap>;
+  const Env env = make_env(ls::CubeMap(6 * 32, 32));
+  const ls::PinholeCamera cam({2.6f, 0.3f, 2.6f}, {0, 0, 0}, {0, 1, 0}, 40.0f, 64, 64);
+  std::size_t per_slab[2] = {0, 0};
+  for (const ls::Ray& r : cam.generate()) ++per_slab[set.select(r)];
+  ASSERT_GT(per_slab[0], 200u);
+  ASSERT_GT(per_slab[1], 200u);
+  ls::TwoPassRenderer<Set, Set, Env> cpu(set, nullptr, env);
+  ls::gl::TwoPassRenderer<Set, Set, Env> gpu(*ctx, set, nullptr, env);
+  const auto d = compare_frames(cpu.render(cam), gpu.render(cam));
+  EXPECT_EQ(d.coverage_mismatch, 0u) << d;
+  EXPECT_LT(d.mean, 1e-5) << d;
+  EXPECT_LT(d.max, 1e-3) << d;
+  EXPECT_LT(d.max_silhouette, 1e-3) << d;
+}
+
+TEST(GlRenderer, EightBitCodesGiveEightBitImagesWithinTwoLevelsOfTheCpu) {
+  // The paper's 8-bit coding: an RGBA8 field (Unorm8 directions and coverage). Output compared
+  // as 8-bit sRGB: at most 2 levels apart, silhouettes included.
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  const Scene& s = Scene::get();
+  ls::Tracer tracer(s.scene);
+  using R8 = ls::LightField<ls::Covered<ls::Direction3<ls::Unorm8>>, ls::TwoPlane>;
+  const R8 refr = std::move(ls::bake<ls::Covered<ls::Direction3<ls::Unorm8>>>(tracer, s.slab).slabs[0]);
+  using Env = ls::EnvironmentMap<ls::Octahedral>;
+  const Env env = make_env(ls::Octahedral(64, 64));
+  ls::TwoPassRenderer<R8, Refl, Env> cpu(refr, nullptr, env);
+  ls::gl::TwoPassRenderer<R8, Refl, Env> gpu(*ctx, refr, nullptr, env);
+  const auto a = cpu.render(camera), b = gpu.render(camera);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.pixels.size(); ++i)
+    for (int c = 0; c < 3; ++c)
+      worst = std::max(worst, std::abs(ls::detail::to_8bit(a.pixels[i][c]) - ls::detail::to_8bit(b.pixels[i][c])));
+  EXPECT_LE(worst, 2.0);
+}
+
+TEST(GlLimits, AFieldLargerThanTheContextAllowsIsRefusedWithAClearError) {
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  const auto& lim = ctx->limits();
+  auto message = [&](auto&& fn) {
+    try {
+      fn();
+    } catch (const ls::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  // More (s,t) samples than array layers: 2 x 2 images, so the field itself is small.
+  const auto n = static_cast<std::uint32_t>(std::ceil(std::sqrt(static_cast<double>(lim.max_array_texture_layers) + 1.0)));
+  const ls::TwoPlane many(ls::PlaneRect{0.0f, {-1, -1}, {1, 1}, {n, n}}, ls::PlaneRect{1.0f, {-1, -1}, {1, 1}, {2, 2}});
+  const Refr f1(many);
+  const std::string m1 = message([&] { (void)ls::gl::upload_field(*ctx, f1); });
+  EXPECT_NE(m1.find("GL_MAX_ARRAY_TEXTURE_LAYERS"), std::string::npos) << m1;
+  EXPECT_NE(m1.find(ctx->renderer()), std::string::npos) << m1;
+  // Images wider than the largest texture.
+  const auto w = static_cast<std::uint32_t>(lim.max_texture_size) + 1;
+  const ls::TwoPlane wide(ls::PlaneRect{0.0f, {-1, -1}, {1, 1}, {1, 1}}, ls::PlaneRect{1.0f, {-1, -1}, {1, 1}, {w, 1}});
+  const Refr f2(wide);
+  const std::string m2 = message([&] { (void)ls::gl::upload_field(*ctx, f2); });
+  EXPECT_NE(m2.find("GL_MAX_TEXTURE_SIZE"), std::string::npos) << m2;
+  EXPECT_NE(m2.find(std::to_string(w)), std::string::npos) << m2;
+  // The renderer refuses the same (and a frame larger than a render target can be).
+  using Env = ls::EnvironmentMap<ls::LatLong>;
+  const Env env = make_env(ls::LatLong(16, 8));
+  const std::string m3 = message([&] { ls::gl::TwoPassRenderer<Refr, Refl, Env> r(*ctx, f2, nullptr, env); });
+  EXPECT_NE(m3.find("GL_MAX_TEXTURE_SIZE"), std::string::npos) << m3;
+  ls::gl::TwoPassRenderer<Refr, Refl, Env> r(*ctx, Scene::get().refr, nullptr, env);
+  const auto big = static_cast<std::uint32_t>(lim.max_renderbuffer_size) + 1;
+  const std::string m4 = message([&] { r.render(ls::PinholeCamera({0, 0, 4}, {0, 0, 0}, {0, 1, 0}, 35.0f, big, 4)); });
+  EXPECT_NE(m4.find("GL_MAX_RENDERBUFFER_SIZE"), std::string::npos) << m4;
+  EXPECT_NO_THROW(ctx->check("after the refusals"));  // nothing was left broken
+}
+
+TEST(GlFaults, AContextThatIsNotCurrentOrMissingIsAClearError) {
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  using Env = ls::EnvironmentMap<ls::LatLong>;
+  const Env env = make_env(ls::LatLong(16, 8));
+  ls::gl::TwoPassRenderer<Refr, Refl, Env> r(*ctx, Scene::get().refr, nullptr, env);
+  const ls::PinholeCamera cam({0, 0, 4}, {0, 0, 0}, {0, 1, 0}, 35.0f, 16, 16);
+  const auto before = r.render(cam).pixels;
+  ctx->release_current();  // as if another library had unbound it
+  try {
+    r.render(cam);
+    ADD_FAILURE() << "rendered without a current context";
+  } catch (const ls::gl::ContextError& e) {
+    EXPECT_NE(std::string(e.what()).find("not current"), std::string::npos) << e.what();
+  }
+  ctx->make_current();
+  EXPECT_EQ(r.render(cam).pixels, before);  // nothing was lost: current again, same frame
+  // A platform that is not there is refused by name, not crashed on.
+  try {
+    auto other = ls::gl::Context::headless({.platform = ls::gl::Platform::device});
+    ctx->make_current();
+    SUCCEED() << "this machine also has the device platform: " << other.renderer();
+  } catch (const ls::gl::ContextError& e) {
+    ctx->make_current();
+    EXPECT_NE(std::string(e.what()).find("device"), std::string::npos) << e.what();
+  }
+}
