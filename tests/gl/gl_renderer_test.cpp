@@ -12,6 +12,7 @@
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/field/aliases.hpp>
 #include <lightslab/field/slab_set.hpp>
+#include <lightslab/gl/backend.hpp>
 #include <lightslab/gl/renderer.hpp>
 #include <lightslab/gl/texture.hpp>
 #include <lightslab/param/cube_map.hpp>
@@ -294,4 +295,37 @@ TEST(GlFaults, AContextThatIsNotCurrentOrMissingIsAClearError) {
     ctx->make_current();
     EXPECT_NE(std::string(e.what()).find("device"), std::string::npos) << e.what();
   }
+}
+
+TEST(GlBackend, AGlFieldIsTheCpuFieldWithADeviceCopyTheRendererUses) {
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  const Scene& s = Scene::get();
+  using GRefr = ls::LightField<ls::Covered<ls::Direction3<ls::Half>>, ls::TwoPlane, ls::Gl>;
+  using GEnv = ls::LightField<ls::Rgb<ls::Half>, ls::LatLong, ls::Gl>;
+  using Env = ls::EnvironmentMap<ls::LatLong>;
+  GRefr refr(s.slab);
+  refr.fill_index([&](const ls::Extents<4>& i) { return s.refr.at(i); });
+  const Env cpu_env = make_env(ls::LatLong(128, 64));
+  GEnv env(cpu_env.param());
+  env.fill_index([&](const ls::Extents<2>& i) { return cpu_env.at(i); });
+  // The same interface as Cpu: lookups on the host copy give the CPU field's values.
+  for (const ls::Ray& r : camera.generate()) {
+    const auto a = s.refr.lookup(r), b = refr.lookup(r);
+    ASSERT_EQ(a.status, b.status);
+    ASSERT_EQ(a.value, b.value);
+  }
+  EXPECT_FALSE(refr.storage().on_device(*ctx));
+  ls::gl::TwoPassRenderer<GRefr, Refl, GEnv> gpu(*ctx, refr, nullptr, env);
+  EXPECT_TRUE(refr.storage().on_device(*ctx));  // uploaded once, kept by the field
+  EXPECT_TRUE(env.storage().on_device(*ctx));
+  ls::TwoPassRenderer<Refr, Refl, Env> cpu(s.refr, nullptr, cpu_env);
+  const auto d = compare_frames(cpu.render(camera), gpu.render(camera));
+  EXPECT_EQ(d.coverage_mismatch, 0u) << d;
+  EXPECT_LT(d.mean, 1e-5) << d;
+  EXPECT_LT(d.max, 1e-3) << d;
+  const auto first = refr.storage().texture(*ctx, refr.param());
+  EXPECT_EQ(first, refr.storage().texture(*ctx, refr.param()));  // no second upload
+  refr.set({0, 0, 0, 0}, refr.at({0, 0, 0, 0}));                 // a store drops the device copy
+  EXPECT_FALSE(refr.storage().on_device(*ctx));
+  EXPECT_NE(first, refr.storage().texture(*ctx, refr.param()));
 }

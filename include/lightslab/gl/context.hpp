@@ -29,6 +29,7 @@
 #include <epoxy/egl.h>
 #include <epoxy/gl.h>
 
+#include <atomic>
 #include <cstdint>
 #include <cstdlib>
 #include <memory>
@@ -170,6 +171,7 @@ class Context {
       version_ = std::move(o.version_);
       robust_ = o.robust_;
       version_number_ = o.version_number_;
+      id_ = o.id_;
     }
     return *this;
   }
@@ -186,6 +188,9 @@ class Context {
   const Limits& limits() const noexcept { return limits_; }
   /// Whether the context reports resets (created robust, GL_LOSE_CONTEXT_ON_RESET).
   bool robust() const noexcept { return robust_; }
+  /// A number unique to this context in the process (kept when the Context is moved): the key
+  /// under which fields cache their uploads (GL object names belong to one context).
+  std::uint64_t id() const noexcept { return id_; }
   /// Whether lightslab made (and will destroy) this context, rather than adopting it.
   bool owned() const noexcept { return owned_; }
   /// A software renderer (llvmpipe, softpipe, SwiftShader).
@@ -238,7 +243,11 @@ class Context {
   }
 
  private:
-  Context() = default;
+  Context() : id_(next_id()) {}
+  static std::uint64_t next_id() noexcept {
+    static std::atomic<std::uint64_t> n{0};
+    return ++n;
+  }
 
   void open_display(Platform want) {
     const char* client = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
@@ -384,6 +393,7 @@ class Context {
   bool owned_ = false;
   bool robust_ = false;
   int version_number_ = 0;
+  std::uint64_t id_ = 0;
   std::string platform_;
   std::string renderer_, version_;
   Limits limits_;

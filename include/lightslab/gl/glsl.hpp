@@ -3,11 +3,12 @@
 /// GLSL 4.50 sources of the GL backend, generated per type from the same definitions the CPU
 /// uses, so that the two backends compute the same thing:
 ///  - `sample_glsl<S>(name)`: `mat2x4 name_load(mat2x4 texel)` (the sample traits' load: signed
-///    channels 2x - 1, premultiplied coverage) and `void name_decode(vec4 acc, out vec4 value,
-///    out float coverage)` (the traits' decode: a direction renormalized or zero below the
-///    traits' zero length, coverage divided back out);
-///  - `env_glsl<P>(name)`: `bool name_encode(vec3 d, out vec2 c)` (the parameterization's encode,
-///    false for an invalid direction), `vec3 name_texel(...)` seam-correct bilinear lookup in
+///    channels 2x - 1, premultiplied coverage; channel i is a[i / 4][i % 4], so up to 8 channels
+///    in two texture planes) and `void name_decode(mat2x4 acc, out vec4 value, out float
+///    coverage)` (the traits' decode: a direction renormalized or zero below the traits' zero
+///    length, coverage divided back out);
+///  - `env_encode_glsl<P>`, `env_decode_glsl<P>`: the environment parameterization's encode
+///    (with its status) and decode; `env_lookup_glsl<P>`: the seam-correct bilinear lookup in
 ///    the padded tiles of gl/texture.hpp, with the CPU's tap arithmetic (backend/seam.hpp);
 ///  - `slab_glsl()`: the two-plane encode (TwoPlane::encode's classification: only rays that
 ///    cross both rectangles forwards are `ok`) and the exact 16-tap quadrilinear fetch with
@@ -20,6 +21,7 @@
 #include <string>
 #include <type_traits>
 
+#include "../backend/seam.hpp"
 #include "../param/cube_map.hpp"
 #include "../param/dual_paraboloid.hpp"
 #include "../param/lat_long.hpp"

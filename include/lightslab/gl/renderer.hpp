@@ -35,6 +35,7 @@
 #include <chrono>
 #include <concepts>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -76,8 +77,7 @@ struct slab_view<SlabSet<S, B>> {
 /// The slabs of a geometry field in one 2D array texture: slab k's (u,v) images are layers
 /// layer0[k] ... in a texture as large as the largest slab's images.
 struct SlabTexture {
-  Texture texture, texture2;  // texture2: channels 4.. (samples of more than four channels)
-  std::size_t bytes = 0;
+  std::shared_ptr<const FieldTexture> tex;  // a Gl field's own device copy, or the renderer's upload
   std::vector<TwoPlane> params;
   std::vector<std::uint32_t> layer0;
 };
@@ -105,12 +105,23 @@ SlabTexture upload_slabs(const Context& ctx, const Field& field, const char* wha
   }
   std::string name = what;
   if (n > 1) name += " (" + std::to_string(n) + " slabs)";
-  FieldTexture t = allocate_samples<S>(ctx, name.c_str(), w, h, layers);
-  for (std::size_t k = 0; k < n; ++k) upload_slab_layers(ctx, t, out.layer0[k], view::slab(field, k), name.c_str());
-  out.texture = std::move(t.texture);
-  out.texture2 = std::move(t.texture2);
-  out.bytes = t.bytes;
+  if constexpr (!view::is_set && requires { field.storage().texture(ctx, field.param()); }) {
+    out.tex = field.storage().texture(ctx, field.param());  // a Gl field: its own device copy
+  } else {
+    auto t = std::make_shared<FieldTexture>(allocate_samples<S>(ctx, name.c_str(), w, h, layers));
+    for (std::size_t k = 0; k < n; ++k) upload_slab_layers(ctx, *t, out.layer0[k], view::slab(field, k), name.c_str());
+    out.tex = std::move(t);
+  }
   return out;
+}
+
+/// An environment map's device copy: a Gl map's own, or a new upload.
+template <class Env>
+std::shared_ptr<const FieldTexture> environment_texture(const Context& ctx, const Env& env) {
+  if constexpr (requires { env.storage().texture(ctx, env.param()); })
+    return env.storage().texture(ctx, env.param());
+  else
+    return std::make_shared<FieldTexture>(upload_environment(ctx, env));
 }
 
 inline void set_slab_uniforms(GLuint prog, const std::string& prefix, const SlabTexture& st) {
@@ -200,7 +211,7 @@ class TwoPassRenderer {
   /// Exchanges the environment (uploads it; no re-bake, no new fields).
   void set_environment(const Environment& env) {
     ctx_->check("lightslab::gl::TwoPassRenderer::set_environment");
-    env_ = upload_environment(*ctx_, env);
+    env_ = detail::environment_texture(*ctx_, env);
     env_size_ = {static_cast<int>(env.extents()[0]), static_cast<int>(env.extents()[1])};
   }
   /// The map the first-surface reflection is looked up in (mirror and Fresnel models), e.g. a
@@ -208,15 +219,18 @@ class TwoPassRenderer {
   void set_reflection_environment(const Environment* env) {
     ctx_->check("lightslab::gl::TwoPassRenderer::set_reflection_environment");
     if (env) {
-      refl_env_ = upload_environment(*ctx_, *env);
+      refl_env_ = detail::environment_texture(*ctx_, *env);
       refl_env_size_ = {static_cast<int>(env->extents()[0]), static_cast<int>(env->extents()[1])};
     } else {
-      refl_env_ = {};
+      refl_env_.reset();
     }
   }
 
   /// Bytes the fields and maps take on the GPU.
-  std::size_t gpu_bytes() const noexcept { return refr_.bytes + refl_.bytes + env_.bytes + refl_env_.bytes; }
+  std::size_t gpu_bytes() const noexcept {
+    auto b = [](const std::shared_ptr<const FieldTexture>& t) { return t ? t->bytes : std::size_t{0}; };
+    return b(refr_.tex) + b(refl_.tex) + b(env_) + b(refl_env_);
+  }
 
   /// Renders a frame and reads it back into frame() (pixels, coverage, pass times: GPU time of
   /// each pass from timer queries).
@@ -276,11 +290,11 @@ class TwoPassRenderer {
     // Pass 1
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo1_.get());
     glUseProgram(p1.get());
-    auto second = [](const detail::SlabTexture& t) { return t.texture2 ? t.texture2.get() : t.texture.get(); };
-    glBindTextureUnit(0, refr_.texture.get());
+    auto second = [](const detail::SlabTexture& t) { return t.tex->texture2 ? t.tex->texture2.get() : t.tex->texture.get(); };
+    glBindTextureUnit(0, refr_.tex->texture.get());
     glBindTextureUnit(4, second(refr_));
     if (M::needs_reflection) {
-      glBindTextureUnit(1, refl_.texture.get());
+      glBindTextureUnit(1, refl_.tex->texture.get());
       glBindTextureUnit(5, second(refl_));
     }
     glDrawArrays(GL_TRIANGLES, 0, 3);
@@ -290,10 +304,10 @@ class TwoPassRenderer {
     glUseProgram(p2.get());
     glBindTextureUnit(0, code_.get());
     glBindTextureUnit(1, refl_code_.get());
-    glBindTextureUnit(2, env_.texture.get());
-    glBindTextureUnit(3, refl_env_.texture ? refl_env_.texture.get() : env_.texture.get());
+    glBindTextureUnit(2, env_->texture.get());
+    glBindTextureUnit(3, refl_env_ ? refl_env_->texture.get() : env_->texture.get());
     uniform(p2.get(), "env_size", env_size_);
-    uniform(p2.get(), "refl_env_size", refl_env_.texture ? refl_env_size_ : env_size_);
+    uniform(p2.get(), "refl_env_size", refl_env_ ? refl_env_size_ : env_size_);
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glQueryCounter(queries_[2], GL_TIMESTAMP);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
@@ -495,7 +509,7 @@ void main() {
   Silhouette silhouette_;
   detail::SlabTexture refr_, refl_;
   bool has_reflection_ = false;
-  FieldTexture env_, refl_env_;
+  std::shared_ptr<const FieldTexture> env_, refl_env_;
   glm::ivec2 env_size_{0}, refl_env_size_{0};
   VertexArray vao_;
   Texture code_, refl_code_, image_;
