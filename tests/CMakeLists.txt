@@ -229,4 +229,11 @@ if(TARGET lightslab_tool)
             "${PROJECT_SOURCE_DIR}/examples/data" "${CMAKE_CURRENT_BINARY_DIR}/tool-faults-work"
             "${PROJECT_SOURCE_DIR}/fuzz/regressions")
   set_tests_properties(tool.faults PROPERTIES LABELS tool TIMEOUT 300 COST 200)
+  # render --backend gl against the CPU, and GL missing (tests/tool/gl_test.sh).
+  if(TARGET lightslab::gl)
+    add_test(NAME tool.gl
+      COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tool/gl_test.sh" "$<TARGET_FILE:lightslab_tool>"
+              "${PROJECT_SOURCE_DIR}/examples/data" "${CMAKE_CURRENT_BINARY_DIR}/tool-gl-work")
+    set_tests_properties(tool.gl PROPERTIES LABELS "tool;gl" TIMEOUT 300 COST 150)
+  endif()
 endif()

@@ -259,7 +259,7 @@ struct CameraArgs {
 
 struct RenderArgs {
   std::vector<std::string> fields;
-  std::string reflect, env, material = "refract", out;
+  std::string reflect, env, material = "refract", out, backend = "cpu";
   CameraArgs cam;
   unsigned repeat = 0;
   float roughness = 0.0f;
@@ -271,6 +271,7 @@ struct RenderArgs {
     if (fields.size() != 1 && fields.size() != 3)
       throw UsageError("render: give one geometry field, or three (R G B: one per channel of a dispersive object)");
     check_material(material);
+    if (backend != "cpu" && backend != "gl") throw UsageError("--backend: '" + backend + "' is not cpu or gl");
     (void)cam.camera();
   }
 };
@@ -435,6 +436,9 @@ struct CommandLine {
                    "GGX lobe of this roughness in [0, 1] (default 0: a sharp mirror)");
     render.cam.add_to(cr);
     cr->add_option("--repeat", render.repeat, "render N frames and print frame_ms, their median");
+    cr->add_option("--backend", render.backend,
+                   "cpu (default) or gl: OpenGL 4.5 on a headless EGL context (a GPU, else Mesa's llvmpipe); the same "
+                   "flags and output; not yet for VQ or dispersive (three-field) renders");
     cr->add_option("-o,--output", render.out, "output image (.exr linear, .png sRGB)");
 
     cf = app.add_subcommand("reference", "ray trace the same view directly with Embree (the ground truth)");

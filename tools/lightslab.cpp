@@ -53,6 +53,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cli.hpp"
+#include "render_gl.hpp"
 
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/bake/tracer.hpp>
@@ -901,6 +902,15 @@ int run_render(const RenderArgs& a) {
       if (is_vq(ls::read_field_header(f)))
         throw ls::Error(f + ": a VQ field; the three fields of a dispersive render must be dense (bake them)");
   if (vq) require_tool_vq(first, h, "render", true, "covered_direction3 or covered_texcoord2");
+  const bool gl = a.backend == "gl";
+  if (gl && vq)
+    throw ls::Error(first + ": a VQ field; --backend gl renders dense fields only so far (use --backend cpu, or the "
+                    "field lightslab compress read)");
+  if (gl && a.fields.size() == 3)
+    throw ls::Error("--backend gl: dispersive (three-field) renders are CPU only so far (use --backend cpu)");
+  if (gl && !have_gl())  // before loading anything
+    throw ls::Error("--backend gl: this lightslab was built without the GL backend (lightslab::gl needs OpenGL, EGL and "
+                    "libepoxy: Debian libgl-dev libegl-dev libepoxy-dev)");
   if (!a.reflect.empty()) {
     const ls::FieldHeader hr = ls::read_field_header(a.reflect);
     if (is_vq(hr) != vq)
@@ -950,6 +960,13 @@ int run_render(const RenderArgs& a) {
           refr.push_back(load_as<S, covered_direction_kind>(f, "covered_direction3"));
       }
       const Refl* r = refl ? &*refl : nullptr;
+      if (gl) {
+        const GlResult g = render_gl(refr[0], r, env, glossy ? &*glossy : nullptr, camera, model, a.repeat);
+        write_radiance(a.out, g.frame.pixels, g.frame.width, g.frame.height);
+        std::fprintf(stderr, "lightslab render: backend gl on %s\n", g.renderer.c_str());
+        if (a.repeat) std::printf("frame_ms %.3f\n", g.frame_ms);
+        return;
+      }
       if (refr.size() == 3) {
         using PC = ls::PerChannel<ls::SlabSet<S>>;
         ls::TwoPassRenderer<PC, Refl, Env> renderer(PC{{&refr[0], &refr[1], &refr[2]}}, r, env);

@@ -114,7 +114,8 @@ inline std::string gl_error_name(GLenum e) {
 }
 
 [[noreturn]] inline void egl_fail(const std::string& what) {
-  throw ContextError("lightslab::gl::Context: " + what + " (" + egl_error_name(eglGetError()) + ")");
+  const EGLint e = eglGetError();
+  throw ContextError("lightslab::gl::Context: " + what + (e == EGL_SUCCESS ? "" : " (" + egl_error_name(e) + ")"));
 }
 
 inline bool has_word(const char* list, std::string_view word) {

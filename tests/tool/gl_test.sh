@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# `lightslab render --backend gl`, end to end: the same flags and output as the CPU, the image
+# within float (and half-output) rounding of the CPU's, for direction and coordinate codes and
+# every material; a machine without a GL driver (glvnd given no vendor) is one clear error line,
+# exit 1, and no output file; refusals of what the GL backend does not do yet.
+# Usage: gl_test.sh <lightslab executable> <data dir> <scratch dir>
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+tool=$1 data=$2 work=$3
+rm -rf "$work" && mkdir -p "$work" && cd "$work"
+source "$here/common.sh"
+
+"$tool" bake --sphere 0,0,0,1 --ior 1.5 --st-res 8 --uv-res 32 -o sphere.exr --quiet
+"$tool" bake --sphere 0,0,0,1 --ior 1.5 --code reflection --st-res 8 --uv-res 32 -o refl.exr --quiet
+"$tool" bake --sphere 0,0,0,1 --ior 1.5 --code texcoord:cube_map --st-res 8 --uv-res 32 -o cube.exr --quiet
+cam=(--size 64x64 --eye 0.1,0.05,4 --fov 35)
+
+# psnr <a> <b>: the linear PSNR of a against b (peak 1)
+psnr() { "$tool" compare "$1" "$2" | awk '$1 == "psnr_linear" { print $2 }'; }
+at_least() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a >= b) }'; }
+
+for material in refract mirror fresnel; do
+  "$tool" render sphere.exr --reflect refl.exr --material $material --env "$data/studio.exr" "${cam[@]}" -o cpu.exr
+  "$tool" render sphere.exr --reflect refl.exr --material $material --env "$data/studio.exr" "${cam[@]}" -o gl.exr \
+    --backend gl --repeat 2 > gl.txt 2> gl-err.txt
+  grep -qE '^frame_ms [0-9.]+$' gl.txt || fail "render --backend gl --repeat prints frame_ms"
+  grep -q 'backend gl on ' gl-err.txt || fail "render --backend gl names the renderer"
+  p=$(psnr gl.exr cpu.exr)
+  # measured: 57-82 dB with peak 1 on an HDR map (pixels up to 180): the differences are one
+  # half-float ULP of the written image (0.125 at 128), where CPU and GPU round a value apart
+  at_least "$p" 50 || fail "$material: GL image is $p dB from the CPU's, want >= 50"
+done
+"$tool" render cube.exr --env "$data/studio.exr" "${cam[@]}" -o cpu.exr
+"$tool" render cube.exr --env "$data/studio.exr" "${cam[@]}" -o gl.exr --backend gl 2> /dev/null
+p=$(psnr gl.exr cpu.exr)
+at_least "$p" 50 || fail "texcoord:cube_map: GL image is $p dB from the CPU's, want >= 50"
+
+# No GL driver: glvnd finds no EGL vendor. One line, exit 1, nothing written.
+rm -f none.exr
+expect_error 1 "no headless EGL display" env __EGL_VENDOR_LIBRARY_FILENAMES=/dev/null \
+  "$tool" render sphere.exr --env "$data/studio.exr" "${cam[@]}" -o none.exr --backend gl
+[[ ! -e none.exr ]] || fail "a failed GL render left an output file"
+ls -a | grep -q '\.tmp' && fail "a failed GL render left a temporary file"
+
+# What the GL backend refuses (so far) and bad flags.
+expect_error 2 "is not cpu or gl" "$tool" render sphere.exr --env "$data/studio.exr" -o x.exr --backend vulkan
+"$tool" compress sphere.exr --codebook 256 -o sphere.vq.exr --quiet
+expect_error 1 "dense fields only" "$tool" render sphere.vq.exr --env "$data/studio.exr" -o x.exr --backend gl
+echo "tool.gl: all checks passed"

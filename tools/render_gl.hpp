@@ -1,0 +1,43 @@
+// SPDX-License-Identifier: MIT
+// `lightslab render --backend gl`: the GL renderer, in its own translation unit (compiled only
+// where lightslab::gl exists, and in parallel with the rest of the tool). lightslab.cpp loads
+// the fields and the environment as for the CPU and calls render_gl with them.
+#pragma once
+
+#include <string>
+
+#include <lightslab/core/camera.hpp>
+#include <lightslab/field/aliases.hpp>
+#include <lightslab/field/slab_set.hpp>
+#include <lightslab/param/cube_map.hpp>
+#include <lightslab/param/dual_paraboloid.hpp>
+#include <lightslab/param/lat_long.hpp>
+#include <lightslab/param/octahedral.hpp>
+#include <lightslab/param/parabolic.hpp>
+#include <lightslab/param/sphere_map.hpp>
+#include <lightslab/render/shading.hpp>
+#include <lightslab/render/two_pass.hpp>
+
+namespace lightslab_tool {
+
+namespace ls = lightslab;
+
+/// Whether this build of the tool has the GL backend.
+bool have_gl();
+
+struct GlResult {
+  ls::RenderedFrame frame;
+  double frame_ms = 0.0;  ///< median wall time of a frame, read back included
+  std::string renderer;   ///< GL_RENDERER
+};
+
+using GlReflSet = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>;
+
+/// Renders with gl::TwoPassRenderer on a headless context. Refr is a SlabSet of
+/// Covered<Direction3<Half>> (Env: lat-long) or Covered<TexCoord2<Half>> (Env: any map).
+/// @throws lightslab::gl::ContextError (no context), lightslab::Error (a field does not fit)
+template <class Refr, class Env, class Model>
+GlResult render_gl(const Refr& refr, const GlReflSet* refl, const Env& env, const Env* glossy,
+                   const ls::PinholeCamera& camera, Model model, unsigned repeat);
+
+}  // namespace lightslab_tool
