@@ -329,3 +329,70 @@ TEST(GlBackend, AGlFieldIsTheCpuFieldWithADeviceCopyTheRendererUses) {
   EXPECT_FALSE(refr.storage().on_device(*ctx));
   EXPECT_NE(first, refr.storage().texture(*ctx, refr.param()));
 }
+
+TEST(GlTriangleFan, ReproducesFieldsLinearInTheStPlaneExactly) {
+  // The fans' alphas are the hat functions of a triangulation of the (s,t) plane: they sum to 1
+  // and reproduce any function affine in (s,t) (and bilinear in (u,v), by the bilinear texture
+  // reads), so for such a field the fan method equals exact quadrilinear interpolation up to
+  // rounding. The field holds unnormalized direction vectors affine in the grid coordinates.
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  using F = ls::LightField<ls::Covered<ls::Direction3<float>>, ls::TwoPlane>;
+  const ls::TwoPlane slab(ls::PlaneRect{2.0f, {-1.5f, -1.5f}, {1.5f, 1.5f}, {7, 5}},
+                          ls::PlaneRect{0.0f, {-1.0f, -1.0f}, {1.0f, 1.0f}, {16, 12}});
+  F field(slab);
+  field.fill_index([](const ls::Extents<4>& i) {
+    const float u = static_cast<float>(i[0]), v = static_cast<float>(i[1]), s = static_cast<float>(i[2]),
+                t = static_cast<float>(i[3]);
+    ls::Covered<ls::Direction3<float>> c;
+    c.value = {0.05f * u - 0.3f + 0.11f * s, 0.04f * v - 0.2f - 0.07f * t + 0.002f * u * v, -1.0f + 0.03f * s};
+    c.coverage = 1.0f;
+    return c;
+  });
+  using Env = ls::EnvironmentMap<ls::LatLong>;
+  const Env env = make_env(ls::LatLong(128, 64));
+  const ls::PinholeCamera cam({0.1f, 0.05f, 3.0f}, {0, 0, 0}, {0, 1, 0}, 30.0f, 64, 64);
+  ls::gl::TwoPassRenderer<F, Refl, Env> exact(*ctx, field, nullptr, env);
+  ls::gl::TwoPassRenderer<F, Refl, Env, ls::blend::Detect, ls::silhouette::Blend, ls::gl::pass1::TriangleFan> fan(
+      *ctx, field, nullptr, env);
+  const auto a = exact.render(cam), b = fan.render(cam);
+  const auto d = compare_frames(a, b);
+  EXPECT_EQ(d.coverage_mismatch, 0u) << d;
+  EXPECT_GT(d.pixels, 2000u) << d;
+  EXPECT_LT(d.max, 1e-4) << d;
+}
+
+TEST(GlTriangleFan, ApproximatesQuadrilinearInterpolationWithAMeasuredError) {
+  // On the baked glass sphere (a field far from linear in (s,t)) the fan method differs from
+  // exact quadrilinear interpolation, most at the silhouette, where the two interpolate coverage
+  // differently. Reported and bounded, and it shrinks as the (s,t) resolution grows (measured on
+  // llvmpipe, mean over fully covered pixels: 8 x 8: refract 0.0050, mirror 0.0090, fresnel
+  // 0.0047; 16 x 16: 0.0006, 0.0013, 0.0005, an eighth of it).
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  Scene& s = const_cast<Scene&>(Scene::get());
+  using Env = ls::EnvironmentMap<ls::LatLong>;
+  const Env env = make_env(ls::LatLong(128, 64));
+  using Fan = ls::gl::pass1::TriangleFan;
+  ls::Tracer tracer(s.scene), first(s.scene, {.max_interactions = 1});
+  const auto fine_slab = ls::fit_slab({{0, 0, 0}, 1.0f}, {0, 0, 1}, 35.0f, {16, 16}, {48, 48});
+  const Refr fine_refr = std::move(ls::bake<ls::Covered<ls::Direction3<ls::Half>>>(tracer, fine_slab).slabs[0]);
+  const Refl fine_refl = std::move(ls::bake<ls::Covered<ls::Reflection<ls::Half>>>(first, fine_slab).slabs[0]);
+  auto measure = [&](const Refr& refr, const Refl& refl, auto model) {
+    ls::gl::TwoPassRenderer<Refr, Refl, Env> exact(*ctx, refr, &refl, env);
+    ls::gl::TwoPassRenderer<Refr, Refl, Env, ls::blend::Detect, ls::silhouette::Blend, Fan> fan(*ctx, refr, &refl, env);
+    const auto d = compare_frames(exact.render(camera, model), fan.render(camera, model));
+    std::cout << "[ fan vs quadrilinear ] " << refr.extents()[2] << "x" << refr.extents()[3] << " "
+              << decltype(model)::name << ": " << d << "\n";
+    EXPECT_GT(d.pixels, 1000u);
+    return d;
+  };
+  auto both = [&](auto model) {
+    const auto coarse = measure(s.refr, s.refl, model), fine = measure(fine_refr, fine_refl, model);
+    EXPECT_GT(coarse.mean, 0.0) << "an approximation: some difference is expected";
+    EXPECT_LT(coarse.mean, 0.015) << coarse;
+    EXPECT_LT(coarse.max, 0.4) << coarse;
+    EXPECT_LT(fine.mean, 0.4 * coarse.mean) << fine;
+  };
+  both(ls::shading::Refract{});
+  both(ls::shading::Mirror{});
+  both(ls::shading::Fresnel{});
+}

@@ -37,6 +37,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <glm/vec2.hpp>
@@ -56,6 +57,29 @@ namespace lightslab::gl {
 
 /// Slabs a SlabSet may have on the GPU.
 inline constexpr std::size_t max_slabs = 8;
+
+/// How pass 1 reconstructs the geometry field (the issue's two ways).
+namespace pass1 {
+/// One fragment-shader pass with exact quadrilinear interpolation (16 taps): the CPU's values.
+struct Quadrilinear {
+  static constexpr std::string_view name = "quadrilinear";
+};
+/// The paper's and the Lumigraph's hardware algorithm: for each (s,t) eye point, the fan of the
+/// six triangles around it on the (s,t) plane (the cells split by their (i,j)-(i+1,j+1)
+/// diagonal), drawn in 3D with alpha 1 at the eye point and 0 at its neighbours, textured with
+/// that eye point's (u,v) image (bilinear; the (u,v) of each vertex is where the eye's ray
+/// through it meets the (u,v) plane, exact under perspective-correct interpolation), summed by
+/// additive blending. The alphas are the hat functions of the triangulation: a partition of
+/// unity that is linear, not bilinear, over each (s,t) cell, hence an approximation of
+/// quadrilinear interpolation (tests/gl and bench/gl_bench measure how far). Coordinate codes
+/// are interpolated as codes (blend::Codes): a fan never sees all 16 taps of a pixel.
+struct TriangleFan {
+  static constexpr std::string_view name = "triangle_fan";
+};
+}  // namespace pass1
+
+template <class P>
+concept Pass1Method = std::same_as<P, pass1::Quadrilinear> || std::same_as<P, pass1::TriangleFan>;
 
 namespace detail {
 
@@ -124,28 +148,31 @@ std::shared_ptr<const FieldTexture> environment_texture(const Context& ctx, cons
     return std::make_shared<FieldTexture>(upload_environment(ctx, env));
 }
 
+/// The uniforms of one Slab struct (prefix "name." or "name[k].").
+inline void set_slab(GLuint prog, const std::string& b, const TwoPlane& p, std::uint32_t layer0) {
+  const auto& fr = p.frame();
+  uniform(prog, b + "origin", fr.origin);
+  uniform(prog, b + "x", fr.x);
+  uniform(prog, b + "y", fr.y);
+  uniform(prog, b + "z", fr.z);
+  uniform(prog, b + "st_z", p.st_plane().z);
+  uniform(prog, b + "uv_z", p.uv_plane().z);
+  uniform(prog, b + "dir_sign", p.uv_plane().z > p.st_plane().z ? 1.0f : -1.0f);
+  uniform(prog, b + "st_min", p.st_plane().min);
+  uniform(prog, b + "uv_min", p.uv_plane().min);
+  uniform(prog, b + "inv_st_size", 1.0f / (p.st_plane().max - p.st_plane().min));
+  uniform(prog, b + "inv_uv_size", 1.0f / (p.uv_plane().max - p.uv_plane().min));
+  const auto e = p.extents();
+  auto sc = [](std::uint32_t n) { return n > 1 ? static_cast<float>(n - 1) : 0.0f; };
+  uniform(prog, b + "grid_scale", glm::vec4(sc(e[0]), sc(e[1]), sc(e[2]), sc(e[3])));
+  uniform(prog, b + "ext", glm::ivec4(e[0], e[1], e[2], e[3]));
+  uniform(prog, b + "layer0", static_cast<int>(layer0));
+}
+
 inline void set_slab_uniforms(GLuint prog, const std::string& prefix, const SlabTexture& st) {
   for (std::size_t k = 0; k < st.params.size(); ++k) {
-    const TwoPlane& p = st.params[k];
-    const std::string b = prefix + "[" + std::to_string(k) + "].";
-    const auto& fr = p.frame();
-    uniform(prog, b + "origin", fr.origin);
-    uniform(prog, b + "x", fr.x);
-    uniform(prog, b + "y", fr.y);
-    uniform(prog, b + "z", fr.z);
-    uniform(prog, b + "st_z", p.st_plane().z);
-    uniform(prog, b + "uv_z", p.uv_plane().z);
-    uniform(prog, b + "dir_sign", p.uv_plane().z > p.st_plane().z ? 1.0f : -1.0f);
-    uniform(prog, b + "st_min", p.st_plane().min);
-    uniform(prog, b + "uv_min", p.uv_plane().min);
-    uniform(prog, b + "inv_st_size", 1.0f / (p.st_plane().max - p.st_plane().min));
-    uniform(prog, b + "inv_uv_size", 1.0f / (p.uv_plane().max - p.uv_plane().min));
-    const auto e = p.extents();
-    auto sc = [](std::uint32_t n) { return n > 1 ? static_cast<float>(n - 1) : 0.0f; };
-    uniform(prog, b + "grid_scale", glm::vec4(sc(e[0]), sc(e[1]), sc(e[2]), sc(e[3])));
-    uniform(prog, b + "ext", glm::ivec4(e[0], e[1], e[2], e[3]));
-    uniform(prog, b + "layer0", static_cast<int>(st.layer0[k]));
-    uniform(prog, prefix + "_axis[" + std::to_string(k) + "]", travel_axis(p));
+    set_slab(prog, prefix + "[" + std::to_string(k) + "].", st.params[k], st.layer0[k]);
+    uniform(prog, prefix + "_axis[" + std::to_string(k) + "]", travel_axis(st.params[k]));
   }
   uniform(prog, prefix + "_count", static_cast<int>(st.params.size()));
 }
@@ -174,7 +201,7 @@ vec3 camera_dir(ivec2 px) {
 }  // namespace detail
 
 template <class RefractionField, class ReflectionField, class Environment, CodeBlend Blend = blend::Detect,
-          SilhouettePolicy Silhouette = silhouette::Blend>
+          SilhouettePolicy Silhouette = silhouette::Blend, Pass1Method Pass1 = pass1::Quadrilinear>
 class TwoPassRenderer {
   using refr_view = detail::slab_view<RefractionField>;
   using refl_view = detail::slab_view<ReflectionField>;
@@ -190,6 +217,9 @@ class TwoPassRenderer {
                 "CoveredValue<vec2> (environment-map coordinates)");
   static_assert(GlslSample<refr_sample> && TexelSample<refr_sample>, "gl::TwoPassRenderer: unsupported refraction sample");
   static_assert(GlslSample<refl_sample> && TexelSample<refl_sample>, "gl::TwoPassRenderer: unsupported reflection sample");
+  static constexpr bool fan = std::same_as<Pass1, pass1::TriangleFan>;
+  static_assert(!fan || !coordinate_codes || std::same_as<Blend, blend::Codes>,
+                "gl::TwoPassRenderer: pass1::TriangleFan interpolates coordinate codes as codes: use blend::Codes");
 
   /// Uploads the fields and the environment. `reflection` may be null for shading::Refract.
   /// @throws Error when a field does not fit the context; ContextError when the context is not
@@ -287,15 +317,28 @@ class TwoPassRenderer {
       for (int k = 0; k < 3; ++k) queries_[static_cast<std::size_t>(k)] = q[k];
     }
     glQueryCounter(queries_[0], GL_TIMESTAMP);
-    // Pass 1
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo1_.get());
-    glUseProgram(p1.get());
     auto second = [](const detail::SlabTexture& t) { return t.tex->texture2 ? t.tex->texture2.get() : t.tex->texture.get(); };
-    glBindTextureUnit(0, refr_.tex->texture.get());
-    glBindTextureUnit(4, second(refr_));
-    if (M::needs_reflection) {
-      glBindTextureUnit(1, refl_.tex->texture.get());
-      glBindTextureUnit(5, second(refl_));
+    // Pass 1
+    if constexpr (fan) {
+      // The fans of every (s,t) point of every slab, summed into the accumulators; then a
+      // full-screen pass decodes them into the code images.
+      fan_pass(camera, refr_, fan_program(false), acc_fbo_[0], second);
+      if (M::needs_reflection) fan_pass(camera, refl_, fan_program(true), acc_fbo_[1], second);
+      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo1_.get());
+      glUseProgram(p1.get());
+      glBindTextureUnit(0, acc_[0].get());
+      glBindTextureUnit(4, acc_[1].get());
+      glBindTextureUnit(1, acc_[2].get());
+      glBindTextureUnit(5, acc_[3].get());
+    } else {
+      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo1_.get());
+      glUseProgram(p1.get());
+      glBindTextureUnit(0, refr_.tex->texture.get());
+      glBindTextureUnit(4, second(refr_));
+      if (M::needs_reflection) {
+        glBindTextureUnit(1, refl_.tex->texture.get());
+        glBindTextureUnit(5, second(refl_));
+      }
     }
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glQueryCounter(queries_[1], GL_TIMESTAMP);
@@ -341,6 +384,20 @@ class TwoPassRenderer {
     make(code_);
     make(refl_code_);
     make(image_);
+    if constexpr (fan) {
+      for (auto& t : acc_) make(t);
+      GLuint a[2];
+      glCreateFramebuffers(2, a);
+      for (int k = 0; k < 2; ++k) {
+        acc_fbo_[static_cast<std::size_t>(k)] = Framebuffer(a[k]);
+        glNamedFramebufferTexture(a[k], GL_COLOR_ATTACHMENT0, acc_[static_cast<std::size_t>(2 * k)].get(), 0);
+        glNamedFramebufferTexture(a[k], GL_COLOR_ATTACHMENT1, acc_[static_cast<std::size_t>(2 * k + 1)].get(), 0);
+        const GLenum b[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+        glNamedFramebufferDrawBuffers(a[k], 2, b);
+        if (glCheckNamedFramebufferStatus(a[k], GL_DRAW_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+          throw Error("lightslab::gl: the RGBA32F accumulation targets are incomplete on " + ctx_->renderer());
+      }
+    }
     GLuint f[2];
     glCreateFramebuffers(2, f);
     fbo1_ = Framebuffer(f[0]);
@@ -376,6 +433,7 @@ class TwoPassRenderer {
     fs += "#define MAX_SLABS " + std::to_string(max_slabs) + "\n";
     fs += with_reflection ? "#define WITH_REFLECTION 1\n" : "";
     fs += common_glsl() + detail::camera_glsl() + slab_glsl();
+    if constexpr (fan) fs += "#define FAN_RESOLVE 1\n";
     fs += sample_glsl<refr_sample>("refr") + fetch_glsl<refr_sample>("refr") + quad_glsl("refr");
     if (with_reflection) fs += sample_glsl<refl_sample>("refl") + fetch_glsl<refl_sample>("refl") + quad_glsl("refl");
     constexpr bool blend_dirs = coordinate_codes && !std::same_as<Blend, blend::Codes>;
@@ -387,12 +445,19 @@ class TwoPassRenderer {
     fs += R"(
 layout(location = 0) out vec4 o_code;
 layout(location = 1) out vec4 o_refl;
+#ifdef FAN_RESOLVE
+layout(binding = 0) uniform sampler2D acc_refr0;
+layout(binding = 4) uniform sampler2D acc_refr1;
+layout(binding = 1) uniform sampler2D acc_refl0;
+layout(binding = 5) uniform sampler2D acc_refl1;
+#else
 layout(binding = 0) uniform sampler2DArray refr_tex;
 layout(binding = 4) uniform sampler2DArray refr_tex2;
+#endif
 uniform Slab refr_slabs[MAX_SLABS];
 uniform vec3 refr_slabs_axis[MAX_SLABS];
 uniform int refr_slabs_count;
-#ifdef WITH_REFLECTION
+#if defined(WITH_REFLECTION) && !defined(FAN_RESOLVE)
 layout(binding = 1) uniform sampler2DArray refl_tex;
 layout(binding = 5) uniform sampler2DArray refl_tex2;
 uniform Slab refl_slabs[MAX_SLABS];
@@ -406,8 +471,19 @@ int select_slab(vec3 axis[MAX_SLABS], int count, vec3 d) {
 }
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
+  vec4 value; float cov;
+#ifdef FAN_RESOLVE
+  // the fans' sums: premultiplied accumulators, decoded as a quadrilinear lookup's
+  refr_decode(mat2x4(texelFetch(acc_refr0, px, 0), texelFetch(acc_refr1, px, 0)), value, cov);
+  o_code = vec4(value.xyz, cov);
+  o_refl = vec4(0.0);
+#ifdef WITH_REFLECTION
+  refl_decode(mat2x4(texelFetch(acc_refl0, px, 0), texelFetch(acc_refl1, px, 0)), value, cov);
+  o_refl = value;
+#endif
+#else
   vec3 d = camera_dir(px);
-  vec4 g; vec4 value; float cov;
+  vec4 g;
   o_code = vec4(0.0);
   int k = select_slab(refr_slabs_axis, refr_slabs_count, d);
   if (slab_encode(refr_slabs[k], cam_eye, d, g)) {
@@ -426,6 +502,7 @@ void main() {
     o_refl = value;
   }
 #endif
+#endif
 }
 )";
     p = link_program(*ctx_, "pass 1", detail::fullscreen_vertex_glsl(), fs);
@@ -433,6 +510,112 @@ void main() {
     if (with_reflection) detail::set_slab_uniforms(p.get(), "refl_slabs", refl_);
     if constexpr (std::same_as<Blend, blend::Detect>) uniform(p.get(), "max_spread", blend_.max_spread);
     return p;
+  }
+
+  /// The fan program of the refraction (false) or reflection (true) field.
+  Program& fan_program(bool reflection) {
+    Program& p = fan_[reflection ? 1 : 0];
+    if (p) return p;
+    const std::string vs = "#version 450 core\n" + detail::camera_glsl() + slab_glsl() + R"(
+uniform Slab sl;
+flat out int v_layer;
+out vec2 v_uv;
+out float v_alpha;
+void main() {
+  int ns = sl.ext.z, nt = sl.ext.w;
+  ivec2 c = ivec2(gl_InstanceID % ns, gl_InstanceID / ns);
+  // the six neighbours of (s,t) point c, around it: cells split by their (i,j)-(i+1,j+1) diagonal
+  const ivec2 ring[6] = ivec2[6](ivec2(1, 0), ivec2(1, 1), ivec2(0, 1), ivec2(-1, 0), ivec2(-1, -1), ivec2(0, -1));
+  int tri = gl_VertexID / 3, corner = gl_VertexID - 3 * tri;
+  ivec2 a = c + ring[tri], b = c + ring[(tri + 1) % 6];
+  bool inside = all(greaterThanEqual(min(a, b), ivec2(0))) && all(lessThan(max(a, b), ivec2(ns, nt)));
+  ivec2 g = corner == 0 ? c : (corner == 1 ? a : b);
+  v_alpha = corner == 0 ? 1.0 : 0.0;
+  v_layer = sl.layer0 + c.x + ns * c.y;
+  vec2 st01 = vec2(g) / vec2(max(ns - 1, 1), max(nt - 1, 1));
+  vec3 local = vec3(sl.st_min + st01 / sl.inv_st_size, sl.st_z);
+  // (u,v) of this vertex: where the eye's ray through it meets the (u,v) plane (affine in the
+  // point on the (s,t) plane, so perspective-correct interpolation is exact)
+  vec3 eo = cam_eye - sl.origin;
+  vec3 e = vec3(dot(eo, sl.x), dot(eo, sl.y), dot(eo, sl.z));
+  float t = (sl.uv_z - e.z) / (local.z - e.z);
+  v_uv = (e.xy + t * (local.xy - e.xy) - sl.uv_min) * sl.inv_uv_size * sl.grid_scale.xy;
+  vec3 q = sl.origin + local.x * sl.x + local.y * sl.y + local.z * sl.z - cam_eye;
+  // the camera of camera_dir: row 0 at the top (fragment y = image row)
+  gl_Position = inside ? vec4(dot(q, cam_right) / cam_half.x, -dot(q, cam_up) / cam_half.y, 0.0, dot(q, cam_forward))
+                       : vec4(0.0, 0.0, 0.0, 1.0);
+}
+)";
+    std::string fs = "#version 450 core\n#define MAX_SLABS " + std::to_string(max_slabs) + "\n" + common_glsl() +
+                     detail::camera_glsl() + slab_glsl();
+    fs += reflection ? sample_glsl<refl_sample>("f") + fetch_glsl<refl_sample>("f")
+                     : sample_glsl<refr_sample>("f") + fetch_glsl<refr_sample>("f");
+    fs += R"(
+uniform Slab sl;
+uniform vec3 slabs_axis[MAX_SLABS];
+uniform int slabs_count, slab_index;
+layout(binding = 0) uniform sampler2DArray t0;
+layout(binding = 4) uniform sampler2DArray t1;
+flat in int v_layer;
+in vec2 v_uv;
+in float v_alpha;
+layout(location = 0) out vec4 o0;
+layout(location = 1) out vec4 o1;
+void main() {
+  vec3 d = camera_dir(ivec2(gl_FragCoord.xy));
+  int best = 0; float best_dot = -2.0;
+  for (int i = 0; i < slabs_count; ++i) { float x = dot(slabs_axis[i], d); if (x > best_dot) { best_dot = x; best = i; } }
+  if (best != slab_index) discard;                         // the pixel's ray belongs to another slab
+  if (!(dot(d, sl.z) * sl.dir_sign > 0.0)) discard;         // backward
+  vec2 top = sl.grid_scale.xy;
+  vec2 tol = 1e-5 * max(top, vec2(1.0));
+  if (any(lessThan(v_uv, -tol)) || any(greaterThan(v_uv, top + tol))) discard;  // outside the (u,v) rectangle
+  vec2 x = clamp(v_uv, vec2(0.0), top);
+  ivec2 nx = ivec2(greaterThan(sl.ext.xy, ivec2(1)));
+  ivec2 i0 = min(ivec2(x), max(sl.ext.xy - 2, ivec2(0)));
+  vec2 f = x - vec2(i0);
+  mat2x4 a = f_load(f_fetch(t0, t1, ivec3(i0, v_layer)));
+  mat2x4 b = f_load(f_fetch(t0, t1, ivec3(i0 + ivec2(nx.x, 0), v_layer)));
+  mat2x4 c = f_load(f_fetch(t0, t1, ivec3(i0 + ivec2(0, nx.y), v_layer)));
+  mat2x4 e = f_load(f_fetch(t0, t1, ivec3(i0 + nx, v_layer)));
+  mat2x4 r = v_alpha * (f.y * (f.x * e + (1.0 - f.x) * c) + (1.0 - f.y) * (f.x * b + (1.0 - f.x) * a));
+  o0 = r[0];
+  o1 = r[1];
+}
+)";
+    p = link_program(*ctx_, reflection ? "triangle-fan (reflection)" : "triangle-fan (refraction)", vs, fs);
+    const detail::SlabTexture& t = reflection ? refl_ : refr_;
+    for (std::size_t k = 0; k < t.params.size(); ++k)
+      uniform(p.get(), "slabs_axis[" + std::to_string(k) + "]", travel_axis(t.params[k]));
+    uniform(p.get(), "slabs_count", static_cast<int>(t.params.size()));
+    return p;
+  }
+
+  /// Draws the fans of every (s,t) point of every slab of t, summed into fbo's accumulators.
+  template <class Second>
+  void fan_pass(const PinholeCamera& camera, const detail::SlabTexture& t, Program& p, const Framebuffer& fbo,
+                Second&& second) {
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo.get());
+    const GLfloat zero[4] = {0, 0, 0, 0};
+    glClearBufferfv(GL_COLOR, 0, zero);
+    glClearBufferfv(GL_COLOR, 1, zero);
+    glUseProgram(p.get());
+    set_camera(p.get(), camera);
+    glBindTextureUnit(0, t.tex->texture.get());
+    glBindTextureUnit(4, second(t));
+    glEnable(GL_BLEND);
+    glBlendEquation(GL_FUNC_ADD);
+    glBlendFunc(GL_ONE, GL_ONE);
+    for (std::size_t k = 0; k < t.params.size(); ++k) {
+      const auto e = t.params[k].extents();
+      if (e[2] < 2 || e[3] < 2)
+        throw Error("lightslab::gl: pass1::TriangleFan needs at least 2 x 2 (s,t) samples, a slab has " +
+                    std::to_string(e[2]) + " x " + std::to_string(e[3]));
+      detail::set_slab(p.get(), "sl.", t.params[k], t.layer0[k]);
+      uniform(p.get(), "slab_index", static_cast<int>(k));
+      glDrawArraysInstanced(GL_TRIANGLES, 0, 18, static_cast<GLsizei>(e[2] * e[3]));
+    }
+    glDisable(GL_BLEND);
   }
 
   template <class M>
@@ -515,7 +698,9 @@ void main() {
   Texture code_, refl_code_, image_;
   Framebuffer fbo1_, fbo2_;
   std::uint32_t target_w_ = 0, target_h_ = 0;
-  std::array<Program, 2> pass1_;
+  std::array<Program, 2> pass1_, fan_;
+  std::array<Texture, 4> acc_;        // triangle fans: refraction planes 0, 1, reflection planes 0, 1
+  std::array<Framebuffer, 2> acc_fbo_;
   std::array<Program, 3> pass2_;
   std::array<GLuint, 3> queries_{};
   std::vector<glm::vec4> readback_;
