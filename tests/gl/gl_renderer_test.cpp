@@ -26,6 +26,7 @@
 #include <lightslab/render/metrics.hpp>
 #include <lightslab/render/prefilter.hpp>
 #include <lightslab/render/two_pass.hpp>
+#include <lightslab/vq/train.hpp>
 
 #include "gl_support.hpp"
 
@@ -395,4 +396,44 @@ TEST(GlTriangleFan, ApproximatesQuadrilinearInterpolationWithAMeasuredError) {
   both(ls::shading::Refract{});
   both(ls::shading::Mirror{});
   both(ls::shading::Fresnel{});
+}
+
+TEST(GlVq, BothGpuMethodsRenderTheCompressedFieldAsItsDecompressedCopy) {
+  // A VQ field (2x2x2x2 blocks, 16-bit indices) on the GPU, both ways, with no decompressed copy:
+  // the single-pass shader (index -> codebook per tap, exact quadrilinear) against the CPU's VQ
+  // render (itself bit-identical to the decompressed field's), and the paper's multi-pass
+  // method (triangle fans, four (u,v) parity passes, bilinear weights from the replicated 2x2
+  // basis texture) against the fan method on the decompressed copy.
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  const Scene& s = Scene::get();
+  using VRefr = ls::LightField<ls::Covered<ls::Direction3<ls::Half>>, ls::TwoPlane, ls::PaperVq>;
+  using VRefl = ls::LightField<ls::Covered<ls::Reflection<ls::Half>>, ls::TwoPlane, ls::PaperVq>;
+  const VRefr vrefr = ls::compress(s.refr, {.codebook_size = 64});
+  const VRefl vrefl = ls::compress(s.refl, {.codebook_size = 64});
+  const Refr drefr = ls::decompress(vrefr);
+  const Refl drefl = ls::decompress(vrefl);
+  using Env = ls::EnvironmentMap<ls::DualParaboloid>;
+  const Env env = make_env(ls::DualParaboloid(128, 64));
+  ls::TwoPassRenderer<VRefr, VRefl, Env> cpu(vrefr, &vrefl, env);
+  ls::gl::TwoPassRenderer<VRefr, VRefl, Env> single(*ctx, vrefr, &vrefl, env);
+  using Fan = ls::gl::pass1::TriangleFan;
+  ls::gl::TwoPassRenderer<VRefr, VRefl, Env, ls::blend::Detect, ls::silhouette::Blend, Fan> multi(*ctx, vrefr, &vrefl, env);
+  ls::gl::TwoPassRenderer<Refr, Refl, Env, ls::blend::Detect, ls::silhouette::Blend, Fan> dense_fan(*ctx, drefr, &drefl, env);
+  const ls::gl::TwoPassRenderer<Refr, Refl, Env> dense(*ctx, drefr, &drefl, env);
+  EXPECT_LT(single.gpu_bytes(), dense.gpu_bytes());  // the compressed form is what the GPU holds
+  auto run = [&](auto model) {
+    SCOPED_TRACE(std::string(decltype(model)::name));
+    const auto a = compare_frames(cpu.render(camera, model), single.render(camera, model));
+    EXPECT_EQ(a.coverage_mismatch, 0u) << a;
+    EXPECT_LT(a.mean, 1e-5) << a;
+    EXPECT_LT(a.max, 1e-3) << a;
+    const auto b = compare_frames(dense_fan.render(camera, model), multi.render(camera, model));
+    // measured on llvmpipe: max 1.3e-6 (its bilinear filter weights of a float texture are exact;
+    // a GPU's are fixed-point, 8 bits on many, which this bound allows)
+    EXPECT_LT(b.mean, 1e-4) << b;
+    EXPECT_LT(b.max, 1e-2) << b;
+  };
+  run(ls::shading::Refract{});
+  run(ls::shading::Mirror{});
+  run(ls::shading::Fresnel{});
 }

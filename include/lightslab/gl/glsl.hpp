@@ -116,14 +116,36 @@ std::string sample_glsl(const std::string& name) {
   return s.str();
 }
 
-/// `mat2x4 <name>_fetch(sampler2DArray t0, sampler2DArray t1, ivec3 p)`: one stored sample's
-/// channels (the second plane read only for samples of more than 4 channels).
+/// `mat2x4 <name>_fetch(sampler2DArray t0, sampler2DArray t1, Slab sl, ivec4 i)`: the stored
+/// sample at grid index i = (u, v, s, t) of a dense field: texel (u, v) of layer
+/// layer0 + s + ns t (the second plane read only for samples of more than 4 channels).
 template <GlslSample S>
 std::string fetch_glsl(const std::string& name) {
   std::ostringstream s;
-  s << "mat2x4 " << name << "_fetch(sampler2DArray t0, sampler2DArray t1, ivec3 p) {\n"
+  s << "mat2x4 " << name << "_fetch(sampler2DArray t0, sampler2DArray t1, Slab sl, ivec4 i) {\n"
+    << "  ivec3 p = ivec3(i.xy, sl.layer0 + i.z + sl.ext.z * i.w);\n"
     << (texel_planes<S> == 2 ? "  return mat2x4(texelFetch(t0, p, 0), texelFetch(t1, p, 0));\n"
                              : "  return mat2x4(texelFetch(t0, p, 0), vec4(0.0));\n")
+    << "}\n";
+  return s.str();
+}
+
+/// The same for a vector-quantized field (backend/vq.hpp), decoded per tap with no decompressed
+/// copy: the block's index from the index texture `<name>_idx` (unsigned, one texel per block,
+/// layer vq_index0 + bs + Bs bt), then sample `parity` of that codeword from the parity tables
+/// t0/t1 (table p of slab k is layer vq_table0 + p; entry j at texel (j % W, j / W)).
+template <GlslSample S>
+std::string fetch_vq_glsl(const std::string& name, int index_binding, int table_width) {
+  std::ostringstream s;
+  s << "layout(binding = " << index_binding << ") uniform usampler2DArray " << name << "_idx;\n"
+    << "mat2x4 " << name << "_fetch(sampler2DArray t0, sampler2DArray t1, Slab sl, ivec4 i) {\n"
+    << "  ivec4 b = i / sl.vq_block;\n"
+    << "  ivec4 par = i - b * sl.vq_block;\n"
+    << "  uint k = texelFetch(" << name << "_idx, ivec3(b.xy, sl.vq_index0 + b.z + sl.vq_blocks.z * b.w), 0).r;\n"
+    << "  int p = par.x + sl.vq_block.x * (par.y + sl.vq_block.y * (par.z + sl.vq_block.z * par.w));\n"
+    << "  ivec3 c = ivec3(int(k % " << table_width << "u), int(k / " << table_width << "u), sl.vq_table0 + p);\n"
+    << (texel_planes<S> == 2 ? "  return mat2x4(texelFetch(t0, c, 0), texelFetch(t1, c, 0));\n"
+                             : "  return mat2x4(texelFetch(t0, c, 0), vec4(0.0));\n")
     << "}\n";
   return s.str();
 }
@@ -344,7 +366,7 @@ inline std::string direction_blend_glsl(const std::string& name) {
     vec4 wv = mix(1.0 - f, f, vec4(up));
     float w = wv.x * wv.y * wv.z * wv.w;
     ivec4 idx = i0 + up * nx;
-    mat2x4 a = )" << name << R"(_load()" << name << R"(_fetch(t0, t1, ivec3(idx.x, idx.y, sl.layer0 + idx.z + sl.ext.z * idx.w)));
+    mat2x4 a = )" << name << R"(_load()" << name << R"(_fetch(t0, t1, sl, idx));
     acc += w * a;
     float cw = a[0].z * w;
     cov += cw;
@@ -433,6 +455,8 @@ struct Slab {
   vec4 grid_scale;          // (nu - 1, nv - 1, ns - 1, nt - 1), 0 where n == 1
   ivec4 ext;                // (nu, nv, ns, nt)
   int layer0;               // the array layer of sample (s, t) = (0, 0)
+  ivec4 vq_block, vq_blocks; // VQ: block shape, blocks per dimension
+  int vq_index0, vq_table0;  // VQ: first layer of this slab's index array, of its parity tables
 };
 // TwoPlane::encode: true (status ok) when the ray crosses both rectangles forwards; g = to_grid.
 bool slab_encode(Slab sl, vec3 ro, vec3 rd, out vec4 g) {
@@ -478,12 +502,12 @@ inline std::string quad_glsl(const std::string& name) {
   for (int dt = 0; dt < 2; ++dt) {
     mat2x4 ls[2];
     for (int ds = 0; ds < 2; ++ds) {
-      int layer = sl.layer0 + (i0.z + ds * nx.z) + sl.ext.z * (i0.w + dt * nx.w);
       mat2x4 lv[2];
       for (int dv = 0; dv < 2; ++dv) {
         int v = i0.y + dv * nx.y;
-        mat2x4 a = )" << name << R"(_load()" << name << R"(_fetch(t0, t1, ivec3(i0.x, v, layer)));
-        mat2x4 b = )" << name << R"(_load()" << name << R"(_fetch(t0, t1, ivec3(i0.x + nx.x, v, layer)));
+        ivec4 ia = ivec4(i0.x, v, i0.z + ds * nx.z, i0.w + dt * nx.w);
+        mat2x4 a = )" << name << R"(_load()" << name << R"(_fetch(t0, t1, sl, ia));
+        mat2x4 b = )" << name << R"(_load()" << name << R"(_fetch(t0, t1, sl, ia + ivec4(nx.x, 0, 0, 0)));
         lv[dv] = f.x * b + (1.0 - f.x) * a;
       }
       ls[ds] = f.y * lv[1] + (1.0 - f.y) * lv[0];

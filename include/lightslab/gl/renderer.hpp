@@ -101,10 +101,110 @@ struct slab_view<SlabSet<S, B>> {
 /// The slabs of a geometry field in one 2D array texture: slab k's (u,v) images are layers
 /// layer0[k] ... in a texture as large as the largest slab's images.
 struct SlabTexture {
-  std::shared_ptr<const FieldTexture> tex;  // a Gl field's own device copy, or the renderer's upload
+  std::shared_ptr<const FieldTexture> tex;  // samples: a Gl field's own device copy, or the renderer's
+                                            // upload; a VQ field's parity tables
   std::vector<TwoPlane> params;
   std::vector<std::uint32_t> layer0;
+  // VQ fields: the index arrays (unsigned integer texture), and per slab its block shape, block
+  // counts and first layers
+  std::shared_ptr<const Texture> index;
+  std::size_t index_bytes = 0;
+  struct VqSlab {
+    glm::ivec4 block{1}, blocks{1};
+    int index0 = 0, table0 = 0;
+  };
+  std::vector<VqSlab> vq;
 };
+
+/// A Vq storage (backend/vq.hpp): index array plus parity tables.
+template <class St>
+concept VqStorage = requires(const St& st) {
+  st.block_extents();
+  st.table(std::size_t{0});
+  st.indices();
+  st.codebook_size();
+};
+
+/// Parity tables are laid out as rows of this many entries (a codebook of 2^16 entries: 16 rows).
+inline constexpr std::uint32_t vq_table_width = 4096;
+
+template <class Index>
+constexpr GLenum index_format() {
+  if constexpr (sizeof(Index) == 1) return GL_R8UI;
+  else if constexpr (sizeof(Index) == 2) return GL_R16UI;
+  else return GL_R32UI;
+}
+template <class Index>
+constexpr GLenum index_type() {
+  if constexpr (sizeof(Index) == 1) return GL_UNSIGNED_BYTE;
+  else if constexpr (sizeof(Index) == 2) return GL_UNSIGNED_SHORT;
+  else return GL_UNSIGNED_INT;
+}
+
+/// Uploads the slabs of a VQ field: the index arrays into one unsigned 2D array texture, every
+/// slab's parity tables into one 2D array of the sample's format (no decompressed copy).
+template <class Field>
+SlabTexture upload_vq_slabs(const Context& ctx, const Field& field, const std::string& name) {
+  using view = slab_view<Field>;
+  using F = typename view::field_type;
+  using S = typename F::sample_type;
+  using St = typename F::storage_type;
+  using Index = typename St::index_type;
+  constexpr std::size_t P = St::block_volume;
+  const std::size_t n = view::count(field);
+  SlabTexture out;
+  std::uint32_t bw = 0, bh = 0, k_max = 1;
+  std::uint64_t index_layers = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto& f = view::slab(field, k);
+    const auto& st = f.storage();
+    const auto b = st.block_extents();
+    bw = std::max(bw, b[0]);
+    bh = std::max(bh, b[1]);
+    SlabTexture::VqSlab v;
+    v.block = glm::ivec4(St::block[0], St::block[1], St::block[2], St::block[3]);
+    v.blocks = glm::ivec4(b[0], b[1], b[2], b[3]);
+    v.index0 = static_cast<int>(index_layers);
+    v.table0 = static_cast<int>(k * P);
+    out.vq.push_back(v);
+    out.params.push_back(f.param());
+    out.layer0.push_back(0);
+    index_layers += std::uint64_t{b[2]} * b[3];
+    k_max = std::max<std::uint32_t>(k_max, static_cast<std::uint32_t>(st.codebook_size()));
+  }
+  const std::uint32_t tw = std::min(k_max, vq_table_width), th = (k_max + tw - 1) / tw;
+  // the index arrays
+  FieldTexture idx = allocate_array(ctx, (name + " (VQ indices)").c_str(), bw, bh, index_layers,
+                                    TexelFormat{index_format<Index>(), GL_RED_INTEGER, index_type<Index>(), sizeof(Index),
+                                                sizeof(Index) == 1 ? "R8UI" : sizeof(Index) == 2 ? "R16UI" : "R32UI"});
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto& st = view::slab(field, k).storage();
+    const auto b = st.block_extents();
+    const auto ind = st.indices();
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTextureSubImage3D(idx.texture.get(), 0, 0, 0, out.vq[k].index0, static_cast<GLsizei>(b[0]),
+                        static_cast<GLsizei>(b[1]), static_cast<GLsizei>(b[2] * b[3]), GL_RED_INTEGER,
+                        index_type<Index>(), ind.data());
+  }
+  ctx.check_errors("uploading the VQ indices of " + name);
+  out.index_bytes = idx.bytes;
+  out.index = std::make_shared<Texture>(std::move(idx.texture));
+  // the parity tables
+  auto tables = std::make_shared<FieldTexture>(
+      allocate_samples<S>(ctx, (name + " (VQ codebook)").c_str(), tw, th, std::uint64_t{P} * n));
+  std::vector<S> row(std::size_t{tw} * th);
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto& st = view::slab(field, k).storage();
+    for (std::size_t p = 0; p < P; ++p) {
+      const auto t = st.table(p);
+      std::fill(row.begin(), row.end(), S{});
+      std::copy(t.begin(), t.end(), row.begin());
+      upload_samples(ctx, *tables, static_cast<std::uint32_t>(k * P + p), tw, th, row.data(), name.c_str());
+    }
+  }
+  out.tex = std::move(tables);
+  return out;
+}
 
 template <class Field>
 SlabTexture upload_slabs(const Context& ctx, const Field& field, const char* what) {
@@ -129,7 +229,9 @@ SlabTexture upload_slabs(const Context& ctx, const Field& field, const char* wha
   }
   std::string name = what;
   if (n > 1) name += " (" + std::to_string(n) + " slabs)";
-  if constexpr (!view::is_set && requires { field.storage().texture(ctx, field.param()); }) {
+  if constexpr (VqStorage<typename F::storage_type>) {
+    return upload_vq_slabs(ctx, field, name);
+  } else if constexpr (!view::is_set && requires { field.storage().texture(ctx, field.param()); }) {
     out.tex = field.storage().texture(ctx, field.param());  // a Gl field: its own device copy
   } else {
     auto t = std::make_shared<FieldTexture>(allocate_samples<S>(ctx, name.c_str(), w, h, layers));
@@ -149,7 +251,12 @@ std::shared_ptr<const FieldTexture> environment_texture(const Context& ctx, cons
 }
 
 /// The uniforms of one Slab struct (prefix "name." or "name[k].").
-inline void set_slab(GLuint prog, const std::string& b, const TwoPlane& p, std::uint32_t layer0) {
+inline void set_slab(GLuint prog, const std::string& b, const TwoPlane& p, std::uint32_t layer0,
+                     const SlabTexture::VqSlab& vq = {}) {
+  uniform(prog, b + "vq_block", vq.block);
+  uniform(prog, b + "vq_blocks", vq.blocks);
+  uniform(prog, b + "vq_index0", vq.index0);
+  uniform(prog, b + "vq_table0", vq.table0);
   const auto& fr = p.frame();
   uniform(prog, b + "origin", fr.origin);
   uniform(prog, b + "x", fr.x);
@@ -171,7 +278,8 @@ inline void set_slab(GLuint prog, const std::string& b, const TwoPlane& p, std::
 
 inline void set_slab_uniforms(GLuint prog, const std::string& prefix, const SlabTexture& st) {
   for (std::size_t k = 0; k < st.params.size(); ++k) {
-    set_slab(prog, prefix + "[" + std::to_string(k) + "].", st.params[k], st.layer0[k]);
+    set_slab(prog, prefix + "[" + std::to_string(k) + "].", st.params[k], st.layer0[k],
+             st.vq.empty() ? SlabTexture::VqSlab{} : st.vq[k]);
     uniform(prog, prefix + "_axis[" + std::to_string(k) + "]", travel_axis(st.params[k]));
   }
   uniform(prog, prefix + "_count", static_cast<int>(st.params.size()));
@@ -218,6 +326,8 @@ class TwoPassRenderer {
   static_assert(GlslSample<refr_sample> && TexelSample<refr_sample>, "gl::TwoPassRenderer: unsupported refraction sample");
   static_assert(GlslSample<refl_sample> && TexelSample<refl_sample>, "gl::TwoPassRenderer: unsupported reflection sample");
   static constexpr bool fan = std::same_as<Pass1, pass1::TriangleFan>;
+  static constexpr bool refr_vq = detail::VqStorage<typename refr_view::field_type::storage_type>;
+  static constexpr bool refl_vq = detail::VqStorage<typename refl_view::field_type::storage_type>;
   static_assert(!fan || !coordinate_codes || std::same_as<Blend, blend::Codes>,
                 "gl::TwoPassRenderer: pass1::TriangleFan interpolates coordinate codes as codes: use blend::Codes");
 
@@ -259,7 +369,7 @@ class TwoPassRenderer {
   /// Bytes the fields and maps take on the GPU.
   std::size_t gpu_bytes() const noexcept {
     auto b = [](const std::shared_ptr<const FieldTexture>& t) { return t ? t->bytes : std::size_t{0}; };
-    return b(refr_.tex) + b(refl_.tex) + b(env_) + b(refl_env_);
+    return b(refr_.tex) + refr_.index_bytes + b(refl_.tex) + refl_.index_bytes + b(env_) + b(refl_env_);
   }
 
   /// Renders a frame and reads it back into frame() (pixels, coverage, pass times: GPU time of
@@ -335,9 +445,11 @@ class TwoPassRenderer {
       glUseProgram(p1.get());
       glBindTextureUnit(0, refr_.tex->texture.get());
       glBindTextureUnit(4, second(refr_));
+      if (refr_.index) glBindTextureUnit(6, refr_.index->get());
       if (M::needs_reflection) {
         glBindTextureUnit(1, refl_.tex->texture.get());
         glBindTextureUnit(5, second(refl_));
+        if (refl_.index) glBindTextureUnit(7, refl_.index->get());
       }
     }
     glDrawArrays(GL_TRIANGLES, 0, 3);
@@ -434,8 +546,9 @@ class TwoPassRenderer {
     fs += with_reflection ? "#define WITH_REFLECTION 1\n" : "";
     fs += common_glsl() + detail::camera_glsl() + slab_glsl();
     if constexpr (fan) fs += "#define FAN_RESOLVE 1\n";
-    fs += sample_glsl<refr_sample>("refr") + fetch_glsl<refr_sample>("refr") + quad_glsl("refr");
-    if (with_reflection) fs += sample_glsl<refl_sample>("refl") + fetch_glsl<refl_sample>("refl") + quad_glsl("refl");
+    fs += sample_glsl<refr_sample>("refr") + fetch_source<refr_sample, refr_vq>("refr", 6) + quad_glsl("refr");
+    if (with_reflection)
+      fs += sample_glsl<refl_sample>("refl") + fetch_source<refl_sample, refl_vq>("refl", 7) + quad_glsl("refl");
     constexpr bool blend_dirs = coordinate_codes && !std::same_as<Blend, blend::Codes>;
     if constexpr (blend_dirs) {
       fs += env_encode_glsl<env_param>("env") + env_decode_glsl<env_param>("env");
@@ -512,13 +625,19 @@ void main() {
     return p;
   }
 
+  template <class S, bool Vq>
+  static std::string fetch_source(const std::string& name, int index_binding) {
+    if constexpr (Vq) return fetch_vq_glsl<S>(name, index_binding, static_cast<int>(detail::vq_table_width));
+    else return fetch_glsl<S>(name);
+  }
+
   /// The fan program of the refraction (false) or reflection (true) field.
   Program& fan_program(bool reflection) {
     Program& p = fan_[reflection ? 1 : 0];
     if (p) return p;
     const std::string vs = "#version 450 core\n" + detail::camera_glsl() + slab_glsl() + R"(
 uniform Slab sl;
-flat out int v_layer;
+flat out ivec2 v_st;
 out vec2 v_uv;
 out float v_alpha;
 void main() {
@@ -531,7 +650,7 @@ void main() {
   bool inside = all(greaterThanEqual(min(a, b), ivec2(0))) && all(lessThan(max(a, b), ivec2(ns, nt)));
   ivec2 g = corner == 0 ? c : (corner == 1 ? a : b);
   v_alpha = corner == 0 ? 1.0 : 0.0;
-  v_layer = sl.layer0 + c.x + ns * c.y;
+  v_st = c;
   vec2 st01 = vec2(g) / vec2(max(ns - 1, 1), max(nt - 1, 1));
   vec3 local = vec3(sl.st_min + st01 / sl.inv_st_size, sl.st_z);
   // (u,v) of this vertex: where the eye's ray through it meets the (u,v) plane (affine in the
@@ -548,19 +667,28 @@ void main() {
 )";
     std::string fs = "#version 450 core\n#define MAX_SLABS " + std::to_string(max_slabs) + "\n" + common_glsl() +
                      detail::camera_glsl() + slab_glsl();
-    fs += reflection ? sample_glsl<refl_sample>("f") + fetch_glsl<refl_sample>("f")
-                     : sample_glsl<refr_sample>("f") + fetch_glsl<refr_sample>("f");
+    const bool vq = reflection ? refl_vq : refr_vq;
+    if (vq) fs += "#define VQ_PARITY_PASSES 1\n";
+    fs += reflection ? sample_glsl<refl_sample>("f") + fetch_source<refl_sample, refl_vq>("f", 6)
+                     : sample_glsl<refr_sample>("f") + fetch_source<refr_sample, refr_vq>("f", 6);
     fs += R"(
 uniform Slab sl;
 uniform vec3 slabs_axis[MAX_SLABS];
 uniform int slabs_count, slab_index;
 layout(binding = 0) uniform sampler2DArray t0;
 layout(binding = 4) uniform sampler2DArray t1;
-flat in int v_layer;
+flat in ivec2 v_st;
 in vec2 v_uv;
 in float v_alpha;
 layout(location = 0) out vec4 o0;
 layout(location = 1) out vec4 o1;
+#ifdef VQ_PARITY_PASSES
+// The paper's VQ method: one pass per (u,v) parity; the bilinear weight of the nearest sample of
+// that parity drawn from a replicated 2 x 2 texture with one texel set (GL_LINEAR, GL_REPEAT);
+// the sample decoded by a nearest index lookup and the parity's table.
+uniform ivec2 uv_parity;
+layout(binding = 8) uniform sampler2D basis;
+#endif
 void main() {
   vec3 d = camera_dir(ivec2(gl_FragCoord.xy));
   int best = 0; float best_dot = -2.0;
@@ -571,14 +699,21 @@ void main() {
   vec2 tol = 1e-5 * max(top, vec2(1.0));
   if (any(lessThan(v_uv, -tol)) || any(greaterThan(v_uv, top + tol))) discard;  // outside the (u,v) rectangle
   vec2 x = clamp(v_uv, vec2(0.0), top);
+#ifdef VQ_PARITY_PASSES
+  float w = texture(basis, (x - vec2(uv_parity) + 0.5) * 0.5).r;
+  ivec2 i = uv_parity + 2 * ivec2(floor((x - vec2(uv_parity) + 1.0) * 0.5));
+  i = clamp(i, ivec2(0), sl.ext.xy - 1);
+  mat2x4 r = (v_alpha * w) * f_load(f_fetch(t0, t1, sl, ivec4(i, v_st)));
+#else
   ivec2 nx = ivec2(greaterThan(sl.ext.xy, ivec2(1)));
   ivec2 i0 = min(ivec2(x), max(sl.ext.xy - 2, ivec2(0)));
   vec2 f = x - vec2(i0);
-  mat2x4 a = f_load(f_fetch(t0, t1, ivec3(i0, v_layer)));
-  mat2x4 b = f_load(f_fetch(t0, t1, ivec3(i0 + ivec2(nx.x, 0), v_layer)));
-  mat2x4 c = f_load(f_fetch(t0, t1, ivec3(i0 + ivec2(0, nx.y), v_layer)));
-  mat2x4 e = f_load(f_fetch(t0, t1, ivec3(i0 + nx, v_layer)));
+  mat2x4 a = f_load(f_fetch(t0, t1, sl, ivec4(i0, v_st)));
+  mat2x4 b = f_load(f_fetch(t0, t1, sl, ivec4(i0 + ivec2(nx.x, 0), v_st)));
+  mat2x4 c = f_load(f_fetch(t0, t1, sl, ivec4(i0 + ivec2(0, nx.y), v_st)));
+  mat2x4 e = f_load(f_fetch(t0, t1, sl, ivec4(i0 + nx, v_st)));
   mat2x4 r = v_alpha * (f.y * (f.x * e + (1.0 - f.x) * c) + (1.0 - f.y) * (f.x * b + (1.0 - f.x) * a));
+#endif
   o0 = r[0];
   o1 = r[1];
 }
@@ -603,6 +738,27 @@ void main() {
     set_camera(p.get(), camera);
     glBindTextureUnit(0, t.tex->texture.get());
     glBindTextureUnit(4, second(t));
+    if (t.index) glBindTextureUnit(6, t.index->get());
+    const bool vq = static_cast<bool>(t.index);
+    if (vq) {
+      if (!basis_) {  // the paper's replicated 2 x 2 texture with one texel set
+        GLuint id = 0;
+        glCreateTextures(GL_TEXTURE_2D, 1, &id);
+        basis_ = Texture(id);
+        glTextureStorage2D(id, 1, GL_R32F, 2, 2);
+        const float texels[4] = {1.0f, 0.0f, 0.0f, 0.0f};
+        glTextureSubImage2D(id, 0, 0, 0, 2, 2, GL_RED, GL_FLOAT, texels);
+        glTextureParameteri(id, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTextureParameteri(id, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTextureParameteri(id, GL_TEXTURE_WRAP_S, GL_REPEAT);
+        glTextureParameteri(id, GL_TEXTURE_WRAP_T, GL_REPEAT);
+      }
+      glBindTextureUnit(8, basis_.get());
+      for (const auto& v : t.vq)
+        if (v.block.x != 2 || v.block.y != 2)
+          throw Error("lightslab::gl: pass1::TriangleFan on a VQ field needs 2 x 2 blocks in (u,v) (the paper's parity "
+                      "passes), this one has " + std::to_string(v.block.x) + " x " + std::to_string(v.block.y));
+    }
     glEnable(GL_BLEND);
     glBlendEquation(GL_FUNC_ADD);
     glBlendFunc(GL_ONE, GL_ONE);
@@ -611,9 +767,12 @@ void main() {
       if (e[2] < 2 || e[3] < 2)
         throw Error("lightslab::gl: pass1::TriangleFan needs at least 2 x 2 (s,t) samples, a slab has " +
                     std::to_string(e[2]) + " x " + std::to_string(e[3]));
-      detail::set_slab(p.get(), "sl.", t.params[k], t.layer0[k]);
+      detail::set_slab(p.get(), "sl.", t.params[k], t.layer0[k], t.vq.empty() ? detail::SlabTexture::VqSlab{} : t.vq[k]);
       uniform(p.get(), "slab_index", static_cast<int>(k));
-      glDrawArraysInstanced(GL_TRIANGLES, 0, 18, static_cast<GLsizei>(e[2] * e[3]));
+      for (int parity = 0; parity < (vq ? 4 : 1); ++parity) {  // VQ: four passes summed
+        if (vq) uniform(p.get(), "uv_parity", glm::ivec2(parity & 1, parity >> 1));
+        glDrawArraysInstanced(GL_TRIANGLES, 0, 18, static_cast<GLsizei>(e[2] * e[3]));
+      }
     }
     glDisable(GL_BLEND);
   }
@@ -701,6 +860,7 @@ void main() {
   std::array<Program, 2> pass1_, fan_;
   std::array<Texture, 4> acc_;        // triangle fans: refraction planes 0, 1, reflection planes 0, 1
   std::array<Framebuffer, 2> acc_fbo_;
+  Texture basis_;                     // VQ triangle fans: the 2 x 2 basis texture
   std::array<Program, 3> pass2_;
   std::array<GLuint, 3> queries_{};
   std::vector<glm::vec4> readback_;
