@@ -764,6 +764,15 @@ void main() {
     glBlendFunc(GL_ONE, GL_ONE);
     for (std::size_t k = 0; k < t.params.size(); ++k) {
       const auto e = t.params[k].extents();
+      {  // the fans are drawn as seen from the eye: it must lie before the (s,t) plane
+        const TwoPlane& sp = t.params[k];
+        const float ez = glm::dot(camera.eye() - sp.frame().origin, sp.frame().z);
+        const float gap = sp.uv_plane().z - sp.st_plane().z;
+        if (!((sp.st_plane().z - ez) * (gap > 0 ? 1.0f : -1.0f) > 1e-3f * std::abs(gap)))
+          throw Error("lightslab::gl: pass1::TriangleFan needs the eye before the (s,t) plane, on the side the rays come "
+                      "from; this eye lies on it (a view slab) or past it, where the fans do not project to the image: "
+                      "use pass1::Quadrilinear");
+      }
       if (e[2] < 2 || e[3] < 2)
         throw Error("lightslab::gl: pass1::TriangleFan needs at least 2 x 2 (s,t) samples, a slab has " +
                     std::to_string(e[2]) + " x " + std::to_string(e[3]));

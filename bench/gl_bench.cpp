@@ -1,0 +1,196 @@
+// SPDX-License-Identifier: MIT
+// REQUIRES: embree mesh oiio gl
+// The GL backend (issue 7): ms per frame of every GL path beside the CPU backend in the same run,
+// and each path's error against the direct Embree reference and against the CPU's image. Prints
+// GL_RENDERER, so the numbers say what they were measured on (llvmpipe here; the same binary runs
+// unchanged on a GPU machine, where the EGL device platform is picked).
+//
+// Scene: the shipped bunny (examples/data/bunny.obj into the unit sphere), glass of IOR 1.5, up to
+// 8 interactions, baked as Covered<Direction3<Half>> (and its first-surface Covered<Reflection<Half>>
+// for Fresnel) on a slab around it facing the eye (0.137, 0.213, 3.6) (fit_slab) at 32 x 32 x 256 x 256
+// (--quick: 16 x 16 x 128 x 128); environment examples/data/city.exr (lat-long); camera: the same
+// eye, looking at the origin, 36 degrees, 512 x 512 (--quick: 256 x 256).
+//
+// Rows: the CPU TwoPassRenderer (2 threads) and gl::TwoPassRenderer with pass 1 by exact
+// quadrilinear interpolation or by the paper's triangle fans, on the dense field and on a VQ copy
+// (PaperVq, K = 4096: single-pass decode per tap; fans: the paper's four parity passes), for the
+// refract and fresnel models. For each: frame ms (wall, median of 9, read-back of the RGBA32F
+// frame included), the GPU time of pass 1 and pass 2 (timer queries), and PSNR (8-bit sRGB) against
+// the reference and against the CPU's frame of the same field.
+//
+//   gl_bench [--quick] [--threads N]
+#include <lightslab/bake/bake.hpp>
+#include <lightslab/bake/reference.hpp>
+#include <lightslab/gl/context.hpp>
+#include <lightslab/gl/renderer.hpp>
+#include <lightslab/io/environment.hpp>
+#include <lightslab/io/mesh.hpp>
+#include <lightslab/lightslab.hpp>
+#include <lightslab/param/slab_fit.hpp>
+#include <lightslab/render/metrics.hpp>
+#include <lightslab/render/two_pass.hpp>
+#include <lightslab/vq/train.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace ls = lightslab;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr float kIor = 1.5f, kFov = 36.0f;
+const glm::vec3 kEye{0.137f, 0.213f, 3.6f};
+
+std::filesystem::path data_dir() {
+  return std::filesystem::path(__FILE__).parent_path().parent_path() / "examples" / "data";
+}
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+std::string cpu_model() {
+  std::ifstream f("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+  return "unknown CPU";
+}
+
+using Geo = ls::Covered<ls::Direction3<ls::Half>>;
+using ReflS = ls::Covered<ls::Reflection<ls::Half>>;
+template <class S, class B = ls::Cpu<>>
+using Field = ls::LightField<S, ls::TwoPlane, B>;
+using Env = ls::EnvironmentMap<ls::LatLong>;
+
+struct Timed {
+  double ms = 0, pass1 = 0, pass2 = 0;
+  std::vector<glm::vec3> pixels;
+};
+
+template <class R, class M, class... Exec>
+Timed time_frames(R& r, const ls::PinholeCamera& cam, M model, const Exec&... exec) {
+  r.render(cam, model, exec...);  // warm-up: programs, first-touch
+  std::vector<double> t, p1, p2;
+  for (int i = 0; i < 9; ++i) {
+    const auto t0 = Clock::now();
+    const auto& f = r.render(cam, model, exec...);
+    t.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    p1.push_back(f.pass1_ms);
+    p2.push_back(f.pass2_ms);
+  }
+  return {median(t), median(p1), median(p2), r.frame().pixels};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+  bool quick = false;
+  unsigned threads = 2;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--quick") quick = true;
+    else if (a == "--threads" && i + 1 < argc) threads = static_cast<unsigned>(std::stoul(argv[++i]));
+    else {
+      std::fprintf(stderr, "usage: gl_bench [--quick] [--threads N]\n");
+      return 2;
+    }
+  }
+  const unsigned st = quick ? 16 : 32, uv = quick ? 128 : 256, size = quick ? 256 : 512;
+  const ls::Parallel exec{.threads = threads};
+  const ls::gl::Context ctx = ls::gl::Context::headless();
+
+  ls::Scene scene;
+  {
+    ls::TriangleMesh mesh = ls::load_mesh(data_dir() / "bunny.obj");
+    if (!mesh.has_normals()) mesh.compute_vertex_normals();
+    const ls::Bounds3 b = mesh.bounds();
+    const float s = 1.0f / b.radius();
+    glm::mat4 t(s);
+    t[3] = glm::vec4(-s * b.center(), 1.0f);
+    scene.add(std::move(mesh), ls::Material::glass(kIor), t);
+  }
+  scene.commit();
+  const ls::Sphere bound{scene.bounds().center(), scene.bounds().radius()};
+  const ls::TraceOptions trace{.max_interactions = 8};
+  const ls::Tracer tracer(scene, trace), first(scene, {.max_interactions = 1});
+  const Env env = ls::load_environment(data_dir() / "city.exr");
+  const ls::PinholeCamera cam(kEye, {0, 0, 0}, {0, 1, 0}, kFov, size, size);
+  // A slab around the bunny, facing the eye (not a view slab through the eye: the triangle fans
+  // are drawn as seen from the eye and need it off the (s,t) plane).
+  const ls::TwoPlane slab = ls::fit_slab(bound, glm::normalize(kEye), 30.0f, {st, st}, {uv, uv});
+  std::fprintf(stderr, "bake %u x %u x %u x %u ...\n", st, st, uv, uv);
+  ls::BakeOptions bo;
+  bo.exec = exec;
+  const Field<Geo> geo = std::move(ls::bake<Geo>(tracer, slab, bo).slabs[0]);
+  const Field<ReflS> refl = std::move(ls::bake<ReflS>(first, slab, bo).slabs[0]);
+  std::fprintf(stderr, "compress (K = 4096) ...\n");
+  const auto vgeo = ls::compress(geo, {.codebook_size = 4096}, nullptr, exec);
+  const auto vrefl = ls::compress(refl, {.codebook_size = 4096}, nullptr, exec);
+  using VGeo = std::remove_cvref_t<decltype(vgeo)>;
+  using VRefl = std::remove_cvref_t<decltype(vrefl)>;
+
+  std::printf("# gl_bench%s\n\n", quick ? " --quick" : "");
+  std::printf("GL: %s (%s, %s platform). CPU: %s, %u threads.\n", ctx.renderer().c_str(), ctx.version().c_str(),
+              ctx.platform().c_str(), cpu_model().c_str(), threads);
+  std::printf("Bunny, glass 1.5, %u x %u x %u x %u slab (Covered<Direction3<Half>>, %.1f MiB; VQ K = 4096: "
+              "%.1f MiB), city.exr, %u x %u frames.\n\n",
+              st, st, uv, uv, geo.size_bytes() / 1048576.0, vgeo.size_bytes() / 1048576.0, size, size);
+  std::printf("| model | backend | pass 1 | field | frame ms | GPU pass 1 ms | GPU pass 2 ms | x CPU | PSNR vs "
+              "reference dB | PSNR vs CPU dB |\n|---|---|---|---|---|---|---|---|---|---|\n");
+  auto run_model = [&]<class M>(M model) {
+    const auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
+    std::fprintf(stderr, "reference (%s) ...\n", std::string(M::name).c_str());
+    const auto ref = ls::render_reference(scene, cam, env_fn, env_fn, model, trace, exec);
+    auto psnr = [&](const std::vector<glm::vec3>& a, const std::vector<glm::vec3>& b) {
+      return ls::compare_images(a, b, size, size, 1.0).psnr_8bit;
+    };
+    ls::TwoPassRenderer<Field<Geo>, Field<ReflS>, Env> cpu(geo, &refl, env);
+    const Timed c = time_frames(cpu, cam, model, exec);
+    ls::TwoPassRenderer<VGeo, VRefl, Env> vcpu(vgeo, &vrefl, env);
+    const Timed vc = time_frames(vcpu, cam, model, exec);
+    auto row = [&](const char* backend, const char* p1, const char* field, const Timed& t, const Timed& base) {
+      std::printf("| %s | %s | %s | %s | %.2f | %s | %s | %.2f | %.2f | %s |\n", std::string(M::name).c_str(), backend,
+                  p1, field, t.ms, backend[0] == 'g' ? std::to_string(t.pass1).substr(0, 6).c_str() : "-",
+                  backend[0] == 'g' ? std::to_string(t.pass2).substr(0, 6).c_str() : "-", c.ms / t.ms,
+                  psnr(t.pixels, ref.pixels),
+                  &t == &base ? "-" : std::to_string(psnr(t.pixels, base.pixels)).substr(0, 6).c_str());
+      std::fflush(stdout);
+    };
+    row("cpu", "quadrilinear", "dense", c, c);
+    row("cpu", "quadrilinear", "VQ", vc, vc);
+    using Q = ls::gl::pass1::Quadrilinear;
+    using F = ls::gl::pass1::TriangleFan;
+    using B = ls::blend::Detect;
+    using S = ls::silhouette::Blend;
+    {
+      ls::gl::TwoPassRenderer<Field<Geo>, Field<ReflS>, Env, B, S, Q> g(ctx, geo, &refl, env);
+      row("gl", "quadrilinear", "dense", time_frames(g, cam, model), c);
+    }
+    {
+      ls::gl::TwoPassRenderer<Field<Geo>, Field<ReflS>, Env, B, S, F> g(ctx, geo, &refl, env);
+      row("gl", "triangle fan", "dense", time_frames(g, cam, model), c);
+    }
+    {
+      ls::gl::TwoPassRenderer<VGeo, VRefl, Env, B, S, Q> g(ctx, vgeo, &vrefl, env);
+      row("gl", "quadrilinear", "VQ (1 pass)", time_frames(g, cam, model), vc);
+    }
+    {
+      ls::gl::TwoPassRenderer<VGeo, VRefl, Env, B, S, F> g(ctx, vgeo, &vrefl, env);
+      row("gl", "triangle fan", "VQ (4 parity passes)", time_frames(g, cam, model), vc);
+    }
+  };
+  run_model(ls::shading::Refract{});
+  run_model(ls::shading::Fresnel{});
+  std::printf("\nx CPU: the CPU dense frame's ms over this row's (same model, same run). PSNR vs CPU: against the CPU "
+              "frame of the same field (dense or VQ).\n");
+  return 0;
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "gl_bench: %s\n", e.what());
+  return 1;
+}
