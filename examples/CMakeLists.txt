@@ -56,3 +56,25 @@ while(_floors)
   lightslab_add_example(${_ex} REQUIRES oiio embree mesh
                         TEST_ARGS --small --out example-output/${_ex} --min-psnr ${_floor})
 endwhile()
+
+# The interactive viewer (examples/viewer): a GLFW window on the GL backend. Its test opens it
+# under Xvfb and compares a screenshot with the headless render of the same view
+# (tests/tool/viewer_test.sh, test tool.viewer).
+find_package(glfw3 3.3 QUIET)
+find_package(CLI11 CONFIG QUIET)
+lightslab_missing_components(_viewer_missing gl oiio embree)
+if(_viewer_missing OR NOT TARGET glfw OR NOT TARGET CLI11::CLI11)
+  message(STATUS "lightslab: skipping example viewer (needs lightslab::gl, oiio, embree, GLFW 3.3 (libglfw3-dev) and CLI11)")
+else()
+  add_executable(viewer viewer/viewer.cpp)
+  set_target_properties(viewer PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/viewer")
+  target_link_libraries(viewer PRIVATE lightslab::lightslab lightslab::gl lightslab::oiio lightslab::embree glfw CLI11::CLI11)
+  target_compile_definitions(viewer PRIVATE LIGHTSLAB_EXAMPLE_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  lightslab_own_target(viewer)
+  if(LIGHTSLAB_BUILD_TESTS AND TARGET lightslab_tool)
+    add_test(NAME tool.viewer
+      COMMAND bash "${PROJECT_SOURCE_DIR}/tests/tool/viewer_test.sh" "$<TARGET_FILE:viewer>"
+              "$<TARGET_FILE:lightslab_tool>" "${CMAKE_CURRENT_SOURCE_DIR}/data" "${CMAKE_BINARY_DIR}/tests/tool-viewer-work")
+    set_tests_properties(tool.viewer PROPERTIES LABELS "tool;gl;example" TIMEOUT 300 COST 100)
+  endif()
+endif()
