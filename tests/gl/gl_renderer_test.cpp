@@ -287,6 +287,23 @@ TEST(GlFaults, AContextThatIsNotCurrentOrMissingIsAClearError) {
   }
   ctx->make_current();
   EXPECT_EQ(r.render(cam).pixels, before);  // nothing was lost: current again, same frame
+  // A lost context (a GPU reset, injected: the driver's status is read the same way) is an error
+  // at the next call, the last frame is kept, and a new context renders again.
+  ls::gl::detail::injected_reset_status() = GL_GUILTY_CONTEXT_RESET;
+  try {
+    r.render(cam);
+    ADD_FAILURE() << "rendered on a lost context";
+  } catch (const ls::gl::ContextError& e) {
+    EXPECT_NE(std::string(e.what()).find("was lost"), std::string::npos) << e.what();
+  }
+  ls::gl::detail::injected_reset_status() = GL_NO_ERROR;
+  EXPECT_EQ(r.frame().pixels, before);
+  {
+    const ls::gl::Context fresh = ls::gl::Context::headless();
+    ls::gl::TwoPassRenderer<Refr, Refl, Env> again(fresh, Scene::get().refr, nullptr, env);
+    EXPECT_EQ(again.render(cam).pixels, before);
+  }
+  ctx->make_current();
   // A platform that is not there is refused by name, not crashed on.
   try {
     auto other = ls::gl::Context::headless({.platform = ls::gl::Platform::device});

@@ -132,6 +132,15 @@ inline bool has_word(const char* list, std::string_view word) {
   return false;
 }
 
+/// Fault injection for tests: a reset status (GL_GUILTY_CONTEXT_RESET, ...) that Context::check
+/// reports as if the driver had, for every context of the process; GL_NO_ERROR (the default):
+/// the driver's own. A GPU reset cannot be caused on purpose, so this is how the handling of a
+/// lost context is tested (tests/gl: GlFaults).
+inline std::atomic<GLenum>& injected_reset_status() noexcept {
+  static std::atomic<GLenum> s{GL_NO_ERROR};
+  return s;
+}
+
 }  // namespace detail
 
 class Context {
@@ -216,7 +225,8 @@ class Context {
                            ": the GL context is not current on this thread (another context was made current, or "
                            "it was released); call make_current() first");
     }
-    const GLenum reset = glGetGraphicsResetStatus();
+    GLenum reset = detail::injected_reset_status().load();
+    if (reset == GL_NO_ERROR) reset = glGetGraphicsResetStatus();
     if (reset != GL_NO_ERROR) {
       const char* kind = reset == GL_GUILTY_CONTEXT_RESET     ? "caused by this context"
                          : reset == GL_INNOCENT_CONTEXT_RESET ? "caused elsewhere"
