@@ -2,8 +2,10 @@
 # Benchmarks (LIGHTSLAB_BUILD_BENCH=ON): every bench/<topic>_bench.cpp becomes executable
 # <build>/bench/<topic>_bench, linked with Google Benchmark, lightslab and every lightslab
 # component that exists. A line "// REQUIRES: <component>..." skips the bench when one is missing.
-# Always -O3; -march=native unless LIGHTSLAB_BENCH_NATIVE=OFF.
+# -O3 (LIGHTSLAB_BENCH_OPT); -march=native unless LIGHTSLAB_BENCH_NATIVE=OFF.
 find_package(benchmark REQUIRED)
+set(LIGHTSLAB_BENCH_OPT "-O3" CACHE STRING
+    "Optimization flag of the benchmarks (scripts/test builds them at -O0: it only checks that they compile)")
 
 set(_components "")
 foreach(_c IN LISTS LIGHTSLAB_COMPONENTS)
@@ -23,6 +25,6 @@ foreach(_src IN LISTS _benches)
   target_link_libraries(${_name} PRIVATE benchmark::benchmark lightslab::lightslab ${_components})
   lightslab_own_target(${_name})
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(${_name} PRIVATE -O3 $<$<BOOL:${LIGHTSLAB_BENCH_NATIVE}>:-march=native>)
+    target_compile_options(${_name} PRIVATE ${LIGHTSLAB_BENCH_OPT} $<$<BOOL:${LIGHTSLAB_BENCH_NATIVE}>:-march=native>)
   endif()
 endforeach()

@@ -18,7 +18,12 @@ fi
 "$tool" bake --sphere 0,0,0,1 --ior 1.5 --st-res 8 --uv-res 32 -o sphere.exr --quiet
 "$tool" bake --sphere 0,0,0,1 --ior 1.5 --code reflection --st-res 8 --uv-res 32 -o refl.exr --quiet
 view=(--eye 0.1,0.05,4 --target 0,0,0 --fov 35 --size 160x120)
-run_viewer() { xvfb-run -a -s "-screen 0 640x480x24" "$viewer" "$@"; }
+# Under ASan, LeakSanitizer reports X11's and Mesa's allocations that live until exit (112 bytes
+# in 2 objects, in unsymbolized driver code): not the viewer's to free. lightslab's own GL code is
+# leak-checked by tests/gl.
+run_viewer() {
+  ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0" xvfb-run -a -s "-screen 0 640x480x24" "$viewer" "$@"
+}
 
 run_viewer sphere.exr --reflect refl.exr --env "$data/city.exr" --material fresnel "${view[@]}" \
   --screenshot shot.png --frames 3 --no-overlay > viewer.txt
