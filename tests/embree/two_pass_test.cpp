@@ -25,6 +25,8 @@
 #include <lightslab/render/two_pass.hpp>
 #include <lightslab/vq/train.hpp>
 
+#include "ray4_scene.hpp"
+
 namespace ls = lightslab;
 
 namespace {
@@ -403,4 +405,36 @@ TEST(TwoPass, AVectorQuantizedFieldRendersLikeItsDecompressedCopy) {
   const auto a = ls::TwoPassRenderer<VF, Refl, Env>(vq_f, nullptr, env).render(cam).pixels;
   const auto b = ls::TwoPassRenderer<Refr, Refl, Env>(back_f, nullptr, env).render(cam).pixels;
   EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(glm::vec3)), 0);
+}
+
+TEST(TwoPass, Ray4CodesAreA4DLookupInTheIlluminationLightField) {
+  // Pass 2 as a 4D lookup (issue 5's pass 2, and the GL backend's reference): a pixel whose ray
+  // hits the object reads the illumination light field at the (u,v,s,t) the geometry field
+  // interpolates (quadrilinear, LightField::lookup_coords); a pixel that misses reads it along
+  // the camera ray (LightField::lookup); silhouettes blend the two by coverage.
+  const auto illum = ls::test::make_illumination();
+  const auto geo = ls::test::make_ray4_geometry(illum.param());
+  const ls::PinholeCamera cam({0.1f, 0.05f, 4.0f}, {0, 0, 0}, {0, 1, 0}, 35.0f, 48, 48);
+  ls::TwoPassRenderer<ls::test::Ray4Geometry, Refl, ls::test::Illumination> r(geo, nullptr, illum);
+  const auto& f = r.render(cam);
+  std::size_t hit = 0, miss = 0, edge = 0;
+  for (std::uint32_t i = 0; i < cam.pixel_count(); ++i) {
+    const ls::Ray ray = cam.ray(i % 48, i / 48);
+    const auto code = geo.lookup(ray);
+    const float c = code.status == ls::QueryStatus::ok ? code.value.coverage : 0.0f;
+    const glm::vec3 bg = illum.lookup(ray).value;
+    glm::vec3 want = bg;
+    if (c > 0.0f) {
+      const glm::vec4 q = code.value.value;
+      glm::vec3 obj;
+      illum.lookup_coords(std::span<const glm::vec4>(&q, 1), std::span<glm::vec3>(&obj, 1), ls::Linear{}, ls::Serial{});
+      want = c < 1.0f ? c * obj + (1.0f - c) * bg : obj;
+    }
+    (c >= 1.0f ? hit : c > 0.0f ? edge : miss) += 1;
+    ASSERT_LT(glm::length(f.pixels[i] - want), 1e-6f) << i;
+    ASSERT_EQ(f.coverage[i], c) << i;
+  }
+  EXPECT_GT(hit, 300u);
+  EXPECT_GT(miss, 300u);
+  EXPECT_GT(edge, 10u);
 }

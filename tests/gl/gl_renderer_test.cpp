@@ -29,6 +29,7 @@
 #include <lightslab/vq/train.hpp>
 
 #include "gl_support.hpp"
+#include "ray4_scene.hpp"
 
 namespace ls = lightslab;
 using ls::test::compare_frames;
@@ -453,4 +454,35 @@ TEST(GlVq, BothGpuMethodsRenderTheCompressedFieldAsItsDecompressedCopy) {
   run(ls::shading::Refract{});
   run(ls::shading::Mirror{});
   run(ls::shading::Fresnel{});
+}
+
+TEST(GlRenderer, Ray4CodesLookUpAnIlluminationLightFieldAsTheCpuDoes) {
+  // Pass 2 as a 4D lookup: the coded-ray image holds (u,v,s,t) in an illumination light field,
+  // read with exact quadrilinear interpolation; the background is the light field along the
+  // camera ray. Against the CPU renderer (tests/embree: the CPU against its own composition).
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  const auto illum = ls::test::make_illumination();
+  const auto geo = ls::test::make_ray4_geometry(illum.param());
+  using G = ls::test::Ray4Geometry;
+  using I = ls::test::Illumination;
+  const ls::PinholeCamera cam({0.1f, 0.05f, 4.0f}, {0, 0, 0}, {0, 1, 0}, 35.0f, 64, 64);
+  ls::TwoPassRenderer<G, Refl, I> cpu(geo, nullptr, illum);
+  ls::gl::TwoPassRenderer<G, Refl, I> gpu(*ctx, geo, nullptr, illum);
+  const auto a = cpu.render(cam), b = gpu.render(cam);
+  const auto d = compare_frames(a, b);
+  EXPECT_EQ(d.coverage_mismatch, 0u) << d;
+  EXPECT_GT(d.pixels, 1000u) << d;
+  EXPECT_LT(d.mean, 1e-5) << d;
+  EXPECT_LT(d.max, 1e-3) << d;
+  EXPECT_LT(d.max_silhouette, 1e-3) << d;
+  std::size_t object = 0;
+  for (float c : b.coverage) object += c > 0.0f;
+  EXPECT_GT(object, 500u);  // the object covers part of the frame, the background the rest
+  EXPECT_LT(object, 4000u);
+  // The triangle fans give Ray4 codes too.
+  using Fan = ls::gl::pass1::TriangleFan;
+  ls::gl::TwoPassRenderer<G, Refl, I, ls::blend::Detect, ls::silhouette::Blend, Fan> fan(*ctx, geo, nullptr, illum);
+  const auto f = compare_frames(a, fan.render(cam));
+  std::cout << "[ ray4 ] quadrilinear: " << d << "\n[ ray4 ] fans: " << f << "\n";
+  EXPECT_LT(f.mean, 0.05) << f;
 }

@@ -30,6 +30,7 @@
 #include "../param/sphere_map.hpp"
 #include "../sample/covered.hpp"
 #include "../sample/direction3.hpp"
+#include "../sample/ray4.hpp"
 #include "../sample/reflection.hpp"
 #include "../sample/rgb.hpp"
 #include "../sample/texcoord2.hpp"
@@ -44,6 +45,8 @@ template <StorageScalar T>
 struct sample_kind<Rgb<T>> : std::integral_constant<int, 0> {};
 template <StorageScalar T>
 struct sample_kind<TexCoord2<T>> : std::integral_constant<int, 0> {};
+template <StorageScalar T>
+struct sample_kind<Ray4<T>> : std::integral_constant<int, 0> {};
 template <StorageScalar T>
 struct sample_kind<Direction3<T>> : std::integral_constant<int, 1> {};
 template <StorageScalar T>
@@ -69,7 +72,7 @@ inline std::string glsl_float(float x) {
 
 }  // namespace detail
 
-/// A sample type the GLSL sources know: Rgb, TexCoord2, Direction3, Reflection, optionally Covered.
+/// A sample type the GLSL sources know: Rgb, TexCoord2, Ray4, Direction3, Reflection, optionally Covered.
 template <class S>
 concept GlslSample = requires { detail::sample_kind<typename detail::covered_inner<S>::type>::value; } &&
                      sample_traits<S>::channels <= 8;
@@ -458,13 +461,15 @@ struct Slab {
   ivec4 vq_block, vq_blocks; // VQ: block shape, blocks per dimension
   int vq_index0, vq_table0;  // VQ: first layer of this slab's index array, of its parity tables
 };
-// TwoPlane::encode: true (status ok) when the ray crosses both rectangles forwards; g = to_grid.
-bool slab_encode(Slab sl, vec3 ro, vec3 rd, out vec4 g) {
+// TwoPlane::encode's classification: 0 no coordinates (parallel, backward, invalid), 1 ok (the ray
+// crosses both rectangles forwards), 2 outside (g unclamped: a lookup clamps it to the edge);
+// g = to_grid(coordinates).
+int slab_encode_status(Slab sl, vec3 ro, vec3 rd, out vec4 g) {
   vec3 ol = ro - sl.origin;
   vec3 o = vec3(dot(ol, sl.x), dot(ol, sl.y), dot(ol, sl.z));
   vec3 d = vec3(dot(rd, sl.x), dot(rd, sl.y), dot(rd, sl.z));
   g = vec4(0.0);
-  if (!(d.z * sl.dir_sign > 0.0)) return false;
+  if (!(d.z * sl.dir_sign > 0.0)) return 0;
   float inv_dz = 1.0 / d.z;
   float ts = (sl.st_z - o.z) * inv_dz, tu = (sl.uv_z - o.z) * inv_dz;
   vec4 c = vec4((fma(tu, d.x, o.x) - sl.uv_min.x) * sl.inv_uv_size.x,
@@ -472,11 +477,15 @@ bool slab_encode(Slab sl, vec3 ro, vec3 rd, out vec4 g) {
                 (fma(ts, d.x, o.x) - sl.st_min.x) * sl.inv_st_size.x,
                 (fma(ts, d.y, o.y) - sl.st_min.y) * sl.inv_st_size.y);
   const float tol = 1e-5;
-  if (any(isnan(c)) || any(isinf(c))) return false;
-  if (any(lessThan(c, vec4(-tol))) || any(greaterThan(c, vec4(1.0 + tol)))) return false;
+  if (any(isnan(c)) || any(isinf(c))) return 0;
+  if (any(lessThan(c, vec4(-tol))) || any(greaterThan(c, vec4(1.0 + tol)))) {
+    g = c * sl.grid_scale;
+    return 2;
+  }
   g = clamp(c, 0.0, 1.0) * sl.grid_scale;
-  return true;
+  return 1;
 }
+bool slab_encode(Slab sl, vec3 ro, vec3 rd, out vec4 g) { return slab_encode_status(sl, ro, rd, g) == 1; }
 )";
 }
 

@@ -320,9 +320,14 @@ class TwoPassRenderer {
 
  public:
   static constexpr bool coordinate_codes = std::same_as<refr_value, CoveredValue<glm::vec2>>;
-  static_assert(coordinate_codes || std::same_as<refr_value, CoveredValue<glm::vec3>>,
-                "gl::TwoPassRenderer: the refraction field's value must be CoveredValue<vec3> (a direction code) or "
-                "CoveredValue<vec2> (environment-map coordinates)");
+  /// Ray4 codes into an illumination light field (a rank-4 Environment), as on the CPU.
+  static constexpr bool ray_codes = std::same_as<refr_value, CoveredValue<glm::vec4>>;
+  static_assert(coordinate_codes || ray_codes || std::same_as<refr_value, CoveredValue<glm::vec3>>,
+                "gl::TwoPassRenderer: the refraction field's value must be CoveredValue<vec3> (a direction code), "
+                "CoveredValue<vec2> (environment-map coordinates) or CoveredValue<vec4> (Ray4 codes)");
+  static_assert(ray_codes == (Environment::rank == 4),
+                "gl::TwoPassRenderer: Ray4 codes are looked up in an illumination light field (rank 4), the other "
+                "codes in an environment map (rank 2)");
   static_assert(GlslSample<refr_sample> && TexelSample<refr_sample>, "gl::TwoPassRenderer: unsupported refraction sample");
   static_assert(GlslSample<refl_sample> && TexelSample<refl_sample>, "gl::TwoPassRenderer: unsupported reflection sample");
   static constexpr bool fan = std::same_as<Pass1, pass1::TriangleFan>;
@@ -351,8 +356,14 @@ class TwoPassRenderer {
   /// Exchanges the environment (uploads it; no re-bake, no new fields).
   void set_environment(const Environment& env) {
     ctx_->check("lightslab::gl::TwoPassRenderer::set_environment");
-    env_ = detail::environment_texture(*ctx_, env);
-    env_size_ = {static_cast<int>(env.extents()[0]), static_cast<int>(env.extents()[1])};
+    if constexpr (ray_codes) {
+      illum_ = detail::upload_slabs(*ctx_, env, "the illumination light field");
+      env_ = illum_.tex;
+      if (pass2_[0]) detail::set_slab(pass2_[0].get(), "illum_slab.", illum_.params[0], 0);
+    } else {
+      env_ = detail::environment_texture(*ctx_, env);
+      env_size_ = {static_cast<int>(env.extents()[0]), static_cast<int>(env.extents()[1])};
+    }
   }
   /// The map the first-surface reflection is looked up in (mirror and Fresnel models), e.g. a
   /// prefiltered one for glossy reflection; null: the environment itself.
@@ -404,6 +415,8 @@ class TwoPassRenderer {
   template <shading::Model M = shading::Refract>
   void draw(const PinholeCamera& camera, M = {}) {
     ctx_->check("lightslab::gl::TwoPassRenderer::render");
+    static_assert(!(M::needs_reflection && ray_codes),
+                  "gl::TwoPassRenderer: with an illumination light field only shading::Refract is rendered so far");
     if constexpr (M::needs_reflection)
       if (!has_reflection_) throw Error("gl::TwoPassRenderer: the " + std::string(M::name) + " model needs a reflection field");
     const Limits& lim = ctx_->limits();
@@ -461,6 +474,7 @@ class TwoPassRenderer {
     glBindTextureUnit(1, refl_code_.get());
     glBindTextureUnit(2, env_->texture.get());
     glBindTextureUnit(3, refl_env_ ? refl_env_->texture.get() : env_->texture.get());
+    glBindTextureUnit(9, env_->texture2 ? env_->texture2.get() : env_->texture.get());
     uniform(p2.get(), "env_size", env_size_);
     uniform(p2.get(), "refl_env_size", refl_env_ ? refl_env_size_ : env_size_);
     glDrawArrays(GL_TRIANGLES, 0, 3);
@@ -546,6 +560,7 @@ class TwoPassRenderer {
     fs += with_reflection ? "#define WITH_REFLECTION 1\n" : "";
     fs += common_glsl() + detail::camera_glsl() + slab_glsl();
     if constexpr (fan) fs += "#define FAN_RESOLVE 1\n";
+    if constexpr (ray_codes) fs += "#define RAY_CODES 1\n";
     fs += sample_glsl<refr_sample>("refr") + fetch_source<refr_sample, refr_vq>("refr", 6) + quad_glsl("refr");
     if (with_reflection)
       fs += sample_glsl<refl_sample>("refl") + fetch_source<refl_sample, refl_vq>("refl", 7) + quad_glsl("refl");
@@ -590,6 +605,10 @@ void main() {
   refr_decode(mat2x4(texelFetch(acc_refr0, px, 0), texelFetch(acc_refr1, px, 0)), value, cov);
   o_code = vec4(value.xyz, cov);
   o_refl = vec4(0.0);
+#ifdef RAY_CODES
+  o_code = value;
+  o_refl.x = cov;
+#endif
 #ifdef WITH_REFLECTION
   refl_decode(mat2x4(texelFetch(acc_refl0, px, 0), texelFetch(acc_refl1, px, 0)), value, cov);
   o_refl = value;
@@ -597,6 +616,7 @@ void main() {
 #else
   vec3 d = camera_dir(px);
   vec4 g;
+  float ray_cov = 0.0;
   o_code = vec4(0.0);
   int k = select_slab(refr_slabs_axis, refr_slabs_count, d);
   if (slab_encode(refr_slabs[k], cam_eye, d, g)) {
@@ -606,8 +626,15 @@ void main() {
     refr_decode(refr_quad(refr_tex, refr_tex2, refr_slabs[k], g), value, cov);
 #endif
     o_code = vec4(value.xyz, cov);
+#ifdef RAY_CODES
+    o_code = value;   // (u, v, s, t) in the illumination field; the coverage goes to o_refl.x
+    ray_cov = cov;
+#endif
   }
   o_refl = vec4(0.0);
+#ifdef RAY_CODES
+  o_refl.x = ray_cov;
+#endif
 #ifdef WITH_REFLECTION
   k = select_slab(refl_slabs_axis, refl_slabs_count, d);
   if (slab_encode(refl_slabs[k], cam_eye, d, g)) {
@@ -795,34 +822,71 @@ void main() {
     fs += "#define MODEL " + std::to_string(mi) + "\n";
     if (coordinate_codes) fs += "#define COORDINATE_CODES 1\n";
     if (std::same_as<Silhouette, silhouette::Hard>) fs += "#define HARD_SILHOUETTE 1\n";
-    fs += common_glsl() + detail::camera_glsl() + env_encode_glsl<env_param>("env") + env_lookup_glsl<env_param>("env");
+    fs += common_glsl() + detail::camera_glsl();
+    if constexpr (ray_codes) {
+      using illum_sample = typename Environment::sample_type;
+      fs += "#define RAY_CODES 1\n" + slab_glsl() + sample_glsl<illum_sample>("illum") +
+            fetch_glsl<illum_sample>("illum") + quad_glsl("illum") + R"(
+uniform Slab illum_slab;
+layout(binding = 2) uniform sampler2DArray illum_tex;
+layout(binding = 9) uniform sampler2DArray illum_tex2;
+// the illumination light field at normalized (u,v,s,t) (LightField::lookup_coords)
+vec3 illum_at(vec4 c) {
+  vec4 v; float cov;
+  illum_decode(illum_quad(illum_tex, illum_tex2, illum_slab, c * illum_slab.grid_scale), v, cov);
+  return v.xyz;
+}
+// along a ray (LightField::lookup): no coordinates -> black, outside -> clamped to the edge
+vec3 illum_ray(vec3 o, vec3 d) {
+  vec4 g;
+  if (slab_encode_status(illum_slab, o, d, g) == 0) return vec3(0.0);
+  vec4 v; float cov;
+  illum_decode(illum_quad(illum_tex, illum_tex2, illum_slab, g), v, cov);
+  return v.xyz;
+}
+)";
+    } else {
+      fs += env_encode_glsl<env_param>("env") + env_lookup_glsl<env_param>("env");
+    }
     fs += R"(
 layout(location = 0) out vec4 o_color;
 layout(binding = 0) uniform sampler2D code_img;
 layout(binding = 1) uniform sampler2D refl_img;
+uniform float hard_threshold;
+#ifndef RAY_CODES
 layout(binding = 2) uniform sampler2DArray env_tex;
 layout(binding = 3) uniform sampler2DArray refl_env_tex;
 uniform ivec2 env_size, refl_env_size;
-uniform float hard_threshold;
 vec3 env_dir(sampler2DArray tex, ivec2 size, vec3 d) {
   vec2 c;
   if (env_encode(d, c) == 0) return vec3(0.0);   // a zero direction looks up nothing: black
   return env_at(tex, size, c);
 }
+#endif
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
   vec4 code = texelFetch(code_img, px, 0);
+#ifdef RAY_CODES
+  float c = texelFetch(refl_img, px, 0).x;
+#else
   float c = code.w;
+#endif
 #ifdef HARD_SILHOUETTE
   c = (c >= hard_threshold && c > 0.0) ? 1.0 : 0.0;
 #endif
   vec3 bg = vec3(0.0);
+#ifdef RAY_CODES
+  if (c < 1.0) bg = illum_ray(cam_eye, camera_dir(px));
+#else
   if (c < 1.0) bg = env_dir(env_tex, env_size, camera_dir(px));
+#endif
   if (!(c > 0.0)) { o_color = vec4(bg, 0.0); return; }
   vec3 refr = vec3(0.0), refl = vec3(0.0);
   float F = 0.0;
 #if MODEL != 1
-#ifdef COORDINATE_CODES
+#if defined(RAY_CODES)
+  refr = illum_at(code);
+#elif defined(COORDINATE_CODES)
   refr = env_at(env_tex, env_size, code.xy);
 #else
   refr = env_dir(env_tex, env_size, code.xyz);
@@ -845,6 +909,7 @@ void main() {
 )";
     p = link_program(*ctx_, "pass 2", detail::fullscreen_vertex_glsl(), fs);
     if constexpr (std::same_as<Silhouette, silhouette::Hard>) uniform(p.get(), "hard_threshold", silhouette_.threshold);
+    if constexpr (ray_codes) detail::set_slab(p.get(), "illum_slab.", illum_.params[0], 0);
     return p;
   }
 
@@ -861,6 +926,7 @@ void main() {
   detail::SlabTexture refr_, refl_;
   bool has_reflection_ = false;
   std::shared_ptr<const FieldTexture> env_, refl_env_;
+  detail::SlabTexture illum_;  // Ray4 codes: the illumination light field
   glm::ivec2 env_size_{0}, refl_env_size_{0};
   VertexArray vao_;
   Texture code_, refl_code_, image_;

@@ -56,6 +56,7 @@
 #include <glm/geometric.hpp>
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
 
 #include "../backend/filter.hpp"
 #include "../concepts/parameterization.hpp"
@@ -148,9 +149,18 @@ class TwoPassRenderer {
  public:
   /// Whether the refraction codes are environment-map coordinates (else directions).
   static constexpr bool coordinate_codes = std::same_as<refr_value, CoveredValue<glm::vec2>>;
-  static_assert(coordinate_codes || std::same_as<refr_value, CoveredValue<glm::vec3>>,
-                "TwoPassRenderer: the refraction field's value must be CoveredValue<vec3> (a direction code) or "
-                "CoveredValue<vec2> (environment-map coordinates)");
+  /// Whether the codes are 4D ray coordinates (Covered<Ray4>) into an illumination light field
+  /// (a rank-4 Environment: LightField<Rgb<...>, TwoPlane, B>): pass 2 is then a quadrilinear
+  /// lookup at the decoded (u,v,s,t), and the background the illumination field along the
+  /// camera ray itself.
+  static constexpr bool ray_codes = std::same_as<refr_value, CoveredValue<glm::vec4>>;
+  static_assert(coordinate_codes || ray_codes || std::same_as<refr_value, CoveredValue<glm::vec3>>,
+                "TwoPassRenderer: the refraction field's value must be CoveredValue<vec3> (a direction code), "
+                "CoveredValue<vec2> (environment-map coordinates) or CoveredValue<vec4> (Ray4: coordinates in an "
+                "illumination light field)");
+  static_assert(ray_codes == (Environment::rank == 4),
+                "TwoPassRenderer: Ray4 codes are looked up in an illumination light field (a rank-4 LightField over "
+                "TwoPlane), direction and coordinate codes in an environment map (rank 2)");
 
   /// `reflection` may be null for shading::Refract.
   TwoPassRenderer(const RefractionField& refraction, const ReflectionField* reflection, const Environment& env,
@@ -181,6 +191,9 @@ class TwoPassRenderer {
 
   template <shading::Model M = shading::Refract, ExecutionPolicy E = Parallel>
   const RenderedFrame& render(const PinholeCamera& camera, M model = {}, const E& exec = {}) {
+    static_assert(!(M::needs_reflection && ray_codes),
+                  "TwoPassRenderer: with an illumination light field only shading::Refract is rendered so far (the "
+                  "reflection codes are directions, and a light field needs rays)");
     if constexpr (M::needs_reflection)
       if (!reflection_) throw Error("TwoPassRenderer: the " + std::string(M::name) + " model needs a reflection field");
     const std::size_t n = camera.pixel_count();
@@ -224,6 +237,8 @@ class TwoPassRenderer {
       using Q = std::remove_cvref_t<decltype(query(std::size_t{0}))>;
       auto& q = [&]() -> std::vector<Q>& {
         if constexpr (std::same_as<Q, glm::vec2>) return q2_;
+        else if constexpr (std::same_as<Q, glm::vec4>) return q4_;
+        else if constexpr (std::same_as<Q, Ray>) return qr_;
         else return q3_;
       }();
       q.resize(idx.size());
@@ -236,13 +251,20 @@ class TwoPassRenderer {
         for (std::size_t k = b; k < e; ++k) out[idx[k]] = vals_[k];
       });
     };
-    auto by_direction = [&](const Environment* env) {
-      return [&, env](std::span<const glm::vec3> q, std::span<env_value> v) { env->lookup(q, v, {}, Linear{}, exec); };
+    auto by_direction = [&](const Environment* env) {  // by the query: a direction (a map) or a ray (a light field)
+      return [&, env]<class Q>(std::span<const Q> q, std::span<env_value> v) { env->lookup(q, v, {}, Linear{}, exec); };
     };
-    compact(bg_idx_, [&](std::size_t i) { return rays_[i].direction; }, by_direction(env_), bg_);
+    if constexpr (ray_codes)
+      compact(bg_idx_, [&](std::size_t i) { return rays_[i]; }, by_direction(env_), bg_);
+    else
+      compact(bg_idx_, [&](std::size_t i) { return rays_[i].direction; }, by_direction(env_), bg_);
     if constexpr (M::needs_refraction)
       for (std::size_t c = 0; c < nch; ++c) {
-        if constexpr (coordinate_codes)
+        if constexpr (ray_codes)
+          compact(obj_idx_, [&](std::size_t i) { return refr_[c][i].value; },
+                  [&](std::span<const glm::vec4> q, std::span<env_value> v) { env_->lookup_coords(q, v, Linear{}, exec); },
+                  refr_rgb_[c]);
+        else if constexpr (coordinate_codes)
           compact(obj_idx_, [&](std::size_t i) { return refr_[c][i].value; },
                   [&](std::span<const glm::vec2> q, std::span<env_value> v) { env_->lookup_coords(q, v, Linear{}, exec); },
                   refr_rgb_[c]);
@@ -267,7 +289,7 @@ class TwoPassRenderer {
             refr = glm::vec3(refr_rgb_[0][i].r, refr_rgb_[1][i].g, refr_rgb_[2][i].b);
           else
             refr = refr_rgb_[0][i];
-          if constexpr (coordinate_codes)  // a pixel no channel's taps covered looks up nothing
+          if constexpr (coordinate_codes || ray_codes)  // a pixel no channel's taps covered looks up nothing
             for (std::size_t k = 0; k < nch; ++k)
               if (!(refr_[k][i].coverage > 0.0f)) refr[static_cast<int>(nch == 3 ? k : 0)] = 0.0f;
         }
@@ -431,6 +453,8 @@ class TwoPassRenderer {
   std::vector<std::uint32_t> bg_idx_, obj_idx_;  // pixels that need the background / the object's codes
   std::vector<glm::vec2> q2_;                     // compact queries and values of one pass-2 lookup
   std::vector<glm::vec3> q3_;
+  std::vector<glm::vec4> q4_;
+  std::vector<Ray> qr_;
   std::vector<env_value> vals_;
   std::vector<env_value> bg_, refl_rgb_;
 };
