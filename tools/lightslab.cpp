@@ -903,9 +903,6 @@ int run_render(const RenderArgs& a) {
         throw ls::Error(f + ": a VQ field; the three fields of a dispersive render must be dense (bake them)");
   if (vq) require_tool_vq(first, h, "render", true, "covered_direction3 or covered_texcoord2");
   const bool gl = a.backend == "gl";
-  if (gl && vq)
-    throw ls::Error(first + ": a VQ field; --backend gl renders dense fields only so far (use --backend cpu, or the "
-                    "field lightslab compress read)");
   if (gl && a.fields.size() == 3)
     throw ls::Error("--backend gl: dispersive (three-field) renders are CPU only so far (use --backend cpu)");
   if (gl && !have_gl())  // before loading anything
@@ -939,6 +936,12 @@ int run_render(const RenderArgs& a) {
       using Env = std::remove_cvref_t<decltype(env)>;
       std::optional<Env> glossy;
       if (a.roughness > 0.0f && M::needs_reflection) glossy.emplace(glossy_map(env, a.roughness));
+      auto run_gl = [&](const auto& refr, const auto* refl, const Env& e, const Env* g) {
+        const GlResult res = render_gl(refr, refl, e, g, camera, model, a.repeat);
+        write_radiance(a.out, res.frame.pixels, res.frame.width, res.frame.height);
+        std::fprintf(stderr, "lightslab render: backend gl on %s\n", res.renderer.c_str());
+        if (a.repeat) std::printf("frame_ms %.3f\n", res.frame_ms);
+      };
       auto run = [&](auto& renderer) {
         if (glossy) renderer.set_reflection_environment(&*glossy);
         const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, model); });
@@ -948,6 +951,10 @@ int run_render(const RenderArgs& a) {
       };
       if (vq) {
         const auto refr = load_vq_slabs<S>(first);
+        if (gl) {
+          run_gl(refr, vq_refl ? &*vq_refl : nullptr, env, glossy ? &*glossy : nullptr);
+          return;
+        }
         ls::TwoPassRenderer<ls::SlabSet<S, ToolVq>, VqRefl, Env> renderer(refr, vq_refl ? &*vq_refl : nullptr, env);
         run(renderer);
         return;
@@ -961,10 +968,7 @@ int run_render(const RenderArgs& a) {
       }
       const Refl* r = refl ? &*refl : nullptr;
       if (gl) {
-        const GlResult g = render_gl(refr[0], r, env, glossy ? &*glossy : nullptr, camera, model, a.repeat);
-        write_radiance(a.out, g.frame.pixels, g.frame.width, g.frame.height);
-        std::fprintf(stderr, "lightslab render: backend gl on %s\n", g.renderer.c_str());
-        if (a.repeat) std::printf("frame_ms %.3f\n", g.frame_ms);
+        run_gl(refr[0], r, env, glossy ? &*glossy : nullptr);
         return;
       }
       if (refr.size() == 3) {

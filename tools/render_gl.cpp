@@ -16,11 +16,11 @@ namespace lightslab_tool {
 #if LIGHTSLAB_TOOL_HAVE_GL
 bool have_gl() { return true; }
 
-template <class Refr, class Env, class Model>
-GlResult render_gl(const Refr& refr, const GlReflSet* refl, const Env& env, const Env* glossy,
+template <class Refr, class Refl, class Env, class Model>
+GlResult render_gl(const Refr& refr, const Refl* refl, const Env& env, const Env* glossy,
                    const ls::PinholeCamera& camera, Model model, unsigned repeat) {
   const ls::gl::Context ctx = ls::gl::Context::headless();
-  ls::gl::TwoPassRenderer<Refr, GlReflSet, Env> renderer(ctx, refr, refl, env);
+  ls::gl::TwoPassRenderer<Refr, Refl, Env> renderer(ctx, refr, refl, env);
   if (glossy) renderer.set_reflection_environment(glossy);
   GlResult r;
   r.renderer = ctx.renderer();
@@ -38,30 +38,35 @@ GlResult render_gl(const Refr& refr, const GlReflSet* refl, const Env& env, cons
 #else
 bool have_gl() { return false; }
 
-template <class Refr, class Env, class Model>
-GlResult render_gl(const Refr&, const GlReflSet*, const Env&, const Env*, const ls::PinholeCamera&, Model, unsigned) {
+template <class Refr, class Refl, class Env, class Model>
+GlResult render_gl(const Refr&, const Refl*, const Env&, const Env*, const ls::PinholeCamera&, Model, unsigned) {
   throw ls::Error("--backend gl: this lightslab was built without the GL backend (lightslab::gl needs OpenGL, EGL "
                   "and libepoxy: Debian libgl-dev libegl-dev libepoxy-dev)");
 }
 #endif
 
 // The instantiations lightslab.cpp uses.
-#define LIGHTSLAB_TOOL_GL_MODELS(Refr, Env)                                                                         \
-  template GlResult render_gl(const Refr&, const GlReflSet*, const Env&, const Env*, const ls::PinholeCamera&,      \
-                              ls::shading::Refract, unsigned);                                                      \
-  template GlResult render_gl(const Refr&, const GlReflSet*, const Env&, const Env*, const ls::PinholeCamera&,      \
-                              ls::shading::Mirror, unsigned);                                                       \
-  template GlResult render_gl(const Refr&, const GlReflSet*, const Env&, const Env*, const ls::PinholeCamera&,      \
+#define LIGHTSLAB_TOOL_GL_MODELS(Refr, Refl, Env)                                                                \
+  template GlResult render_gl(const Refr&, const Refl*, const Env&, const Env*, const ls::PinholeCamera&,        \
+                              ls::shading::Refract, unsigned);                                                   \
+  template GlResult render_gl(const Refr&, const Refl*, const Env&, const Env*, const ls::PinholeCamera&,        \
+                              ls::shading::Mirror, unsigned);                                                    \
+  template GlResult render_gl(const Refr&, const Refl*, const Env&, const Env*, const ls::PinholeCamera&,        \
                               ls::shading::Fresnel, unsigned);
+#define LIGHTSLAB_TOOL_GL_STORAGES(Refr, Env)                 \
+  LIGHTSLAB_TOOL_GL_MODELS(Refr, GlReflSet, Env)              \
+  LIGHTSLAB_TOOL_GL_MODELS(Vq##Refr, GlVqReflSet, Env)
 
 using DirSet = ls::SlabSet<ls::Covered<ls::Direction3<ls::Half>>>;
 using CoordSet = ls::SlabSet<ls::Covered<ls::TexCoord2<ls::Half>>>;
-LIGHTSLAB_TOOL_GL_MODELS(DirSet, ls::EnvironmentMap<ls::LatLong>)
-LIGHTSLAB_TOOL_GL_MODELS(CoordSet, ls::EnvironmentMap<ls::LatLong>)
-LIGHTSLAB_TOOL_GL_MODELS(CoordSet, ls::EnvironmentMap<ls::SphereMap>)
-LIGHTSLAB_TOOL_GL_MODELS(CoordSet, ls::EnvironmentMap<ls::Parabolic>)
-LIGHTSLAB_TOOL_GL_MODELS(CoordSet, ls::EnvironmentMap<ls::DualParaboloid>)
-LIGHTSLAB_TOOL_GL_MODELS(CoordSet, ls::EnvironmentMap<ls::CubeMap>)
-LIGHTSLAB_TOOL_GL_MODELS(CoordSet, ls::EnvironmentMap<ls::Octahedral>)
+using VqDirSet = ls::SlabSet<ls::Covered<ls::Direction3<ls::Half>>, ls::PaperVq>;
+using VqCoordSet = ls::SlabSet<ls::Covered<ls::TexCoord2<ls::Half>>, ls::PaperVq>;
+LIGHTSLAB_TOOL_GL_STORAGES(DirSet, ls::EnvironmentMap<ls::LatLong>)
+LIGHTSLAB_TOOL_GL_STORAGES(CoordSet, ls::EnvironmentMap<ls::LatLong>)
+LIGHTSLAB_TOOL_GL_STORAGES(CoordSet, ls::EnvironmentMap<ls::SphereMap>)
+LIGHTSLAB_TOOL_GL_STORAGES(CoordSet, ls::EnvironmentMap<ls::Parabolic>)
+LIGHTSLAB_TOOL_GL_STORAGES(CoordSet, ls::EnvironmentMap<ls::DualParaboloid>)
+LIGHTSLAB_TOOL_GL_STORAGES(CoordSet, ls::EnvironmentMap<ls::CubeMap>)
+LIGHTSLAB_TOOL_GL_STORAGES(CoordSet, ls::EnvironmentMap<ls::Octahedral>)
 
 }  // namespace lightslab_tool

@@ -16,6 +16,7 @@
 #include <lightslab/param/parabolic.hpp>
 #include <lightslab/param/sphere_map.hpp>
 #include <lightslab/render/shading.hpp>
+#include <lightslab/backend/vq.hpp>
 #include <lightslab/render/two_pass.hpp>
 
 namespace lightslab_tool {
@@ -32,12 +33,14 @@ struct GlResult {
 };
 
 using GlReflSet = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>;
+using GlVqReflSet = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>, ls::PaperVq>;
 
 /// Renders with gl::TwoPassRenderer on a headless context. Refr is a SlabSet of
-/// Covered<Direction3<Half>> (Env: lat-long) or Covered<TexCoord2<Half>> (Env: any map).
+/// Covered<Direction3<Half>> (Env: lat-long) or Covered<TexCoord2<Half>> (Env: any map), dense
+/// (Refl: GlReflSet) or VQ (PaperVq, Refl: GlVqReflSet; rendered from the compressed form).
 /// @throws lightslab::gl::ContextError (no context), lightslab::Error (a field does not fit)
-template <class Refr, class Env, class Model>
-GlResult render_gl(const Refr& refr, const GlReflSet* refl, const Env& env, const Env* glossy,
+template <class Refr, class Refl, class Env, class Model>
+GlResult render_gl(const Refr& refr, const Refl* refl, const Env& env, const Env* glossy,
                    const ls::PinholeCamera& camera, Model model, unsigned repeat);
 
 }  // namespace lightslab_tool

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 # `lightslab render --backend gl`, end to end: the same flags and output as the CPU, the image
-# within float (and half-output) rounding of the CPU's, for direction and coordinate codes and
-# every material; a machine without a GL driver (glvnd given no vendor) is one clear error line,
+# within float (and half-output) rounding of the CPU's, for direction and coordinate codes, every
+# material and a VQ field; a machine without a GL driver (glvnd given no vendor) is one clear error line,
 # exit 1, and no output file; refusals of what the GL backend does not do yet.
 # Usage: gl_test.sh <lightslab executable> <data dir> <scratch dir>
 set -euo pipefail
@@ -43,8 +43,16 @@ expect_error 1 "no headless EGL display" env __EGL_VENDOR_LIBRARY_FILENAMES=/dev
 [[ ! -e none.exr ]] || fail "a failed GL render left an output file"
 ls -a | grep -q '\.tmp' && fail "a failed GL render left a temporary file"
 
-# What the GL backend refuses (so far) and bad flags.
+# Bad flags, and what the GL backend refuses (so far).
 expect_error 2 "is not cpu or gl" "$tool" render sphere.exr --env "$data/studio.exr" -o x.exr --backend vulkan
+# A VQ field renders from its compressed form on the GPU as on the CPU.
 "$tool" compress sphere.exr --codebook 256 -o sphere.vq.exr --quiet
-expect_error 1 "dense fields only" "$tool" render sphere.vq.exr --env "$data/studio.exr" -o x.exr --backend gl
+"$tool" compress refl.exr --codebook 256 -o refl.vq.exr --quiet
+"$tool" render sphere.vq.exr --reflect refl.vq.exr --material fresnel --env "$data/studio.exr" "${cam[@]}" -o cpu.exr
+"$tool" render sphere.vq.exr --reflect refl.vq.exr --material fresnel --env "$data/studio.exr" "${cam[@]}" -o gl.exr \
+  --backend gl 2> /dev/null
+p=$(psnr gl.exr cpu.exr)
+at_least "$p" 50 || fail "VQ: GL image is $p dB from the CPU's, want >= 50"
+"$tool" bake --sphere 0,0,0,1 --ior 1.45,1.5,1.55 --channel R --st-res 4 --uv-res 16 -o red.exr --quiet
+expect_error 1 "three-field" "$tool" render red.exr red.exr red.exr --env "$data/studio.exr" -o x.exr --backend gl
 echo "tool.gl: all checks passed"
