@@ -24,8 +24,12 @@
 ///    v, the criterion of render/seam_mask.hpp, evaluated per pixel on its 16 taps).
 ///
 /// Fields: a LightField over a TwoPlane or a SlabSet of up to `max_slabs` slabs, of any backend
-/// (a `Gl` field keeps its upload, other fields are uploaded when the renderer is made); the
-/// environment any SeamAware map. Not yet on the GPU: PerChannel (dispersion) and VQ storage.
+/// (a `Gl` field keeps its upload, other fields are uploaded when the renderer is made; a `Vq`
+/// field is uploaded compressed and decoded per tap, or by the paper's parity passes with
+/// pass1::TriangleFan); the environment any SeamAware map, or for Covered<Ray4> codes an
+/// illumination light field (one TwoPlane slab; pass 2 is then a quadrilinear 4D lookup, the
+/// refract model only). Not yet on the GPU: PerChannel (dispersion). RenderedFrame's
+/// direction_blended is not counted (0).
 ///
 /// The context must be current on the calling thread for every call (ContextError otherwise,
 /// and when the context was lost).
