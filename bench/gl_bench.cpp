@@ -16,7 +16,8 @@
 // (PaperVq, K = 4096: single-pass decode per tap; fans: the paper's four parity passes), for the
 // refract and fresnel models. For each: frame ms (wall, median of 9, read-back of the RGBA32F
 // frame included), the GPU time of pass 1 and pass 2 (timer queries), and PSNR (8-bit sRGB) against
-// the reference and against the CPU's frame of the same field.
+// the reference and against the CPU's frame of the same field. Then Ray4 codes into an
+// illumination light field (pass 2 as a 4D lookup), on a synthetic scene, CPU and GL.
 //
 //   gl_bench [--quick] [--threads N]
 #include <lightslab/bake/bake.hpp>
@@ -33,6 +34,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -188,7 +190,69 @@ int main(int argc, char** argv) try {
   run_model(ls::shading::Refract{});
   run_model(ls::shading::Fresnel{});
   std::printf("\nx CPU: the CPU dense frame's ms over this row's (same model, same run). PSNR vs CPU: against the CPU "
-              "frame of the same field (dense or VQ).\n");
+              "frame of the same field (dense or VQ).\n\n");
+
+  // Pass 2 as a 4D lookup: Covered<Ray4<Half>> codes into an illumination light field. Until
+  // issue 5 bakes such codes with Embree, a synthetic scene (as tests/support/ray4_scene.hpp):
+  // each ray that hits a sphere of radius 0.8 leaves on a bent path, stored as (u,v,s,t) in an
+  // illumination field of smooth RGB radiance behind it; no reference image, the CPU is the truth.
+  {
+    using R4 = ls::Covered<ls::Ray4<ls::Half>>;
+    const unsigned gst = quick ? 8 : 16, guv = quick ? 128 : 256, ist = quick ? 16 : 32, iuv = quick ? 64 : 128;
+    Field<ls::Rgb<ls::Half>> illum(ls::TwoPlane(ls::PlaneRect{-1.5f, {-2.5f, -2.5f}, {2.5f, 2.5f}, {ist, ist}},
+                                                ls::PlaneRect{-3.5f, {-4.0f, -4.0f}, {4.0f, 4.0f}, {iuv, iuv}}));
+    illum.fill(
+        [](const ls::Ray& r) {
+          const glm::vec3 p = r.origin, d = r.direction;
+          return glm::vec3(0.5f + 0.4f * std::sin(2.0f * p.x + 3.0f * d.x),
+                           0.5f + 0.3f * std::cos(1.5f * p.y - 2.0f * d.y), 0.4f + 0.3f * d.z * d.z);
+        },
+        exec);
+    Field<R4> geo4(ls::TwoPlane(ls::PlaneRect{2.0f, {-1.6f, -1.6f}, {1.6f, 1.6f}, {gst, gst}},
+                                ls::PlaneRect{0.0f, {-1.2f, -1.2f}, {1.2f, 1.2f}, {guv, guv}}));
+    geo4.fill(
+        [&](const ls::Ray& r) {
+          ls::CoveredValue<glm::vec4> out;
+          const glm::vec3 o = r.origin, d = glm::normalize(r.direction);
+          const float b = glm::dot(o, d), c = glm::dot(o, o) - 0.64f, disc = b * b - c;
+          if (disc <= 0.0f) return out;
+          const glm::vec3 hit = o + (-b - std::sqrt(disc)) * d;
+          const ls::Encoded<4> e = illum.param().encode(ls::Ray{hit, glm::normalize(d - 0.35f * hit)});
+          if (e.status != ls::QueryStatus::ok) return out;
+          out.value = e.coord;
+          out.coverage = 1.0f;
+          return out;
+        },
+        exec);
+    const ls::PinholeCamera cam4({0.1f, 0.05f, 4.0f}, {0, 0, 0}, {0, 1, 0}, 35.0f, size, size);
+    using I = Field<ls::Rgb<ls::Half>>;
+    ls::TwoPassRenderer<Field<R4>, Field<ReflS>, I> cpu(geo4, nullptr, illum);
+    const Timed c = time_frames(cpu, cam4, ls::shading::Refract{}, exec);
+    std::printf("Ray4 codes (pass 2 as a 4D lookup, synthetic scene): geometry %u x %u x %u x %u (%.1f MiB), "
+                "illumination %u x %u x %u x %u Rgb<Half>.\n\n",
+                gst, gst, guv, guv, geo4.size_bytes() / 1048576.0, ist, ist, iuv, iuv);
+    std::printf("| backend | pass 1 | frame ms | pass 1 ms | pass 2 ms | x CPU | PSNR vs CPU dB |\n"
+                "|---|---|---|---|---|---|---|\n");
+    auto row4 = [&](const char* backend, const char* p1, const Timed& t) {
+      std::printf("| %s | %s | %.2f | %.3f | %.3f | %.2f | %s |\n", backend, p1, t.ms, t.pass1, t.pass2, c.ms / t.ms,
+                  &t == &c ? "-" : std::to_string(ls::compare_images(t.pixels, c.pixels, size, size, 1.0).psnr_8bit)
+                                       .substr(0, 6)
+                                       .c_str());
+      std::fflush(stdout);
+    };
+    row4("cpu", "quadrilinear", c);
+    {
+      ls::gl::TwoPassRenderer<Field<R4>, Field<ReflS>, I> g(ctx, geo4, nullptr, illum);
+      row4("gl", "quadrilinear", time_frames(g, cam4, ls::shading::Refract{}));
+    }
+    {
+      ls::gl::TwoPassRenderer<Field<R4>, Field<ReflS>, I, ls::blend::Detect, ls::silhouette::Blend,
+                              ls::gl::pass1::TriangleFan>
+          g(ctx, geo4, nullptr, illum);
+      row4("gl", "triangle fan", time_frames(g, cam4, ls::shading::Refract{}));
+    }
+    std::printf("\nPass times: the CPU's wall time, the GPU's timer queries.\n");
+  }
   return 0;
 } catch (const std::exception& e) {
   std::fprintf(stderr, "gl_bench: %s\n", e.what());
