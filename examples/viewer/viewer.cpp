@@ -72,12 +72,7 @@ glm::vec3 parse3(const std::string& s, const char* what) {
 class Overlay {
  public:
   explicit Overlay(const ls::gl::Context& ctx) : ctx_(&ctx) {
-    prog_ = ls::gl::link_program(ctx, "overlay", R"(#version 450 core
-void main() {
-  vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
-  gl_Position = vec4(p, 0.0, 1.0);
-}
-)",
+    prog_ = ls::gl::link_program(ctx, "overlay", ls::gl::fullscreen_vertex_glsl(),
                                  R"(#version 450 core
 uniform int text[16];
 uniform int count;

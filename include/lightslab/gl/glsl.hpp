@@ -350,16 +350,7 @@ inline std::string direction_blend_glsl(const std::string& name) {
   s << "uniform float max_spread;\n"
     << "void " << name << "_blend(sampler2DArray t0, sampler2DArray t1, Slab sl, vec4 g, out vec4 value, out float cov) {\n"
     << R"(  ivec4 i0; vec4 f; ivec4 nx;
-  for (int k = 0; k < 4; ++k) {
-    float top = float(sl.ext[k] - 1);
-    int last = sl.ext[k] > 1 ? sl.ext[k] - 2 : 0;
-    float x = g[k] > 0.0 ? g[k] : 0.0;
-    x = x < top ? x : top;
-    int i = min(int(x), last);
-    i0[k] = i;
-    f[k] = x - float(i);
-    nx[k] = sl.ext[k] > 1 ? 1 : 0;
-  }
+  slab_taps(sl, g, i0, f, nx);
   vec2 uv[16]; float tw[16]; int n = 0;
   mat2x4 acc = mat2x4(0.0);
   vec2 lo = vec2(1e30), hi = vec2(-1e30);
@@ -486,16 +477,9 @@ int slab_encode_status(Slab sl, vec3 ro, vec3 rd, out vec4 g) {
   return 1;
 }
 bool slab_encode(Slab sl, vec3 ro, vec3 rd, out vec4 g) { return slab_encode_status(sl, ro, rd, g) == 1; }
-)";
-}
-
-/// `mat2x4 <name>_quad(sampler2DArray t0, sampler2DArray t1, Slab sl, vec4 g)`: the 16-tap
-/// quadrilinear reconstruction of loaded samples (premultiplied accumulators), taps and lerps as
-/// LinearSampler's. Needs <name>_load and <name>_fetch.
-inline std::string quad_glsl(const std::string& name) {
-  std::ostringstream s;
-  s << "mat2x4 " << name << "_quad(sampler2DArray t0, sampler2DArray t1, Slab sl, vec4 g) {\n"
-    << R"(  ivec4 i0; vec4 f; ivec4 nx;
+// The taps of a linear lookup at grid position g, per dimension (detail::axis_tap): lower index
+// i0, upper weight f, step to the upper neighbour nx (0 where the grid has one sample).
+void slab_taps(Slab sl, vec4 g, out ivec4 i0, out vec4 f, out ivec4 nx) {
   for (int k = 0; k < 4; ++k) {
     float top = float(sl.ext[k] - 1);
     int last = sl.ext[k] > 1 ? sl.ext[k] - 2 : 0;
@@ -506,6 +490,18 @@ inline std::string quad_glsl(const std::string& name) {
     f[k] = x - float(i);
     nx[k] = sl.ext[k] > 1 ? 1 : 0;
   }
+}
+)";
+}
+
+/// `mat2x4 <name>_quad(sampler2DArray t0, sampler2DArray t1, Slab sl, vec4 g)`: the 16-tap
+/// quadrilinear reconstruction of loaded samples (premultiplied accumulators), taps and lerps as
+/// LinearSampler's. Needs <name>_load and <name>_fetch.
+inline std::string quad_glsl(const std::string& name) {
+  std::ostringstream s;
+  s << "mat2x4 " << name << "_quad(sampler2DArray t0, sampler2DArray t1, Slab sl, vec4 g) {\n"
+    << R"(  ivec4 i0; vec4 f; ivec4 nx;
+  slab_taps(sl, g, i0, f, nx);
   // nested lerps in u, v, s, t, as the CPU's LinearSampler: fma(f, b, (1 - f) * a)
   mat2x4 lt[2];
   for (int dt = 0; dt < 2; ++dt) {

@@ -18,12 +18,7 @@ namespace lightslab::gl {
 class Presenter {
  public:
   explicit Presenter(const Context& ctx) : ctx_(&ctx) {
-    program_ = link_program(ctx, "present", R"(#version 450 core
-void main() {
-  vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
-  gl_Position = vec4(p, 0.0, 1.0);
-}
-)",
+    program_ = link_program(ctx, "present", fullscreen_vertex_glsl(),
                             R"(#version 450 core
 layout(binding = 0) uniform sampler2D image;
 uniform ivec2 viewport_origin, viewport_size, image_size;

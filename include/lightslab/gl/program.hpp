@@ -76,6 +76,17 @@ inline Program link_program(const Context& ctx, const std::string& what, const s
   return p;
 }
 
+/// The vertex shader of a full-screen pass: one triangle covering the viewport, drawn with
+/// glDrawArrays(GL_TRIANGLES, 0, 3) and no vertex buffer.
+inline const char* fullscreen_vertex_glsl() {
+  return R"(#version 450 core
+void main() {
+  vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
+  gl_Position = vec4(p, 0.0, 1.0);
+}
+)";
+}
+
 inline void uniform(GLuint p, const std::string& name, float v) { glProgramUniform1f(p, glGetUniformLocation(p, name.c_str()), v); }
 inline void uniform(GLuint p, const std::string& name, int v) { glProgramUniform1i(p, glGetUniformLocation(p, name.c_str()), v); }
 inline void uniform(GLuint p, const std::string& name, glm::vec2 v) {

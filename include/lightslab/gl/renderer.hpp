@@ -289,15 +289,6 @@ inline void set_slab_uniforms(GLuint prog, const std::string& prefix, const Slab
   uniform(prog, prefix + "_count", static_cast<int>(st.params.size()));
 }
 
-inline const char* fullscreen_vertex_glsl() {
-  return R"(#version 450 core
-void main() {
-  vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
-  gl_Position = vec4(p, 0.0, 1.0);
-}
-)";
-}
-
 inline std::string camera_glsl() {
   return R"(
 uniform vec3 cam_eye, cam_forward, cam_right, cam_up;
@@ -649,7 +640,7 @@ void main() {
 #endif
 }
 )";
-    p = link_program(*ctx_, "pass 1", detail::fullscreen_vertex_glsl(), fs);
+    p = link_program(*ctx_, "pass 1", fullscreen_vertex_glsl(), fs);
     detail::set_slab_uniforms(p.get(), "refr_slabs", refr_);
     if (with_reflection) detail::set_slab_uniforms(p.get(), "refl_slabs", refl_);
     if constexpr (std::same_as<Blend, blend::Detect>) uniform(p.get(), "max_spread", blend_.max_spread);
@@ -911,7 +902,7 @@ void main() {
   o_color = vec4(c < 1.0 ? c * L + (1.0 - c) * bg : L, c);
 }
 )";
-    p = link_program(*ctx_, "pass 2", detail::fullscreen_vertex_glsl(), fs);
+    p = link_program(*ctx_, "pass 2", fullscreen_vertex_glsl(), fs);
     if constexpr (std::same_as<Silhouette, silhouette::Hard>) uniform(p.get(), "hard_threshold", silhouette_.threshold);
     if constexpr (ray_codes) detail::set_slab(p.get(), "illum_slab.", illum_.params[0], 0);
     return p;
