@@ -13,6 +13,7 @@
 ///    direction and its Fresnel reflectance), for the paper's section 4.2 combination.
 ///  - `Covered<TexCoord2<T>>` in an environment map's coordinates: made by the code maker
 ///    `EnvCoordCode<T, P>{param}`, passed to `bake(tracer, slabs, options, maker)`.
+///  - `Covered<Ray4<T>>` in an illumination light field's SlabAtlas: `AtlasRay4Code<T>{atlas}`.
 /// A user adds a code by specializing `bake_code` (a static `Code make(const TraceResult&, const
 /// Ray& line)`), or with a code maker (any callable object of (TraceResult, Ray) -> code).
 ///
@@ -46,9 +47,11 @@
 #include "../field/light_field.hpp"
 #include "../field/part.hpp"
 #include "../field/slab_set.hpp"
+#include "../param/slab_atlas.hpp"
 #include "../param/two_plane.hpp"
 #include "../sample/covered.hpp"
 #include "../sample/direction3.hpp"
+#include "../sample/ray4.hpp"
 #include "../sample/reflection.hpp"
 #include "../sample/texcoord2.hpp"
 #include "tracer.hpp"
@@ -138,6 +141,25 @@ struct EnvCoordCode {
     using tr = sample_traits<code_type>;
     if (!r.hit()) return tr::encode({glm::vec2(0.0f), 0.0f});
     const Encoded<2> e = param.encode(r.out.direction);
+    return tr::encode({e.coord, 1.0f});
+  }
+};
+
+/// `Covered<Ray4<T>>` in the coordinates of a SlabAtlas (param/slab_atlas.hpp): the outgoing ray
+/// (its origin the last surface point, its direction the way it leaves) as (u, v, s', t) in the
+/// slab of the illumination light field that holds it, or, where no slab does, its direction in
+/// the atlas's fallback band: the per-sample flag that pass 2 looks the ray up in an environment
+/// map instead (field/illumination.hpp). Coverage is 1 where the line hit and 0 where it missed.
+/// As for EnvCoordCode, paths that end `leak` or `bounce_limit` are stored as the ray they last
+/// travelled along (and counted in BakeStats).
+template <StorageScalar T>
+struct AtlasRay4Code {
+  SlabAtlas atlas;
+  using code_type = Covered<Ray4<T>>;
+  code_type operator()(const TraceResult& r, const Ray&) const noexcept {
+    using tr = sample_traits<code_type>;
+    if (!r.hit()) return tr::encode({glm::vec4(0.0f), 0.0f});
+    const Encoded<4> e = atlas.encode(r.out);
     return tr::encode({e.coord, 1.0f});
   }
 };

@@ -5,7 +5,10 @@
 /// image is measured against, and the baseline a user would otherwise pay for.
 ///
 /// `env` is any callable `glm::vec3(const glm::vec3& unit_direction)` giving the radiance arriving
-/// from a direction (an environment map lookup). Pixels whose ray missed every object see the
+/// from a direction (an environment map lookup), or `glm::vec3(const Ray&)` giving the radiance
+/// along a ray (the near-field surroundings of the object: `SurroundingsRadiance`,
+/// bake/surroundings.hpp); the ray of a pixel that misses is the camera's, that of a refracted
+/// path its outgoing ray from the last surface point, that of the reflection from the first hit. Pixels whose ray missed every object see the
 /// environment directly; covered pixels are shaded with a shading model (render/shading.hpp).
 /// Paths that end `leak` or `bounce_limit` get no refracted light (black refraction part).
 /// With a dispersive material (per-channel IOR) each colour channel is traced with its own index.
@@ -13,6 +16,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <concepts>
 #include <cmath>
 #include <cstdint>
 #include <mutex>
@@ -37,6 +41,16 @@ struct ReferenceImage {
 };
 
 namespace detail {
+/// An environment callable of a ray (near-field surroundings: SurroundingsRadiance) gets the
+/// ray; one of a direction (a map) gets its direction.
+template <class Env>
+glm::vec3 radiance_along(const Env& env, const Ray& r) {
+  if constexpr (std::invocable<const Env&, const Ray&>)
+    return glm::vec3(env(r));
+  else
+    return glm::vec3(env(r.direction));
+}
+
 inline bool scene_is_dispersive(const Scene& s) {
   for (std::uint32_t i = 0; i < s.object_count(); ++i)
     if (s.material(i).is_dispersive()) return true;
@@ -115,12 +129,12 @@ ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const
           local.bounce_limit += r.end == PathEnd::bounce_limit;
           glm::vec3 L;
           if (!r.hit()) {
-            L = env(rays[i].direction);
+            L = detail::radiance_along(env, rays[i]);
           } else {
             glm::vec3 refl(0.0f), refr(0.0f);
-            if constexpr (M::needs_reflection) refl = reflection_env(r.reflected);
+            if constexpr (M::needs_reflection) refl = detail::radiance_along(reflection_env, Ray{r.first_point, r.reflected});
             if constexpr (M::needs_refraction)
-              if (r.valid()) refr = env(r.out.direction);
+              if (r.valid()) refr = detail::radiance_along(env, r.out);
             L = shading::combine(model, r.fresnel, refl, refr);
             if (c == 0) img.coverage[k] += inv_spp;
           }

@@ -21,13 +21,17 @@
 #include <vector>
 
 #include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
 
 #include "../backend/reconstruct.hpp"
 #include "../core/error.hpp"
 #include "../core/parallel.hpp"
 #include "../field/light_field.hpp"
+#include "../param/slab_atlas.hpp"
 #include "../param/two_plane.hpp"
 #include "../sample/covered.hpp"
+#include "../sample/ray4.hpp"
 #include "../sample/texcoord2.hpp"
 
 namespace lightslab {
@@ -41,52 +45,39 @@ class SeamMask {
   SeamMask(const LightField<Covered<TexCoord2<T>>, TwoPlane, B>& field, float max_spread, const E& exec = {}) {
     if (!(max_spread > 0.0f)) throw Error("SeamMask: max_spread must be positive");
     using tr = sample_traits<Covered<TexCoord2<T>>>;
-    const Extents<4> n = field.extents();
-    for (std::size_t d = 0; d < 4; ++d) {
-      cells_[d] = n[d] > 1 ? n[d] - 1 : 1;
-      next_[d] = n[d] > 1 ? 1 : 0;
-    }
-    const std::size_t plane = std::size_t{cells_[0]} * cells_[1];
-    words_per_plane_ = (plane + 63) / 64;
-    bits_.assign(words_per_plane_ * cells_[2] * cells_[3], 0);
-    constexpr float inf = std::numeric_limits<float>::infinity();
-    struct Range {
-      glm::vec2 lo{inf}, hi{-inf};
-    };
-    parallel_for(exec, std::size_t{cells_[2]} * cells_[3], 1, [&](std::size_t begin, std::size_t end) {
-      std::vector<Range> mm(std::size_t{n[0]} * n[1]);
-      for (std::size_t st = begin; st < end; ++st) {
-        const auto cs = static_cast<std::uint32_t>(st % cells_[2]), ct = static_cast<std::uint32_t>(st / cells_[2]);
-        // The (u,v) image of per-sample ranges over the cell's four (s,t) corners (covered only).
-        std::fill(mm.begin(), mm.end(), Range{});
-        for (std::uint32_t k = 0; k < 4; ++k) {
-          const std::uint32_t s = cs + ((k & 1) ? next_[2] : 0), t = ct + ((k & 2) ? next_[3] : 0);
-          for (std::uint32_t v = 0; v < n[1]; ++v)
-            for (std::uint32_t u = 0; u < n[0]; ++u) {
-              const auto a = tr::load(field.at({u, v, s, t}));
-              if (!(a[2] > 0.0f)) continue;
-              const glm::vec2 c(a[0] / a[2], a[1] / a[2]);
-              Range& r = mm[std::size_t{v} * n[0] + u];
-              r.lo = glm::min(r.lo, c);
-              r.hi = glm::max(r.hi, c);
-            }
-        }
-        std::uint64_t* out = bits_.data() + st * words_per_plane_;
-        for (std::uint32_t cv = 0; cv < cells_[1]; ++cv)
-          for (std::uint32_t cu = 0; cu < cells_[0]; ++cu) {
-            Range r;
-            for (std::uint32_t k = 0; k < 4; ++k) {
-              const Range& q = mm[std::size_t{cv + ((k & 2) ? next_[1] : 0)} * n[0] + cu + ((k & 1) ? next_[0] : 0)];
-              r.lo = glm::min(r.lo, q.lo);
-              r.hi = glm::max(r.hi, q.hi);
-            }
-            if (r.hi.x - r.lo.x > max_spread || r.hi.y - r.lo.y > max_spread) {
-              const std::size_t i = std::size_t{cv} * cells_[0] + cu;
-              out[i / 64] |= std::uint64_t{1} << (i % 64);
-            }
-          }
-      }
-    });
+    build(
+        field,
+        [](const Covered<TexCoord2<T>>& s, glm::vec3& key) {
+          const auto a = tr::load(s);
+          if (!(a[2] > 0.0f)) return false;
+          key = {a[0] / a[2], a[1] / a[2], 0.0f};
+          return true;
+        },
+        glm::vec3(max_spread, max_spread, std::numeric_limits<float>::infinity()), exec);
+  }
+
+  /// The mask of a field of `Covered<Ray4<T>>` codes in a SlabAtlas (param/slab_atlas.hpp): a
+  /// cell is flagged where its covered samples lie in different bands (slabs, or a slab and the
+  /// fallback band), or all in the fallback band with directions whose octahedral coordinates
+  /// spread over more than `max_spread` (its folds).
+  /// @throws Error when max_spread is not positive.
+  template <StorageScalar T, class B, ExecutionPolicy E = Parallel>
+  SeamMask(const LightField<Covered<Ray4<T>>, TwoPlane, B>& field, const SlabAtlas& atlas, float max_spread,
+           const E& exec = {}) {
+    if (!(max_spread > 0.0f)) throw Error("SeamMask: max_spread must be positive");
+    using tr = sample_traits<Covered<Ray4<T>>>;
+    build(
+        field,
+        [&atlas](const Covered<Ray4<T>>& s, glm::vec3& key) {
+          const auto a = tr::load(s);
+          if (!(a[4] > 0.0f)) return false;
+          const glm::vec4 c(a[0] / a[4], a[1] / a[4], a[2] / a[4], a[3] / a[4]);
+          const std::size_t b = atlas.band_of(c);
+          const bool fb = b == atlas.fallback_band();
+          key = {float(b), fb ? c.x : 0.0f, fb ? c.y : 0.0f};
+          return true;
+        },
+        glm::vec3(0.5f, max_spread, max_spread), exec);
   }
 
   /// Whether the cell with lower corner `i0` (as axis_tap gives it) is flagged.
@@ -116,6 +107,58 @@ class SeamMask {
   bool empty() const noexcept { return bits_.empty(); }
 
  private:
+  /// Sets the bit of each cell whose covered samples' keys (key(sample, out) -> covered) spread
+  /// over more than `limit` in some component.
+  template <class Field, class Key, ExecutionPolicy E>
+  void build(const Field& field, Key&& key, const glm::vec3& limit, const E& exec) {
+    const Extents<4> n = field.extents();
+    for (std::size_t d = 0; d < 4; ++d) {
+      cells_[d] = n[d] > 1 ? n[d] - 1 : 1;
+      next_[d] = n[d] > 1 ? 1 : 0;
+    }
+    const std::size_t plane = std::size_t{cells_[0]} * cells_[1];
+    words_per_plane_ = (plane + 63) / 64;
+    bits_.assign(words_per_plane_ * cells_[2] * cells_[3], 0);
+    constexpr float inf = std::numeric_limits<float>::infinity();
+    struct Range {
+      glm::vec3 lo{inf}, hi{-inf};
+    };
+    parallel_for(exec, std::size_t{cells_[2]} * cells_[3], 1, [&](std::size_t begin, std::size_t end) {
+      std::vector<Range> mm(std::size_t{n[0]} * n[1]);
+      for (std::size_t st = begin; st < end; ++st) {
+        const auto cs = static_cast<std::uint32_t>(st % cells_[2]), ct = static_cast<std::uint32_t>(st / cells_[2]);
+        // The (u,v) image of per-sample ranges over the cell's four (s,t) corners (covered only).
+        std::fill(mm.begin(), mm.end(), Range{});
+        for (std::uint32_t k = 0; k < 4; ++k) {
+          const std::uint32_t s = cs + ((k & 1) ? next_[2] : 0), t = ct + ((k & 2) ? next_[3] : 0);
+          for (std::uint32_t v = 0; v < n[1]; ++v)
+            for (std::uint32_t u = 0; u < n[0]; ++u) {
+              glm::vec3 c;
+              if (!key(field.at({u, v, s, t}), c)) continue;
+              Range& r = mm[std::size_t{v} * n[0] + u];
+              r.lo = glm::min(r.lo, c);
+              r.hi = glm::max(r.hi, c);
+            }
+        }
+        std::uint64_t* out = bits_.data() + st * words_per_plane_;
+        for (std::uint32_t cv = 0; cv < cells_[1]; ++cv)
+          for (std::uint32_t cu = 0; cu < cells_[0]; ++cu) {
+            Range r;
+            for (std::uint32_t k = 0; k < 4; ++k) {
+              const Range& q = mm[std::size_t{cv + ((k & 2) ? next_[1] : 0)} * n[0] + cu + ((k & 1) ? next_[0] : 0)];
+              r.lo = glm::min(r.lo, q.lo);
+              r.hi = glm::max(r.hi, q.hi);
+            }
+            const glm::vec3 spread = r.hi - r.lo;
+            if (spread.x > limit.x || spread.y > limit.y || spread.z > limit.z) {
+              const std::size_t i = std::size_t{cv} * cells_[0] + cu;
+              out[i / 64] |= std::uint64_t{1} << (i % 64);
+            }
+          }
+      }
+    });
+  }
+
   Extents<4> cells_{}, next_{};
   std::size_t words_per_plane_ = 0;
   std::vector<std::uint64_t> bits_;

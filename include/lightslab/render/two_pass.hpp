@@ -35,6 +35,18 @@
 ///     when the renderer is constructed), so the others keep the fast batch lookup.
 /// Their cost and error are measured in examples/ and bench/ (README).
 ///
+/// Ray4 codes: a refraction field of `Covered<Ray4<T>>` holds each outgoing ray as 4D
+/// coordinates in an illumination light field, and pass 2 is a quadrilinear lookup there (the
+/// paper's section 4.1). The environment is then a rank-4 field: one `LightField<Rgb<...>,
+/// TwoPlane, B>` (codes in its own (u,v,s,t)), or an `Illumination` (field/illumination.hpp:
+/// several slabs and a fallback map, codes baked with `AtlasRay4Code` in its SlabAtlas). With an
+/// Illumination the `CodeBlend` policy applies as for coordinate codes: the seams are the
+/// borders between the atlas's bands, and `blend::Directions` / `blend::Detect` blend the taps of
+/// a pixel as rays (each its point nearest the atlas's centre and its direction) and encode the
+/// blend anew, where codes interpolated across two slabs would address neither (measured in
+/// tests/embree/illumination_test.cpp: 31.0 dB against 21.9 dB with `blend::Codes`). The
+/// background is the illumination along the camera ray.
+///
 /// Silhouettes: the `Silhouette` policy blends the object over the background by coverage
 /// (`silhouette::Blend`, the default) or cuts at a coverage threshold (`silhouette::Hard`).
 ///
@@ -63,6 +75,7 @@
 #include "../core/camera.hpp"
 #include "../core/error.hpp"
 #include "../core/parallel.hpp"
+#include "../param/slab_atlas.hpp"
 #include "../sample/covered.hpp"
 #include "../field/taps.hpp"
 #include "../sample/reflection.hpp"
@@ -154,6 +167,10 @@ class TwoPassRenderer {
   /// lookup at the decoded (u,v,s,t), and the background the illumination field along the
   /// camera ray itself.
   static constexpr bool ray_codes = std::same_as<refr_value, CoveredValue<glm::vec4>>;
+  /// Whether the Ray4 codes address the slabs of an Illumination (field/illumination.hpp) through
+  /// its SlabAtlas: then the `CodeBlend` policy applies to them as to coordinate codes, with the
+  /// atlas's bands as the seams and rays (not directions) blended at them.
+  static constexpr bool atlas_codes = ray_codes && requires(const Environment& e) { e.atlas(); };
   static_assert(coordinate_codes || ray_codes || std::same_as<refr_value, CoveredValue<glm::vec3>>,
                 "TwoPassRenderer: the refraction field's value must be CoveredValue<vec3> (a direction code), "
                 "CoveredValue<vec2> (environment-map coordinates) or CoveredValue<vec4> (Ray4: coordinates in an "
@@ -173,13 +190,19 @@ class TwoPassRenderer {
     } else {
       fields_[0] = &refraction;
     }
-    if constexpr (coordinate_codes && std::same_as<Blend, blend::Detect>)
+    if constexpr ((coordinate_codes || atlas_codes) && std::same_as<Blend, blend::Detect>)
       for (std::size_t c = 0; c < nch; ++c) {
         const refr_field& f = *fields_[c];
+        auto mask = [&](const auto& slab) {
+          if constexpr (atlas_codes)
+            return SeamMask(slab, env.atlas(), blend_.max_spread);
+          else
+            return SeamMask(slab, blend_.max_spread);
+        };
         if constexpr (requires { f.slabs(); })
-          for (const auto& slab : f.slabs()) masks_[c].emplace_back(slab, blend_.max_spread);
+          for (const auto& slab : f.slabs()) masks_[c].push_back(mask(slab));
         else
-          masks_[c].emplace_back(f, blend_.max_spread);
+          masks_[c].push_back(mask(f));
       }
   }
 
@@ -323,14 +346,14 @@ class TwoPassRenderer {
     auto& out = refr_[c];
     auto& status = refr_status_[c];
     const std::size_t n = rays_.size();
-    if constexpr (!coordinate_codes || std::same_as<Blend, blend::Codes>) {
+    if constexpr (!(coordinate_codes || atlas_codes) || std::same_as<Blend, blend::Codes>) {
       field.lookup(std::span<const Ray>(rays_), std::span(out), std::span(status), Linear{}, exec);
       return 0;
     } else if constexpr (std::same_as<Blend, blend::Detect>) {
       // The batch lookup, then direction blending where the pixel's cell is flagged.
       field.lookup(std::span<const Ray>(rays_), std::span(out), std::span(status), Linear{}, exec);
       std::atomic<std::size_t> blended{0};
-      const auto& env_param = env_->param();
+      const auto& env_param = blend_space();
       const auto& masks = masks_[c];
       parallel_for(exec, n, 4096, [&](std::size_t b, std::size_t e) {
         std::size_t local = 0;
@@ -356,7 +379,7 @@ class TwoPassRenderer {
       return blended.load();
     } else {
       std::atomic<std::size_t> blended{0};
-      const auto& env_param = env_->param();
+      const auto& env_param = blend_space();
       parallel_for(exec, n, 1024, [&](std::size_t b, std::size_t e) {
         std::size_t local = 0;
         for (std::size_t i = b; i < e; ++i) {
@@ -369,6 +392,14 @@ class TwoPassRenderer {
       });
       return blended.load();
     }
+  }
+
+  /// Where taps are blended: the environment map's directions, or the atlas's rays.
+  const auto& blend_space() const noexcept {
+    if constexpr (atlas_codes)
+      return env_->atlas();
+    else
+      return env_->param();
   }
 
   struct Blended {
@@ -416,6 +447,44 @@ class TwoPassRenderer {
     } else {
       r.value = {e.coord, cov};
     }
+    r.by_direction = true;
+    return r;
+  }
+
+  /// The ray-space blend of one pixel of atlas Ray4 codes: every covered tap decoded to its ray,
+  /// each ray taken as its point nearest the atlas's centre and its direction, those blended with
+  /// the taps' weights (the direction normalized) and the blended ray encoded back in the atlas
+  /// (which picks its slab anew).
+  Blended blend_pixel(const refr_field& field, const SlabAtlas& atlas, const Ray& ray) const {
+    using code = typename refr_field::sample_type;
+    using tr = sample_traits<code>;
+    glm::vec3 P(0.0f), D(0.0f);
+    glm::vec4 heaviest(0.0f);
+    float best_w = -1.0f, cov = 0.0f;
+    Blended r;
+    const glm::vec3 centre = atlas.center();
+    r.status = visit_taps(field, ray, [&](const code& s, float w) {
+      const auto a = tr::load(s);  // premultiplied: (u c, v c, s c, t c, c)
+      const float cw = a[4] * w;
+      cov += cw;
+      if (!(a[4] > 0.0f)) return;
+      const glm::vec4 c(a[0] / a[4], a[1] / a[4], a[2] / a[4], a[3] / a[4]);
+      const Ray q = atlas.decode(c);
+      P += cw * (q.origin + glm::dot(centre - q.origin, q.direction) * q.direction);
+      D += cw * q.direction;
+      if (cw > best_w) {
+        best_w = cw;
+        heaviest = c;
+      }
+    });
+    if (!has_coordinates(r.status) || !(cov > 0.0f)) {
+      r.value = {glm::vec4(0.0f), has_coordinates(r.status) ? cov : 0.0f};
+      return r;
+    }
+    const float wsum = best_w >= 0.0f ? glm::length(D) : 0.0f;
+    const Encoded<4> e = wsum > 1e-6f ? atlas.encode(Ray{P / cov, D}) : Encoded<4>{};
+    // Rays that cancel out (taps pointing in opposite ways) have no blend: take the heaviest tap.
+    r.value = {e.status == QueryStatus::ok ? e.coord : heaviest, cov};
     r.by_direction = true;
     return r;
   }

@@ -1,0 +1,138 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// lightslab::Illumination<S, EnvMap, B>: the near-field illumination of the paper's section
+/// 4.1: radiance light fields of the surroundings over the slabs of a SlabAtlas
+/// (param/slab_atlas.hpp), one `LightField<S, TwoPlane, B>` per slab (captured with
+/// bake/capture.hpp), and an optional environment map (any rank-2 field with an RGB value,
+/// looked up by direction) for the rays that leave through none of the slabs.
+///
+/// It is what the two-pass renderer's pass 2 reads for `Ray4` codes baked in the atlas
+/// (`AtlasRay4Code`, bake/bake.hpp): `lookup_coords` at the decoded atlas coordinates is a
+/// quadrilinear lookup in the band's slab, or a lookup of the fallback band's direction in the
+/// map; `lookup` of a ray (the background of a frame) encodes the ray in the atlas first. A band
+/// with nothing to look up (the fallback band with no map) gives black.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <optional>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+
+#include "../core/error.hpp"
+#include "../core/parallel.hpp"
+#include "../param/slab_atlas.hpp"
+#include "light_field.hpp"
+
+namespace lightslab {
+
+template <SampleType S, class EnvMap, class B = Cpu<>>
+class Illumination {
+ public:
+  using slab_field = LightField<S, TwoPlane, B>;
+  using value_type = typename slab_field::value_type;
+  using query_type = Ray;
+  using coord_type = glm::vec4;
+  static constexpr std::size_t rank = 4;
+  static_assert(EnvMap::rank == 2, "Illumination: the fallback must be an environment map (a rank-2 field)");
+  static_assert(std::same_as<typename EnvMap::value_type, value_type>,
+                "Illumination: the fallback map and the slabs must decode to the same value type");
+
+  /// The slab fields in the atlas's order; the atlas is made of their parameterizations.
+  /// @throws Error when there are no slabs or too many (SlabAtlas).
+  explicit Illumination(std::vector<slab_field> slabs, std::optional<EnvMap> fallback = std::nullopt)
+      : atlas_(params_of(slabs)), slabs_(std::move(slabs)), fallback_(std::move(fallback)) {}
+
+  const SlabAtlas& atlas() const noexcept { return atlas_; }
+  std::span<const slab_field> slabs() const noexcept { return slabs_; }
+  const slab_field& operator[](std::size_t k) const noexcept { return slabs_[k]; }
+  const std::optional<EnvMap>& fallback() const noexcept { return fallback_; }
+  /// Exchanges the fallback map (no re-bake: the codes do not depend on it).
+  void set_fallback(std::optional<EnvMap> map) { fallback_ = std::move(map); }
+
+  /// Bytes of the slabs' samples and of the map's.
+  std::size_t size_bytes() const noexcept {
+    std::size_t n = fallback_ ? fallback_->size_bytes() : 0;
+    for (const auto& f : slabs_) n += f.size_bytes();
+    return n;
+  }
+
+  /// Radiance at atlas coordinates.
+  value_type at_coord(const glm::vec4& c) const noexcept {
+    const std::size_t b = atlas_.band_of(c);
+    if (b < slabs_.size()) return slabs_[b].at_coord(atlas_.local(c, b), Linear{});
+    if (!fallback_) return value_type{};
+    return fallback_->lookup(atlas_.fallback_direction(c), Linear{}).value;
+  }
+
+  /// Radiance along a ray (encoded in the atlas), with the atlas's status.
+  Lookup<value_type> lookup(const Ray& r) const noexcept {
+    const Encoded<4> e = atlas_.encode(r);
+    if (e.status != QueryStatus::ok) return {value_type{}, e.status};
+    return {at_coord(e.coord), e.status};
+  }
+
+  /// Batch lookup at atlas coordinates (pass 2 of a frame of Ray4 codes). Within each chunk the
+  /// coordinates are grouped by band and each slab's own batch lookup runs on its group.
+  template <class F = Linear, ExecutionPolicy E = Parallel>
+  void lookup_coords(std::span<const glm::vec4> coords, std::span<value_type> out, F = {}, const E& exec = {}) const {
+    if (out.size() != coords.size()) throw Error("Illumination::lookup_coords: output size differs from input size");
+    parallel_for(exec, coords.size(), 4096, [&](std::size_t b, std::size_t e) {
+      std::vector<std::vector<std::uint32_t>> idx(atlas_.band_count());
+      for (std::size_t i = b; i < e; ++i) idx[atlas_.band_of(coords[i])].push_back(static_cast<std::uint32_t>(i));
+      std::vector<glm::vec4> q;
+      std::vector<value_type> v;
+      for (std::size_t k = 0; k < slabs_.size(); ++k) {
+        if (idx[k].empty()) continue;
+        q.resize(idx[k].size());
+        v.resize(idx[k].size());
+        for (std::size_t j = 0; j < q.size(); ++j) q[j] = atlas_.local(coords[idx[k][j]], k);
+        slabs_[k].lookup_coords(std::span<const glm::vec4>(q), std::span(v), Linear{}, Serial{});
+        for (std::size_t j = 0; j < q.size(); ++j) out[idx[k][j]] = v[j];
+      }
+      for (const std::uint32_t i : idx.back())
+        out[i] = fallback_ ? fallback_->lookup(atlas_.fallback_direction(coords[i]), Linear{}).value : value_type{};
+    });
+  }
+
+  /// Batch lookup along rays (the background of a frame); status may be empty.
+  template <class F = Linear, ExecutionPolicy E = Parallel>
+  void lookup(std::span<const Ray> rays, std::span<value_type> out, std::span<QueryStatus> status = {}, F = {},
+              const E& exec = {}) const {
+    if (out.size() != rays.size() || (!status.empty() && status.size() != rays.size()))
+      throw Error("Illumination::lookup: output size differs from input size");
+    std::vector<glm::vec4> c(rays.size());
+    std::vector<QueryStatus> st(rays.size());
+    parallel_for(exec, rays.size(), 4096, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        const Encoded<4> en = atlas_.encode(rays[i]);
+        c[i] = en.coord;
+        st[i] = en.status;
+      }
+    });
+    lookup_coords(std::span<const glm::vec4>(c), out, Linear{}, exec);
+    for (std::size_t i = 0; i < rays.size(); ++i) {
+      if (st[i] != QueryStatus::ok) out[i] = value_type{};
+      if (!status.empty()) status[i] = st[i];
+    }
+  }
+
+ private:
+  static std::vector<TwoPlane> params_of(const std::vector<slab_field>& slabs) {
+    std::vector<TwoPlane> p;
+    p.reserve(slabs.size());
+    for (const auto& f : slabs) p.push_back(f.param());
+    return p;
+  }
+
+  SlabAtlas atlas_;
+  std::vector<slab_field> slabs_;
+  std::optional<EnvMap> fallback_;
+};
+
+}  // namespace lightslab

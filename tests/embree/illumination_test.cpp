@@ -1,0 +1,211 @@
+// SPDX-License-Identifier: MIT
+// Illumination from light fields (the paper's section 4.1): capturing radiance light fields of
+// surroundings, baking Ray4 codes in a SlabAtlas, and pass 2 as a 4D lookup, against independent
+// truth: an analytic textured plane, and the direct Embree reference tracing the same near-field
+// scene.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include <glm/geometric.hpp>
+
+#include <lightslab/bake/bake.hpp>
+#include <lightslab/bake/capture.hpp>
+#include <lightslab/bake/reference.hpp>
+#include <lightslab/bake/surroundings.hpp>
+#include <lightslab/field/aliases.hpp>
+#include <lightslab/field/illumination.hpp>
+#include <lightslab/param/lat_long.hpp>
+#include <lightslab/param/slab_fit.hpp>
+#include <lightslab/render/two_pass.hpp>
+
+#include "near_field.hpp"
+
+namespace ls = lightslab;
+
+namespace {
+
+using Refl = ls::LightField<ls::Covered<ls::Reflection<float>>, ls::TwoPlane, ls::Cpu<>>;
+using Env = ls::EnvironmentMap<ls::LatLong>;
+using Illum = ls::Illumination<ls::Rgb<ls::Half>, Env>;
+using Ray4Field = ls::LightField<ls::Covered<ls::Ray4<ls::Half>>, ls::TwoPlane, ls::Cpu<>>;
+using DirField = ls::LightField<ls::Covered<ls::Direction3<ls::Half>>, ls::TwoPlane, ls::Cpu<>>;
+
+glm::vec3 plane_texture(const glm::vec2& uv) {
+  return glm::vec3(0.5f + 0.4f * std::sin(6.2831853f * 2.0f * uv.x), 0.5f + 0.3f * std::cos(6.2831853f * 1.5f * uv.y),
+                   0.4f + 0.3f * std::sin(6.2831853f * (uv.x + uv.y)));
+}
+
+}  // namespace
+
+TEST(Capture, ARadianceFieldOfAnAnalyticPlaneConvergesWithResolution) {
+  // A plane z = -3 (16 x 16: every line of the slab hits it) with a smooth texture, lit by ambient light 1 alone: its radiance along a ray
+  // is the texture at the ray's hit, computed here in closed form.
+  ls::Surroundings sur;
+  auto tex = std::make_shared<ls::Texture>(ls::Texture::from_function(512, 512, plane_texture));
+  sur.add_quad({-8.0f, -8.0f, -3.0f}, {16.0f, 0.0f, 0.0f}, {0.0f, 16.0f, 0.0f}, ls::Diffuse{tex}, "plane");
+  sur.set_ambient(glm::vec3(1.0f));
+  const ls::Sphere volume{{0, 0, 0}, 0.6f};
+  const auto truth = [](const ls::Ray& r) {
+    const float t = (-3.0f - r.origin.z) / r.direction.z;
+    const glm::vec3 p = r.origin + t * r.direction;
+    return plane_texture({(p.x + 8.0f) / 16.0f, (p.y + 8.0f) / 16.0f});
+  };
+  std::mt19937 g(17);
+  std::uniform_real_distribution<float> u(-0.55f, 0.55f);
+  std::vector<ls::Ray> rays;
+  for (int k = 0; k < 3000; ++k) {
+    const glm::vec3 a(u(g), u(g), 0.4f), b(u(g), u(g), -0.4f);
+    rays.push_back({a, glm::normalize(b - a)});
+  }
+  double previous = 1e9;
+  for (const unsigned n : {4u, 8u, 16u}) {
+    const ls::TwoPlane slab(ls::PlaneRect{0.4f, {-0.6f, -0.6f}, {0.6f, 0.6f}, {n, n}},
+                            ls::PlaneRect{-0.4f, {-0.6f, -0.6f}, {0.6f, 0.6f}, {2 * n, 2 * n}});
+    const auto fields = ls::capture<ls::Rgb<float>>(sur, std::span(&slab, 1), volume, [](const glm::vec3&) {
+      return glm::vec3(0.0f);
+    });
+    ASSERT_EQ(fields.size(), 1u);
+    double se = 0.0, worst = 0.0;
+    for (const ls::Ray& r : rays) {
+      const auto l = fields[0].lookup(r);
+      ASSERT_EQ(l.status, ls::QueryStatus::ok);
+      const glm::vec3 d = l.value - truth(r);
+      se += glm::dot(d, d) / 3.0;
+      worst = std::max(worst, double(std::max({std::abs(d.x), std::abs(d.y), std::abs(d.z)})));
+    }
+    const double rmse = std::sqrt(se / double(rays.size()));
+    std::printf("[ measure  ] capture %ux%u x %ux%u: rmse %.5f, max %.4f\n", n, n, 2 * n, 2 * n, rmse, worst);
+    EXPECT_LT(rmse, 0.35 * previous) << "the error must shrink with resolution (quadrilinear: about 4x per doubling)";
+    EXPECT_LT(worst, 3.5 * rmse + 1e-3);
+    previous = rmse;
+  }
+  EXPECT_LT(previous, 0.002);
+}
+
+TEST(Capture, SamplesAreTheLinesSeenFromInsideTheFreeVolume) {
+  // A wall right behind the slab's (s,t) plane: the lines start where they enter the volume,
+  // so they see the plane in front, not the wall behind.
+  ls::Surroundings sur;
+  sur.add_quad({-4.0f, -4.0f, -3.0f}, {8.0f, 0.0f, 0.0f}, {0.0f, 8.0f, 0.0f}, ls::Diffuse{nullptr, {0.2f, 0.4f, 0.6f}});
+  sur.add_quad({-4.0f, -4.0f, 0.8f}, {8.0f, 0.0f, 0.0f}, {0.0f, 8.0f, 0.0f}, ls::Diffuse{nullptr, {1.0f, 0.0f, 0.0f}});
+  sur.set_ambient(glm::vec3(1.0f));
+  const ls::TwoPlane slab(ls::PlaneRect{1.0f, {-0.5f, -0.5f}, {0.5f, 0.5f}, {3, 3}},
+                          ls::PlaneRect{-0.4f, {-0.5f, -0.5f}, {0.5f, 0.5f}, {3, 3}});
+  const auto f = ls::capture<ls::Rgb<float>>(sur, std::span(&slab, 1), ls::Sphere{{0, 0, 0}, 0.7f},
+                                             [](const glm::vec3&) { return glm::vec3(9.0f); });
+  for (std::uint32_t i = 0; i < f[0].size(); ++i) {
+    const auto s = f[0].at({i % 3, (i / 3) % 3, (i / 9) % 3, i / 27});
+    EXPECT_NEAR(float(s.r), 0.2f, 1e-6f);
+    EXPECT_NEAR(float(s.b), 0.6f, 1e-6f);
+  }
+  EXPECT_THROW(ls::capture<ls::Rgb<float>>(sur, {}, ls::Sphere{}, [](const glm::vec3&) { return glm::vec3(0.0f); }),
+               ls::Error);
+  ls::CaptureOptions bad;
+  bad.spp = 0;
+  EXPECT_THROW(ls::capture<ls::Rgb<float>>(sur, std::span(&slab, 1), ls::Sphere{}, [](const glm::vec3&) {
+    return glm::vec3(0.0f);
+  }, bad), ls::Error);
+}
+
+namespace {
+
+struct NearFieldResult {
+  double psnr_light_field = 0.0, psnr_environment = 0.0, psnr_between = 0.0;
+  double psnr_codes = 0.0;  ///< the light field with blend::Codes (interpolated across slab seams)
+  std::size_t blended = 0;   ///< pixels blended in ray space (blend::Detect)
+  std::size_t pixels = 0, fallback = 0;
+};
+
+double masked_psnr(const std::vector<glm::vec3>& a, const std::vector<glm::vec3>& b, const std::vector<char>& mask) {
+  double se = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (!mask[i]) continue;
+    const glm::vec3 d = a[i] - b[i];
+    se += glm::dot(d, d) / 3.0;
+    ++n;
+  }
+  return 10.0 * std::log10(1.0 / std::max(se / double(std::max<std::size_t>(n, 1)), 1e-20));
+}
+
+/// The glass sphere in the near-field room at `scale`, three ways: Ray4 codes into an
+/// illumination light field, direction codes into an environment map captured at the sphere's
+/// centre, and the direct reference; PSNR over the pixels all three see as object.
+NearFieldResult near_field(float scale, unsigned st = 16, unsigned uv = 24) {
+  ls::Surroundings sur;
+  ls::test::add_near_field_room(sur, scale);
+  ls::Scene scene;
+  ls::test::add_near_field_object(scene);
+  const ls::Tracer tracer(scene);
+  const glm::vec3 eye(0.15f, 0.25f, 2.6f);
+  const ls::PinholeCamera cam(eye, {0, 0, 0}, {0, 1, 0}, 26.0f, 72, 72);
+  const ls::TwoPlane view = ls::fit_view_slab(ls::test::near_field_sphere, eye, 0.2f, {6, 6}, {64, 64});
+
+  const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {st, st}, {uv, uv});
+  const std::vector<ls::TwoPlane> slabs(box.begin(), box.end());
+  Env env = ls::capture_environment(sur, glm::vec3(0.0f), ls::LatLong(128, 64), ls::test::Sky{});
+  Illum illum(ls::capture<ls::Rgb<ls::Half>>(sur, slabs, ls::test::near_field_volume, ls::test::Sky{}), env);
+
+  auto ray4 = ls::bake(tracer, view, ls::BakeOptions{}, ls::AtlasRay4Code<ls::Half>{illum.atlas()});
+  auto dirs = ls::bake<ls::Covered<ls::Direction3<ls::Half>>>(tracer, view);
+  const Ray4Field& r4 = ray4.slabs[0];
+  const DirField& d3 = dirs.slabs[0];
+
+  ls::TwoPassRenderer<Ray4Field, Refl, Illum> lf(r4, nullptr, illum);
+  ls::TwoPassRenderer<DirField, Refl, Env> em(d3, nullptr, env);
+  const auto a = lf.render(cam);
+  ls::TwoPassRenderer<Ray4Field, Refl, Illum, ls::blend::Codes> lf_codes(r4, nullptr, illum);
+  const auto c = lf_codes.render(cam);
+  const auto b = em.render(cam);
+  const auto ref = ls::render_reference(scene, cam, ls::SurroundingsRadiance{&sur, ls::test::Sky{}});
+
+  NearFieldResult r;
+  std::vector<char> mask(cam.pixel_count(), 0);
+  for (std::size_t i = 0; i < mask.size(); ++i) {
+    mask[i] = ref.coverage[i] >= 1.0f && a.coverage[i] >= 1.0f && b.coverage[i] >= 1.0f;
+    r.pixels += mask[i];
+  }
+  for (std::uint32_t i = 0; i < r4.size(); ++i) {
+    const auto s = ls::sample_traits<ls::Covered<ls::Ray4<ls::Half>>>::decode(ls::sample_traits<ls::Covered<ls::Ray4<ls::Half>>>::load(
+        r4.storage().data()[i]));
+    if (s.coverage > 0.0f && illum.atlas().band_of(s.value) == illum.atlas().fallback_band()) ++r.fallback;
+  }
+  r.psnr_light_field = masked_psnr(a.pixels, ref.pixels, mask);
+  r.psnr_environment = masked_psnr(b.pixels, ref.pixels, mask);
+  r.psnr_between = masked_psnr(a.pixels, b.pixels, mask);
+  r.psnr_codes = masked_psnr(c.pixels, ref.pixels, mask);
+  r.blended = a.direction_blended;
+  std::printf("[ measure  ] surroundings at %gx: light field %.2f dB, environment map %.2f dB, between them %.2f dB "
+              "(%zu object pixels; %zu samples fell back to the map); codes interpolated across slab seams %.2f dB (%zu pixels "
+              "blended as rays)\n",
+              scale, r.psnr_light_field, r.psnr_environment, r.psnr_between, r.pixels, r.fallback, r.psnr_codes, r.blended);
+  return r;
+}
+
+}  // namespace
+
+TEST(NearField, LightFieldIlluminationIsCloserToTheReferenceThanAnEnvironmentMap) {
+  const NearFieldResult r = near_field(1.0f);
+  ASSERT_GT(r.pixels, 1000u);
+  EXPECT_GT(r.psnr_light_field, r.psnr_environment + 10.0);  // measured 31.0 against 16.2 dB
+  EXPECT_GT(r.psnr_light_field, 28.0);
+  // Codes interpolated across the seams between slabs read between them; blend::Detect blends
+  // those pixels' taps as rays (measured 31.0 against 21.9 dB).
+  EXPECT_GT(r.blended, 50u);
+  EXPECT_GT(r.psnr_light_field, r.psnr_codes + 5.0);
+  EXPECT_EQ(r.fallback, 0u) << "every ray leaving the sphere starts inside the box slabs' bound";
+}
+
+TEST(NearField, FarAwaySurroundingsGiveBothTheSameAnswer) {
+  // 100 times farther: the map seen from the centre is now right, and the light field differs
+  // from the map by what it differs from the reference: its own (angular) sampling error.
+  const NearFieldResult r = near_field(100.0f);
+  ASSERT_GT(r.pixels, 1000u);
+  EXPECT_GT(r.psnr_environment, 35.0);
+  EXPECT_NEAR(r.psnr_between, r.psnr_light_field, 1.0);
+  EXPECT_GT(r.psnr_between, 22.0);  // at 1x the two differ by parallax: 16.7 dB
+}

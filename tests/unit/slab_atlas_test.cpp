@@ -1,0 +1,184 @@
+// SPDX-License-Identifier: MIT
+// SlabAtlas: Ray4 codes over several slabs and a fallback band. Round trips of rays (the point on
+// the planes and the direction), grazing rays, the band edges under 8-bit quantization, the
+// fallback band, and the Illumination field's lookups against its slabs' own.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <glm/geometric.hpp>
+
+#include <lightslab/field/illumination.hpp>
+#include <lightslab/field/light_field.hpp>
+#include <lightslab/param/octahedral.hpp>
+#include <lightslab/param/slab_atlas.hpp>
+#include <lightslab/param/slab_fit.hpp>
+#include <lightslab/sample/covered.hpp>
+#include <lightslab/sample/ray4.hpp>
+#include <lightslab/sample/rgb.hpp>
+
+namespace ls = lightslab;
+
+namespace {
+
+/// Distance of point p from the line of r, and 1 - cos of the angle between the directions.
+struct LineError {
+  double distance, angle;
+};
+LineError line_error(const ls::Ray& truth, const ls::Ray& r) {
+  const glm::dvec3 d = glm::normalize(glm::dvec3(truth.direction));
+  const glm::dvec3 p = glm::dvec3(r.origin) - glm::dvec3(truth.origin);
+  const glm::dvec3 perp = p - glm::dot(p, d) * d;
+  return {glm::length(perp), 1.0 - glm::dot(d, glm::normalize(glm::dvec3(r.direction)))};
+}
+
+glm::vec3 random_unit(std::mt19937& g) {
+  std::normal_distribution<float> n;
+  for (;;) {
+    const glm::vec3 v(n(g), n(g), n(g));
+    if (glm::length(v) > 1e-3f) return glm::normalize(v);
+  }
+}
+
+}  // namespace
+
+TEST(SlabAtlas, RoundTripOfRaysThroughOneSlabIncludingGrazingOnes) {
+  // One wide slab (planes 1 apart, 400 wide): rays up to 89.5 degrees from its axis still cross both.
+  const ls::TwoPlane slab(ls::PlaneRect{0.0f, {-200.0f, -200.0f}, {200.0f, 200.0f}, {16, 16}},
+                          ls::PlaneRect{1.0f, {-200.0f, -200.0f}, {200.0f, 200.0f}, {32, 32}});
+  const ls::SlabAtlas atlas({slab});
+  EXPECT_EQ(atlas.band_count(), 2u);
+  std::mt19937 g(7);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f), phi(0.0f, 6.2831853f);
+  double worst_d = 0.0, worst_a = 0.0;
+  for (const float deg : {0.0f, 30.0f, 60.0f, 80.0f, 85.0f, 88.0f, 89.0f, 89.5f}) {
+    for (int k = 0; k < 200; ++k) {
+      const float th = glm::radians(deg), ph = phi(g);
+      const glm::vec3 d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+      const ls::Ray ray{glm::vec3(20.0f * u(g), 20.0f * u(g), 0.5f), d};
+      const ls::Encoded<4> e = atlas.encode(ray);
+      ASSERT_EQ(e.status, ls::QueryStatus::ok);
+      ASSERT_EQ(atlas.band_of(e.coord), 0u) << "a ray through both rectangles is in the slab, at " << deg << " deg";
+      const ls::Ray back = atlas.decode(e.coord);
+      EXPECT_NEAR(back.origin.z, 0.0f, 1e-6f);  // on the (s,t) plane
+      const LineError err = line_error(ray, back);
+      worst_d = std::max(worst_d, err.distance);
+      worst_a = std::max(worst_a, err.angle);
+    }
+  }
+  // Float coordinates over 400 units resolve about 3e-5 units on each plane; measured worst
+  // distance of the decoded line from the true one 4.6e-5, its direction within 1e-9 of 1 - cos.
+  std::printf("[ measure  ] one slab: worst line distance %.3g, worst 1 - cos %.3g\n", worst_d, worst_a);
+  EXPECT_LT(worst_d, 3e-4);
+  EXPECT_LT(worst_a, 1e-8);
+}
+
+TEST(SlabAtlas, SixBoxSlabsHoldEveryRayThroughTheBound) {
+  const ls::Sphere bound{{0.3f, -0.2f, 0.1f}, 1.0f};
+  const auto box = ls::fit_box_slabs(bound, {8, 8}, {16, 16});
+  const ls::SlabAtlas atlas(std::vector<ls::TwoPlane>(box.begin(), box.end()));
+  EXPECT_EQ(atlas.band_count(), 7u);
+  std::mt19937 g(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  std::vector<int> used(7, 0);
+  double worst = 0.0;
+  for (int k = 0; k < 4000; ++k) {
+    glm::vec3 p;
+    do p = glm::vec3(u(g), u(g), u(g));
+    while (glm::length(p) > 1.0f);
+    const ls::Ray ray{bound.center + 0.999f * p, random_unit(g)};
+    const ls::Encoded<4> e = atlas.encode(ray);
+    ASSERT_EQ(e.status, ls::QueryStatus::ok);
+    const std::size_t b = atlas.band_of(e.coord);
+    ASSERT_LT(b, 6u) << "a ray from inside the bound found no slab";
+    ++used[b];
+    const ls::Ray back = atlas.decode(e.coord);
+    const LineError err = line_error(ray, back);
+    worst = std::max(worst, err.distance);
+    EXPECT_LT(err.angle, 1e-9);
+  }
+  for (int b = 0; b < 6; ++b) EXPECT_GT(used[b], 300) << "slab " << b;
+  EXPECT_LT(worst, 1e-5);
+}
+
+TEST(SlabAtlas, RaysNoSlabHoldsGoToTheFallbackBandWithTheirDirection) {
+  const ls::TwoPlane slab(ls::PlaneRect{1.0f, {-1.0f, -1.0f}, {1.0f, 1.0f}, {4, 4}},
+                          ls::PlaneRect{-1.0f, {-1.0f, -1.0f}, {1.0f, 1.0f}, {4, 4}});
+  const ls::SlabAtlas atlas({slab});
+  std::mt19937 g(3);
+  for (int k = 0; k < 500; ++k) {
+    const glm::vec3 d = random_unit(g);
+    const ls::Ray ray{glm::vec3(5.0f, 0.0f, 0.0f), d};  // beside the slab: never through both rectangles
+    const ls::Encoded<4> e = atlas.encode(ray);
+    ASSERT_EQ(e.status, ls::QueryStatus::ok);
+    ASSERT_EQ(atlas.band_of(e.coord), atlas.fallback_band());
+    EXPECT_GT(glm::dot(atlas.decode(e.coord).direction, d), 1.0f - 1e-5f);
+  }
+  // A backward ray through both rectangles is not held either.
+  EXPECT_EQ(atlas.band_of(atlas.encode(ls::Ray{{0, 0, 0}, {0, 0, 1}}).coord), atlas.fallback_band());
+  EXPECT_EQ(atlas.band_of(atlas.encode(ls::Ray{{0, 0, 0}, {0, 0, -1}}).coord), 0u);
+  // Invalid rays have no coordinates.
+  EXPECT_EQ(atlas.encode(ls::Ray{{0, 0, 0}, {0, 0, 0}}).status, ls::QueryStatus::invalid);
+  EXPECT_EQ(atlas.encode(ls::Ray{{NAN, 0, 0}, {0, 0, -1}}).status, ls::QueryStatus::invalid);
+  EXPECT_EQ(atlas.encode(ls::Ray{{0, 0, 0}, {0, INFINITY, -1}}).status, ls::QueryStatus::invalid);
+}
+
+TEST(SlabAtlas, BandEdgesSurviveEightBitCodes) {
+  const auto box = ls::fit_box_slabs(ls::Sphere{{0, 0, 0}, 1.0f}, {4, 4}, {4, 4});
+  for (std::size_t K : {1u, 2u, 6u}) {
+    const ls::SlabAtlas atlas(std::vector<ls::TwoPlane>(box.begin(), box.begin() + K));
+    using tr = ls::sample_traits<ls::Ray4<ls::Unorm8>>;
+    for (std::size_t k = 0; k < K; ++k)
+      for (float s : {0.0f, 1e-3f, 0.5f, 0.999f, 1.0f}) {
+        const glm::vec4 c = atlas.to_atlas(k, {0.25f, 0.75f, s, 0.5f});
+        const glm::vec4 q = tr::decode(tr::load(tr::encode(c)));  // through 8 bits
+        EXPECT_EQ(atlas.band_of(q), k) << "K " << K << " slab " << k << " s " << s;
+        EXPECT_NEAR(atlas.local(q, k).z, s, 1.0f * K / 255.0f + 1e-6f);
+        EXPECT_NEAR(atlas.local(c, k).z, s, 1e-6f);  // exact in float
+      }
+  }
+}
+
+TEST(Illumination, LookupsAreTheSlabsOwnAndTheFallbackMapsOutsideThem) {
+  using F = ls::LightField<ls::Rgb<float>, ls::TwoPlane>;
+  using Map = ls::LightField<ls::Rgb<float>, ls::Octahedral>;
+  const auto box = ls::fit_box_slabs(ls::Sphere{{0, 0, 0}, 1.0f}, {6, 6}, {10, 10});
+  std::vector<F> slabs;
+  for (int k = 0; k < 2; ++k) {
+    F f(box[k]);
+    f.fill([k](const ls::Ray& r) { return glm::vec3(0.5f + 0.3f * r.origin.y, 0.4f + 0.2f * r.direction.x, float(k)); });
+    slabs.push_back(std::move(f));
+  }
+  Map map(ls::Octahedral(64, 64));
+  map.fill([](const glm::vec3& d) { return glm::vec3(0.0f, 0.0f, 2.0f + d.z); });
+  const ls::Illumination<ls::Rgb<float>, Map> illum(slabs, map);
+  std::mt19937 g(5);
+  std::vector<ls::Ray> rays;
+  for (int k = 0; k < 1000; ++k) rays.push_back({glm::vec3(0.0f), random_unit(g)});
+  std::vector<glm::vec3> batch(rays.size());
+  std::vector<ls::QueryStatus> st(rays.size());
+  illum.lookup(rays, batch, st);
+  int in_slab = 0, in_map = 0;
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    ASSERT_EQ(st[i], ls::QueryStatus::ok);
+    const std::size_t b = illum.atlas().select(rays[i]);
+    glm::vec3 want;
+    if (b < 2) {
+      want = slabs[b].lookup(rays[i]).value;
+      ++in_slab;
+    } else {
+      want = map.lookup(rays[i].direction).value;
+      ++in_map;
+    }
+    EXPECT_LT(glm::length(batch[i] - want), 1e-5f) << i;
+    EXPECT_LT(glm::length(illum.lookup(rays[i]).value - batch[i]), 1e-6f);
+  }
+  EXPECT_GT(in_slab, 100);
+  EXPECT_GT(in_map, 100);
+  // No map: the fallback band is black.
+  const ls::Illumination<ls::Rgb<float>, Map> bare(slabs);
+  EXPECT_EQ(bare.lookup(ls::Ray{{0, 0, 0}, {0, 0, 1}}).value, glm::vec3(0.0f));
+  EXPECT_EQ(bare.size_bytes(), slabs[0].size_bytes() + slabs[1].size_bytes());
+}
