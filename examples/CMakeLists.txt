@@ -57,6 +57,12 @@ while(_floors)
                         TEST_ARGS --small --out example-output/${_ex} --min-psnr ${_floor})
 endwhile()
 
+# Near-field illumination (issue 5): environment map against illumination light field against the
+# direct reference. Guards under the --small --sphere values measured: light field 26.45 dB on the
+# object, 4.4 dB above the environment map.
+lightslab_add_example(near_field REQUIRES oiio embree mesh
+                      TEST_ARGS --small --sphere --out example-output/near_field --min-psnr 25 --min-gap 3)
+
 # The interactive viewer (examples/viewer): a GLFW window on the GL backend. Its test opens it
 # under Xvfb and compares a screenshot with the headless render of the same view
 # (tests/tool/viewer_test.sh, test tool.viewer).

@@ -229,6 +229,11 @@ if(TARGET lightslab_tool)
             "${PROJECT_SOURCE_DIR}/examples/data" "${CMAKE_CURRENT_BINARY_DIR}/tool-faults-work"
             "${PROJECT_SOURCE_DIR}/fuzz/regressions")
   set_tests_properties(tool.faults PROPERTIES LABELS tool TIMEOUT 300 COST 200)
+  # Near-field illumination: capture, bake --code ray4, render, reference --room (tests/tool/illumination_test.sh).
+  add_test(NAME tool.illumination
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tool/illumination_test.sh" "$<TARGET_FILE:lightslab_tool>"
+            "${PROJECT_SOURCE_DIR}/examples/data" "${CMAKE_CURRENT_BINARY_DIR}/tool-illumination-work")
+  set_tests_properties(tool.illumination PROPERTIES LABELS tool TIMEOUT 300 COST 100)
   # render --backend gl against the CPU, and GL missing (tests/tool/gl_test.sh).
   if(TARGET lightslab::gl)
     add_test(NAME tool.gl

@@ -177,6 +177,18 @@ TEST(Illumination, LookupsAreTheSlabsOwnAndTheFallbackMapsOutsideThem) {
   }
   EXPECT_GT(in_slab, 100);
   EXPECT_GT(in_map, 100);
+  // With a free volume, a ray whose line passes by it reads the map, one through it the slab.
+  ls::Illumination<ls::Rgb<float>, Map> bounded(slabs, map);
+  bounded.set_free_volume(ls::Sphere{{0, 0, 0}, 1.0f});
+  const ls::Ray through{{0.0f, 0.0f, 0.0f}, box[0].frame().z * (box[0].uv_plane().z > box[0].st_plane().z ? 1.0f : -1.0f)};
+  ASSERT_EQ(illum.atlas().select(through), 0u);
+  EXPECT_EQ(bounded.lookup(through).value, illum.lookup(through).value);
+  const glm::vec3 side = glm::normalize(glm::cross(through.direction, glm::vec3(0.3f, 0.5f, 0.7f)));
+  const ls::Ray by{1.2f * side, through.direction};  // parallel, 1.2 from the centre
+  if (illum.atlas().select(by) == 0u) {
+    EXPECT_EQ(bounded.lookup(by).value, map.lookup(by.direction).value);
+    EXPECT_NE(illum.lookup(by).value, map.lookup(by.direction).value);
+  }
   // No map: the fallback band is black.
   const ls::Illumination<ls::Rgb<float>, Map> bare(slabs);
   EXPECT_EQ(bare.lookup(ls::Ray{{0, 0, 0}, {0, 0, 1}}).value, glm::vec3(0.0f));

@@ -21,10 +21,12 @@
 #include <utility>
 #include <vector>
 
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
 #include "../core/error.hpp"
+#include "../core/mesh.hpp"
 #include "../core/parallel.hpp"
 #include "../param/slab_atlas.hpp"
 #include "light_field.hpp"
@@ -54,6 +56,13 @@ class Illumination {
   const std::optional<EnvMap>& fallback() const noexcept { return fallback_; }
   /// Exchanges the fallback map (no re-bake: the codes do not depend on it).
   void set_fallback(std::optional<EnvMap> map) { fallback_ = std::move(map); }
+  /// The free volume the slabs were captured from (bake/capture.hpp). When set, a ray looked up
+  /// along (`lookup`: the background of a frame) whose line misses it reads the fallback map: the
+  /// captured lines that pass by the volume start outside it, where the surroundings may be, and
+  /// hold what is seen from there. Codes (`lookup_coords`) are not affected: the rays that leave
+  /// an object inside the volume always pass through it.
+  void set_free_volume(std::optional<Sphere> volume) noexcept { volume_ = volume; }
+  const std::optional<Sphere>& free_volume() const noexcept { return volume_; }
 
   /// Bytes of the slabs' samples and of the map's.
   std::size_t size_bytes() const noexcept {
@@ -72,7 +81,7 @@ class Illumination {
 
   /// Radiance along a ray (encoded in the atlas), with the atlas's status.
   Lookup<value_type> lookup(const Ray& r) const noexcept {
-    const Encoded<4> e = atlas_.encode(r);
+    const Encoded<4> e = encode(r);
     if (e.status != QueryStatus::ok) return {value_type{}, e.status};
     return {at_coord(e.coord), e.status};
   }
@@ -110,7 +119,7 @@ class Illumination {
     std::vector<QueryStatus> st(rays.size());
     parallel_for(exec, rays.size(), 4096, [&](std::size_t b, std::size_t e) {
       for (std::size_t i = b; i < e; ++i) {
-        const Encoded<4> en = atlas_.encode(rays[i]);
+        const Encoded<4> en = encode(rays[i]);
         c[i] = en.coord;
         st[i] = en.status;
       }
@@ -123,6 +132,20 @@ class Illumination {
   }
 
  private:
+  /// The atlas's coordinates of a ray, in the fallback band when its line misses the free volume.
+  Encoded<4> encode(const Ray& r) const noexcept {
+    Encoded<4> e = atlas_.encode(r);
+    if (e.status == QueryStatus::ok && volume_ && atlas_.band_of(e.coord) < slabs_.size()) {
+      const glm::vec3 d = glm::normalize(r.direction), f = r.origin - volume_->center;
+      const glm::vec3 closest = f - glm::dot(f, d) * d;
+      if (glm::dot(closest, closest) > volume_->radius * volume_->radius) {
+        const Encoded<4> dir = atlas_.encode_fallback(d);
+        e.coord = dir.coord;
+      }
+    }
+    return e;
+  }
+
   static std::vector<TwoPlane> params_of(const std::vector<slab_field>& slabs) {
     std::vector<TwoPlane> p;
     p.reserve(slabs.size());
@@ -133,6 +156,7 @@ class Illumination {
   SlabAtlas atlas_;
   std::vector<slab_field> slabs_;
   std::optional<EnvMap> fallback_;
+  std::optional<Sphere> volume_;
 };
 
 }  // namespace lightslab

@@ -35,6 +35,7 @@
 #include <glm/vec3.hpp>
 
 #include "../core/error.hpp"
+#include "../core/texture.hpp"
 #include "../render/metrics.hpp"
 #include "checked_file.hpp"
 #include "exr_check.hpp"
@@ -188,6 +189,32 @@ inline Image side_by_side(std::span<const glm::vec3> a, std::span<const glm::vec
         img.pixel(2 * w + x, y)[c] = std::min(1.0f, 4.0f * std::abs(va - vb));
       }
   return img;
+}
+
+/// Reads an image file as a linear RGB Texture (core/texture.hpp): display formats (PNG, JPEG,
+/// BMP, TGA) are decoded from sRGB, others (EXR, HDR) taken as linear; one channel is grey, two
+/// are grey and alpha, three or more RGB (alpha ignored).
+/// @throws Error naming the file when it cannot be read or holds a value that is not finite.
+inline Texture read_texture(const std::filesystem::path& path) {
+  const Image img = read_image(path);
+  const bool srgb = is_display_format(path);
+  auto lin = [srgb](float v) {
+    if (!srgb) return v;
+    const double x = std::clamp(double(v), 0.0, 1.0);
+    return static_cast<float>(x <= 0.04045 ? x / 12.92 : std::pow((x + 0.055) / 1.055, 2.4));
+  };
+  std::vector<glm::vec3> t(std::size_t{img.width} * img.height);
+  for (std::uint32_t y = 0; y < img.height; ++y)
+    for (std::uint32_t x = 0; x < img.width; ++x) {
+      const float* p = img.pixel(x, y);
+      const glm::vec3 c = img.channels >= 3 ? glm::vec3(p[0], p[1], p[2]) : glm::vec3(p[0]);
+      t[std::size_t{y} * img.width + x] = {lin(c.x), lin(c.y), lin(c.z)};
+    }
+  try {
+    return Texture(img.width, img.height, std::move(t));
+  } catch (const Error& e) {
+    detail::image_error("read_texture", path, e.what());
+  }
 }
 
 }  // namespace lightslab

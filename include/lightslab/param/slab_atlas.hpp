@@ -104,13 +104,21 @@ class SlabAtlas {
     if (!all_finite(ray.origin) || !detail::unit_direction(ray.direction, d)) return out;  // invalid
     Encoded<4> local;
     const std::size_t k = select(Ray{ray.origin, d}, &local);
-    out.status = QueryStatus::ok;
     if (k < slabs_.size()) {
+      out.status = QueryStatus::ok;
       out.coord = to_atlas(k, local.coord);
-    } else {
-      const Encoded<2> o = oct_.encode(d);
-      out.coord = {o.coord.x, o.coord.y, (static_cast<float>(k) + 0.5f) / bands_, 0.5f};
+      return out;
     }
+    return encode_fallback(d);
+  }
+
+  /// The fallback band's coordinates of a direction (status `invalid` for a zero or non-finite one).
+  Encoded<4> encode_fallback(const glm::vec3& direction) const noexcept {
+    Encoded<4> out;
+    const Encoded<2> o = oct_.encode(direction);
+    if (o.status != QueryStatus::ok) return out;
+    out.status = QueryStatus::ok;
+    out.coord = {o.coord.x, o.coord.y, (static_cast<float>(fallback_band()) + 0.5f) / bands_, 0.5f};
     return out;
   }
 

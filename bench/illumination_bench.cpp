@@ -1,0 +1,181 @@
+// SPDX-License-Identifier: MIT
+// REQUIRES: embree
+// Near-field illumination (issue 5): the frame time of pass 2 as a 4D lookup in an illumination
+// light field beside pass 2 as an environment-map lookup, the memory of each field, and the
+// speed against error of the illumination field's resolution, all in one run.
+//
+// Scene: tests/support/near_field.hpp (a glass sphere of radius 0.5, IOR 1.5, in front of a
+// textured wall over a textured floor beside a side wall, directional + ambient light, sky); the
+// walls close (scale 1). Camera (0.15, 0.25, 2.6) looking at the sphere, 26 degrees, 512 x 512
+// (--quick: 256 x 256), 2 threads. Geometry fields on a view slab through the eye,
+// 16 x 16 x 192 x 192 (--quick: 8 x 8 x 96 x 96): direction codes (Covered<Direction3<Half>>) for
+// the map, Ray4 codes in the SlabAtlas of the six box slabs around the sphere's free volume
+// (Covered<Ray4<Half>>, AtlasRay4Code). The map: the surroundings seen from the centre,
+// lat-long 1024 x 512. The light field: six slabs, each (s,t) S x S and (u,v) U x U, swept.
+//
+// Each row: capture time, frame ms (median of 9), pass 1 and pass 2 ms of that frame, the
+// illumination's memory, and PSNR (8-bit sRGB) against the direct Embree reference over the pixels
+// all renders see as the object; "x map" is the map frame's ms over the row's (same run).
+//   illumination_bench [--quick] [--threads N]
+#include <lightslab/bake/bake.hpp>
+#include <lightslab/bake/capture.hpp>
+#include <lightslab/bake/reference.hpp>
+#include <lightslab/field/aliases.hpp>
+#include <lightslab/field/illumination.hpp>
+#include <lightslab/param/lat_long.hpp>
+#include <lightslab/param/slab_fit.hpp>
+#include <lightslab/render/metrics.hpp>
+#include <lightslab/render/two_pass.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "../tests/support/near_field.hpp"
+
+namespace ls = lightslab;
+using Clock = std::chrono::steady_clock;
+using Env = ls::EnvironmentMap<ls::LatLong>;
+using Illum = ls::Illumination<ls::Rgb<ls::Half>, Env>;
+using Refl = ls::LightField<ls::Covered<ls::Reflection<ls::Half>>, ls::TwoPlane>;
+
+namespace {
+
+struct Timed {
+  double frame_ms, pass1_ms, pass2_ms;
+};
+
+template <class R>
+Timed time_frames(R& renderer, const ls::PinholeCamera& cam, const ls::Parallel& exec) {
+  std::vector<Timed> t;
+  for (int i = 0; i < 9; ++i) {
+    const auto a = Clock::now();
+    const auto& f = renderer.render(cam, ls::shading::Refract{}, exec);
+    t.push_back({std::chrono::duration<double, std::milli>(Clock::now() - a).count(), f.pass1_ms, f.pass2_ms});
+  }
+  std::sort(t.begin(), t.end(), [](const Timed& x, const Timed& y) { return x.frame_ms < y.frame_ms; });
+  return t[t.size() / 2];
+}
+
+double psnr_8bit(const std::vector<glm::vec3>& a, const std::vector<glm::vec3>& b, const std::vector<char>& mask) {
+  double se = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (!mask[i]) continue;
+    for (int c = 0; c < 3; ++c) {
+      const double d = ls::detail::to_8bit(a[i][c]) - ls::detail::to_8bit(b[i][c]);
+      se += d * d;
+    }
+    n += 3;
+  }
+  return ls::detail::psnr_of(se / double(std::max<std::size_t>(n, 1)), 255.0);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+  bool quick = false;
+  unsigned threads = 2;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--quick") quick = true;
+    else if (a == "--threads" && i + 1 < argc) threads = static_cast<unsigned>(std::stoul(argv[++i]));
+    else {
+      std::fprintf(stderr, "usage: illumination_bench [--quick] [--threads N]\n");
+      return 2;
+    }
+  }
+  const ls::Parallel exec{.threads = threads};
+  const std::uint32_t size = quick ? 256 : 512, gst = quick ? 8 : 16, guv = quick ? 96 : 192;
+
+  ls::Surroundings room;
+  ls::test::add_near_field_room(room, 1.0f);
+  room.commit();
+  ls::Scene scene;
+  ls::test::add_near_field_object(scene);
+  const ls::Tracer tracer(scene);
+  const glm::vec3 eye(0.15f, 0.25f, 2.6f);
+  const ls::PinholeCamera cam(eye, {0, 0, 0}, {0, 1, 0}, 26.0f, size, size);
+  const ls::TwoPlane view = ls::fit_view_slab(ls::test::near_field_sphere, eye, 0.2f, {gst, gst}, {guv, guv});
+  ls::BakeOptions bo;
+  bo.exec = exec;
+  const auto dirs = ls::bake<ls::Covered<ls::Direction3<ls::Half>>>(tracer, view, bo);
+
+  auto t0 = Clock::now();
+  const Env env = ls::capture_environment(room, glm::vec3(0.0f), ls::LatLong(1024, 512), ls::test::Sky{}, exec);
+  const double env_s = std::chrono::duration<double>(Clock::now() - t0).count();
+
+  t0 = Clock::now();
+  ls::ReferenceImage ref = ls::render_reference(scene, cam, ls::SurroundingsRadiance{&room, ls::test::Sky{}},
+                                                ls::shading::Refract{}, {}, exec);
+  const double ref_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+
+  ls::TwoPassRenderer<std::decay_t<decltype(dirs.slabs[0])>, Refl, Env> map_r(dirs.slabs[0], nullptr, env);
+  const Timed map_t = time_frames(map_r, cam, exec);
+  const std::vector<glm::vec3> map_px = map_r.frame().pixels;
+  const std::vector<float> map_cov = map_r.frame().coverage;
+
+  struct Row {
+    unsigned st, uv;
+    double capture_s, mib, psnr;
+    Timed t;
+    std::size_t blended;
+  };
+  std::vector<Row> rows;
+  std::vector<std::vector<glm::vec3>> frames;
+  std::vector<std::vector<float>> covs;
+  const std::vector<std::pair<unsigned, unsigned>> sweep =
+      quick ? std::vector<std::pair<unsigned, unsigned>>{{8, 16}, {16, 24}}
+            : std::vector<std::pair<unsigned, unsigned>>{{8, 16}, {12, 24}, {16, 24}, {24, 32}, {32, 48}, {48, 64}};
+  std::size_t ray4_bytes = 0;
+  for (const auto& [st, uv] : sweep) {
+    const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {st, st}, {uv, uv});
+    t0 = Clock::now();
+    Illum illum(ls::capture<ls::Rgb<ls::Half>>(room, std::vector<ls::TwoPlane>(box.begin(), box.end()),
+                                               ls::test::near_field_volume, ls::test::Sky{}, ls::CaptureOptions{exec, 1}),
+                env);
+    const double cap_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    const auto r4 = ls::bake(tracer, view, bo, ls::AtlasRay4Code<ls::Half>{illum.atlas()});
+    ray4_bytes = r4.slabs[0].size_bytes();
+    ls::TwoPassRenderer<std::decay_t<decltype(r4.slabs[0])>, Refl, Illum> r(r4.slabs[0], nullptr, illum);
+    const Timed t = time_frames(r, cam, exec);
+    frames.push_back(r.frame().pixels);
+    covs.push_back(r.frame().coverage);
+    rows.push_back({st, uv, cap_s, (illum.size_bytes() - env.size_bytes()) / 1048576.0, 0.0, t, r.frame().direction_blended});
+  }
+  std::vector<char> mask(cam.pixel_count());
+  std::size_t obj = 0;
+  for (std::size_t i = 0; i < mask.size(); ++i) {
+    bool m = ref.coverage[i] >= 1.0f && map_cov[i] >= 1.0f;
+    for (const auto& c : covs) m = m && c[i] >= 1.0f;
+    mask[i] = m;
+    obj += m;
+  }
+  for (std::size_t k = 0; k < rows.size(); ++k) rows[k].psnr = psnr_8bit(frames[k], ref.pixels, mask);
+  const double map_psnr = psnr_8bit(map_px, ref.pixels, mask);
+
+  std::printf("# illumination_bench\n\n");
+  std::printf("Near-field scene (tests/support/near_field.hpp, walls at scale 1), glass sphere IOR 1.5; %u x %u frames, "
+              "%u threads; geometry view slab %u x %u x %u x %u (direction codes %.1f MiB, Ray4 codes %.1f MiB); "
+              "%zu object pixels. Direct Embree reference: %.1f ms.\n\n",
+              size, size, threads, gst, gst, guv, guv, dirs.slabs[0].size_bytes() / 1048576.0, ray4_bytes / 1048576.0,
+              obj, ref_ms);
+  std::printf("| illumination | capture s | MiB | frame ms | pass 1 ms | pass 2 ms | x map | x reference | pixels blended as rays | PSNR object dB |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| lat-long map 1024 x 512 (seen from the centre) | %.2f | %.1f | %.2f | %.2f | %.2f | 1.00 | %.1f | - | %.2f |\n",
+              env_s, env.size_bytes() / 1048576.0, map_t.frame_ms, map_t.pass1_ms, map_t.pass2_ms, ref_ms / map_t.frame_ms,
+              map_psnr);
+  for (const Row& r : rows)
+    std::printf("| light field 6 x %u^2 x %u^2 (+ map) | %.2f | %.1f | %.2f | %.2f | %.2f | %.2f | %.1f | %zu | %.2f |\n", r.st,
+                r.uv, r.capture_s, r.mib, r.t.frame_ms, r.t.pass1_ms, r.t.pass2_ms, map_t.frame_ms / r.t.frame_ms,
+                ref_ms / r.t.frame_ms, r.blended, r.psnr);
+  std::printf("\nx map: the map frame's ms over the row's; x reference: the reference's ms over the row's (same run). "
+              "MiB: the illumination field alone (the light field's fallback map adds the map's).\n");
+  return 0;
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "illumination_bench: %s\n", e.what());
+  return 1;
+}

@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# End-to-end tests of near-field illumination on the `lightslab` command line (the paper's
+# section 4.1): capture a textured room around a glass sphere, bake Ray4 codes in the capture's
+# slabs, render, and measure the render against the direct reference traced in the same room;
+# then the refusals.
+# Usage: illumination_test.sh <lightslab executable> <data dir> <scratch dir>
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+tool=$1 data=$2 work=$3
+rm -rf "$work" && mkdir -p "$work" && cd "$work"
+source "$here/common.sh"
+
+# A room (open ceiling) around a glass sphere of radius 0.5 at the origin, bound 0.55.
+room=(--room -1.5,-0.6,-1.2,1.5,2,3.2 --wall-texture "$data/bricks.png" --floor-texture "$data/tiles.png")
+cam=(--eye 0.15,0.25,2.6 --target 0,0,0 --fov 26 --size 64x64)
+psnr() { "$tool" compare "$1" "$2" | awk '$1 == "psnr_8bit" { print $2 }'; }
+
+# capture: six slabs around the bound, one summary line, a self-describing file.
+"$tool" capture --bound 0,0,0,0.55 "${room[@]}" --st-res 8 --uv-res 12 -o illum.exr > capture.txt
+grep -qE '^captured 6 slab\(s\), 55296 samples, [0-9.]+ MiB in [0-9.]+ s \([0-9.]+ M lines/s\); wrote illum.exr$' capture.txt ||
+  { cat capture.txt >&2; fail "capture: summary line"; }
+ls -a | grep -q 'tmp' && fail "a temporary file was left behind"
+"$tool" info illum.exr > info.txt
+grep -q "code rgb, precision f16" info.txt || fail "capture: code/precision"
+grep -q "illumination = box" info.txt && grep -q "bound = 0,0,0,0.550000012" info.txt || fail "capture: extra keys"
+
+# bake --code ray4: codes in the capture's atlas; no ray leaving the sphere falls back.
+"$tool" bake --sphere 0,0,0,0.5 --ior 1.5 --slab view:0.15,0.25,2.6,0.2 --st-res 6 --uv-res 48 --code ray4 \
+  --illumination illum.exr -o ray4.exr > bake.txt
+grep -qE '^  ray4 in 6 illumination slab\(s\): 0 of [1-9][0-9]* covered samples fell back' bake.txt ||
+  { cat bake.txt >&2; fail "bake: fallback line"; }
+"$tool" info ray4.exr > info4.txt
+grep -q "code covered_ray4, precision f16" info4.txt || fail "bake: ray4 code"
+grep -q "illumination = illum.exr" info4.txt && grep -q "illumination.slabs = 6" info4.txt || fail "bake: illumination keys"
+
+# render against the reference in the same room. Measured (Debug build): 20.4 dB (8-bit PSNR);
+# most of the error is the 8 x 12 capture's blur of the textures seen around the sphere.
+"$tool" render ray4.exr --illumination illum.exr "${cam[@]}" -o lf.exr --repeat 2 > render.txt
+grep -qE '^frame_ms [0-9.]+$' render.txt || fail "render --repeat prints frame_ms"
+"$tool" reference --sphere 0,0,0,0.5 --ior 1.5 "${room[@]}" "${cam[@]}" -o ref.exr
+p=$(psnr lf.exr ref.exr)
+echo "near-field render vs reference: $p dB"
+awk -v p="$p" 'BEGIN { exit !(p > 18.4) }' || fail "near-field render vs reference: $p dB, want > 18.4"
+# The render shows this room: it is farther from the reference of a room with the textures swapped.
+"$tool" reference --sphere 0,0,0,0.5 --ior 1.5 --room -1.5,-0.6,-1.2,1.5,2,3.2 --wall-texture "$data/tiles.png" \
+  --floor-texture "$data/bricks.png" "${cam[@]}" -o other_ref.exr
+q=$(psnr lf.exr other_ref.exr)
+echo "near-field render vs the other room's reference: $q dB"
+awk -v p="$p" -v q="$q" 'BEGIN { exit !(p > q + 3) }' || fail "the render is not closer to its own room ($p vs $q dB)"
+# An f32 capture renders too (converted to f16); one at another resolution of the same slabs
+# fits the same codes.
+"$tool" capture --bound 0,0,0,0.55 "${room[@]}" --st-res 4 --uv-res 6 --precision f32 -o illum32.exr > /dev/null
+"$tool" info illum32.exr | grep -q "precision f32" || fail "capture --precision f32"
+"$tool" render ray4.exr --illumination illum32.exr "${cam[@]}" -o lf32.exr
+[[ -s lf32.exr ]] || fail "render with an f32 illumination wrote nothing"
+
+# Refusals: one line on standard error, non-zero exit.
+"$tool" bake --sphere 0,0,0,0.5 --ior 1.5 --st-res 4 --uv-res 16 -o dir3.exr --quiet
+"$tool" capture --bound 0,0,0,0.58 "${room[@]}" --st-res 4 --uv-res 4 -o other.exr > /dev/null
+expect_error 2 "needs --illumination" "$tool" bake --sphere 0,0,0,0.5 --code ray4 -o x.exr
+expect_error 2 "only for --code ray4" "$tool" bake --sphere 0,0,0,0.5 --code dir3 --illumination illum.exr -o x.exr
+expect_error 2 "does not contain" "$tool" capture --bound 0,0,0,0.7 "${room[@]}" -o x.exr
+expect_error 2 "describe a --room" "$tool" reference --sphere 0,0,0,0.5 --env "$data/studio.exr" --wall-texture "$data/bricks.png" -o x.exr
+expect_error 2 "not a side" "$tool" capture --bound 0,0,0,0.55 "${room[@]}" --open up -o x.exr
+expect_error 2 "f16 or f32" "$tool" capture --bound 0,0,0,0.55 "${room[@]}" --precision unorm8 -o x.exr
+expect_error 1 "not an illumination light field" "$tool" bake --sphere 0,0,0,0.5 --code ray4 --illumination dir3.exr -o x.exr
+expect_error 1 "render it with --illumination" "$tool" render ray4.exr --env "$data/studio.exr" -o x.png
+expect_error 1 "renders covered_ray4 fields" "$tool" render dir3.exr --illumination illum.exr -o x.png
+expect_error 1 "another illumination" "$tool" render ray4.exr --illumination other.exr -o x.png
+expect_error 2 "refract only" "$tool" render ray4.exr --illumination illum.exr --material fresnel -o x.png
+expect_error 2 "backend cpu only" "$tool" render ray4.exr --illumination illum.exr --backend gl -o x.png
+[[ ! -e x.exr && ! -e x.png ]] || fail "a refused command wrote a file"
+echo "illumination tests passed"
