@@ -11,6 +11,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -29,6 +30,7 @@
 
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/bake/scene.hpp>
+#include <lightslab/bake/surroundings.hpp>
 #include <lightslab/core/camera.hpp>
 #include <lightslab/field/part.hpp>
 #include <lightslab/param/env_params.hpp>
@@ -192,10 +194,157 @@ inline std::vector<ls::TwoPlane> make_slabs(const std::string& spec, const ls::S
   }
 }
 
+/// The sides of a room box, in Surroundings::add_room's order.
+inline constexpr const char* room_side_names[6] = {"-x", "+x", "-y", "+y", "-z", "+z"};
+
+/// The near-field room options shared by capture and reference (--room and the rest): the inside
+/// of an axis-aligned box, its floor (-y) and four walls (-x, +x, -z, +z) textured, the ceiling
+/// (+y) open by default, lit by directional lights and ambient light.
+struct RoomArgs {
+  std::string room, wall_texture, floor_texture, open = "+y", ambient = "0.35";
+  std::vector<std::string> lights;  ///< --light dx,dy,dz,E (repeatable); none given: the default light
+  float texture_repeat = 1.0f;
+
+  void add_to(CLI::App* app) {
+    app->add_option("--room", room, "the room around the object: the inside of the box x0,y0,z0,x1,y1,z1");
+    app->add_option("--wall-texture", wall_texture,
+                    "image on the four walls (-x, +x, -z, +z; PNG/JPEG read as sRGB, EXR/HDR as linear; default: a "
+                    "constant grey albedo 0.6)");
+    app->add_option("--floor-texture", floor_texture, "image on the floor (-y; default: grey 0.6)");
+    app->add_option("--texture-repeat", texture_repeat,
+                    "times a texture repeats along each side's longer edge, square tiles (default 1)");
+    app->add_option("--open", open,
+                    "sides left open, comma-separated from -x,+x,-y,+y,-z,+z, or none (default +y: no ceiling); the "
+                    "background is seen through them");
+    app->add_option("--light", lights,
+                    "a directional light dx,dy,dz,E: towards the light, irradiance E (repeatable; default one light "
+                    "0.4,1,0.7,0.9)")
+        ->allow_extra_args(false);
+    app->add_option("--ambient", ambient, "ambient irradiance A or r,g,b (default 0.35)");
+  }
+
+  bool given() const { return !room.empty(); }
+
+  /// The room's box. @pre given()
+  ls::Bounds3 box() const {
+    const auto v = parse_floats(room, "--room", 6, 6);
+    ls::Bounds3 b;
+    b.min = {v[0], v[1], v[2]};
+    b.max = {v[3], v[4], v[5]};
+    if (!(b.min.x < b.max.x && b.min.y < b.max.y && b.min.z < b.max.z))
+      throw UsageError("--room: '" + room + "' is not a box: need x0 < x1, y0 < y1 and z0 < z1");
+    return b;
+  }
+
+  /// Which sides are open, in room_side_names' order.
+  std::array<bool, 6> open_sides() const {
+    std::array<bool, 6> o{};
+    if (open == "none") return o;
+    std::stringstream in(open);
+    std::string item;
+    std::size_t n = 0;
+    while (std::getline(in, item, ',')) {
+      ++n;
+      const auto it = std::find(std::begin(room_side_names), std::end(room_side_names), item);
+      if (it == std::end(room_side_names))
+        throw UsageError("--open: '" + item + "' is not a side: -x, +x, -y, +y, -z or +z (or none)");
+      o[static_cast<std::size_t>(it - std::begin(room_side_names))] = true;
+    }
+    if (n == 0) throw UsageError("--open: give sides from -x,+x,-y,+y,-z,+z, or none");
+    return o;
+  }
+
+  /// --light, or the default light.
+  std::vector<ls::Light> light_list() const {
+    std::vector<ls::Light> out;
+    if (lights.empty()) {
+      out.push_back(ls::Light::directional({0.4f, 1.0f, 0.7f}, glm::vec3(0.9f)));
+      return out;
+    }
+    for (const auto& l : lights) {
+      const auto v = parse_floats(l, "--light", 4, 4);
+      const glm::vec3 d(v[0], v[1], v[2]);
+      if (!(d.x * d.x + d.y * d.y + d.z * d.z > 0.0f)) throw UsageError("--light: '" + l + "': the direction is zero");
+      if (!(v[3] >= 0.0f)) throw UsageError("--light: '" + l + "': the irradiance must be >= 0");
+      out.push_back(ls::Light::directional(d, glm::vec3(v[3])));
+    }
+    return out;
+  }
+
+  glm::vec3 ambient_rgb() const {
+    const auto v = parse_floats(ambient, "--ambient", 1, 3);
+    if (v.size() == 2) throw UsageError("--ambient: give one value or three (r,g,b)");
+    const glm::vec3 a = v.size() == 1 ? glm::vec3(v[0]) : glm::vec3(v[0], v[1], v[2]);
+    if (!(a.x >= 0.0f && a.y >= 0.0f && a.z >= 0.0f)) throw UsageError("--ambient: must be >= 0");
+    return a;
+  }
+
+  /// Every check that needs no file. @pre given()
+  void check() const {
+    (void)box();
+    const auto o = open_sides();
+    if (std::all_of(o.begin(), o.end(), [](bool b) { return b; }))
+      throw UsageError("--open: every side is open: the room has nothing to see (use render --env for a distant map)");
+    (void)light_list();
+    (void)ambient_rgb();
+    if (!(texture_repeat > 0.0f) || !std::isfinite(texture_repeat) || texture_repeat > 1e6f)
+      throw UsageError("--texture-repeat: must be a positive number (at most 1e6)");
+  }
+
+  /// The options that need --room, refused without it.
+  void check_unused(const char* cmd) const {
+    if (given()) return;
+    const bool any = !wall_texture.empty() || !floor_texture.empty() || open != "+y" || ambient != "0.35" ||
+                     !lights.empty() || texture_repeat != 1.0f;
+    if (any)
+      throw UsageError(std::string(cmd) + ": --wall-texture, --floor-texture, --texture-repeat, --open, --light and "
+                       "--ambient describe a --room: give --room x0,y0,z0,x1,y1,z1");
+  }
+
+  /// Refuses a room that does not hold the sphere (the free volume the surroundings must stay out of).
+  void check_contains(const ls::Sphere& s, const std::string& what) const {
+    const ls::Bounds3 b = box();
+    const glm::vec3 lo = s.center - glm::vec3(s.radius), hi = s.center + glm::vec3(s.radius);
+    if (!(lo.x > b.min.x && lo.y > b.min.y && lo.z > b.min.z && hi.x < b.max.x && hi.y < b.max.y && hi.z < b.max.z))
+      throw UsageError("--room: the box " + room + " does not contain " + what +
+                       " (the surroundings must stay outside it): make the room larger or the bound smaller");
+  }
+};
+
+/// capture: the illumination light field of a room around a bound.
+struct CaptureArgs {
+  RoomArgs room;
+  std::string bound, env, st_res = "16", uv_res = "24", precision = "f16", out;
+  unsigned spp = 1, threads = 0;
+
+  glm::uvec2 st() const { return parse_resolution(st_res, "--st-res"); }
+  glm::uvec2 uv() const { return parse_resolution(uv_res, "--uv-res"); }
+  /// The free volume: --bound cx,cy,cz,r.
+  ls::Sphere sphere() const {
+    if (bound.empty()) throw UsageError("capture: --bound cx,cy,cz,r is required (the object's bounding sphere)");
+    const auto v = parse_floats(bound, "--bound", 4, 4);
+    if (!(v[3] > 0.0f)) throw UsageError("--bound: the radius must be positive");
+    return ls::Sphere{{v[0], v[1], v[2]}, v[3]};
+  }
+  void check() const {
+    if (out.empty()) throw UsageError("capture: -o I.exr is required");
+    if (!room.given()) throw UsageError("capture: --room x0,y0,z0,x1,y1,z1 is required");
+    if (precision != "f16" && precision != "f32")
+      throw UsageError("--precision: '" + precision + "' is not f16 or f32 (capture stores radiance)");
+    if (spp < 1 || spp > 1024) throw UsageError("--spp: " + std::to_string(spp) + " is not in [1, 1024]");
+    const ls::Sphere s = sphere();
+    room.check();
+    room.check_contains(s, "the --bound sphere " + bound);
+    (void)st();
+    (void)uv();
+  }
+};
+
 struct BakeArgs {
   SceneArgs scene;
   std::string slab = "auto", st_res = "16", uv_res = "64", code = "dir3", precision = "f16", part = "0/1", out;
   std::string channel = "G";
+  std::string illumination;  ///< --code ray4: the captured illumination (lightslab capture) whose atlas the codes address
   unsigned threads = 0;
   bool quiet = false;
   double checkpoint = 0.0;  ///< seconds between checkpoints (0: none)
@@ -214,8 +363,12 @@ struct BakeArgs {
   /// Every check that needs no file (the slab's shape is checked around a unit sphere).
   void check() const {
     if (out.empty()) throw UsageError("bake: -o F.exr is required");
-    if (code != "dir3" && code != "reflection" && !coords())
-      throw UsageError("--code: '" + code + "' is not dir3, reflection or texcoord:MAP");
+    if (code != "dir3" && code != "reflection" && code != "ray4" && !coords())
+      throw UsageError("--code: '" + code + "' is not dir3, reflection, texcoord:MAP or ray4");
+    if (code == "ray4" && illumination.empty())
+      throw UsageError("--code ray4: needs --illumination I.exr (lightslab capture): the codes are rays in its slabs");
+    if (code != "ray4" && !illumination.empty())
+      throw UsageError("--illumination: only for --code ray4 (--code " + code + " stores no rays)");
     if (coords()) {
       const std::string map = code.substr(9);
       if (std::find(ls::env_param_names.begin(), ls::env_param_names.end(), map) == ls::env_param_names.end())
@@ -260,6 +413,7 @@ struct CameraArgs {
 struct RenderArgs {
   std::vector<std::string> fields;
   std::string reflect, env, material = "refract", out, backend = "cpu";
+  std::string illumination;  ///< covered_ray4 fields: the captured illumination they were baked against
   CameraArgs cam;
   unsigned repeat = 0;
   float roughness = 0.0f;
@@ -267,11 +421,22 @@ struct RenderArgs {
   void check() const {
     check_roughness(roughness);
     if (out.empty()) throw UsageError("render: -o OUT is required");
-    if (env.empty()) throw UsageError("render: --env MAP is required");
+    if (env.empty() && illumination.empty())
+      throw UsageError("render: --env MAP is required (or --illumination I.exr for a field baked with --code ray4)");
     if (fields.size() != 1 && fields.size() != 3)
       throw UsageError("render: give one geometry field, or three (R G B: one per channel of a dispersive object)");
     check_material(material);
     if (backend != "cpu" && backend != "gl") throw UsageError("--backend: '" + backend + "' is not cpu or gl");
+    if (!illumination.empty()) {
+      if (material != "refract")
+        throw UsageError("--illumination: renders --material refract only so far (mirror and fresnel reflect "
+                         "directions, which a light field of the surroundings cannot look up), not " + material);
+      if (backend != "cpu")
+        throw UsageError("--illumination: renders with --backend cpu only so far (the GL backend reads environment "
+                         "maps, not illumination light fields)");
+      if (fields.size() != 1) throw UsageError("--illumination: renders one geometry field (no dispersion so far)");
+      if (!reflect.empty()) throw UsageError("--illumination: --reflect is not used (--material refract only)");
+    }
     (void)cam.camera();
   }
 };
@@ -308,6 +473,7 @@ struct CompressArgs {
 
 struct ReferenceArgs {
   SceneArgs scene;
+  RoomArgs room;  ///< --room: trace the object inside these surroundings (lightslab capture's)
   std::string env, material = "refract", out;
   CameraArgs cam;
   unsigned repeat = 0, spp = 1;
@@ -315,7 +481,14 @@ struct ReferenceArgs {
 
   void check() const {
     if (out.empty()) throw UsageError("reference: -o OUT is required");
-    if (env.empty()) throw UsageError("reference: --env MAP is required");
+    if (env.empty() && !room.given())
+      throw UsageError("reference: --env MAP is required (or --room x0,y0,z0,x1,y1,z1: the object in a room)");
+    room.check_unused("reference");
+    if (room.given()) {
+      room.check();
+      if (roughness > 0.0f)
+        throw UsageError("--roughness: not with --room (the surroundings are traced, not a prefiltered map)");
+    }
     if (spp < 1 || spp > 4096) throw UsageError("--spp: " + std::to_string(spp) + " is not in [1, 4096]");
     check_roughness(roughness);
     check_material(material);
@@ -326,6 +499,7 @@ struct ReferenceArgs {
 
 /// Every subcommand and its arguments. Non-copyable: the options point into it.
 struct CommandLine {
+  CaptureArgs capture;
   BakeArgs bake;
   SceneArgs trace;
   std::string query_file;
@@ -339,11 +513,27 @@ struct CommandLine {
   std::string cmp_a, cmp_b;
   double cmp_peak = 1.0;
   CLI::App app{"lightslab: bake, trace, query, compress and inspect geometry light fields"};
-  CLI::App *cb = nullptr, *ct = nullptr, *cq = nullptr, *ci = nullptr, *cm = nullptr, *cz = nullptr, *cr = nullptr,
+  CLI::App *ca = nullptr, *cb = nullptr, *ct = nullptr, *cq = nullptr, *ci = nullptr, *cm = nullptr, *cz = nullptr, *cr = nullptr,
            *cf = nullptr, *cc = nullptr;
 
   CommandLine() {
     app.require_subcommand(1);
+
+    ca = app.add_subcommand("capture",
+                            "capture the illumination light field of a room around an object's bound (the six slabs "
+                            "of a box around it): what bake --code ray4 codes rays in and render looks them up in");
+    ca->add_option("--bound", capture.bound,
+                   "the object's bounding sphere cx,cy,cz,r: the free volume the lines are seen from (required)");
+    capture.room.add_to(ca);
+    ca->add_option("--env", capture.env,
+                   "lat-long environment map seen through the open sides (default: a constant 0.5 sky)");
+    ca->add_option("--st-res", capture.st_res, "(s,t) resolution of each slab, N or NxM (default 16)");
+    ca->add_option("--uv-res", capture.uv_res, "(u,v) resolution of each slab, N or NxM (default 24)");
+    ca->add_option("--spp", capture.spp,
+                   "lines averaged per sample, spread over its cell (default 1; more: a box prefilter of fine textures)");
+    ca->add_option("--precision", capture.precision, "f16 (default) or f32");
+    ca->add_option("--threads", capture.threads, "threads (default: all)");
+    ca->add_option("-o,--output", capture.out, "output field of RGB radiance (.exr)");
 
     cb = app.add_subcommand("bake", "bake a geometry light field of a glass or mirror object");
     bake.scene.add_to(cb);
@@ -357,8 +547,12 @@ struct CommandLine {
                    "stored code: dir3 (outgoing direction + coverage, default), reflection (first-surface mirror "
                    "direction + Fresnel reflectance + coverage), or texcoord:MAP (the outgoing direction's coordinates "
                    "in environment map MAP: lat_long, sphere_map, parabolic, dual_paraboloid, cube_map, octahedral; "
-                   "pass 2 is then a plain texture read)");
+                   "pass 2 is then a plain texture read), or ray4 (the outgoing ray in the slabs of --illumination: "
+                   "near-field surroundings, the paper's section 4.1)");
     cb->add_option("--precision", bake.precision, "f32, f16 (default), unorm16 or unorm8");
+    cb->add_option("--illumination", bake.illumination,
+                   "with --code ray4: the illumination light field (lightslab capture) whose slabs the outgoing rays "
+                   "are coded in (plus a fallback band of directions for rays that leave through none of them)");
     cb->add_option("--channel", bake.channel,
                    "colour channel whose IOR is baked, R, G (default) or B: with --ior r,g,b (dispersion), bake one "
                    "field per channel");
@@ -429,7 +623,12 @@ struct CommandLine {
     cr->add_option("--reflect", render.reflect,
                    "reflection field (bake --code reflection), for mirror and fresnel: VQ when the geometry field is, "
                    "dense when it is dense");
-    cr->add_option("--env", render.env, "lat-long environment map (.exr, .hdr, ...)");
+    cr->add_option("--env", render.env,
+                   "lat-long environment map (.exr, .hdr, ...); with --illumination: optional, the fallback for rays "
+                   "that leave through none of its slabs (black without)");
+    cr->add_option("--illumination", render.illumination,
+                   "for a covered_ray4 field (bake --code ray4): the illumination light field it was baked against "
+                   "(lightslab capture); --material refract and --backend cpu only");
     cr->add_option("--material", render.material, "refract (default), mirror or fresnel");
     cr->add_option("--roughness", render.roughness,
                    "glossy reflection: the reflection part (mirror, fresnel) reads the environment prefiltered with a "
@@ -444,7 +643,10 @@ struct CommandLine {
 
     cf = app.add_subcommand("reference", "ray trace the same view directly with Embree (the ground truth)");
     reference.scene.add_to(cf);
-    cf->add_option("--env", reference.env, "lat-long environment map");
+    reference.room.add_to(cf);
+    cf->add_option("--env", reference.env,
+                   "lat-long environment map; with --room: optional, the background seen through the open sides "
+                   "(default: a constant 0.5 sky, as capture's)");
     cf->add_option("--material", reference.material, "refract (default), mirror or fresnel");
     cf->add_option("--roughness", reference.roughness,
                    "glossy reflection, as render --roughness (the same prefiltered map)");
@@ -465,6 +667,7 @@ struct CommandLine {
 
   /// The checks of the chosen subcommand that need no file. @throws UsageError
   void check() const {
+    if (*ca) capture.check();
     if (*cb) bake.check();
     if (*ct) trace.check();
     if (*cz) compress_args.check();

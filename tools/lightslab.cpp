@@ -1,8 +1,12 @@
 // SPDX-License-Identifier: MIT
 // lightslab: the command line.
 //
+//   lightslab capture --bound cx,cy,cz,r --room x0,y0,z0,x1,y1,z1 [--wall-texture FILE] [--floor-texture FILE]
+//                   [--texture-repeat N] [--open +y,...|none] [--light dx,dy,dz,E]... [--ambient A] [--env MAP.exr]
+//                   [--st-res S] [--uv-res U] [--spp N] [--precision f16|f32] [--threads T] -o I.exr
 //   lightslab bake  (--mesh FILE | --sphere cx,cy,cz,r) --ior N[,N,N] [--mirror] [--slab auto|box|...]
-//                   --st-res S[xT] --uv-res U[xV] [--code dir3|reflection] [--precision f32|f16|unorm16|unorm8]
+//                   --st-res S[xT] --uv-res U[xV] [--code dir3|reflection|texcoord:MAP|ray4 [--illumination I.exr]]
+//                   [--precision f32|f16|unorm16|unorm8]
 //                   [--max-bounces K] [--part i/n] [--threads T] [--checkpoint SECONDS] [--resume] -o F.exr
 //   lightslab trace (--mesh FILE | --sphere ...) --ior N [--mirror] [--max-bounces K]   < rays
 //   lightslab query F.exr                                                             < rays
@@ -11,7 +15,10 @@
 //   lightslab compress F.exr --codebook N [--block 2] [--seed S] [--iterations I] [--training-blocks B]
 //                   [--search auto|exhaustive|pruned] [--probes P] [--verify B] [--threads T] [--quiet] -o F.vq.exr
 //   lightslab render F.exr [--reflect R.exr] --env MAP.exr [--material refract|mirror|fresnel] CAMERA -o OUT [--repeat N]
+//   lightslab render F.exr --illumination I.exr [--env MAP.exr] CAMERA -o OUT [--repeat N]        (F: bake --code ray4)
 //   lightslab reference (--mesh FILE | --sphere ...) --ior N [--material ...] --env MAP.exr CAMERA -o OUT [--spp N] [--repeat N]
+//   lightslab reference (--mesh FILE | --sphere ...) --ior N [--material ...] --room ... (capture's room options)
+//                   [--env MAP.exr] CAMERA -o OUT [--spp N] [--repeat N]
 //   lightslab compare A B [--peak P]
 //     CAMERA: --eye x,y,z --target x,y,z --up x,y,z --fov DEG --size WxH; OUT: .exr (linear) or .png (sRGB)
 //
@@ -32,6 +39,19 @@
 // and 2x2x2x2 blocks that compress writes (query: covered_direction3 or covered_reflection;
 // render: one covered_direction3 or covered_texcoord2 field, whose --reflect must then be a VQ
 // file too; the three fields of a dispersive render stay dense).
+//
+// Near-field illumination (the paper's section 4.1): capture traces the inside of a room box
+// (floor and walls textured, PNG/JPEG textures read as sRGB and linearized, the sides of --open
+// left open onto --env or a constant 0.5 sky; directional lights and ambient light, Lambertian,
+// bake/surroundings.hpp) into RGB radiance light fields over the six slabs of a box around
+// --bound (fit_box_slabs), seen from inside that sphere (bake/capture.hpp), and records
+// illumination = box and bound = cx,cy,cz,r. bake --code ray4 --illumination I.exr codes each
+// outgoing ray in the SlabAtlas of I.exr's slabs (a fallback band holds the direction of a ray
+// that leaves through none: render looks it up in its --env map, black without), and records
+// illumination (the file), illumination.slabs and illumination.atlas (a hash of the slabs'
+// planes: a capture at another resolution around the same bound fits the same codes); render
+// refuses an illumination of other slabs. reference --room traces the object inside the same
+// room (give it capture's room options and --env), so compare measures a near-field render.
 // Errors: one line on standard error, exit status 1 (2 for bad arguments, 130 when interrupted).
 #include <algorithm>
 #include <atomic>
@@ -56,7 +76,10 @@
 #include "render_gl.hpp"
 
 #include <lightslab/bake/bake.hpp>
+#include <lightslab/bake/capture.hpp>
+#include <lightslab/bake/surroundings.hpp>
 #include <lightslab/bake/tracer.hpp>
+#include <lightslab/field/illumination.hpp>
 #include <lightslab/field/slab_set.hpp>
 #include <lightslab/bake/reference.hpp>
 #include <lightslab/io/environment.hpp>
@@ -65,6 +88,7 @@
 #include <lightslab/io/mesh.hpp>
 #include <lightslab/io/vq_file.hpp>
 #include <lightslab/param/env_params.hpp>
+#include <lightslab/param/slab_atlas.hpp>
 #include <lightslab/param/slab_fit.hpp>
 #include <lightslab/render/env_resample.hpp>
 #include <lightslab/render/metrics.hpp>
@@ -105,6 +129,77 @@ std::pair<std::string, ls::Sphere> build_scene(const SceneArgs& a, ls::Scene& sc
   return {name, ls::Sphere{b.center(), b.radius()}};
 }
 
+// ---- images and rooms -------------------------------------------------------------------------
+
+/// An image as linear RGB: PNG/JPEG hold sRGB (decoded to linear here), EXR/HDR linear values.
+std::vector<glm::vec3> read_rgb(const std::string& path, std::uint32_t& w, std::uint32_t& h) {
+  const ls::Image img = ls::read_image(path);
+  w = img.width;
+  h = img.height;
+  std::vector<glm::vec3> px(std::size_t{w} * h);
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const bool display = ext == ".png" || ext == ".jpg" || ext == ".jpeg";
+  auto linear = [&](float v) {  // PNG/JPEG hold sRGB: back to linear
+    if (!display) return v;
+    return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
+  };
+  for (std::size_t i = 0; i < px.size(); ++i) {
+    const float* p = img.pixel(static_cast<std::uint32_t>(i % w), static_cast<std::uint32_t>(i / w));
+    px[i] = img.channels >= 3 ? glm::vec3(linear(p[0]), linear(p[1]), linear(p[2])) : glm::vec3(linear(p[0]));
+  }
+  return px;
+}
+
+/// What a room shows through its open sides: the lat-long map, or a constant sky.
+struct RoomBackground {
+  const ls::EnvironmentMap<ls::LatLong>* map = nullptr;
+  glm::vec3 sky{0.5f};
+  glm::vec3 operator()(const glm::vec3& d) const { return map ? glm::vec3(map->lookup(d).value) : sky; }
+};
+
+/// The room of --room and its options as Surroundings (committed): what capture captures and
+/// reference --room traces, built here for both.
+ls::Surroundings build_room(const RoomArgs& a) {
+  a.check();
+  const ls::Bounds3 box = a.box();
+  const std::array<bool, 6> open = a.open_sides();
+  const auto texture = [](const std::string& path) {
+    if (path.empty()) return std::make_shared<const ls::Texture>(ls::Texture::constant(glm::vec3(0.6f)));
+    std::uint32_t w = 0, h = 0;
+    auto px = read_rgb(path, w, h);
+    try {
+      return std::make_shared<const ls::Texture>(w, h, std::move(px));
+    } catch (const ls::Error& e) {
+      throw ls::Error(path + ": " + e.what());
+    }
+  };
+  const auto wall = texture(a.wall_texture), floor = texture(a.floor_texture), grey = texture("");
+  // The sides' (u, v) edges as add_room lays them (-x, +x, -y, +y, -z, +z): the walls' v is up.
+  const glm::vec3 e = box.max - box.min;
+  const glm::vec2 edges[6] = {{e.z, e.y}, {e.z, e.y}, {e.x, e.z}, {e.x, e.z}, {e.x, e.y}, {e.x, e.y}};
+  std::array<ls::Diffuse, 6> material;
+  std::array<const ls::Diffuse*, 6> sides{};
+  for (std::size_t k = 0; k < 6; ++k) {
+    const float longest = std::max(edges[k].x, edges[k].y);
+    material[k] = ls::Diffuse{k == 2 ? floor : k == 3 ? grey : wall, glm::vec3(1.0f), a.texture_repeat * edges[k] / longest};
+    if (!open[k]) sides[k] = &material[k];
+  }
+  ls::Surroundings room;
+  room.add_room(box, sides);
+  for (const ls::Light& l : a.light_list()) room.add_light(l);
+  room.set_ambient(a.ambient_rgb());
+  room.commit();
+  return room;
+}
+
+/// A lat-long map, or none for an empty path.
+std::optional<ls::EnvironmentMap<ls::LatLong>> optional_environment(const std::string& path) {
+  std::optional<ls::EnvironmentMap<ls::LatLong>> env;
+  if (!path.empty()) env.emplace(ls::load_environment(path));
+  return env;
+}
+
 // ---- rays on standard input ----------------------------------------------------------------
 
 template <class Fn>
@@ -139,6 +234,80 @@ void progress_bar(const ls::BakeProgress& p) {
   std::fprintf(stderr, "\r  [%.*s%*s] %5.1f%%  %.1f s elapsed, %.1f s left ", fill, "##############################",
                w - fill, "", 100.0 * f, p.elapsed_seconds, p.remaining_seconds);
   std::fflush(stderr);
+}
+
+// ---- illumination light fields ----------------------------------------------------------------
+
+/// FNV-1a, 64 bits, of a string, as 16 hex digits.
+std::string fnv1a64_hex(const std::string& s) {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ull;
+  char b[24];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
+  return b;
+}
+
+/// A hash of the slabs' frames and planes, not their resolutions (Ray4 codes in a SlabAtlas are
+/// normalized coordinates: a capture at another resolution of the same slabs fits them).
+std::string atlas_fingerprint(const std::vector<ls::TwoPlane>& slabs) {
+  std::string s;
+  const auto put = [&](float v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.9g,", static_cast<double>(v));
+    s += b;
+  };
+  const auto put3 = [&](const glm::vec3& v) { put(v.x), put(v.y), put(v.z); };
+  for (const ls::TwoPlane& p : slabs) {
+    const auto& f = p.frame();
+    put3(f.origin), put3(f.x), put3(f.y), put3(f.z);
+    for (const ls::PlaneRect* r : {&p.st_plane(), &p.uv_plane()}) put(r->z), put(r->min.x), put(r->min.y), put(r->max.x), put(r->max.y);
+    s += ';';
+  }
+  return fnv1a64_hex(s);
+}
+
+/// The header of an illumination light field (capture's output), checked: dense RGB, whole.
+ls::FieldHeader illumination_header(const std::string& path) {
+  ls::FieldHeader h = ls::read_field_header(path);
+  const bool vq = h.storage == ls::FieldStorage::vq;
+  if (h.code != ls::SampleCode::rgb || h.covered || vq)
+    throw ls::Error(path + ": is not an illumination light field (lightslab capture writes dense rgb fields); this one "
+                    "holds " + std::string(ls::code_name(h.code, h.covered)) + (vq ? ", VQ" : ""));
+  if (!h.info.part.whole())
+    throw ls::Error(path + ": holds part " + std::to_string(h.info.part.index) + " of " +
+                    std::to_string(h.info.part.count) + " of a field, not a whole illumination light field");
+  if (h.slabs.size() > ls::SlabAtlas::max_slabs)
+    throw ls::Error(path + ": " + std::to_string(h.slabs.size()) + " slabs; an illumination atlas holds at most " +
+                    std::to_string(ls::SlabAtlas::max_slabs));
+  return h;
+}
+
+using IllumSlab = ls::LightField<ls::Rgb<ls::Half>, ls::TwoPlane, ls::Cpu<>>;
+using Illum = ls::Illumination<ls::Rgb<ls::Half>, ls::EnvironmentMap<ls::LatLong>>;
+
+template <class S>
+constexpr bool is_rgb_code = false;
+template <class T>
+constexpr bool is_rgb_code<ls::Rgb<T>> = true;
+
+/// The slabs of an illumination light field as half-float RGB (f32 captures converted).
+std::vector<IllumSlab> load_illumination(const std::string& path) {
+  const ls::FieldHeader h = illumination_header(path);
+  std::vector<IllumSlab> out;
+  ls::visit_field_type(h, [&]<class S>(std::type_identity<S>) {
+    if constexpr (std::is_same_v<S, ls::Rgb<ls::Half>>) {
+      out = std::move(ls::load_field<S>(path).slabs);
+    } else if constexpr (is_rgb_code<S>) {
+      for (const auto& f : ls::load_field<S>(path).slabs) {
+        auto& d = out.emplace_back(f.param());
+        d.fill_index([&](const ls::Extents<4>& i) {
+          using ts = ls::sample_traits<S>;
+          return ls::sample_traits<ls::Rgb<ls::Half>>::encode(glm::min(ts::decode(ts::load(f.at(i))), glm::vec3(65504.0f)));
+        });
+      }
+    }
+  });
+  return out;
 }
 
 // ---- bake checkpoints (--checkpoint SECONDS, --resume) ----------------------------------------
@@ -211,6 +380,8 @@ Fingerprint bake_fingerprint(const BakeArgs& a, glm::uvec2 st, glm::uvec2 uv, un
   f.emplace_back("--st-res", std::to_string(st.x) + "x" + std::to_string(st.y));
   f.emplace_back("--uv-res", std::to_string(uv.x) + "x" + std::to_string(uv.y));
   f.emplace_back("--code", a.code);
+  if (a.code == "ray4")  // the atlas the codes address (only for ray4: older checkpoints stay valid)
+    f.emplace_back("--illumination", atlas_fingerprint(illumination_header(a.illumination).slabs));
   f.emplace_back("--precision", a.precision);
   f.emplace_back("--channel", std::to_string(channel));
   const ls::BakePart part = parse_part(a.part);
@@ -302,6 +473,64 @@ std::string stat_value(const ls::FieldInfo& info, const std::string& path, const
   return it->second;
 }
 
+// ---- capture ----------------------------------------------------------------------------------
+
+template <class S>
+int capture_as(const CaptureArgs& a, ls::Surroundings& room, const std::vector<ls::TwoPlane>& slabs,
+               const ls::Sphere& bound, const RoomBackground& background, ls::FieldInfo info) {
+  using Field = ls::LightField<S, ls::TwoPlane, ls::Cpu<>>;
+  const ls::CaptureOptions o{ls::Parallel{a.threads, 0}, a.spp};
+  const bool tty = isatty(2) != 0;
+  std::uint64_t samples = 0, done = 0;
+  for (const auto& p : slabs) {
+    const ls::Extents<4> e = p.extents();
+    samples += std::uint64_t{e[0]} * e[1] * e[2] * e[3];
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  std::vector<Field> fields;
+  for (const ls::TwoPlane& p : slabs) {  // slab by slab: Ctrl-C is honoured between them
+    if (g_cancel.load()) throw ls::Cancelled();
+    fields.push_back(std::move(ls::capture<S>(room, std::span(&p, 1), bound, background, o)[0]));
+    done += fields.back().size();
+    if (tty) {
+      const double t = seconds();
+      progress_bar({done, samples, t, done ? t * double(samples - done) / double(done) : 0.0});
+    }
+  }
+  if (tty) std::fputc('\n', stderr);
+  if (g_cancel.load()) throw ls::Cancelled();
+  const double t = seconds();
+  std::size_t bytes = 0;
+  for (const auto& f : fields) bytes += f.size_bytes();
+  info.extra["stats.seconds"] = std::to_string(t);
+  ls::save_field<S>(a.out, std::span<const Field>(fields), info);
+  std::printf("captured %zu slab(s), %llu samples, %.2f MiB in %.3f s (%.3f M lines/s); wrote %s\n", fields.size(),
+              static_cast<unsigned long long>(samples), double(bytes) / (1024.0 * 1024.0), t,
+              double(samples) * a.spp / std::max(t, 1e-9) * 1e-6, a.out.c_str());
+  return 0;
+}
+
+int run_capture(const CaptureArgs& a) {
+  a.check();
+  const ls::Sphere bound = a.sphere();
+  const auto env = optional_environment(a.env);
+  ls::Surroundings room = build_room(a.room);
+  const RoomBackground background{env ? &*env : nullptr};
+  const auto box = ls::fit_box_slabs(bound, a.st(), a.uv());
+  const std::vector<ls::TwoPlane> slabs(box.begin(), box.end());
+  ls::FieldInfo info;
+  info.object = "room";
+  info.extra = {{"illumination", "box"},
+                {"bound", fingerprint_floats(a.bound, "--bound", 4, 4)},
+                {"room", fingerprint_floats(a.room.room, "--room", 6, 6)},
+                {"open", a.room.open},
+                {"background", a.env.empty() ? std::string("0.5") : a.env},
+                {"spp", std::to_string(a.spp)}};
+  if (a.precision == "f32") return capture_as<ls::Rgb<float>>(a, room, slabs, bound, background, info);
+  return capture_as<ls::Rgb<ls::Half>>(a, room, slabs, bound, background, info);
+}
+
 template <class Code, class Maker = ls::DefaultCode<Code>>
 int bake_as(const BakeArgs& a, ls::Tracer& tracer, const std::vector<ls::TwoPlane>& slabs, const std::string& object,
             const CheckpointPlan& plan, const Maker& maker = {}) {
@@ -320,6 +549,11 @@ int bake_as(const BakeArgs& a, ls::Tracer& tracer, const std::vector<ls::TwoPlan
   info.max_bounces = tracer.options().max_interactions;
   info.part = o.part;
   info.extra = {{"code", a.code}, {"slab", a.slab}, {"channel", std::to_string(tracer.options().channel)}};
+  constexpr bool atlas_codes = requires(const Maker& m) { m.atlas.fallback_band(); };  // --code ray4
+  if constexpr (atlas_codes)
+    info.extra.insert({{"illumination", a.illumination},
+                       {"illumination.slabs", std::to_string(maker.atlas.slab_count())},
+                       {"illumination.atlas", atlas_fingerprint(maker.atlas.slabs())}});
 
   // Chunks: one (the part itself) without checkpoints; else N = the rows of the part in the slab
   // with the most, at most 32, chunk j being part (i N + j)/(n N).
@@ -438,6 +672,19 @@ int bake_as(const BakeArgs& a, ls::Tracer& tracer, const std::vector<ls::TwoPlan
   ls::BakeStats all = before;
   all += st;
   if (o.part.whole()) insert_stats(info.extra, "stats.", all);
+  // Ray4 codes: the covered samples whose ray no illumination slab holds (the fallback band).
+  std::uint64_t covered = 0, fallback = 0;
+  if constexpr (atlas_codes) {
+    using tr = ls::sample_traits<Code>;
+    for (const Field& f : fields)
+      for (std::size_t i = 0; i < f.size(); ++i) {
+        const auto v = tr::decode(tr::load(f.storage().data()[i]));
+        if (!(v.coverage > 0.0f)) continue;
+        ++covered;
+        fallback += maker.atlas.band_of(v.value) == maker.atlas.fallback_band();
+      }
+    if (o.part.whole()) info.extra["stats.fallback"] = std::to_string(fallback);
+  }
   ls::save_field<Code>(a.out, std::span<const Field>(fields), info);
   if (plan.active) {
     std::error_code ec;
@@ -450,6 +697,11 @@ int bake_as(const BakeArgs& a, ls::Tracer& tracer, const std::vector<ls::TwoPlan
     std::printf("  hits %llu, misses %llu, leaks %llu, bounce limit %llu\n", static_cast<unsigned long long>(st.hits),
                 static_cast<unsigned long long>(st.misses), static_cast<unsigned long long>(st.leaks),
                 static_cast<unsigned long long>(st.bounce_limit));
+    if constexpr (atlas_codes)
+      std::printf("  ray4 in %zu illumination slab(s): %llu of %llu covered samples fell back (their ray leaves through "
+                  "no slab: render looks its direction up in --env)\n",
+                  maker.atlas.slab_count(), static_cast<unsigned long long>(fallback),
+                  static_cast<unsigned long long>(covered));
     if (plan.header)
       std::printf("  resumed from chunk %u of %u (%s); the counts are this run's\n", first, chunks, plan.path.c_str());
     std::printf("  wrote %s\n", a.out.c_str());
@@ -482,6 +734,19 @@ int bake_coords(const BakeArgs& a, ls::Tracer& t, const std::vector<ls::TwoPlane
   });
 }
 
+/// Ray4 codes in the atlas of the illumination light field's slabs: AtlasRay4Code at each precision.
+int bake_ray4(const BakeArgs& a, ls::Tracer& t, const std::vector<ls::TwoPlane>& s, const std::string& obj,
+              const ls::SlabAtlas& atlas, const CheckpointPlan& plan) {
+  auto go = [&]<class T>(std::type_identity<T>) {
+    return bake_as<ls::Covered<ls::Ray4<T>>>(a, t, s, obj, plan, ls::AtlasRay4Code<T>{atlas});
+  };
+  if (a.precision == "f32") return go(std::type_identity<float>{});
+  if (a.precision == "f16") return go(std::type_identity<ls::Half>{});
+  if (a.precision == "unorm16") return go(std::type_identity<ls::Unorm16>{});
+  if (a.precision == "unorm8") return go(std::type_identity<ls::Unorm8>{});
+  throw UsageError("--precision: '" + a.precision + "' is not f32, f16, unorm16 or unorm8");
+}
+
 template <class T>
 using CoveredDir = ls::Covered<ls::Direction3<T>>;
 template <class T>
@@ -501,6 +766,8 @@ int run_bake(const BakeArgs& a) {
     plan.fingerprint = serialize_fingerprint(f);
     if (a.resume) plan.header = check_checkpoint(plan.path, f);  // before the scene is built
   }
+  std::optional<ls::SlabAtlas> atlas;  // --code ray4: read before the scene is built
+  if (a.code == "ray4") atlas.emplace(illumination_header(a.illumination).slabs);
   ls::Scene scene;
   const auto [object, bound] = build_scene(a.scene, scene);
   const auto slabs = make_slabs(a.slab, bound, st, uv);
@@ -510,6 +777,7 @@ int run_bake(const BakeArgs& a) {
   }
   ls::Tracer tracer(scene, {.max_interactions = a.scene.max_bounces, .channel = channel});
   if (coords) return bake_coords(a, tracer, slabs, object, a.code.substr(9), plan);
+  if (atlas) return bake_ray4(a, tracer, slabs, object, *atlas, plan);
   return bake_precision<CoveredDir>(a, tracer, slabs, object, plan);
 }
 
@@ -878,6 +1146,45 @@ template <class S>
 struct covered_coords_kind : std::bool_constant<is_covered_coords<S>> {};
 template <class S>
 struct covered_reflection_kind : std::bool_constant<is_covered_reflection<S>> {};
+template <class S>
+constexpr bool is_covered_ray4 = false;
+template <class T>
+constexpr bool is_covered_ray4<ls::Covered<ls::Ray4<T>>> = true;
+template <class S>
+struct covered_ray4_kind : std::bool_constant<is_covered_ray4<S>> {};
+
+/// A field of Ray4 codes (bake --code ray4) in its illumination light field (capture), with
+/// --env as the fallback map: refraction only, on the CPU (RenderArgs::check).
+int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::FieldHeader& h) {
+  const std::string& path = a.fields[0];
+  const auto& x = h.info.extra;
+  const auto baked = x.find("illumination");
+  if (a.illumination.empty())
+    throw ls::Error(path + ": holds covered_ray4 codes, rays in an illumination light field: render it with "
+                    "--illumination I.exr" + (baked != x.end() ? " (it was baked against " + baked->second + ")" : ""));
+  if (is_vq(h)) throw ls::Error(path + ": a VQ covered_ray4 field; render reads dense covered_ray4 fields only");
+  if (!h.info.part.whole())
+    throw ls::Error(path + ": holds part " + std::to_string(h.info.part.index) + " of " +
+                    std::to_string(h.info.part.count) + " of a bake; merge the parts first (lightslab merge)");
+  const ls::FieldHeader hi = illumination_header(a.illumination);
+  const std::string count = std::to_string(hi.slabs.size());
+  if (const auto it = x.find("illumination.slabs"); it != x.end() && it->second != count)
+    throw ls::Error(path + ": was baked against an illumination of " + it->second + " slab(s), but " + a.illumination +
+                    " has " + count + ": bake it again with --illumination " + a.illumination);
+  if (const auto it = x.find("illumination.atlas"); it != x.end() && it->second != atlas_fingerprint(hi.slabs))
+    throw ls::Error(path + ": was baked against another illumination's slabs (their planes differ from " +
+                    a.illumination + "'s): bake it again with --illumination " + a.illumination);
+  using S = ls::Covered<ls::Ray4<ls::Half>>;
+  const auto refr = load_as<S, covered_ray4_kind>(path, "covered_ray4");
+  const Illum illum(load_illumination(a.illumination), optional_environment(a.env));
+  using Refl = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>;
+  ls::TwoPassRenderer<ls::SlabSet<S>, Refl, Illum> renderer(refr, nullptr, illum);
+  const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, ls::shading::Refract{}); });
+  const auto& f = renderer.frame();
+  write_radiance(a.out, f.pixels, f.width, f.height);
+  if (a.repeat) std::printf("frame_ms %.3f\n", ms);
+  return 0;
+}
 
 int run_render(const RenderArgs& a) {
   a.check();
@@ -891,9 +1198,14 @@ int run_render(const RenderArgs& a) {
                       std::string(ls::code_name(h.code, h.covered)) + " (the three fields must agree)");
   }
   const bool coords = h.covered && h.code == ls::SampleCode::texcoord2;
+  const bool ray4 = h.covered && h.code == ls::SampleCode::ray4;
+  if (!a.illumination.empty() && !ray4)
+    throw ls::Error(first + ": --illumination renders covered_ray4 fields (bake --code ray4 --illumination), this one "
+                    "holds " + std::string(ls::code_name(h.code, h.covered)));
+  if (ray4) return render_ray4(a, camera, h);
   if (!coords && !(h.covered && h.code == ls::SampleCode::direction3))
-    throw ls::Error(first + ": render needs a covered_direction3 or covered_texcoord2 field, this one holds " +
-                    std::string(ls::code_name(h.code, h.covered)));
+    throw ls::Error(first + ": render needs a covered_direction3 or covered_texcoord2 field (or covered_ray4, with "
+                    "--illumination), this one holds " + std::string(ls::code_name(h.code, h.covered)));
   // A VQ geometry field renders from its compressed form (TwoPassRenderer over Vq slabs), with
   // a VQ reflection field: one renderer type per storage, not per combination of storages.
   const bool vq = is_vq(h);
@@ -1117,6 +1429,21 @@ int run_reference(const ReferenceArgs& a) {
   const ls::PinholeCamera camera = a.cam.camera();
   ls::Scene scene;
   build_scene(a.scene, scene);
+  if (a.room.given()) {  // the object in the room: every ray that leaves it sees the room (or the background)
+    const auto background = optional_environment(a.env);
+    const ls::Surroundings room = build_room(a.room);
+    const ls::SurroundingsRadiance radiance{&room, RoomBackground{background ? &*background : nullptr}};
+    visit_material(a.material, [&]<class M>(M model) {
+      ls::ReferenceImage img;
+      const double ms = median_frame_ms(a.repeat, [&] {
+        img = ls::render_reference(scene, camera, radiance, radiance, model,
+                                   {.max_interactions = a.scene.max_bounces}, {}, a.spp);
+      });
+      write_radiance(a.out, img.pixels, img.width, img.height);
+      if (a.repeat) std::printf("frame_ms %.3f\n", ms);
+    });
+    return 0;
+  }
   const auto env = ls::load_environment(a.env);
   const auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
   visit_material(a.material, [&]<class M>(M model) {
@@ -1132,25 +1459,6 @@ int run_reference(const ReferenceArgs& a) {
     if (a.repeat) std::printf("frame_ms %.3f\n", ms);
   });
   return 0;
-}
-
-std::vector<glm::vec3> read_rgb(const std::string& path, std::uint32_t& w, std::uint32_t& h) {
-  const ls::Image img = ls::read_image(path);
-  w = img.width;
-  h = img.height;
-  std::vector<glm::vec3> px(std::size_t{w} * h);
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  const bool display = ext == ".png" || ext == ".jpg" || ext == ".jpeg";
-  auto linear = [&](float v) {  // PNG/JPEG hold sRGB: back to linear
-    if (!display) return v;
-    return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
-  };
-  for (std::size_t i = 0; i < px.size(); ++i) {
-    const float* p = img.pixel(static_cast<std::uint32_t>(i % w), static_cast<std::uint32_t>(i / w));
-    px[i] = img.channels >= 3 ? glm::vec3(linear(p[0]), linear(p[1]), linear(p[2])) : glm::vec3(linear(p[0]));
-  }
-  return px;
 }
 
 int run_compare(const std::string& a, const std::string& b, double peak) {
@@ -1193,6 +1501,7 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_sigint);
   try {
     cl.check();  // every argument that needs no file, before any file is read
+    if (*cl.ca) return run_capture(cl.capture);
     if (*cl.cb) return run_bake(bake);
     if (*cl.ct) return run_trace(trace);
     if (*cl.cq) return run_query(query_file);
