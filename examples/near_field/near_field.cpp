@@ -15,7 +15,9 @@
 // Three images of one camera: the environment map's illumination, the light field's, and the
 // direct Embree reference tracing the object in the same surroundings. It prints the PSNR of each
 // against the reference (on the whole frame and on the object's pixels), with frame times and
-// memory, and writes the three side by side.
+// memory, and writes the three side by side. Then it relights the light-field frame (a third
+// field of first-surface normals and distances; highlights of a point and a directional light)
+// and measures it against the reference relit alike.
 //   near_field [--small] [--sphere (the default) | --mesh FILE] [--env FILE.exr] [--wall FILE] [--floor FILE]
 //              [--geometry-res S,U] [--illumination-res S,U] [--out DIR] [--threads N]
 //              [--min-psnr DB] [--min-gap DB]
@@ -32,6 +34,7 @@
 #include <lightslab/lightslab.hpp>
 #include <lightslab/param/slab_fit.hpp>
 #include <lightslab/render/metrics.hpp>
+#include <lightslab/render/relight.hpp>
 #include <lightslab/render/two_pass.hpp>
 
 #include <algorithm>
@@ -284,6 +287,28 @@ int main(int argc, char** argv) try {
               object_pixels, lf.direction_blended, env_own, lf_own);
   std::printf("  wrote %s, %s, %s and %s (environment map | light field | reference)\n", env_png.string().c_str(),
               lf_png.string().c_str(), ref_png.string().c_str(), three_png.string().c_str());
+
+  // Relighting (the paper's closing idea): the first surface's normal and distance in a third
+  // field, and the highlight of a point light (GGX lobe) added on top of the light-field frame;
+  // the reference gets the same highlight at its traced first hits. Lights change at run time.
+  const ls::Tracer first_surface(scene, {.max_interactions = 1});
+  const auto surface = ls::bake<ls::Covered<ls::Surface<ls::Half>>>(first_surface, view, bake_options);
+  const std::vector<ls::LocalLight> lights{ls::LocalLight::point(bound.center + glm::vec3(1.6f, 2.2f, 2.4f), glm::vec3(14.0f)),
+                                           ls::LocalLight::directional({-0.8f, 0.5f, 0.6f}, glm::vec3(0.8f, 0.9f, 1.0f))};
+  ls::RenderedFrame relit = lf;
+  relit.pixels = lf_pixels;
+  const double relight_ms = median_ms(repeats, [&] {
+    relit.pixels = lf_pixels;
+    ls::relight(relit, camera, surface.slabs[0], lights, ls::lobe::Ggx{0.05f}, 1.5f, exec);
+  });
+  ls::ReferenceImage reference_relit = reference;
+  ls::add_highlights(reference_relit, scene, camera, lights, ls::lobe::Ggx{0.05f}, 1.5f, exec);
+  const double relit_obj = psnr_8bit(relit.pixels, reference_relit.pixels, object_mask);
+  const auto relit_png = out_dir / "near-field-relit.png";
+  ls::write_image(relit_png, ls::side_by_side(relit.pixels, reference_relit.pixels, image, image));
+  std::printf("  relit (a point and a directional light, GGX alpha 0.05, surface field %.1f MiB): highlights %.2f ms,\n"
+              "  PSNR object %.2f dB against the reference relit alike; wrote %s (light field | reference | 4x difference)\n",
+              surface.slabs[0].size_bytes() * mib, relight_ms, relit_obj, relit_png.string().c_str());
 
   if (lf_obj < min_psnr || lf_obj - env_obj < min_gap) {
     std::fprintf(stderr, "near_field: light field %.2f dB (needed %.2f), %.2f dB above the map (needed %.2f)\n", lf_obj,

@@ -14,6 +14,7 @@
 ///  - `Covered<TexCoord2<T>>` in an environment map's coordinates: made by the code maker
 ///    `EnvCoordCode<T, P>{param}`, passed to `bake(tracer, slabs, options, maker)`.
 ///  - `Covered<Ray4<T>>` in an illumination light field's SlabAtlas: `AtlasRay4Code<T>{atlas}`.
+///  - `Covered<Surface<T>>`: the first surface's normal and distance, for relighting.
 /// A user adds a code by specializing `bake_code` (a static `Code make(const TraceResult&, const
 /// Ray& line)`), or with a code maker (any callable object of (TraceResult, Ray) -> code).
 ///
@@ -53,6 +54,7 @@
 #include "../sample/direction3.hpp"
 #include "../sample/ray4.hpp"
 #include "../sample/reflection.hpp"
+#include "../sample/surface.hpp"
 #include "../sample/texcoord2.hpp"
 #include "tracer.hpp"
 
@@ -97,6 +99,19 @@ struct bake_code<Reflection<T>> {
     using tr = sample_traits<Reflection<T>>;
     if (!r.hit()) return tr::encode(ReflectionValue{});
     return tr::encode(ReflectionValue{r.reflected, r.fresnel});
+  }
+};
+
+/// The first surface, for relighting (render/relight.hpp): its shading normal facing the line and
+/// the distance from the line's (s,t) point to it; coverage 1 where the line hit. A tracer that
+/// stops at the first surface (max_interactions = 1) bakes it fastest.
+template <StorageScalar T>
+struct bake_code<Covered<Surface<T>>> {
+  static Covered<Surface<T>> make(const TraceResult& r, const Ray& line) noexcept {
+    using tr = sample_traits<Covered<Surface<T>>>;
+    if (!r.hit()) return tr::encode({SurfaceValue{}, 0.0f});
+    const glm::vec3 d = glm::normalize(line.direction);
+    return tr::encode({SurfaceValue{r.first_normal, glm::dot(r.first_point - line.origin, d)}, 1.0f});
   }
 };
 

@@ -26,6 +26,7 @@
 
 #include "../core/camera.hpp"
 #include "../core/parallel.hpp"
+#include "../render/relight.hpp"
 #include "../render/shading.hpp"
 #include "bake.hpp"
 #include "tracer.hpp"
@@ -157,6 +158,31 @@ ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const
   img.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   img.stats.seconds = img.seconds;
   return img;
+}
+
+/// The reference's relighting (render/relight.hpp): adds to each pixel the highlight of `lights`
+/// at the first surface its camera ray meets (traced at the pixel's centre, whatever the image's
+/// samples per pixel), with the traced shading normal and point; the counterpart of `relight`.
+/// @throws Error when the image's size is not the camera's.
+template <HighlightLobe Lobe>
+void add_highlights(ReferenceImage& img, Scene& scene, const PinholeCamera& camera, std::span<const LocalLight> lights,
+                    Lobe lobe_, float ior, const Parallel& exec = {}) {
+  if (img.width != camera.width() || img.height != camera.height() || img.pixels.size() != camera.pixel_count())
+    throw Error("add_highlights: the image's size is not the camera's");
+  scene.commit();
+  const Tracer first(scene, {.max_interactions = 1});
+  parallel_for(exec, camera.height(), 8, [&](std::size_t b, std::size_t e) {
+    std::vector<Ray> rays(camera.width());
+    std::vector<TraceResult> res(camera.width());
+    for (std::size_t y = b; y < e; ++y) {
+      for (std::uint32_t x = 0; x < camera.width(); ++x) rays[x] = camera.ray(x, static_cast<std::uint32_t>(y));
+      first.trace(rays, res);
+      for (std::uint32_t x = 0; x < camera.width(); ++x)
+        if (res[x].hit())
+          img.pixels[y * camera.width() + x] +=
+              local_highlight(lobe_, res[x].first_point, res[x].first_normal, -glm::normalize(rays[x].direction), lights, ior);
+    }
+  });
 }
 
 template <shading::Model M = shading::Refract, class Env>

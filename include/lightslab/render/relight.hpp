@@ -1,0 +1,145 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// Relighting (the paper's closing idea): local illumination on top of the refraction. A geometry
+/// field of `Covered<Surface<T>>` (sample/surface.hpp: the first surface's normal and distance,
+/// baked with `bake_code<Covered<Surface<T>>>`) tells, per camera ray, where the ray meets the
+/// object and how the surface faces there; `relight` adds the specular highlight of point and
+/// directional lights at that point to a rendered frame. The lights are run-time arguments: the
+/// object is relit without a re-bake.
+///
+/// The highlight of one light with irradiance E at the surface (E = intensity / r^2 for a point
+/// light, `irradiance` for a directional one), n the normal, v towards the viewer, l towards the
+/// light, h = normalize(v + l), F the Schlick Fresnel term with F0 = ((ior - 1) / (ior + 1))^2 at
+/// v . h:
+///  - `lobe::Phong{k}`: L = F (k + 2) / (2 pi) max(0, r . v)^k E (n . l), r the mirror of l about n
+///    (the normalized Phong lobe);
+///  - `lobe::Ggx{alpha}`: L = D G F / (4 (n . v) (n . l)) E (n . l), with the GGX (Trowbridge-Reitz)
+///    distribution D and the separable Smith masking G, alpha the roughness (alpha = r^2 of
+///    the perceptual roughness r).
+/// Zero where n . l <= 0 or n . v <= 0. No shadows: the light is assumed to reach the first
+/// surface (the object itself does not occlude it). At a silhouette the highlight is weighted by
+/// the interpolated coverage, as the object's radiance is. `local_highlight` is the same formula
+/// for one point, which the direct reference uses with traced normals and points.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
+
+#include "../core/camera.hpp"
+#include "../core/error.hpp"
+#include "../core/parallel.hpp"
+#include "../sample/covered.hpp"
+#include "../sample/surface.hpp"
+#include "two_pass.hpp"
+
+namespace lightslab {
+
+/// A light for relighting.
+struct LocalLight {
+  enum class Kind : std::uint8_t { directional, point };
+  Kind kind = Kind::directional;
+  glm::vec3 vector{0.0f, 1.0f, 0.0f};  ///< directional: towards the light (unit); point: its position
+  glm::vec3 power{1.0f};               ///< directional: irradiance; point: intensity (irradiance at distance 1)
+  static LocalLight directional(const glm::vec3& towards, const glm::vec3& irradiance) {
+    return {Kind::directional, glm::normalize(towards), irradiance};
+  }
+  static LocalLight point(const glm::vec3& position, const glm::vec3& intensity) {
+    return {Kind::point, position, intensity};
+  }
+};
+
+namespace lobe {
+struct Phong {
+  static constexpr std::string_view name = "phong";
+  float exponent = 64.0f;
+};
+struct Ggx {
+  static constexpr std::string_view name = "ggx";
+  float alpha = 0.1f;
+};
+}  // namespace lobe
+
+template <class L>
+concept HighlightLobe = std::same_as<L, lobe::Phong> || std::same_as<L, lobe::Ggx>;
+
+/// The highlight at point p with unit normal n seen from direction v (unit, towards the viewer).
+template <HighlightLobe Lobe>
+glm::vec3 local_highlight(const Lobe& lobe_, const glm::vec3& p, const glm::vec3& n, const glm::vec3& v,
+                          std::span<const LocalLight> lights, float ior) noexcept {
+  constexpr float pi = 3.14159265358979f;
+  const float nv = glm::dot(n, v);
+  if (!(nv > 0.0f)) return glm::vec3(0.0f);
+  const float f0 = ((ior - 1.0f) / (ior + 1.0f)) * ((ior - 1.0f) / (ior + 1.0f));
+  glm::vec3 sum(0.0f);
+  for (const LocalLight& light : lights) {
+    glm::vec3 l, E;
+    if (light.kind == LocalLight::Kind::directional) {
+      l = light.vector;
+      E = light.power;
+    } else {
+      const glm::vec3 to = light.vector - p;
+      const float r2 = glm::dot(to, to);
+      if (!(r2 > 0.0f)) continue;
+      l = to / std::sqrt(r2);
+      E = light.power / r2;
+    }
+    const float nl = glm::dot(n, l);
+    if (!(nl > 0.0f)) continue;
+    const glm::vec3 hv = v + l;
+    const float hl = glm::length(hv);
+    if (!(hl > 0.0f)) continue;
+    const glm::vec3 h = hv / hl;
+    const float vh = std::clamp(glm::dot(v, h), 0.0f, 1.0f);
+    const float F = f0 + (1.0f - f0) * std::pow(1.0f - vh, 5.0f);
+    float f;
+    if constexpr (std::same_as<Lobe, lobe::Phong>) {
+      const glm::vec3 r = 2.0f * nl * n - l;
+      const float rv = std::max(0.0f, glm::dot(r, v));
+      f = F * (lobe_.exponent + 2.0f) / (2.0f * pi) * std::pow(rv, lobe_.exponent) / nl;  // times E nl below
+    } else {
+      const float a2 = lobe_.alpha * lobe_.alpha, nh = std::max(0.0f, glm::dot(n, h));
+      const float dd = nh * nh * (a2 - 1.0f) + 1.0f;
+      const float D = a2 / (pi * dd * dd);
+      auto g1 = [a2](float c) { return 2.0f * c / (c + std::sqrt(a2 + (1.0f - a2) * c * c)); };
+      f = D * g1(nv) * g1(nl) * F / (4.0f * nv * nl);
+    }
+    sum += f * nl * E;
+  }
+  return sum;
+}
+
+/// Adds the highlight of `lights` at the first surface the field gives for each pixel's camera
+/// ray to `frame` (rendered by a TwoPassRenderer with the same camera), weighted by the
+/// surface field's coverage. `surface` is a `LightField<Covered<Surface<T>>, TwoPlane, B>`.
+/// @throws Error when the frame's size is not the camera's.
+template <class SurfaceField, HighlightLobe Lobe, ExecutionPolicy E = Parallel>
+void relight(RenderedFrame& frame, const PinholeCamera& camera, const SurfaceField& surface,
+             std::span<const LocalLight> lights, Lobe lobe_, float ior, const E& exec = {}) {
+  if (frame.width != camera.width() || frame.height != camera.height() || frame.pixels.size() != camera.pixel_count())
+    throw Error("relight: the frame is " + std::to_string(frame.width) + " x " + std::to_string(frame.height) +
+                ", the camera " + std::to_string(camera.width()) + " x " + std::to_string(camera.height()));
+  const auto& param = surface.param();
+  parallel_for(exec, camera.height(), 8, [&](std::size_t b, std::size_t e) {
+    for (std::size_t y = b; y < e; ++y)
+      for (std::uint32_t x = 0; x < camera.width(); ++x) {
+        const Ray ray = camera.ray(x, static_cast<std::uint32_t>(y));
+        const auto s = surface.lookup(ray);
+        if (s.status != QueryStatus::ok || !(s.value.coverage > 0.0f)) continue;
+        const SurfaceValue& sv = s.value.value;
+        if (sv.normal == glm::vec3(0.0f)) continue;
+        const Ray line = param.decode(param.encode(ray).coord);
+        const glm::vec3 p = line.origin + sv.distance * line.direction;
+        const glm::vec3 h = local_highlight(lobe_, p, sv.normal, -glm::normalize(ray.direction), lights, ior);
+        frame.pixels[y * camera.width() + x] += s.value.coverage * h;
+      }
+  });
+}
+
+}  // namespace lightslab
