@@ -274,6 +274,13 @@ int main(int argc, char** argv) try {
   c.size = c.quick ? 128 : 512;
   fs::create_directories(out);
   const auto t_start = Clock::now();
+  auto loadavg = [] {
+    std::ifstream f("/proc/loadavg");
+    std::string a, b, c;
+    f >> a >> b >> c;
+    return a + " " + b + " " + c;
+  };
+  const std::string load_start = loadavg();
 
   const std::vector<std::string> scene_names = c.quick ? std::vector<std::string>{"sphere"}
                                                        : std::vector<std::string>{"bunny", "suzanne", "sphere"};
@@ -449,8 +456,11 @@ int main(int argc, char** argv) try {
     char b[1024];
     f << "# lightslab speed against error\n\n";
     std::snprintf(b, sizeof b,
-                  "Machine: %s; %s; frames %u x %u; the whole run took %.0f s. Regenerate: `bench/report%s`.\n\n",
-                  machine.c_str(), now_utc().c_str(), c.size, c.size, total_s, c.quick ? " --quick" : "");
+                  "Machine: %s; %s; frames %u x %u; the whole run took %.0f s (load average %s at the start, %s at "
+                  "the end: other work on the machine slows the time columns, not the errors). Regenerate: "
+                  "`bench/report%s`.\n\n",
+                  machine.c_str(), now_utc().c_str(), c.size, c.size, total_s, load_start.c_str(), loadavg().c_str(),
+                  c.quick ? " --quick" : "");
     f << b;
     f << "Each row: one configuration of one scene, over " << hdris.size() * cams.size() << " views ("
       << cams.size() << " cameras in each of " << hdris.size() << " HDRIs); PSNR on 8-bit sRGB against the direct Embree reference of the same view "

@@ -234,6 +234,11 @@ if(TARGET lightslab_tool)
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tool/illumination_test.sh" "$<TARGET_FILE:lightslab_tool>"
             "${PROJECT_SOURCE_DIR}/examples/data" "${CMAKE_CURRENT_BINARY_DIR}/tool-illumination-work")
   set_tests_properties(tool.illumination PROPERTIES LABELS tool TIMEOUT 300 COST 100)
+  # bake --target-psnr / --max-mib / --max-frame-ms: choosing from measured curves (tests/tool/choose_test.sh).
+  add_test(NAME tool.choose
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tool/choose_test.sh" "$<TARGET_FILE:lightslab_tool>"
+            "${PROJECT_SOURCE_DIR}/examples/data" "${CMAKE_CURRENT_BINARY_DIR}/tool-choose-work")
+  set_tests_properties(tool.choose PROPERTIES LABELS tool TIMEOUT 300 COST 20)
   # render --backend gl against the CPU, and GL missing (tests/tool/gl_test.sh).
   if(TARGET lightslab::gl)
     add_test(NAME tool.gl

@@ -20,6 +20,9 @@ add_executable(lightslab_tool lightslab.cpp render_gl.cpp)
 set_target_properties(lightslab_tool PROPERTIES OUTPUT_NAME lightslab)
 target_link_libraries(lightslab_tool PRIVATE lightslab::lightslab lightslab::embree lightslab::oiio lightslab::mesh
                                              CLI11::CLI11)
+# bake --target-psnr: the measured curves read by default (bench/report's output, committed)
+target_compile_definitions(lightslab_tool PRIVATE
+                           "LIGHTSLAB_TOOL_DEFAULT_CURVES=\"${PROJECT_SOURCE_DIR}/bench/results/report.csv\"")
 # --backend gl where lightslab::gl exists (render_gl.cpp; without it, --backend gl is refused)
 if(TARGET lightslab::gl)
   target_link_libraries(lightslab_tool PRIVATE lightslab::gl)

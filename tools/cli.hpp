@@ -17,6 +17,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
+#include <map>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -35,6 +37,7 @@
 #include <lightslab/field/part.hpp>
 #include <lightslab/param/env_params.hpp>
 #include <lightslab/param/slab_fit.hpp>
+#include <lightslab/render/choose.hpp>
 #include <lightslab/vq/train.hpp>
 
 namespace lightslab_tool {
@@ -349,6 +352,40 @@ struct BakeArgs {
   bool quiet = false;
   double checkpoint = 0.0;  ///< seconds between checkpoints (0: none)
   bool resume = false;      ///< continue from <out>.checkpoint.exr
+  // Choosing --st-res, --uv-res, --precision and --code from measured curves (bench/report's CSV):
+  // any of the three budget options turns it on.
+  std::string target_psnr, max_mib, max_frame_ms, cheapest = "memory";
+  std::string curves;        ///< the curves' CSV (empty: the source tree's bench/results/report.csv)
+  std::string curves_scene;  ///< the CSV's scene to read (empty: the object's, else the worst of all)
+  bool dry_run = false;      ///< print the choice, bake nothing
+  /// --st-res, --uv-res, --precision and --code, which choosing sets: given by the user, they
+  /// conflict with it (set by CommandLine; null in a BakeArgs of its own).
+  std::array<const CLI::Option*, 4> chosen_options{};
+  /// FieldInfo::extra entries the bake records (run_bake's choice.*).
+  std::map<std::string, std::string> extra;
+
+  bool choosing() const { return !target_psnr.empty() || !max_mib.empty() || !max_frame_ms.empty(); }
+  /// The first budget option given ("--target-psnr", ...). @pre choosing()
+  std::string choosing_option() const {
+    return !target_psnr.empty() ? "--target-psnr" : !max_mib.empty() ? "--max-mib" : "--max-frame-ms";
+  }
+  /// The budget of --target-psnr, --max-mib, --max-frame-ms and --cheapest, every argument checked.
+  ls::FieldBudget budget() const {
+    ls::FieldBudget b;
+    const auto number = [](const std::string& s, const char* what, const char* unit) -> std::optional<double> {
+      if (s.empty()) return std::nullopt;
+      const float v = parse_floats(s, what, 1, 1)[0];
+      if (!(v > 0.0f)) throw UsageError(std::string(what) + ": " + s + " must be a positive number (" + unit + ")");
+      return double(v);
+    };
+    b.target_psnr = number(target_psnr, "--target-psnr", "dB");
+    b.max_mib = number(max_mib, "--max-mib", "MiB");
+    b.max_frame_ms = number(max_frame_ms, "--max-frame-ms", "ms");
+    if (cheapest == "memory") b.cheapest = ls::FieldBudget::Cheapest::memory;
+    else if (cheapest == "time") b.cheapest = ls::FieldBudget::Cheapest::time;
+    else throw UsageError("--cheapest: '" + cheapest + "' is not memory or time");
+    return b;
+  }
 
   bool coords() const { return code.rfind("texcoord:", 0) == 0; }
   glm::uvec2 st() const { return parse_resolution(st_res, "--st-res"); }
@@ -362,7 +399,17 @@ struct BakeArgs {
   }
   /// Every check that needs no file (the slab's shape is checked around a unit sphere).
   void check() const {
-    if (out.empty()) throw UsageError("bake: -o F.exr is required");
+    if (choosing()) {
+      (void)budget();
+      for (const CLI::Option* o : chosen_options)
+        if (o && o->count() > 0)
+          throw UsageError(choosing_option() + " chooses --st-res, --uv-res, --precision and --code from the curves: "
+                           "do not give " + o->get_name() + " with it");
+    } else if (cheapest != "memory" || !curves.empty() || !curves_scene.empty() || dry_run) {
+      throw UsageError("bake: --cheapest, --curves, --curves-scene and --dry-run choose a configuration: give "
+                       "--target-psnr DB, --max-mib M or --max-frame-ms T");
+    }
+    if (out.empty() && !dry_run) throw UsageError("bake: -o F.exr is required");
     if (code != "dir3" && code != "reflection" && code != "ray4" && !coords())
       throw UsageError("--code: '" + code + "' is not dir3, reflection, texcoord:MAP or ray4");
     if (code == "ray4" && illumination.empty())
@@ -541,15 +588,34 @@ struct CommandLine {
                    "auto (default: +Z side, 35 degrees), box (six slabs), auto:AX,AY,AZ[,DEG], "
                    "view:EX,EY,EZ,HALF (the (s,t) plane a square of eye points of half-size HALF around E, the most "
                    "accurate for views from there), or planes:ST_Z,UV_Z,XMIN,YMIN,XMAX,YMAX");
-    cb->add_option("--st-res", bake.st_res, "(s,t) resolution, N or NxM (default 16)");
-    cb->add_option("--uv-res", bake.uv_res, "(u,v) resolution, N or NxM (default 64)");
-    cb->add_option("--code", bake.code,
+    bake.chosen_options[0] = cb->add_option("--st-res", bake.st_res, "(s,t) resolution, N or NxM (default 16)");
+    bake.chosen_options[1] = cb->add_option("--uv-res", bake.uv_res, "(u,v) resolution, N or NxM (default 64)");
+    bake.chosen_options[2] = cb->add_option("--code", bake.code,
                    "stored code: dir3 (outgoing direction + coverage, default), reflection (first-surface mirror "
                    "direction + Fresnel reflectance + coverage), or texcoord:MAP (the outgoing direction's coordinates "
                    "in environment map MAP: lat_long, sphere_map, parabolic, dual_paraboloid, cube_map, octahedral; "
                    "pass 2 is then a plain texture read), or ray4 (the outgoing ray in the slabs of --illumination: "
                    "near-field surroundings, the paper's section 4.1)");
-    cb->add_option("--precision", bake.precision, "f32, f16 (default), unorm16 or unorm8");
+    bake.chosen_options[3] = cb->add_option("--precision", bake.precision, "f32, f16 (default), unorm16 or unorm8");
+    cb->add_option("--target-psnr", bake.target_psnr,
+                   "choose --st-res, --uv-res, --precision and --code for you: the cheapest configuration whose "
+                   "PSNR (8-bit, against the direct reference) on the measured curves (--curves), measured or "
+                   "predicted from them, is at least DB");
+    cb->add_option("--max-mib", bake.max_mib,
+                   "choose (as --target-psnr) within M MiB of field memory (one slab, as the curves measure); alone: "
+                   "the best PSNR within it");
+    cb->add_option("--max-frame-ms", bake.max_frame_ms,
+                   "choose (as --target-psnr) within T ms per frame on the curves' machine; alone: the best PSNR "
+                   "within it");
+    cb->add_option("--cheapest", bake.cheapest,
+                   "with --target-psnr: memory (default: the least MiB) or time (the least frame time)");
+    cb->add_option("--curves", bake.curves,
+                   "the measured curves, bench/report's report.csv (default: bench/results/report.csv of the source "
+                   "tree)");
+    cb->add_option("--curves-scene", bake.curves_scene,
+                   "the curves' scene to choose from (default: the object's, the mesh file's stem or sphere, when the "
+                   "curves hold it; else the worst of every scene's means)");
+    cb->add_flag("--dry-run", bake.dry_run, "print the choice and bake nothing (-o not needed)");
     cb->add_option("--illumination", bake.illumination,
                    "with --code ray4: the illumination light field (lightslab capture) whose slabs the outgoing rays "
                    "are coded in (plus a fallback band of directions for rays that leave through none of them)");

@@ -8,6 +8,8 @@
 //                   --st-res S[xT] --uv-res U[xV] [--code dir3|reflection|texcoord:MAP|ray4 [--illumination I.exr]]
 //                   [--precision f32|f16|unorm16|unorm8]
 //                   [--max-bounces K] [--part i/n] [--threads T] [--checkpoint SECONDS] [--resume] -o F.exr
+//   lightslab bake  (--mesh FILE | --sphere ...) --ior N [...] [--target-psnr DB] [--max-mib M] [--max-frame-ms T]
+//                   [--cheapest memory|time] [--curves report.csv] [--curves-scene NAME] [--dry-run] -o F.exr
 //   lightslab trace (--mesh FILE | --sphere ...) --ior N [--mirror] [--max-bounces K]   < rays
 //   lightslab query F.exr                                                             < rays
 //   lightslab info  F.exr [--json]
@@ -52,20 +54,42 @@
 // planes: a capture at another resolution around the same bound fits the same codes); render
 // refuses an illumination of other slabs. reference --room traces the object inside the same
 // room (give it capture's room options and --env), so compare measures a near-field render.
+//
+// Choosing a field (issue 8): bake --target-psnr DB, --max-mib M and --max-frame-ms T (any of them)
+// choose --st-res, --uv-res, --precision and --code (dir3, or texcoord:lat_long, :octahedral or
+// :cube_map for the report's coordinate codes) for you from the measured curves of bench/report
+// (--curves report.csv, default the source tree's bench/results/report.csv; its VQ rows are left
+// out): per configuration the mean PSNR (8-bit, against the direct reference) and frame time over
+// the views of --curves-scene (default the object's: the mesh file's stem, or sphere; when the
+// curves lack it, per configuration the worst of every scene's means), the unmeasured
+// combinations predicted from them (render/choose.hpp). The cheapest configuration meeting the
+// target within the limits (--cheapest memory, the default, or time; limits alone: the best PSNR
+// within them) is printed on one line ("measured" or "predicted", and the curves' scene) and baked
+// as if its options had been given, recording choice.target_psnr, choice.predicted_psnr,
+// choice.curves and choice.scene (and choice.max_mib, choice.max_frame_ms) in the field's extra;
+// --dry-run stops after that line. The curves' MiB and ms are of one slab (the report's --slab
+// auto) on the machine that measured them. Giving a chosen option too is a bad argument; no
+// configuration meeting the budget is an error naming the best PSNR reached within the limits.
 // Errors: one line on standard error, exit status 1 (2 for bad arguments, 130 when interrupted).
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <type_traits>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <string_view>
+#include <tuple>
 #include <vector>
 
 #include <unistd.h>
@@ -90,6 +114,7 @@
 #include <lightslab/param/env_params.hpp>
 #include <lightslab/param/slab_atlas.hpp>
 #include <lightslab/param/slab_fit.hpp>
+#include <lightslab/render/choose.hpp>
 #include <lightslab/render/env_resample.hpp>
 #include <lightslab/render/metrics.hpp>
 #include <lightslab/render/prefilter.hpp>
@@ -549,6 +574,7 @@ int bake_as(const BakeArgs& a, ls::Tracer& tracer, const std::vector<ls::TwoPlan
   info.max_bounces = tracer.options().max_interactions;
   info.part = o.part;
   info.extra = {{"code", a.code}, {"slab", a.slab}, {"channel", std::to_string(tracer.options().channel)}};
+  info.extra.insert(a.extra.begin(), a.extra.end());  // choice.* (bake --target-psnr ...)
   constexpr bool atlas_codes = requires(const Maker& m) { m.atlas.fallback_band(); };  // --code ray4
   if constexpr (atlas_codes)
     info.extra.insert({{"illumination", a.illumination},
@@ -752,8 +778,231 @@ using CoveredDir = ls::Covered<ls::Direction3<T>>;
 template <class T>
 using CoveredReflection = ls::Covered<ls::Reflection<T>>;
 
-int run_bake(const BakeArgs& a) {
-  a.check();
+// ---- choosing a configuration from measured curves (bake --target-psnr ...) --------------------
+
+#ifndef LIGHTSLAB_TOOL_DEFAULT_CURVES  // tools/CMakeLists.txt: the source tree's bench/results/report.csv
+#define LIGHTSLAB_TOOL_DEFAULT_CURVES ""
+#endif
+
+/// The curves' code names (bench/report's) and bake's --code for each.
+constexpr std::array<std::pair<std::string_view, std::string_view>, 4> curve_codes = {
+    {{"direction3", "dir3"}, {"latlong", "texcoord:lat_long"}, {"octahedral", "texcoord:octahedral"}, {"cube", "texcoord:cube_map"}}};
+
+/// One configuration of one scene on the curves: its views' PSNRs and frame times.
+struct CurvePoint {
+  double psnr_sum = 0.0, worst = std::numeric_limits<double>::infinity(), frame_sum = 0.0, mib = 0.0;
+  std::size_t n = 0;
+  double psnr() const { return psnr_sum / double(n); }
+  double frame_ms() const { return frame_sum / double(n); }
+};
+using CurveKey = std::tuple<std::string, std::string, unsigned, unsigned>;  ///< code, precision, st, uv
+using SceneCurves = std::map<CurveKey, CurvePoint>;
+
+/// bench/report's report.csv, per scene and configuration; VQ rows (vq_k != 0) left out.
+std::map<std::string, SceneCurves> read_curves(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ls::Error(path + ": cannot read the curves");
+  const auto split = [](const std::string& line) {
+    std::vector<std::string> v;
+    std::stringstream ss(line);
+    std::string item;
+    while (std::getline(ss, item, ',')) v.push_back(item);
+    if (!line.empty() && line.back() == ',') v.emplace_back();
+    return v;
+  };
+  std::string line;
+  if (!std::getline(in, line)) throw ls::Error(path + ": is empty (expected bench/report's report.csv)");
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  const std::vector<std::string> header = split(line);
+  const auto column = [&](const char* name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end())
+      throw ls::Error(path + ": has no column '" + name + "' (expected bench/report's report.csv)");
+    return static_cast<std::size_t>(it - header.begin());
+  };
+  const std::size_t c_scene = column("scene"), c_code = column("code"), c_prec = column("precision"), c_st = column("st"),
+                    c_uv = column("uv"), c_vq = column("vq_k"), c_mib = column("mib"), c_frame = column("frame_ms"),
+                    c_psnr = column("psnr_8bit");
+  std::map<std::string, SceneCurves> out;
+  for (std::size_t n = 2; std::getline(in, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    const std::vector<std::string> f = split(line);
+    const std::string where = path + ", line " + std::to_string(n);
+    if (f.size() != header.size())
+      throw ls::Error(where + ": " + std::to_string(f.size()) + " fields, the header has " + std::to_string(header.size()));
+    const auto number = [&](std::size_t c, bool infinite_ok) {
+      char* end = nullptr;
+      const double v = std::strtod(f[c].c_str(), &end);
+      if (f[c].empty() || *end || std::isnan(v) || (!infinite_ok && !std::isfinite(v)) || v < 0.0)
+        throw ls::Error(where + ": " + header[c] + " '" + f[c] + "' is not a number >= 0");
+      return v;
+    };
+    const auto whole = [&](std::size_t c) {
+      const double v = number(c, false);
+      if (v != std::floor(v) || v > 65536.0) throw ls::Error(where + ": " + header[c] + " '" + f[c] + "' is not a resolution");
+      return static_cast<unsigned>(v);
+    };
+    if (number(c_vq, false) != 0.0) continue;  // a VQ point: not a configuration bake writes
+    const std::string& code = f[c_code];
+    if (std::none_of(curve_codes.begin(), curve_codes.end(), [&](const auto& c) { return c.first == code; }))
+      throw ls::Error(where + ": code '" + code + "' is not direction3, latlong, octahedral or cube");
+    const std::string& prec = f[c_prec];
+    if (prec != "f32" && prec != "f16" && prec != "unorm16" && prec != "unorm8")
+      throw ls::Error(where + ": precision '" + prec + "' is not f32, f16, unorm16 or unorm8");
+    const unsigned st = whole(c_st), uv = whole(c_uv);
+    if (st == 0 || uv == 0) throw ls::Error(where + ": a resolution of 0");
+    CurvePoint& p = out[f[c_scene]][CurveKey{code, prec, st, uv}];
+    const double psnr = number(c_psnr, true);
+    p.psnr_sum += psnr;
+    p.worst = std::min(p.worst, psnr);
+    p.frame_sum += number(c_frame, false);
+    p.mib = std::max(p.mib, number(c_mib, false));
+    ++p.n;
+  }
+  if (out.empty()) throw ls::Error(path + ": holds no configurations (only VQ points, or no rows)");
+  return out;
+}
+
+/// The curves choose_field reads: one scene's, or per configuration the worst of every scene's means.
+struct ChosenCurves {
+  std::vector<ls::FieldConfig> configs;
+  std::map<CurveKey, double> worst_view;  ///< the worst view's PSNR of each (measured) configuration
+  std::string scene;                      ///< for the output: "sphere", or "the worst of bunny, sphere"
+  std::string scene_key;                  ///< for FieldInfo::extra choice.scene
+};
+
+ChosenCurves select_curves(const std::map<std::string, SceneCurves>& all, const std::string& path,
+                           const std::string& wanted, bool wanted_given) {
+  std::string names;
+  for (const auto& [name, c] : all) names += (names.empty() ? "" : ", ") + name;
+  ChosenCurves out;
+  std::vector<const SceneCurves*> scenes;
+  if (all.count(wanted)) {
+    scenes.push_back(&all.at(wanted));
+    out.scene = "scene " + wanted;
+    out.scene_key = wanted;
+  } else if (wanted_given) {
+    throw ls::Error("--curves-scene: " + path + " holds no scene '" + wanted + "' (it holds " + names + ")");
+  } else {
+    for (const auto& [name, c] : all) scenes.push_back(&c);
+    out.scene = all.size() == 1 ? "scene " + names + " (the curves hold no " + wanted + ")"
+                                : "the worst of scenes " + names + " (the curves hold no " + wanted + ")";
+    out.scene_key = all.size() == 1 ? names : "worst of " + names;
+  }
+  // A configuration every scene measured: the worst mean PSNR, the slowest mean frame.
+  for (const auto& [key, p] : *scenes.front()) {
+    ls::FieldConfig f;
+    std::tie(f.code, f.precision, f.st, f.uv) = key;
+    f.psnr = p.psnr();
+    f.frame_ms = p.frame_ms();
+    f.mib = p.mib;
+    double worst = p.worst;
+    bool everywhere = true;
+    for (const SceneCurves* s : scenes) {
+      const auto it = s->find(key);
+      if (it == s->end()) {
+        everywhere = false;
+        break;
+      }
+      f.psnr = std::min(f.psnr, it->second.psnr());
+      f.frame_ms = std::max(f.frame_ms, it->second.frame_ms());
+      f.mib = std::max(f.mib, it->second.mib);
+      worst = std::min(worst, it->second.worst);
+    }
+    if (!everywhere) continue;
+    out.configs.push_back(f);
+    out.worst_view[key] = worst;
+  }
+  if (out.configs.empty()) throw ls::Error(path + ": no configuration is measured in every scene (" + names + ")");
+  return out;
+}
+
+std::string format_number(double v, int digits) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", digits, v);
+  return b;
+}
+
+/// The budget's limits in words: " within --max-mib 8 and --max-frame-ms 5" (empty: none).
+std::string limits_text(const BakeArgs& a) {
+  std::string t;
+  if (!a.max_mib.empty()) t += " --max-mib " + a.max_mib;
+  if (!a.max_frame_ms.empty()) t += std::string(t.empty() ? "" : " and") + " --max-frame-ms " + a.max_frame_ms;
+  return t.empty() ? t : " within" + t;
+}
+
+/// bake's arguments with the configuration chosen from the curves (--target-psnr, --max-mib,
+/// --max-frame-ms): --st-res, --uv-res, --precision and --code set, the choice printed and
+/// recorded in extra (choice.*). @pre a.choosing() and a.check()
+BakeArgs choose_bake(const BakeArgs& a) {
+  const ls::FieldBudget budget = a.budget();
+  const bool default_curves = a.curves.empty();
+  const std::string path = default_curves ? std::string(LIGHTSLAB_TOOL_DEFAULT_CURVES) : a.curves;
+  if (default_curves && (path.empty() || !fs::exists(path)))
+    throw ls::Error("bake " + a.choosing_option() + ": no measured curves at " +
+                    (path.empty() ? std::string("the source tree's bench/results/report.csv") : path) +
+                    ": pass --curves report.csv, or run bench/report to measure them");
+  const std::string object = a.scene.sphere.empty() ? fs::path(a.scene.mesh).stem().string() : std::string("sphere");
+  const ChosenCurves curves =
+      select_curves(read_curves(path), path, a.curves_scene.empty() ? object : a.curves_scene, !a.curves_scene.empty());
+  const std::string from = "curves of " + curves.scene + " in " + path;
+  const std::optional<ls::FieldConfig> c = ls::choose_field(curves.configs, budget);
+  if (!c) {
+    // The best PSNR within the limits, to say how far the target is.
+    std::optional<ls::FieldConfig> best;
+    double least_mib = std::numeric_limits<double>::infinity(), least_ms = least_mib;
+    for (const ls::FieldConfig& f : ls::predict_field_configs(curves.configs)) {
+      least_mib = std::min(least_mib, f.mib);
+      least_ms = std::min(least_ms, f.frame_ms);
+      if ((budget.max_mib && f.mib > *budget.max_mib) || (budget.max_frame_ms && f.frame_ms > *budget.max_frame_ms)) continue;
+      if (!best || f.psnr > best->psnr) best = f;
+    }
+    if (!best)
+      throw ls::Error("bake: no configuration fits" + limits_text(a) + ": the least memory on the " + from + " is " +
+                      format_number(least_mib, 3) + " MiB, the least frame time " + format_number(least_ms, 3) + " ms");
+    throw ls::Error("bake: no configuration reaches --target-psnr " + a.target_psnr + " dB" + limits_text(a) +
+                    ": the best the " + from + " reach" + (limits_text(a).empty() ? "" : " there") + " is " +
+                    format_number(best->psnr, 2) + " dB (" + best->code + " " + best->precision + " " +
+                    std::to_string(best->st) + "^2 x " + std::to_string(best->uv) + "^2, " +
+                    format_number(best->mib, 3) + " MiB)");
+  }
+  const auto code = std::find_if(curve_codes.begin(), curve_codes.end(), [&](const auto& k) { return k.first == c->code; });
+  BakeArgs b = a;
+  b.target_psnr.clear();
+  b.max_mib.clear();
+  b.max_frame_ms.clear();
+  b.st_res = std::to_string(c->st);
+  b.uv_res = std::to_string(c->uv);
+  b.precision = c->precision;
+  b.code = std::string(code->second);
+  const auto worst = curves.worst_view.find(CurveKey{c->code, c->precision, c->st, c->uv});
+  if (!a.quiet || a.dry_run)
+    std::printf("chose --code %s --precision %s --st-res %u --uv-res %u: %s dB %s%s, %s MiB, %s ms per frame; %s\n",
+                b.code.c_str(), b.precision.c_str(), c->st, c->uv, format_number(c->psnr, 2).c_str(),
+                c->predicted ? "predicted" : "measured",
+                c->predicted || worst == curves.worst_view.end()
+                    ? ""
+                    : (" (worst view " + format_number(worst->second, 2) + " dB)").c_str(),
+                format_number(c->mib, 3).c_str(), format_number(c->frame_ms, 3).c_str(), from.c_str());
+  std::fflush(stdout);
+  b.extra["choice.target_psnr"] = a.target_psnr.empty() ? std::string("none") : a.target_psnr;
+  b.extra["choice.predicted_psnr"] = format_number(c->psnr, 3);
+  b.extra["choice.curves"] = fs::path(path).filename().string();
+  b.extra["choice.scene"] = curves.scene_key;
+  if (!a.max_mib.empty()) b.extra["choice.max_mib"] = a.max_mib;
+  if (!a.max_frame_ms.empty()) b.extra["choice.max_frame_ms"] = a.max_frame_ms;
+  return b;
+}
+
+int run_bake(const BakeArgs& in) {
+  in.check();
+  std::optional<BakeArgs> chosen;
+  if (in.choosing()) {
+    chosen.emplace(choose_bake(in));
+    if (in.dry_run) return 0;
+  }
+  const BakeArgs& a = chosen ? *chosen : in;
   const bool coords = a.coords();
   const glm::uvec2 st = a.st(), uv = a.uv();
   const unsigned channel = a.channel_index();
