@@ -60,20 +60,6 @@ Timed time_frames(R& renderer, const ls::PinholeCamera& cam, const ls::Parallel&
   return t[t.size() / 2];
 }
 
-double psnr_8bit(const std::vector<glm::vec3>& a, const std::vector<glm::vec3>& b, const std::vector<char>& mask) {
-  double se = 0.0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (!mask[i]) continue;
-    for (int c = 0; c < 3; ++c) {
-      const double d = ls::detail::to_8bit(a[i][c]) - ls::detail::to_8bit(b[i][c]);
-      se += d * d;
-    }
-    n += 3;
-  }
-  return ls::detail::psnr_of(se / double(std::max<std::size_t>(n, 1)), 255.0);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) try {
@@ -154,8 +140,8 @@ int main(int argc, char** argv) try {
     mask[i] = m;
     obj += m;
   }
-  for (std::size_t k = 0; k < rows.size(); ++k) rows[k].psnr = psnr_8bit(frames[k], ref.pixels, mask);
-  const double map_psnr = psnr_8bit(map_px, ref.pixels, mask);
+  for (std::size_t k = 0; k < rows.size(); ++k) rows[k].psnr = ls::psnr_8bit_masked(frames[k], ref.pixels, mask);
+  const double map_psnr = ls::psnr_8bit_masked(map_px, ref.pixels, mask);
 
   std::printf("# illumination_bench\n\n");
   std::printf("Near-field scene (tests/support/near_field.hpp, walls at scale 1), glass sphere IOR 1.5; %u x %u frames, "

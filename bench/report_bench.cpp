@@ -243,11 +243,11 @@ void plot(const fs::path& path, const std::string& title, const std::string& sub
     const int ly = T + 20 + 26 * static_cast<int>(k);
     for (int dy = -4; dy <= 4; ++dy)
       for (int dx = -4; dx <= 4; ++dx) put(W - R + 24 + dx, ly - 5 + dy, s.colour);
-    text(W - R + 36, ly, s.name + (s.marker_x > 0.0 ? " (dashed: reference)" : ""), 13);
+    text(W - R + 36, ly, s.name + (s.marker_x > 0.0 ? ", - - trace" : ""), 14);
   }
   text(L, 28, title, 18);
   text(L, 52, subtitle, 13);
-  text(L + (W - L - R) / 2 - 60, H - 12, xlabel, 15);
+  text(L + (W - L - R) / 2 - 4 * static_cast<int>(xlabel.size()), H - 12, xlabel, 15);
   text(8, T - 10, "PSNR dB", 15);
   ls::Image img(W, H, 3);
   buf.get_pixels(OIIO::ROI(0, W, 0, H, 0, 1, 0, 3), OIIO::TypeDesc::FLOAT, img.pixels.data());
@@ -495,7 +495,7 @@ int main(int argc, char** argv) try {
   const std::string sub = machine + ", " + now_utc() + "; mean over " + std::to_string(hdris.size() * cams.size()) +
                           " views per point";
   plot(out / "report-error-time.png", "lightslab: error against frame time (one point per configuration)", sub,
-       "frame ms (log)", by_time);
+       "frame ms (log; dashed: the direct Embree trace of the same views)", by_time);
   plot(out / "report-error-memory.png", "lightslab: error against field memory (one point per configuration)", sub,
        "field MiB (log)", by_memory);
   std::printf("wrote %s, %s, %s and %s (%zu points, %.0f s)\n", (out / "report.csv").string().c_str(),

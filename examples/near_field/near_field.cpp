@@ -67,21 +67,6 @@ double median_ms(int repeats, F&& f) {
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-/// PSNR of the 8-bit sRGB images over the pixels in mask (all when mask is empty).
-double psnr_8bit(const std::vector<glm::vec3>& a, const std::vector<glm::vec3>& b, const std::vector<char>& mask) {
-  double se = 0.0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (!mask.empty() && !mask[i]) continue;
-    for (int c = 0; c < 3; ++c) {
-      const double d = ls::detail::to_8bit(a[i][c]) - ls::detail::to_8bit(b[i][c]);
-      se += d * d;
-    }
-    n += 3;
-  }
-  return ls::detail::psnr_of(se / double(std::max<std::size_t>(n, 1)), 255.0);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) try {
@@ -239,10 +224,12 @@ int main(int argc, char** argv) try {
     object_mask[i] = reference.coverage[i] >= 1.0f && ef.coverage[i] >= 1.0f && lf.coverage[i] >= 1.0f;
     object_pixels += object_mask[i];
   }
-  const double env_all = psnr_8bit(env_pixels, reference.pixels, {}), lf_all = psnr_8bit(lf_pixels, reference.pixels, {});
-  const double env_obj = psnr_8bit(env_pixels, reference.pixels, object_mask),
-               lf_obj = psnr_8bit(lf_pixels, reference.pixels, object_mask);
-  const double env_own = psnr_8bit(ef.pixels, reference.pixels, {}), lf_own = psnr_8bit(lf.pixels, reference.pixels, {});
+  const double env_all = ls::compare_images(env_pixels, reference.pixels, image, image).psnr_8bit,
+               lf_all = ls::compare_images(lf_pixels, reference.pixels, image, image).psnr_8bit;
+  const double env_obj = ls::psnr_8bit_masked(env_pixels, reference.pixels, object_mask),
+               lf_obj = ls::psnr_8bit_masked(lf_pixels, reference.pixels, object_mask);
+  const double env_own = ls::compare_images(ef.pixels, reference.pixels, image, image).psnr_8bit,
+               lf_own = ls::compare_images(lf.pixels, reference.pixels, image, image).psnr_8bit;
 
   std::filesystem::create_directories(out_dir);
   const auto env_png = out_dir / "near-field-envmap.png", lf_png = out_dir / "near-field-lightfield.png",
@@ -303,7 +290,7 @@ int main(int argc, char** argv) try {
   });
   ls::ReferenceImage reference_relit = reference;
   ls::add_highlights(reference_relit, scene, camera, lights, ls::lobe::Ggx{0.05f}, 1.5f, exec);
-  const double relit_obj = psnr_8bit(relit.pixels, reference_relit.pixels, object_mask);
+  const double relit_obj = ls::psnr_8bit_masked(relit.pixels, reference_relit.pixels, object_mask);
   const auto relit_png = out_dir / "near-field-relit.png";
   ls::write_image(relit_png, ls::side_by_side(relit.pixels, reference_relit.pixels, image, image));
   std::printf("  relit (a point and a directional light, GGX alpha 0.05, surface field %.1f MiB): highlights %.2f ms,\n"

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <vector>
 
 #include <lightslab/render/metrics.hpp>
 
@@ -57,4 +59,20 @@ TEST(Metrics, SizesMustAgree) {
   std::vector<glm::vec3> a(10), b(12);
   EXPECT_THROW(ls::compare_images(a, b, 5, 2), ls::Error);
   EXPECT_THROW(ls::compare_images(a, a, 5, 2, 0.0), ls::Error);
+}
+
+TEST(Metrics, MaskedPsnrCountsOnlyTheMaskedPixels) {
+  // Two images that differ in one pixel: masked off, they are equal; masked alone, the PSNR of
+  // that pixel's 8-bit error; a mask of all pixels gives compare_images' psnr_8bit.
+  std::vector<glm::vec3> a(16, glm::vec3(0.5f)), b = a;
+  b[5] = glm::vec3(0.25f, 0.5f, 0.5f);
+  std::vector<char> all(16, 1), none_of_5(16, 1), only_5(16, 0);
+  none_of_5[5] = 0;
+  only_5[5] = 1;
+  EXPECT_EQ(lightslab::psnr_8bit_masked(a, b, none_of_5), std::numeric_limits<double>::infinity());
+  const double d = lightslab::detail::to_8bit(0.5) - lightslab::detail::to_8bit(0.25);
+  EXPECT_NEAR(lightslab::psnr_8bit_masked(a, b, only_5), 10.0 * std::log10(255.0 * 255.0 / (d * d / 3.0)), 1e-9);
+  EXPECT_NEAR(lightslab::psnr_8bit_masked(a, b, all), lightslab::compare_images(a, b, 4, 4).psnr_8bit, 1e-9);
+  EXPECT_TRUE(std::isnan(lightslab::psnr_8bit_masked(a, b, std::vector<char>(16, 0))));
+  EXPECT_THROW(lightslab::psnr_8bit_masked(a, b, std::vector<char>(3, 1)), lightslab::Error);
 }

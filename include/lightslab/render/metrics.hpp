@@ -117,4 +117,28 @@ inline ImageMetrics compare_images(std::span<const glm::vec3> image, std::span<c
   return m;
 }
 
+/// PSNR of the 8-bit sRGB images (as ImageMetrics::psnr_8bit) over the pixels where `mask` is
+/// nonzero only: the object's pixels of a frame, say, so a background drawn otherwise does not
+/// count. Infinite for identical pixels; NaN when the mask selects none.
+/// @throws Error when the sizes differ.
+inline double psnr_8bit_masked(std::span<const glm::vec3> image, std::span<const glm::vec3> reference,
+                               std::span<const char> mask) {
+  if (image.size() != reference.size() || mask.size() != image.size())
+    throw Error("psnr_8bit_masked: the images and the mask must hold the same number of pixels (got " +
+                std::to_string(image.size()) + ", " + std::to_string(reference.size()) + " and " +
+                std::to_string(mask.size()) + ")");
+  double se = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < image.size(); ++i) {
+    if (!mask[i]) continue;
+    for (int c = 0; c < 3; ++c) {
+      const double d = detail::to_8bit(image[i][c]) - detail::to_8bit(reference[i][c]);
+      se += d * d;
+    }
+    n += 3;
+  }
+  if (n == 0) return std::numeric_limits<double>::quiet_NaN();
+  return detail::psnr_of(se / double(n), 255.0);
+}
+
 }  // namespace lightslab

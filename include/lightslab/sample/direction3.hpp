@@ -18,6 +18,20 @@
 
 namespace lightslab {
 
+namespace detail {
+/// The unit vector along the first three channels of an accumulator, or zero where their length
+/// is not above `zero_length` (indistinguishable from zero at the scalar's precision) or not
+/// finite: the decode of every sample whose first channels are a direction or a normal.
+template <std::size_t N>
+glm::vec3 unit_or_zero(const Accum<N>& a, float zero_length) noexcept {
+  static_assert(N >= 3);
+  const float len2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+  if (!(len2 > zero_length * zero_length) || !std::isfinite(len2)) return glm::vec3(0.0f);
+  const float inv = 1.0f / std::sqrt(len2);
+  return {a[0] * inv, a[1] * inv, a[2] * inv};
+}
+}  // namespace detail
+
 template <StorageScalar T>
 struct Direction3 {
   T x{}, y{}, z{};
@@ -32,12 +46,7 @@ struct sample_traits<Direction3<T>> : detail::VectorSampleTraits<Direction3<T>, 
   /// precision (each channel of a stored direction is off by up to max_error(0)).
   static constexpr float zero_length = 2.0f * 1.7320508f * base::max_error(0.0f) + 1e-15f;
 
-  static value_type decode(const Accum<3>& a) noexcept {
-    const float len2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-    if (!(len2 > zero_length * zero_length) || !std::isfinite(len2)) return value_type{0.0f};
-    const float inv = 1.0f / std::sqrt(len2);
-    return {a[0] * inv, a[1] * inv, a[2] * inv};
-  }
+  static value_type decode(const Accum<3>& a) noexcept { return detail::unit_or_zero(a, zero_length); }
   static constexpr Direction3<T> encode(const value_type& v) noexcept {
     return base::store({v.x, v.y, v.z});
   }

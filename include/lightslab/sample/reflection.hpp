@@ -13,6 +13,7 @@
 #include <glm/vec3.hpp>
 
 #include "../detail/vector_sample.hpp"
+#include "direction3.hpp"
 
 namespace lightslab {
 
@@ -36,12 +37,7 @@ struct sample_traits<Reflection<T>> : detail::VectorSampleTraits<Reflection<T>, 
   /// As Direction3's: below this length the interpolated direction is indistinguishable from zero.
   static constexpr float zero_length = 2.0f * 1.7320508f * base::max_error(0.0f) + 1e-15f;
 
-  static value_type decode(const Accum<4>& a) noexcept {
-    const float len2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-    if (!(len2 > zero_length * zero_length) || !std::isfinite(len2)) return {glm::vec3(0.0f), a[3]};
-    const float inv = 1.0f / std::sqrt(len2);
-    return {{a[0] * inv, a[1] * inv, a[2] * inv}, a[3]};
-  }
+  static value_type decode(const Accum<4>& a) noexcept { return {detail::unit_or_zero(a, zero_length), a[3]}; }
   static constexpr Reflection<T> encode(const value_type& v) noexcept {
     return base::store({v.direction.x, v.direction.y, v.direction.z, v.fresnel});
   }
