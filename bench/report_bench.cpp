@@ -20,7 +20,9 @@
 //         CubeMap maps (the HDRI resampled into each; their reference traced through that map);
 //   vq    the centre field vector-quantized (PaperVq: 2x2x2x2 blocks, K = 256 and 4096), rendered
 //         without decompression.
-// (The GL backend's rows are bench/gl_bench's: llvmpipe shares these two cores.)
+//   backend  the centre field on the GL backend (gl::TwoPassRenderer, exact quadrilinear pass 1,
+//            read-back included), where a GL context can be made (named in the output; on
+//            this machine llvmpipe, which shares the same two cores).
 //
 // Per point: frame ms (median of 5 renders after a warm-up), bake s (the f32 bake, or the coordinate
 // bake; VQ: plus its compression), MiB of the field, ref ms (the direct reference of the same view,
@@ -44,6 +46,11 @@
 #include <lightslab/render/two_pass.hpp>
 #include <lightslab/vq/train.hpp>
 
+#if LIGHTSLAB_BENCH_HAVE_GL
+#include <lightslab/gl/context.hpp>
+#include <lightslab/gl/renderer.hpp>
+#endif
+
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 
@@ -56,6 +63,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -123,7 +131,7 @@ struct View {
 };
 
 struct Point {
-  std::string scene, hdri, axis, config, code = "direction3", precision = "f16";
+  std::string scene, hdri, axis, config, code = "direction3", precision = "f16", backend = "cpu";
   int camera = 0;
   unsigned st = 16, uv = 128, vq_k = 0;
   double mib = 0, bake_s = 0, frame_ms = 0, ref_ms = 0;
@@ -137,15 +145,16 @@ struct Context {
   std::vector<Point> points;
 };
 
-/// Renders `field` in `env` from the view and measures it against the reference in the same map.
-template <class F, class Env>
-void measure(Context& c, ls::Scene& scene, const View& v, const F& field, const Env& env, Point p) {
-  ls::TwoPassRenderer<F, Refl, Env> r(field, nullptr, env);
-  r.render(v.cam, ls::shading::Refract{}, c.exec);
+/// Times `render` (a callable returning the frame) from the view and measures its frame against
+/// the reference in the same map.
+template <class Env, class Render>
+void measure_frames(Context& c, ls::Scene& scene, const View& v, const Env& env, std::size_t bytes, Point p,
+                    Render&& render) {
+  render();  // warm-up: buffers (and GL programs)
   std::vector<double> t;
   for (int i = 0; i < (c.quick ? 3 : 5); ++i) {
     const auto a = Clock::now();
-    r.render(v.cam, ls::shading::Refract{}, c.exec);
+    render();
     t.push_back(seconds_since(a) * 1e3);
   }
   p.frame_ms = median(t);
@@ -158,11 +167,19 @@ void measure(Context& c, ls::Scene& scene, const View& v, const F& field, const 
     rt.push_back(seconds_since(a) * 1e3);
   }
   p.ref_ms = median(rt);
-  p.mib = double(field.size_bytes()) / 1048576.0;
-  p.m = ls::compare_images(r.frame().pixels, ref.pixels, c.size, c.size, 1.0);
+  p.mib = double(bytes) / 1048576.0;
+  p.m = ls::compare_images(render().pixels, ref.pixels, c.size, c.size, 1.0);
   p.hdri = v.hdri;
   p.camera = v.camera;
   c.points.push_back(p);
+}
+
+/// The CPU backend's TwoPassRenderer of `field` in `env`, measured.
+template <class F, class Env>
+void measure(Context& c, ls::Scene& scene, const View& v, const F& field, const Env& env, Point p) {
+  ls::TwoPassRenderer<F, Refl, Env> r(field, nullptr, env);
+  measure_frames(c, scene, v, env, field.size_bytes(), p,
+                 [&]() -> const ls::RenderedFrame& { return r.render(v.cam, ls::shading::Refract{}, c.exec); });
 }
 
 // ---- the plots ---------------------------------------------------------------------------------
@@ -282,6 +299,17 @@ int main(int argc, char** argv) try {
   };
   const std::string load_start = loadavg();
 
+#if LIGHTSLAB_BENCH_HAVE_GL
+  std::optional<ls::gl::Context> gl;
+  try {
+    gl.emplace(ls::gl::Context::headless());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "no GL rows: %s\n", e.what());
+  }
+  const std::string gl_name = gl ? gl->renderer() : std::string();
+#else
+  const std::string gl_name;
+#endif
   const std::vector<std::string> scene_names = c.quick ? std::vector<std::string>{"sphere"}
                                                        : std::vector<std::string>{"bunny", "suzanne", "sphere"};
   const std::vector<std::string> hdris = c.quick ? std::vector<std::string>{"city"}
@@ -368,6 +396,20 @@ int main(int argc, char** argv) try {
           measure(c, scene, v, field, maps.at(v.hdri), p);
         }
       };
+#if LIGHTSLAB_BENCH_HAVE_GL
+      if (gl)  // the GL backend, exact quadrilinear pass 1, on the centre field
+        for (const View& v : views) {
+          Point p = base("backend", "GL f16 16^2 x 128^2");
+          p.backend = "gl";
+          p.st = st;
+          p.uv = uv;
+          p.bake_s = bs;
+          const auto& env = maps.at(v.hdri);
+          ls::gl::TwoPassRenderer<Field<F16>, Refl, LatLongMap> r(*gl, f16, nullptr, env);
+          measure_frames(c, scene, v, env, f16.size_bytes(), p,
+                         [&]() -> const ls::RenderedFrame& { return r.render(v.cam, ls::shading::Refract{}); });
+        }
+#endif
       precision(f32, "f32");
       precision(f16, "f16");
       precision(convert<U16>(f32, c.exec), "unorm16");
@@ -413,17 +455,18 @@ int main(int argc, char** argv) try {
 
   // ---- output ----------------------------------------------------------------------------------
   const std::string cpu = read_first("/proc/cpuinfo", "model name");
-  const std::string machine = cpu + ", " + std::to_string(threads) + " threads, CPU backend (TwoPassRenderer)";
+  const std::string machine = cpu + ", " + std::to_string(threads) + " threads, CPU backend (TwoPassRenderer)" +
+                              (gl_name.empty() ? std::string() : "; GL rows: " + gl_name);
   {
     std::ofstream f(out / "report.csv");
     f << "scene,hdri,camera,axis,config,code,precision,st,uv,vq_k,mib,bake_s,frame_ms,ref_ms,speedup,psnr_8bit,ssim,"
-         "max_error\n";
+         "max_error,backend\n";
     for (const Point& p : c.points) {
       char b[512];
-      std::snprintf(b, sizeof b, "%s,%s,%d,%s,%s,%s,%s,%u,%u,%u,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.5f,%.5f\n",
+      std::snprintf(b, sizeof b, "%s,%s,%d,%s,%s,%s,%s,%u,%u,%u,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.5f,%.5f,%s\n",
                     p.scene.c_str(), p.hdri.c_str(), p.camera, p.axis.c_str(), p.config.c_str(), p.code.c_str(),
                     p.precision.c_str(), p.st, p.uv, p.vq_k, p.mib, p.bake_s, p.frame_ms, p.ref_ms, p.ref_ms / p.frame_ms,
-                    p.m.psnr_8bit, p.m.ssim, p.m.max_error);
+                    p.m.psnr_8bit, p.m.ssim, p.m.max_error, p.backend.c_str());
       f << b;
     }
   }

@@ -798,7 +798,8 @@ struct CurvePoint {
 using CurveKey = std::tuple<std::string, std::string, unsigned, unsigned>;  ///< code, precision, st, uv
 using SceneCurves = std::map<CurveKey, CurvePoint>;
 
-/// bench/report's report.csv, per scene and configuration; VQ rows (vq_k != 0) left out.
+/// bench/report's report.csv, per scene and configuration; VQ rows (vq_k != 0) and other backends'
+/// rows (a backend column other than "cpu") left out.
 std::map<std::string, SceneCurves> read_curves(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw ls::Error(path + ": cannot read the curves");
@@ -823,6 +824,8 @@ std::map<std::string, SceneCurves> read_curves(const std::string& path) {
   const std::size_t c_scene = column("scene"), c_code = column("code"), c_prec = column("precision"), c_st = column("st"),
                     c_uv = column("uv"), c_vq = column("vq_k"), c_mib = column("mib"), c_frame = column("frame_ms"),
                     c_psnr = column("psnr_8bit");
+  const auto backend_it = std::find(header.begin(), header.end(), "backend");
+  const std::size_t c_backend = static_cast<std::size_t>(backend_it - header.begin());  // == size: no such column
   std::map<std::string, SceneCurves> out;
   for (std::size_t n = 2; std::getline(in, line); ++n) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -844,6 +847,7 @@ std::map<std::string, SceneCurves> read_curves(const std::string& path) {
       return static_cast<unsigned>(v);
     };
     if (number(c_vq, false) != 0.0) continue;  // a VQ point: not a configuration bake writes
+    if (c_backend < f.size() && f[c_backend] != "cpu") continue;  // the curves are the CPU backend's
     const std::string& code = f[c_code];
     if (std::none_of(curve_codes.begin(), curve_codes.end(), [&](const auto& c) { return c.first == code; }))
       throw ls::Error(where + ": code '" + code + "' is not direction3, latlong, octahedral or cube");

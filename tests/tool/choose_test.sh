@@ -54,6 +54,13 @@ want() {  # want <pattern> <file>
   grep -qE -- "$1" "$2" || { cat "$2" >&2; fail "$(basename "$2" .txt): want '$1'"; }
 }
 
+# Other backends' rows (bench/report's backend column) are not the curves: a GL row claiming a
+# perfect tiny field changes nothing.
+{ head -n 1 report.csv | sed 's/$/,backend/'; tail -n +2 report.csv | sed 's/$/,cpu/'
+  echo "sphere,city,0,backend,GL,direction3,unorm8,8,64,0,0.01,1,1,5,5,99,1,0,gl"; } > with_gl.csv
+choose_in with_gl.csv --target-psnr 20 > gl.txt
+want '^chose --code dir3 --precision unorm8 --st-res 8 --uv-res 64: 24\.4[0-9] dB predicted' gl.txt
+
 # A loose target: 8 bits and the smallest field (8^2 x 64^2 at unorm8: 1 MiB, 24.4 dB predicted).
 choose --target-psnr 20 > loose.txt
 [[ $(wc -l < loose.txt) == 1 ]] || { cat loose.txt >&2; fail "loose: one line"; }
