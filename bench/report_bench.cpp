@@ -67,6 +67,8 @@
 #include <string>
 #include <vector>
 
+#include "common.hpp"
+
 namespace ls = lightslab;
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -84,25 +86,8 @@ using Field = ls::LightField<S, ls::TwoPlane, ls::Cpu<>>;
 using Refl = Field<ls::Covered<ls::Reflection<ls::Half>>>;
 using LatLongMap = ls::EnvironmentMap<ls::LatLong>;
 
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-std::string read_first(const char* path, const char* key) {
-  std::ifstream f(path);
-  std::string line;
-  while (std::getline(f, line))
-    if (line.rfind(key, 0) == 0) {
-      const auto c = line.find(':');
-      if (c == std::string::npos) break;
-      std::string m = line.substr(c + 1);
-      m.erase(0, m.find_first_not_of(" \t"));
-      return m;
-    }
-  return "unknown";
-}
+using lightslab_bench::median;
+using lightslab_bench::seconds_since;
 
 std::string now_utc() {
   const std::time_t t = std::time(nullptr);
@@ -113,15 +98,7 @@ std::string now_utc() {
 
 template <class Dst>
 Field<Dst> convert(const Field<F32>& src, const ls::Parallel& exec) {
-  using DT = ls::sample_traits<Dst>;
-  Field<Dst> out(src.param());
-  out.fill_index(
-      [&](const ls::Extents<4>& idx) {
-        const F32 s = src.at(idx);
-        return DT::encode({glm::vec3(s.value.x, s.value.y, s.value.z), s.coverage});
-      },
-      exec);
-  return out;
+  return lightslab_bench::convert_directions<Dst>(src, exec);
 }
 
 struct View {
@@ -293,9 +270,9 @@ int main(int argc, char** argv) try {
   const auto t_start = Clock::now();
   auto loadavg = [] {
     std::ifstream f("/proc/loadavg");
-    std::string a, b, c;
-    f >> a >> b >> c;
-    return a + " " + b + " " + c;
+    std::string l1, l5, l15;
+    f >> l1 >> l5 >> l15;
+    return l1 + " " + l5 + " " + l15;
   };
   const std::string load_start = loadavg();
 
@@ -454,7 +431,7 @@ int main(int argc, char** argv) try {
   }
 
   // ---- output ----------------------------------------------------------------------------------
-  const std::string cpu = read_first("/proc/cpuinfo", "model name");
+  const std::string cpu = lightslab_bench::cpu_model();
   const std::string machine = cpu + ", " + std::to_string(threads) + " threads, CPU backend (TwoPassRenderer)" +
                               (gl_name.empty() ? std::string() : "; GL rows: " + gl_name);
   {

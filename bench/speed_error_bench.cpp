@@ -68,6 +68,8 @@
 
 #include <sys/resource.h>
 
+#include "common.hpp"
+
 namespace ls = lightslab;
 using Clock = std::chrono::steady_clock;
 
@@ -114,27 +116,9 @@ template <class S>
 using Field = ls::LightField<S, ls::TwoPlane, ls::Cpu<>>;
 using Refl = Field<ls::Covered<ls::Reflection<ls::Half>>>;  // the renderer's (unused) reflection type
 
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-std::string cpu_model() {
-  std::ifstream f("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(f, line))
-    if (line.rfind("model name", 0) == 0) {
-      const auto c = line.find(':');
-      if (c != std::string::npos) {
-        std::string m = line.substr(c + 1);
-        m.erase(0, m.find_first_not_of(" \t"));
-        return m;
-      }
-    }
-  return "unknown CPU";
-}
+using lightslab_bench::cpu_model;
+using lightslab_bench::median;
+using lightslab_bench::seconds_since;
 
 std::string today() {
   const std::time_t t = std::time(nullptr);
@@ -170,15 +154,7 @@ struct World {
 /// direction a float; the float field holds those floats exactly).
 template <class Dst>
 Field<Dst> convert(const Field<F32>& src, const ls::Parallel& exec) {
-  using DT = ls::sample_traits<Dst>;
-  Field<Dst> out(src.param());
-  out.fill_index(
-      [&](const ls::Extents<4>& idx) {
-        const F32 s = src.at(idx);
-        return DT::encode({glm::vec3(s.value.x, s.value.y, s.value.z), s.coverage});
-      },
-      exec);
-  return out;
+  return lightslab_bench::convert_directions<Dst>(src, exec);
 }
 
 template <class S>
