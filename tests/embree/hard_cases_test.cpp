@@ -1,19 +1,17 @@
 // SPDX-License-Identifier: MIT
 // The hard-case suite (issue 8, item 3), the cases other suites do not already hold, each with
-// its error printed and bounded: indices of refraction 1.0001 and 4.0 against the sphere's closed
-// form, chains of total internal reflection in a Porro prism and a cube against their closed
-// forms, and the paper's 8-bit direction codes against half and float.
-// (Held elsewhere: grazing rays at 89.9 degrees (tracer_test, two_plane_test), rays through edges
-// and vertices (tracer_test), IOR 1 (tracer_test), map singularities, poles, equators and seams
-// (env_param_test, env_resample_test), silhouettes (two_pass_test), far-from-origin fields and
-// scenes (two_plane_test, tracer_test), NaN, infinity and huge inputs (two_plane_test,
-// env_param_test, light_field_test, the fuzzers).)
+// its error printed and bounded (support/measure.hpp; scripts/hard-cases runs every hard case of
+// every suite and lists what each measured against its bound): indices of refraction 1.0001 and
+// 4.0 against the sphere's closed form, chains of total internal reflection in a Porro prism and
+// a cube against their closed forms, the paper's 8-bit direction codes against half and float,
+// baked lines exactly through mesh edges and vertices, and fields far from the origin.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 #include <numbers>
 #include <random>
+#include <string>
 
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
@@ -23,7 +21,10 @@
 #include <lightslab/core/mesh.hpp>
 #include <lightslab/param/slab_fit.hpp>
 
+#include "support/measure.hpp"
+
 namespace ls = lightslab;
+using lightslab::test::within_bound;
 
 namespace {
 
@@ -55,13 +56,17 @@ TEST(HardCases, IndicesOfRefractionNearOneAndFour) {
       worst = std::max(worst, angle_between(r.out.direction, glm::vec3(want)));
       worst_deviation = std::max(worst_deviation, std::acos(std::min(1.0, -want.z)));
     }
-    std::printf("[ measure  ] IOR %g: worst exit direction error %.3g rad (largest deviation %.3g rad)\n", n, worst,
-                worst_deviation);
+    std::printf("[ measure  ] IOR %g: largest deviation %.3g rad\n", n, worst_deviation);
     // Float rays: 4.6e-7 rad measured at IOR 1.0001, 1.5e-5 at IOR 4 (its steepest inner paths
     // at b near 0.995, where the exit direction is most sensitive to the entry point).
-    EXPECT_LT(worst, n < 2.0 ? 2e-6 : 3e-5);
+    char ior_text[32];
+    std::snprintf(ior_text, sizeof ior_text, "sphere of IOR %g", n);
+    const std::string ior = ior_text;
+    EXPECT_TRUE(within_bound(ior + ": exit direction against the closed form (rad)", worst, n < 2.0 ? 2e-6 : 3e-5));
     // IOR 1.0001 bends by at most a few hundredths of a degree: the error stays far below that.
-    if (n < 1.01) EXPECT_LT(worst, 0.01 * worst_deviation);
+    if (n < 1.01) {
+      EXPECT_TRUE(within_bound(ior + ": exit direction error over the deviation", worst / worst_deviation, 0.01));
+    }
   }
 }
 
@@ -86,10 +91,8 @@ TEST(HardCases, PorroPrismRetroReflectsByTwoTotalInternalReflections) {
     worst = std::max(worst, angle_between(r.out.direction, {-d.x, -d.y, d.z}));
     worst_point = std::max(worst_point, double(std::abs(r.out.origin.y)));
   }
-  std::printf("[ measure  ] Porro prism: worst exit direction error %.3g rad, exit point off the face %.3g\n", worst,
-              worst_point);
-  EXPECT_LT(worst, 2e-6);
-  EXPECT_LT(worst_point, 1e-5);
+  EXPECT_TRUE(within_bound("Porro prism, two total internal reflections: exit direction (rad)", worst, 2e-6));
+  EXPECT_TRUE(within_bound("Porro prism: exit point off the hypotenuse face", worst_point, 1e-5));
 }
 
 TEST(HardCases, TotalInternalReflectionChainsInACubeAndASquareRod) {
@@ -126,7 +129,9 @@ TEST(HardCases, TotalInternalReflectionChainsInACubeAndASquareRod) {
     EXPECT_GT(bottom, 300);
     EXPECT_GT(chains, h > 1.0f ? 200 : 50);
     EXPECT_GE(longest, h > 1.0f ? 6 : 2);
-    EXPECT_LT(worst, 2e-5);
+    EXPECT_TRUE(within_bound("glass block 2 x 2 x " + std::to_string(int(2 * h)) +
+                                 ", chains of total internal reflection: |out| component error",
+                             worst, 2e-5));
   }
 }
 
@@ -168,8 +173,133 @@ TEST(HardCases, EightBitDirectionCodesAgainstHalfAndFloat) {
   std::printf("[ measure  ] direction codes at their samples: half %.3g rad, 8-bit %.3g rad from float; interpolated "
               "against the closed form: float %.3g, half %.3g, 8-bit %.3g rad\n",
               code16, code8, lerp32, lerp16, lerp8);
-  EXPECT_LT(code16, 1e-3);
-  EXPECT_LT(code8, 1.5 * std::sqrt(3.0) / 255.0);  // half a code step per component, at most
-  EXPECT_LT(lerp16, lerp32 + 1e-3);
-  EXPECT_LT(lerp8, lerp32 + 1.5 * std::sqrt(3.0) / 255.0);
+  EXPECT_TRUE(within_bound("half direction codes at their samples, from float (rad)", code16, 1e-3));
+  // half a code step per component, at most
+  EXPECT_TRUE(within_bound("8-bit direction codes at their samples, from float (rad)", code8, 1.5 * std::sqrt(3.0) / 255.0));
+  EXPECT_TRUE(within_bound("half codes interpolated, beyond float's interpolation error (rad)", lerp16 - lerp32, 1e-3));
+  EXPECT_TRUE(within_bound("8-bit codes interpolated, beyond float's interpolation error (rad)", lerp8 - lerp32,
+                           1.5 * std::sqrt(3.0) / 255.0));
+}
+
+TEST(HardCases, BakedLinesExactlyThroughMeshEdgesAndVertices) {
+  // A flat-faced box [-1, 1]^3 and a slab whose (u,v) plane is the box's top face, its samples
+  // on a 9 x 9 grid with step 1/4: every baked line through a (u,v) sample at x or y = +-1 meets
+  // the top face exactly at an edge (or a vertex at the corners), and those with x = y on the
+  // face's diagonal meet the edge between its two triangles. What a line exactly on an edge does
+  // is one of the answers of its neighbours on either side, so each baked sample is compared with
+  // the same line traced nudged by 1e-5 in x and y (four ways): the smallest of those distances
+  // must be small, no path may leak or stay inside, and at IOR 1 the field is the identity.
+  for (const float n : {1.0f, 1.5f}) {
+    ls::Scene scene;
+    scene.add(ls::make_box({-1, -1, -1}, {1, 1, 1}), ls::Material::glass(n));
+    const ls::Tracer tracer(scene);
+    const ls::TwoPlane slab(ls::PlaneRect{4.0f, {-2.0f, -2.0f}, {2.0f, 2.0f}, {5, 5}},
+                            ls::PlaneRect{1.0f, {-1.0f, -1.0f}, {1.0f, 1.0f}, {9, 9}});
+    auto baked = ls::bake<ls::Covered<ls::Direction3<float>>>(tracer, slab);
+    const auto& field = baked.slabs[0];
+    EXPECT_EQ(baked.stats.leaks, 0u) << n;
+    EXPECT_EQ(baked.stats.bounce_limit, 0u) << n;
+    double worst = 0.0, worst_identity = 0.0;
+    int on_edges = 0, on_vertices = 0, hits = 0;
+    for (std::uint32_t l = 0; l < 5; ++l)
+      for (std::uint32_t k = 0; k < 5; ++k)
+        for (std::uint32_t j = 0; j < 9; ++j)
+          for (std::uint32_t i = 0; i < 9; ++i) {
+            const bool edge_x = i == 0 || i == 8, edge_y = j == 0 || j == 8, diagonal = i == j;
+            if (!edge_x && !edge_y && !diagonal) continue;
+            const ls::Extents<4> idx{i, j, k, l};
+            const ls::Ray q = field.sample_query(idx);
+            // The line meets the top face exactly at the sample (exactly representable values).
+            const glm::vec3 at = q.origin + q.direction * ((1.0f - q.origin.z) / q.direction.z);
+            ASSERT_NEAR(at.x, -1.0f + 0.25f * float(i), 1e-6f);
+            ASSERT_NEAR(at.y, -1.0f + 0.25f * float(j), 1e-6f);
+            ++on_edges;
+            on_vertices += (edge_x && edge_y) || (diagonal && (i == 0 || i == 8));
+            const auto s = field.nearest_sample(q).value;
+            const bool hit = s.coverage > 0.0f;  // a miss is stored as a zeroed sample
+            const glm::vec3 d = hit ? glm::vec3(s.value.x, s.value.y, s.value.z) : q.direction;
+            ASSERT_TRUE(std::isfinite(d.x) && std::isfinite(d.y) && std::isfinite(d.z));
+            ASSERT_NEAR(glm::length(d), 1.0f, 1e-5f);
+            hits += hit;
+            double nearest = 1e9;
+            bool a_neighbour_agrees_on_coverage = false;
+            for (const glm::vec2 nudge : {glm::vec2{1, 1}, glm::vec2{1, -1}, glm::vec2{-1, 1}, glm::vec2{-1, -1}}) {
+              const auto r = tracer.trace(ls::Ray{q.origin + 1e-5f * glm::vec3(nudge, 0.0f), q.direction});
+              ASSERT_NE(r.end, ls::PathEnd::leak);
+              if (r.hit() != hit) continue;
+              a_neighbour_agrees_on_coverage = true;
+              nearest = std::min(nearest, angle_between(d, r.out.direction));
+            }
+            EXPECT_TRUE(a_neighbour_agrees_on_coverage) << "line " << i << " " << j << " " << k << " " << l;
+            worst = std::max(worst, nearest);
+            if (n == 1.0f) worst_identity = std::max(worst_identity, angle_between(d, q.direction));
+          }
+    std::printf("[ measure  ] baked lines through box edges and vertices, IOR %g: %d lines on edges (%d at vertices, "
+                "%d hits): worst distance to a nudged neighbour's answer %.3g rad%s\n",
+                n, on_edges, on_vertices, hits, worst,
+                n == 1.0f ? (", worst distance from the identity " + std::to_string(worst_identity) + " rad").c_str() : "");
+    EXPECT_GT(on_edges, 900);
+    EXPECT_GT(hits, 500);
+    const std::string ior = n == 1.0f ? "IOR 1" : "IOR 1.5";
+    EXPECT_TRUE(within_bound("baked lines through box edges and vertices, " + ior +
+                             ": distance to a nudged neighbour's answer (rad)", worst, 2e-6));
+    if (n == 1.0f) {
+      EXPECT_TRUE(within_bound("baked lines through box edges and vertices, IOR 1: distance from the identity (rad)",
+                               worst_identity, 1e-6));
+    }
+  }
+}
+
+TEST(HardCases, FieldsFarFromTheOrigin) {
+  // The same glass sphere and its fitted slab, at the origin and moved far away: the field's
+  // frame carries the offset, so the slab's local coordinates stay small, but every world
+  // position (the lines' points, the hits) is a float of that magnitude, its spacing 2^-23 of
+  // it. The baked directions differ from the centred bake by about that spacing over the radius;
+  // the lookup of a query ray made relative to the frame adds nothing beyond it. The measured
+  // error is printed for each offset and bounded by a small multiple of the spacing.
+  const ls::Sphere centred{{0, 0, 0}, 1.0f};
+  ls::Scene near_scene;
+  near_scene.add(centred, ls::Material::glass(1.5f));
+  const ls::Tracer near_tracer(near_scene);
+  const ls::TwoPlane near_slab = ls::fit_slab(centred, {0, 0, 1}, 20.0f, {4, 4}, {24, 24});
+  const auto near_field = std::move(ls::bake<ls::Covered<ls::Direction3<float>>>(near_tracer, near_slab).slabs[0]);
+  for (const float offset : {1e2f, 1e3f, 1e4f}) {
+    const glm::vec3 shift{offset, -offset, 0.5f * offset};
+    const ls::Sphere moved{shift, 1.0f};
+    ls::Scene far_scene;
+    far_scene.add(moved, ls::Material::glass(1.5f));
+    const ls::Tracer far_tracer(far_scene);
+    const ls::TwoPlane far_slab = ls::fit_slab(moved, {0, 0, 1}, 20.0f, {4, 4}, {24, 24});
+    const auto baked = ls::bake<ls::Covered<ls::Direction3<float>>>(far_tracer, far_slab);
+    const auto& far_field = baked.slabs[0];
+    EXPECT_EQ(baked.stats.leaks, 0u);
+    double worst_sample = 0.0, worst_lookup = 0.0;
+    int covered_differently = 0;
+    for (std::uint32_t i = 0; i < near_field.size(); ++i) {
+      const ls::Extents<4> idx{i % 24, (i / 24) % 24, (i / 576) % 4, i / 2304};
+      const ls::Ray q = near_field.sample_query(idx);
+      const auto a = near_field.nearest_sample(q).value;
+      const auto b = far_field.nearest_sample(far_field.sample_query(idx)).value;
+      if ((a.coverage > 0.0f) != (b.coverage > 0.0f)) {
+        ++covered_differently;  // a line grazing the sphere within the spacing
+        continue;
+      }
+      worst_sample = std::max(worst_sample, angle_between({a.value.x, a.value.y, a.value.z}, {b.value.x, b.value.y, b.value.z}));
+      // A query between the samples, moved by the shift.
+      const ls::Ray between{q.origin + glm::vec3(0.013f, -0.021f, 0.0f), q.direction};
+      const auto la = near_field.lookup(between);
+      const auto lb = far_field.lookup(ls::Ray{between.origin + shift, between.direction});
+      if (la.status != ls::QueryStatus::ok || lb.status != ls::QueryStatus::ok) continue;
+      worst_lookup = std::max(worst_lookup, angle_between(la.value.value, lb.value.value));
+    }
+    const double spacing = std::ldexp(double(offset), -23);
+    char what[96];
+    std::snprintf(what, sizeof what, "sphere field %g from the origin (float spacing %.2g)", double(offset), spacing);
+    EXPECT_TRUE(within_bound(std::string(what) + ": baked directions against the centred bake (rad)", worst_sample,
+                             std::max(2e-6, 64.0 * spacing)));
+    EXPECT_TRUE(within_bound(std::string(what) + ": lookups between samples against the centred field (rad)", worst_lookup,
+                             std::max(2e-6, 64.0 * spacing)));
+    EXPECT_TRUE(within_bound(std::string(what) + ": lines whose coverage differs (of " + std::to_string(near_field.size()) + ")",
+                             covered_differently, 0.01 * double(near_field.size())));
+  }
 }

@@ -20,7 +20,11 @@
 ///    normal.
 ///  - Whether a ray enters or leaves is decided by the geometric normal. A ray that leaves a
 ///    surface it never entered, enters a second object while inside one, or escapes to infinity
-///    while inside, found the mesh open: the path ends `leak`. A path still inside after the
+///    while inside, found the mesh open: the path ends `leak`. The exception: a ray that entered
+///    at a tangent or exactly on an edge or vertex and then finds no way out only touched the
+///    surface (its refracted ray left at once through the neighbouring face): the touch is undone
+///    and the ray goes on as it came, so a line exactly through an edge gets the answer of one of
+///    its neighbours on either side (tests/embree/hard_cases_test.cpp). A path still inside after the
 ///    allowed number of interactions ends `bounce_limit`. Both are counted by the bakers and never
 ///    stored as if they were valid.
 ///
@@ -165,6 +169,11 @@ class Tracer {
     std::uint32_t inside = RTC_INVALID_GEOMETRY_ID;
     bool active = false;
     bool grazing_entry = false;  // the last interaction entered a surface at a tangent
+    // The path as it was before that tangent entry, to undo it (see step()).
+    struct {
+      glm::vec3 d{0.0f}, last_point{0.0f};
+      float transmittance = 1.0f;
+    } before_touch;
   };
 
   bool start(const Ray& ray, State& s) const {
@@ -228,11 +237,19 @@ class Tracer {
             [[maybe_unused]] const glm::vec3& embree_ng) const {
     if (s.result.segments < 0xFFFF) ++s.result.segments;
     if (geom_id == RTC_INVALID_GEOMETRY_ID) {
-      if (s.inside != RTC_INVALID_GEOMETRY_ID)
-        // Entered at a tangent (a silhouette vertex or edge, exactly grazing) and found no way
-        // out: the ray only touched the surface. Otherwise the mesh is open.
-        finish(s, s.grazing_entry ? PathEnd::exit : PathEnd::leak);
-      else
+      if (s.inside != RTC_INVALID_GEOMETRY_ID) {
+        // Entered at a tangent or exactly on an edge or vertex (a silhouette, or a face's rim
+        // where the refracted ray leaves at once through the neighbouring face, beyond the
+        // offset) and found no way out: the ray only touched the surface, so the touch is undone
+        // and the path goes on as it came (a miss, when it was the first interaction). Otherwise
+        // the mesh is open.
+        if (!s.grazing_entry) {
+          finish(s, PathEnd::leak);
+          return;
+        }
+        undo_touch(s);
+        finish(s, s.result.interactions == 0 ? PathEnd::miss : PathEnd::exit);
+      } else
         finish(s, s.result.interactions == 0 ? PathEnd::miss : PathEnd::exit);
       return;
     }
@@ -287,6 +304,7 @@ class Tracer {
       return;
     }
     s.grazing_entry = entering && touch;
+    if (s.grazing_entry) s.before_touch = {s.d, s.last_point, s.result.transmittance};
     ++s.result.interactions;
     s.last_point = p;
 
@@ -334,6 +352,22 @@ class Tracer {
     s.d = tdir;
     s.o = p - eps * ngf;
     s.inside = entering ? geom_id : RTC_INVALID_GEOMETRY_ID;
+  }
+
+  /// Undoes the last interaction, a tangent entry (grazing_entry): the ray goes on as it came.
+  static void undo_touch(State& s) noexcept {
+    --s.result.interactions;
+    s.d = s.before_touch.d;
+    s.last_point = s.before_touch.last_point;
+    s.result.transmittance = s.before_touch.transmittance;
+    s.inside = RTC_INVALID_GEOMETRY_ID;
+    s.grazing_entry = false;
+    if (s.result.interactions == 0) {  // it was the first surface: there was none
+      s.result.fresnel = 0.0f;
+      s.result.reflected = glm::vec3(0.0f);
+      s.result.first_point = glm::vec3(0.0f);
+      s.result.first_normal = glm::vec3(0.0f);
+    }
   }
 
   void record_first(State& s, const glm::vec3& p, const glm::vec3& n, float F, const glm::vec3& r) const {
