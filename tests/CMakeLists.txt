@@ -67,6 +67,14 @@ foreach(_comp IN ITEMS oiio embree gl mesh)
   endif()
 endforeach()
 
+# The hard-case suite's list (tests/hard_cases.list, run by scripts/hard-cases): every name in it
+# must be a test of these binaries.
+if(TARGET lightslab_unit_tests AND TARGET lightslab_embree_tests)
+  add_test(NAME hard_cases.list
+    COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/hard-cases" --check "$<TARGET_FILE_DIR:lightslab_unit_tests>")
+  set_tests_properties(hard_cases.list PROPERTIES LABELS unit TIMEOUT 60)
+endif()
+
 # ---------------------------------------------------------------------------------------------
 # Header self-containment: one generated TU per public header, including it twice.
 # Core headers compile with lightslab::lightslab only; io/, bake/ (or embree/) and gl/ headers get

@@ -16,6 +16,8 @@
 #include <lightslab/bake/tracer.hpp>
 #include <lightslab/core/mesh.hpp>
 
+#include "support/measure.hpp"
+
 namespace ls = lightslab;
 
 namespace {
@@ -88,21 +90,24 @@ TEST(Tracer, IorOneIsTheIdentity) {
   scene.add(ls::Sphere{{3.0f, 0.0f, 0.0f}, 0.7f}, ls::Material::glass(1.0f));
   ls::Tracer tracer(scene);
   int hits = 0;
+  double direction = 0.0, off_line = 0.0;
   for (int i = 0; i < 400; ++i) {
     const float x = -1.2f + 5.0f * (i % 20) / 19.0f, y = -1.2f + 2.4f * (i / 20) / 19.0f;
     const ls::Ray in{{x, y, 4.0f}, glm::normalize(glm::vec3(0.05f, -0.03f, -1.0f))};
     const auto r = tracer.trace(in);
     ASSERT_TRUE(r.valid());
     hits += r.hit();
-    EXPECT_LT(angle_between(r.out.direction, in.direction), 2e-6);
+    direction = std::max(direction, angle_between(r.out.direction, in.direction));
     // The exit point lies on the incoming line.
     const glm::vec3 rel = r.out.origin - in.origin;
-    EXPECT_LT(glm::length(rel - glm::dot(rel, in.direction) * in.direction), 2e-5f);
+    off_line = std::max(off_line, double(glm::length(rel - glm::dot(rel, in.direction) * in.direction)));
     if (r.hit()) {
       EXPECT_LT(r.fresnel, 1e-12f);
     }
   }
   EXPECT_GT(hits, 100);
+  EXPECT_TRUE(lightslab::test::within_bound("IOR 1 (icosphere and sphere): exit direction against the incoming (rad)", direction, 2e-6));
+  EXPECT_TRUE(lightslab::test::within_bound("IOR 1: exit point off the incoming line", off_line, 2e-5));
 }
 
 TEST(Tracer, ParallelFacedSlabShiftsWithoutTurning) {
@@ -205,7 +210,7 @@ TEST(Tracer, FarFromTheOriginGivesTheSameDirections) {
       worst = std::max(worst, angle_between(a.out.direction, b.out.direction));
     }
   EXPECT_GT(hits, 300);
-  EXPECT_LT(worst, 1e-6);
+  EXPECT_TRUE(lightslab::test::within_bound("scene 1e4 from the origin: exit directions against the centred scene (rad)", worst, 1e-6));
 }
 
 TEST(Tracer, RaysThroughEdgesAndVerticesNeitherLeakNorDoubleHit) {
@@ -232,8 +237,9 @@ TEST(Tracer, RaysThroughEdgesAndVerticesNeitherLeakNorDoubleHit) {
       if (r.interactions != 2) ++wrong;
     }
   }
-  EXPECT_EQ(leaks, 0);
-  EXPECT_EQ(wrong, 0);
+  EXPECT_TRUE(lightslab::test::within_bound("rays through icosphere vertices and edges: leaks", double(leaks), 0.0));
+  EXPECT_TRUE(lightslab::test::within_bound("rays through icosphere vertices and edges: hits not entering once and leaving once",
+                                            double(wrong), 0.0));
   EXPECT_GT(hits, 30000);
 }
 
@@ -319,9 +325,11 @@ TEST(Tracer, GrazingRaysAt89Point9Degrees) {
   const auto r = tracer.trace({-d / std::abs(d.z), d});
   ASSERT_EQ(r.end, ls::PathEnd::exit);
   EXPECT_EQ(r.interactions, 2);
-  EXPECT_LT(angle_between(r.out.direction, d), 1e-4);
+  EXPECT_TRUE(lightslab::test::within_bound("glass plate at 89.9 degrees incidence: exit direction against the incoming (rad)",
+                                            angle_between(r.out.direction, d), 1e-4));
   const double tt = std::asin(std::sin(a) / n);
-  EXPECT_NEAR(r.out.origin.x, thick * std::tan(tt), 1e-4);
+  EXPECT_TRUE(lightslab::test::within_bound("glass plate at 89.9 degrees incidence: lateral shift against thick tan(theta_t)",
+                                            std::abs(r.out.origin.x - thick * std::tan(tt)), 1e-4));
   // Fresnel at grazing incidence approaches 1.
   EXPECT_GT(r.fresnel, 0.98f);
 
@@ -331,12 +339,16 @@ TEST(Tracer, GrazingRaysAt89Point9Degrees) {
   ls::Scene sphere_scene;
   sphere_scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(n));
   ls::Tracer st(sphere_scene);
+  double grazing_sphere = 0.0;
   for (double b : {0.999, 0.9999, 0.99999, 0.999999}) {
     const auto cf = sphere_closed_form(b, 1.0, n);
     const auto t = st.trace({{static_cast<float>(b), 0.0f, 10.0f}, {0, 0, -1}});
     ASSERT_EQ(t.end, ls::PathEnd::exit) << b;
-    EXPECT_LT(angle_between(t.out.direction, cf.exit_dir), 2e-3) << b;
+    grazing_sphere = std::max(grazing_sphere, angle_between(t.out.direction, cf.exit_dir));
   }
+  EXPECT_TRUE(lightslab::test::within_bound(
+      "sphere at impact parameters 0.999 to 1 - 1e-6 (up to 89.9 degrees to the surface): exit direction (rad)", grazing_sphere,
+      2e-3));
 }
 
 #if defined(LIGHTSLAB_TEST_HAVE_MESH)

@@ -17,6 +17,7 @@
 #include <lightslab/field/aliases.hpp>
 #include <lightslab/param/cube_map.hpp>
 #include <lightslab/param/dual_paraboloid.hpp>
+#include <lightslab/param/env_params.hpp>
 #include <lightslab/param/lat_long.hpp>
 #include <lightslab/param/octahedral.hpp>
 #include <lightslab/param/sphere_map.hpp>
@@ -24,6 +25,8 @@
 #include <lightslab/render/metrics.hpp>
 #include <lightslab/render/two_pass.hpp>
 #include <lightslab/vq/train.hpp>
+
+#include "support/measure.hpp"
 
 #include "ray4_scene.hpp"
 
@@ -196,7 +199,9 @@ TEST(TwoPass, CoordinateCodesInEveryMapMatchDirectionCodes) {
     const ls::RenderedFrame c = directions.render(cam);
     ASSERT_EQ(a.coverage.size(), b.coverage.size());
     for (std::size_t i = 0; i < a.coverage.size(); ++i) ASSERT_NEAR(a.coverage[i], b.coverage[i], 1e-5f) << i;
-    EXPECT_LT(covered_rmse(a, b), bound) << typeid(P).name();
+    EXPECT_TRUE(lightslab::test::within_bound("coordinate codes across the seams of " + std::string(ls::env_param_name<P>) +
+                                                  ": Detect against direction codes (RMSE)",
+                                              covered_rmse(a, b), bound));
     // Blending decoded directions is the direction code's own interpolation (measured: < 4e-7).
     EXPECT_LT(covered_rmse(a, c), 2e-6) << typeid(P).name();
     EXPECT_EQ(a.direction_blended, 0u);
@@ -234,8 +239,9 @@ TEST(TwoPass, DetectBlendsDirectionsAcrossTheLatLongSeam) {
   ls::TwoPassRenderer<CoordField<ls::LatLong>, Refl, Env> detect(coords, nullptr, env);
   const ls::RenderedFrame a = by_dir.render(cam), b = codes.render(cam), c = detect.render(cam);
   const double e_codes = covered_rmse(a, b), e_detect = covered_rmse(a, c);
-  EXPECT_GT(e_codes, 0.05);   // garbage along the seam
-  EXPECT_LT(e_detect, 0.01);  // blended in direction space there
+  std::printf("[ measure  ] lat-long seam through the sphere: blending codes gives RMSE %.3g (garbage along the seam)\n", e_codes);
+  EXPECT_GT(e_codes, 0.05);
+  EXPECT_TRUE(lightslab::test::within_bound("lat-long seam through the sphere: Detect against direction codes (RMSE)", e_detect, 0.01));
   EXPECT_GT(c.direction_blended, 0u);
   EXPECT_EQ(b.direction_blended, 0u);
 }
@@ -338,7 +344,9 @@ TEST(TwoPass, HardSilhouettesMatchTheOneRayReferenceBetter) {
                e_hard = ls::compare_images(b.pixels, ref.pixels, 96, 96).psnr_8bit;
   // Measured: 27.3 dB blended, 28.7 dB hard (PSNR of the 8-bit images). In a smooth, low-contrast
   // environment the edge matters less and blending can win on linear RMSE.
-  EXPECT_GT(e_hard, e_soft + 0.7) << e_hard << " vs " << e_soft;
+  std::printf("[ measure  ] silhouette of the sphere: %.2f dB blended, %.2f dB hard\n", e_soft, e_hard);
+  EXPECT_TRUE(lightslab::test::within_bound(
+      "silhouette of the sphere: blended edges' PSNR + 0.7 dB, at most the hard edges' PSNR (dB)", e_soft + 0.7, e_hard));
 }
 
 TEST(Reference, SeveralRaysPerPixelAntialiasTheSilhouetteAndAgreeInside) {

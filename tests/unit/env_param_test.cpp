@@ -42,6 +42,8 @@
 #include <lightslab/param/sphere_map.hpp>
 #include <lightslab/sample/rgb.hpp>
 
+#include "support/measure.hpp"
+
 #include "support/random.hpp"
 
 namespace ls = lightslab;
@@ -614,12 +616,14 @@ TEST(LatLong, Axes) {
 
 TEST(LatLong, SeamAndPolesAreContinuous) {
   const ls::LatLong p(64, 32);
-  for (float v = 0.0f; v <= 1.0f; v += 1.0f / 64.0f)
-    EXPECT_LT(angle(glm::dvec3(p.decode({0.0f, v})), glm::dvec3(p.decode({1.0f, v}))), 1e-6) << v;
+  double seam = 0.0, poles = 0.0;
+  for (float v = 0.0f; v <= 1.0f; v += 1.0f / 64.0f) seam = std::max(seam, angle(glm::dvec3(p.decode({0.0f, v})), glm::dvec3(p.decode({1.0f, v}))));
   for (float u = 0.0f; u <= 1.0f; u += 1.0f / 64.0f) {
-    EXPECT_LT(angle(glm::dvec3(p.decode({u, 0.0f})), {0, 1, 0}), 1e-7);
-    EXPECT_LT(angle(glm::dvec3(p.decode({u, 1.0f})), {0, -1, 0}), 1e-7);
+    poles = std::max(poles, angle(glm::dvec3(p.decode({u, 0.0f})), {0, 1, 0}));
+    poles = std::max(poles, angle(glm::dvec3(p.decode({u, 1.0f})), {0, -1, 0}));
   }
+  EXPECT_TRUE(lightslab::test::within_bound("lat-long wrap seam: u = 0 against u = 1 (rad)", seam, 1e-6));
+  EXPECT_TRUE(lightslab::test::within_bound("lat-long poles: every u of v = 0 and 1 against +-Y (rad)", poles, 1e-7));
   // u is periodic in decode, v clamped
   EXPECT_LT(angle(glm::dvec3(p.decode({1.25f, 0.5f})), glm::dvec3(p.decode({0.25f, 0.5f}))), 1e-6);
   EXPECT_LT(angle(glm::dvec3(p.decode({0.3f, -0.5f})), {0, 1, 0}), 1e-7);
@@ -679,10 +683,11 @@ TEST(SphereMap, SingularPoint) {
   const auto e = p.encode({0, 0, -1});
   EXPECT_EQ(glm::dvec3(p.decode(e.coord)), glm::dvec3(0, 0, -1));
   // every rim point and every point outside the disk decodes to -Z
+  double rim_worst = 0.0;
   for (int k = 0; k < 64; ++k) {
     const double a = 2 * pi * k / 64;
     const glm::vec2 rim(0.5 + 0.5 * std::cos(a), 0.5 + 0.5 * std::sin(a));
-    EXPECT_LT(angle(glm::dvec3(p.decode(rim)), {0, 0, -1}), 1e-3) << a;  // float rim points lie within 1e-7 of the circle
+    rim_worst = std::max(rim_worst, angle(glm::dvec3(p.decode(rim)), {0, 0, -1}));
     EXPECT_EQ(glm::dvec3(p.decode(glm::vec2(0.5 + 0.6 * std::cos(a), 0.5 + 0.6 * std::sin(a)))), glm::dvec3(0, 0, -1));
   }
   EXPECT_EQ(glm::dvec3(p.decode({0.0f, 0.0f})), glm::dvec3(0, 0, -1));
@@ -696,10 +701,14 @@ TEST(SphereMap, SingularPoint) {
   }
   // decode(encode(d)) near -Z: within 3e-7 / a of d at angle a (see the typed test), and within
   // 2e-3 rad at 1e-7 rad from -Z
+  double near_singular = 0.0;
   for (float e2 : {1e-7f, 1e-5f}) {
     const glm::dvec3 d = glm::normalize(glm::dvec3(e2, 0, -1));
-    EXPECT_LT(angle(glm::dvec3(p.decode(p.encode(glm::vec3(d)).coord)), d), 2e-3) << e2;
+    near_singular = std::max(near_singular, angle(glm::dvec3(p.decode(p.encode(glm::vec3(d)).coord)), d));
   }
+  // float rim points lie within 1e-7 of the circle
+  EXPECT_TRUE(lightslab::test::within_bound("sphere map, the singular direction -Z: rim points decoded (rad)", rim_worst, 1e-3));
+  EXPECT_TRUE(lightslab::test::within_bound("sphere map, 1e-7 and 1e-5 rad from -Z: round trip (rad)", near_singular, 2e-3));
 }
 
 TEST(SphereMap, ConstructorChecksResolution) {
@@ -730,6 +739,7 @@ TEST(Parabolic, Axes) {
 
 TEST(Parabolic, GrazingTheEquator) {
   const ls::Parabolic p(64, 64);
+  double worst = 0.0;
   for (int k = 0; k < 32; ++k) {
     const float a = static_cast<float>(2 * pi * k / 32);
     const glm::dvec3 eq(std::cos(a), std::sin(a), 0.0);
@@ -739,10 +749,12 @@ TEST(Parabolic, GrazingTheEquator) {
       EXPECT_EQ(e.status, z < 0.0f ? QueryStatus::outside : QueryStatus::ok) << z;
       EXPECT_TRUE(std::isfinite(e.coord.x) && std::isfinite(e.coord.y));
       const glm::dvec3 back(p.decode(e.coord));
-      if (z >= 0.0f) EXPECT_LT(angle(back, glm::normalize(glm::dvec3(d))), 3e-7) << z;
-      else EXPECT_LT(angle(back, eq), 3e-7) << z;  // outside: the nearest direction of the domain
+      // outside: the nearest direction of the domain
+      worst = std::max(worst, z >= 0.0f ? angle(back, glm::normalize(glm::dvec3(d))) : angle(back, eq));
     }
   }
+  EXPECT_TRUE(lightslab::test::within_bound(
+      "parabolic map at its equator (z = +-1e-7, +-0): round trip, or the nearest rim direction (rad)", worst, 3e-7));
   // outside the disk: the nearest rim point's direction, on the equator
   EXPECT_LT(angle(glm::dvec3(p.decode({0.0f, 0.0f})), glm::normalize(glm::dvec3(-1, 1, 0))), 1e-6);
   EXPECT_EQ(p.jacobian({0.0f, 0.0f}), 0.0f);
@@ -766,6 +778,7 @@ TEST(DualParaboloid, LayoutAndMirroredRims) {
   EXPECT_NEAR(p.encode({0, 1, 0}).coord.y, 0.0f, 1e-7);  // +Y at the top of the front disk
   EXPECT_NEAR(p.encode({0, 1, -1e-7f}).coord.y, 0.0f, 1e-6);  // and of the back disk
   // the equator: (u, v) on the front rim, (1 - u, v) on the back rim
+  double rims = 0.0;
   for (int k = 0; k < 64; ++k) {
     const float a = static_cast<float>(2 * pi * (k + 0.5) / 64);
     const glm::vec3 front(std::cos(a), std::sin(a), 0.0f), back(std::cos(a), std::sin(a), -1e-7f);
@@ -775,8 +788,9 @@ TEST(DualParaboloid, LayoutAndMirroredRims) {
     EXPECT_NEAR(ef.coord.x, 1.0f - eb.coord.x, 1e-6) << a;
     EXPECT_NEAR(ef.coord.y, eb.coord.y, 1e-6) << a;
     // the two rim points decode to the same direction
-    EXPECT_LT(angle(glm::dvec3(p.decode(ef.coord)), glm::dvec3(p.decode({1.0f - ef.coord.x, ef.coord.y}))), 1e-6);
+    rims = std::max(rims, angle(glm::dvec3(p.decode(ef.coord)), glm::dvec3(p.decode({1.0f - ef.coord.x, ef.coord.y}))));
   }
+  EXPECT_TRUE(lightslab::test::within_bound("dual paraboloid equator: the two rims' points decoded (rad)", rims, 1e-6));
   // the disks touch at (0.5, 0.5): +X in both
   EXPECT_LT(angle(glm::dvec3(p.decode({0.5f, 0.5f})), {1, 0, 0}), 1e-7);
   EXPECT_LT(angle(glm::dvec3(p.decode({0.4999999f, 0.5f})), {1, 0, 0}), 1e-6);
@@ -881,6 +895,7 @@ TEST(CubeMap, EdgesAreContinuous) {
   // each face edge, decoded, is the neighbour face's edge where the remap table says
   const int n = 16;
   const ls::CubeMap p(6 * n, n);
+  double worst = 0.0;
   for (int f = 0; f < 6; ++f)
     for (int k = 0; k < n; ++k)
       for (const glm::ivec2 out : {glm::ivec2(-1, k), glm::ivec2(n, k), glm::ivec2(k, -1), glm::ivec2(k, n)}) {
@@ -892,7 +907,10 @@ TEST(CubeMap, EdgesAreContinuous) {
         // adjacent texel centres across an edge: about one texel apart (2 / n at the face centre,
         // less at the edges)
         EXPECT_LT(angle(da, db), 2.0 / n) << f << " " << out.x << ", " << out.y;
+        worst = std::max(worst, angle(da, db) * n / 2.0);
       }
+  EXPECT_TRUE(lightslab::test::within_bound(
+      "cube map edges: texel centres across each face edge, apart in texel widths at the face centre", worst, 1.0));
 }
 
 TEST(CubeMap, ConstructorChecksLayout) {
@@ -931,13 +949,15 @@ TEST(Octahedral, Axes) {
 
 TEST(Octahedral, EdgesMeetThemselvesMirrored) {
   const ls::Octahedral p(64, 64);
+  double mirrored_edges = 0.0;
   for (int k = 0; k <= 64; ++k) {
     const float t = static_cast<float>(k) / 64.0f;
-    EXPECT_LT(angle(glm::dvec3(p.decode({t, 0.0f})), glm::dvec3(p.decode({1.0f - t, 0.0f}))), 1e-7) << t;
-    EXPECT_LT(angle(glm::dvec3(p.decode({t, 1.0f})), glm::dvec3(p.decode({1.0f - t, 1.0f}))), 1e-7) << t;
-    EXPECT_LT(angle(glm::dvec3(p.decode({0.0f, t})), glm::dvec3(p.decode({0.0f, 1.0f - t}))), 1e-7) << t;
-    EXPECT_LT(angle(glm::dvec3(p.decode({1.0f, t})), glm::dvec3(p.decode({1.0f, 1.0f - t}))), 1e-7) << t;
+    mirrored_edges = std::max({mirrored_edges, angle(glm::dvec3(p.decode({t, 0.0f})), glm::dvec3(p.decode({1.0f - t, 0.0f}))),
+                               angle(glm::dvec3(p.decode({t, 1.0f})), glm::dvec3(p.decode({1.0f - t, 1.0f}))),
+                               angle(glm::dvec3(p.decode({0.0f, t})), glm::dvec3(p.decode({0.0f, 1.0f - t}))),
+                               angle(glm::dvec3(p.decode({1.0f, t})), glm::dvec3(p.decode({1.0f, 1.0f - t})))});
   }
+  EXPECT_TRUE(lightslab::test::within_bound("octahedral map edges: each edge point against its mirror (rad)", mirrored_edges, 1e-7));
   // the remap is the exact mirror: texel centres onto texel centres
   EXPECT_EQ(p.remap_texel({-1, 5}), glm::ivec2(0, 58));
   EXPECT_EQ(p.remap_texel({64, 5}), glm::ivec2(63, 58));

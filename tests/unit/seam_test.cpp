@@ -116,6 +116,8 @@ TEST(Seams, NaNAndFarPositionsStayInTheGrid) {
 #include <lightslab/param/lat_long.hpp>
 #include <lightslab/param/octahedral.hpp>
 
+#include "support/measure.hpp"
+
 namespace {
 
 /// A smooth function of direction: looked up through a map, it must stay smooth across every
@@ -164,9 +166,9 @@ TEST(Seams, SmoothFunctionsStaySmoothAcrossEveryMapsSeams) {
   const double cube0 = worst_filtered_error(NoSeams<ls::CubeMap>{ls::CubeMap(6 * 24, 24)});
   std::printf("worst filtered error with seams / clamped: lat-long %.4f / %.4f, octahedral %.4f / %.4f, cube %.4f / %.4f\n",
               ll, ll0, oct, oct0, cube, cube0);
-  EXPECT_LT(ll, 0.02);
-  EXPECT_LT(oct, 0.02);
-  EXPECT_LT(cube, 0.02);
+  EXPECT_TRUE(lightslab::test::within_bound("bilinear lookups across the lat-long seam and poles: worst error", ll, 0.02));
+  EXPECT_TRUE(lightslab::test::within_bound("bilinear lookups across the octahedral edges: worst error", oct, 0.02));
+  EXPECT_TRUE(lightslab::test::within_bound("bilinear lookups across the cube map's face edges: worst error", cube, 0.02));
   static_assert(!ls::SeamAware<NoSeams<ls::LatLong>>);
   EXPECT_GT(ll0, 3.0 * ll);
   EXPECT_GT(cube0, 3.0 * cube);

@@ -15,6 +15,8 @@
 #include <lightslab/core/error.hpp>
 #include <lightslab/param/two_plane.hpp>
 
+#include "support/measure.hpp"
+
 #include "support/random.hpp"
 #include "support/slab.hpp"
 
@@ -160,8 +162,10 @@ TEST(TwoPlane, GrazingRaysRoundTrip) {
     worst_direction = std::max(worst_direction, glm::length(glm::dvec3(p.decode(e.coord).direction) -
                                                             glm::normalize(glm::dvec3(r.direction))));
   }
-  RecordProperty("worst_coordinate_error_over_bound", std::to_string(worst_ratio));
-  RecordProperty("worst_direction_error", std::to_string(worst_direction));
+  EXPECT_TRUE(lightslab::test::within_bound(
+      "two-plane rays at 89.9+ degrees to the planes: coordinate error over its float tolerance", worst_ratio, 1.0));
+  EXPECT_TRUE(lightslab::test::within_bound("two-plane rays at 89.9+ degrees to the planes: decoded direction error",
+                                            worst_direction, 1e-6));
 }
 
 TEST(TwoPlane, CornerRaysAreOkWithExactCornerCoordinates) {
