@@ -23,6 +23,18 @@
 //   backend  the centre field on the GL backend (gl::TwoPassRenderer, exact quadrilinear pass 1,
 //            read-back included), where a GL context can be made (named in the output; on
 //            this machine llvmpipe, which shares the same two cores).
+//   material  the shading models on the centre field with its first-surface reflection field
+//            (Covered<Reflection<Half>>, its own bake): mirror, fresnel (the paper's section 4.2
+//            combination) and glossy (fresnel, the reflection read from the HDRI prefiltered
+//            with a GGX lobe of roughness 0.3), each against the reference of that model.
+//   slab     per camera, a view slab (fit_view_slab around its eye, 0.2 wide) at the centre's
+//            resolution, instead of the automatic slab.
+//   illumination  two more scenes, room_near and room_far (tests/support/near_field.hpp: a
+//            glass sphere of radius 0.5 before textured, lit walls at scale 1 and 100), three
+//            cameras each, the reference traced in the room: the environment map seen from the
+//            centre (direction codes) against illumination light fields of six slabs at
+//            6 x 8^2 x 16^2, 6 x 16^2 x 24^2 and 6 x 24^2 x 32^2 (Ray4 codes); their MiB include
+//            the light field. `lightslab capture --target-psnr` chooses from these rows.
 //
 // Per point: frame ms (median of 5 renders after a warm-up), bake s (the f32 bake, or the coordinate
 // bake; VQ: plus its compression), MiB of the field, ref ms (the direct reference of the same view,
@@ -33,7 +45,9 @@
 // the machine and the renderer named on them.
 //   report_bench [--quick] [--out DIR] [--threads N]
 #include <lightslab/bake/bake.hpp>
+#include <lightslab/bake/capture.hpp>
 #include <lightslab/bake/reference.hpp>
+#include <lightslab/field/illumination.hpp>
 #include <lightslab/io/environment.hpp>
 #include <lightslab/io/image.hpp>
 #include <lightslab/io/mesh.hpp>
@@ -43,6 +57,7 @@
 #include <lightslab/param/slab_fit.hpp>
 #include <lightslab/render/env_resample.hpp>
 #include <lightslab/render/metrics.hpp>
+#include <lightslab/render/prefilter.hpp>
 #include <lightslab/render/two_pass.hpp>
 #include <lightslab/vq/train.hpp>
 
@@ -67,6 +82,7 @@
 #include <string>
 #include <vector>
 
+#include "../tests/support/near_field.hpp"
 #include "common.hpp"
 
 namespace ls = lightslab;
@@ -109,10 +125,18 @@ struct View {
 
 struct Point {
   std::string scene, hdri, axis, config, code = "direction3", precision = "f16", backend = "cpu";
+  std::string material = "refract", slab = "auto", illumination = "map";
   int camera = 0;
   unsigned st = 16, uv = 128, vq_k = 0;
+  unsigned illum_st = 0, illum_uv = 0;  ///< the illumination light field's (s,t) and (u,v) resolution (0: the map)
   double mib = 0, bake_s = 0, frame_ms = 0, ref_ms = 0;
   ls::ImageMetrics m;
+};
+
+/// A direct reference of one view, and its time (median of 2 traces).
+struct Reference {
+  ls::ReferenceImage image;
+  double ms = 0.0;
 };
 
 struct Context {
@@ -120,13 +144,40 @@ struct Context {
   std::uint32_t size = 512;
   bool quick = false;
   std::vector<Point> points;
+  /// The references of the current scene, by view, environment and shading: each traced once and
+  /// compared with every configuration of that view (cleared per scene).
+  std::map<std::string, Reference> refs;
 };
 
+/// The reference `key` (traced by `trace`, a callable returning a ReferenceImage, on first use).
+template <class Trace>
+const Reference& reference(Context& c, const std::string& key, Trace&& trace) {
+  const auto it = c.refs.find(key);
+  if (it != c.refs.end()) return it->second;
+  Reference r;
+  std::vector<double> rt;
+  for (int i = 0; i < 2; ++i) {
+    const auto a = Clock::now();
+    r.image = trace();
+    rt.push_back(seconds_since(a) * 1e3);
+  }
+  r.ms = median(rt);
+  return c.refs.emplace(key, std::move(r)).first->second;
+}
+
+/// The refraction reference of view v in env (the scene's glass, up to 8 interactions).
+template <class Env>
+const Reference& refract_reference(Context& c, ls::Scene& scene, const View& v, const Env& env, const std::string& env_name) {
+  return reference(c, env_name + "/" + std::to_string(v.camera) + "/refract", [&] {
+    const auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
+    return ls::render_reference(scene, v.cam, env_fn, ls::shading::Refract{}, {.max_interactions = 8}, c.exec);
+  });
+}
+
 /// Times `render` (a callable returning the frame) from the view and measures its frame against
-/// the reference in the same map.
-template <class Env, class Render>
-void measure_frames(Context& c, ls::Scene& scene, const View& v, const Env& env, std::size_t bytes, Point p,
-                    Render&& render) {
+/// the reference.
+template <class Render>
+void measure_frames(Context& c, const View& v, const Reference& ref, std::size_t bytes, Point p, Render&& render) {
   render();  // warm-up: buffers (and GL programs)
   std::vector<double> t;
   for (int i = 0; i < (c.quick ? 3 : 5); ++i) {
@@ -135,27 +186,20 @@ void measure_frames(Context& c, ls::Scene& scene, const View& v, const Env& env,
     t.push_back(seconds_since(a) * 1e3);
   }
   p.frame_ms = median(t);
-  const auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
-  ls::ReferenceImage ref;
-  std::vector<double> rt;
-  for (int i = 0; i < 2; ++i) {
-    const auto a = Clock::now();
-    ref = ls::render_reference(scene, v.cam, env_fn, ls::shading::Refract{}, {.max_interactions = 8}, c.exec);
-    rt.push_back(seconds_since(a) * 1e3);
-  }
-  p.ref_ms = median(rt);
+  p.ref_ms = ref.ms;
   p.mib = double(bytes) / 1048576.0;
-  p.m = ls::compare_images(render().pixels, ref.pixels, c.size, c.size, 1.0);
+  p.m = ls::compare_images(render().pixels, ref.image.pixels, c.size, c.size, 1.0);
   p.hdri = v.hdri;
   p.camera = v.camera;
   c.points.push_back(p);
 }
 
-/// The CPU backend's TwoPassRenderer of `field` in `env`, measured.
+/// The CPU backend's TwoPassRenderer of `field` in `env` (refraction), measured.
 template <class F, class Env>
-void measure(Context& c, ls::Scene& scene, const View& v, const F& field, const Env& env, Point p) {
+void measure(Context& c, ls::Scene& scene, const View& v, const F& field, const Env& env, Point p,
+             const std::string& env_name) {
   ls::TwoPassRenderer<F, Refl, Env> r(field, nullptr, env);
-  measure_frames(c, scene, v, env, field.size_bytes(), p,
+  measure_frames(c, v, refract_reference(c, scene, v, env, env_name), field.size_bytes(), p,
                  [&]() -> const ls::RenderedFrame& { return r.render(v.cam, ls::shading::Refract{}, c.exec); });
 }
 
@@ -354,7 +398,7 @@ int main(int argc, char** argv) try {
         p.st = st;
         p.uv = uv;
         p.bake_s = bs;
-        measure(c, scene, v, f16, maps.at(v.hdri), p);
+        measure(c, scene, v, f16, maps.at(v.hdri), p, v.hdri);
         if (centre && uv == 128 && st == 16) {  // the centre also counts for the uv axis
           Point q = c.points.back();
           q.axis = "uv";
@@ -370,7 +414,7 @@ int main(int argc, char** argv) try {
           p.st = st;
           p.uv = uv;
           p.bake_s = bs;
-          measure(c, scene, v, field, maps.at(v.hdri), p);
+          measure(c, scene, v, field, maps.at(v.hdri), p, v.hdri);
         }
       };
 #if LIGHTSLAB_BENCH_HAVE_GL
@@ -383,7 +427,7 @@ int main(int argc, char** argv) try {
           p.bake_s = bs;
           const auto& env = maps.at(v.hdri);
           ls::gl::TwoPassRenderer<Field<F16>, Refl, LatLongMap> r(*gl, f16, nullptr, env);
-          measure_frames(c, scene, v, env, f16.size_bytes(), p,
+          measure_frames(c, v, refract_reference(c, scene, v, env, v.hdri), f16.size_bytes(), p,
                          [&]() -> const ls::RenderedFrame& { return r.render(v.cam, ls::shading::Refract{}); });
         }
 #endif
@@ -402,7 +446,7 @@ int main(int argc, char** argv) try {
           p.st = st;
           p.uv = uv;
           p.bake_s = bs + cs;
-          measure(c, scene, v, vq, maps.at(v.hdri), p);
+          measure(c, scene, v, vq, maps.at(v.hdri), p, v.hdri);
         }
       }
       // Coordinate codes, each in its own map (the HDRI resampled), its reference through that map.
@@ -421,13 +465,161 @@ int main(int argc, char** argv) try {
           p.st = st;
           p.uv = uv;
           p.bake_s = s;
-          measure(c, scene, v, r.slabs[0], resampled.at(v.hdri), p);
+          measure(c, scene, v, r.slabs[0], resampled.at(v.hdri), p, v.hdri + "/" + code);
         }
       };
       coords.template operator()<ls::LatLong>("latlong", [] { return ls::LatLong(512, 256); });
       coords.template operator()<ls::Octahedral>("octahedral", [] { return ls::Octahedral(362, 362); });
       coords.template operator()<ls::CubeMap>("cube", [] { return ls::CubeMap(6 * 148, 148); });
+
+      // Shading models on the centre field: the first-surface reflection field (its own bake),
+      // mirror, the paper's Fresnel combination, and Fresnel with glossy reflection (a GGX lobe of
+      // roughness 0.3, the HDRI prefiltered); each against the reference of the same model.
+      std::fprintf(stderr, "  shading models\n");
+      const auto t_refl = Clock::now();
+      const auto refl = std::move(ls::bake<ls::Covered<ls::Reflection<ls::Half>>>(
+                                      tracer, ls::fit_slab(bound, {0, 0, 1}, ls::default_slab_half_angle, {st, st}, {uv, uv}), bo)
+                                      .slabs[0]);
+      const double refl_s = seconds_since(t_refl);
+      std::map<std::string, LatLongMap> glossy;
+      for (const auto& h : hdris) glossy.emplace(h, ls::prefilter_ggx(maps.at(h), ls::LatLong(256, 128), 0.3f));
+      auto model = [&]<class M>(M m, const std::string& model_name, bool rough) {
+        for (const View& v : views) {
+          Point p = base("material", model_name + " f16 16^2 x 128^2");
+          p.material = model_name;
+          p.st = st;
+          p.uv = uv;
+          p.bake_s = bs + refl_s;
+          const LatLongMap& env = maps.at(v.hdri);
+          const LatLongMap& refl_env = rough ? glossy.at(v.hdri) : env;
+          const Reference& ref = reference(c, v.hdri + "/" + std::to_string(v.camera) + "/" + model_name, [&] {
+            const auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
+            const auto refl_fn = [&](const glm::vec3& d) { return refl_env.lookup(d).value; };
+            return ls::render_reference(scene, v.cam, env_fn, refl_fn, m, {.max_interactions = 8}, c.exec);
+          });
+          ls::TwoPassRenderer<Field<F16>, Refl, LatLongMap> r(f16, &refl, env);
+          if (rough) r.set_reflection_environment(&refl_env);
+          measure_frames(c, v, ref, f16.size_bytes() + refl.size_bytes(), p,
+                         [&]() -> const ls::RenderedFrame& { return r.render(v.cam, m, c.exec); });
+        }
+      };
+      model(ls::shading::Mirror{}, "mirror", false);
+      model(ls::shading::Fresnel{}, "fresnel", false);
+      model(ls::shading::Fresnel{}, "glossy", true);
+
+      // View slabs: per camera, a slab fitted to a small region (0.2 wide) of eye points around
+      // it (fit_view_slab), at the centre's resolution: all its lines serve that view.
+      std::fprintf(stderr, "  view slabs\n");
+      for (std::size_t k = 0; k < cams.size(); ++k) {
+        const glm::vec3 eye = views[k].cam.eye();
+        double vs = 0.0;
+        const auto t_view = Clock::now();
+        const Field<F32> v32 = std::move(ls::bake<F32>(tracer, ls::fit_view_slab(bound, eye, 0.1f, {st, st}, {uv, uv}), bo).slabs[0]);
+        vs = seconds_since(t_view);
+        const Field<F16> v16 = convert<F16>(v32, c.exec);
+        for (const View& v : views) {
+          if (v.camera != int(k)) continue;
+          Point p = base("slab", "view slab f16 16^2 x 128^2");
+          p.slab = "view";
+          p.st = st;
+          p.uv = uv;
+          p.bake_s = vs;
+          measure(c, scene, v, v16, maps.at(v.hdri), p, v.hdri);
+        }
+      }
     }
+    c.refs.clear();
+  }
+
+  // Near-field illumination (tests/support/near_field.hpp: a glass sphere of radius 0.5 before
+  // textured, lit walls under a sky), the walls close (room_near, scale 1) and far (room_far,
+  // scale 100): the environment map seen from the centre (direction codes) against illumination
+  // light fields of six slabs around the sphere's free volume at three resolutions (Ray4 codes in
+  // their SlabAtlas), against the reference traced in the room itself.
+  const std::vector<std::string> room_names = c.quick ? std::vector<std::string>{"room_near"}
+                                                      : std::vector<std::string>{"room_near", "room_far"};
+  for (const std::string& name : room_names) {
+    std::fprintf(stderr, "scene %s\n", name.c_str());
+    ls::Surroundings room;
+    ls::test::add_near_field_room(room, name == "room_near" ? 1.0f : 100.0f);
+    room.commit();
+    ls::Scene scene;
+    ls::test::add_near_field_object(scene);
+    const ls::Tracer tracer(scene, {.max_interactions = 8});
+    const ls::Sphere bound = ls::test::near_field_sphere;
+    struct RoomCam {
+      glm::vec3 eye;
+      float fov;
+    };
+    const std::vector<RoomCam> room_cams = c.quick ? std::vector<RoomCam>{{{0.15f, 0.25f, 2.6f}, 26.0f}}
+                                                   : std::vector<RoomCam>{{{0.15f, 0.25f, 2.6f}, 26.0f},
+                                                                          {{-0.31f, 0.12f, 2.1f}, 32.0f},
+                                                                          {{0.42f, -0.08f, 3.0f}, 23.0f}};
+    std::vector<View> views;
+    for (std::size_t k = 0; k < room_cams.size(); ++k)
+      views.push_back({"sky", int(k), ls::PinholeCamera(room_cams[k].eye, {0, 0, 0}, {0, 1, 0}, room_cams[k].fov, c.size, c.size)});
+    ls::BakeOptions bo;
+    bo.exec = c.exec;
+    const unsigned st = 16, uv = 128;
+    const ls::TwoPlane slab = ls::fit_slab(bound, {0, 0, 1}, ls::default_slab_half_angle, {st, st}, {uv, uv});
+    auto t0 = Clock::now();
+    const auto dirs = std::move(ls::bake<F16>(tracer, slab, bo).slabs[0]);
+    const double dir_s = seconds_since(t0);
+    t0 = Clock::now();
+    const LatLongMap env = ls::capture_environment(room, glm::vec3(0.0f), ls::LatLong(1024, 512), ls::test::Sky{}, c.exec);
+    const double env_s = seconds_since(t0);
+    auto room_reference = [&](const View& v) -> const Reference& {
+      return reference(c, "room/" + std::to_string(v.camera), [&] {
+        return ls::render_reference(scene, v.cam, ls::SurroundingsRadiance{&room, ls::test::Sky{}}, ls::shading::Refract{},
+                                    {.max_interactions = 8}, c.exec);
+      });
+    };
+    auto base = [&](const std::string& config) {
+      Point p;
+      p.scene = name;
+      p.axis = "illumination";
+      p.config = config;
+      p.st = st;
+      p.uv = uv;
+      return p;
+    };
+    for (const View& v : views) {
+      Point p = base("map (lat-long 1024 x 512 seen from the centre)");
+      p.bake_s = dir_s + env_s;
+      ls::TwoPassRenderer<Field<F16>, Refl, LatLongMap> r(dirs, nullptr, env);
+      measure_frames(c, v, room_reference(v), dirs.size_bytes(), p,
+                     [&]() -> const ls::RenderedFrame& { return r.render(v.cam, ls::shading::Refract{}, c.exec); });
+    }
+    using Illum = ls::Illumination<ls::Rgb<ls::Half>, LatLongMap>;
+    const std::vector<std::pair<unsigned, unsigned>> sweep =
+        c.quick ? std::vector<std::pair<unsigned, unsigned>>{{8, 16}}
+                : std::vector<std::pair<unsigned, unsigned>>{{8, 16}, {16, 24}, {24, 32}};
+    for (const auto& [ist, iuv] : sweep) {
+      std::fprintf(stderr, "  illumination light field 6 x %u^2 x %u^2\n", ist, iuv);
+      t0 = Clock::now();
+      const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {ist, ist}, {iuv, iuv});
+      Illum illum(ls::capture<ls::Rgb<ls::Half>>(room, std::vector<ls::TwoPlane>(box.begin(), box.end()),
+                                                 ls::test::near_field_volume, ls::test::Sky{},
+                                                 ls::CaptureOptions{c.exec, 1}),
+                  env);
+      illum.set_free_volume(ls::test::near_field_volume);
+      const double cap_s = seconds_since(t0);
+      t0 = Clock::now();
+      const auto r4 = std::move(ls::bake(tracer, slab, bo, ls::AtlasRay4Code<ls::Half>{illum.atlas()}).slabs[0]);
+      const double r4_s = seconds_since(t0);
+      for (const View& v : views) {
+        Point p = base("light field 6 x " + std::to_string(ist) + "^2 x " + std::to_string(iuv) + "^2 (Ray4 codes)");
+        p.code = "ray4";
+        p.illumination = "light_field";
+        p.illum_st = ist;
+        p.illum_uv = iuv;
+        p.bake_s = r4_s + cap_s + env_s;
+        ls::TwoPassRenderer<std::decay_t<decltype(r4)>, Refl, Illum> r(r4, nullptr, illum);
+        measure_frames(c, v, room_reference(v), r4.size_bytes() + (illum.size_bytes() - env.size_bytes()), p,
+                       [&]() -> const ls::RenderedFrame& { return r.render(v.cam, ls::shading::Refract{}, c.exec); });
+      }
+    }
+    c.refs.clear();
   }
 
   // ---- output ----------------------------------------------------------------------------------
@@ -437,13 +629,14 @@ int main(int argc, char** argv) try {
   {
     std::ofstream f(out / "report.csv");
     f << "scene,hdri,camera,axis,config,code,precision,st,uv,vq_k,mib,bake_s,frame_ms,ref_ms,speedup,psnr_8bit,ssim,"
-         "max_error,backend\n";
+         "max_error,backend,material,slab,illumination,illum_st,illum_uv\n";
     for (const Point& p : c.points) {
-      char b[512];
-      std::snprintf(b, sizeof b, "%s,%s,%d,%s,%s,%s,%s,%u,%u,%u,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.5f,%.5f,%s\n",
+      char b[768];
+      std::snprintf(b, sizeof b, "%s,%s,%d,%s,%s,%s,%s,%u,%u,%u,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.5f,%.5f,%s,%s,%s,%s,%u,%u\n",
                     p.scene.c_str(), p.hdri.c_str(), p.camera, p.axis.c_str(), p.config.c_str(), p.code.c_str(),
                     p.precision.c_str(), p.st, p.uv, p.vq_k, p.mib, p.bake_s, p.frame_ms, p.ref_ms, p.ref_ms / p.frame_ms,
-                    p.m.psnr_8bit, p.m.ssim, p.m.max_error, p.backend.c_str());
+                    p.m.psnr_8bit, p.m.ssim, p.m.max_error, p.backend.c_str(), p.material.c_str(), p.slab.c_str(),
+                    p.illumination.c_str(), p.illum_st, p.illum_uv);
       f << b;
     }
   }
@@ -483,7 +676,7 @@ int main(int argc, char** argv) try {
                   c.quick ? " --quick" : "");
     f << b;
     f << "Each row: one configuration of one scene, over " << hdris.size() * cams.size() << " views ("
-      << cams.size() << " cameras in each of " << hdris.size() << " HDRIs); PSNR on 8-bit sRGB against the direct Embree reference of the same view "
+      << cams.size() << " cameras in each of " << hdris.size() << " HDRIs; the room scenes: 3 cameras under their sky); PSNR on 8-bit sRGB against the direct Embree reference of the same view "
          "in the same run (mean and worst), SSIM mean, frame and reference ms means of medians, speed-up = ref / "
          "frame. Every point is in report.csv.\n\n";
     f << "| scene | axis | configuration | MiB | bake s | frame ms | ref ms | speed-up | PSNR mean dB | PSNR worst dB | SSIM |\n";
@@ -495,14 +688,17 @@ int main(int argc, char** argv) try {
       f << b;
     }
   }
-  const glm::vec3 colours[3] = {{0.85f, 0.33f, 0.1f}, {0.1f, 0.45f, 0.8f}, {0.2f, 0.65f, 0.25f}};
+  const glm::vec3 colours[5] = {{0.85f, 0.33f, 0.1f}, {0.1f, 0.45f, 0.8f}, {0.2f, 0.65f, 0.25f}, {0.6f, 0.3f, 0.7f},
+                                {0.55f, 0.45f, 0.1f}};
   std::vector<Series> by_time, by_memory;
-  for (std::size_t k = 0; k < scene_names.size(); ++k) {
-    Series t{scene_names[k], colours[k % 3], {}}, m{scene_names[k], colours[k % 3], {}};
+  std::vector<std::string> all_scenes = scene_names;
+  all_scenes.insert(all_scenes.end(), room_names.begin(), room_names.end());
+  for (std::size_t k = 0; k < all_scenes.size(); ++k) {
+    Series t{all_scenes[k], colours[k % 5], {}}, m{all_scenes[k], colours[k % 5], {}};
     double ref = 0.0;
     int refs = 0;
     for (const Agg& a : aggs)
-      if (a.scene == scene_names[k] && !(a.axis == "uv" && a.config.find("16^2 x 128^2") != std::string::npos)) {
+      if (a.scene == all_scenes[k] && !(a.axis == "uv" && a.config.find("16^2 x 128^2") != std::string::npos)) {
         t.xy.push_back({a.frame / a.n, a.psnr / a.n});
         m.xy.push_back({a.mib, a.psnr / a.n});
         ref += a.ref / a.n;
@@ -517,7 +713,7 @@ int main(int argc, char** argv) try {
   plot(out / "report-error-time.png", "lightslab: error against frame time (one point per configuration)", sub,
        "frame ms (log; dashed: the direct Embree trace of the same views)", by_time);
   plot(out / "report-error-memory.png", "lightslab: error against field memory (one point per configuration)", sub,
-       "field MiB (log)", by_memory);
+       "field MiB, illumination light fields included (log)", by_memory);
   std::printf("wrote %s, %s, %s and %s (%zu points, %.0f s)\n", (out / "report.csv").string().c_str(),
               (out / "report.md").string().c_str(), (out / "report-error-time.png").string().c_str(),
               (out / "report-error-memory.png").string().c_str(), c.points.size(), total_s);

@@ -89,3 +89,32 @@ TEST(Choose, TheCheapestConfigurationThatMeetsTheTarget) {
   EXPECT_NE(fast->code, "direction3");
   EXPECT_THROW(ls::predict_field_configs({}), ls::Error);
 }
+
+TEST(Choose, TheMapWhereItMeetsTheTargetALightFieldOnlyWhereNeeded) {
+  // The shape of bench/report's room scenes: with the walls near, the map seen from the centre
+  // is far off and only the light fields reach a target; with them far, the map is the best.
+  const std::vector<ls::IlluminationConfig> near = {
+      {false, 0, 0, 32.0, 2.5, 17.0}, {true, 8, 16, 40.6, 5.0, 19.0}, {true, 16, 24, 55.0, 5.4, 22.5}, {true, 24, 32, 90.0, 5.9, 24.0}};
+  const std::vector<ls::IlluminationConfig> far = {
+      {false, 0, 0, 32.0, 2.5, 38.0}, {true, 8, 16, 40.6, 5.0, 24.0}, {true, 16, 24, 55.0, 5.4, 25.0}, {true, 24, 32, 90.0, 5.9, 25.5}};
+  const auto lf = ls::choose_illumination(near, {.target_psnr = 21.0});
+  ASSERT_TRUE(lf);
+  EXPECT_TRUE(lf->light_field);
+  EXPECT_EQ(lf->st, 16u);
+  EXPECT_EQ(lf->uv, 24u);
+  const auto map = ls::choose_illumination(far, {.target_psnr = 30.0});
+  ASSERT_TRUE(map);
+  EXPECT_FALSE(map->light_field);
+  // Cheapest in time: the map too, where it meets the target.
+  const auto fast = ls::choose_illumination(far, {.target_psnr = 20.0, .cheapest = ls::FieldBudget::Cheapest::time});
+  ASSERT_TRUE(fast);
+  EXPECT_FALSE(fast->light_field);
+  // Out of reach, or no room for it.
+  EXPECT_FALSE(ls::choose_illumination(near, {.target_psnr = 30.0}));
+  EXPECT_FALSE(ls::choose_illumination(near, {.target_psnr = 21.0, .max_mib = 50.0}));
+  // Limits only: the best PSNR within them.
+  const auto best = ls::choose_illumination(near, {.max_mib = 60.0});
+  ASSERT_TRUE(best);
+  EXPECT_EQ(best->st, 16u);
+  EXPECT_TRUE(ls::choose_illumination(std::vector<ls::IlluminationConfig>{}, {.target_psnr = 1.0}) == std::nullopt);
+}

@@ -21,6 +21,9 @@
 ///
 /// What is "cheapest": the least memory by default (`Cheapest::memory`), or the least frame time.
 /// A budget with only limits (no target PSNR) picks the best PSNR within them.
+///
+/// `choose_illumination` makes the same choice between the environment map and illumination
+/// light fields for a scene with near surroundings (bench/report's room scenes).
 #pragma once
 
 #include <algorithm>
@@ -144,6 +147,47 @@ inline std::optional<FieldConfig> choose_field(std::span<const FieldConfig> meas
       better = f.psnr > best->psnr;
     else if (budget.cheapest == FieldBudget::Cheapest::memory)
       better = f.mib < best->mib || (f.mib == best->mib && f.frame_ms < best->frame_ms);
+    else
+      better = f.frame_ms < best->frame_ms || (f.frame_ms == best->frame_ms && f.mib < best->mib);
+    if (better) best = f;
+  }
+  return best;
+}
+
+/// One measured illumination of a scene with surroundings (bench/report's illumination axis):
+/// the environment map seen from the object's centre, or an illumination light field of six
+/// slabs at (s,t) st^2 and (u,v) uv^2 (Ray4 codes into it), with the frame's PSNR against the
+/// reference traced in the surroundings, its frame time and memory (geometry field included).
+struct IlluminationConfig {
+  bool light_field = false;
+  unsigned st = 0, uv = 0;  ///< the light field's resolution (0 for the map)
+  double mib = 0.0, frame_ms = 0.0, psnr = 0.0;
+  friend bool operator==(const IlluminationConfig& a, const IlluminationConfig& b) noexcept {
+    return a.light_field == b.light_field && a.st == b.st && a.uv == b.uv;
+  }
+};
+
+/// The cheapest measured illumination that meets the budget, as `choose_field` chooses
+/// (least memory, or least frame time; with no target, the best PSNR within the limits). The
+/// map costs no light field, so it is chosen whenever it meets the budget: a 4D illumination
+/// field only where the surroundings are too near for a distant environment. Measured
+/// configurations only (the curve has one axis; nothing is predicted). Nothing when none meets it.
+inline std::optional<IlluminationConfig> choose_illumination(std::span<const IlluminationConfig> measured,
+                                                             const FieldBudget& budget) {
+  std::optional<IlluminationConfig> best;
+  for (const IlluminationConfig& f : measured) {
+    if (budget.target_psnr && f.psnr < *budget.target_psnr) continue;
+    if (budget.max_mib && f.mib > *budget.max_mib) continue;
+    if (budget.max_frame_ms && f.frame_ms > *budget.max_frame_ms) continue;
+    if (!best) {
+      best = f;
+      continue;
+    }
+    bool better;
+    if (!budget.target_psnr)
+      better = f.psnr > best->psnr;
+    else if (budget.cheapest == FieldBudget::Cheapest::memory)
+      better = f.mib < best->mib || (f.mib == best->mib && (f.frame_ms < best->frame_ms || (!f.light_field && best->light_field)));
     else
       better = f.frame_ms < best->frame_ms || (f.frame_ms == best->frame_ms && f.mib < best->mib);
     if (better) best = f;
