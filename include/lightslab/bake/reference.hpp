@@ -163,12 +163,14 @@ ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const
 /// The reference's relighting (render/relight.hpp): adds to each pixel the highlight of `lights`
 /// at the first surface its camera ray meets (traced at the pixel's centre, whatever the image's
 /// samples per pixel), with the traced shading normal and point; the counterpart of `relight`.
-/// @throws Error when the image's size is not the camera's.
+/// @throws Error when the image's size is not the camera's, or for bad lights, IOR or lobe
+///         (render/relight.hpp).
 template <HighlightLobe Lobe>
 void add_highlights(ReferenceImage& img, Scene& scene, const PinholeCamera& camera, std::span<const LocalLight> lights,
                     Lobe lobe_, float ior, const Parallel& exec = {}) {
   if (img.width != camera.width() || img.height != camera.height() || img.pixels.size() != camera.pixel_count())
     throw Error("add_highlights: the image's size is not the camera's");
+  detail::check_highlight_inputs("add_highlights", lights, lobe_, ior);
   scene.commit();
   const Tracer first(scene, {.max_interactions = 1});
   parallel_for(exec, camera.height(), 8, [&](std::size_t b, std::size_t e) {

@@ -40,6 +40,7 @@
 #include "../core/mesh.hpp"
 #include "../core/ray.hpp"
 #include "../core/texture.hpp"
+#include "../detail/env_map.hpp"
 #include "embree.hpp"
 
 namespace lightslab {
@@ -189,18 +190,41 @@ class Surroundings {
   }
   bool committed() const noexcept { return scene_ != nullptr; }
 
-  /// What the ray (origin, direction of any length) sees first, lit. @pre committed()
+  /// What the ray (origin, direction of any length) sees first, lit. A ray with NaN, infinity or
+  /// a zero direction sees nothing. Directions of denormal to FLT_MAX length are normalized
+  /// (scaled by a power of two first), and an origin beyond 2^56 (Embree takes origins up to
+  /// 1.8e18 only) starts at the ray's point on the surroundings' bounding sphere, found in double
+  /// (a ray that passes it by sees nothing); the distance still counts from the ray's origin.
+  /// @pre committed()
   SurroundingsHit trace(const Ray& ray) const noexcept {
     SurroundingsHit out;
-    const float len = glm::length(ray.direction);
-    if (!(len > 0.0f) || !std::isfinite(len) || !finite(ray.origin)) return out;
-    const glm::vec3 d = ray.direction / len;
+    glm::vec3 dir = ray.direction;
+    const float dm = std::max({std::abs(dir.x), std::abs(dir.y), std::abs(dir.z)});
+    if (!(dm > 0.0f) || !finite(dir) || !finite(ray.origin)) return out;
+    if (!(dm >= 0x1p-60f && dm <= 0x1p60f)) {
+      const int k = -std::ilogb(dm);
+      dir = {std::ldexp(dir.x, k), std::ldexp(dir.y, k), std::ldexp(dir.z, k)};
+    }
+    const glm::vec3 d = dir / glm::length(dir);
+    glm::vec3 org = ray.origin;
+    float skipped = 0.0f;
+    if (std::max({std::abs(org.x), std::abs(org.y), std::abs(org.z)}) > 0x1p56f) {
+      const glm::dvec3 c = 0.5 * (glm::dvec3(bounds_.min) + glm::dvec3(bounds_.max)), dd(d);
+      const double r = 0.5 * glm::length(glm::dvec3(bounds_.max) - glm::dvec3(bounds_.min)) * 1.01 + 1e-30;
+      const glm::dvec3 o = glm::dvec3(org) - c;
+      const double tc = -glm::dot(o, dd);
+      const glm::dvec3 pc = o + tc * dd;
+      if (!(tc > 0.0) || !(glm::dot(pc, pc) < r * r)) return out;
+      const double back = std::sqrt(r * r - glm::dot(pc, pc));
+      org = glm::vec3(c + pc - back * dd);
+      skipped = static_cast<float>(std::min(tc - back, 3.4028234663852886e+38));  // within float's range
+    }
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     RTCRayHit rh{};
-    rh.ray.org_x = ray.origin.x;
-    rh.ray.org_y = ray.origin.y;
-    rh.ray.org_z = ray.origin.z;
+    rh.ray.org_x = org.x;
+    rh.ray.org_y = org.y;
+    rh.ray.org_z = org.z;
     rh.ray.dir_x = d.x;
     rh.ray.dir_y = d.y;
     rh.ray.dir_z = d.z;
@@ -217,7 +241,7 @@ class Surroundings {
     const glm::vec2 uv = (1.0f - u - v) * o.uvs[t[0]] + u * o.uvs[t[1]] + v * o.uvs[t[2]];
     glm::vec3 n = o.planes[rh.hit.primID];
     if (glm::dot(n, d) > 0.0f) n = -n;  // two-sided: the side the ray arrives from
-    const glm::vec3 p = ray.origin + rh.ray.tfar * d;
+    const glm::vec3 p = org + rh.ray.tfar * d;
     glm::vec3 albedo = o.material.tint;
     if (o.material.texture) albedo *= o.material.texture->sample(uv);
     glm::vec3 E = ambient_;
@@ -242,7 +266,7 @@ class Surroundings {
       E += l.intensity * (c * fall);
     }
     out.hit = true;
-    out.distance = rh.ray.tfar;
+    out.distance = skipped + rh.ray.tfar;
     out.radiance = albedo * E;
     return out;
   }
@@ -306,7 +330,10 @@ struct SurroundingsRadiance {
   Background background;  ///< glm::vec3(const glm::vec3& unit_direction)
   glm::vec3 operator()(const Ray& r) const {
     const SurroundingsHit h = surroundings->trace(r);
-    return h.hit ? h.radiance : glm::vec3(background(glm::normalize(r.direction)));
+    if (h.hit) return h.radiance;
+    glm::vec3 d = r.direction;  // a direction of any finite length; NaN, infinite or zero ones as they are
+    if (!detail::unit_direction(r.direction, d)) d = r.direction;
+    return glm::vec3(background(d));
   }
 };
 template <class Background>

@@ -134,13 +134,17 @@ class Tracer {
     scene.commit();
     origin_ = scene.origin();
     offset_floor_ = static_cast<float>(scene.radius()) * 1e-3f;
+    reach_ = scene.radius() * 1.01 + 1e-30;
+    far_ = std::min(65536.0 * reach_, 0x1p56);
   }
 
   const TraceOptions& options() const noexcept { return options_; }
   const Scene& scene() const noexcept { return *scene_; }
 
-  /// Traces one ray (any direction length; it is normalized). A ray with a non-finite or zero
-  /// direction, or a non-finite origin, is returned unchanged as a miss.
+  /// Traces one ray (any finite non-zero direction length, denormal to FLT_MAX; it is normalized).
+  /// A ray with a non-finite or zero direction, or a non-finite origin, is returned unchanged as a
+  /// miss. An origin more than 65536 scene radii away (up to FLT_MAX) is first moved along the ray
+  /// to the scene's bounding sphere (a ray that passes it by is a miss with no segment traced).
   TraceResult trace(const Ray& ray) const {
     State s;
     if (!start(ray, s)) return s.result;
@@ -179,13 +183,35 @@ class Tracer {
   bool start(const Ray& ray, State& s) const {
     s.result.out = ray;
     s.result.end = PathEnd::miss;
-    const float len = glm::length(ray.direction);
-    if (!all_finite(ray.origin) || !all_finite(ray.direction) || !(len > 0.0f) || !std::isfinite(len)) {
+    glm::vec3 d = ray.direction;
+    const float m = std::max({std::abs(d.x), std::abs(d.y), std::abs(d.z)});
+    if (!all_finite(ray.origin) || !all_finite(d) || !(m > 0.0f)) {
       s.active = false;
       return false;
     }
-    s.o = glm::vec3(glm::dvec3(ray.origin) - origin_);
-    s.d = ray.direction / len;
+    // A direction of denormal or huge length (whose square underflows or overflows) is scaled
+    // by a power of two first: exactly the same unit direction as its rescaled self.
+    if (!(m >= 0x1p-60f && m <= 0x1p60f)) {
+      const int k = -std::ilogb(m);
+      d = {std::ldexp(d.x, k), std::ldexp(d.y, k), std::ldexp(d.z, k)};
+    }
+    s.d = d / glm::length(d);
+    glm::dvec3 o = glm::dvec3(ray.origin) - origin_;
+    if (std::max({std::abs(o.x), std::abs(o.y), std::abs(o.z)}) > far_) {
+      // Far from the scene (Embree takes origins up to 1.8e18 only, and resolves the hit's t to
+      // about |o| epsilon): start at the ray's point just outside the scene's bounding sphere,
+      // found in double from the closest approach to its centre; a ray that points away or passes
+      // the sphere by is a miss. (The line is then known to about |o| 2^-52.)
+      const glm::dvec3 dd(s.d);
+      const double tc = -glm::dot(o, dd);
+      const glm::dvec3 pc = o + tc * dd;
+      if (!(tc > 0.0) || !(glm::dot(pc, pc) < reach_ * reach_)) {
+        s.active = false;
+        return false;
+      }
+      o = pc - std::sqrt(reach_ * reach_ - glm::dot(pc, pc)) * dd;
+    }
+    s.o = glm::vec3(o);
     s.active = true;
     return true;
   }
@@ -429,6 +455,8 @@ class Tracer {
   TraceOptions options_;
   glm::dvec3 origin_{0.0};
   float offset_floor_ = 0.0f;
+  double reach_ = 0.0;  ///< a little beyond the scene's bounding sphere (local coordinates)
+  double far_ = 0.0;    ///< origins beyond this (max norm, local) start at the sphere: see start()
 };
 
 }  // namespace lightslab

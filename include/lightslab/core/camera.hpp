@@ -5,7 +5,10 @@
 /// Pixel (i, j) is centred at ((i + 0.5) / W, (j + 0.5) / H) of the image rectangle; row 0 is
 /// the top of the image, column 0 its left. The camera looks from `eye` towards `target`; `up`
 /// need not be orthogonal to the view direction but must not be parallel to it. Rays have unit
-/// directions and start at the eye.
+/// directions and start at the eye. Any finite eye, target and up work, however far apart (up to
+/// the whole float range) or close (denormal differences) and however long `up` is; so does any
+/// finite image point of ray_at. NaN or infinite image points give a direction that is not finite,
+/// which every parameterization reports `invalid` and the tracer passes as a miss.
 #pragma once
 
 #include <cmath>
@@ -33,13 +36,19 @@ class PinholeCamera {
     if (width == 0 || height == 0) fail("width and height must be at least 1");
     if (!(fov_y_degrees > 0.0f && fov_y_degrees < 180.0f))
       fail("vertical field of view must be in (0, 180) degrees");
-    const glm::vec3 view = target - eye;
+    // Scaled by powers of two (exactly: the same bits as unscaled wherever those are finite), so
+    // that lengths neither overflow nor underflow: eyes and targets FLT_MAX or 1e-45 apart, ups
+    // of any length. A difference that overflows float is taken in double first.
+    glm::vec3 view = target - eye;
+    if (!all_finite(view)) view = glm::vec3((glm::dvec3(target) - glm::dvec3(eye)) * 0x1p-64);
+    view = pow2_scaled(view);
     const float len = glm::length(view);
     if (!(len > 0.0f)) fail("eye and target coincide");
     forward_ = view / len;
-    const glm::vec3 r = glm::cross(forward_, up);
+    const glm::vec3 u = pow2_scaled(up);
+    const glm::vec3 r = glm::cross(forward_, u);
     const float rl = glm::length(r);
-    if (!(rl > 1e-6f * glm::length(up))) fail("up is parallel to the view direction (or zero)");
+    if (!(rl > 1e-6f * glm::length(u))) fail("up is parallel to the view direction (or zero)");
     right_ = r / rl;
     true_up_ = glm::cross(right_, forward_);
     const float h = std::tan(0.5f * fov_y_degrees * 0.017453292519943295f);
@@ -63,7 +72,12 @@ class PinholeCamera {
   Ray ray_at(float x, float y) const noexcept {
     const glm::vec3 d = forward_ + ((2.0f * x - 1.0f) * half_w_) * right_ +
                         ((1.0f - 2.0f * y) * half_h_) * true_up_;
-    return {eye_, glm::normalize(d)};
+    if (glm::dot(d, d) <= 0x1p100f) return {eye_, glm::normalize(d)};  // |d| >= 1: d . forward = 1
+    // A point far outside the image (or a NaN one, which stays NaN): in double, where the
+    // offsets cannot overflow.
+    const glm::dvec3 e = glm::dvec3(forward_) + ((2.0 * x - 1.0) * half_w_) * glm::dvec3(right_) +
+                         ((1.0 - 2.0 * y) * half_h_) * glm::dvec3(true_up_);
+    return {eye_, glm::vec3(e / glm::length(e))};
   }
 
   /// The ray through the centre of pixel (i, j): column i, row j (row 0 at the top).
@@ -88,6 +102,14 @@ class PinholeCamera {
   }
 
  private:
+  /// v times the power of two that brings its largest component into [1, 2) (v itself if zero).
+  static glm::vec3 pow2_scaled(const glm::vec3& v) noexcept {
+    const float m = std::fmax(std::fabs(v.x), std::fmax(std::fabs(v.y), std::fabs(v.z)));
+    if (!(m > 0.0f) || !(m <= 3.402823466e+38f)) return v;
+    const int k = -std::ilogb(m);
+    return {std::ldexp(v.x, k), std::ldexp(v.y, k), std::ldexp(v.z, k)};
+  }
+
   [[noreturn]] static void fail(const char* what) {
     std::ostringstream s;
     s << "lightslab::PinholeCamera: " << what;

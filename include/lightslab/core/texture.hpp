@@ -48,9 +48,13 @@ class Texture {
   std::uint32_t width() const noexcept { return w_; }
   std::uint32_t height() const noexcept { return h_; }
 
-  /// Bilinear, repeating. uv = (0, 0) is the bottom left corner.
+  /// Bilinear, repeating. uv = (0, 0) is the bottom left corner. A NaN or infinite coordinate
+  /// (or one so large that its texel position overflows) reads as 0.
   glm::vec3 sample(const glm::vec2& uv) const noexcept {
-    const float x = uv.x * float(w_) - 0.5f, y = (1.0f - uv.y) * float(h_) - 0.5f;
+    float x = uv.x * float(w_) - 0.5f, y = (1.0f - uv.y) * float(h_) - 0.5f;
+    // converting a NaN or infinite position to a texel index would be undefined behaviour
+    if (!std::isfinite(x)) x = -0.5f;
+    if (!std::isfinite(y)) y = float(h_) - 0.5f;
     const float fx = std::floor(x), fy = std::floor(y);
     const float ax = x - fx, ay = y - fy;
     const auto wrap = [](float i, std::uint32_t n) {

@@ -95,7 +95,12 @@ class LatLong {
 
   /// Steradians per unit normalized texture area: dw = sin(theta) dtheta dphi, theta = pi v,
   /// phi = 2 pi u.
-  float jacobian(const glm::vec2& c) const noexcept { return 2.0f * pi * pi * std::sin(pi * detail::clamp01(c.y)); }
+  float jacobian(const glm::vec2& c) const noexcept {
+    // sin(pi v) = sin(pi (1 - v)): the argument kept in [0, pi / 2], where the float pi (above
+    // the true one) cannot make sin negative at v = 1.
+    const float v = detail::clamp01(c.y);
+    return 2.0f * pi * pi * std::sin(pi * std::fmin(v, 1.0f - v));
+  }
 
   /// The in-grid texel that neighbours `texel` across a seam. @pre texel is at most one texel
   /// outside the grid in x and in y (further out, y is clamped into the grid after the pole

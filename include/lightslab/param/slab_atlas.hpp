@@ -122,22 +122,25 @@ class SlabAtlas {
     return out;
   }
 
-  /// The band that atlas coordinates address (clamped to the valid bands).
+  /// The band that atlas coordinates address (clamped to the valid bands; NaN to band 0).
   std::size_t band_of(const glm::vec4& c) const noexcept {
     const float b = std::floor(c.z * bands_);
     if (!(b > 0.0f)) return 0;
-    return std::min(static_cast<std::size_t>(b), fallback_band());
+    // compared as floats first: converting a huge or infinite b to an integer is undefined
+    if (b >= static_cast<float>(fallback_band())) return fallback_band();
+    return static_cast<std::size_t>(b);
   }
 
-  /// Slab-local coordinates (u, v, s, t) of atlas coordinates in a slab band (s clamped to [0, 1]).
+  /// Slab-local coordinates (u, v, s, t) of atlas coordinates in a slab band (s clamped to [0, 1],
+  /// NaN to 0).
   glm::vec4 local(const glm::vec4& c, std::size_t band) const noexcept {
     const float s = (c.z * bands_ - static_cast<float>(band) - band_margin) / (1.0f - 2.0f * band_margin);
-    return {c.x, c.y, std::clamp(s, 0.0f, 1.0f), c.w};
+    return {c.x, c.y, detail::clamp01(s), c.w};
   }
 
-  /// The atlas coordinates of slab-local coordinates in slab k.
+  /// The atlas coordinates of slab-local coordinates in slab k (s clamped to [0, 1], NaN to 0).
   glm::vec4 to_atlas(std::size_t k, const glm::vec4& c) const noexcept {
-    const float s = std::clamp(c.z, 0.0f, 1.0f);
+    const float s = detail::clamp01(c.z);
     return {c.x, c.y, (static_cast<float>(k) + band_margin + s * (1.0f - 2.0f * band_margin)) / bands_, c.w};
   }
 

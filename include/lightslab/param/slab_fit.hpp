@@ -63,9 +63,12 @@ inline constexpr float box_slab_half_angle = 54.7356103f;
 
 /// A right-handed orthonormal frame at `origin` whose z axis is `axis` (normalized).
 inline Frame frame_for_axis(const glm::vec3& axis, const glm::vec3& origin = glm::vec3(0.0f)) {
-  const float len = glm::length(axis);
-  if (!(len > 0.0f) || !std::isfinite(len)) throw Error("frame_for_axis: the axis must be a finite non-zero vector");
-  const glm::vec3 z = axis / len;
+  const float m = std::max({std::abs(axis.x), std::abs(axis.y), std::abs(axis.z)});
+  if (!(m > 0.0f) || !all_finite(axis)) throw Error("frame_for_axis: the axis must be a finite non-zero vector");
+  // scaled by a power of two first (exactly), so that any finite length, denormal to FLT_MAX, works
+  const int k = -std::ilogb(m);
+  const glm::vec3 a0{std::ldexp(axis.x, k), std::ldexp(axis.y, k), std::ldexp(axis.z, k)};
+  const glm::vec3 z = a0 / glm::length(a0);
   // x: the world axis least aligned with z, made orthogonal; y = z cross x.
   const glm::vec3 a = std::abs(z.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
   const glm::vec3 x = glm::normalize(a - glm::dot(a, z) * z);
@@ -83,8 +86,11 @@ inline TwoPlane fit_slab(const Sphere& bound, const glm::vec3& axis = {0, 0, 1},
     throw Error("fit_slab: the bounding sphere's radius " + std::to_string(bound.radius) + " must be positive");
   if (!(half_angle_deg > 0.0f && half_angle_deg <= 89.0f))
     throw Error("fit_slab: half angle " + std::to_string(half_angle_deg) + " degrees is not in (0, 89]");
+  if (!all_finite(bound.center)) throw Error("fit_slab: the bounding sphere's centre is not finite");
   const float a = glm::radians(half_angle_deg), r = bound.radius;
   const float half = (r / std::cos(a) + r * std::tan(a)) * (1.0f + 1e-3f);
+  if (!std::isfinite(2.0f * half))
+    throw Error("fit_slab: the slab's rectangles overflow float (radius " + std::to_string(bound.radius) + ")");
   const Frame frame = frame_for_axis(axis, bound.center);
   const PlaneRect st{r, glm::vec2(-half), glm::vec2(half), st_res};
   const float half_uv = r / std::cos(a) * (1.0f + 1e-3f);

@@ -20,10 +20,19 @@
 ///    infinity or a zero direction; `parallel` when the direction is parallel to the planes (or
 ///    so close to it that the intersections overflow float); `backward` as above; `outside`
 ///    when a coordinate leaves [0, 1] by more than 1e-5 (values within that tolerance are
-///    clamped, so rays through the rectangle corners are `ok`); `ok` otherwise.
+///    clamped, so rays through the rectangle corners are `ok`); `ok` otherwise. The direction's
+///    length does not matter: one of denormal components (whose 1 / z overflows) is encoded as
+///    its rescaled self, the same line.
 ///  - decode(c) is the ray from the (s,t) point towards the (u,v) point, with a unit direction.
+///    NaN coordinates read as 0 and +-infinity as the edges 1 and 0 (as the samplers clamp grid
+///    positions); finite coordinates extrapolate, so the origin is infinite (never NaN) only
+///    where the extrapolated point is beyond float's range. The direction is a unit vector for
+///    any coordinates and any slab size.
 ///  - jacobian(c) is the etendue (geometric ray measure, cos th1 cos th2 / r^2 dA_st dA_uv) per
-///    unit volume of normalized coordinates.
+///    unit volume of normalized coordinates (computed in double and rounded once: infinite or 0
+///    only where the true value is beyond float's range; coordinates read as decode reads them).
+///  - Rectangles whose size or inverse size is not a finite float (sides below about 3e-39 or
+///    above FLT_MAX) are refused: their coordinates would be infinite or NaN.
 #pragma once
 
 #include <array>
@@ -177,9 +186,13 @@ class TwoPlane {
     return frame_.to_world_point({uv_.min.x + c.x * uv_size_.x, uv_.min.y + c.y * uv_size_.y, uv_.z});
   }
 
-  Ray decode(const glm::vec4& c) const noexcept {
+  Ray decode(const glm::vec4& coord) const noexcept {
+    const glm::vec4 c = readable(coord);
     const glm::vec3 ps = st_point(c);
-    return {ps, glm::normalize(uv_point(c) - ps)};
+    const glm::vec3 v = uv_point(c) - ps;
+    const float l2 = glm::dot(v, v);
+    if (l2 >= 0x1p-100f && l2 <= 0x1p100f && all_finite(ps)) return {ps, glm::normalize(v)};
+    return decode_precise(c);  // a slab far below or above unit size, or extrapolated far out
   }
 
   glm::vec4 to_grid(const glm::vec4& c) const noexcept { return c * grid_scale_; }
@@ -188,12 +201,14 @@ class TwoPlane {
             unscale(g.w, st_.resolution.y)};
   }
 
-  float jacobian(const glm::vec4& c) const noexcept {
-    const float dz = uv_.z - st_.z;
-    const glm::vec2 lateral{st_.min.x + c.z * st_size_.x - (uv_.min.x + c.x * uv_size_.x),
-                            st_.min.y + c.w * st_size_.y - (uv_.min.y + c.y * uv_size_.y)};
-    const float r2 = dz * dz + glm::dot(lateral, lateral);
-    return st_size_.x * st_size_.y * uv_size_.x * uv_size_.y * dz * dz / (r2 * r2);
+  float jacobian(const glm::vec4& coord) const noexcept {
+    // In double: in float the sizes' product and r^4 overflow (NaN) for slabs beyond about 1e9.
+    const glm::dvec4 c(readable(coord));
+    const double dz = double(uv_.z) - double(st_.z);
+    const double lx = (st_.min.x + c.z * st_size_.x) - (uv_.min.x + c.x * uv_size_.x);
+    const double ly = (st_.min.y + c.w * st_size_.y) - (uv_.min.y + c.y * uv_size_.y);
+    const double r2 = dz * dz + lx * lx + ly * ly;
+    return rounded(double(st_size_.x) * st_size_.y * uv_size_.x * uv_size_.y * dz * dz / (r2 * r2));
   }
 
   friend bool operator==(const TwoPlane& a, const TwoPlane& b) noexcept {
@@ -208,10 +223,26 @@ class TwoPlane {
       e = {};  // invalid, coordinates 0
       return;
     }
+    glm::vec3 dl = d;
+    const float m = std::fmax(std::fabs(ray.direction.x), std::fmax(std::fabs(ray.direction.y), std::fabs(ray.direction.z)));
+    if (m < 0x1p-60f && !(finite(e.coord.x) && finite(e.coord.y) && finite(e.coord.z) && finite(e.coord.w))) {
+      // A tiny direction (denormal components: 1 / d.z overflows) stands for the same line as its
+      // multiple by a power of two: encode that, its largest component in [1, 2).
+      const int k = -std::ilogb(m);
+      const glm::vec3 w{std::ldexp(ray.direction.x, k), std::ldexp(ray.direction.y, k), std::ldexp(ray.direction.z, k)};
+      dl = to_local(w);
+      const glm::vec3 o = to_local(ray.origin - frame_.origin);
+      const float inv_dz = 1.0f / dl.z;
+      const float ts = (st_.z - o.z) * inv_dz, tu = (uv_.z - o.z) * inv_dz;
+      e.coord = {(detail::madd(tu, dl.x, o.x) - uv_.min.x) * inv_uv_size_.x,
+                 (detail::madd(tu, dl.y, o.y) - uv_.min.y) * inv_uv_size_.y,
+                 (detail::madd(ts, dl.x, o.x) - st_.min.x) * inv_st_size_.x,
+                 (detail::madd(ts, dl.y, o.y) - st_.min.y) * inv_st_size_.y};
+    }
     bool inside = true;
     for (int k = 0; k < 4; ++k) {
       float& c = e.coord[k];
-      if (!finite(c) || d.z == 0.0f) {
+      if (!finite(c) || dl.z == 0.0f) {
         e.coord = glm::vec4(0.0f);
         e.status = QueryStatus::parallel;
         return;
@@ -222,7 +253,7 @@ class TwoPlane {
         if (c <= 1.0f + edge_tolerance) c = 1.0f; else inside = false;
       }
     }
-    if (d.z * direction_sign_ < 0.0f) e.status = QueryStatus::backward;
+    if (dl.z * direction_sign_ < 0.0f) e.status = QueryStatus::backward;
     else e.status = inside ? QueryStatus::ok : QueryStatus::outside;
   }
 
@@ -234,6 +265,29 @@ class TwoPlane {
   }
 
   static bool finite(float x) noexcept { return std::abs(x) <= 3.402823466e+38f; }  // false for NaN
+
+  /// Coordinates as decode and jacobian read them: NaN as 0, +-infinity as the edges 1 and 0.
+  static glm::vec4 readable(glm::vec4 c) noexcept {
+    for (int k = 0; k < 4; ++k) c[k] = c[k] == c[k] ? (c[k] > 3.402823466e+38f ? 1.0f : (c[k] < -3.402823466e+38f ? 0.0f : c[k])) : 0.0f;
+    return c;
+  }
+
+  /// decode in double, rounded once: for slabs whose point difference is too small or too large
+  /// for glm::normalize in float, and for points extrapolated beyond float's range.
+  Ray decode_precise(const glm::vec4& c) const noexcept {
+    auto world = [&](double x, double y, double z) {
+      return glm::dvec3(frame_.origin) + x * glm::dvec3(frame_.x) + y * glm::dvec3(frame_.y) + z * glm::dvec3(frame_.z);
+    };
+    const glm::dvec3 ps = world(st_.min.x + double(c.z) * st_size_.x, st_.min.y + double(c.w) * st_size_.y, st_.z);
+    const glm::dvec3 pu = world(uv_.min.x + double(c.x) * uv_size_.x, uv_.min.y + double(c.y) * uv_size_.y, uv_.z);
+    const glm::dvec3 v = pu - ps;
+    return {{rounded(ps.x), rounded(ps.y), rounded(ps.z)}, glm::vec3(v / glm::length(v))};
+  }
+
+  /// x rounded to float, +-infinity beyond its range (a conversion C++ leaves undefined).
+  static float rounded(double x) noexcept {
+    return x > 3.4028234663852886e+38 ? INFINITY : (x < -3.4028234663852886e+38 ? -INFINITY : static_cast<float>(x));
+  }
   static float scale(std::uint32_t n) noexcept { return n > 1 ? static_cast<float>(n - 1) : 0.0f; }
   static float unscale(float g, std::uint32_t n) noexcept {
     return n > 1 ? g / static_cast<float>(n - 1) : 0.5f;
@@ -260,6 +314,12 @@ class TwoPlane {
       if (!(p->max.x > p->min.x) || !(p->max.y > p->min.y)) {
         s << name << ": rectangle is empty (max must exceed min in x and y), got min (" << p->min.x << ", "
           << p->min.y << ") max (" << p->max.x << ", " << p->max.y << ")";
+        fail(s.str());
+      }
+      const glm::vec2 size = p->max - p->min;
+      if (!finite2(size) || !finite2(1.0f / size)) {
+        s << name << ": rectangle of " << size.x << " x " << size.y
+          << " is too large or too small for float coordinates (its size and 1 / size must be finite)";
         fail(s.str());
       }
       if (p->resolution.x == 0 || p->resolution.y == 0) {

@@ -9,7 +9,10 @@
 ///  - `max_error`: the largest absolute channel difference, linear;
 ///  - `ssim`: the mean structural similarity (Wang et al. 2004: 8x8 windows with stride 4,
 ///    K1 = 0.01, K2 = 0.03) of the tone-mapped 8-bit luma (Rec. 709 weights), in [-1, 1].
-/// Identical images give rmse 0, PSNR +infinity and SSIM 1.
+/// Identical images give rmse 0, PSNR +infinity and SSIM 1. A NaN channel in either image (a
+/// broken rendering) makes every metric NaN, which fails every threshold: never a PSNR of
+/// +infinity or a max error of 0. Infinite channels give rmse and max error +infinity and
+/// linear PSNR -infinity (the 8-bit metrics see them clamped, as a PNG shows them).
 #pragma once
 
 #include <algorithm>
@@ -44,6 +47,7 @@ inline double srgb_encode(double x) noexcept {
 inline double to_8bit(double x) noexcept { return std::round(srgb_encode(x) * 255.0); }
 
 inline double psnr_of(double mse, double peak) noexcept {
+  if (std::isnan(mse)) return mse;  // a NaN pixel: no match, not a perfect one
   return mse > 0.0 ? 10.0 * std::log10(peak * peak / mse) : std::numeric_limits<double>::infinity();
 }
 
@@ -66,7 +70,9 @@ inline ImageMetrics compare_images(std::span<const glm::vec3> image, std::span<c
     for (int c = 0; c < 3; ++c) {
       const double a = image[i][c], b = reference[i][c];
       se += (a - b) * (a - b);
-      m.max_error = std::max(m.max_error, std::abs(a - b));
+      const double e = std::abs(a - b);
+      m.max_error = std::isnan(e) || std::isnan(m.max_error) ? std::numeric_limits<double>::quiet_NaN()
+                                                              : std::max(m.max_error, e);  // std::max drops NaN
       const double a8 = detail::to_8bit(a), b8 = detail::to_8bit(b);
       se8 += (a8 - b8) * (a8 - b8);
       constexpr double w[3] = {0.2126, 0.7152, 0.0722};
@@ -119,7 +125,7 @@ inline ImageMetrics compare_images(std::span<const glm::vec3> image, std::span<c
 
 /// PSNR of the 8-bit sRGB images (as ImageMetrics::psnr_8bit) over the pixels where `mask` is
 /// nonzero only: the object's pixels of a frame, say, so a background drawn otherwise does not
-/// count. Infinite for identical pixels; NaN when the mask selects none.
+/// count. Infinite for identical pixels; NaN when the mask selects none or a selected pixel is NaN.
 /// @throws Error when the sizes differ.
 inline double psnr_8bit_masked(std::span<const glm::vec3> image, std::span<const glm::vec3> reference,
                                std::span<const char> mask) {

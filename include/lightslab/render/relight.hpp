@@ -20,6 +20,14 @@
 /// surface (the object itself does not occlude it). At a silhouette the highlight is weighted by
 /// the interpolated coverage, as the object's radiance is. `local_highlight` is the same formula
 /// for one point, which the direct reference uses with traced normals and points.
+///
+/// Bad input: `relight` and the reference's `add_highlights` throw Error for a light whose
+/// position, direction or power is not finite, a directional light of zero direction, an IOR not
+/// finite and positive, a Phong exponent not finite and non-negative, or a GGX alpha not finite
+/// or below `lobe::Ggx::min_alpha` (there the peak D = alpha^2 / (pi dd^2) is not resolved in
+/// float: dd rounds to 0 at n . h = 1, and D is infinite). `LocalLight::directional` normalizes
+/// a direction of any finite non-zero length and throws for others. `local_highlight` is zero for
+/// a non-finite normal or view, and skips lights that a NaN point leaves without a direction.
 #pragma once
 
 #include <algorithm>
@@ -36,6 +44,7 @@
 #include "../core/error.hpp"
 #include "../core/parallel.hpp"
 #include "../sample/covered.hpp"
+#include "../detail/env_map.hpp"
 #include "../sample/surface.hpp"
 #include "two_pass.hpp"
 
@@ -47,8 +56,14 @@ struct LocalLight {
   Kind kind = Kind::directional;
   glm::vec3 vector{0.0f, 1.0f, 0.0f};  ///< directional: towards the light (unit); point: its position
   glm::vec3 power{1.0f};               ///< directional: irradiance; point: intensity (irradiance at distance 1)
+  /// @throws Error when `towards` is zero or not finite.
   static LocalLight directional(const glm::vec3& towards, const glm::vec3& irradiance) {
-    return {Kind::directional, glm::normalize(towards), irradiance};
+    const float l2 = glm::dot(towards, towards);
+    if (l2 >= 0x1p-100f && l2 <= 0x1p100f) return {Kind::directional, glm::normalize(towards), irradiance};
+    glm::vec3 n;  // a denormal or huge direction, scaled before normalizing
+    if (!detail::unit_direction(towards, n))
+      throw Error("LocalLight::directional: the direction towards the light must be finite and non-zero");
+    return {Kind::directional, n, irradiance};
   }
   static LocalLight point(const glm::vec3& position, const glm::vec3& intensity) {
     return {Kind::point, position, intensity};
@@ -62,6 +77,8 @@ struct Phong {
 };
 struct Ggx {
   static constexpr std::string_view name = "ggx";
+  /// The smallest alpha relight accepts (see the file comment).
+  static constexpr float min_alpha = 1e-3f;
   float alpha = 0.1f;
 };
 }  // namespace lobe
@@ -75,7 +92,7 @@ glm::vec3 local_highlight(const Lobe& lobe_, const glm::vec3& p, const glm::vec3
                           std::span<const LocalLight> lights, float ior) noexcept {
   constexpr float pi = 3.14159265358979f;
   const float nv = glm::dot(n, v);
-  if (!(nv > 0.0f)) return glm::vec3(0.0f);
+  if (!(nv > 0.0f) || !all_finite(n) || !all_finite(v)) return glm::vec3(0.0f);
   const float f0 = ((ior - 1.0f) / (ior + 1.0f)) * ((ior - 1.0f) / (ior + 1.0f));
   glm::vec3 sum(0.0f);
   for (const LocalLight& light : lights) {
@@ -98,33 +115,63 @@ glm::vec3 local_highlight(const Lobe& lobe_, const glm::vec3& p, const glm::vec3
     const glm::vec3 h = hv / hl;
     const float vh = std::clamp(glm::dot(v, h), 0.0f, 1.0f);
     const float F = f0 + (1.0f - f0) * std::pow(1.0f - vh, 5.0f);
-    float f;
+    // f_nl: the lobe times n . l, in forms without a division by the (possibly denormal) cosines
+    float f_nl;
     if constexpr (std::same_as<Lobe, lobe::Phong>) {
       const glm::vec3 r = 2.0f * nl * n - l;
       const float rv = std::max(0.0f, glm::dot(r, v));
-      f = F * (lobe_.exponent + 2.0f) / (2.0f * pi) * std::pow(rv, lobe_.exponent) / nl;  // times E nl below
+      f_nl = F * (lobe_.exponent + 2.0f) / (2.0f * pi) * std::pow(rv, lobe_.exponent);
     } else {
       const float a2 = lobe_.alpha * lobe_.alpha, nh = std::max(0.0f, glm::dot(n, h));
       const float dd = nh * nh * (a2 - 1.0f) + 1.0f;
       const float D = a2 / (pi * dd * dd);
-      auto g1 = [a2](float c) { return 2.0f * c / (c + std::sqrt(a2 + (1.0f - a2) * c * c)); };
-      f = D * g1(nv) * g1(nl) * F / (4.0f * nv * nl);
+      // G1(c) / (2 c) with G1(c) = 2 c / (c + sqrt(a2 + (1 - a2) c^2)): D G F / (4 nv nl) * nl
+      auto g1_over = [a2](float c) { return 1.0f / (c + std::sqrt(a2 + (1.0f - a2) * c * c)); };
+      f_nl = D * F * g1_over(nv) * g1_over(nl) * nl;
     }
-    sum += f * nl * E;
+    sum += f_nl * E;
   }
   return sum;
 }
 
+namespace detail {
+/// The checks of relight and add_highlights (see the file comment).
+/// @throws Error naming `who`.
+template <HighlightLobe Lobe>
+void check_highlight_inputs(const char* who, std::span<const LocalLight> lights, const Lobe& lobe_, float ior) {
+  auto fail = [who](const std::string& what) { throw Error(std::string(who) + ": " + what); };
+  for (std::size_t i = 0; i < lights.size(); ++i) {
+    const LocalLight& l = lights[i];
+    const bool directional = l.kind == LocalLight::Kind::directional;
+    if (!all_finite(l.vector) || !all_finite(l.power))
+      fail("light " + std::to_string(i) + ": its " + (directional ? "direction" : "position") +
+           " and power must be finite");
+    if (directional && l.vector == glm::vec3(0.0f)) fail("light " + std::to_string(i) + ": a directional light needs a non-zero direction");
+  }
+  if (!(ior > 0.0f) || !std::isfinite(ior)) fail("the index of refraction " + std::to_string(ior) + " must be finite and positive");
+  if constexpr (std::same_as<Lobe, lobe::Phong>) {
+    if (!(lobe_.exponent >= 0.0f) || !std::isfinite(lobe_.exponent))
+      fail("the Phong exponent " + std::to_string(lobe_.exponent) + " must be finite and non-negative");
+  } else {
+    if (!(lobe_.alpha >= lobe::Ggx::min_alpha) || !std::isfinite(lobe_.alpha))
+      fail("the GGX alpha " + std::to_string(lobe_.alpha) + " must be finite and at least " +
+           std::to_string(lobe::Ggx::min_alpha));
+  }
+}
+}  // namespace detail
+
 /// Adds the highlight of `lights` at the first surface the field gives for each pixel's camera
 /// ray to `frame` (rendered by a TwoPassRenderer with the same camera), weighted by the
 /// surface field's coverage. `surface` is a `LightField<Covered<Surface<T>>, TwoPlane, B>`.
-/// @throws Error when the frame's size is not the camera's.
+/// @throws Error when the frame's size is not the camera's, or for bad lights, IOR or lobe (see the
+///         file comment).
 template <class SurfaceField, HighlightLobe Lobe, ExecutionPolicy E = Parallel>
 void relight(RenderedFrame& frame, const PinholeCamera& camera, const SurfaceField& surface,
              std::span<const LocalLight> lights, Lobe lobe_, float ior, const E& exec = {}) {
   if (frame.width != camera.width() || frame.height != camera.height() || frame.pixels.size() != camera.pixel_count())
     throw Error("relight: the frame is " + std::to_string(frame.width) + " x " + std::to_string(frame.height) +
                 ", the camera " + std::to_string(camera.width()) + " x " + std::to_string(camera.height()));
+  detail::check_highlight_inputs("relight", lights, lobe_, ior);
   const auto& param = surface.param();
   parallel_for(exec, camera.height(), 8, [&](std::size_t b, std::size_t e) {
     for (std::size_t y = b; y < e; ++y)

@@ -8,10 +8,14 @@
 /// average of the *covered* neighbours only (missed samples carry no code and never drag it
 /// towards garbage), while the filtered coverage is the fraction of the footprint that hit,
 /// which pass 2 uses to blend the object over the background. Where no neighbour is covered the
-/// decoded value is S's default value with coverage 0.
+/// decoded value is S's default value with coverage 0; so it is where the filtered coverage is
+/// NaN or infinite (garbage in the storage). `encode` clamps the coverage, a fraction, to [0, 1]
+/// (NaN to 0). A coverage interpolated down to denormal size (the only covered tap weighted
+/// 1e-40) still decodes a finite value, as precise as the premultiplied channels' resolution.
 #pragma once
 
 #include <cstddef>
+#include <limits>
 
 #include "../concepts/sample.hpp"
 
@@ -59,21 +63,27 @@ struct sample_traits<Covered<S>> {
   }
   static constexpr value_type decode(const Accum<channels>& a) noexcept {
     const float c = a[inner::channels];
-    if (!(c > 0.0f)) return {typename inner::value_type{}, 0.0f};
+    if (!(c > 0.0f) || !(c <= std::numeric_limits<float>::max())) return {typename inner::value_type{}, 0.0f};
     return {inner::decode(unpremultiply(a)), c};
   }
   static constexpr Covered<S> encode(const value_type& v) noexcept {
     Covered<S> s{};
     s.value = inner::encode(v.value);
-    s.coverage = scalar_traits<scalar_type>::from_float(v.coverage);
+    const float c = v.coverage > 0.0f ? (v.coverage < 1.0f ? v.coverage : 1.0f) : 0.0f;  // NaN -> 0
+    s.coverage = scalar_traits<scalar_type>::from_float(c);
     return s;
   }
 
  private:
   static constexpr Accum<inner::channels> unpremultiply(const Accum<channels>& a) noexcept {
-    const float inv = 1.0f / a[inner::channels];
+    const float c = a[inner::channels];
+    const float inv = 1.0f / c;
     Accum<inner::channels> r{};
-    for (std::size_t i = 0; i < inner::channels; ++i) r[i] = a[i] * inv;
+    if (inv <= std::numeric_limits<float>::max()) {
+      for (std::size_t i = 0; i < inner::channels; ++i) r[i] = a[i] * inv;
+    } else {  // a denormal coverage, whose inverse overflows: divide (the channels are as small)
+      for (std::size_t i = 0; i < inner::channels; ++i) r[i] = a[i] / c;
+    }
     return r;
   }
 };

@@ -20,13 +20,21 @@ namespace lightslab {
 
 namespace detail {
 /// The unit vector along the first three channels of an accumulator, or zero where their length
-/// is not above `zero_length` (indistinguishable from zero at the scalar's precision) or not
-/// finite: the decode of every sample whose first channels are a direction or a normal.
+/// is not above `zero_length` (indistinguishable from zero at the scalar's precision) or a
+/// channel is not finite: the decode of every sample whose first channels are a direction or a
+/// normal. Finite channels too large to square in float (beyond about 1.8e19: float storage)
+/// are normalized, not zeroed.
 template <std::size_t N>
 glm::vec3 unit_or_zero(const Accum<N>& a, float zero_length) noexcept {
   static_assert(N >= 3);
   const float len2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-  if (!(len2 > zero_length * zero_length) || !std::isfinite(len2)) return glm::vec3(0.0f);
+  if (!(len2 > zero_length * zero_length) || !std::isfinite(len2)) {
+    if (!(len2 > 3.402823466e+38f) || !std::isfinite(a[0]) || !std::isfinite(a[1]) || !std::isfinite(a[2]))
+      return glm::vec3(0.0f);
+    const float m = std::fmax(std::fabs(a[0]), std::fmax(std::fabs(a[1]), std::fabs(a[2])));
+    const glm::vec3 s{a[0] / m, a[1] / m, a[2] / m};  // largest component +-1: no overflow
+    return s / std::sqrt(s.x * s.x + s.y * s.y + s.z * s.z);
+  }
   const float inv = 1.0f / std::sqrt(len2);
   return {a[0] * inv, a[1] * inv, a[2] * inv};
 }
