@@ -10,7 +10,6 @@
 #   tests/package/                     -> consumer projects (find_package, add_subdirectory, build tree)
 # New *_test.cpp / compile_fail files are picked up at the next build (CONFIGURE_DEPENDS globs).
 find_package(GTest REQUIRED)
-include(GoogleTest)
 
 set(_support_dirs "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/support")
 
@@ -28,11 +27,17 @@ function(_lightslab_add_suite target dir label)   # ARGN: extra libraries
     target_link_libraries(${target} PRIVATE GTest::gmock)
   endif()
   lightslab_own_target(${target})
-  gtest_discover_tests(${target}
-    TEST_PREFIX "${label}."
-    DISCOVERY_MODE PRE_TEST
-    DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS "${label}" TIMEOUT 300)
+  # One CTest test per GoogleTest suite, `<label>.<Suite>`, found when ctest runs
+  # (cmake/scripts/gtest_suites.cmake).
+  set(_include "${CMAKE_CURRENT_BINARY_DIR}/${target}_suites.cmake")
+  file(GENERATE OUTPUT "${_include}" CONTENT
+"set(_exe \"$<TARGET_FILE:${target}>\")
+set(_label \"${label}\")
+set(_timeout 600)
+set(_workdir \"${CMAKE_CURRENT_BINARY_DIR}\")
+include(\"${PROJECT_SOURCE_DIR}/cmake/scripts/gtest_suites.cmake\")
+")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${_include}")
 endfunction()
 
 _lightslab_add_suite(lightslab_unit_tests unit unit)
