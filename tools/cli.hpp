@@ -19,6 +19,7 @@
 #include <limits>
 #include <map>
 #include <optional>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -314,55 +315,32 @@ struct RoomArgs {
   }
 };
 
-/// capture: the illumination light field of a room around a bound.
-struct CaptureArgs {
-  RoomArgs room;
-  std::string bound, env, st_res = "16", uv_res = "24", precision = "f16", out;
-  unsigned spp = 1, threads = 0;
-
-  glm::uvec2 st() const { return parse_resolution(st_res, "--st-res"); }
-  glm::uvec2 uv() const { return parse_resolution(uv_res, "--uv-res"); }
-  /// The free volume: --bound cx,cy,cz,r.
-  ls::Sphere sphere() const {
-    if (bound.empty()) throw UsageError("capture: --bound cx,cy,cz,r is required (the object's bounding sphere)");
-    const auto v = parse_floats(bound, "--bound", 4, 4);
-    if (!(v[3] > 0.0f)) throw UsageError("--bound: the radius must be positive");
-    return ls::Sphere{{v[0], v[1], v[2]}, v[3]};
-  }
-  void check() const {
-    if (out.empty()) throw UsageError("capture: -o I.exr is required");
-    if (!room.given()) throw UsageError("capture: --room x0,y0,z0,x1,y1,z1 is required");
-    if (precision != "f16" && precision != "f32")
-      throw UsageError("--precision: '" + precision + "' is not f16 or f32 (capture stores radiance)");
-    if (spp < 1 || spp > 1024) throw UsageError("--spp: " + std::to_string(spp) + " is not in [1, 1024]");
-    const ls::Sphere s = sphere();
-    room.check();
-    room.check_contains(s, "the --bound sphere " + bound);
-    (void)st();
-    (void)uv();
-  }
-};
-
-struct BakeArgs {
-  SceneArgs scene;
-  std::string slab = "auto", st_res = "16", uv_res = "64", code = "dir3", precision = "f16", part = "0/1", out;
-  std::string channel = "G";
-  std::string illumination;  ///< --code ray4: the captured illumination (lightslab capture) whose atlas the codes address
-  unsigned threads = 0;
-  bool quiet = false;
-  double checkpoint = 0.0;  ///< seconds between checkpoints (0: none)
-  bool resume = false;      ///< continue from <out>.checkpoint.exr
-  // Choosing --st-res, --uv-res, --precision and --code from measured curves (bench/report's CSV):
-  // any of the three budget options turns it on.
+/// The options that choose a configuration from bench/report's measured curves, shared by bake
+/// (the geometry field's resolutions, precision and code) and capture (the illumination: the
+/// environment map, or a light field's resolutions). Any of the three budget options turns it on.
+struct ChoiceArgs {
   std::string target_psnr, max_mib, max_frame_ms, cheapest = "memory";
   std::string curves;        ///< the curves' CSV (empty: the source tree's bench/results/report.csv)
-  std::string curves_scene;  ///< the CSV's scene to read (empty: the object's, else the worst of all)
-  bool dry_run = false;      ///< print the choice, bake nothing
-  /// --st-res, --uv-res, --precision and --code, which choosing sets: given by the user, they
-  /// conflict with it (set by CommandLine; null in a BakeArgs of its own).
-  std::array<const CLI::Option*, 4> chosen_options{};
-  /// FieldInfo::extra entries the bake records (run_bake's choice.*).
-  std::map<std::string, std::string> extra;
+  std::string curves_scene;  ///< the CSV's scene to read (empty: the command's default)
+  bool dry_run = false;      ///< print the choice, write nothing
+
+  /// The options, with the help of the command's own: what --target-psnr chooses, what --max-mib
+  /// counts, which scene --curves-scene defaults to.
+  void add_to(CLI::App* app, const std::string& target_help, const std::string& mib_help, const std::string& scene_help,
+              const std::string& dry_run_help) {
+    app->add_option("--target-psnr", target_psnr, target_help);
+    app->add_option("--max-mib", max_mib, mib_help);
+    app->add_option("--max-frame-ms", max_frame_ms,
+                    "choose (as --target-psnr) within T ms per frame on the curves' machine; alone: the best PSNR "
+                    "within it");
+    app->add_option("--cheapest", cheapest,
+                    "with --target-psnr: memory (default: the least MiB) or time (the least frame time)");
+    app->add_option("--curves", curves,
+                    "the measured curves, bench/report's report.csv (default: bench/results/report.csv of the source "
+                    "tree)");
+    app->add_option("--curves-scene", curves_scene, scene_help);
+    app->add_flag("--dry-run", dry_run, dry_run_help);
+  }
 
   bool choosing() const { return !target_psnr.empty() || !max_mib.empty() || !max_frame_ms.empty(); }
   /// The first budget option given ("--target-psnr", ...). @pre choosing()
@@ -386,6 +364,78 @@ struct BakeArgs {
     else throw UsageError("--cheapest: '" + cheapest + "' is not memory or time");
     return b;
   }
+  /// Choosing: the budget checked, and none of the options it chooses (`chosen`, described by
+  /// `what`: "--st-res and --uv-res from the illumination curves") given too. Not choosing: none
+  /// of --cheapest, --curves, --curves-scene and --dry-run given.
+  void check(const std::string& cmd, std::span<const CLI::Option* const> chosen, const std::string& what) const {
+    if (choosing()) {
+      (void)budget();
+      for (const CLI::Option* o : chosen)
+        if (o && o->count() > 0)
+          throw UsageError(choosing_option() + " chooses " + what + ": do not give " + o->get_name() + " with it");
+    } else if (cheapest != "memory" || !curves.empty() || !curves_scene.empty() || dry_run) {
+      throw UsageError(cmd + ": --cheapest, --curves, --curves-scene and --dry-run choose a configuration: give "
+                       "--target-psnr DB, --max-mib M or --max-frame-ms T");
+    }
+  }
+};
+
+/// capture: the illumination light field of a room around a bound.
+struct CaptureArgs {
+  RoomArgs room;
+  std::string bound, env, st_res = "16", uv_res = "24", precision = "f16", out;
+  unsigned spp = 1, threads = 0;
+  /// Choosing the illumination from the curves' illumination rows (capture --target-psnr ...):
+  /// the environment map (nothing captured), or a light field's --st-res and --uv-res.
+  ChoiceArgs choice;
+  /// --st-res and --uv-res, which choosing sets: given by the user, they conflict with it (set by
+  /// CommandLine; null in a CaptureArgs of its own).
+  std::array<const CLI::Option*, 2> chosen_options{};
+  /// FieldInfo::extra entries the capture records (run_capture's choice.*).
+  std::map<std::string, std::string> extra;
+
+  glm::uvec2 st() const { return parse_resolution(st_res, "--st-res"); }
+  glm::uvec2 uv() const { return parse_resolution(uv_res, "--uv-res"); }
+  /// The free volume: --bound cx,cy,cz,r.
+  ls::Sphere sphere() const {
+    if (bound.empty()) throw UsageError("capture: --bound cx,cy,cz,r is required (the object's bounding sphere)");
+    const auto v = parse_floats(bound, "--bound", 4, 4);
+    if (!(v[3] > 0.0f)) throw UsageError("--bound: the radius must be positive");
+    return ls::Sphere{{v[0], v[1], v[2]}, v[3]};
+  }
+  /// Every check that needs no file. Choosing, -o may be left out: the curves may choose the
+  /// map, which captures nothing (run_capture asks for -o when they choose a light field).
+  void check() const {
+    choice.check("capture", chosen_options, "--st-res and --uv-res from the illumination curves");
+    if (out.empty() && !choice.choosing()) throw UsageError("capture: -o I.exr is required");
+    if (!room.given()) throw UsageError("capture: --room x0,y0,z0,x1,y1,z1 is required");
+    if (precision != "f16" && precision != "f32")
+      throw UsageError("--precision: '" + precision + "' is not f16 or f32 (capture stores radiance)");
+    if (spp < 1 || spp > 1024) throw UsageError("--spp: " + std::to_string(spp) + " is not in [1, 1024]");
+    const ls::Sphere s = sphere();
+    room.check();
+    room.check_contains(s, "the --bound sphere " + bound);
+    (void)st();
+    (void)uv();
+  }
+};
+
+struct BakeArgs {
+  SceneArgs scene;
+  std::string slab = "auto", st_res = "16", uv_res = "64", code = "dir3", precision = "f16", part = "0/1", out;
+  std::string channel = "G";
+  std::string illumination;  ///< --code ray4: the captured illumination (lightslab capture) whose atlas the codes address
+  unsigned threads = 0;
+  bool quiet = false;
+  double checkpoint = 0.0;  ///< seconds between checkpoints (0: none)
+  bool resume = false;      ///< continue from <out>.checkpoint.exr
+  /// Choosing --st-res, --uv-res, --precision and --code from the curves (bake --target-psnr ...).
+  ChoiceArgs choice;
+  /// --st-res, --uv-res, --precision and --code, which choosing sets: given by the user, they
+  /// conflict with it (set by CommandLine; null in a BakeArgs of its own).
+  std::array<const CLI::Option*, 4> chosen_options{};
+  /// FieldInfo::extra entries the bake records (run_bake's choice.*).
+  std::map<std::string, std::string> extra;
 
   bool coords() const { return code.rfind("texcoord:", 0) == 0; }
   glm::uvec2 st() const { return parse_resolution(st_res, "--st-res"); }
@@ -399,17 +449,8 @@ struct BakeArgs {
   }
   /// Every check that needs no file (the slab's shape is checked around a unit sphere).
   void check() const {
-    if (choosing()) {
-      (void)budget();
-      for (const CLI::Option* o : chosen_options)
-        if (o && o->count() > 0)
-          throw UsageError(choosing_option() + " chooses --st-res, --uv-res, --precision and --code from the curves: "
-                           "do not give " + o->get_name() + " with it");
-    } else if (cheapest != "memory" || !curves.empty() || !curves_scene.empty() || dry_run) {
-      throw UsageError("bake: --cheapest, --curves, --curves-scene and --dry-run choose a configuration: give "
-                       "--target-psnr DB, --max-mib M or --max-frame-ms T");
-    }
-    if (out.empty() && !dry_run) throw UsageError("bake: -o F.exr is required");
+    choice.check("bake", chosen_options, "--st-res, --uv-res, --precision and --code from the curves");
+    if (out.empty() && !choice.dry_run) throw UsageError("bake: -o F.exr is required");
     if (code != "dir3" && code != "reflection" && code != "ray4" && !coords())
       throw UsageError("--code: '" + code + "' is not dir3, reflection, texcoord:MAP or ray4");
     if (code == "ray4" && illumination.empty())
@@ -568,19 +609,35 @@ struct CommandLine {
 
     ca = app.add_subcommand("capture",
                             "capture the illumination light field of a room around an object's bound (the six slabs "
-                            "of a box around it): what bake --code ray4 codes rays in and render looks them up in");
+                            "of a box around it): what bake --code ray4 codes rays in and render looks them up in; "
+                            "--target-psnr chooses between the environment map and a light field's resolutions");
     ca->add_option("--bound", capture.bound,
                    "the object's bounding sphere cx,cy,cz,r: the free volume the lines are seen from (required)");
     capture.room.add_to(ca);
     ca->add_option("--env", capture.env,
                    "lat-long environment map seen through the open sides (default: a constant 0.5 sky)");
-    ca->add_option("--st-res", capture.st_res, "(s,t) resolution of each slab, N or NxM (default 16)");
-    ca->add_option("--uv-res", capture.uv_res, "(u,v) resolution of each slab, N or NxM (default 24)");
+    capture.chosen_options[0] =
+        ca->add_option("--st-res", capture.st_res, "(s,t) resolution of each slab, N or NxM (default 16)");
+    capture.chosen_options[1] =
+        ca->add_option("--uv-res", capture.uv_res, "(u,v) resolution of each slab, N or NxM (default 24)");
+    capture.choice.add_to(
+        ca,
+        "choose the illumination for you from the measured curves' illumination rows (--curves): the environment "
+        "map when its PSNR (8-bit, the frame against the reference traced in the room) is at least DB (then nothing "
+        "is captured: bake --code dir3 and render with --env), else the cheapest measured --st-res and --uv-res of "
+        "a light field that reaches it",
+        "choose (as --target-psnr) within M MiB of memory per frame (the geometry field and the light field, as "
+        "the curves measure); alone: the best PSNR within it",
+        "the curves' scene to choose from, one with illumination rows (default: per configuration the worst of "
+        "every such scene's means, the most demanding surroundings)",
+        "print the choice and capture nothing (-o not needed)");
     ca->add_option("--spp", capture.spp,
                    "lines averaged per sample, spread over its cell (default 1; more: a box prefilter of fine textures)");
     ca->add_option("--precision", capture.precision, "f16 (default) or f32");
     ca->add_option("--threads", capture.threads, "threads (default: all)");
-    ca->add_option("-o,--output", capture.out, "output field of RGB radiance (.exr)");
+    ca->add_option("-o,--output", capture.out,
+                   "output field of RGB radiance (.exr); choosing (--target-psnr, ...), needed only when the curves "
+                   "choose a light field (the map captures nothing)");
 
     cb = app.add_subcommand("bake", "bake a geometry light field of a glass or mirror object");
     bake.scene.add_to(cb);
@@ -597,25 +654,16 @@ struct CommandLine {
                    "pass 2 is then a plain texture read), or ray4 (the outgoing ray in the slabs of --illumination: "
                    "near-field surroundings, the paper's section 4.1)");
     bake.chosen_options[3] = cb->add_option("--precision", bake.precision, "f32, f16 (default), unorm16 or unorm8");
-    cb->add_option("--target-psnr", bake.target_psnr,
-                   "choose --st-res, --uv-res, --precision and --code for you: the cheapest configuration whose "
-                   "PSNR (8-bit, against the direct reference) on the measured curves (--curves), measured or "
-                   "predicted from them, is at least DB");
-    cb->add_option("--max-mib", bake.max_mib,
-                   "choose (as --target-psnr) within M MiB of field memory (one slab, as the curves measure); alone: "
-                   "the best PSNR within it");
-    cb->add_option("--max-frame-ms", bake.max_frame_ms,
-                   "choose (as --target-psnr) within T ms per frame on the curves' machine; alone: the best PSNR "
-                   "within it");
-    cb->add_option("--cheapest", bake.cheapest,
-                   "with --target-psnr: memory (default: the least MiB) or time (the least frame time)");
-    cb->add_option("--curves", bake.curves,
-                   "the measured curves, bench/report's report.csv (default: bench/results/report.csv of the source "
-                   "tree)");
-    cb->add_option("--curves-scene", bake.curves_scene,
-                   "the curves' scene to choose from (default: the object's, the mesh file's stem or sphere, when the "
-                   "curves hold it; else the worst of every scene's means)");
-    cb->add_flag("--dry-run", bake.dry_run, "print the choice and bake nothing (-o not needed)");
+    bake.choice.add_to(
+        cb,
+        "choose --st-res, --uv-res, --precision and --code for you: the cheapest configuration whose PSNR (8-bit, "
+        "against the direct reference) on the measured curves (--curves), measured or predicted from them, is at "
+        "least DB",
+        "choose (as --target-psnr) within M MiB of field memory (one slab, as the curves measure); alone: the best "
+        "PSNR within it",
+        "the curves' scene to choose from (default: the object's, the mesh file's stem or sphere, when the curves "
+        "hold it; else the worst of every scene's means)",
+        "print the choice and bake nothing (-o not needed)");
     cb->add_option("--illumination", bake.illumination,
                    "with --code ray4: the illumination light field (lightslab capture) whose slabs the outgoing rays "
                    "are coded in (plus a fallback band of directions for rays that leave through none of them)");

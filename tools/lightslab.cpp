@@ -4,6 +4,8 @@
 //   lightslab capture --bound cx,cy,cz,r --room x0,y0,z0,x1,y1,z1 [--wall-texture FILE] [--floor-texture FILE]
 //                   [--texture-repeat N] [--open +y,...|none] [--light dx,dy,dz,E]... [--ambient A] [--env MAP.exr]
 //                   [--st-res S] [--uv-res U] [--spp N] [--precision f16|f32] [--threads T] -o I.exr
+//   lightslab capture --bound ... --room ... [...] [--target-psnr DB] [--max-mib M] [--max-frame-ms T]
+//                   [--cheapest memory|time] [--curves report.csv] [--curves-scene NAME] [--dry-run] [-o I.exr]
 //   lightslab bake  (--mesh FILE | --sphere cx,cy,cz,r) --ior N[,N,N] [--mirror] [--slab auto|box|...]
 //                   --st-res S[xT] --uv-res U[xV] [--code dir3|reflection|texcoord:MAP|ray4 [--illumination I.exr]]
 //                   [--precision f32|f16|unorm16|unorm8]
@@ -70,6 +72,21 @@
 // --dry-run stops after that line. The curves' MiB and ms are of one slab (the report's --slab
 // auto) on the machine that measured them. Giving a chosen option too is a bad argument; no
 // configuration meeting the budget is an error naming the best PSNR reached within the limits.
+// The curves are the report's geometry rows (axes st, uv, precision and code); its material,
+// slab and illumination rows are not (a CSV without those columns reads the same).
+//
+// Choosing the illumination: capture --target-psnr DB, --max-mib M, --max-frame-ms T (and
+// --cheapest, --curves, --curves-scene, --dry-run as bake's) choose from the curves' illumination
+// rows (bench/report's room scenes: the environment map seen from the centre, and illumination
+// light fields of (s,t) and (u,v) resolutions; PSNR of the frame against the reference traced in
+// the room, MiB with the light field) with choose_illumination, measured points only: per
+// configuration the mean over the views of --curves-scene (a scene with illumination rows;
+// default, per configuration the worst of every such scene's means: the most demanding
+// surroundings). The map is chosen whenever it meets the budget: the line says so and that no
+// light field is needed (bake --code dir3, render with --env), and nothing is captured (-o not
+// written, and not needed). Else the light field's --st-res and --uv-res are printed and captured
+// as if given, recording choice.target_psnr, choice.measured_psnr, choice.curves and choice.scene
+// (-o is then needed, unless --dry-run).
 // Errors: one line on standard error, exit status 1 (2 for bad arguments, 130 when interrupted).
 #include <algorithm>
 #include <array>
@@ -536,8 +553,18 @@ int capture_as(const CaptureArgs& a, ls::Surroundings& room, const std::vector<l
   return 0;
 }
 
-int run_capture(const CaptureArgs& a) {
-  a.check();
+std::optional<CaptureArgs> choose_capture(const CaptureArgs& a);  // below, with bake's choice
+
+int run_capture(const CaptureArgs& in) {
+  in.check();
+  std::optional<CaptureArgs> chosen;
+  if (in.choice.choosing()) {
+    chosen = choose_capture(in);
+    if (!chosen || in.choice.dry_run) return 0;  // the map (nothing to capture), or only the choice
+    if (in.out.empty())
+      throw UsageError("capture: -o I.exr is required: the curves chose a light field to capture (or give --dry-run)");
+  }
+  const CaptureArgs& a = chosen ? *chosen : in;
   const ls::Sphere bound = a.sphere();
   const auto env = optional_environment(a.env);
   ls::Surroundings room = build_room(a.room);
@@ -552,6 +579,7 @@ int run_capture(const CaptureArgs& a) {
                 {"open", a.room.open},
                 {"background", a.env.empty() ? std::string("0.5") : a.env},
                 {"spp", std::to_string(a.spp)}};
+  info.extra.insert(a.extra.begin(), a.extra.end());
   if (a.precision == "f32") return capture_as<ls::Rgb<float>>(a, room, slabs, bound, background, info);
   return capture_as<ls::Rgb<ls::Half>>(a, room, slabs, bound, background, info);
 }
@@ -778,15 +806,24 @@ using CoveredDir = ls::Covered<ls::Direction3<T>>;
 template <class T>
 using CoveredReflection = ls::Covered<ls::Reflection<T>>;
 
-// ---- choosing a configuration from measured curves (bake --target-psnr ...) --------------------
+// ---- choosing from measured curves (bake --target-psnr ..., capture --target-psnr ...) ---------
 
 #ifndef LIGHTSLAB_TOOL_DEFAULT_CURVES  // tools/CMakeLists.txt: the source tree's bench/results/report.csv
 #define LIGHTSLAB_TOOL_DEFAULT_CURVES ""
 #endif
 
 /// The curves' code names (bench/report's) and bake's --code for each.
-constexpr std::array<std::pair<std::string_view, std::string_view>, 4> curve_codes = {
-    {{"direction3", "dir3"}, {"latlong", "texcoord:lat_long"}, {"octahedral", "texcoord:octahedral"}, {"cube", "texcoord:cube_map"}}};
+constexpr std::array<std::pair<std::string_view, std::string_view>, 7> curve_codes = {
+    {{"direction3", "dir3"},
+     {"latlong", "texcoord:lat_long"},
+     {"octahedral", "texcoord:octahedral"},
+     {"cube", "texcoord:cube_map"},
+     {"sphere_map", "texcoord:sphere_map"},
+     {"dual_paraboloid", "texcoord:dual_paraboloid"},
+     {"parabolic", "texcoord:parabolic"}}};
+
+/// bench/report's axes whose rows are geometry-field configurations (choose_field's curves).
+constexpr std::array<std::string_view, 4> geometry_axes = {"st", "uv", "precision", "code"};
 
 /// One configuration of one scene on the curves: its views' PSNRs and frame times.
 struct CurvePoint {
@@ -794,13 +831,30 @@ struct CurvePoint {
   std::size_t n = 0;
   double psnr() const { return psnr_sum / double(n); }
   double frame_ms() const { return frame_sum / double(n); }
+  void add(double psnr, double frame_ms, double mib_) {
+    psnr_sum += psnr;
+    worst = std::min(worst, psnr);
+    frame_sum += frame_ms;
+    mib = std::max(mib, mib_);
+    ++n;
+  }
 };
 using CurveKey = std::tuple<std::string, std::string, unsigned, unsigned>;  ///< code, precision, st, uv
-using SceneCurves = std::map<CurveKey, CurvePoint>;
+using IllumKey = std::tuple<bool, unsigned, unsigned>;  ///< a light field (else the map), its st, uv
+/// Per scene, per configuration: the views' point.
+template <class Key>
+using CurvesOf = std::map<std::string, std::map<Key, CurvePoint>>;
 
-/// bench/report's report.csv, per scene and configuration; VQ rows (vq_k != 0) and other backends'
-/// rows (a backend column other than "cpu") left out.
-std::map<std::string, SceneCurves> read_curves(const std::string& path) {
+/// bench/report's report.csv, per scene and configuration.
+struct Curves {
+  CurvesOf<CurveKey> geometry;      ///< the rows of axes st, uv, precision and code (all rows of a CSV without axes)
+  CurvesOf<IllumKey> illumination;  ///< the rows of axis illumination (the room scenes)
+};
+
+/// Reads report.csv: VQ rows (vq_k != 0), other backends' rows (a backend column other than
+/// "cpu") and the other axes' rows (material, slab) left out. Older CSVs, without the illumination
+/// columns (or without axes), hold geometry rows only.
+Curves read_curves(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw ls::Error(path + ": cannot read the curves");
   const auto split = [](const std::string& line) {
@@ -815,18 +869,20 @@ std::map<std::string, SceneCurves> read_curves(const std::string& path) {
   if (!std::getline(in, line)) throw ls::Error(path + ": is empty (expected bench/report's report.csv)");
   if (!line.empty() && line.back() == '\r') line.pop_back();
   const std::vector<std::string> header = split(line);
+  const auto optional_column = [&](const char* name) {  // == header.size(): no such column
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
   const auto column = [&](const char* name) {
-    const auto it = std::find(header.begin(), header.end(), name);
-    if (it == header.end())
+    const std::size_t c = optional_column(name);
+    if (c == header.size())
       throw ls::Error(path + ": has no column '" + name + "' (expected bench/report's report.csv)");
-    return static_cast<std::size_t>(it - header.begin());
+    return c;
   };
   const std::size_t c_scene = column("scene"), c_code = column("code"), c_prec = column("precision"), c_st = column("st"),
                     c_uv = column("uv"), c_vq = column("vq_k"), c_mib = column("mib"), c_frame = column("frame_ms"),
                     c_psnr = column("psnr_8bit");
-  const auto backend_it = std::find(header.begin(), header.end(), "backend");
-  const std::size_t c_backend = static_cast<std::size_t>(backend_it - header.begin());  // == size: no such column
-  std::map<std::string, SceneCurves> out;
+  const std::size_t c_backend = optional_column("backend"), c_axis = optional_column("axis");
+  Curves out;
   for (std::size_t n = 2; std::getline(in, line); ++n) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
@@ -848,77 +904,90 @@ std::map<std::string, SceneCurves> read_curves(const std::string& path) {
     };
     if (number(c_vq, false) != 0.0) continue;  // a VQ point: not a configuration bake writes
     if (c_backend < f.size() && f[c_backend] != "cpu") continue;  // the curves are the CPU backend's
+    const std::string axis = c_axis < f.size() ? f[c_axis] : std::string("st");
+    const auto add = [&](auto& curves, const auto& key) {
+      const double psnr = number(c_psnr, true), frame_ms = number(c_frame, false), mib = number(c_mib, false);
+      curves[f[c_scene]][key].add(psnr, frame_ms, mib);
+    };
+    if (axis == "illumination") {  // the room scenes: the map, or an illumination light field
+      const std::size_t c_illum = column("illumination"), c_ist = column("illum_st"), c_iuv = column("illum_uv");
+      const std::string& kind = f[c_illum];
+      if (kind != "map" && kind != "light_field")
+        throw ls::Error(where + ": illumination '" + kind + "' is not map or light_field");
+      const bool light_field = kind == "light_field";
+      const unsigned st = light_field ? whole(c_ist) : 0, uv = light_field ? whole(c_iuv) : 0;
+      if (light_field && (st == 0 || uv == 0)) throw ls::Error(where + ": an illumination resolution of 0");
+      add(out.illumination, IllumKey{light_field, st, uv});
+      continue;
+    }
+    if (std::find(geometry_axes.begin(), geometry_axes.end(), axis) == geometry_axes.end()) continue;  // material, slab
     const std::string& code = f[c_code];
     if (std::none_of(curve_codes.begin(), curve_codes.end(), [&](const auto& c) { return c.first == code; }))
-      throw ls::Error(where + ": code '" + code + "' is not direction3, latlong, octahedral or cube");
+      throw ls::Error(where + ": code '" + code + "' is not one of bench/report's codes (direction3, latlong, octahedral, cube, sphere_map, dual_paraboloid, parabolic)");
     const std::string& prec = f[c_prec];
     if (prec != "f32" && prec != "f16" && prec != "unorm16" && prec != "unorm8")
       throw ls::Error(where + ": precision '" + prec + "' is not f32, f16, unorm16 or unorm8");
     const unsigned st = whole(c_st), uv = whole(c_uv);
     if (st == 0 || uv == 0) throw ls::Error(where + ": a resolution of 0");
-    CurvePoint& p = out[f[c_scene]][CurveKey{code, prec, st, uv}];
-    const double psnr = number(c_psnr, true);
-    p.psnr_sum += psnr;
-    p.worst = std::min(p.worst, psnr);
-    p.frame_sum += number(c_frame, false);
-    p.mib = std::max(p.mib, number(c_mib, false));
-    ++p.n;
+    add(out.geometry, CurveKey{code, prec, st, uv});
   }
-  if (out.empty()) throw ls::Error(path + ": holds no configurations (only VQ points, or no rows)");
   return out;
 }
 
-/// The curves choose_field reads: one scene's, or per configuration the worst of every scene's means.
-struct ChosenCurves {
-  std::vector<ls::FieldConfig> configs;
-  std::map<CurveKey, double> worst_view;  ///< the worst view's PSNR of each (measured) configuration
-  std::string scene;                      ///< for the output: "sphere", or "the worst of bunny, sphere"
-  std::string scene_key;                  ///< for FieldInfo::extra choice.scene
+/// One configuration on the curves a choice reads: one scene's means, or the worst of every scene's.
+struct ChosenPoint {
+  double psnr = 0.0, frame_ms = 0.0, mib = 0.0, worst_view = 0.0;
 };
 
-ChosenCurves select_curves(const std::map<std::string, SceneCurves>& all, const std::string& path,
-                           const std::string& wanted, bool wanted_given) {
+template <class Key>
+struct ChosenCurves {
+  std::vector<std::pair<Key, ChosenPoint>> points;
+  std::string scene;      ///< for the output: "scene sphere", or "the worst of scenes bunny, sphere (why)"
+  std::string scene_key;  ///< for FieldInfo::extra choice.scene
+};
+
+/// The curves to choose from: scene `wanted`'s where `all` holds it; else, unless `wanted_given`
+/// (an error, naming the scenes there are), per configuration the worst of every scene's means
+/// (`why`, in the output's words). `rows`: what `all` holds ("" the geometry, "illumination").
+template <class Key>
+ChosenCurves<Key> select_curves(const CurvesOf<Key>& all, const std::string& path, const std::string& wanted,
+                                bool wanted_given, const std::string& rows, const std::string& why) {
   std::string names;
   for (const auto& [name, c] : all) names += (names.empty() ? "" : ", ") + name;
-  ChosenCurves out;
-  std::vector<const SceneCurves*> scenes;
+  ChosenCurves<Key> out;
+  std::vector<const std::map<Key, CurvePoint>*> scenes;
   if (all.count(wanted)) {
     scenes.push_back(&all.at(wanted));
     out.scene = "scene " + wanted;
     out.scene_key = wanted;
   } else if (wanted_given) {
-    throw ls::Error("--curves-scene: " + path + " holds no scene '" + wanted + "' (it holds " + names + ")");
+    throw ls::Error("--curves-scene: " + path + " holds no " + (rows.empty() ? "" : rows + " rows of ") + "scene '" +
+                    wanted + "' (" + (rows.empty() ? "it holds " : "the scenes with them: ") + names + ")");
   } else {
     for (const auto& [name, c] : all) scenes.push_back(&c);
-    out.scene = all.size() == 1 ? "scene " + names + " (the curves hold no " + wanted + ")"
-                                : "the worst of scenes " + names + " (the curves hold no " + wanted + ")";
+    out.scene = (all.size() == 1 ? "scene " : "the worst of scenes ") + names + " (" + why + ")";
     out.scene_key = all.size() == 1 ? names : "worst of " + names;
   }
   // A configuration every scene measured: the worst mean PSNR, the slowest mean frame.
   for (const auto& [key, p] : *scenes.front()) {
-    ls::FieldConfig f;
-    std::tie(f.code, f.precision, f.st, f.uv) = key;
-    f.psnr = p.psnr();
-    f.frame_ms = p.frame_ms();
-    f.mib = p.mib;
-    double worst = p.worst;
+    ChosenPoint c{p.psnr(), p.frame_ms(), p.mib, p.worst};
     bool everywhere = true;
-    for (const SceneCurves* s : scenes) {
+    for (const auto* s : scenes) {
       const auto it = s->find(key);
       if (it == s->end()) {
         everywhere = false;
         break;
       }
-      f.psnr = std::min(f.psnr, it->second.psnr());
-      f.frame_ms = std::max(f.frame_ms, it->second.frame_ms());
-      f.mib = std::max(f.mib, it->second.mib);
-      worst = std::min(worst, it->second.worst);
+      c.psnr = std::min(c.psnr, it->second.psnr());
+      c.frame_ms = std::max(c.frame_ms, it->second.frame_ms());
+      c.mib = std::max(c.mib, it->second.mib);
+      c.worst_view = std::min(c.worst_view, it->second.worst);
     }
-    if (!everywhere) continue;
-    out.configs.push_back(f);
-    out.worst_view[key] = worst;
+    if (everywhere) out.points.emplace_back(key, c);
   }
-  if (out.configs.empty()) throw ls::Error(path + ": no configuration is measured in every scene (" + names + ")");
+  if (out.points.empty())
+    throw ls::Error(path + ": no " + (rows.empty() ? "" : rows + " ") + "configuration is measured in every scene (" +
+                    names + ")");
   return out;
 }
 
@@ -929,82 +998,185 @@ std::string format_number(double v, int digits) {
 }
 
 /// The budget's limits in words: " within --max-mib 8 and --max-frame-ms 5" (empty: none).
-std::string limits_text(const BakeArgs& a) {
+std::string limits_text(const ChoiceArgs& a) {
   std::string t;
   if (!a.max_mib.empty()) t += " --max-mib " + a.max_mib;
   if (!a.max_frame_ms.empty()) t += std::string(t.empty() ? "" : " and") + " --max-frame-ms " + a.max_frame_ms;
   return t.empty() ? t : " within" + t;
 }
 
-/// bake's arguments with the configuration chosen from the curves (--target-psnr, --max-mib,
-/// --max-frame-ms): --st-res, --uv-res, --precision and --code set, the choice printed and
-/// recorded in extra (choice.*). @pre a.choosing() and a.check()
-BakeArgs choose_bake(const BakeArgs& a) {
-  const ls::FieldBudget budget = a.budget();
-  const bool default_curves = a.curves.empty();
-  const std::string path = default_curves ? std::string(LIGHTSLAB_TOOL_DEFAULT_CURVES) : a.curves;
-  if (default_curves && (path.empty() || !fs::exists(path)))
-    throw ls::Error("bake " + a.choosing_option() + ": no measured curves at " +
+/// The curves' file: --curves, or the source tree's (an error naming `cmd` where there is none).
+std::string curves_path(const std::string& cmd, const ChoiceArgs& a) {
+  if (!a.curves.empty()) return a.curves;
+  const std::string path = LIGHTSLAB_TOOL_DEFAULT_CURVES;
+  if (path.empty() || !fs::exists(path))
+    throw ls::Error(cmd + " " + a.choosing_option() + ": no measured curves at " +
                     (path.empty() ? std::string("the source tree's bench/results/report.csv") : path) +
                     ": pass --curves report.csv, or run bench/report to measure them");
-  const std::string object = a.scene.sphere.empty() ? fs::path(a.scene.mesh).stem().string() : std::string("sphere");
-  const ChosenCurves curves =
-      select_curves(read_curves(path), path, a.curves_scene.empty() ? object : a.curves_scene, !a.curves_scene.empty());
-  const std::string from = "curves of " + curves.scene + " in " + path;
-  const std::optional<ls::FieldConfig> c = ls::choose_field(curves.configs, budget);
-  if (!c) {
-    // The best PSNR within the limits, to say how far the target is.
-    std::optional<ls::FieldConfig> best;
-    double least_mib = std::numeric_limits<double>::infinity(), least_ms = least_mib;
-    for (const ls::FieldConfig& f : ls::predict_field_configs(curves.configs)) {
-      least_mib = std::min(least_mib, f.mib);
-      least_ms = std::min(least_ms, f.frame_ms);
-      if ((budget.max_mib && f.mib > *budget.max_mib) || (budget.max_frame_ms && f.frame_ms > *budget.max_frame_ms)) continue;
-      if (!best || f.psnr > best->psnr) best = f;
-    }
-    if (!best)
-      throw ls::Error("bake: no configuration fits" + limits_text(a) + ": the least memory on the " + from + " is " +
-                      format_number(least_mib, 3) + " MiB, the least frame time " + format_number(least_ms, 3) + " ms");
-    throw ls::Error("bake: no configuration reaches --target-psnr " + a.target_psnr + " dB" + limits_text(a) +
-                    ": the best the " + from + " reach" + (limits_text(a).empty() ? "" : " there") + " is " +
-                    format_number(best->psnr, 2) + " dB (" + best->code + " " + best->precision + " " +
-                    std::to_string(best->st) + "^2 x " + std::to_string(best->uv) + "^2, " +
-                    format_number(best->mib, 3) + " MiB)");
+  return path;
+}
+
+/// The error for a budget none of the candidates meets (`what`: "configuration", ...): the best
+/// PSNR within the limits, to say how far the target is, or, where none is within them, the least
+/// memory and frame time there are. `describe` names a candidate.
+template <class Config, class Describe>
+ls::Error budget_missed(const std::string& cmd, const std::string& what, const ChoiceArgs& a, std::span<const Config> candidates,
+                        const std::string& from, Describe describe) {
+  const ls::FieldBudget budget = a.budget();
+  const Config* best = nullptr;
+  double least_mib = std::numeric_limits<double>::infinity(), least_ms = least_mib;
+  for (const Config& f : candidates) {
+    least_mib = std::min(least_mib, f.mib);
+    least_ms = std::min(least_ms, f.frame_ms);
+    if ((budget.max_mib && f.mib > *budget.max_mib) || (budget.max_frame_ms && f.frame_ms > *budget.max_frame_ms)) continue;
+    if (!best || f.psnr > best->psnr) best = &f;
   }
+  if (!best)
+    return ls::Error(cmd + ": no " + what + " fits" + limits_text(a) + ": the least memory on the " + from + " is " +
+                     format_number(least_mib, 3) + " MiB, the least frame time " + format_number(least_ms, 3) + " ms");
+  return ls::Error(cmd + ": no " + what + " reaches --target-psnr " + a.target_psnr + " dB" + limits_text(a) + ": the best the " +
+                   from + " reach" + (limits_text(a).empty() ? "" : " there") + " is " + format_number(best->psnr, 2) +
+                   " dB (" + describe(*best) + ", " + format_number(best->mib, 3) + " MiB)");
+}
+
+/// The choice's numbers for its line: "24.40 dB predicted, 1.000 MiB, 10.000 ms per frame"
+/// (measured: with the worst view's PSNR).
+std::string choice_numbers(double psnr, bool predicted, std::optional<double> worst_view, double mib, double frame_ms) {
+  return format_number(psnr, 2) + " dB " + (predicted ? "predicted" : "measured") +
+         (worst_view && !predicted ? " (worst view " + format_number(*worst_view, 2) + " dB)" : std::string()) + ", " +
+         format_number(mib, 3) + " MiB, " + format_number(frame_ms, 3) + " ms per frame";
+}
+
+/// The choice as FieldInfo::extra records it (choice.*; `psnr_key`: the chosen PSNR's name).
+void record_choice(std::map<std::string, std::string>& extra, const ChoiceArgs& a, const std::string& path,
+                   const std::string& scene_key, const std::string& psnr_key, double psnr) {
+  extra["choice.target_psnr"] = a.target_psnr.empty() ? std::string("none") : a.target_psnr;
+  extra["choice." + psnr_key] = format_number(psnr, 3);
+  extra["choice.curves"] = fs::path(path).filename().string();
+  extra["choice.scene"] = scene_key;
+  if (!a.max_mib.empty()) extra["choice.max_mib"] = a.max_mib;
+  if (!a.max_frame_ms.empty()) extra["choice.max_frame_ms"] = a.max_frame_ms;
+}
+
+/// The chosen curves' points as the library's configurations (`unpack` sets a key's fields).
+template <class Config, class Key, class Unpack>
+std::vector<Config> measured_configs(const ChosenCurves<Key>& curves, Unpack unpack) {
+  std::vector<Config> out;
+  for (const auto& [key, p] : curves.points) {
+    Config f;
+    unpack(key, f);
+    f.psnr = p.psnr;
+    f.frame_ms = p.frame_ms;
+    f.mib = p.mib;
+    out.push_back(f);
+  }
+  return out;
+}
+
+/// The worst view's PSNR of a measured configuration (nothing for a predicted one).
+template <class Key>
+std::optional<double> worst_view(const ChosenCurves<Key>& curves, const Key& key) {
+  for (const auto& [k, p] : curves.points)
+    if (k == key) return p.worst_view;
+  return std::nullopt;
+}
+
+/// A command's arguments with the chosen resolutions set as if given, and the budget cleared
+/// (what is chosen is chosen). `Args`: BakeArgs or CaptureArgs.
+template <class Args>
+Args with_chosen_resolutions(const Args& a, unsigned st, unsigned uv) {
+  Args b = a;
+  b.choice.target_psnr.clear();
+  b.choice.max_mib.clear();
+  b.choice.max_frame_ms.clear();
+  b.st_res = std::to_string(st);
+  b.uv_res = std::to_string(uv);
+  return b;
+}
+
+/// bake's arguments with the configuration chosen from the curves (--target-psnr, --max-mib,
+/// --max-frame-ms): --st-res, --uv-res, --precision and --code set, the choice printed and
+/// recorded in extra (choice.*). @pre a.choice.choosing() and a.check()
+BakeArgs choose_bake(const BakeArgs& a) {
+  const ChoiceArgs& ch = a.choice;
+  const std::string path = curves_path("bake", ch);
+  const Curves all = read_curves(path);
+  if (all.geometry.empty())
+    throw ls::Error(path + ": holds no configurations (only VQ, material, slab or illumination points, or no rows)");
+  const std::string object = a.scene.sphere.empty() ? fs::path(a.scene.mesh).stem().string() : std::string("sphere");
+  const std::string wanted = ch.curves_scene.empty() ? object : ch.curves_scene;
+  const ChosenCurves<CurveKey> curves =
+      select_curves(all.geometry, path, wanted, !ch.curves_scene.empty(), "", "the curves hold no " + wanted);
+  const std::vector<ls::FieldConfig> measured = measured_configs<ls::FieldConfig>(
+      curves, [](const CurveKey& k, ls::FieldConfig& f) { std::tie(f.code, f.precision, f.st, f.uv) = k; });
+  const std::string from = "curves of " + curves.scene + " in " + path;
+  const std::optional<ls::FieldConfig> c = ls::choose_field(measured, ch.budget());
+  if (!c)
+    throw budget_missed<ls::FieldConfig>("bake", "configuration", ch, ls::predict_field_configs(measured), from,
+                                         [](const ls::FieldConfig& f) {
+                                           return f.code + " " + f.precision + " " + std::to_string(f.st) + "^2 x " +
+                                                  std::to_string(f.uv) + "^2";
+                                         });
   const auto code = std::find_if(curve_codes.begin(), curve_codes.end(), [&](const auto& k) { return k.first == c->code; });
-  BakeArgs b = a;
-  b.target_psnr.clear();
-  b.max_mib.clear();
-  b.max_frame_ms.clear();
-  b.st_res = std::to_string(c->st);
-  b.uv_res = std::to_string(c->uv);
+  BakeArgs b = with_chosen_resolutions(a, c->st, c->uv);
   b.precision = c->precision;
   b.code = std::string(code->second);
-  const auto worst = curves.worst_view.find(CurveKey{c->code, c->precision, c->st, c->uv});
-  if (!a.quiet || a.dry_run)
-    std::printf("chose --code %s --precision %s --st-res %u --uv-res %u: %s dB %s%s, %s MiB, %s ms per frame; %s\n",
-                b.code.c_str(), b.precision.c_str(), c->st, c->uv, format_number(c->psnr, 2).c_str(),
-                c->predicted ? "predicted" : "measured",
-                c->predicted || worst == curves.worst_view.end()
-                    ? ""
-                    : (" (worst view " + format_number(worst->second, 2) + " dB)").c_str(),
-                format_number(c->mib, 3).c_str(), format_number(c->frame_ms, 3).c_str(), from.c_str());
+  const std::optional<double> worst = worst_view(curves, CurveKey{c->code, c->precision, c->st, c->uv});
+  if (!a.quiet || ch.dry_run)
+    std::printf("chose --code %s --precision %s --st-res %u --uv-res %u: %s; %s\n", b.code.c_str(), b.precision.c_str(),
+                c->st, c->uv, choice_numbers(c->psnr, c->predicted, worst, c->mib, c->frame_ms).c_str(), from.c_str());
   std::fflush(stdout);
-  b.extra["choice.target_psnr"] = a.target_psnr.empty() ? std::string("none") : a.target_psnr;
-  b.extra["choice.predicted_psnr"] = format_number(c->psnr, 3);
-  b.extra["choice.curves"] = fs::path(path).filename().string();
-  b.extra["choice.scene"] = curves.scene_key;
-  if (!a.max_mib.empty()) b.extra["choice.max_mib"] = a.max_mib;
-  if (!a.max_frame_ms.empty()) b.extra["choice.max_frame_ms"] = a.max_frame_ms;
+  record_choice(b.extra, ch, path, curves.scene_key, "predicted_psnr", c->psnr);
+  return b;
+}
+
+/// capture's arguments with the illumination chosen from the curves' illumination rows
+/// (--target-psnr, --max-mib, --max-frame-ms): a light field's --st-res and --uv-res set, the
+/// choice printed and recorded in extra (choice.*); nothing where the environment map is chosen
+/// (nothing to capture). @pre a.choice.choosing() and a.check()
+std::optional<CaptureArgs> choose_capture(const CaptureArgs& a) {
+  const ChoiceArgs& ch = a.choice;
+  const std::string path = curves_path("capture", ch);
+  const Curves all = read_curves(path);
+  if (all.illumination.empty())
+    throw ls::Error(path + ": holds no illumination rows (bench/report measures them in its room scenes, "
+                    "room_near and room_far)");
+  const ChosenCurves<IllumKey> curves =
+      select_curves(all.illumination, path, ch.curves_scene, !ch.curves_scene.empty(), "illumination",
+                    all.illumination.size() == 1 ? "the only scene with illumination rows"
+                                                 : "the most demanding surroundings");
+  const std::vector<ls::IlluminationConfig> measured = measured_configs<ls::IlluminationConfig>(
+      curves, [](const IllumKey& k, ls::IlluminationConfig& f) { std::tie(f.light_field, f.st, f.uv) = k; });
+  const auto describe = [](const ls::IlluminationConfig& f) {
+    return f.light_field ? "light field " + std::to_string(f.st) + "^2 x " + std::to_string(f.uv) + "^2"
+                         : std::string("the environment map");
+  };
+  const std::string from = "illumination curves of " + curves.scene + " in " + path;
+  const std::optional<ls::IlluminationConfig> c = ls::choose_illumination(measured, ch.budget());
+  if (!c) throw budget_missed<ls::IlluminationConfig>("capture", "illumination", ch, measured, from, describe);
+  const std::string numbers =
+      choice_numbers(c->psnr, false, worst_view(curves, IllumKey{c->light_field, c->st, c->uv}), c->mib, c->frame_ms);
+  if (!c->light_field) {
+    std::printf("chose the environment map: %s; %s; no illumination light field needed: bake --code dir3 and render "
+                "with --env; nothing captured%s\n",
+                numbers.c_str(), from.c_str(),
+                a.out.empty() || ch.dry_run ? "" : (" (" + a.out + " not written)").c_str());
+    std::fflush(stdout);
+    return std::nullopt;
+  }
+  std::printf("chose --st-res %u --uv-res %u: %s; %s\n", c->st, c->uv, numbers.c_str(), from.c_str());
+  std::fflush(stdout);
+  CaptureArgs b = with_chosen_resolutions(a, c->st, c->uv);
+  record_choice(b.extra, ch, path, curves.scene_key, "measured_psnr", c->psnr);
   return b;
 }
 
 int run_bake(const BakeArgs& in) {
   in.check();
   std::optional<BakeArgs> chosen;
-  if (in.choosing()) {
+  if (in.choice.choosing()) {
     chosen.emplace(choose_bake(in));
-    if (in.dry_run) return 0;
+    if (in.choice.dry_run) return 0;
   }
   const BakeArgs& a = chosen ? *chosen : in;
   const bool coords = a.coords();
@@ -1501,8 +1673,8 @@ int run_render(const RenderArgs& a) {
       using Env = std::remove_cvref_t<decltype(env)>;
       std::optional<Env> glossy;
       if (a.roughness > 0.0f && M::needs_reflection) glossy.emplace(glossy_map(env, a.roughness));
-      auto run_gl = [&](const auto& refr, const auto* refl, const Env& e, const Env* g) {
-        const GlResult res = render_gl(refr, refl, e, g, camera, model, a.repeat);
+      auto run_gl = [&](const auto& refr, const auto* refl_field, const Env& e, const Env* g) {
+        const GlResult res = render_gl(refr, refl_field, e, g, camera, model, a.repeat);
         write_radiance(a.out, res.frame.pixels, res.frame.width, res.frame.height);
         std::fprintf(stderr, "lightslab render: backend gl on %s\n", res.renderer.c_str());
         if (a.repeat) std::printf("frame_ms %.3f\n", res.frame_ms);

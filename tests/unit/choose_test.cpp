@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 #include <vector>
 
 #include <lightslab/render/choose.hpp>
@@ -31,6 +32,16 @@ ls::FieldConfig point(unsigned st, unsigned uv, const std::string& p = "f16", co
   return f;
 }
 
+ls::FieldBudget budget(std::optional<double> target, std::optional<double> max_mib = {}, std::optional<double> max_ms = {},
+                       ls::FieldBudget::Cheapest cheapest = ls::FieldBudget::Cheapest::memory) {
+  ls::FieldBudget b;
+  b.target_psnr = target;
+  b.max_mib = max_mib;
+  b.max_frame_ms = max_ms;
+  b.cheapest = cheapest;
+  return b;
+}
+
 std::vector<ls::FieldConfig> report() {  // the report's shape: axes through the centre (16, 128, f16, direction3)
   return {point(8, 128), point(16, 128), point(24, 128), point(16, 64), point(16, 256),
           point(16, 128, "f32"), point(16, 128, "unorm16"), point(16, 128, "unorm8"),
@@ -54,7 +65,7 @@ TEST(Choose, TheCheapestConfigurationThatMeetsTheTarget) {
   const auto m = report();
   const auto all = ls::predict_field_configs(m);
   for (const double target : {20.0, 24.0, 26.0, 28.0}) {
-    const auto c = ls::choose_field(m, {.target_psnr = target});
+    const auto c = ls::choose_field(m, budget(target));
     // Brute force over the same candidates.
     const ls::FieldConfig* want = nullptr;
     for (const auto& f : all)
@@ -68,23 +79,25 @@ TEST(Choose, TheCheapestConfigurationThatMeetsTheTarget) {
     EXPECT_GE(c->psnr, target);
   }
   // 8 bits where they meet the budget: a loose target picks unorm8, a tight one does not.
-  const auto loose = ls::choose_field(m, {.target_psnr = 20.0});
+  const auto loose = ls::choose_field(m, budget(20.0));
   ASSERT_TRUE(loose);
   EXPECT_EQ(loose->precision, "unorm8");
-  const auto tight = ls::choose_field(m, {.target_psnr = 28.0});
+  const auto tight = ls::choose_field(m, budget(28.0));
   ASSERT_TRUE(tight);
   EXPECT_NE(tight->precision, "unorm8");
   EXPECT_NE(tight->precision, "f32") << "f32 costs memory and gains nothing over f16 here";
   // Out of reach: nothing.
-  EXPECT_FALSE(ls::choose_field(m, {.target_psnr = 60.0}));
+  EXPECT_FALSE(ls::choose_field(m, budget(60.0)));
   // Limits only: the best PSNR within them.
-  const auto within = ls::choose_field(m, {.max_mib = 64.0});
+  const auto within = ls::choose_field(m, budget({}, 64.0));
   ASSERT_TRUE(within);
   EXPECT_LE(within->mib, 64.0);
   for (const auto& f : all)
-    if (f.mib <= 64.0) EXPECT_LE(f.psnr, within->psnr + 1e-12);
+    if (f.mib <= 64.0) {
+      EXPECT_LE(f.psnr, within->psnr + 1e-12);
+    }
   // Cheapest in time: a coordinate code (3 ms faster here) when it meets the target.
-  const auto fast = ls::choose_field(m, {.target_psnr = 24.0, .cheapest = ls::FieldBudget::Cheapest::time});
+  const auto fast = ls::choose_field(m, budget(24.0, {}, {}, ls::FieldBudget::Cheapest::time));
   ASSERT_TRUE(fast);
   EXPECT_NE(fast->code, "direction3");
   EXPECT_THROW(ls::predict_field_configs({}), ls::Error);
@@ -97,24 +110,24 @@ TEST(Choose, TheMapWhereItMeetsTheTargetALightFieldOnlyWhereNeeded) {
       {false, 0, 0, 32.0, 2.5, 17.0}, {true, 8, 16, 40.6, 5.0, 19.0}, {true, 16, 24, 55.0, 5.4, 22.5}, {true, 24, 32, 90.0, 5.9, 24.0}};
   const std::vector<ls::IlluminationConfig> far = {
       {false, 0, 0, 32.0, 2.5, 38.0}, {true, 8, 16, 40.6, 5.0, 24.0}, {true, 16, 24, 55.0, 5.4, 25.0}, {true, 24, 32, 90.0, 5.9, 25.5}};
-  const auto lf = ls::choose_illumination(near, {.target_psnr = 21.0});
+  const auto lf = ls::choose_illumination(near, budget(21.0));
   ASSERT_TRUE(lf);
   EXPECT_TRUE(lf->light_field);
   EXPECT_EQ(lf->st, 16u);
   EXPECT_EQ(lf->uv, 24u);
-  const auto map = ls::choose_illumination(far, {.target_psnr = 30.0});
+  const auto map = ls::choose_illumination(far, budget(30.0));
   ASSERT_TRUE(map);
   EXPECT_FALSE(map->light_field);
   // Cheapest in time: the map too, where it meets the target.
-  const auto fast = ls::choose_illumination(far, {.target_psnr = 20.0, .cheapest = ls::FieldBudget::Cheapest::time});
+  const auto fast = ls::choose_illumination(far, budget(20.0, {}, {}, ls::FieldBudget::Cheapest::time));
   ASSERT_TRUE(fast);
   EXPECT_FALSE(fast->light_field);
   // Out of reach, or no room for it.
-  EXPECT_FALSE(ls::choose_illumination(near, {.target_psnr = 30.0}));
-  EXPECT_FALSE(ls::choose_illumination(near, {.target_psnr = 21.0, .max_mib = 50.0}));
+  EXPECT_FALSE(ls::choose_illumination(near, budget(30.0)));
+  EXPECT_FALSE(ls::choose_illumination(near, budget(21.0, 50.0)));
   // Limits only: the best PSNR within them.
-  const auto best = ls::choose_illumination(near, {.max_mib = 60.0});
+  const auto best = ls::choose_illumination(near, budget({}, 60.0));
   ASSERT_TRUE(best);
   EXPECT_EQ(best->st, 16u);
-  EXPECT_TRUE(ls::choose_illumination(std::vector<ls::IlluminationConfig>{}, {.target_psnr = 1.0}) == std::nullopt);
+  EXPECT_TRUE(ls::choose_illumination(std::vector<ls::IlluminationConfig>{}, budget(1.0)) == std::nullopt);
 }
