@@ -16,8 +16,11 @@
 //   st  (s,t) resolution 8, 16, 24;     uv  (u,v) resolution 64, 128, 256;
 //   precision  f32, f16, unorm16, unorm8 (converted sample by sample from the f32 bake, which
 //              is what a bake at that precision stores: see bench/speed_error_bench.cpp);
-//   code  environment-map coordinates (Covered<TexCoord2<Half>>) in LatLong, Octahedral and
-//         CubeMap maps (the HDRI resampled into each; their reference traced through that map);
+//   code  environment-map coordinates (Covered<TexCoord2<Half>>) in every parameterization:
+//         LatLong 512 x 256, Octahedral 362^2, CubeMap 6 x 148^2, SphereMap 362^2,
+//         DualParaboloid 512 x 256 (about 131k texels each) and Parabolic 362^2 (one hemisphere:
+//         rays leaving backwards read its rim); the HDRI resampled into each, against the
+//         reference in the HDRI itself (what the map loses counts);
 //   vq    the centre field vector-quantized (PaperVq: 2x2x2x2 blocks, K = 256 and 4096), rendered
 //         without decompression.
 //   backend  the centre field on the GL backend (gl::TwoPassRenderer, exact quadrilinear pass 1,
@@ -53,7 +56,10 @@
 #include <lightslab/io/mesh.hpp>
 #include <lightslab/lightslab.hpp>
 #include <lightslab/param/cube_map.hpp>
+#include <lightslab/param/dual_paraboloid.hpp>
 #include <lightslab/param/octahedral.hpp>
+#include <lightslab/param/parabolic.hpp>
+#include <lightslab/param/sphere_map.hpp>
 #include <lightslab/param/slab_fit.hpp>
 #include <lightslab/render/env_resample.hpp>
 #include <lightslab/render/metrics.hpp>
@@ -214,7 +220,7 @@ struct Series {
 
 void plot(const fs::path& path, const std::string& title, const std::string& subtitle, const std::string& xlabel,
           const std::vector<Series>& series) {
-  const int W = 960, H = 620, L = 80, R = 200, T = 70, B = 60;
+  const int W = 960, H = 640, L = 80, R = 200, T = 90, B = 60;
   OIIO::ImageBuf buf(OIIO::ImageSpec(W, H, 3, OIIO::TypeDesc::FLOAT));
   const float white[3] = {1, 1, 1};
   OIIO::ImageBufAlgo::fill(buf, white);
@@ -284,7 +290,14 @@ void plot(const fs::path& path, const std::string& title, const std::string& sub
     text(W - R + 36, ly, s.name + (s.marker_x > 0.0 ? ", - - trace" : ""), 14);
   }
   text(L, 28, title, 18);
-  text(L, 52, subtitle, 13);
+  {  // the subtitle, one line per '\n'
+    std::size_t start = 0;
+    for (int line_y = 50; start <= subtitle.size(); line_y += 17) {
+      const std::size_t end = std::min(subtitle.find('\n', start), subtitle.size());
+      text(L, line_y, subtitle.substr(start, end - start), 13);
+      start = end + 1;
+    }
+  }
   text(L + (W - L - R) / 2 - 4 * static_cast<int>(xlabel.size()), H - 12, xlabel, 15);
   text(8, T - 10, "PSNR dB", 15);
   ls::Image img(W, H, 3);
@@ -465,12 +478,21 @@ int main(int argc, char** argv) try {
           p.st = st;
           p.uv = uv;
           p.bake_s = s;
-          measure(c, scene, v, r.slabs[0], resampled.at(v.hdri), p, v.hdri + "/" + code);
+          // Against the reference in the HDRI itself: what resampling into the map loses (all of
+          // the back hemisphere, for the parabolic map) counts as the code's error.
+          ls::TwoPassRenderer<std::decay_t<decltype(r.slabs[0])>, Refl, ls::EnvironmentMap<P>> rr(r.slabs[0], nullptr,
+                                                                                                 resampled.at(v.hdri));
+          measure_frames(c, v, refract_reference(c, scene, v, maps.at(v.hdri), v.hdri), r.slabs[0].size_bytes(), p,
+                         [&]() -> const ls::RenderedFrame& { return rr.render(v.cam, ls::shading::Refract{}, c.exec); });
         }
       };
       coords.template operator()<ls::LatLong>("latlong", [] { return ls::LatLong(512, 256); });
       coords.template operator()<ls::Octahedral>("octahedral", [] { return ls::Octahedral(362, 362); });
       coords.template operator()<ls::CubeMap>("cube", [] { return ls::CubeMap(6 * 148, 148); });
+      coords.template operator()<ls::SphereMap>("sphere_map", [] { return ls::SphereMap(362, 362); });
+      coords.template operator()<ls::DualParaboloid>("dual_paraboloid", [] { return ls::DualParaboloid(512, 256); });
+      // One hemisphere (+Z): the refracted rays that leave backwards read its rim (reported as is).
+      coords.template operator()<ls::Parabolic>("parabolic", [] { return ls::Parabolic(362, 362); });
 
       // Shading models on the centre field: the first-surface reflection field (its own bake),
       // mirror, the paper's Fresnel combination, and Fresnel with glossy reflection (a GGX lobe of
@@ -708,8 +730,8 @@ int main(int argc, char** argv) try {
     by_time.push_back(t);
     by_memory.push_back(m);
   }
-  const std::string sub = machine + ", " + now_utc() + "; mean over " + std::to_string(hdris.size() * cams.size()) +
-                          " views per point";
+  const std::string sub = machine + "\n" + now_utc() + "; mean over " + std::to_string(hdris.size() * cams.size()) +
+                          " views per point (the room scenes: 3)";
   plot(out / "report-error-time.png", "lightslab: error against frame time (one point per configuration)", sub,
        "frame ms (log; dashed: the direct Embree trace of the same views)", by_time);
   plot(out / "report-error-memory.png", "lightslab: error against field memory (one point per configuration)", sub,
