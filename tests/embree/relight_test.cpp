@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <cstdio>
 #include <vector>
 
@@ -175,6 +176,14 @@ TEST(Relight, LobesAreZeroBelowTheHorizonAndFollowTheMirrorDirection) {
     EXPECT_EQ(ls::local_highlight(ls::lobe::Ggx{0.2f}, {}, n, -v, at_mirror, 1.5f), glm::vec3(0.0f));  // viewer below
     EXPECT_GT(h(at_mirror).x, 4.0f * h(off).x) << "the lobe peaks at the mirror direction";
     EXPECT_GT(h(off).x, 0.0f);
+  }
+  // The normalized Phong lobe's closed form at the mirror direction (r . v = 1):
+  // F (k + 2) / (2 pi) E (n . l), F Schlick's at v . h = n . l.
+  {
+    const float nl = glm::dot(n, mirror), f0 = 0.04f;  // ((1.5 - 1) / (1.5 + 1))^2
+    const float F = f0 + (1.0f - f0) * std::pow(1.0f - nl, 5.0f);
+    const float want = F * 32.0f / (2.0f * std::numbers::pi_v<float>) * nl;
+    EXPECT_NEAR(ls::local_highlight(ls::lobe::Phong{30.0f}, {}, n, v, at_mirror, 1.5f).x, want, 1e-5f * want);
   }
   // IOR 1: no reflection at all (F0 = 0, and Schlick's term at normal incidence).
   const std::vector<ls::LocalLight> head_on{ls::LocalLight::directional(n, glm::vec3(1.0f))};

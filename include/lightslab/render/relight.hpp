@@ -120,7 +120,7 @@ glm::vec3 local_highlight(const Lobe& lobe_, const glm::vec3& p, const glm::vec3
     if constexpr (std::same_as<Lobe, lobe::Phong>) {
       const glm::vec3 r = 2.0f * nl * n - l;
       const float rv = std::max(0.0f, glm::dot(r, v));
-      f_nl = F * (lobe_.exponent + 2.0f) / (2.0f * pi) * std::pow(rv, lobe_.exponent);
+      f_nl = F * (lobe_.exponent + 2.0f) / (2.0f * pi) * std::pow(rv, lobe_.exponent) * nl;
     } else {
       const float a2 = lobe_.alpha * lobe_.alpha, nh = std::max(0.0f, glm::dot(n, h));
       const float dd = nh * nh * (a2 - 1.0f) + 1.0f;
