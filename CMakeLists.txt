@@ -194,10 +194,16 @@ if(LIGHTSLAB_BUILD_TESTS OR LIGHTSLAB_BUILD_EXAMPLES OR LIGHTSLAB_BUILD_BENCH OR
     if(NOT CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
       message(FATAL_ERROR "lightslab: LIGHTSLAB_SANITIZE needs GCC or Clang")
     endif()
+    set(_lightslab_sanitize "${LIGHTSLAB_SANITIZE}")
+    if(LIGHTSLAB_SANITIZE MATCHES "undefined")
+      # Not part of -fsanitize=undefined: float-to-integer conversions out of range (e.g. a NaN
+      # or huge coordinate turned into an index), which the library must never do.
+      string(APPEND _lightslab_sanitize ",float-cast-overflow")
+    endif()
     target_compile_options(lightslab_warnings INTERFACE
-      -fsanitize=${LIGHTSLAB_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
-    target_link_options(lightslab_warnings INTERFACE -fsanitize=${LIGHTSLAB_SANITIZE})
-    message(STATUS "lightslab: tests, examples and benches use -fsanitize=${LIGHTSLAB_SANITIZE}")
+      -fsanitize=${_lightslab_sanitize} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+    target_link_options(lightslab_warnings INTERFACE -fsanitize=${_lightslab_sanitize})
+    message(STATUS "lightslab: tests, examples and benches use -fsanitize=${_lightslab_sanitize}")
   endif()
 endif()
 
