@@ -41,27 +41,21 @@
 #include <string>
 #include <vector>
 
+#include "common.hpp"
+
 namespace ls = lightslab;
 using Clock = std::chrono::steady_clock;
 
 namespace {
+
+using lightslab_bench::median;
+using lightslab_bench::cpu_model;
 
 constexpr float kIor = 1.5f, kFov = 36.0f;
 const glm::vec3 kEye{0.137f, 0.213f, 3.6f};
 
 std::filesystem::path data_dir() {
   return std::filesystem::path(__FILE__).parent_path().parent_path() / "examples" / "data";
-}
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-std::string cpu_model() {
-  std::ifstream f("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(f, line))
-    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-  return "unknown CPU";
 }
 
 using Geo = ls::Covered<ls::Direction3<ls::Half>>;

@@ -79,10 +79,15 @@
 #include <string>
 #include <vector>
 
+#include "common.hpp"
+
 namespace ls = lightslab;
 using Clock = std::chrono::steady_clock;
 
 namespace {
+
+using lightslab_bench::median;
+using lightslab_bench::seconds_since;
 
 constexpr std::uint32_t kImage = 512;
 constexpr float kFov = 36.0f;
@@ -97,12 +102,7 @@ std::filesystem::path data_dir() {
 #endif
 }
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
 
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 double psnr8(double se, std::size_t n) {
   if (n == 0) return std::nan("");
