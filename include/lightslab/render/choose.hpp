@@ -69,6 +69,32 @@ inline double field_sample_bytes(const std::string& code, const std::string& pre
 namespace detail {
 inline double mse_of(double psnr) noexcept { return std::pow(10.0, -psnr / 10.0); }
 inline double psnr_of_mse(double mse) noexcept { return mse > 0.0 ? -10.0 * std::log10(mse) : 200.0; }
+
+/// The cheapest of `candidates` (anything with psnr, mib and frame_ms) that meets the budget:
+/// the least memory (ties: the least time) or the least time (ties: the least memory); with no
+/// target, the best PSNR within the limits. Nothing when none meets it.
+template <class Config>
+std::optional<Config> cheapest_meeting(std::span<const Config> candidates, const FieldBudget& budget) {
+  std::optional<Config> best;
+  for (const Config& f : candidates) {
+    if (budget.target_psnr && f.psnr < *budget.target_psnr) continue;
+    if (budget.max_mib && f.mib > *budget.max_mib) continue;
+    if (budget.max_frame_ms && f.frame_ms > *budget.max_frame_ms) continue;
+    if (!best) {
+      best = f;
+      continue;
+    }
+    bool better;
+    if (!budget.target_psnr)
+      better = f.psnr > best->psnr;
+    else if (budget.cheapest == FieldBudget::Cheapest::memory)
+      better = f.mib < best->mib || (f.mib == best->mib && f.frame_ms < best->frame_ms);
+    else
+      better = f.frame_ms < best->frame_ms || (f.frame_ms == best->frame_ms && f.mib < best->mib);
+    if (better) best = f;
+  }
+  return best;
+}
 }  // namespace detail
 
 /// The candidates the model predicts from the measured points (measured ones included as they
@@ -133,25 +159,7 @@ inline std::vector<FieldConfig> predict_field_configs(std::span<const FieldConfi
 /// predicted; nothing when none does.
 inline std::optional<FieldConfig> choose_field(std::span<const FieldConfig> measured, const FieldBudget& budget) {
   const std::vector<FieldConfig> all = predict_field_configs(measured);
-  std::optional<FieldConfig> best;
-  for (const FieldConfig& f : all) {
-    if (budget.target_psnr && f.psnr < *budget.target_psnr) continue;
-    if (budget.max_mib && f.mib > *budget.max_mib) continue;
-    if (budget.max_frame_ms && f.frame_ms > *budget.max_frame_ms) continue;
-    if (!best) {
-      best = f;
-      continue;
-    }
-    bool better;
-    if (!budget.target_psnr)
-      better = f.psnr > best->psnr;
-    else if (budget.cheapest == FieldBudget::Cheapest::memory)
-      better = f.mib < best->mib || (f.mib == best->mib && f.frame_ms < best->frame_ms);
-    else
-      better = f.frame_ms < best->frame_ms || (f.frame_ms == best->frame_ms && f.mib < best->mib);
-    if (better) best = f;
-  }
-  return best;
+  return detail::cheapest_meeting<FieldConfig>(all, budget);
 }
 
 /// One measured illumination of a scene with surroundings (bench/report's illumination axis):
@@ -174,25 +182,7 @@ struct IlluminationConfig {
 /// configurations only (the curve has one axis; nothing is predicted). Nothing when none meets it.
 inline std::optional<IlluminationConfig> choose_illumination(std::span<const IlluminationConfig> measured,
                                                              const FieldBudget& budget) {
-  std::optional<IlluminationConfig> best;
-  for (const IlluminationConfig& f : measured) {
-    if (budget.target_psnr && f.psnr < *budget.target_psnr) continue;
-    if (budget.max_mib && f.mib > *budget.max_mib) continue;
-    if (budget.max_frame_ms && f.frame_ms > *budget.max_frame_ms) continue;
-    if (!best) {
-      best = f;
-      continue;
-    }
-    bool better;
-    if (!budget.target_psnr)
-      better = f.psnr > best->psnr;
-    else if (budget.cheapest == FieldBudget::Cheapest::memory)
-      better = f.mib < best->mib || (f.mib == best->mib && (f.frame_ms < best->frame_ms || (!f.light_field && best->light_field)));
-    else
-      better = f.frame_ms < best->frame_ms || (f.frame_ms == best->frame_ms && f.mib < best->mib);
-    if (better) best = f;
-  }
-  return best;
+  return detail::cheapest_meeting(measured, budget);
 }
 
 }  // namespace lightslab
