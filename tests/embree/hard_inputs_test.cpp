@@ -36,6 +36,7 @@
 #include <lightslab/render/two_pass.hpp>
 
 #include "support/measure.hpp"
+#include "support/non_finite.hpp"
 
 namespace ls = lightslab;
 using ls::QueryStatus;
@@ -83,16 +84,8 @@ bool same_result(const ls::TraceResult& a, const ls::TraceResult& b) {
 
 /// Rays with NaN or an infinity in one component of the origin or the direction, and zero directions.
 std::vector<Ray> non_finite_rays() {
-  std::vector<Ray> rays;
   const Ray base{{0.1f, 0.2f, 5.0f}, {0.0f, 0.0f, -1.0f}};
-  for (int k = 0; k < 3; ++k)
-    for (const float v : {nan_, -nan_, inf, -inf}) {
-      Ray a = base, b = base;
-      a.origin[k] = v;
-      b.direction[k] = v;
-      rays.push_back(a);
-      rays.push_back(b);
-    }
+  std::vector<Ray> rays = lightslab::test::non_finite_variants(base);
   rays.push_back({base.origin, glm::vec3(0.0f)});
   rays.push_back({base.origin, glm::vec3(-0.0f)});
   return rays;

@@ -52,6 +52,7 @@
 #include <lightslab/sample/texcoord2.hpp>
 
 #include "support/measure.hpp"
+#include "support/non_finite.hpp"
 #include "support/random.hpp"
 
 namespace ls = lightslab;
@@ -187,14 +188,7 @@ std::vector<Ray> extreme_rays(Rng& rng) {
   std::vector<Ray> rays;
   for (const FlagCase& f : flag_cases()) rays.push_back(f.ray);
   const Ray good{{0.2f, -0.3f, 2.0f}, glm::normalize(glm::vec3(-0.25f, 0.25f, -1.0f))};
-  for (int k = 0; k < 3; ++k)
-    for (const float v : {nan_, -nan_, inf, -inf}) {
-      Ray a = good, b = good;
-      a.origin[k] = v;
-      b.direction[k] = v;
-      rays.push_back(a);
-      rays.push_back(b);
-    }
+  for (const Ray& r : lightslab::test::non_finite_variants(good)) rays.push_back(r);
   rays.push_back({good.origin, glm::vec3(0.0f)});
   rays.push_back({good.origin, glm::vec3(-0.0f)});
   rays.push_back({{big, big, big}, -glm::normalize(glm::vec3(1.0f))});
@@ -353,18 +347,12 @@ TEST(HardInputs, TwoPlaneAtEveryScaleAndWithExtremeRays) {
   // overflow or lose every digit to rounding: any flag but invalid, finite coordinates.
   int invalid = 0;
   const Ray good{{0.2f, -0.3f, 2.0f}, glm::normalize(glm::vec3(-0.25f, 0.25f, -1.0f))};
-  for (int k = 0; k < 3; ++k)
-    for (const float v : {nan_, -nan_, inf, -inf}) {
-      Ray a = good, b = good;
-      a.origin[k] = v;
-      b.direction[k] = v;
-      for (const Ray& r : {a, b}) {
-        const ls::Encoded<4> e = p0.encode(r);
-        EXPECT_EQ(e.status, QueryStatus::invalid) << str(r);
-        EXPECT_EQ(e.coord, glm::vec4(0.0f)) << str(r);
-        ++invalid;
-      }
-    }
+  for (const Ray& r : lightslab::test::non_finite_variants(good)) {
+    const ls::Encoded<4> e = p0.encode(r);
+    EXPECT_EQ(e.status, QueryStatus::invalid) << str(r);
+    EXPECT_EQ(e.coord, glm::vec4(0.0f)) << str(r);
+    ++invalid;
+  }
   for (const Ray& r : {Ray{{big, big, big}, -glm::normalize(glm::vec3(1.0f))},
                        Ray{{-big, big, -big}, glm::normalize(glm::vec3(1.0f, -1.0f, 1.0f))}}) {
     const ls::Encoded<4> e = p0.encode(r);
@@ -596,17 +584,14 @@ TEST(HardInputs, SlabAtlasAndSlabFitting) {
 
   // NaN and infinity in a ray: invalid, coordinates 0.
   int invalid = 0;
+  for (const Ray& r : lightslab::test::non_finite_variants(Ray{{3.0f, 0.1f, 0.2f}, {-1.0f, 0.0f, 0.0f}})) {
+    const ls::Encoded<4> e = atlas.encode(r);
+    EXPECT_EQ(e.status, QueryStatus::invalid) << str(r);
+    EXPECT_EQ(e.coord, glm::vec4(0.0f)) << str(r);
+    ++invalid;
+  }
   for (int k = 0; k < 3; ++k)
     for (const float v : {nan_, -nan_, inf, -inf}) {
-      Ray a{{3.0f, 0.1f, 0.2f}, {-1.0f, 0.0f, 0.0f}}, b = a;
-      a.origin[k] = v;
-      b.direction[k] = v;
-      for (const Ray& r : {a, b}) {
-        const ls::Encoded<4> e = atlas.encode(r);
-        EXPECT_EQ(e.status, QueryStatus::invalid) << str(r);
-        EXPECT_EQ(e.coord, glm::vec4(0.0f)) << str(r);
-        ++invalid;
-      }
       glm::vec3 dir(0.1f, 0.2f, 0.3f);
       dir[k] = v;
       EXPECT_EQ(atlas.encode_fallback(dir).status, QueryStatus::invalid);
