@@ -201,10 +201,7 @@ class Surroundings {
     glm::vec3 dir = ray.direction;
     const float dm = std::max({std::abs(dir.x), std::abs(dir.y), std::abs(dir.z)});
     if (!(dm > 0.0f) || !finite(dir) || !finite(ray.origin)) return out;
-    if (!(dm >= 0x1p-60f && dm <= 0x1p60f)) {
-      const int k = -std::ilogb(dm);
-      dir = {std::ldexp(dir.x, k), std::ldexp(dir.y, k), std::ldexp(dir.z, k)};
-    }
+    if (!(dm >= 0x1p-60f && dm <= 0x1p60f)) dir = pow2_scaled(dir);
     const glm::vec3 d = dir / glm::length(dir);
     glm::vec3 org = ray.origin;
     float skipped = 0.0f;

@@ -191,10 +191,7 @@ class Tracer {
     }
     // A direction of denormal or huge length (whose square underflows or overflows) is scaled
     // by a power of two first: exactly the same unit direction as its rescaled self.
-    if (!(m >= 0x1p-60f && m <= 0x1p60f)) {
-      const int k = -std::ilogb(m);
-      d = {std::ldexp(d.x, k), std::ldexp(d.y, k), std::ldexp(d.z, k)};
-    }
+    if (!(m >= 0x1p-60f && m <= 0x1p60f)) d = pow2_scaled(d);
     s.d = d / glm::length(d);
     glm::dvec3 o = glm::dvec3(ray.origin) - origin_;
     if (std::max({std::abs(o.x), std::abs(o.y), std::abs(o.z)}) > far_) {

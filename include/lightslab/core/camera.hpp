@@ -102,13 +102,6 @@ class PinholeCamera {
   }
 
  private:
-  /// v times the power of two that brings its largest component into [1, 2) (v itself if zero).
-  static glm::vec3 pow2_scaled(const glm::vec3& v) noexcept {
-    const float m = std::fmax(std::fabs(v.x), std::fmax(std::fabs(v.y), std::fabs(v.z)));
-    if (!(m > 0.0f) || !(m <= 3.402823466e+38f)) return v;
-    const int k = -std::ilogb(m);
-    return {std::ldexp(v.x, k), std::ldexp(v.y, k), std::ldexp(v.z, k)};
-  }
 
   [[noreturn]] static void fail(const char* what) {
     std::ostringstream s;

@@ -27,6 +27,16 @@ inline bool all_finite(const glm::vec3& v) noexcept {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
 
+/// v times the power of two that brings its largest component into [1, 2), exactly (v itself
+/// when it is zero or not finite): the same direction, whose length squared neither underflows
+/// nor overflows, for vectors of any finite length, denormal to FLT_MAX.
+inline glm::vec3 pow2_scaled(const glm::vec3& v) noexcept {
+  const float m = std::fmax(std::fabs(v.x), std::fmax(std::fabs(v.y), std::fabs(v.z)));
+  if (!(m > 0.0f) || !(m <= 3.402823466e+38f)) return v;
+  const int k = -std::ilogb(m);
+  return {std::ldexp(v.x, k), std::ldexp(v.y, k), std::ldexp(v.z, k)};
+}
+
 /// An orthonormal right-handed frame: world = origin + x * e_x + y * e_y + z * e_z.
 struct Frame {
   glm::vec3 origin{0.0f};

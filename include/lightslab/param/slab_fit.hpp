@@ -66,8 +66,7 @@ inline Frame frame_for_axis(const glm::vec3& axis, const glm::vec3& origin = glm
   const float m = std::max({std::abs(axis.x), std::abs(axis.y), std::abs(axis.z)});
   if (!(m > 0.0f) || !all_finite(axis)) throw Error("frame_for_axis: the axis must be a finite non-zero vector");
   // scaled by a power of two first (exactly), so that any finite length, denormal to FLT_MAX, works
-  const int k = -std::ilogb(m);
-  const glm::vec3 a0{std::ldexp(axis.x, k), std::ldexp(axis.y, k), std::ldexp(axis.z, k)};
+  const glm::vec3 a0 = pow2_scaled(axis);
   const glm::vec3 z = a0 / glm::length(a0);
   // x: the world axis least aligned with z, made orthogonal; y = z cross x.
   const glm::vec3 a = std::abs(z.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);

@@ -228,9 +228,7 @@ class TwoPlane {
     if (m < 0x1p-60f && !(finite(e.coord.x) && finite(e.coord.y) && finite(e.coord.z) && finite(e.coord.w))) {
       // A tiny direction (denormal components: 1 / d.z overflows) stands for the same line as its
       // multiple by a power of two: encode that, its largest component in [1, 2).
-      const int k = -std::ilogb(m);
-      const glm::vec3 w{std::ldexp(ray.direction.x, k), std::ldexp(ray.direction.y, k), std::ldexp(ray.direction.z, k)};
-      dl = to_local(w);
+      dl = to_local(pow2_scaled(ray.direction));
       const glm::vec3 o = to_local(ray.origin - frame_.origin);
       const float inv_dz = 1.0f / dl.z;
       const float ts = (st_.z - o.z) * inv_dz, tu = (uv_.z - o.z) * inv_dz;
