@@ -202,3 +202,49 @@ TEST(VqTrain, ACodebookAsLargeAsTheFieldIsLosslessForFloatCodes) {
     EXPECT_EQ(differing, 0u);
   }
 }
+
+// The inverted file's batched search (search_batch: cell by cell for 2048 blocks at a time) is
+// the per-block search (nearest cell first) over the same cells: the same codeword for every
+// query, and the same distance, bit for bit, whatever the start; and a cell crowded with
+// codewords (half the codebook in one tight cluster) is split, so that no cell keeps most of it.
+TEST(VqTrain, BatchedInvertedFileSearchEqualsPerQuerySearchAndCrowdedCellsSplit) {
+  namespace vq = ls::detail::vq;
+  Rng rng("vq_ivf_batch");
+  constexpr std::size_t K = 1024, D = 12, n_cells = 32, n_queries = 3000;
+  vq::Matrix c(K, D);
+  for (std::size_t k = 0; k < K; ++k)
+    for (std::size_t j = 0; j < D; ++j)  // codewords 0..511 in a tight cluster, the rest spread out
+      c.row(k)[j] = k < K / 2 ? 0.3f + rng.uniformf(-0.01f, 0.01f) : rng.uniformf(-1.0f, 1.0f);
+  vq::InvertedFile ivf;
+  ivf.centres = vq::Matrix(n_cells, D);
+  for (std::size_t q = 0; q < n_cells; ++q) std::copy_n(c.row(K / 2 + q * (K / 2) / n_cells), c.stride, ivf.centres.row(q));
+  ivf.build(c, ls::Serial{});
+  EXPECT_GT(ivf.centres.rows, n_cells) << "the cluster's cell was not split";
+  std::size_t largest = 0;
+  for (std::size_t q = 0; q + 1 < ivf.cell_start.size(); ++q)
+    largest = std::max<std::size_t>(largest, ivf.cell_start[q + 1] - ivf.cell_start[q]);
+  EXPECT_LT(largest, K / 4) << "a cell still holds a large part of the codebook";
+  // building again (warm-started) starts from the coarse centres, not from the split ones
+  const std::size_t split = ivf.centres.rows;
+  ivf.build(c, ls::Serial{});
+  EXPECT_EQ(ivf.base, n_cells);
+  EXPECT_LE(ivf.centres.rows, 2 * split);
+
+  vq::Matrix x(n_queries, D);
+  for (std::size_t i = 0; i < n_queries; ++i)
+    for (std::size_t j = 0; j < D; ++j)
+      x.row(i)[j] = i % 3 == 0 ? 0.3f + rng.uniformf(-0.02f, 0.02f) : rng.uniformf(-1.2f, 1.2f);
+  for (const std::size_t budget : {std::size_t{1}, std::size_t{64}, std::size_t{400}}) {
+    std::vector<vq::Match> batch(n_queries), single(n_queries);
+    for (std::size_t i = 0; i < n_queries; ++i) {  // some queries start from a match, as in training
+      if (i % 2) batch[i] = {static_cast<std::uint32_t>(i % K), vq::dist2(x.row(i), c.row(i % K), c.stride, INFINITY)};
+      single[i] = ivf.search(x.row(i), budget, batch[i]);
+    }
+    ivf.search_batch(n_queries, [&](std::size_t j) { return static_cast<const float*>(x.row(j)); }, budget,
+                     batch.data());
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < n_queries; ++i)
+      differ += batch[i].index != single[i].index || std::memcmp(&batch[i].d2, &single[i].d2, sizeof(float)) != 0;
+    EXPECT_EQ(differ, 0u) << "budget " << budget;
+  }
+}

@@ -37,15 +37,20 @@
 ///
 /// **Coordinates.** Training and search run in the principal axes of the training blocks (a
 /// rotation: distances are unchanged, but the leading coordinates carry most of each distance,
-/// so the partial distance search gives up on most codewords after the first 16 floats).
+/// so the partial distance search gives up on most codewords after the first 8 floats).
 /// Encode and verify distortions are measured in the field's own coordinates.
 ///
 /// **Search.** `VqSearch::exhaustive` compares a block with every codeword (partial distance
 /// search: it stops summing a codeword once it is farther than the best so far).
 /// `VqSearch::pruned` is an inverted file: the codewords are grouped into sqrt(K) cells around
-/// coarse centres; a block is compared with the coarse centres, then with the codewords of its
-/// nearest cells, nearest first, until about `probes` * sqrt(K) codewords have been compared
-/// (a budget in codewords, not cells: cells are uneven). That is approximate; `verify_blocks` measures how much it costs:
+/// coarse centres (a cell holding more than twice its share of the codewords is split by k-means
+/// among them, so that no cell is a large part of the codebook); a block is compared with the
+/// centres, then with the codewords of its nearest cells until about `probes` * sqrt(K)
+/// codewords have been compared (a budget in codewords, not cells: cells are uneven). Blocks are
+/// searched 2048 at a time, cell by cell (each block's nearest cell first, for a tight bound,
+/// then the others), so a cell's codewords are read from memory once for all the blocks that
+/// visit it: the result is the same as searching block by block, nearest cell first.
+/// That is approximate; `verify_blocks` measures how much it costs:
 /// the same subset of blocks encoded both ways (VqReport::verify_*). `automatic` picks exhaustive
 /// up to 1024 codewords.
 ///
@@ -123,12 +128,34 @@ struct VqReport {
 namespace detail::vq {
 
 /// Squared distance of two D-float vectors (D a multiple of 8), giving up once it exceeds
-/// `bound` (checked every 16 floats): the result is then some value > bound.
+/// `bound` (checked after the first 8 floats, then every 16: in principal-axis coordinates the
+/// first carry most of the distance): the result is then some value > bound.
+/// (Eight lanes, lane k summing the squares of elements k, k + 8, ...: GCC's and Clang's vector
+/// extensions make them one 8-float vector, which the early exit keeps compilers from finding
+/// in the scalar loop; the same arithmetic lane by lane elsewhere.)
 inline float dist2(const float* a, const float* b, std::size_t D, float bound) noexcept {
+#if defined(__GNUC__)
+  typedef float v8 __attribute__((vector_size(32)));
+  v8 acc = {0, 0, 0, 0, 0, 0, 0, 0};
+  std::size_t i = 0;
+  while (i < D) {
+    const std::size_t end = std::min(D, i + (i == 0 ? 8 : 16));
+    for (; i < end; i += 8) {
+      v8 x, y;
+      std::memcpy(&x, a + i, sizeof x);
+      std::memcpy(&y, b + i, sizeof y);
+      const v8 d = x - y;
+      acc += d * d;
+    }
+    const float s = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+    if (s > bound) return s;
+  }
+  return ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+#else
   float acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
   std::size_t i = 0;
   while (i < D) {
-    const std::size_t end = std::min(D, i + 16);
+    const std::size_t end = std::min(D, i + (i == 0 ? 8 : 16));
     for (; i < end; i += 8)
       for (std::size_t k = 0; k < 8; ++k) {
         const float d = a[i + k] - b[i + k];
@@ -138,6 +165,7 @@ inline float dist2(const float* a, const float* b, std::size_t D, float bound) n
     if (s > bound) return s;
   }
   return ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+#endif
 }
 
 /// A set of D-float vectors, row-major, rows padded to a multiple of 8 floats with zeros.
@@ -182,15 +210,22 @@ inline Groups group_by(std::span<const std::uint32_t> label, std::size_t groups)
 
 /// The inverted file over a codebook: cells around coarse centres, each listing its codewords.
 struct InvertedFile {
-  Matrix centres;
+  Matrix centres;                                  ///< the coarse centres, then those split off
+  std::size_t base = 0;                            ///< coarse centres (set by the first build)
   std::vector<std::uint32_t> cell_start, members;  ///< members of cell c: [cell_start[c], cell_start[c+1])
   Matrix grouped;                                  ///< the codewords, in members order
 
   /// Groups codebook `c` around `centres`: one coarse Lloyd step (warm-started across calls),
+  /// cells of more than twice the mean number of codewords split (k-means on their codewords),
   /// then each codeword into the cell of its nearest centre.
   template <class E>
   void build(const Matrix& c, const E& exec) {
-    const std::size_t nc = centres.rows;
+    if (base == 0) base = centres.rows;
+    if (centres.rows != base) {  // drop the last call's split centres
+      centres.rows = base;
+      centres.data.resize(base * centres.stride);
+    }
+    std::size_t nc = centres.rows;
     std::vector<std::uint32_t> cell(c.rows);
     auto assign = [&] {
       parallel_for(exec, c.rows, 256, [&](std::size_t b, std::size_t e) {
@@ -214,6 +249,43 @@ struct InvertedFile {
             centres.row(q)[j] = static_cast<float>(sum[q * c.dim + j] / static_cast<double>(count[q]));
     }
     assign();
+    // Split crowded cells: the coarse centres follow the training blocks, the codewords the
+    // distortion, so one cell can hold thousands of codewords (an eighth of the codebook in a
+    // radiance field), each of which a query landing there would compare.
+    {
+      const std::size_t target = std::max<std::size_t>(8, (c.rows + nc - 1) / nc);
+      const Groups by = group_by(cell, nc);
+      std::vector<float> extra;  // rows of the new centres
+      for (std::size_t q = 0; q < nc; ++q) {
+        const std::size_t n = by.start[q + 1] - by.start[q];
+        if (n <= 2 * target) continue;
+        const std::size_t m = (n + target - 1) / target;
+        Matrix sub(m, c.dim);
+        for (std::size_t j = 0; j < m; ++j) std::copy_n(c.row(by.order[by.start[q] + j * n / m]), c.stride, sub.row(j));
+        std::vector<std::uint32_t> own(n);
+        for (int step = 0; step < 4; ++step) {
+          for (std::size_t i = 0; i < n; ++i) own[i] = nearest_exhaustive(sub, c.row(by.order[by.start[q] + i])).index;
+          std::vector<std::size_t> count(m, 0);
+          std::vector<double> acc(m * c.dim, 0.0);
+          for (std::size_t i = 0; i < n; ++i) {
+            ++count[own[i]];
+            const float* v = c.row(by.order[by.start[q] + i]);
+            for (std::size_t j = 0; j < c.dim; ++j) acc[own[i] * c.dim + j] += v[j];
+          }
+          for (std::size_t j = 0; j < m; ++j)
+            if (count[j])
+              for (std::size_t d = 0; d < c.dim; ++d) sub.row(j)[d] = static_cast<float>(acc[j * c.dim + d] / double(count[j]));
+        }
+        std::copy_n(sub.row(0), c.stride, centres.row(q));
+        for (std::size_t j = 1; j < m; ++j) extra.insert(extra.end(), sub.row(j), sub.row(j) + c.stride);
+      }
+      if (!extra.empty()) {
+        centres.data.insert(centres.data.end(), extra.begin(), extra.end());
+        centres.rows += extra.size() / centres.stride;
+        nc = centres.rows;
+        assign();
+      }
+    }
     Groups byc = group_by(cell, nc);
     cell_start = std::move(byc.start);
     const std::vector<std::uint32_t> all = std::move(byc.order);
@@ -256,11 +328,13 @@ struct InvertedFile {
     cell_start = std::move(new_start);
   }
 
-  /// The nearest codeword among the cells nearest to x, visited nearest first until `budget`
-  /// codewords have been compared (whole cells; at least 2, at most 64), or `best` if none is closer.
-  /// A budget in codewords rather than a number of cells bounds the work when cells are uneven.
-  Match search(const float* x, std::size_t budget, Match best) const noexcept {
-    constexpr std::size_t max_cells = 64;
+  static constexpr std::size_t max_cells = 64;
+
+  /// The cells search() visits for x, nearest first, into cells[0, n) (n returned, at most
+  /// max_cells): the cells nearest to x until `budget` codewords are in them (whole cells; at
+  /// least 2). A budget in codewords rather than a number of cells bounds the work when cells
+  /// are uneven.
+  std::size_t probe_cells(const float* x, std::size_t budget, std::uint32_t* cells) const noexcept {
     const std::size_t keep = std::min(centres.rows, max_cells);
     std::pair<float, std::uint32_t> near[max_cells];
     std::size_t have = 0;
@@ -276,17 +350,56 @@ struct InvertedFile {
       }
       near[i] = {d, static_cast<std::uint32_t>(q)};
     }
-    std::size_t visited = 0;
-    for (std::size_t p = 0; p < have && (visited < budget || p < 2); ++p) {  // at least 2 cells
-      const std::uint32_t q = near[p].second;
-      for (std::size_t i = cell_start[q]; i < cell_start[q + 1]; ++i) {
-        const float d = dist2(x, grouped.row(i), grouped.stride, best.d2);
-        const std::uint32_t k = members[i];
-        if (d < best.d2 || (d == best.d2 && k < best.index)) best = {k, d};
-      }
-      visited += cell_start[q + 1] - cell_start[q];
+    std::size_t visited = 0, n = 0;
+    for (std::size_t p = 0; p < have && (visited < budget || p < 2); ++p) {
+      cells[n++] = near[p].second;
+      visited += cell_start[near[p].second + 1] - cell_start[near[p].second];
     }
+    return n;
+  }
+
+  /// Compares x with the codewords of cell q, keeping the nearest in best (ties: lower index).
+  void scan(std::uint32_t q, const float* x, Match& best) const noexcept {
+    for (std::size_t i = cell_start[q]; i < cell_start[q + 1]; ++i) {
+      const float d = dist2(x, grouped.row(i), grouped.stride, best.d2);
+      const std::uint32_t k = members[i];
+      if (d < best.d2 || (d == best.d2 && k < best.index)) best = {k, d};
+    }
+  }
+
+  /// The nearest codeword among x's probe cells, or `best` if none is closer.
+  Match search(const float* x, std::size_t budget, Match best) const noexcept {
+    std::uint32_t cells[max_cells];
+    const std::size_t n = probe_cells(x, budget, cells);
+    for (std::size_t p = 0; p < n; ++p) scan(cells[p], x, best);
     return best;
+  }
+
+  /// search() for n queries at once, row(j) the j-th, best[j] its start and then its result:
+  /// the same results (the nearest over the same cells, ties to the lower index, whatever the
+  /// order of the comparisons), computed cell by cell: every query's nearest cell first (a tight
+  /// bound for the partial distances), then the rest, each cell's codewords read once for all
+  /// the queries that probe it rather than once per query (the codebook outgrows the caches).
+  template <class Row>
+  void search_batch(std::size_t n, const Row& row, std::size_t budget, Match* best) const {
+    const std::size_t nc = centres.rows;
+    std::vector<std::uint32_t> cells(n * max_cells), count(n);
+    for (std::size_t j = 0; j < n; ++j) count[j] = static_cast<std::uint32_t>(probe_cells(row(j), budget, &cells[j * max_cells]));
+    std::vector<std::uint32_t> start(nc + 1), fill, order;
+    for (const bool first : {true, false}) {
+      std::fill(start.begin(), start.end(), 0u);
+      for (std::size_t j = 0; j < n; ++j)
+        for (std::size_t p = first ? 0 : 1; p < (first ? std::min<std::size_t>(1, count[j]) : count[j]); ++p)
+          ++start[cells[j * max_cells + p] + 1];
+      for (std::size_t q = 0; q < nc; ++q) start[q + 1] += start[q];
+      fill.assign(start.begin(), start.end() - 1);
+      order.resize(start[nc]);
+      for (std::size_t j = 0; j < n; ++j)
+        for (std::size_t p = first ? 0 : 1; p < (first ? std::min<std::size_t>(1, count[j]) : count[j]); ++p)
+          order[fill[cells[j * max_cells + p]]++] = static_cast<std::uint32_t>(j);
+      for (std::size_t q = 0; q < nc; ++q)
+        for (std::size_t m = start[q]; m < start[q + 1]; ++m) scan(static_cast<std::uint32_t>(q), row(order[m]), best[order[m]]);
+    }
   }
 };
 
@@ -543,8 +656,6 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
 
   // ---- seeding ----------------------------------------------------------------------------------
   Matrix c(K, D);
-  std::vector<std::uint32_t> all(n_train);
-  std::iota(all.begin(), all.end(), 0u);
   InvertedFile ivf;
   if (n_train <= K) {  // every training block can be a codeword of its own
     for (std::size_t k = 0; k < K; ++k) std::copy_n(x.row(k < n_train ? k : 0), x.stride, c.row(k));
@@ -555,9 +666,15 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
     for (std::size_t i = 0; i < n_pool; ++i) pool[i] = static_cast<std::uint32_t>(i * n_train / n_pool);
     kmeanspp(x, pool, c, 0, K, rng);
   } else {
-    // coarse centres by k-means++ and a few Lloyd steps on the training sample
+    // coarse centres by k-means++ over every training block and a few Lloyd steps (seeding
+    // them from a pool of 64 blocks a cell instead was faster, but the cells were worse: the
+    // pruned search's encoding lost 0.27 dB against exhaustive search, bench/vq_bench K = 2^16)
     ivf.centres = Matrix(n_cells, D);
-    kmeanspp(x, all, ivf.centres, 0, n_cells, rng);
+    {
+      std::vector<std::uint32_t> all(n_train);
+      std::iota(all.begin(), all.end(), 0u);
+      kmeanspp(x, all, ivf.centres, 0, n_cells, rng);
+    }
     std::vector<std::uint32_t> cell(n_train);
     for (int step = 0; step < 4; ++step) {
       parallel_for(exec, n_train, 1024, [&](std::size_t b, std::size_t end) {
@@ -653,16 +770,22 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
     if (pruned) ivf.build(c, exec);
     std::vector<double> partial(n_chunks, 0.0);
     parallel_for(exec, n_chunks, 1, [&](std::size_t cb, std::size_t ce) {
+      std::vector<Match> found(chunk);
       for (std::size_t ch = cb; ch < ce; ++ch) {
+        const std::size_t i0 = ch * chunk, i1 = std::min(n_train, (ch + 1) * chunk);
+        for (std::size_t i = i0; i < i1; ++i)
+          found[i - i0] = have_assignment ? Match{assign[i], dist2(x.row(i), c.row(assign[i]), c.stride,
+                                                                   std::numeric_limits<float>::infinity())}
+                                          : Match{};
+        if (pruned)
+          ivf.search_batch(i1 - i0, [&](std::size_t j) { return x.row(i0 + j); }, budget, found.data());
+        else
+          for (std::size_t i = i0; i < i1; ++i) found[i - i0] = nearest_exhaustive(c, x.row(i), found[i - i0]);
         double s = 0.0;
-        for (std::size_t i = ch * chunk; i < std::min(n_train, (ch + 1) * chunk); ++i) {
-          Match start;
-          if (have_assignment)
-            start = {assign[i], dist2(x.row(i), c.row(assign[i]), c.stride, std::numeric_limits<float>::infinity())};
-          const Match n = search(x.row(i), start);
-          assign[i] = n.index;
-          dist[i] = n.d2;
-          s += n.d2;
+        for (std::size_t i = i0; i < i1; ++i) {
+          assign[i] = found[i - i0].index;
+          dist[i] = found[i - i0].d2;
+          s += found[i - i0].d2;
         }
         partial[ch] = s;
       }
@@ -759,15 +882,25 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
   for (std::size_t cb = 0; cb < n_enc_chunks; cb += report_every) {  // slices between progress reports
     const std::size_t ce = std::min(n_enc_chunks, cb + report_every);
     parallel_for(exec, ce - cb, 1, [&](std::size_t b0, std::size_t b1) {
-      std::vector<float> v(c.stride, 0.0f), vr(c.stride, 0.0f);
+      Matrix v(chunk, D), vr(chunk, D);
+      std::vector<Match> found(chunk);
       for (std::size_t ch = cb + b0; ch < cb + b1; ++ch) {
+        const std::size_t i0 = ch * chunk, i1 = std::min(n_blocks, (ch + 1) * chunk);
+        for (std::size_t b = i0; b < i1; ++b) {
+          block_vector(b, v.row(b - i0));
+          pca.rotate(v.row(b - i0), vr.row(b - i0));
+          found[b - i0] = Match{};
+        }
+        if (pruned)
+          ivf.search_batch(i1 - i0, [&](std::size_t j) { return static_cast<const float*>(vr.row(j)); }, budget,
+                           found.data());
+        else
+          for (std::size_t b = i0; b < i1; ++b) found[b - i0] = nearest_exhaustive(c, vr.row(b - i0));
         double s = 0.0;
-        for (std::size_t b = ch * chunk; b < std::min(n_blocks, (ch + 1) * chunk); ++b) {
-          block_vector(b, v.data());
-          pca.rotate(v.data(), vr.data());
-          const Match n = search(vr.data(), Match{});
-          indices[b] = static_cast<I>(n.index);
-          s += dist2(v.data(), cq.row(n.index), cq.stride, std::numeric_limits<float>::infinity());
+        for (std::size_t b = i0; b < i1; ++b) {
+          const std::uint32_t k = found[b - i0].index;
+          indices[b] = static_cast<I>(k);
+          s += dist2(v.row(b - i0), cq.row(k), cq.stride, std::numeric_limits<float>::infinity());
         }
         partial[ch] = s;
       }
