@@ -23,10 +23,12 @@
 // plus, on 20,000 evenly spaced blocks, the pruned search's distortion against exhaustive search's
 // (dB = 10 log10 of their ratio: the cost of the approximate search).
 //
-//   vq_bench [--quick] [--threads N] [--k K1,K2,...] [--field geometry|radiance|both]
+//   vq_bench [--quick] [--threads N] [--k K1,K2,...] [--probes P] [--field geometry|radiance|both]
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/bake/reference.hpp>
 #include <lightslab/io/environment.hpp>
+#include <lightslab/io/index_coding.hpp>
+#include <lightslab/io/vq_file.hpp>
 #include <lightslab/io/mesh.hpp>
 #include <lightslab/lightslab.hpp>
 #include <lightslab/param/slab_fit.hpp>
@@ -43,6 +45,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "common.hpp"
@@ -74,33 +77,67 @@ template <class S, class B = ls::Cpu<>>
 using Field = ls::LightField<S, ls::TwoPlane, B>;
 using Refl = Field<ls::Covered<ls::Reflection<ls::Half>>>;
 
-template <class F, class Env>
-std::pair<double, std::vector<glm::vec3>> frame(const F& field, const Env& env, const ls::PinholeCamera& cam,
-                                                const ls::Parallel& exec) {
-  ls::TwoPassRenderer<F, Refl, Env> r(field, nullptr, env);
-  r.render(cam, ls::shading::Refract{}, exec);
-  std::vector<double> t, p1;
-  for (int i = 0; i < 7; ++i) {
-    const auto t0 = Clock::now();
-    p1.push_back(r.render(cam, ls::shading::Refract{}, exec).pass1_ms);
-    t.push_back(seconds_since(t0) * 1e3);
+// The median times of `a` and `b` (ms), run alternately 9 times each after one warm-up of each:
+// both medians from the same stretch of this shared machine's time, so their ratio holds when
+// the machine's load changes between configurations.
+template <class A, class B>
+std::pair<double, double> paired_ms(A&& a, B&& b) {
+  a();
+  b();
+  std::vector<double> ta, tb;
+  for (int i = 0; i < 9; ++i) {
+    auto t0 = Clock::now();
+    a();
+    ta.push_back(seconds_since(t0) * 1e3);
+    t0 = Clock::now();
+    b();
+    tb.push_back(seconds_since(t0) * 1e3);
   }
-  std::fprintf(stderr, "  frame %.2f ms, pass 1 %.2f ms\n", median(t), median(p1));
-  return {median(t), r.frame().pixels};
+  return {median(ta), median(tb)};
 }
 
-template <class F>
-std::pair<double, std::vector<glm::vec3>> radiance_lookup(const F& field, const std::vector<ls::Ray>& rays,
-                                                          const ls::Parallel& exec) {
-  std::vector<glm::vec3> out(rays.size());
-  field.lookup(std::span<const ls::Ray>(rays), std::span(out), {}, ls::Linear{}, exec);
-  std::vector<double> t;
-  for (int i = 0; i < 7; ++i) {
-    const auto t0 = Clock::now();
-    field.lookup(std::span<const ls::Ray>(rays), std::span(out), {}, ls::Linear{}, exec);
-    t.push_back(seconds_since(t0) * 1e3);
-  }
-  return {median(t), out};
+// A two-pass frame (Refract) of `field` and of `dense` alternately: (field ms, dense ms, field's image).
+template <class F, class D, class Env>
+std::tuple<double, double, std::vector<glm::vec3>> frame(const F& field, const D& dense, const Env& env,
+                                                         const ls::PinholeCamera& cam, const ls::Parallel& exec) {
+  ls::TwoPassRenderer<F, Refl, Env> r(field, nullptr, env);
+  ls::TwoPassRenderer<D, Refl, Env> rd(dense, nullptr, env);
+  const auto [ms, dense_ms] = paired_ms([&] { r.render(cam, ls::shading::Refract{}, exec); },
+                                        [&] { rd.render(cam, ls::shading::Refract{}, exec); });
+  std::fprintf(stderr, "  frame %.2f ms (uncompressed %.2f ms)\n", ms, dense_ms);
+  return {ms, dense_ms, r.frame().pixels};
+}
+
+// The batch lookup of the camera's rays in `field` and in `dense` alternately, likewise.
+template <class F, class D>
+std::tuple<double, double, std::vector<glm::vec3>> radiance_lookup(const F& field, const D& dense,
+                                                                   const std::vector<ls::Ray>& rays,
+                                                                   const ls::Parallel& exec) {
+  std::vector<glm::vec3> out(rays.size()), out_dense(rays.size());
+  const auto [ms, dense_ms] = paired_ms(
+      [&] { field.lookup(std::span<const ls::Ray>(rays), std::span(out), {}, ls::Linear{}, exec); },
+      [&] { dense.lookup(std::span<const ls::Ray>(rays), std::span(out_dense), {}, ls::Linear{}, exec); });
+  return {ms, dense_ms, out};
+}
+
+// Storage of a VQ field: the index array entropy-coded with zstd (the file's level 12, the smaller
+// of byte planes and plain bytes, as save_vq_field keeps) and the sizes of the VQ file written
+// with those zstd index parts and with the ZIP-compressed 32-bit atlas instead.
+struct Stored {
+  double zstd = 0, file_zstd = 0, file_atlas = 0;
+};
+template <class V>
+Stored stored(const V& vq) {
+  Stored r;
+  const auto idx = vq.storage().indices();
+  r.zstd = double(std::min(ls::encode_indices(idx).size(), ls::encode_indices(idx, {.byte_planes = false}).size()));
+  const auto path = std::filesystem::temp_directory_path() / "lightslab_vq_bench.exr";
+  ls::save_vq_field(path, vq);
+  r.file_zstd = double(std::filesystem::file_size(path));
+  ls::save_vq_field(path, vq, {}, {.index_coding = ls::VqIndexCoding::atlas});
+  r.file_atlas = double(std::filesystem::file_size(path));
+  std::filesystem::remove(path);
+  return r;
 }
 
 }  // namespace
@@ -110,19 +147,22 @@ int main(int argc, char** argv) {
   unsigned threads = 2;
   std::vector<std::size_t> ks;
   std::string which = "both";
+  std::size_t probes = ls::VqOptions{}.probes;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--quick") {
       quick = true;
     } else if (a == "--threads" && i + 1 < argc) {
       threads = static_cast<unsigned>(std::stoul(argv[++i]));
+    } else if (a == "--probes" && i + 1 < argc) {
+      probes = std::stoul(argv[++i]);
     } else if (a == "--field" && i + 1 < argc) {
       which = argv[++i];
     } else if (a == "--k" && i + 1 < argc) {
       std::stringstream s(argv[++i]);
       for (std::string k; std::getline(s, k, ',');) ks.push_back(std::stoull(k));
     } else {
-      std::fprintf(stderr, "usage: vq_bench [--quick] [--threads N] [--k K1,K2,...] [--field geometry|radiance|both]\n");
+      std::fprintf(stderr, "usage: vq_bench [--quick] [--threads N] [--k K1,K2,...] [--probes P] [--field geometry|radiance|both]\n");
       return 2;
     }
   }
@@ -167,8 +207,8 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "reference and uncompressed renders ...\n");
   const auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
   const auto ref = ls::render_reference(scene, cam, env_fn, ls::shading::Refract{}, trace, exec);
-  const auto [geo_ms, geo_img] = frame(geo, env, cam, exec);
-  const auto [rad_ms, rad_img] = radiance_lookup(rad, rays, exec);
+  const auto [geo_ms, geo_ms_again, geo_img] = frame(geo, geo, env, cam, exec);
+  const auto [rad_ms, rad_ms_again, rad_img] = radiance_lookup(rad, rad, rays, exec);
   const auto m_dense = ls::compare_images(geo_img, ref.pixels, size, size, 1.0);
 
   std::printf("# vq_bench%s, %s, %u threads\n\n", quick ? " --quick" : "", cpu_model().c_str(), threads);
@@ -178,42 +218,54 @@ int main(int argc, char** argv) {
   std::printf("Uncompressed: geometry %.1f MiB, frame %.2f ms, PSNR against the reference %.2f dB; radiance %.1f "
               "MiB, lookup %.2f ms.\n\n",
               geo.size_bytes() / 1048576.0, geo_ms, m_dense.psnr_8bit, rad.size_bytes() / 1048576.0, rad_ms);
-  std::printf("| field | K | train s | encode s | iterations | raw/indices | raw/(indices+codebook) | PSNR vs "
-              "uncompressed dB | PSNR vs reference dB | ms | ms ratio | pruned vs exhaustive dB |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| field | K | train s | encode s | iterations | raw/indices | raw/(indices+codebook) | "
+              "raw/(zstd indices+codebook) | raw/file zstd | raw/file ZIP atlas | PSNR vs uncompressed dB | PSNR vs "
+              "reference dB | ms | ms ratio | pruned vs exhaustive dB |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::fflush(stdout);
   for (const std::size_t k : ks) {
     if (which != "radiance") {
       ls::VqReport rep;
       std::fprintf(stderr, "compress geometry, K = %zu ...\n", k);
-      const auto vq = ls::compress(geo, {.codebook_size = k, .verify_blocks = 20000}, &rep, exec);
-      const auto [ms, img] = frame(vq, env, cam, exec);
+      const auto vq = ls::compress(geo, {.codebook_size = k, .probes = probes, .verify_blocks = 20000}, &rep, exec);
+      const auto [ms, dense_ms, img] = frame(vq, geo, env, cam, exec);
       const auto a = ls::compare_images(img, geo_img, size, size, 1.0);
       const auto b = ls::compare_images(img, ref.pixels, size, size, 1.0);
-      std::printf("| geometry | %zu | %.1f | %.1f | %zu | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | %.3f |\n", k,
-                  rep.seed_seconds + rep.train_seconds, rep.encode_seconds, rep.distortion.size() - 1,
-                  double(geo.size_bytes()) / double(vq.storage().index_bytes()),
-                  double(geo.size_bytes()) / double(vq.size_bytes()), a.psnr_8bit, b.psnr_8bit, ms, ms / geo_ms,
+      const Stored z = stored(vq);
+      const double raw = double(geo.size_bytes());
+      std::printf("| geometry | %zu | %.1f | %.1f | %zu | %.1f | %.1f | %.1f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | "
+                  "%.3f |\n",
+                  k, rep.seed_seconds + rep.train_seconds, rep.encode_seconds, rep.distortion.size() - 1,
+                  raw / double(vq.storage().index_bytes()), raw / double(vq.size_bytes()),
+                  raw / (z.zstd + double(vq.storage().codebook_bytes())), raw / z.file_zstd, raw / z.file_atlas,
+                  a.psnr_8bit, b.psnr_8bit, ms, ms / dense_ms,
                   rep.verify_exhaustive_distortion > 0.0 ? 10.0 * std::log10(rep.verify_search_distortion / rep.verify_exhaustive_distortion) : 0.0);
       std::fflush(stdout);
     }
     if (which != "geometry") {
       ls::VqReport rep;
       std::fprintf(stderr, "compress radiance, K = %zu ...\n", k);
-      const auto vq = ls::compress(rad, {.codebook_size = k, .verify_blocks = 20000}, &rep, exec);
-      const auto [ms, img] = radiance_lookup(vq, rays, exec);
+      const auto vq = ls::compress(rad, {.codebook_size = k, .probes = probes, .verify_blocks = 20000}, &rep, exec);
+      const auto [ms, dense_ms, img] = radiance_lookup(vq, rad, rays, exec);
       const auto a = ls::compare_images(img, rad_img, size, size, 1.0);
-      std::printf("| radiance | %zu | %.1f | %.1f | %zu | %.1f | %.1f | %.2f | | %.2f | %.2f | %.3f |\n", k,
-                  rep.seed_seconds + rep.train_seconds, rep.encode_seconds, rep.distortion.size() - 1,
-                  double(rad.size_bytes()) / double(vq.storage().index_bytes()),
-                  double(rad.size_bytes()) / double(vq.size_bytes()), a.psnr_8bit, ms, ms / rad_ms,
+      const Stored z = stored(vq);
+      const double raw = double(rad.size_bytes());
+      std::printf("| radiance | %zu | %.1f | %.1f | %zu | %.1f | %.1f | %.1f | %.1f | %.1f | %.2f | | %.2f | %.2f | "
+                  "%.3f |\n",
+                  k, rep.seed_seconds + rep.train_seconds, rep.encode_seconds, rep.distortion.size() - 1,
+                  raw / double(vq.storage().index_bytes()), raw / double(vq.size_bytes()),
+                  raw / (z.zstd + double(vq.storage().codebook_bytes())), raw / z.file_zstd, raw / z.file_atlas,
+                  a.psnr_8bit, ms, ms / dense_ms,
                   rep.verify_exhaustive_distortion > 0.0 ? 10.0 * std::log10(rep.verify_search_distortion / rep.verify_exhaustive_distortion) : 0.0);
       std::fflush(stdout);
     }
   }
-  std::printf("\n(train s: seeding and Lloyd iterations on up to max(2^18, 4K) blocks; encode s: every block; "
-              "ms: median of 7 frames (geometry: two-pass, Refract) or batch lookups (radiance); ms ratio: "
-              "against the uncompressed field in the same run; last column: 10 log10 of the pruned search's "
+  std::printf("\n(raw: the uncompressed field in memory; zstd indices: the index array as a VQ file stores it "
+              "(zstd level 12, byte planes or not, the smaller); file zstd / ZIP atlas: the whole VQ file (codebook "
+              "ZIP-compressed, metadata) with zstd index parts (the default) or the 32-bit index atlas in ZIP; "
+              "train s: seeding and Lloyd iterations on up to max(2^18, 4K) blocks; encode s: every block; "
+              "ms: median of 9 frames (geometry: two-pass, Refract) or batch lookups (radiance); ms ratio: "
+              "against the uncompressed field's median, its frames alternating with these; last column: 10 log10 of the pruned search's "
               "distortion over exhaustive search's on 20,000 blocks, 0 when the search is exhaustive)\n");
   return 0;
 }

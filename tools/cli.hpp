@@ -530,7 +530,8 @@ struct RenderArgs {
 };
 
 struct CompressArgs {
-  std::string input, out, codebook, block = "2", search = "auto";
+  std::string input, out, codebook, block = "2", search = "auto", index_coding = "auto";
+  int zstd_level = 12;  // VqSaveOptions{}.zstd_level
   std::uint64_t seed = ls::VqOptions{}.seed;
   unsigned iterations = ls::VqOptions{}.max_iterations, threads = 0;
   std::size_t training_blocks = 0, probes = ls::VqOptions{}.probes, verify = 0;
@@ -556,7 +557,17 @@ struct CompressArgs {
     opt.verify_blocks = verify;
     return opt;
   }
-  void check() const { (void)options(); }
+  /// --index-coding and --zstd-level, checked (run_compress turns them into VqSaveOptions).
+  void check_index_coding() const {
+    if (index_coding != "auto" && index_coding != "atlas" && index_coding != "zstd" && index_coding != "zstd-planes")
+      throw UsageError("--index-coding: '" + index_coding + "' is not auto, atlas, zstd or zstd-planes");
+    if (zstd_level < 1 || zstd_level > 22)
+      throw UsageError("--zstd-level: " + std::to_string(zstd_level) + " is not in [1, 22]");
+  }
+  void check() const {
+    (void)options();
+    check_index_coding();
+  }
 };
 
 struct ReferenceArgs {
@@ -724,6 +735,10 @@ struct CommandLine {
                    "the pruned search compares about P x sqrt(codebook) codewords per block (default 12)");
     cz->add_option("--verify", compress_args.verify,
                    "encode this many blocks both with the search used and exhaustively, and print both distortions");
+    cz->add_option("--index-coding", compress_args.index_coding,
+                   "how the file stores the index arrays: auto (default: the smaller zstd stream), zstd, "
+                   "zstd-planes (zstd over byte planes) or atlas (an EXR image of 32-bit indices, ZIP)");
+    cz->add_option("--zstd-level", compress_args.zstd_level, "zstd level, 1 to 22 (default 12)");
     cz->add_option("--threads", compress_args.threads, "threads (default: all)");
     cz->add_flag("--quiet", compress_args.quiet, "no progress and no summary");
     cz->add_option("-o,--output", compress_args.out, "output VQ field (.exr)");

@@ -1283,6 +1283,23 @@ std::uint64_t vq_slab_bytes(const ls::FieldHeader& h, std::size_t k, std::size_t
   return blocks * (h.vq.index_bits / 8) + h.vq.codebook_sizes[k] * volume * sample_bytes;
 }
 
+/// "12 B", "1.5 KiB", "2.25 MiB", "1.10 GiB".
+std::string human_bytes(std::uint64_t n) {
+  char b[32];
+  if (n < 1024) std::snprintf(b, sizeof b, "%llu B", static_cast<unsigned long long>(n));
+  else if (n < 1024ull * 1024) std::snprintf(b, sizeof b, "%.1f KiB", double(n) / 1024.0);
+  else if (n < 1024ull * 1024 * 1024) std::snprintf(b, sizeof b, "%.2f MiB", double(n) / (1024.0 * 1024.0));
+  else std::snprintf(b, sizeof b, "%.2f GiB", double(n) / (1024.0 * 1024.0 * 1024.0));
+  return b;
+}
+
+/// "zstd-planes (1.2 KiB of stream)" or "atlas": how slab k's index part is stored.
+std::string index_coding_desc(const ls::FieldHeader& h, std::size_t k) {
+  std::string d(ls::index_coding_name(h.vq.index_codings[k]));
+  if (h.vq.stream_bytes[k] > 0) d += " (" + human_bytes(h.vq.stream_bytes[k]) + " of stream)";
+  return d;
+}
+
 template <class Set>
 void query_rays(const Set& set) {
   using S = typename Set::sample_type;
@@ -1372,6 +1389,12 @@ int run_info(const std::string& path, bool json) {
                   b[3], h.vq.index_bits);
       for (std::size_t k = 0; k < h.vq.codebook_sizes.size(); ++k)
         std::printf("%s%llu", k ? ", " : "", static_cast<unsigned long long>(h.vq.codebook_sizes[k]));
+      std::printf("], \"index_codings\": [");
+      for (std::size_t k = 0; k < h.vq.index_codings.size(); ++k)
+        std::printf("%s\"%s\"", k ? ", " : "", std::string(ls::index_coding_name(h.vq.index_codings[k])).c_str());
+      std::printf("], \"stream_bytes\": [");
+      for (std::size_t k = 0; k < h.vq.stream_bytes.size(); ++k)
+        std::printf("%s%llu", k ? ", " : "", static_cast<unsigned long long>(h.vq.stream_bytes[k]));
       std::printf("], \"bytes\": %llu},\n", static_cast<unsigned long long>(vq_total));
     }
     std::printf("  \"parameterization\": \"two_plane\",\n  \"samples\": %llu,\n  \"bytes\": %llu,\n",
@@ -1403,8 +1426,11 @@ int run_info(const std::string& path, bool json) {
   std::printf("  code %s, precision %s, parameterization two_plane\n", std::string(ls::code_name(h.code, h.covered)).c_str(),
               std::string(ls::precision_name(h.precision)).c_str());
   if (vq) {
-    std::printf("  storage vq: blocks of %u x %u x %u x %u samples (u, v, s, t), %u-bit indices\n", b[0], b[1], b[2],
-                b[3], h.vq.index_bits);
+    std::printf("  storage vq: blocks of %u x %u x %u x %u samples (u, v, s, t), %u-bit indices; index coding", b[0],
+                b[1], b[2], b[3], h.vq.index_bits);
+    for (std::size_t k = 0; k < h.vq.index_codings.size(); ++k)
+      std::printf("%s slab %zu %s", k ? "," : "", k, index_coding_desc(h, k).c_str());
+    std::printf("\n");
     std::printf("  %zu slab(s), %llu samples, %.2f MiB in memory compressed (%.2f MiB dense, ratio %.2f)\n",
                 h.slabs.size(), static_cast<unsigned long long>(h.samples()), double(vq_total) / (1024.0 * 1024.0),
                 double(bytes) / (1024.0 * 1024.0), double(bytes) / double(vq_total));
@@ -1735,16 +1761,6 @@ int run_render(const RenderArgs& a) {
 // ---- compress ---------------------------------------------------------------------------------
 
 
-
-std::string human_bytes(std::uint64_t n) {
-  char b[32];
-  if (n < 1024) std::snprintf(b, sizeof b, "%llu B", static_cast<unsigned long long>(n));
-  else if (n < 1024ull * 1024) std::snprintf(b, sizeof b, "%.1f KiB", double(n) / 1024.0);
-  else if (n < 1024ull * 1024 * 1024) std::snprintf(b, sizeof b, "%.2f MiB", double(n) / (1024.0 * 1024.0));
-  else std::snprintf(b, sizeof b, "%.2f GiB", double(n) / (1024.0 * 1024.0 * 1024.0));
-  return b;
-}
-
 /// compress's progress on standard error: a bar updated in place on a terminal, else one line
 /// per stage. Checks for Ctrl-C (compress calls it from the calling thread, between steps).
 struct VqProgressPrinter {
@@ -1814,11 +1830,21 @@ int compress_as(const CompressArgs& a, const ls::FieldHeader& h, const ls::SlabS
   if (h.precision != ls::Precision::f16)
     info.extra["vq.source_precision"] = std::string(ls::precision_name(h.precision));
   const auto in = fs::file_size(a.input);  // before writing: -o may name the input
-  ls::save_vq_field(a.out, slabs, info);
+  a.check_index_coding();
+  static_assert(ls::VqSaveOptions{}.zstd_level == 12, "CompressArgs::zstd_level's default is the library's");
+  ls::VqSaveOptions save{.zstd_level = a.zstd_level};
+  if (a.index_coding == "atlas") save.index_coding = ls::VqIndexCoding::atlas;
+  if (a.index_coding == "zstd") save.index_coding = ls::VqIndexCoding::zstd;
+  if (a.index_coding == "zstd-planes") save.index_coding = ls::VqIndexCoding::zstd_planes;
+  ls::save_vq_field(a.out, slabs, info, save);
   if (!a.quiet) {
     const auto out = fs::file_size(a.out);
-    std::printf("file %s -> %s (ratio %.2f)\n  wrote %s\n", human_bytes(in).c_str(), human_bytes(out).c_str(),
-                double(in) / double(out), a.out.c_str());
+    const ls::FieldHeader written = ls::read_field_header(a.out);
+    std::printf("file %s -> %s (ratio %.2f); index coding", human_bytes(in).c_str(), human_bytes(out).c_str(),
+                double(in) / double(out));
+    for (std::size_t k = 0; k < written.vq.index_codings.size(); ++k)
+      std::printf("%s slab %zu %s", k ? "," : "", k, index_coding_desc(written, k).c_str());
+    std::printf("\n  wrote %s\n", a.out.c_str());
   }
   return 0;
 }

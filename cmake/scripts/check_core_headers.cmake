@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 # ctest: headers outside io/, bake/ (embree/) and gl/ must not include OpenImageIO, Embree, TBB,
-# OpenGL/EGL, tinyobjloader, tinygltf, Draco or a component header (they would compile here anyway:
+# OpenGL/EGL, tinyobjloader, tinygltf, zstd, Draco or a component header (they would compile here anyway:
 # those headers live in /usr/include, so the header check alone cannot catch it).
 #   cmake -DINCLUDE_DIR=<repo>/include -P check_core_headers.cmake
 cmake_minimum_required(VERSION 3.25)
@@ -13,7 +13,7 @@ foreach(_h IN LISTS _headers)
   file(STRINGS "${INCLUDE_DIR}/${_h}" _incs REGEX "^[ \t]*#[ \t]*include")
   foreach(_inc IN LISTS _incs)
     if(_inc MATCHES "<(OpenImageIO|embree[0-9]|tbb|oneapi|GL|GLES[0-9]*|EGL|KHR|epoxy|glad|draco)/"
-       OR _inc MATCHES "<(tiny_obj_loader|tiny_gltf)\\.h>"
+       OR _inc MATCHES "<(tiny_obj_loader|tiny_gltf|zstd)\\.h>"
        OR _inc MATCHES "[\"<]([./]*/)?(lightslab/)?(io|oiio|bake|embree|gl)/")
       string(STRIP "${_inc}" _inc)
       list(APPEND _bad "  include/${_h}: ${_inc}")

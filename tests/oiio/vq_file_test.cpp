@@ -39,6 +39,7 @@ using lightslab::test::ExrPart;
 using lightslab::test::rewrite;
 using lightslab::test::Rng;
 using ::testing::AllOf;
+using ::testing::AnyOf;
 using ::testing::HasSubstr;
 
 namespace {
@@ -233,6 +234,26 @@ TYPED_TEST(VqFileTyped, RoundTripIsBitExactOverTwoSlabsWithOddExtents) {
   const fs::path again = this->dir_ / "again.exr";
   ls::save_vq_field(again, back);
   EXPECT_EQ(bytes_of(again), bytes_of(path));
+  // Every index coding round-trips bit-exactly, and says which it is.
+  for (const ls::VqIndexCoding c : {ls::VqIndexCoding::atlas, ls::VqIndexCoding::zstd, ls::VqIndexCoding::zstd_planes}) {
+    const std::string name(ls::index_coding_name(c));
+    const fs::path coded = this->dir_ / ("coded-" + name + ".exr");
+    ls::save_vq_field(coded, slabs, some_info, {.index_coding = c, .zstd_level = 3});
+    const ls::FieldHeader hc = ls::read_field_header(coded);
+    EXPECT_EQ(hc.vq.index_codings, (std::vector<ls::VqIndexCoding>{c, c})) << name;
+    EXPECT_EQ(hc.vq.stream_bytes[0] == 0, c == ls::VqIndexCoding::atlas) << name;
+    const ls::VqFieldFile<S> cb = ls::load_vq_field<S>(coded);
+    ASSERT_EQ(cb.slabs.size(), 2u) << name;
+    for (std::size_t k = 0; k < 2; ++k) expect_same_vq(cb.slabs[k], slabs[k], name + " slab " + std::to_string(k));
+  }
+  // The default is the smaller zstd stream per slab.
+  for (std::size_t k = 0; k < 2; ++k) {
+    const auto idx = slabs[k].storage().indices();
+    const std::size_t planes = ls::encode_indices(idx, {.byte_planes = true}).size();
+    const std::size_t plain = ls::encode_indices(idx, {.byte_planes = false}).size();
+    EXPECT_EQ(h.vq.index_codings[k], plain < planes ? ls::VqIndexCoding::zstd : ls::VqIndexCoding::zstd_planes) << k;
+    EXPECT_EQ(h.vq.stream_bytes[k], std::min(plain, planes)) << k;
+  }
   const fs::path one = this->dir_ / "one.exr", one_again = this->dir_ / "one-again.exr";
   ls::save_vq_field(one, slabs[1]);
   ls::save_vq_field(one_again, back.slabs[1]);
@@ -296,7 +317,7 @@ TEST_F(VqFile, LayoutAsDocumented) {
       for (std::uint32_t v = 0; v < 2; ++v)
         for (std::uint32_t u = 0; u < 3; ++u) st.set_index({u, v, s, t}, static_cast<std::uint16_t>(want_index(u, v, s, t)));
   const fs::path path = dir_ / "layout.exr";
-  ls::save_vq_field(path, VqField<S>(p, std::move(st)), some_info);
+  ls::save_vq_field(path, VqField<S>(p, std::move(st)), some_info, {.index_coding = ls::VqIndexCoding::atlas});
 
   auto in = OIIO::ImageInput::open(path.string());
   ASSERT_TRUE(in);
@@ -391,7 +412,7 @@ class VqCorrupt : public VqFile {
     Rng rng("vq-file-corrupt");
     slabs_ = random_vq_slabs<S>(rng);
     good_ = dir_ / "good.exr";
-    ls::save_vq_field(good_, slabs_, ls::FieldInfo{.object = "x"});
+    ls::save_vq_field(good_, slabs_, ls::FieldInfo{.object = "x"}, {.index_coding = ls::VqIndexCoding::atlas});
     bad_ = dir_ / "bad.exr";
   }
   /// The error of loading `bad_` after rewriting `good_` through `mutate`.
@@ -586,6 +607,144 @@ TEST_F(VqCorrupt, TruncatedFilesAreRefused) {
     }
     EXPECT_THAT(error_of([&] { (void)ls::load_vq_field<S>(bad_); }), HasSubstr(who())) << n << " bytes";
   }
+}
+
+// ---- zstd index parts ---------------------------------------------------------------------------
+
+class VqZstdCorrupt : public VqCorrupt {
+ protected:
+  void SetUp() override {
+    VqCorrupt::SetUp();
+    zstd_ = dir_ / "zstd.exr";
+    ls::save_vq_field(zstd_, slabs_, ls::FieldInfo{.object = "x"}, {.index_coding = ls::VqIndexCoding::zstd_planes});
+  }
+  /// The error of loading `bad_` after rewriting the zstd file through `mutate`.
+  std::string zstd_error(const std::function<void(std::vector<ExrPart>&)>& mutate) {
+    rewrite(zstd_, bad_, mutate);
+    return error_of([&] { (void)ls::load_vq_field<S>(bad_); });
+  }
+  /// Replaces part 0's stream by `bytes` (padded with `pad` bytes of value `pad_value`), as the
+  /// writer lays it out, with every part's display window grown or shrunk to match.
+  static void set_stream(std::vector<ExrPart>& parts, const std::vector<std::byte>& bytes, std::size_t pad = 0,
+                         std::uint8_t pad_value = 0) {
+    ExrPart& p = parts[0];
+    const glm::ivec2 e = ls::vq_stream_extent(bytes.size());
+    p.spec.width = e.x;
+    p.spec.height = e.y;
+    p.spec.tile_width = e.x;
+    p.spec.tile_height = std::min(e.y, 16);
+    p.spec.attribute("lightslab:vq.index_stream_bytes", static_cast<int>(bytes.size()));
+    p.pixels.assign(static_cast<std::size_t>(e.x) * static_cast<std::size_t>(e.y) * 4u, 0);
+    std::memcpy(p.pixels.data(), bytes.data(), bytes.size());
+    for (std::size_t i = 0; i < pad; ++i) p.pixels[bytes.size() + i] = pad_value;
+    int w = 0, h = 0;
+    for (const ExrPart& q : parts) {
+      w = std::max(w, q.spec.width);
+      h = std::max(h, q.spec.height);
+    }
+    for (ExrPart& q : parts) {
+      q.spec.full_width = w;
+      q.spec.full_height = h;
+    }
+  }
+  std::vector<std::uint16_t> indices0() const {
+    const auto i = slabs_[0].storage().indices();
+    return {i.begin(), i.end()};
+  }
+  fs::path zstd_;
+};
+
+TEST_F(VqZstdCorrupt, TheLayoutIsAsDocumented) {
+  const std::vector<ExrPart> parts = ls::test::read_exr(zstd_);
+  ASSERT_EQ(parts.size(), 4u);
+  for (const std::size_t k : {0u, 1u}) {
+    const ExrPart& p = parts[2 * k];
+    EXPECT_EQ(p.spec.get_string_attribute("lightslab:vq.index_coding"), "zstd-planes");
+    EXPECT_EQ(p.spec.get_string_attribute("compression"), "none");
+    ASSERT_EQ(p.spec.nchannels, 1);
+    EXPECT_EQ(p.spec.channelnames[0], "zstd");
+    EXPECT_EQ(p.type, OIIO::TypeDesc::UINT);
+    const int n = p.spec.get_int_attribute("lightslab:vq.index_stream_bytes");
+    const glm::ivec2 e = ls::vq_stream_extent(static_cast<std::uint64_t>(n));
+    EXPECT_EQ(p.spec.width, e.x);
+    EXPECT_EQ(p.spec.height, e.y);
+    // The pixels' bytes are the stream (little-endian words), then zeros: decoded independently.
+    const auto idx = slabs_[k].storage().indices();
+    const std::vector<std::byte> want = ls::encode_indices(idx, {.level = 12, .byte_planes = true});
+    ASSERT_EQ(static_cast<std::size_t>(n), want.size());
+    ASSERT_TRUE(std::endian::native == std::endian::little);
+    EXPECT_EQ(std::memcmp(p.pixels.data(), want.data(), want.size()), 0);
+    for (std::size_t b = want.size(); b < p.pixels.size(); ++b) EXPECT_EQ(p.pixels[b], 0u) << b;
+    std::vector<std::uint16_t> got(idx.size());
+    ls::decode_indices(std::span<const std::byte>(want), std::span(got), "test");
+    EXPECT_TRUE(std::equal(got.begin(), got.end(), idx.begin(), idx.end()));
+  }
+}
+
+TEST_F(VqZstdCorrupt, DamagedStreamsAreRefused) {
+  const std::string at = who() + "slab 0 indices: ";
+  const std::vector<std::uint16_t> idx = indices0();
+  const std::vector<std::byte> good = ls::encode_indices(std::span<const std::uint16_t>(idx));
+  EXPECT_NO_THROW(rewrite(zstd_, bad_, [&](auto& parts) { set_stream(parts, good); }));
+  EXPECT_NO_THROW((void)ls::load_vq_field<S>(bad_));
+  // not zstd at all
+  EXPECT_EQ(zstd_error([&](auto& parts) { set_stream(parts, std::vector<std::byte>(13, std::byte{0xab})); }),
+            at + "not a zstd frame");
+  // a frame of another size
+  const std::vector<std::uint16_t> ten(10, 1);
+  EXPECT_EQ(zstd_error([&](auto& parts) { set_stream(parts, ls::encode_indices(std::span<const std::uint16_t>(ten))); }),
+            at + "the zstd frame holds 20 bytes, not the " + std::to_string(2 * idx.size()) + " of " +
+                std::to_string(idx.size()) + " 16-bit indices");
+  // trailing bytes after the frame
+  std::vector<std::byte> longer = good;
+  longer.insert(longer.end(), 3, std::byte{7});
+  EXPECT_EQ(zstd_error([&](auto& parts) { set_stream(parts, longer); }), at + "3 bytes after the zstd frame (the stream is one frame)");
+  // the frame cut short
+  std::vector<std::byte> shorter(good.begin(), good.end() - 5);
+  EXPECT_THAT(zstd_error([&](auto& parts) { set_stream(parts, shorter); }), HasSubstr(at + "zstd: "));
+  // a byte changed inside the frame: the checksum (or the decoder) catches it
+  for (const std::size_t where : {good.size() / 2, good.size() - 2}) {
+    std::vector<std::byte> flipped = good;
+    flipped[where] ^= std::byte{0x5a};
+    EXPECT_THAT(zstd_error([&](auto& parts) { set_stream(parts, flipped); }), HasSubstr(at + "zstd: ")) << where;
+  }
+  // nonzero padding after the stream
+  if (good.size() % 4 != 0) {
+    EXPECT_EQ(zstd_error([&](auto& parts) { set_stream(parts, good, 1, 9); }),
+              at + "nonzero padding after the " + std::to_string(good.size()) +
+                  " bytes of the zstd stream (lightslab:vq.index_stream_bytes)");
+  }
+  // a well-formed stream with an index at K
+  std::vector<std::uint16_t> wrong = idx;
+  ASSERT_EQ(slabs_[0].storage().block_extents(), (ls::Extents<4>{4, 1, 2, 3}));
+  wrong[1 + 4 * (0 + 1 * (1 + 2 * 0))] = 37;  // block (1, 0, 1, 0), dimension 0 fastest
+  EXPECT_EQ(zstd_error([&](auto& parts) { set_stream(parts, ls::encode_indices(std::span<const std::uint16_t>(wrong))); }),
+            at + "block (u,v,s,t) = (1, 0, 1, 0) has codeword index 37, but lightslab:vq.codebook_size is 37");
+}
+
+TEST_F(VqZstdCorrupt, TheCodingAttributesAreChecked) {
+  const std::string at = who() + "slab 0 indices: ";
+  EXPECT_EQ(zstd_error([](auto& parts) { parts[0].spec.attribute("lightslab:vq.index_coding", "lz4"); }),
+            at + "lightslab:vq.index_coding: unknown index coding 'lz4' (expected atlas, zstd or zstd-planes)");
+  EXPECT_EQ(zstd_error([](auto& parts) { parts[0].spec.erase_attribute("lightslab:vq.index_stream_bytes"); }),
+            at + "lightslab:vq.index_stream_bytes: missing");
+  EXPECT_EQ(zstd_error([](auto& parts) { parts[0].spec.attribute("lightslab:vq.index_stream_bytes", 0); }),
+            at + "lightslab:vq.index_stream_bytes: 0 (must be at least 1)");
+  EXPECT_THAT(zstd_error([](auto& parts) {
+                const int n = parts[0].spec.get_int_attribute("lightslab:vq.index_stream_bytes");
+                parts[0].spec.attribute("lightslab:vq.index_stream_bytes", n + 4);
+              }),
+              HasSubstr(at + "data window "));
+  // the plain-bytes stream read as byte planes (the coding attribute is what says how)
+  EXPECT_THAT(zstd_error([](auto& parts) { parts[0].spec.attribute("lightslab:vq.index_coding", "zstd"); }),
+              AnyOf(HasSubstr("has codeword index"), HasSubstr(at)));
+  // an atlas part must not claim a stream, and a stream part is not an atlas
+  EXPECT_EQ(load_error([](auto& parts) { parts[0].spec.attribute("lightslab:vq.index_stream_bytes", 12); }),
+            who() + "slab 0 indices: lightslab:vq.index_stream_bytes: set, but the index coding is atlas (no stream)");
+  EXPECT_THAT(zstd_error([](auto& parts) { parts[0].spec.attribute("lightslab:vq.index_coding", "atlas"); }),
+              HasSubstr(at + "lightslab:vq.index_stream_bytes: set, but the index coding is atlas"));
+  EXPECT_THAT(zstd_error([](auto& parts) { parts[0].spec.channelnames[0] = "index"; }),
+              HasSubstr(at + "channels: 'zstd' is missing"));
 }
 
 TEST_F(VqCorrupt, DenseAndVqFilesAreToldApart) {

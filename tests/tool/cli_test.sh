@@ -131,12 +131,12 @@ grep -q "leaks" bake.txt || fail "bake summary"
 # fields is measured in bench/vq_bench); the lossless case below is exact.
 "$tool" compress sphere.exr --codebook 64 --seed 7 --iterations 4 -o sphere.vq.exr > compress.txt 2> compress_err.txt
 grep -qE '^slab 0: codebook 64, 4096 blocks, 4096 training blocks, [1-4] iteration\(s\), distortion [0-9.e+-]+ seeded -> [0-9.e+-]+ last, encode distortion [0-9.e+-]+, exhaustive search, train [0-9.]+ s, encode [0-9.]+ s, memory 512.0 KiB dense -> [0-9.]+ KiB vq \(ratio [0-9.]+\)$' compress.txt || { cat compress.txt >&2; fail "compress: slab line"; }
-grep -qE '^file [0-9.]+ KiB -> [0-9.]+ KiB \(ratio [0-9.]+\)$' compress.txt || fail "compress: file sizes"
+grep -qE '^file [0-9.]+ KiB -> [0-9.]+ KiB \(ratio [0-9.]+\); index coding slab 0 zstd(-planes)? \([0-9.]+ (B|KiB) of stream\)$' compress.txt || { cat compress.txt >&2; fail "compress: file sizes"; }
 grep -q "converted" compress.txt && fail "compress converted an f16 field"
 for stage in seeding training encoding; do grep -q "slab 0 \[1/1\] $stage" compress_err.txt || fail "compress: no '$stage' line on stderr"; done
 "$tool" info sphere.vq.exr > vq_info.txt
 grep -q "code covered_direction3, precision f16" vq_info.txt || fail "info (VQ): code/precision"
-grep -q "storage vq: blocks of 2 x 2 x 2 x 2 samples (u, v, s, t), 16-bit indices" vq_info.txt || fail "info (VQ): storage"
+grep -qE "storage vq: blocks of 2 x 2 x 2 x 2 samples \(u, v, s, t\), 16-bit indices; index coding slab 0 zstd(-planes)? \(" vq_info.txt || fail "info (VQ): storage"
 grep -q "codebook 64 codewords, 4096 blocks" vq_info.txt || fail "info (VQ): codebook"
 grep -q "stats.segments" vq_info.txt || fail "compress did not keep the field's info"
 grep -q "storage" info.txt && fail "info (dense) prints a VQ storage line"
@@ -144,6 +144,16 @@ grep -q "storage" info.txt && fail "info (dense) prints a VQ storage line"
 grep -q '"storage": "vq"' vq_info.json && grep -q '"codebook_sizes": \[64\]' vq_info.json || fail "info --json (VQ)"
 if command -v python3 >/dev/null; then python3 -m json.tool vq_info.json > /dev/null || fail "info --json (VQ) is not JSON"; fi
 "$tool" query sphere.vq.exr < rays.txt > q_vq.txt
+# The index coding changes the file, not the field: every coding queries the same.
+for coding in atlas zstd zstd-planes; do
+  "$tool" compress sphere.exr --codebook 64 --seed 7 --iterations 4 --index-coding $coding --zstd-level 3 --quiet -o "sphere.$coding.exr"
+  "$tool" info "sphere.$coding.exr" --json | grep -q "\"index_codings\": \[\"$coding\"\]" || fail "compress --index-coding $coding: info"
+  "$tool" query "sphere.$coding.exr" < rays.txt > "q_$coding.txt"
+  cmp -s q_vq.txt "q_$coding.txt" || fail "query of a VQ file with index coding $coding differs"
+done
+[[ $(stat -c %s sphere.zstd.exr) -lt $(stat -c %s sphere.atlas.exr) ]] || fail "zstd index coding is not smaller than the atlas"
+expect_error 2 "is not auto, atlas, zstd or zstd-planes" "$tool" compress sphere.exr --codebook 4 --index-coding lz4 -o x.exr
+expect_error 2 "--zstd-level: 23 is not in" "$tool" compress sphere.exr --codebook 4 --zstd-level 23 -o x.exr
 [[ $(wc -l < q_vq.txt) == $(wc -l < rays.txt) ]] || fail "query (VQ): one line per ray"
 tail -n 1 q_vq.txt | grep -q ' outside$' || fail "query (VQ): outside"
 paste -d ' ' queried.txt q_vq.txt | awk '

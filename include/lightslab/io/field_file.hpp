@@ -177,6 +177,8 @@ inline constexpr const char* vq_codebook_size = "lightslab:vq.codebook_size";
 inline constexpr const char* vq_block_uv = "lightslab:vq.block.uv";
 inline constexpr const char* vq_block_st = "lightslab:vq.block.st";
 inline constexpr const char* vq_index_bits = "lightslab:vq.index_bits";
+inline constexpr const char* vq_index_coding = "lightslab:vq.index_coding";
+inline constexpr const char* vq_index_stream_bytes = "lightslab:vq.index_stream_bytes";
 }  // namespace field_key
 
 /// How a file stores its samples: dense (this header) or vector-quantized (io/vq_file.hpp).
@@ -187,8 +189,34 @@ constexpr std::string_view storage_name(FieldStorage s) noexcept {
 }
 /// The most samples in one block of a VQ file (the number of its parity tables).
 inline constexpr std::uint64_t max_vq_block_samples = std::uint64_t{1} << 20;
-/// The channel name of a VQ file's index parts.
+/// The channel name of a VQ file's index parts (index coding atlas).
 inline constexpr std::string_view vq_index_channel = "index";
+
+/// How a VQ file's index part holds its slab's index array (lightslab:vq.index_coding):
+///  - atlas: one UINT pixel per block, in the file's lossless compression (ZIP);
+///  - zstd, zstd_planes: one zstd frame (io/index_coding.hpp) of the indices in storage order
+///    (dimension 0 fastest), their bytes as stored or split into byte planes, the frame's bytes
+///    packed little-endian into UINT pixels of rows of vq_stream_width (vq_stream_extent).
+enum class VqIndexCoding : std::uint8_t { atlas, zstd, zstd_planes };
+/// "atlas", "zstd", "zstd-planes": the values of lightslab:vq.index_coding.
+constexpr std::string_view index_coding_name(VqIndexCoding c) noexcept {
+  return c == VqIndexCoding::zstd          ? std::string_view("zstd")
+         : c == VqIndexCoding::zstd_planes ? std::string_view("zstd-planes")
+                                           : std::string_view("atlas");
+}
+/// The channel name of a zstd index part.
+inline constexpr std::string_view vq_stream_channel = "zstd";
+/// Pixels per row of a zstd index part.
+inline constexpr std::uint64_t vq_stream_width = 4096;
+/// The most bytes of one zstd index part's stream (an int attribute).
+inline constexpr std::uint64_t max_vq_stream_bytes = 0x7fffffff;
+/// The image of a zstd index part holding `bytes` (1..max_vq_stream_bytes) bytes of stream:
+/// ceil(bytes / 4) pixels in rows of vq_stream_width (one shorter row when fewer).
+inline glm::ivec2 vq_stream_extent(std::uint64_t bytes) noexcept {
+  const std::uint64_t words = (bytes + 3) / 4;
+  const std::uint64_t w = std::max<std::uint64_t>(1, std::min(words, vq_stream_width));
+  return {static_cast<int>(w), static_cast<int>((words + w - 1) / w)};
+}
 
 /// "rgb", "texcoord2", "direction3", "ray4", or "covered_" followed by one of them.
 constexpr std::string_view code_name(SampleCode c, bool covered) noexcept {
@@ -235,6 +263,8 @@ struct VqHeader {
   Extents<4> block{};                         ///< the block shape, (u, v, s, t) samples
   std::uint32_t index_bits = 0;               ///< 8, 16 or 32: the index type's width
   std::vector<std::uint64_t> codebook_sizes;  ///< per slab, in file order: K
+  std::vector<VqIndexCoding> index_codings;   ///< per slab: how its index part holds the indices
+  std::vector<std::uint64_t> stream_bytes;    ///< per slab: bytes of its zstd stream (0 for atlas)
   friend bool operator==(const VqHeader&, const VqHeader&) = default;
 };
 
@@ -1142,7 +1172,30 @@ class FieldReader {
     if (!codebook) {
       header_.slabs.push_back(read_plane(a, total));
       header_.vq.codebook_sizes.push_back(K);
-      layouts_.push_back(read_index_layout(a, spec, header_.slabs.back()));
+      VqIndexCoding coding = VqIndexCoding::atlas;  // files without the key: atlas
+      if (a.find(field_key::vq_index_coding)) {
+        const std::string coding_name = a.get_string(field_key::vq_index_coding);
+        bool known = false;
+        for (const VqIndexCoding c : {VqIndexCoding::atlas, VqIndexCoding::zstd, VqIndexCoding::zstd_planes})
+          if (coding_name == index_coding_name(c)) {
+            coding = c;
+            known = true;
+          }
+        if (!known) a.fail(field_key::vq_index_coding, "unknown index coding '" + coding_name +
+                                                  "' (expected atlas, zstd or zstd-planes)");
+      }
+      header_.vq.index_codings.push_back(coding);
+      if (coding == VqIndexCoding::atlas) {
+        if (a.find(field_key::vq_index_stream_bytes))
+          a.fail(field_key::vq_index_stream_bytes, "set, but the index coding is atlas (no stream)");
+        header_.vq.stream_bytes.push_back(0);
+        layouts_.push_back(read_index_layout(a, spec, header_.slabs.back()));
+      } else {
+        const int bytes = a.get_int(field_key::vq_index_stream_bytes);
+        if (bytes < 1) a.fail(field_key::vq_index_stream_bytes, std::to_string(bytes) + " (must be at least 1)");
+        header_.vq.stream_bytes.push_back(static_cast<std::uint64_t>(bytes));
+        layouts_.push_back(read_stream_layout(a, spec, static_cast<std::uint64_t>(bytes)));
+      }
       return;
     }
     std::uint64_t unused = 0;
@@ -1181,6 +1234,27 @@ class FieldReader {
     }
     finish_layout(a, spec, L, {std::string(vq_index_channel)}, OIIO::TypeDesc::UINT, "an index part needs channel ",
                   "a VQ index");
+    return L;
+  }
+
+  SlabLayout read_stream_layout(const AttrReader& a, const OIIO::ImageSpec& spec, std::uint64_t bytes) const {
+    const glm::ivec2 e = vq_stream_extent(bytes);
+    SlabLayout L;
+    L.width = e.x;
+    L.height = e.y;
+    L.y_begin = 0;
+    L.y_end = L.height;
+    check_flat(a, spec);
+    if (spec.x != 0 || spec.y != 0 || spec.width != L.width || spec.height != L.height) {
+      std::ostringstream s;
+      s << "data window " << spec.width << " x " << spec.height << " at (" << spec.x << ", " << spec.y
+        << ") differs from the zstd stream of " << field_key::vq_index_stream_bytes << " " << bytes
+        << " bytes in 4-byte pixels, rows of " << vq_stream_width << ": " << L.width << " x " << L.height
+        << " at (0, 0)";
+      a.fail("", s.str());
+    }
+    finish_layout(a, spec, L, {std::string(vq_stream_channel)}, OIIO::TypeDesc::UINT,
+                  "a zstd index part needs channel ", "a zstd stream");
     return L;
   }
 

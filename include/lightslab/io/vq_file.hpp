@@ -6,13 +6,22 @@
 ///
 /// @code
 ///   lightslab::save_vq_field("bunny-vq.exr", vq_field, info);   // one slab, a span or a vector
+///   lightslab::save_vq_field("atlas.exr", vq_field, info, {.index_coding = lightslab::VqIndexCoding::atlas});
 ///   auto file = lightslab::load_vq_field<lightslab::Covered<lightslab::Direction3<lightslab::Half>>>("bunny-vq.exr");
 ///   if (lightslab::read_field_header(p).storage == lightslab::FieldStorage::vq) { /* load_vq_field */ }
 /// @endcode
 ///
 /// **Layout.** The format of io/field_file.hpp (read its comment first) with two EXR parts (OIIO
 /// subimages) per slab, slab k's at 2k and 2k + 1:
-///  - "slab<k>.indices": the index array, one UINT channel named "index" holding each block's
+///  - "slab<k>.indices", with lightslab:vq.index_coding "zstd" or "zstd-planes" (what
+///    save_vq_field writes unless told otherwise): the index array entropy-coded
+///    (io/index_coding.hpp: one zstd frame with its size and checksum, of the indices in storage
+///    order, dimension 0 fastest, as plain bytes or as byte planes), its
+///    lightslab:vq.index_stream_bytes bytes packed little-endian into one UINT channel named
+///    "zstd", rows of 4096 pixels (vq_stream_extent: fewer when the stream is shorter), the last
+///    row padded with zero bytes, uncompressed (the stream does not deflate further).
+///    With lightslab:vq.index_coding "atlas" (or without the key: files written before the zstd
+///    coding) the index array is an image, one UINT channel named "index" holding each block's
 ///    codeword index, laid out as field_file.hpp's atlas but at block resolution: for block
 ///    extents (bu, bv, bs, bt) = ceil((nu, nv, ns, nt) / block), width bs*bu and height bt*bv,
 ///    pixel (x, y) (y = 0 at the top) is block u = x % bu, s = x / bu, v = r % bv, t = r / bv with
@@ -23,15 +32,18 @@
 ///    p the position in the block, dimension 0 fastest: p = ou + bu*(ov + bv*(os + bs*ot))).
 ///    Channels are named and typed as field_file.hpp's for S (raw stored scalars: float -> FLOAT,
 ///    Half -> HALF bits, unorm -> UINT codes); tiles of min(K, 1024) x min(V, 64).
-/// Both are ZIP (deflate) compressed: the entropy-coding stage after quantization; indices and
-/// codebook round trip bit-exactly. The display window, shared by all parts as OpenEXR requires,
+/// The codebook and an index atlas are ZIP (deflate) compressed. Indices and codebook round trip
+/// bit-exactly in every coding. zstd codes the indices 3 to 4 times smaller than ZIP does the
+/// 32-bit atlas (bench/vq_bench; the README has the numbers). The display window, shared by all parts as OpenEXR requires,
 /// is the largest width and height of them; every data window sits at (0, 0).
 ///
 /// **Metadata.** Every part carries all of field_file.hpp's keys for its slab (lightslab:slab is
 /// the slab index on both of a slab's parts; parameterization and FieldInfo as there), plus
 ///   lightslab:storage ("vq")                  lightslab:vq.index_bits (int: 8, 16 or 32)
 ///   lightslab:vq.block.uv, lightslab:vq.block.st (v2i: the block shape (bu, bv), (bs, bt))
-///   lightslab:vq.codebook_size (int: K of the part's slab, 1..2^index_bits and below 2^31).
+///   lightslab:vq.codebook_size (int: K of the part's slab, 1..2^index_bits and below 2^31)
+///   lightslab:vq.index_coding (index parts: "atlas", "zstd" or "zstd-planes"; absent: atlas)
+///   lightslab:vq.index_stream_bytes (zstd index parts only: int, the stream's bytes, >= 1).
 /// (OpenEXR has no four-int attribute that OpenImageIO writes, hence the block shape as two v2i,
 /// named like lightslab:uv.resolution and lightslab:st.resolution.) A VQ file holds a whole
 /// field: FieldInfo::part must be part 0 of 1.
@@ -40,8 +52,10 @@
 /// complete), as save_field's. **Reading** trusts nothing: read_field_header checks every
 /// attribute against every part's structure before anything is allocated (codebook size against
 /// the index width, block volume at most 2^20, index atlas extents ceil(n / b), codebook K x V,
-/// channel names, count and pixel types); load_vq_field then checks the file's index width and
-/// block shape against its template arguments, every index below K and every codebook value
+/// channel names, count and pixel types; a zstd part's image against its stream's size);
+/// load_vq_field then checks the file's index width and block shape against its template
+/// arguments, a zstd stream (one frame of exactly the index array's bytes, its checksum, zero
+/// padding after it), every index below K and every codebook value
 /// (finite floats and halves, unorm codes in range). Every refusal is one lightslab::Error
 /// "lightslab::<function>: <file>: <what is wrong>". load_field refuses a VQ file and
 /// load_vq_field a dense one, each naming the other.
@@ -66,6 +80,7 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include <glm/common.hpp>
 #include <glm/vec2.hpp>
 
 #include "../backend/vq.hpp"
@@ -73,6 +88,7 @@
 #include "../field/light_field.hpp"
 #include "../param/two_plane.hpp"
 #include "field_file.hpp"
+#include "index_coding.hpp"
 
 namespace lightslab {
 
@@ -81,6 +97,14 @@ template <FileSample S, std::unsigned_integral Index = std::uint16_t, class Shap
 struct VqFieldFile {
   std::vector<LightField<S, TwoPlane, Vq<Index, Shape>>> slabs;
   FieldInfo info;
+};
+
+/// How save_vq_field stores the index arrays (the codebooks are always ZIP-compressed).
+struct VqSaveOptions {
+  /// atlas, zstd or zstd_planes for every slab; empty (the default): per slab, the smaller of
+  /// its zstd and zstd_planes streams (ties: zstd_planes).
+  std::optional<VqIndexCoding> index_coding{};
+  int zstd_level = 12;  ///< 1..ZSTD_maxCLevel()
 };
 
 namespace detail {
@@ -98,8 +122,9 @@ inline glm::ivec2 vq_codebook_tile(std::uint64_t k, std::uint64_t volume) noexce
 /// The spec of slab k's index part (codebook = false) or codebook part; sizes checked before.
 inline OIIO::ImageSpec vq_part_spec(bool codebook, const TwoPlane& p, const Extents<4>& blocks,
                                     const Extents<4>& block, std::uint32_t index_bits, std::uint64_t codebook_size,
-                                    std::uint32_t k, std::uint32_t n, glm::ivec2 display, SampleCode code,
-                                    bool covered, Precision precision, const FieldInfo& info) {
+                                    VqIndexCoding coding, std::uint64_t stream_bytes, std::uint32_t k,
+                                    std::uint32_t n, glm::ivec2 display, SampleCode code, bool covered,
+                                    Precision precision, const FieldInfo& info) {
   const std::uint64_t volume = block_samples(block);
   OIIO::ImageSpec s;
   if (codebook) {
@@ -111,7 +136,7 @@ inline OIIO::ImageSpec vq_part_spec(bool codebook, const TwoPlane& p, const Exte
     const glm::ivec2 tile = vq_codebook_tile(codebook_size, volume);
     s.tile_width = tile.x;
     s.tile_height = tile.y;
-  } else {
+  } else if (coding == VqIndexCoding::atlas) {
     s = OIIO::ImageSpec(static_cast<int>(blocks[2] * blocks[0]), static_cast<int>(blocks[3] * blocks[1]), 1,
                         OIIO::TypeDesc::UINT);
     s.channelnames = {std::string(vq_index_channel)};
@@ -119,6 +144,13 @@ inline OIIO::ImageSpec vq_part_spec(bool codebook, const TwoPlane& p, const Exte
     const glm::ivec2 tile = tile_size(blocks[0], blocks[1]);
     s.tile_width = tile.x;
     s.tile_height = tile.y;
+  } else {
+    const glm::ivec2 e = vq_stream_extent(stream_bytes);
+    s = OIIO::ImageSpec(e.x, e.y, 1, OIIO::TypeDesc::UINT);
+    s.channelnames = {std::string(vq_stream_channel)};
+    s.alpha_channel = -1;
+    s.tile_width = e.x;
+    s.tile_height = std::min(e.y, 16);
   }
   s.tile_depth = 1;
   s.x = 0;
@@ -136,6 +168,13 @@ inline OIIO::ImageSpec vq_part_spec(bool codebook, const TwoPlane& p, const Exte
   s.attribute(field_key::vq_block_uv, v2i_type(), uv);
   s.attribute(field_key::vq_block_st, v2i_type(), st);
   s.attribute(field_key::vq_codebook_size, static_cast<int>(codebook_size));
+  if (!codebook) {
+    s.attribute(field_key::vq_index_coding, std::string(index_coding_name(coding)));
+    if (coding != VqIndexCoding::atlas) {
+      s.attribute(field_key::vq_index_stream_bytes, static_cast<int>(stream_bytes));
+      s.attribute("compression", "none");  // a zstd frame does not deflate further
+    }
+  }
   return s;
 }
 
@@ -149,7 +188,7 @@ inline OIIO::ImageSpec vq_part_spec(bool codebook, const TwoPlane& p, const Exte
 ///         The destination is then untouched and no temporary file remains.
 template <FileSample S, std::unsigned_integral Index, class Shape>
 void save_vq_field(const std::filesystem::path& path, std::span<const LightField<S, TwoPlane, Vq<Index, Shape>>> slabs,
-                   const FieldInfo& info = {}) {
+                   const FieldInfo& info = {}, const VqSaveOptions& options = {}) {
   constexpr std::string_view who = "save_vq_field";
   using F = detail::file_sample<S>;
   using T = typename sample_traits<S>::scalar_type;
@@ -187,17 +226,51 @@ void save_vq_field(const std::filesystem::path& path, std::span<const LightField
                                          "samples in the file)");
     codebook_total += n;
     st.validate(std::string("lightslab::save_vq_field: ") + path.string() + ": slab " + std::to_string(k));
-    const Extents<4> b = st.block_extents();
-    display.x = std::max({display.x, static_cast<int>(b[2] * b[0]), static_cast<int>(K)});
-    display.y = std::max({display.y, static_cast<int>(b[3] * b[1]), static_cast<int>(St::block_volume)});
+    display.x = std::max(display.x, static_cast<int>(K));  // the index parts' below
+    display.y = std::max(display.y, static_cast<int>(St::block_volume));
+  }
+  // The index streams (empty for atlas parts), each checked to fit its part.
+  std::vector<VqIndexCoding> codings(slabs.size(), VqIndexCoding::atlas);
+  std::vector<std::vector<std::byte>> streams(slabs.size());
+  for (std::size_t k = 0; k < slabs.size(); ++k) {
+    const std::span<const Index> indices = slabs[k].storage().indices();
+    try {
+      if (!options.index_coding || *options.index_coding != VqIndexCoding::atlas) {
+        const bool both = !options.index_coding;
+        if (both || *options.index_coding == VqIndexCoding::zstd_planes) {
+          streams[k] = encode_indices(indices, {.level = options.zstd_level, .byte_planes = true});
+          codings[k] = VqIndexCoding::zstd_planes;
+        }
+        if (both || *options.index_coding == VqIndexCoding::zstd) {
+          std::vector<std::byte> z = encode_indices(indices, {.level = options.zstd_level, .byte_planes = false});
+          if (!both || z.size() < streams[k].size()) {
+            streams[k] = std::move(z);
+            codings[k] = VqIndexCoding::zstd;
+          }
+        }
+      }
+    } catch (const Error& e) {
+      detail::field_error(who, path, "slab " + std::to_string(k) + " indices: " + e.what());
+    } catch (const std::bad_alloc&) {
+      detail::field_error(who, path, "slab " + std::to_string(k) + " indices: out of memory for the zstd stream");
+    }
+    if (streams[k].size() > max_vq_stream_bytes)
+      detail::field_error(who, path, "slab " + std::to_string(k) + " indices: a zstd stream of " +
+                                         std::to_string(streams[k].size()) +
+                                         " bytes (at most 2^31 - 1 a part; save it as atlas)");
+    const Extents<4> b = slabs[k].storage().block_extents();
+    display = glm::max(display, codings[k] != VqIndexCoding::atlas
+                                    ? vq_stream_extent(streams[k].size())
+                                    : glm::ivec2(static_cast<int>(b[2] * b[0]), static_cast<int>(b[3] * b[1])));
   }
   std::vector<OIIO::ImageSpec> specs;
   for (std::size_t k = 0; k < slabs.size(); ++k)
     for (const bool codebook : {false, true})
       specs.push_back(detail::vq_part_spec(codebook, slabs[k].param(), slabs[k].storage().block_extents(), St::block,
-                                           index_bits, slabs[k].storage().codebook_size(),
-                                           static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(slabs.size()),
-                                           display, F::code, F::covered, F::precision, info));
+                                           index_bits, slabs[k].storage().codebook_size(), codings[k],
+                                           streams[k].size(), static_cast<std::uint32_t>(k),
+                                           static_cast<std::uint32_t>(slabs.size()), display, F::code, F::covered,
+                                           F::precision, info));
   const std::vector<std::string> names = field_channel_names(F::code, F::covered);
 
   detail::AtomicExr file(path, who);
@@ -212,8 +285,30 @@ void save_vq_field(const std::filesystem::path& path, std::span<const LightField
   };
   for (std::size_t k = 0; k < slabs.size(); ++k) {
     const St& st = slabs[k].storage();
+    // The index stream: its bytes little-endian in UINT pixels, zero-padded to whole rows.
+    if (codings[k] != VqIndexCoding::atlas) {
+      const OIIO::ImageSpec& spec = specs[2 * k];
+      if (k > 0) file.append(spec);
+      const std::vector<std::byte>& z = streams[k];
+      std::vector<std::uint32_t> buf;
+      band_buffer(buf, spec, 1, "slab " + std::to_string(k) + " indices");
+      for (int y0 = 0; y0 < spec.height; y0 += spec.tile_height) {
+        const int y1 = std::min(y0 + spec.tile_height, spec.height);
+        const std::size_t first = static_cast<std::size_t>(y0) * static_cast<std::size_t>(spec.width);
+        const std::size_t words = static_cast<std::size_t>(y1 - y0) * static_cast<std::size_t>(spec.width);
+        for (std::size_t w = 0; w < words; ++w) {
+          std::uint32_t x = 0;
+          for (std::size_t j = 0; j < 4; ++j) {
+            const std::size_t b = 4 * (first + w) + j;
+            if (b < z.size()) x |= std::uint32_t{std::to_integer<std::uint8_t>(z[b])} << (8 * j);
+          }
+          buf[w] = x;
+        }
+        file.write_tiles(0, spec.width, y0, y1, OIIO::TypeDesc::UINT, buf.data());
+      }
+    }
     // The index atlas, rows from the bottom as in a dense atlas.
-    {
+    else {
       const OIIO::ImageSpec& spec = specs[2 * k];
       if (k > 0) file.append(spec);
       const Extents<4> b = st.block_extents();
@@ -272,20 +367,23 @@ void save_vq_field(const std::filesystem::path& path, std::span<const LightField
 /// Saves one VQ slab.
 template <FileSample S, std::unsigned_integral Index, class Shape>
 void save_vq_field(const std::filesystem::path& path, const LightField<S, TwoPlane, Vq<Index, Shape>>& slab,
-                   const FieldInfo& info = {}) {
-  save_vq_field<S, Index, Shape>(path, std::span<const LightField<S, TwoPlane, Vq<Index, Shape>>>(&slab, 1), info);
+                   const FieldInfo& info = {}, const VqSaveOptions& options = {}) {
+  save_vq_field<S, Index, Shape>(path, std::span<const LightField<S, TwoPlane, Vq<Index, Shape>>>(&slab, 1), info,
+                                 options);
 }
 /// Saves a vector of VQ slabs.
 template <FileSample S, std::unsigned_integral Index, class Shape>
 void save_vq_field(const std::filesystem::path& path, const std::vector<LightField<S, TwoPlane, Vq<Index, Shape>>>& slabs,
-                   const FieldInfo& info = {}) {
-  save_vq_field<S, Index, Shape>(path, std::span<const LightField<S, TwoPlane, Vq<Index, Shape>>>(slabs), info);
+                   const FieldInfo& info = {}, const VqSaveOptions& options = {}) {
+  save_vq_field<S, Index, Shape>(path, std::span<const LightField<S, TwoPlane, Vq<Index, Shape>>>(slabs), info,
+                                 options);
 }
 /// Saves a loaded VQ file.
 template <FileSample S, std::unsigned_integral Index, class Shape>
-void save_vq_field(const std::filesystem::path& path, const VqFieldFile<S, Index, Shape>& file) {
+void save_vq_field(const std::filesystem::path& path, const VqFieldFile<S, Index, Shape>& file,
+                   const VqSaveOptions& options = {}) {
   save_vq_field<S, Index, Shape>(path, std::span<const LightField<S, TwoPlane, Vq<Index, Shape>>>(file.slabs),
-                                 file.info);
+                                 file.info, options);
 }
 
 /// Loads a VQ file of samples S, indices of type Index and blocks of Shape, as stored: the
@@ -326,7 +424,8 @@ VqFieldFile<S, Index, Shape> load_vq_field(const std::filesystem::path& path, co
       const auto e = h.slabs[k].extents();
       std::uint64_t blocks = 1;
       for (std::size_t a = 0; a < 4; ++a) blocks *= (e[a] + St::block[a] - 1) / St::block[a];
-      bytes += blocks * sizeof(Index) + h.vq.codebook_sizes[k] * St::block_volume * sizeof(S);
+      bytes += blocks * sizeof(Index) + h.vq.codebook_sizes[k] * St::block_volume * sizeof(S) +
+               2 * h.vq.stream_bytes[k];  // the stream and its byte planes (at most the indices' size)
     }
     r.check_allocation(bytes, limits);
   }
@@ -345,8 +444,59 @@ VqFieldFile<S, Index, Shape> load_vq_field(const std::filesystem::path& path, co
     } catch (const std::bad_alloc&) {
       r.fail(slab + ": out of memory");
     }
+    // The index stream: one zstd frame, then the indices checked against K.
+    if (h.vq.index_codings[k] != VqIndexCoding::atlas) {
+      const std::uint32_t part = 2 * k;
+      const detail::SlabLayout& L = r.layout(part);
+      const int band = r.band_rows(part);
+      const std::string what = slab + " indices";
+      const std::uint64_t n = h.vq.stream_bytes[k];
+      std::vector<std::uint32_t> buf;
+      std::vector<std::byte> z;
+      try {
+        buf.resize(static_cast<std::size_t>(L.width) * static_cast<std::size_t>(band));
+        z.resize(static_cast<std::size_t>(n));
+      } catch (const std::bad_alloc&) {
+        r.fail(what + ": out of memory for the zstd stream");
+      }
+      for (int y0 = 0; y0 < L.height; y0 += band) {
+        const int y1 = std::min(y0 + band, L.height);
+        r.read_rows(part, y0, y1, OIIO::TypeDesc::UINT, buf.data(), what);
+        const std::size_t first = static_cast<std::size_t>(y0) * static_cast<std::size_t>(L.width);
+        const std::size_t words = static_cast<std::size_t>(y1 - y0) * static_cast<std::size_t>(L.width);
+        for (std::size_t w = 0; w < words; ++w)
+          for (std::size_t j = 0; j < 4; ++j) {
+            const std::size_t b = 4 * (first + w) + j;
+            const auto byte = static_cast<std::uint8_t>(buf[w] >> (8 * j));
+            if (b < n)
+              z[b] = std::byte{byte};
+            else if (byte != 0)
+              r.fail(what + ": nonzero padding after the " + std::to_string(n) + " bytes of the zstd stream (" +
+                     field_key::vq_index_stream_bytes + ")");
+          }
+      }
+      const std::span<Index> indices = st->indices();
+      try {
+        const std::string why = detail::decode_indices_problem(std::span<const std::byte>(z), indices,
+                                                               h.vq.index_codings[k] == VqIndexCoding::zstd_planes);
+        if (!why.empty()) r.fail(what + ": " + why);
+      } catch (const std::bad_alloc&) {
+        r.fail(what + ": out of memory for the byte planes");
+      }
+      const Extents<4> b = st->block_extents();
+      for (std::size_t o = 0; o < indices.size(); ++o)
+        if (indices[o] >= K) {
+          const std::size_t u = o % b[0], v = o / b[0] % b[1], s = o / (std::size_t{b[0]} * b[1]) % b[2],
+                            t = o / (std::size_t{b[0]} * b[1] * b[2]);
+          std::ostringstream m;
+          m << what << ": block (u,v,s,t) = (" << u << ", " << v << ", " << s << ", " << t
+            << ") has codeword index " << std::uint64_t{indices[o]} << ", but " << field_key::vq_codebook_size
+            << " is " << K;
+          r.fail(m.str());
+        }
+    }
     // The index atlas.
-    {
+    else {
       const std::uint32_t part = 2 * k;
       const detail::SlabLayout& L = r.layout(part);
       const Extents<4> b = st->block_extents();  // the atlas's, checked with the header
