@@ -143,31 +143,27 @@ struct Vq {
     /// dimension. @pre i0[d] + next[d] < extents()[d], next[d] in {0, 1}
     void corners(const Extents<R>& i0, const std::array<std::uint32_t, R>& next, const S** out) const noexcept {
       constexpr std::size_t C = std::size_t{1} << R;
-      // offsets of the index (o) and of the table entry (p) of every corner, built by doubling:
-      // after dimension d, corners [0, 2^(d+1)) are set
-      std::size_t o[C], p[C];
-      o[0] = std::size_t{i0[0] / block[0]} * index_stride_[0];
-      p[0] = std::size_t{i0[0] % block[0]} * parity_stride_[0] * k_;
-      {
-        const std::uint32_t hi = i0[0] + next[0];
-        o[1] = std::size_t{hi / block[0]} * index_stride_[0];
-        p[1] = std::size_t{hi % block[0]} * parity_stride_[0] * k_;
-      }
-      for (std::size_t d = 1; d < R; ++d) {
-        const std::uint32_t lo = i0[d], hi = i0[d] + next[d];
-        const std::size_t olo = std::size_t{lo / block[d]} * index_stride_[d];
-        const std::size_t ohi = std::size_t{hi / block[d]} * index_stride_[d];
-        const std::size_t plo = std::size_t{lo % block[d]} * parity_stride_[d] * k_;
-        const std::size_t phi = std::size_t{hi % block[d]} * parity_stride_[d] * k_;
-        const std::size_t n = std::size_t{1} << d;
-        for (std::size_t c = 0; c < n; ++c) {
-          o[c + n] = o[c] + ohi;
-          p[c + n] = p[c] + phi;
-          o[c] += olo;
-          p[c] += plo;
-        }
-      }
-      for (std::size_t c = 0; c < C; ++c) out[c] = tables_.data() + p[c] + indices_[o[c]];
+      // per dimension, the lower and upper tap's index offset (o) and table offset (p), with the
+      // dimension a constant so that the block sides are too (shifts and masks, not divisions)
+      std::size_t o[R][2], p[R][2];
+      [&]<std::size_t... D>(std::index_sequence<D...>) {
+        ((o[D][0] = std::size_t{i0[D] / block[D]} * index_stride_[D],
+          o[D][1] = std::size_t{(i0[D] + next[D]) / block[D]} * index_stride_[D],
+          p[D][0] = std::size_t{i0[D] % block[D]} * parity_stride_[D] * k_,
+          p[D][1] = std::size_t{(i0[D] + next[D]) % block[D]} * parity_stride_[D] * k_),
+         ...);
+      }(std::make_index_sequence<R>{});
+      [&]<std::size_t... Cs>(std::index_sequence<Cs...>) {
+        ((out[Cs] = tables_.data() + corner_offset<Cs>(p) + indices_[corner_offset<Cs>(o)]), ...);
+      }(std::make_index_sequence<C>{});
+    }
+
+    /// The sum over dimensions d of off[d][bit d of c].
+    template <std::size_t Corner>
+    static std::size_t corner_offset(const std::size_t (&off)[R][2]) noexcept {
+      return [&]<std::size_t... D>(std::index_sequence<D...>) {
+        return (off[D][(Corner >> D) & 1u] + ...);
+      }(std::make_index_sequence<R>{});
     }
 
     // ---- the index array ----------------------------------------------------------------------
