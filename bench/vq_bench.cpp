@@ -13,13 +13,15 @@
 //
 // For each codebook size K (2^8 .. 2^16; --quick 2^8, 2^12) and each field: compress (PaperVq:
 // 2x2x2x2 blocks, 16-bit indices; the default VqOptions: pruned search above 1024 codewords),
-// report training and encoding seconds (2 threads), the ratio raw / indices and raw / (indices +
-// codebook), and the error:
+// report training and encoding seconds (2 threads), the ratios raw / indices, raw / (indices +
+// codebook), raw / (zstd-coded indices + codebook) and raw / the VQ file's size (zstd index parts,
+// the default, and the 32-bit ZIP atlas), and the error:
 //  - geometry field: the two-pass frame rendered from the Vq field (TwoPassRenderer, Refract) against
 //    the frame from the uncompressed field (PSNR, 8-bit sRGB) and against the direct Embree
-//    reference; frame ms, median of 7, and its ratio to the uncompressed frame's, same run;
+//    reference; frame ms, median of 9, and its ratio to the uncompressed frame's median, the two
+//    fields' frames alternating (so both medians come from the same stretch of the run);
 //  - radiance field: the batch lookup of the camera's rays (quadrilinear), against the same lookup
-//    in the uncompressed field (PSNR on 8-bit sRGB); lookup ms, median of 7, ratio.
+//    in the uncompressed field (PSNR on 8-bit sRGB); lookup ms and ratio likewise.
 // plus, on 20,000 evenly spaced blocks, the pruned search's distortion against exhaustive search's
 // (dB = 10 log10 of their ratio: the cost of the approximate search).
 //
@@ -223,41 +225,38 @@ int main(int argc, char** argv) {
               "reference dB | ms | ms ratio | pruned vs exhaustive dB |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::fflush(stdout);
+  // one table row; psnr_ref < 0: no reference column (the radiance field's)
+  auto row = [&](const char* name, std::size_t k, const ls::VqReport& rep, const auto& vq, double raw,
+                 double psnr_dense, double psnr_ref, double ms, double dense_ms) {
+    const Stored z = stored(vq);
+    char ref_cell[32] = "";
+    if (psnr_ref >= 0.0) std::snprintf(ref_cell, sizeof ref_cell, "%.2f", psnr_ref);
+    std::printf("| %s | %zu | %.1f | %.1f | %zu | %.1f | %.1f | %.1f | %.1f | %.1f | %.2f | %s | %.2f | %.2f | %.3f |\n",
+                name, k, rep.seed_seconds + rep.train_seconds, rep.encode_seconds, rep.distortion.size() - 1,
+                raw / double(vq.storage().index_bytes()), raw / double(vq.size_bytes()),
+                raw / (z.zstd + double(vq.storage().codebook_bytes())), raw / z.file_zstd, raw / z.file_atlas,
+                psnr_dense, ref_cell, ms, ms / dense_ms,
+                rep.verify_exhaustive_distortion > 0.0
+                    ? 10.0 * std::log10(rep.verify_search_distortion / rep.verify_exhaustive_distortion)
+                    : 0.0);
+    std::fflush(stdout);
+  };
   for (const std::size_t k : ks) {
     if (which != "radiance") {
       ls::VqReport rep;
       std::fprintf(stderr, "compress geometry, K = %zu ...\n", k);
       const auto vq = ls::compress(geo, {.codebook_size = k, .probes = probes, .verify_blocks = 20000}, &rep, exec);
       const auto [ms, dense_ms, img] = frame(vq, geo, env, cam, exec);
-      const auto a = ls::compare_images(img, geo_img, size, size, 1.0);
-      const auto b = ls::compare_images(img, ref.pixels, size, size, 1.0);
-      const Stored z = stored(vq);
-      const double raw = double(geo.size_bytes());
-      std::printf("| geometry | %zu | %.1f | %.1f | %zu | %.1f | %.1f | %.1f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | "
-                  "%.3f |\n",
-                  k, rep.seed_seconds + rep.train_seconds, rep.encode_seconds, rep.distortion.size() - 1,
-                  raw / double(vq.storage().index_bytes()), raw / double(vq.size_bytes()),
-                  raw / (z.zstd + double(vq.storage().codebook_bytes())), raw / z.file_zstd, raw / z.file_atlas,
-                  a.psnr_8bit, b.psnr_8bit, ms, ms / dense_ms,
-                  rep.verify_exhaustive_distortion > 0.0 ? 10.0 * std::log10(rep.verify_search_distortion / rep.verify_exhaustive_distortion) : 0.0);
-      std::fflush(stdout);
+      row("geometry", k, rep, vq, double(geo.size_bytes()), ls::compare_images(img, geo_img, size, size, 1.0).psnr_8bit,
+          ls::compare_images(img, ref.pixels, size, size, 1.0).psnr_8bit, ms, dense_ms);
     }
     if (which != "geometry") {
       ls::VqReport rep;
       std::fprintf(stderr, "compress radiance, K = %zu ...\n", k);
       const auto vq = ls::compress(rad, {.codebook_size = k, .probes = probes, .verify_blocks = 20000}, &rep, exec);
       const auto [ms, dense_ms, img] = radiance_lookup(vq, rad, rays, exec);
-      const auto a = ls::compare_images(img, rad_img, size, size, 1.0);
-      const Stored z = stored(vq);
-      const double raw = double(rad.size_bytes());
-      std::printf("| radiance | %zu | %.1f | %.1f | %zu | %.1f | %.1f | %.1f | %.1f | %.1f | %.2f | | %.2f | %.2f | "
-                  "%.3f |\n",
-                  k, rep.seed_seconds + rep.train_seconds, rep.encode_seconds, rep.distortion.size() - 1,
-                  raw / double(vq.storage().index_bytes()), raw / double(vq.size_bytes()),
-                  raw / (z.zstd + double(vq.storage().codebook_bytes())), raw / z.file_zstd, raw / z.file_atlas,
-                  a.psnr_8bit, ms, ms / dense_ms,
-                  rep.verify_exhaustive_distortion > 0.0 ? 10.0 * std::log10(rep.verify_search_distortion / rep.verify_exhaustive_distortion) : 0.0);
-      std::fflush(stdout);
+      row("radiance", k, rep, vq, double(rad.size_bytes()), ls::compare_images(img, rad_img, size, size, 1.0).psnr_8bit,
+          -1.0, ms, dense_ms);
     }
   }
   std::printf("\n(raw: the uncompressed field in memory; zstd indices: the index array as a VQ file stores it "

@@ -1214,24 +1214,34 @@ class FieldReader {
     layouts_.push_back(read_codebook_layout(a, spec, K));
   }
 
-  SlabLayout read_index_layout(const AttrReader& a, const OIIO::ImageSpec& spec, const TwoPlane& p) const {
-    const Extents<4> e = p.extents(), b = header_.vq.block;
-    Extents<4> n{};
-    for (std::size_t d = 0; d < 4; ++d) n[d] = e[d] / b[d] + (e[d] % b[d] != 0 ? 1u : 0u);
+  /// The layout of a VQ part that is one whole w x h image at (0, 0), checked against spec:
+  /// refused, saying what the image should be (`what`), when it is not.
+  static SlabLayout whole_image_layout(const AttrReader& a, const OIIO::ImageSpec& spec, int w, int h,
+                                       const std::string& what) {
     SlabLayout L;
-    L.width = static_cast<int>(n[2] * n[0]);  // at most the atlas's
-    L.height = static_cast<int>(n[3] * n[1]);
+    L.width = w;
+    L.height = h;
     L.y_begin = 0;
     L.y_end = L.height;
     check_flat(a, spec);
     if (spec.x != 0 || spec.y != 0 || spec.width != L.width || spec.height != L.height) {
       std::ostringstream s;
       s << "data window " << spec.width << " x " << spec.height << " at (" << spec.x << ", " << spec.y
-        << ") differs from the index atlas of " << field_key::st_resolution << " (" << e[2] << ", " << e[3]
-        << ") times " << field_key::uv_resolution << " (" << e[0] << ", " << e[1] << ") in blocks of "
-        << block_desc() << ": " << L.width << " x " << L.height << " at (0, 0)";
+        << ") differs from " << what << ": " << L.width << " x " << L.height << " at (0, 0)";
       a.fail("", s.str());
     }
+    return L;
+  }
+
+  SlabLayout read_index_layout(const AttrReader& a, const OIIO::ImageSpec& spec, const TwoPlane& p) const {
+    const Extents<4> e = p.extents(), b = header_.vq.block;
+    Extents<4> n{};
+    for (std::size_t d = 0; d < 4; ++d) n[d] = e[d] / b[d] + (e[d] % b[d] != 0 ? 1u : 0u);
+    std::ostringstream what;
+    what << "the index atlas of " << field_key::st_resolution << " (" << e[2] << ", " << e[3] << ") times "
+         << field_key::uv_resolution << " (" << e[0] << ", " << e[1] << ") in blocks of " << block_desc();
+    SlabLayout L = whole_image_layout(a, spec, static_cast<int>(n[2] * n[0]), static_cast<int>(n[3] * n[1]),  // at most the atlas's
+                                      what.str());
     finish_layout(a, spec, L, {std::string(vq_index_channel)}, OIIO::TypeDesc::UINT, "an index part needs channel ",
                   "a VQ index");
     return L;
@@ -1239,20 +1249,10 @@ class FieldReader {
 
   SlabLayout read_stream_layout(const AttrReader& a, const OIIO::ImageSpec& spec, std::uint64_t bytes) const {
     const glm::ivec2 e = vq_stream_extent(bytes);
-    SlabLayout L;
-    L.width = e.x;
-    L.height = e.y;
-    L.y_begin = 0;
-    L.y_end = L.height;
-    check_flat(a, spec);
-    if (spec.x != 0 || spec.y != 0 || spec.width != L.width || spec.height != L.height) {
-      std::ostringstream s;
-      s << "data window " << spec.width << " x " << spec.height << " at (" << spec.x << ", " << spec.y
-        << ") differs from the zstd stream of " << field_key::vq_index_stream_bytes << " " << bytes
-        << " bytes in 4-byte pixels, rows of " << vq_stream_width << ": " << L.width << " x " << L.height
-        << " at (0, 0)";
-      a.fail("", s.str());
-    }
+    std::ostringstream what;
+    what << "the zstd stream of " << field_key::vq_index_stream_bytes << " " << bytes
+         << " bytes in 4-byte pixels, rows of " << vq_stream_width;
+    SlabLayout L = whole_image_layout(a, spec, e.x, e.y, what.str());
     finish_layout(a, spec, L, {std::string(vq_stream_channel)}, OIIO::TypeDesc::UINT,
                   "a zstd index part needs channel ", "a zstd stream");
     return L;
@@ -1260,20 +1260,11 @@ class FieldReader {
 
   SlabLayout read_codebook_layout(const AttrReader& a, const OIIO::ImageSpec& spec, std::uint64_t K) const {
     const std::uint64_t V = block_samples(header_.vq.block);
-    SlabLayout L;
-    L.width = static_cast<int>(K);  // an int attribute
-    L.height = static_cast<int>(V);  // at most 2^20
-    L.y_begin = 0;
-    L.y_end = L.height;
-    check_flat(a, spec);
-    if (spec.x != 0 || spec.y != 0 || spec.width != L.width || spec.height != L.height) {
-      std::ostringstream s;
-      s << "data window " << spec.width << " x " << spec.height << " at (" << spec.x << ", " << spec.y
-        << ") differs from the codebook of " << field_key::vq_codebook_size << " " << K
-        << " codewords (columns) by the " << V << " samples of a block (rows: the parity tables; " << block_desc()
-        << "): " << K << " x " << V << " at (0, 0)";
-      a.fail("", s.str());
-    }
+    std::ostringstream what;
+    what << "the codebook of " << field_key::vq_codebook_size << " " << K << " codewords (columns) by the " << V
+         << " samples of a block (rows: the parity tables; " << block_desc() << ")";
+    SlabLayout L = whole_image_layout(a, spec, static_cast<int>(K), static_cast<int>(V),  // an int attribute; at most 2^20
+                                      what.str());
     finish_layout(a, spec, L, field_channel_names(header_.code, header_.covered), precision_type(header_.precision),
                   sample_channels_expected(), sample_type_of());
     return L;
