@@ -106,7 +106,8 @@ std::tuple<double, double, std::vector<glm::vec3>> frame(const F& field, const D
   ls::TwoPassRenderer<D, Refl, Env> rd(dense, nullptr, env);
   const auto [ms, dense_ms] = paired_ms([&] { r.render(cam, ls::shading::Refract{}, exec); },
                                         [&] { rd.render(cam, ls::shading::Refract{}, exec); });
-  std::fprintf(stderr, "  frame %.2f ms (uncompressed %.2f ms)\n", ms, dense_ms);
+  std::fprintf(stderr, "  frame %.2f ms (uncompressed %.2f ms); last frames' passes 1 / 2: %.2f / %.2f ms (uncompressed %.2f / %.2f ms)\n",
+               ms, dense_ms, r.frame().pass1_ms, r.frame().pass2_ms, rd.frame().pass1_ms, rd.frame().pass2_ms);
   return {ms, dense_ms, r.frame().pixels};
 }
 
