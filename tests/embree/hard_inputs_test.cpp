@@ -36,42 +36,18 @@
 #include <lightslab/render/two_pass.hpp>
 
 #include "support/measure.hpp"
-#include "support/non_finite.hpp"
+#include "support/hard_inputs.hpp"
 
 namespace ls = lightslab;
 using ls::QueryStatus;
 using ls::Ray;
-using lightslab::test::within_bound;
+using namespace lightslab::test;  // tests/support: the shared hard inputs, within_bound
 
 namespace {
 
-const float nan_ = std::numeric_limits<float>::quiet_NaN();
-constexpr float inf = std::numeric_limits<float>::infinity();
-constexpr float big = std::numeric_limits<float>::max();
-constexpr float den = std::numeric_limits<float>::denorm_min();
-constexpr double eps = std::numeric_limits<float>::epsilon();
-
-bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
-double unit_error(const glm::vec3& v) { return std::abs(glm::length(glm::dvec3(v)) - 1.0); }
 double angle(const glm::vec3& a, const glm::vec3& b) {
   const glm::dvec3 x = glm::normalize(glm::dvec3(a)), y = glm::normalize(glm::dvec3(b));
   return std::atan2(glm::length(glm::cross(x, y)), glm::dot(x, y));
-}
-template <class V>
-bool same_bits(const V& a, const V& b) {
-  return std::memcmp(&a, &b, sizeof(V)) == 0;
-}
-std::string str(const glm::vec3& v) {
-  char b[96];
-  std::snprintf(b, sizeof b, "(%g, %g, %g)", double(v.x), double(v.y), double(v.z));
-  return b;
-}
-std::string str(const Ray& r) { return "ray " + str(r.origin) + " -> " + str(r.direction); }
-
-/// v times the power of two that brings its largest component into [1, 2): exactly the same line.
-glm::vec3 rescaled(const glm::vec3& v) {
-  const int e = std::ilogb(std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}));
-  return {std::ldexp(v.x, -e), std::ldexp(v.y, -e), std::ldexp(v.z, -e)};
 }
 
 /// Every field of two trace results, bit for bit.
@@ -85,7 +61,7 @@ bool same_result(const ls::TraceResult& a, const ls::TraceResult& b) {
 /// Rays with NaN or an infinity in one component of the origin or the direction, and zero directions.
 std::vector<Ray> non_finite_rays() {
   const Ray base{{0.1f, 0.2f, 5.0f}, {0.0f, 0.0f, -1.0f}};
-  std::vector<Ray> rays = lightslab::test::non_finite_variants(base);
+  std::vector<Ray> rays = non_finite_variants(base);
   rays.push_back({base.origin, glm::vec3(0.0f)});
   rays.push_back({base.origin, glm::vec3(-0.0f)});
   return rays;

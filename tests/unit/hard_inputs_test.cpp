@@ -52,55 +52,22 @@
 #include <lightslab/sample/texcoord2.hpp>
 
 #include "support/measure.hpp"
-#include "support/non_finite.hpp"
+#include "support/hard_inputs.hpp"
 #include "support/random.hpp"
 
 namespace ls = lightslab;
 using ls::QueryStatus;
 using ls::Ray;
-using lightslab::test::Rng;
-using lightslab::test::within_bound;
+using namespace lightslab::test;  // tests/support: the shared hard inputs, within_bound, Rng
 
 namespace {
-
-const float nan_ = std::numeric_limits<float>::quiet_NaN();
-constexpr float inf = std::numeric_limits<float>::infinity();
-constexpr float big = std::numeric_limits<float>::max();
-constexpr float den = std::numeric_limits<float>::denorm_min();
-constexpr double eps = std::numeric_limits<float>::epsilon();
 
 /// What every float input is fed: NaN of both signs, the infinities, denormals, the smallest
 /// normal, huge finite values, signed zeros and one ordinary value.
 const std::array<float, 17> hard = {nan_, -nan_, inf, -inf, den, -den, 1e-40f, -1e-40f, FLT_MIN,
                                     1e30f, -1e30f, 1e38f, big, -big, 0.0f, -0.0f, 0.5f};
 
-bool finite(const glm::vec2& v) { return std::isfinite(v.x) && std::isfinite(v.y); }
-bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
-bool finite(const glm::vec4& v) { return finite(glm::vec3(v)) && std::isfinite(v.w); }
 bool no_nan(const glm::vec3& v) { return !std::isnan(v.x) && !std::isnan(v.y) && !std::isnan(v.z); }
-
-template <class V>
-bool same_bits(const V& a, const V& b) {
-  return std::memcmp(&a, &b, sizeof(V)) == 0;
-}
-
-double unit_error(const glm::vec3& v) { return std::abs(glm::length(glm::dvec3(v)) - 1.0); }
-
-std::string str(float x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", static_cast<double>(x));
-  return b;
-}
-std::string str(const glm::vec2& v) { return "(" + str(v.x) + ", " + str(v.y) + ")"; }
-std::string str(const glm::vec3& v) { return "(" + str(v.x) + ", " + str(v.y) + ", " + str(v.z) + ")"; }
-std::string str(const glm::vec4& v) { return "(" + str(v.x) + ", " + str(v.y) + ", " + str(v.z) + ", " + str(v.w) + ")"; }
-std::string str(const Ray& r) { return "ray " + str(r.origin) + " -> " + str(r.direction); }
-
-/// v times the power of two that brings its largest component into [1, 2): exactly the same line.
-glm::vec3 rescaled(const glm::vec3& v) {
-  const int e = std::ilogb(std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}));
-  return {std::ldexp(v.x, -e), std::ldexp(v.y, -e), std::ldexp(v.z, -e)};
-}
 
 /// The unit vector along v, in double.
 glm::dvec3 unit_d(const glm::vec3& v) {
@@ -188,7 +155,7 @@ std::vector<Ray> extreme_rays(Rng& rng) {
   std::vector<Ray> rays;
   for (const FlagCase& f : flag_cases()) rays.push_back(f.ray);
   const Ray good{{0.2f, -0.3f, 2.0f}, glm::normalize(glm::vec3(-0.25f, 0.25f, -1.0f))};
-  for (const Ray& r : lightslab::test::non_finite_variants(good)) rays.push_back(r);
+  for (const Ray& r : non_finite_variants(good)) rays.push_back(r);
   rays.push_back({good.origin, glm::vec3(0.0f)});
   rays.push_back({good.origin, glm::vec3(-0.0f)});
   rays.push_back({{big, big, big}, -glm::normalize(glm::vec3(1.0f))});
@@ -347,7 +314,7 @@ TEST(HardInputs, TwoPlaneAtEveryScaleAndWithExtremeRays) {
   // overflow or lose every digit to rounding: any flag but invalid, finite coordinates.
   int invalid = 0;
   const Ray good{{0.2f, -0.3f, 2.0f}, glm::normalize(glm::vec3(-0.25f, 0.25f, -1.0f))};
-  for (const Ray& r : lightslab::test::non_finite_variants(good)) {
+  for (const Ray& r : non_finite_variants(good)) {
     const ls::Encoded<4> e = p0.encode(r);
     EXPECT_EQ(e.status, QueryStatus::invalid) << str(r);
     EXPECT_EQ(e.coord, glm::vec4(0.0f)) << str(r);
@@ -584,7 +551,7 @@ TEST(HardInputs, SlabAtlasAndSlabFitting) {
 
   // NaN and infinity in a ray: invalid, coordinates 0.
   int invalid = 0;
-  for (const Ray& r : lightslab::test::non_finite_variants(Ray{{3.0f, 0.1f, 0.2f}, {-1.0f, 0.0f, 0.0f}})) {
+  for (const Ray& r : non_finite_variants(Ray{{3.0f, 0.1f, 0.2f}, {-1.0f, 0.0f, 0.0f}})) {
     const ls::Encoded<4> e = atlas.encode(r);
     EXPECT_EQ(e.status, QueryStatus::invalid) << str(r);
     EXPECT_EQ(e.coord, glm::vec4(0.0f)) << str(r);
