@@ -208,6 +208,24 @@ inline Groups group_by(std::span<const std::uint32_t> label, std::size_t groups)
   return g;
 }
 
+/// One Lloyd update: each row q of `centres` to the mean (summed in double, in item order) of the
+/// n vectors row(i) whose label(i) is q; a centre that no vector is labelled with stays put.
+template <class Row, class Label>
+void move_to_means(std::size_t n, const Row& row, const Label& label, Matrix& centres) {
+  const std::size_t D = centres.dim;
+  std::vector<double> sum(centres.rows * D, 0.0);
+  std::vector<std::size_t> count(centres.rows, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t q = label(i);
+    ++count[q];
+    const float* v = row(i);
+    for (std::size_t j = 0; j < D; ++j) sum[q * D + j] += v[j];
+  }
+  for (std::size_t q = 0; q < centres.rows; ++q)
+    if (count[q])
+      for (std::size_t j = 0; j < D; ++j) centres.row(q)[j] = static_cast<float>(sum[q * D + j] / double(count[q]));
+}
+
 /// The inverted file over a codebook: cells around coarse centres, each listing its codewords.
 struct InvertedFile {
   Matrix centres;                                  ///< the coarse centres, then those split off
@@ -236,18 +254,7 @@ struct InvertedFile {
     // every codeword lies in the cell of its nearest centre, so a block equal to a codeword
     // always finds it in the first cell it visits
     assign();
-    {
-      std::vector<double> sum(nc * c.dim, 0.0);
-      std::vector<std::size_t> count(nc, 0);
-      for (std::size_t k = 0; k < c.rows; ++k) {
-        ++count[cell[k]];
-        for (std::size_t j = 0; j < c.dim; ++j) sum[cell[k] * c.dim + j] += c.row(k)[j];
-      }
-      for (std::size_t q = 0; q < nc; ++q)
-        if (count[q])
-          for (std::size_t j = 0; j < c.dim; ++j)
-            centres.row(q)[j] = static_cast<float>(sum[q * c.dim + j] / static_cast<double>(count[q]));
-    }
+    move_to_means(c.rows, [&](std::size_t k) { return c.row(k); }, [&](std::size_t k) { return cell[k]; }, centres);
     assign();
     // Split crowded cells: the coarse centres follow the training blocks, the codewords the
     // distortion, so one cell can hold thousands of codewords (an eighth of the codebook in a
@@ -263,18 +270,10 @@ struct InvertedFile {
         Matrix sub(m, c.dim);
         for (std::size_t j = 0; j < m; ++j) std::copy_n(c.row(by.order[by.start[q] + j * n / m]), c.stride, sub.row(j));
         std::vector<std::uint32_t> own(n);
+        const auto member = [&](std::size_t i) { return c.row(by.order[by.start[q] + i]); };
         for (int step = 0; step < 4; ++step) {
-          for (std::size_t i = 0; i < n; ++i) own[i] = nearest_exhaustive(sub, c.row(by.order[by.start[q] + i])).index;
-          std::vector<std::size_t> count(m, 0);
-          std::vector<double> acc(m * c.dim, 0.0);
-          for (std::size_t i = 0; i < n; ++i) {
-            ++count[own[i]];
-            const float* v = c.row(by.order[by.start[q] + i]);
-            for (std::size_t j = 0; j < c.dim; ++j) acc[own[i] * c.dim + j] += v[j];
-          }
-          for (std::size_t j = 0; j < m; ++j)
-            if (count[j])
-              for (std::size_t d = 0; d < c.dim; ++d) sub.row(j)[d] = static_cast<float>(acc[j * c.dim + d] / double(count[j]));
+          for (std::size_t i = 0; i < n; ++i) own[i] = nearest_exhaustive(sub, member(i)).index;
+          move_to_means(n, member, [&](std::size_t i) { return own[i]; }, sub);
         }
         std::copy_n(sub.row(0), c.stride, centres.row(q));
         for (std::size_t j = 1; j < m; ++j) extra.insert(extra.end(), sub.row(j), sub.row(j) + c.stride);
@@ -385,20 +384,21 @@ struct InvertedFile {
     const std::size_t nc = centres.rows;
     std::vector<std::uint32_t> cells(n * max_cells), count(n);
     for (std::size_t j = 0; j < n; ++j) count[j] = static_cast<std::uint32_t>(probe_cells(row(j), budget, &cells[j * max_cells]));
-    std::vector<std::uint32_t> start(nc + 1), fill, order;
+    std::vector<std::uint32_t> who, cell;  // (query, cell) pairs of a phase, grouped by cell
     for (const bool first : {true, false}) {
-      std::fill(start.begin(), start.end(), 0u);
+      who.clear();
+      cell.clear();
       for (std::size_t j = 0; j < n; ++j)
-        for (std::size_t p = first ? 0 : 1; p < (first ? std::min<std::size_t>(1, count[j]) : count[j]); ++p)
-          ++start[cells[j * max_cells + p] + 1];
-      for (std::size_t q = 0; q < nc; ++q) start[q + 1] += start[q];
-      fill.assign(start.begin(), start.end() - 1);
-      order.resize(start[nc]);
-      for (std::size_t j = 0; j < n; ++j)
-        for (std::size_t p = first ? 0 : 1; p < (first ? std::min<std::size_t>(1, count[j]) : count[j]); ++p)
-          order[fill[cells[j * max_cells + p]]++] = static_cast<std::uint32_t>(j);
+        for (std::size_t p = first ? 0 : 1; p < (first ? std::min<std::size_t>(1, count[j]) : count[j]); ++p) {
+          who.push_back(static_cast<std::uint32_t>(j));
+          cell.push_back(cells[j * max_cells + p]);
+        }
+      const Groups by = group_by(cell, nc);
       for (std::size_t q = 0; q < nc; ++q)
-        for (std::size_t m = start[q]; m < start[q + 1]; ++m) scan(static_cast<std::uint32_t>(q), row(order[m]), best[order[m]]);
+        for (std::size_t m = by.start[q]; m < by.start[q + 1]; ++m) {
+          const std::uint32_t j = who[by.order[m]];
+          scan(static_cast<std::uint32_t>(q), row(j), best[j]);
+        }
     }
   }
 };
@@ -680,15 +680,8 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
       parallel_for(exec, n_train, 1024, [&](std::size_t b, std::size_t end) {
         for (std::size_t i = b; i < end; ++i) cell[i] = nearest_exhaustive(ivf.centres, x.row(i)).index;
       });
-      std::vector<double> sum(n_cells * D, 0.0);
-      std::vector<std::size_t> count(n_cells, 0);
-      for (std::size_t i = 0; i < n_train; ++i) {
-        ++count[cell[i]];
-        for (std::size_t j = 0; j < D; ++j) sum[cell[i] * D + j] += x.row(i)[j];
-      }
-      for (std::size_t q = 0; q < n_cells; ++q)
-        if (count[q])
-          for (std::size_t j = 0; j < D; ++j) ivf.centres.row(q)[j] = static_cast<float>(sum[q * D + j] / double(count[q]));
+      move_to_means(n_train, [&](std::size_t i) { return x.row(i); }, [&](std::size_t i) { return cell[i]; },
+                    ivf.centres);
     }
     // members and distortion of each cell
     std::vector<std::vector<std::uint32_t>> pools(n_cells);
