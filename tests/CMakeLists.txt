@@ -15,6 +15,12 @@ set(_support_dirs "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/sup
 
 # ---------------------------------------------------------------------------------------------
 # GoogleTest suites
+# LIGHTSLAB_TEST_SUITES=OFF leaves them out (the header, compile-fail, package, tool and example
+# tests remain): scripts/test builds and runs the suites in its sanitizer configuration only.
+option(LIGHTSLAB_TEST_SUITES "With the tests, build and run the GoogleTest suites" ON)
+option(LIGHTSLAB_TEST_PCH "Precompile the headers the GoogleTest suites share" ON)
+set(_lightslab_pch_oiio <lightslab/io/field_file.hpp> <lightslab/io/vq_file.hpp> <lightslab/io/image.hpp>)
+set(_lightslab_pch_embree <lightslab/bake/bake.hpp> <lightslab/bake/reference.hpp> <lightslab/render/two_pass.hpp>)
 function(_lightslab_add_suite target dir label)   # ARGN: extra libraries
   file(GLOB _sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cpp")
   if(NOT _sources)
@@ -27,6 +33,13 @@ function(_lightslab_add_suite target dir label)   # ARGN: extra libraries
     target_link_libraries(${target} PRIVATE GTest::gmock)
   endif()
   lightslab_own_target(${target})
+  # Suites of several files share one precompiled header: GoogleTest, the core library and the
+  # component's heaviest headers take 2 to 5 s to parse in every file, as long as many files'
+  # own code (LIGHTSLAB_TEST_PCH=OFF: none; the header checks compile each header without it).
+  list(LENGTH _sources _n_sources)
+  if(LIGHTSLAB_TEST_PCH AND _n_sources GREATER 1)
+    target_precompile_headers(${target} PRIVATE <gtest/gtest.h> <lightslab/lightslab.hpp> ${_lightslab_pch_${label}})
+  endif()
   # One CTest test per GoogleTest suite, `<label>.<Suite>`, found when ctest runs
   # (cmake/scripts/gtest_suites.cmake).
   set(_include "${CMAKE_CURRENT_BINARY_DIR}/${target}_suites.cmake")
@@ -40,37 +53,39 @@ include(\"${PROJECT_SOURCE_DIR}/cmake/scripts/gtest_suites.cmake\")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${_include}")
 endfunction()
 
-_lightslab_add_suite(lightslab_unit_tests unit unit)
-# tests/simd: the vector kernels, compiled with the instruction sets they need whatever the
-# build's flags (the kernels are chosen at compile time), skipped at run time on CPUs without them.
-include(CheckCXXCompilerFlag)
-check_cxx_compiler_flag("-mavx2 -mfma -mf16c" LIGHTSLAB_CXX_HAS_AVX2_FLAGS)
-if(LIGHTSLAB_CXX_HAS_AVX2_FLAGS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
-  _lightslab_add_suite(lightslab_simd_tests simd unit)
-  target_compile_options(lightslab_simd_tests PRIVATE -mavx2 -mfma -mf16c)
+if(LIGHTSLAB_TEST_SUITES)
+  _lightslab_add_suite(lightslab_unit_tests unit unit)
+  # tests/simd: the vector kernels, compiled with the instruction sets they need whatever the
+  # build's flags (the kernels are chosen at compile time), skipped at run time on CPUs without them.
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag("-mavx2 -mfma -mf16c" LIGHTSLAB_CXX_HAS_AVX2_FLAGS)
+  if(LIGHTSLAB_CXX_HAS_AVX2_FLAGS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+    _lightslab_add_suite(lightslab_simd_tests simd unit)
+    target_compile_options(lightslab_simd_tests PRIVATE -mavx2 -mfma -mf16c)
+  endif()
+  foreach(_comp IN ITEMS oiio embree gl mesh)
+    file(GLOB _have CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${_comp}/*_test.cpp")
+    if(NOT _have)
+      continue()
+    endif()
+    if(_comp STREQUAL "gl" AND NOT TARGET lightslab::embree)
+      message(STATUS "lightslab: skipping tests/gl (they bake their fields: no lightslab::embree)")
+    elseif(TARGET lightslab::${_comp})
+      _lightslab_add_suite(lightslab_${_comp}_tests ${_comp} ${_comp} lightslab::${_comp})
+      target_compile_definitions(lightslab_${_comp}_tests PRIVATE
+        LIGHTSLAB_TEST_DATA="${PROJECT_SOURCE_DIR}/examples/data")
+      if(_comp STREQUAL "gl")  # the GL tests render fields baked with Embree
+        target_link_libraries(lightslab_gl_tests PRIVATE lightslab::embree)
+      endif()
+      if(_comp STREQUAL "embree" AND TARGET lightslab::mesh)  # the tracer tests also trace the shipped meshes
+        target_link_libraries(lightslab_embree_tests PRIVATE lightslab::mesh)
+        target_compile_definitions(lightslab_embree_tests PRIVATE LIGHTSLAB_TEST_HAVE_MESH=1)
+      endif()
+    else()
+      message(STATUS "lightslab: skipping tests/${_comp} (no lightslab::${_comp})")
+    endif()
+  endforeach()
 endif()
-foreach(_comp IN ITEMS oiio embree gl mesh)
-  file(GLOB _have CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${_comp}/*_test.cpp")
-  if(NOT _have)
-    continue()
-  endif()
-  if(_comp STREQUAL "gl" AND NOT TARGET lightslab::embree)
-    message(STATUS "lightslab: skipping tests/gl (they bake their fields: no lightslab::embree)")
-  elseif(TARGET lightslab::${_comp})
-    _lightslab_add_suite(lightslab_${_comp}_tests ${_comp} ${_comp} lightslab::${_comp})
-    target_compile_definitions(lightslab_${_comp}_tests PRIVATE
-      LIGHTSLAB_TEST_DATA="${PROJECT_SOURCE_DIR}/examples/data")
-    if(_comp STREQUAL "gl")  # the GL tests render fields baked with Embree
-      target_link_libraries(lightslab_gl_tests PRIVATE lightslab::embree)
-    endif()
-    if(_comp STREQUAL "embree" AND TARGET lightslab::mesh)  # the tracer tests also trace the shipped meshes
-      target_link_libraries(lightslab_embree_tests PRIVATE lightslab::mesh)
-      target_compile_definitions(lightslab_embree_tests PRIVATE LIGHTSLAB_TEST_HAVE_MESH=1)
-    endif()
-  else()
-    message(STATUS "lightslab: skipping tests/${_comp} (no lightslab::${_comp})")
-  endif()
-endforeach()
 
 # The hard-case suite's list (tests/hard_cases.list, run by scripts/hard-cases): every name in it
 # must be a test of these binaries.
