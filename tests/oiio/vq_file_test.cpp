@@ -100,9 +100,9 @@ void expect_same_vq(const VqField<S, B>& a, const VqField<S, B>& b, const std::s
   ASSERT_EQ(x.codebook_size(), y.codebook_size()) << what;
   ASSERT_EQ(x.block_extents(), y.block_extents()) << what;
   EXPECT_TRUE(std::ranges::equal(x.indices(), y.indices())) << what << ": indices";
-  for (std::size_t p = 0; p < x.block_volume; ++p)
-    EXPECT_EQ(std::memcmp(x.table(p).data(), y.table(p).data(), x.codebook_size() * sizeof(S)), 0)
-        << what << ": parity table " << p;
+  ASSERT_EQ(x.codewords().size(), y.codewords().size()) << what;
+  EXPECT_EQ(std::memcmp(x.codewords().data(), y.codewords().data(), x.codewords().size_bytes()), 0)
+      << what << ": codebook";
 }
 
 /// Every stored sample and lookups along random rays through the slab (some outside it), bit for bit.

@@ -5,7 +5,11 @@
 // and extents that are not multiples of the block.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cstring>
+#include <iterator>
+#include <utility>
 #include <vector>
 
 #include <lightslab/backend/vq.hpp>
@@ -110,6 +114,60 @@ TEST(VqStorage, LookupsEqualDecompressedEveryCode) {
   expect_lookups_equal_decompressed<ls::Covered<ls::Direction3<ls::Half>>, ls::PaperVq>(p, 50, "vq_dir");
   expect_lookups_equal_decompressed<ls::Covered<ls::Ray4<ls::Half>>, ls::PaperVq>(p, 50, "vq_ray4");
   expect_lookups_equal_decompressed<ls::TexCoord2<float>, ls::PaperVq>(p, 50, "vq_tex_f");
+}
+TEST(VqStorage, LookupsEqualDecompressedSingleSampleAxes) {
+  // an axis of one sample has no upper tap (next = 0): its lower and upper corners coincide
+  expect_lookups_equal_decompressed<ls::Rgb<ls::Half>, ls::PaperVq>(slab({1, 3}, {6, 1}), 20, "vq_single");
+  expect_lookups_equal_decompressed<ls::Covered<ls::Direction3<ls::Half>>, ls::PaperVq>(slab({1, 1}, {1, 1}), 3, "vq_one");
+}
+TEST(VqStorage, ParityTablesAreViewsOfTheCodewords) {
+  using St = ls::PaperVq::storage<ls::Rgb<float>, 4>;
+  St st({4, 4, 2, 2}, 5);
+  std::vector<ls::Rgb<float>> block(St::block_volume);
+  for (std::size_t k = 0; k < 5; ++k) {
+    for (std::size_t p = 0; p < block.size(); ++p) block[p] = ls::Rgb<float>{float(k), float(p), 0.5f};
+    st.set_codeword(k, block);
+  }
+  ASSERT_EQ(st.codewords().size(), 5u * 16u);
+  for (std::size_t p = 0; p < St::block_volume; ++p) {
+    const auto t = std::as_const(st).table(p);
+    ASSERT_EQ(t.size(), 5u);
+    std::size_t k = 0;
+    for (const auto& x : t) {  // the iterator walks the codewords
+      EXPECT_EQ(x.r, float(k));
+      EXPECT_EQ(x.g, float(p));
+      EXPECT_TRUE(same_bits(x, st.codeword(k)[p]));
+      EXPECT_TRUE(same_bits(x, st.codeword_sample(k, p)));
+      ++k;
+    }
+    EXPECT_EQ(k, 5u);
+    EXPECT_EQ(t.end() - t.begin(), 5);
+    EXPECT_EQ(t.begin()[4].r, 4.0f);
+  }
+  st.table(3)[2].b = 7.0f;  // a writable view writes the codeword
+  EXPECT_EQ(st.codeword(2)[3].b, 7.0f);
+  EXPECT_EQ(st.codeword(2)[4].b, 0.5f);
+}
+TEST(StridedSpan, IteratesEveryStrideThElement) {
+  std::array<int, 10> a{0, 1, 2, 3, 4, 5, 6, 7, 8, 9};
+  const ls::StridedSpan<int> s(a.data() + 1, 4, 3);  // 1 4 7 (10 would be past the array)
+  static_assert(std::random_access_iterator<ls::StridedSpan<int>::iterator>);
+  const ls::StridedSpan<const int> c = s;
+  EXPECT_EQ(c.size(), 4u);
+  EXPECT_EQ(c.stride(), 3u);
+  EXPECT_EQ(s[2], 7);
+  std::vector<int> seen(c.begin(), std::next(c.begin(), 3));
+  EXPECT_EQ(seen, (std::vector<int>{1, 4, 7}));
+  EXPECT_EQ(std::distance(c.begin(), c.end()), 4);
+  EXPECT_TRUE(c.begin() < c.end());
+  auto it = c.end();
+  --it;
+  --it;
+  EXPECT_EQ(*it, 7);
+  EXPECT_EQ(it[-2], 1);
+  std::fill(s.begin(), std::next(s.begin(), 3), -1);
+  EXPECT_EQ(a, (std::array<int, 10>{0, -1, 2, 3, -1, 5, 6, -1, 8, 9}));
+  EXPECT_TRUE(ls::StridedSpan<int>().empty());
 }
 TEST(VqStorage, LookupsEqualDecompressedOtherShapesAndIndices) {
   const auto p = slab({4, 5}, {9, 6});

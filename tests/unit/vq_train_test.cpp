@@ -113,10 +113,10 @@ TEST(VqTrain, SameSeedSameOutputOnOneAndTwoThreads) {
     const auto c = ls::compress(field, opt, &r3, ls::Serial{});
     ASSERT_TRUE(std::equal(a.storage().indices().begin(), a.storage().indices().end(), b.storage().indices().begin()));
     ASSERT_TRUE(std::equal(a.storage().indices().begin(), a.storage().indices().end(), c.storage().indices().begin()));
-    for (std::size_t p = 0; p < 16; ++p) {
-      ASSERT_EQ(std::memcmp(a.storage().table(p).data(), b.storage().table(p).data(), 100 * sizeof(ls::Rgb<ls::Half>)), 0);
-      ASSERT_EQ(std::memcmp(a.storage().table(p).data(), c.storage().table(p).data(), 100 * sizeof(ls::Rgb<ls::Half>)), 0);
-    }
+    const auto book = a.storage().codewords();
+    ASSERT_EQ(book.size(), 100u * 16u);
+    ASSERT_EQ(std::memcmp(book.data(), b.storage().codewords().data(), book.size_bytes()), 0);
+    ASSERT_EQ(std::memcmp(book.data(), c.storage().codewords().data(), book.size_bytes()), 0);
     EXPECT_EQ(r1.distortion, r2.distortion);
     EXPECT_EQ(r1.encode_distortion, r2.encode_distortion);
     // another seed gives another codebook

@@ -7,9 +7,13 @@
 /// samples of a two-plane field). Each block is replaced by the index of a *codeword*, a block of
 /// samples from a codebook of K entries. The storage holds
 ///  - the index array: one `Index` per block, extents ceil(n_d / b_d), dimension 0 fastest;
-///  - the codebook, as the paper's *parity tables*: for each position inside a block (its
-///    "parity", the grid index modulo the block shape; 16 of them for 2x2x2x2 blocks) one table of
-///    K samples, table[parity][k] = sample `parity` of codeword k.
+///  - the codebook: K codewords of V samples (V = the block's volume), stored codeword by
+///    codeword, codeword k's sample p at k * V + p, where p, the sample's "parity", is its
+///    position inside the block (the grid index modulo the block shape, dimension 0 fastest).
+///    The paper's *parity tables* are views of it: table(p), a StridedSpan, is sample p of every
+///    codeword, table[parity][k] = sample `parity` of codeword k (file formats and the GL
+///    backend store the tables so). A linear lookup's taps in one block thus share the cache
+///    line(s) of one codeword, where separate tables put each tap in a line of its own.
 /// So fetch(idx) = table[idx mod b][index[idx / b]]: a table lookup, and reconstruction (nearest or
 /// quadrilinear, backend/reconstruct.hpp) samples the compressed form directly through fetch, with
 /// no decompressed copy. Since reconstruction evaluates the same arithmetic for every storage, a
@@ -38,6 +42,7 @@
 
 #include "../concepts/backend.hpp"
 #include "../core/error.hpp"
+#include "../core/strided_span.hpp"
 #include "cpu.hpp"
 
 namespace lightslab {
@@ -85,6 +90,23 @@ struct Vq {
       for (auto b : block) v *= b;
       return v;
     }();
+    /// Whether every block side is 2 (the paper's blocks; corners() has a path of its own).
+    static constexpr bool sides_of_two = [] {
+      for (auto b : block)
+        if (b != 2) return false;
+      return true;
+    }();
+    /// The parity step of each dimension (parity_of's weights): the product of the lower
+    /// dimensions' block sides.
+    static constexpr std::array<std::size_t, R> parity_stride = [] {
+      std::array<std::size_t, R> s{};
+      std::size_t acc = 1;
+      for (std::size_t d = 0; d < R; ++d) {
+        s[d] = acc;
+        acc *= block[d];
+      }
+      return s;
+    }();
     /// The largest codebook an Index can address.
     static constexpr std::size_t max_codebook_size = std::size_t{std::numeric_limits<Index>::max()} + 1;
 
@@ -100,15 +122,13 @@ struct Vq {
       const std::size_t n_blocks = detail::checked_count(blocks_, sizeof(Index), "lightslab::Vq storage (index array)");
       check_codebook_size(codebook_size);
       k_ = codebook_size;
-      std::size_t acc = 1, pacc = 1;
+      std::size_t acc = 1;
       for (std::size_t d = 0; d < R; ++d) {
         index_stride_[d] = acc;
         acc *= blocks_[d];
-        parity_stride_[d] = pacc;
-        pacc *= block[d];
       }
       indices_.assign(n_blocks, Index{0});
-      tables_.assign(block_volume * k_, S{});
+      codebook_.assign(block_volume * k_, S{});
     }
 
     const Extents<R>& extents() const noexcept { return extents_; }
@@ -123,7 +143,7 @@ struct Vq {
     /// Bytes of the compressed form: the index array plus the codebook.
     std::size_t size_bytes() const noexcept { return index_bytes() + codebook_bytes(); }
     std::size_t index_bytes() const noexcept { return indices_.size() * sizeof(Index); }
-    std::size_t codebook_bytes() const noexcept { return tables_.size() * sizeof(S); }
+    std::size_t codebook_bytes() const noexcept { return codebook_.size() * sizeof(S); }
     std::size_t codebook_size() const noexcept { return k_; }
     std::size_t block_count() const noexcept { return indices_.size(); }
 
@@ -133,9 +153,9 @@ struct Vq {
       std::size_t o = 0, p = 0;
       for (std::size_t d = 0; d < R; ++d) {
         o += std::size_t{idx[d] / block[d]} * index_stride_[d];
-        p += std::size_t{idx[d] % block[d]} * parity_stride_[d];
+        p += std::size_t{idx[d] % block[d]} * parity_stride[d];
       }
-      return tables_[p * k_ + indices_[o]];
+      return codebook_[std::size_t{indices_[o]} * block_volume + p];
     }
 
     /// The addresses of the 2^R samples at i0 + (bit d of c) * next[d], into out[c] (dimension 0
@@ -143,19 +163,52 @@ struct Vq {
     /// dimension. @pre i0[d] + next[d] < extents()[d], next[d] in {0, 1}
     void corners(const Extents<R>& i0, const std::array<std::uint32_t, R>& next, const S** out) const noexcept {
       constexpr std::size_t C = std::size_t{1} << R;
-      // per dimension, the lower and upper tap's index offset (o) and table offset (p), with the
-      // dimension a constant so that the block sides are too (shifts and masks, not divisions)
-      std::size_t o[R][2], p[R][2];
-      [&]<std::size_t... D>(std::index_sequence<D...>) {
-        ((o[D][0] = std::size_t{i0[D] / block[D]} * index_stride_[D],
-          o[D][1] = std::size_t{(i0[D] + next[D]) / block[D]} * index_stride_[D],
-          p[D][0] = std::size_t{i0[D] % block[D]} * parity_stride_[D] * k_,
-          p[D][1] = std::size_t{(i0[D] + next[D]) % block[D]} * parity_stride_[D] * k_),
-         ...);
-      }(std::make_index_sequence<R>{});
-      [&]<std::size_t... Cs>(std::index_sequence<Cs...>) {
-        ((out[Cs] = tables_.data() + corner_offset<Cs>(p) + indices_[corner_offset<Cs>(o)]), ...);
-      }(std::make_index_sequence<C>{});
+      const S* const book = codebook_.data();
+      if constexpr (sides_of_two) {
+        // Blocks of 2 in every dimension. The lower tap's parity P has bit d = i0[d] odd; the
+        // upper tap of dimension d flips bit d where next[d] = 1, so corner c's parity is
+        // P ^ (c & flip); its block is the lower tap's plus index_stride[d] for each dimension
+        // d of c where i0[d] is odd and next[d] = 1 (an even i0[d] keeps both taps in one block).
+        std::size_t base = 0, parity = 0, flip = 0, step[R];
+        [&]<std::size_t... D>(std::index_sequence<D...>) {
+          ((base += std::size_t{i0[D] >> 1} * index_stride_[D],
+            parity |= std::size_t{i0[D] & 1u} << D,
+            flip |= std::size_t{next[D]} << D,
+            step[D] = index_stride_[D] & (std::size_t{0} - std::size_t{i0[D] & next[D] & 1u})),
+           ...);
+        }(std::make_index_sequence<R>{});
+        // the 2^R block offsets: sums over the subsets of step, doubling per dimension
+        std::size_t off[C];
+        off[0] = base;
+        [&]<std::size_t... D>(std::index_sequence<D...>) {
+          ((subset_sums<D>(off, step[D])), ...);
+        }(std::make_index_sequence<R>{});
+        [&]<std::size_t... Cs>(std::index_sequence<Cs...>) {
+          ((out[Cs] = book + std::size_t{indices_[off[Cs]]} * C + (parity ^ (Cs & flip))), ...);
+        }(std::make_index_sequence<C>{});
+      } else {
+        // per dimension, the lower and upper tap's index offset (o) and parity offset (p), with
+        // the dimension a constant so that the block sides are too (shifts and masks, not divisions)
+        std::size_t o[R][2], p[R][2];
+        [&]<std::size_t... D>(std::index_sequence<D...>) {
+          ((o[D][0] = std::size_t{i0[D] / block[D]} * index_stride_[D],
+            o[D][1] = std::size_t{(i0[D] + next[D]) / block[D]} * index_stride_[D],
+            p[D][0] = std::size_t{i0[D] % block[D]} * parity_stride[D],
+            p[D][1] = std::size_t{(i0[D] + next[D]) % block[D]} * parity_stride[D]),
+           ...);
+        }(std::make_index_sequence<R>{});
+        [&]<std::size_t... Cs>(std::index_sequence<Cs...>) {
+          ((out[Cs] = book + std::size_t{indices_[corner_offset<Cs>(o)]} * block_volume + corner_offset<Cs>(p)), ...);
+        }(std::make_index_sequence<C>{});
+      }
+    }
+
+    /// off[m + 2^D] = off[m] + step for m < 2^D.
+    template <std::size_t D>
+    static void subset_sums(std::size_t* off, std::size_t step) noexcept {
+      [&]<std::size_t... M>(std::index_sequence<M...>) {
+        ((off[M + (std::size_t{1} << D)] = off[M] + step), ...);
+      }(std::make_index_sequence<std::size_t{1} << D>{});
     }
 
     /// The sum over dimensions d of off[d][bit d of c].
@@ -183,21 +236,25 @@ struct Vq {
     // ---- the codebook ---------------------------------------------------------------------------
     /// Parity p of a position inside a block (o[d] < block[d]): sum of o[d] * parity stride.
     static constexpr std::size_t parity_of(const Extents<R>& o) noexcept {
-      std::size_t p = 0, acc = 1;
-      for (std::size_t d = 0; d < R; ++d) {
-        p += std::size_t{o[d]} * acc;
-        acc *= block[d];
-      }
+      std::size_t p = 0;
+      for (std::size_t d = 0; d < R; ++d) p += std::size_t{o[d]} * parity_stride[d];
       return p;
     }
-    /// The paper's parity table p: sample p of every codeword. @pre p < block_volume
-    std::span<const S> table(std::size_t p) const noexcept { return {tables_.data() + p * k_, k_}; }
-    std::span<S> table(std::size_t p) noexcept { return {tables_.data() + p * k_, k_}; }
+    /// The paper's parity table p: sample p of every codeword (a view: every block_volume-th
+    /// sample of the codebook). @pre p < block_volume
+    StridedSpan<const S> table(std::size_t p) const noexcept { return {codebook_.data() + p, k_, block_volume}; }
+    StridedSpan<S> table(std::size_t p) noexcept { return {codebook_.data() + p, k_, block_volume}; }
+    /// Codeword k: its block_volume samples in parity order (dimension 0 fastest). @pre k < codebook_size()
+    std::span<const S, block_volume> codeword(std::size_t k) const noexcept {
+      return std::span<const S, block_volume>(codebook_.data() + k * block_volume, block_volume);
+    }
+    /// The whole codebook, codeword by codeword: codebook_size() * block_volume samples.
+    std::span<const S> codewords() const noexcept { return codebook_; }
     /// Sample p of codeword k.
-    S codeword_sample(std::size_t k, std::size_t p) const noexcept { return tables_[p * k_ + k]; }
+    S codeword_sample(std::size_t k, std::size_t p) const noexcept { return codebook_[k * block_volume + p]; }
     /// Sets codeword k from block_volume samples in parity order (dimension 0 fastest).
     void set_codeword(std::size_t k, std::span<const S> samples) noexcept {
-      for (std::size_t p = 0; p < block_volume; ++p) tables_[p * k_ + k] = samples[p];
+      for (std::size_t p = 0; p < block_volume; ++p) codebook_[k * block_volume + p] = samples[p];
     }
 
     /// Throws Error naming the first index at or above codebook_size(), if any.
@@ -223,10 +280,10 @@ struct Vq {
 
     Extents<R> extents_{};
     Extents<R> blocks_{};
-    std::array<std::size_t, R> index_stride_{}, parity_stride_{};
+    std::array<std::size_t, R> index_stride_{};
     std::size_t k_ = 0;
     std::vector<Index> indices_;
-    std::vector<S> tables_;  ///< block_volume tables of k_ samples, table p at p * k_
+    std::vector<S> codebook_;  ///< k_ codewords of block_volume samples, codeword k at k * block_volume
   };
 };
 

@@ -342,7 +342,7 @@ void save_vq_field(const std::filesystem::path& path, std::span<const LightField
         const int y1 = std::min(y0 + spec.tile_height, spec.height);
         FT* px = buf.data();
         for (int y = y0; y < y1; ++y) {
-          const std::span<const S> table = st.table(static_cast<std::size_t>(y));
+          const auto table = st.table(static_cast<std::size_t>(y));
           for (std::size_t c = 0; c < K; ++c) {
             const auto ch = std::bit_cast<std::array<T, C>>(table[c]);
             for (std::size_t j = 0; j < C; ++j) {
@@ -551,7 +551,7 @@ VqFieldFile<S, Index, Shape> load_vq_field(const std::filesystem::path& path, co
         r.read_rows(part, y0, y1, F::type(), buf.data(), what);
         const FT* px = buf.data();
         for (int y = y0; y < y1; ++y) {
-          const std::span<S> table = st->table(static_cast<std::size_t>(y));
+          const auto table = st->table(static_cast<std::size_t>(y));
           for (std::size_t c = 0; c < K; ++c, px += C) {
             std::array<T, C> ch;
             for (std::size_t j = 0; j < C; ++j) {

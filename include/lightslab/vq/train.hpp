@@ -105,6 +105,9 @@ struct VqOptions {
   VqSearch search = VqSearch::automatic;
   std::size_t probes = 12;        ///< VqSearch::pruned compares about probes * sqrt(K) codewords
   std::size_t verify_blocks = 0;  ///< blocks encoded both pruned and exhaustively, for the report
+  /// Samples with a coverage flag (Covered<...>): the weight of the coverage channel's squared
+  /// error in the distance, against 1 for each code channel.
+  float coverage_weight = 1.0f;
   std::function<void(const VqProgress&)> progress{};  ///< called from the calling thread
 };
 
@@ -112,6 +115,8 @@ struct VqReport {
   std::size_t blocks = 0, training_blocks = 0, codebook_size = 0;
   std::size_t dimension = 0;  ///< floats per block vector
   bool pruned = false;        ///< the search used
+  /// The distortions below are in the training's space: a coverage channel's squared error
+  /// counts VqOptions::coverage_weight times.
   /// Mean squared error per float of the training blocks: [0] after seeding, [i] after
   /// iteration i's assignment. Never increases (up to the rounding of the sums, about 1e-15
   /// relative: each block's distance can only fall, each codeword's sum too).
@@ -571,6 +576,15 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
   const Extents<R> nb = out.block_extents();
   const std::size_t n_blocks = out.block_count();
   const std::size_t D = V * N;
+  // the coverage channel scaled by sqrt(weight) in every vector (blocks, codewords), so squared
+  // distances weight its error; unscaled when a codeword is stored
+  if (!(opt.coverage_weight > 0.0f) || !std::isfinite(opt.coverage_weight)) {
+    std::ostringstream m;
+    m << "lightslab::compress: coverage_weight must be a positive finite number, not " << opt.coverage_weight;
+    throw Error(m.str());
+  }
+  constexpr std::size_t cov_ch = T::has_coverage ? N - 1 : N;  // N: no coverage channel
+  const float cov_scale = std::sqrt(opt.coverage_weight);
 
   // block b's vector: its samples' accumulators in parity order, clamped to the grid
   auto block_vector = [&](std::size_t b, float* dst) {
@@ -586,6 +600,7 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
       for (std::size_t d = 0; d < R; ++d) idx[d] = std::min(bi[d] * Out::block[d] + o[d], e[d] - 1);
       const auto a = T::load(field.storage().fetch(idx));
       for (std::size_t c = 0; c < N; ++c) dst[p * N + c] = a[c];
+      if constexpr (cov_ch < N) dst[p * N + cov_ch] *= cov_scale;
       for (std::size_t d = 0; d < R; ++d) {
         if (++o[d] < Out::block[d]) break;
         o[d] = 0;
@@ -857,9 +872,11 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
       for (std::size_t p = 0; p < V; ++p) {
         Accum<N> a;
         for (std::size_t ch = 0; ch < N; ++ch) a[ch] = orig[p * N + ch];
+        if constexpr (cov_ch < N) a[cov_ch] /= cov_scale;
         samples[p] = T::store(a);
         const auto back = T::load(samples[p]);
         for (std::size_t ch = 0; ch < N; ++ch) cq.row(k)[p * N + ch] = back[ch];
+        if constexpr (cov_ch < N) cq.row(k)[p * N + cov_ch] *= cov_scale;
       }
       out.set_codeword(k, samples);
       pca.rotate(cq.row(k), c.row(k));
