@@ -22,7 +22,13 @@ foreach(_line IN LISTS _lines)
   if(_line MATCHES "^([^ #]+)\\.")
     set(_suite "${CMAKE_MATCH_1}")
     set(_name "${_label}.${_suite}")
-    add_test("${_name}" "${_exe}" "--gtest_filter=${_suite}.*")
+    # LIGHTSLAB_GTEST_EXCLUDE (when ctest runs): GoogleTest patterns, ':'-separated, left out of
+    # every suite (scripts/test's TSan stage).
+    set(_filter "${_suite}.*")
+    if(NOT "$ENV{LIGHTSLAB_GTEST_EXCLUDE}" STREQUAL "")
+      string(APPEND _filter "-$ENV{LIGHTSLAB_GTEST_EXCLUDE}")
+    endif()
+    add_test("${_name}" "${_exe}" "--gtest_filter=${_filter}")
     # Skipped only when no test of the suite ran (every one called GTEST_SKIP).
     set_tests_properties("${_name}" PROPERTIES LABELS "${_label}" TIMEOUT "${_timeout}"
                          WORKING_DIRECTORY "${_workdir}" SKIP_REGULAR_EXPRESSION "\\[  PASSED  \\] 0 tests")
