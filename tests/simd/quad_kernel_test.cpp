@@ -15,6 +15,7 @@
 #include <lightslab/sample/covered.hpp>
 #include <lightslab/sample/direction3.hpp>
 #include <lightslab/sample/ray4.hpp>
+#include <lightslab/sample/rgb.hpp>
 #include <lightslab/sample/texcoord2.hpp>
 
 #include "archetypes.hpp"
@@ -31,6 +32,12 @@ static_assert(ls::detail::has_quad_kernel<ls::TexCoord2<float>> && ls::detail::h
               ls::detail::has_quad_kernel<ls::Covered<ls::Direction3<ls::Half>>> &&
               ls::detail::has_quad_kernel<ls::Covered<ls::Direction3<float>>>);
 static_assert(!ls::detail::has_quad_kernel<ls::Covered<ls::TexCoord2<ls::Half>>>, "3 channels: no kernel");
+static_assert(ls::detail::has_padded_quad_kernel<ls::Rgb<ls::Half>> && ls::detail::has_padded_quad_kernel<ls::Rgb<float>> &&
+              !ls::detail::has_padded_quad_kernel<ls::Rgb<ls::Unorm8>>);
+static_assert(ls::detail::PadsOneSample<ls::PaperVq::storage<ls::Rgb<ls::Half>, 4>> &&
+              ls::detail::PadsOneSample<ls::Cpu<>::storage<ls::Rgb<ls::Half>, 4>> &&
+              !ls::detail::PadsOneSample<ls::test::detail::NamedFetchOnlyStorage<ls::Rgb<ls::Half>, 4>>,
+              "Cpu's grid and Vq's codebook are padded for the 3-channel kernel");
 static_assert(!ls::detail::has_quad_kernel<ls::TexCoord2<ls::Unorm8>>, "unorm loads scale: no raw kernel");
 
 namespace {
@@ -48,9 +55,8 @@ TYPED_TEST_SUITE(QuadKernel, KernelSamples);
 /// Dense (kernel) and fetch-only (nested, generic) samplers over the same samples agree bit for
 /// bit at random positions in and around the grid, through both the per-position and the block
 /// entry points, for ordinary extents and for extents of 1 in each dimension.
-TYPED_TEST(QuadKernel, BitIdenticalToFetchPath) {
-  if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";
-  using S = TypeParam;
+template <class S>
+void expect_dense_bit_identical_to_fetch_path() {
   using T = ls::sample_traits<S>;
   constexpr std::size_t N = T::channels;
   ls::test::Rng rng("quad_kernel_bits");
@@ -91,12 +97,15 @@ TYPED_TEST(QuadKernel, BitIdenticalToFetchPath) {
   EXPECT_EQ(compared, shapes.size() * 200 * ls::detail::block_lanes);
   EXPECT_EQ(kernel_shapes, 4u);
 }
-
-/// Gathered corners (Vq storage: corner addresses into the parity tables, each dimension-0 pair
-/// loaded from two places) give the same bits as the fetch path too.
-TYPED_TEST(QuadKernel, VqCornersBitIdenticalToFetchPath) {
+TYPED_TEST(QuadKernel, BitIdenticalToFetchPath) {
   if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";
-  using S = TypeParam;
+  expect_dense_bit_identical_to_fetch_path<TypeParam>();
+}
+
+/// Gathered corners (Vq storage: corner addresses into the codebook, each dimension-0 pair
+/// loaded from two places) give the same bits as the fetch path too.
+template <class S>
+void expect_vq_corners_bit_identical_to_fetch_path() {
   using T = ls::sample_traits<S>;
   constexpr std::size_t N = T::channels;
   ls::test::Rng rng("quad_kernel_vq");
@@ -124,6 +133,25 @@ TYPED_TEST(QuadKernel, VqCornersBitIdenticalToFetchPath) {
       ASSERT_EQ(std::memcmp(&want, &got, sizeof want), 0) << "at " << p.x << "," << p.y << "," << p.z << "," << p.w;
     }
   }
+}
+TYPED_TEST(QuadKernel, VqCornersBitIdenticalToFetchPath) {
+  if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";
+  expect_vq_corners_bit_identical_to_fetch_path<TypeParam>();
+}
+
+/// Three raw channels: the kernels read each sample as four lanes (Cpu's grid and Vq's codebook
+/// keep a padding sample after their last), with the same bits as the fetch path.
+template <class S>
+class PaddedQuadKernel : public ::testing::Test {};
+using PaddedKernelSamples = ::testing::Types<ls::Rgb<ls::Half>, ls::Rgb<float>, ls::Direction3<ls::Half>>;
+TYPED_TEST_SUITE(PaddedQuadKernel, PaddedKernelSamples);
+TYPED_TEST(PaddedQuadKernel, VqCornersBitIdenticalToFetchPath) {
+  if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";
+  expect_vq_corners_bit_identical_to_fetch_path<TypeParam>();
+}
+TYPED_TEST(PaddedQuadKernel, DenseBitIdenticalToFetchPath) {
+  if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";
+  expect_dense_bit_identical_to_fetch_path<TypeParam>();
 }
 
 /// The kernel reproduces a multilinear function exactly (to float rounding) in the interior,

@@ -5,8 +5,11 @@
 // reported encode distortion equals the one measured on the decompressed field; progress reports.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <utility>
 #include <vector>
 
 #include <lightslab/lightslab.hpp>
@@ -161,6 +164,97 @@ TEST(VqTrain, EveryCodeCompressesAndRendersLikeItsDecompressedCopy) {
     const auto x = vq.lookup(r).value, y = back.lookup(r).value;
     ASSERT_EQ(std::memcmp(&x, &y, sizeof x), 0);
   }
+}
+
+/// A covered field whose rays miss the object on most of the grid, with a soft edge.
+ls::LightField<ls::Covered<ls::Direction3<ls::Half>>, ls::TwoPlane> mostly_missed_field() {
+  ls::LightField<ls::Covered<ls::Direction3<ls::Half>>, ls::TwoPlane> field(slab({8, 8}, {32, 32}));
+  field.fill([&](const ls::Ray& r) {
+    const float c = std::clamp((r.direction.x - 0.1f) * 4.0f, 0.0f, 1.0f);  // 0 for most rays
+    return ls::CoveredValue<glm::vec3>{glm::normalize(r.direction + glm::vec3(0.3f, 0.1f, 0.0f)), c};
+  });
+  return field;
+}
+
+TEST(VqTrain, BlocksWhereEveryRayMissedKeepAnExactlyZeroCodeword) {
+  using S = ls::Covered<ls::Direction3<ls::Half>>;
+  using T = ls::sample_traits<S>;
+  const auto field = mostly_missed_field();
+  // the field's all-zero blocks, counted independently
+  const auto nb = ls::PaperVq::storage<S, 4>(field.extents()).block_extents();
+  auto block_is_zero = [&](const ls::Extents<4>& b) {
+    for (unsigned p = 0; p < 16; ++p) {
+      ls::Extents<4> idx;
+      for (std::size_t d = 0; d < 4; ++d) idx[d] = std::min(2 * b[d] + ((p >> d) & 1u), field.extents()[d] - 1);
+      if (T::load(field.at(idx))[3] != 0.0f) return false;
+    }
+    return true;
+  };
+  std::size_t n_zero = 0;
+  for (std::uint32_t t = 0; t < nb[3]; ++t)
+    for (std::uint32_t s = 0; s < nb[2]; ++s)
+      for (std::uint32_t v = 0; v < nb[1]; ++v)
+        for (std::uint32_t u = 0; u < nb[0]; ++u) n_zero += block_is_zero({u, v, s, t});
+  ASSERT_GT(n_zero, 0u);
+  ASSERT_LT(n_zero, nb[0] * nb[1] * nb[2] * nb[3]);
+  for (bool reserve : {true, false}) {
+    ls::VqReport rep;
+    const auto vq = ls::compress(field, {.codebook_size = 16, .zero_codeword = reserve}, &rep);
+    const auto& st = vq.storage();
+    EXPECT_EQ(rep.zero_blocks, reserve ? n_zero : 0u);
+    // every zero block decodes to coverage exactly 0 with the reserved codeword
+    std::size_t exact = 0;
+    for (std::uint32_t t = 0; t < nb[3]; ++t)
+      for (std::uint32_t s = 0; s < nb[2]; ++s)
+        for (std::uint32_t v = 0; v < nb[1]; ++v)
+          for (std::uint32_t u = 0; u < nb[0]; ++u) {
+            if (!block_is_zero({u, v, s, t})) continue;
+            bool all = true;
+            for (std::size_t p = 0; p < 16; ++p)
+              all = all && T::load(st.codeword_sample(st.index({u, v, s, t}), p))[3] == 0.0f;
+            exact += all;
+          }
+    if (reserve) {
+      EXPECT_EQ(exact, n_zero);
+      EXPECT_EQ(st.index({0, 0, 0, 0}), 15u) << "the last codeword is the reserved one";
+    } else {
+      EXPECT_LT(exact, n_zero) << "trained with the rest, the zero blocks' codeword mixes in edge blocks";
+    }
+  }
+  // a field with no ray on the object: every codeword zero, every lookup coverage 0
+  ls::LightField<S, ls::TwoPlane> empty(slab({4, 4}, {8, 8}));
+  ls::VqReport rep;
+  const auto vq = ls::compress(empty, {.codebook_size = 8}, &rep);
+  EXPECT_EQ(rep.zero_blocks, vq.storage().block_count());
+  for (const auto& x : vq.storage().codewords()) EXPECT_EQ(T::load(x)[3], 0.0f);
+  EXPECT_EQ(vq.lookup(ls::Ray{{0.0f, 0.0f, -1.0f}, {0.0f, 0.0f, 1.0f}}).value.coverage, 0.0f);
+}
+
+TEST(VqTrain, CoverageWeightTradesCodeErrorForCoverageError) {
+  using S = ls::Covered<ls::Direction3<ls::Half>>;
+  using T = ls::sample_traits<S>;
+  const auto field = mostly_missed_field();
+  // squared error of the coverage channel and of the code channels, over every sample
+  auto errors = [&](float w) {
+    const auto back = ls::decompress(ls::compress(field, {.codebook_size = 12, .coverage_weight = w}));
+    double cov = 0.0, code = 0.0;
+    const auto e = field.extents();
+    for (std::uint32_t t = 0; t < e[3]; ++t)
+      for (std::uint32_t s = 0; s < e[2]; ++s)
+        for (std::uint32_t v = 0; v < e[1]; ++v)
+          for (std::uint32_t u = 0; u < e[0]; ++u) {
+            const auto a = T::load(field.at({u, v, s, t})), b = T::load(back.at({u, v, s, t}));
+            cov += double(a[3] - b[3]) * double(a[3] - b[3]);
+            for (int c = 0; c < 3; ++c) code += double(a[c] - b[c]) * double(a[c] - b[c]);
+          }
+    return std::pair{cov, code};
+  };
+  const auto [cov1, code1] = errors(1.0f);
+  const auto [cov100, code100] = errors(100.0f);
+  EXPECT_LT(cov100, cov1);
+  EXPECT_GT(code100, code1);
+  for (float bad : {0.0f, -1.0f, std::numeric_limits<float>::infinity(), std::numeric_limits<float>::quiet_NaN()})
+    EXPECT_THROW((void)ls::compress(field, {.codebook_size = 4, .coverage_weight = bad}), ls::Error) << bad;
 }
 
 TEST(VqTrain, RefusesBadCodebookSizes) {

@@ -96,6 +96,9 @@ struct Cpu {
    public:
     using sample_type = S;
     static constexpr std::size_t rank = R;
+    /// One zero sample follows the grid, so that vector loads of a sample's channels may read
+    /// past the last one (the 3-channel quadrilinear kernel, backend/reconstruct.hpp).
+    static constexpr bool pads_one_sample = true;
 
     /// Allocates a zero-initialized grid. @throws Error on a zero extent, overflow or out of memory.
     explicit storage(const Extents<R>& extents)
@@ -103,11 +106,11 @@ struct Cpu {
           strides_(Layout::strides(extents)),
           size_(detail::checked_count(extents, sizeof(S), "lightslab::Cpu storage")) {
       allocate();
-      std::memset(static_cast<void*>(data_.get()), 0, size_ * sizeof(S));
+      std::memset(static_cast<void*>(data_.get()), 0, (size_ + 1) * sizeof(S));
     }
     storage(const storage& o) : extents_(o.extents_), strides_(o.strides_), size_(o.size_) {
       allocate();
-      std::memcpy(static_cast<void*>(data_.get()), o.data_.get(), size_ * sizeof(S));
+      std::memcpy(static_cast<void*>(data_.get()), o.data_.get(), (size_ + 1) * sizeof(S));
     }
     storage& operator=(const storage& o) {
       if (this != &o) *this = storage(o);
@@ -134,7 +137,7 @@ struct Cpu {
 
    private:
     void allocate() {
-      const std::size_t bytes = size_ * sizeof(S);
+      const std::size_t bytes = (size_ + 1) * sizeof(S);  // + the padding sample
       const std::align_val_t align{bytes >= detail::huge_page_threshold ? detail::huge_page_bytes : 64};
       try {
         data_ = std::unique_ptr<S[], detail::AlignedFree>(static_cast<S*>(::operator new(bytes, align)),

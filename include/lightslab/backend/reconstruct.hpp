@@ -138,6 +138,11 @@ template <class S>
 inline constexpr bool has_quad_kernel =
     (raw_half_or_float_lanes<S> && (sample_traits<S>::channels == 2 || sample_traits<S>::channels == 4)) ||
     covered_raw3<S>::value;
+/// Three raw channels (Rgb, Direction3 of float or Half) in the kernels: each sample is read as
+/// four lanes, the fourth being the next sample's first channel (or padding), unused. Only for
+/// storages that keep one readable sample past their last (`pads_one_sample`: Cpu, Vq).
+template <class S>
+inline constexpr bool has_padded_quad_kernel = raw_half_or_float_lanes<S> && sample_traits<S>::channels == 3;
 
 /// The channels of the sample at q and of its successor, as floats: 2 channels -> 4 floats,
 /// 4 channels -> 8 floats (low half: q, high half: q + 1).
@@ -211,27 +216,14 @@ inline sample_accum_t<S> lerp_quad_avx_pairs(Pair&& pair, const std::array<float
     const __m128 l3 = lerp4(_mm256_castps256_ps128(t01), _mm256_extractf128_ps(t01, 1), f[3]);
     alignas(16) float out[4];
     _mm_store_ps(out, l3);
-    for (int k = 0; k < 4; ++k) r[static_cast<std::size_t>(k)] = out[k];
+    for (std::size_t k = 0; k < N; ++k) r[k] = out[k];
   }
   return r;
 }
 
-/// Dense samples: corner pairs are neighbours in memory, one load each.
-template <class S>
-inline sample_accum_t<S> lerp_quad_avx(const S* p, const std::array<std::size_t, 4>& step,
-                                       const std::array<float, 4>& f) noexcept {
-  constexpr std::size_t N = sample_traits<S>::channels;
-  const std::size_t s1 = step[1], s2 = step[2], s3 = step[3];
-  const S* q[8] = {p, p + s3, p + s2, p + s2 + s3, p + s1, p + s1 + s3, p + s1 + s2, p + s1 + s2 + s3};
-  if constexpr (N == 2) {
-    return lerp_quad_avx_pairs<S>([&](int j) { return load_pair2(q[j]); }, f);
-  } else {
-    return lerp_quad_avx_pairs<S>([&](int j) { return load_pair4(q[j]); }, f);
-  }
-}
-
 /// [a | b] as floats from two samples at separate addresses (gathered corners, Vq): a's 2 or 4
-/// channels in the low lanes, b's in the high ones, as load_pair2 / load_pair4 give them.
+/// channels in the low lanes, b's in the high ones, as load_pair2 / load_pair4 give them (3
+/// channels: load_split4 reads a fourth lane past each, unused; has_padded_quad_kernel).
 template <class S>
 inline __m128 load_split2(const S* a, const S* b) noexcept {
   if constexpr (std::is_same_v<typename sample_traits<S>::scalar_type, float>) {
@@ -257,6 +249,22 @@ inline __m256 load_split4(const S* a, const S* b) noexcept {
     y = _mm256_mul_ps(y, _mm256_blend_ps(c, _mm256_set1_ps(1.0f), 0x88));
   }
   return y;
+}
+
+/// Dense samples: corner pairs are neighbours in memory, one load each.
+template <class S>
+inline sample_accum_t<S> lerp_quad_avx(const S* p, const std::array<std::size_t, 4>& step,
+                                       const std::array<float, 4>& f) noexcept {
+  constexpr std::size_t N = sample_traits<S>::channels;
+  const std::size_t s1 = step[1], s2 = step[2], s3 = step[3];
+  const S* q[8] = {p, p + s3, p + s2, p + s2 + s3, p + s1, p + s1 + s3, p + s1 + s2, p + s1 + s2 + s3};
+  if constexpr (N == 2) {
+    return lerp_quad_avx_pairs<S>([&](int j) { return load_pair2(q[j]); }, f);
+  } else if constexpr (N == 3) {  // has_padded_quad_kernel: four lanes from each of q and q + 1
+    return lerp_quad_avx_pairs<S>([&](int j) { return load_split4(q[j], q[j] + 1); }, f);
+  } else {
+    return lerp_quad_avx_pairs<S>([&](int j) { return load_pair4(q[j]); }, f);
+  }
 }
 
 /// Gathered corners: corner[c] points at the sample i0 + bits of c (bit d: dimension d).
@@ -288,6 +296,11 @@ inline sample_accum_t<S> lerp_fetch(const St& st, Extents<R> idx, const std::arr
     return lerp_accum(a, lerp_fetch<St, S, R, D - 1>(st, idx, next, f), f[D]);
   }
 }
+
+/// A storage whose samples are followed by one more readable sample (St::pads_one_sample), so
+/// that a vector load may read past any of them.
+template <class St>
+concept PadsOneSample = requires { requires St::pads_one_sample; };
 
 template <class St>
 concept DenseStorage = requires(const St& st) {
@@ -421,7 +434,9 @@ class LinearSampler {
       const sample_type* c[std::size_t{1} << rank];
       st_->corners(i0, next_, c);
 #if defined(LIGHTSLAB_QUAD_AVX)
-      if constexpr (rank == 4 && detail::has_quad_kernel<sample_type>) return detail::lerp_quad_avx_corners(c, f);
+      if constexpr (rank == 4 && (detail::has_quad_kernel<sample_type> ||
+                                  (detail::has_padded_quad_kernel<sample_type> && detail::PadsOneSample<St>)))
+        return detail::lerp_quad_avx_corners(c, f);
 #endif
       return detail::lerp_corner_ptrs<sample_type, rank, rank - 1>(c, 0, f);
     } else {
@@ -434,7 +449,8 @@ class LinearSampler {
   template <class Ptr>
   accum_type dense_at(Ptr p, const std::array<float, rank>& f) const noexcept {
 #if defined(LIGHTSLAB_QUAD_AVX)
-    if constexpr (rank == 4 && detail::has_quad_kernel<sample_type>) {
+    if constexpr (rank == 4 && (detail::has_quad_kernel<sample_type> ||
+                                (detail::has_padded_quad_kernel<sample_type> && detail::PadsOneSample<St>))) {
       if (step_[0] == 1) return detail::lerp_quad_avx(p, step_, f);
     }
 #endif

@@ -107,6 +107,9 @@ struct Vq {
       }
       return s;
     }();
+    /// One zero sample follows the codebook, so that vector loads of a sample's channels may read
+    /// past the last one (the 3-channel quadrilinear kernel, backend/reconstruct.hpp).
+    static constexpr bool pads_one_sample = true;
     /// The largest codebook an Index can address.
     static constexpr std::size_t max_codebook_size = std::size_t{std::numeric_limits<Index>::max()} + 1;
 
@@ -128,7 +131,7 @@ struct Vq {
         acc *= blocks_[d];
       }
       indices_.assign(n_blocks, Index{0});
-      codebook_.assign(block_volume * k_, S{});
+      codebook_.assign(block_volume * k_ + 1, S{});  // + the padding sample (pads_one_sample)
     }
 
     const Extents<R>& extents() const noexcept { return extents_; }
@@ -143,7 +146,7 @@ struct Vq {
     /// Bytes of the compressed form: the index array plus the codebook.
     std::size_t size_bytes() const noexcept { return index_bytes() + codebook_bytes(); }
     std::size_t index_bytes() const noexcept { return indices_.size() * sizeof(Index); }
-    std::size_t codebook_bytes() const noexcept { return codebook_.size() * sizeof(S); }
+    std::size_t codebook_bytes() const noexcept { return block_volume * k_ * sizeof(S); }
     std::size_t codebook_size() const noexcept { return k_; }
     std::size_t block_count() const noexcept { return indices_.size(); }
 
@@ -249,7 +252,7 @@ struct Vq {
       return std::span<const S, block_volume>(codebook_.data() + k * block_volume, block_volume);
     }
     /// The whole codebook, codeword by codeword: codebook_size() * block_volume samples.
-    std::span<const S> codewords() const noexcept { return codebook_; }
+    std::span<const S> codewords() const noexcept { return {codebook_.data(), block_volume * k_}; }
     /// Sample p of codeword k.
     S codeword_sample(std::size_t k, std::size_t p) const noexcept { return codebook_[k * block_volume + p]; }
     /// Sets codeword k from block_volume samples in parity order (dimension 0 fastest).
@@ -283,7 +286,7 @@ struct Vq {
     std::array<std::size_t, R> index_stride_{};
     std::size_t k_ = 0;
     std::vector<Index> indices_;
-    std::vector<S> codebook_;  ///< k_ codewords of block_volume samples, codeword k at k * block_volume
+    std::vector<S> codebook_;  ///< k_ codewords of block_volume samples, codeword k at k * block_volume; one padding sample
   };
 };
 

@@ -14,7 +14,16 @@
 /// **Vectors.** A block is the vector of its block_volume samples, parity order (dimension 0
 /// fastest), each sample as its float accumulator (sample_traits::load: decoded unorm, coverage-
 /// premultiplied codes), so distortion is measured where interpolation works. Samples of blocks
-/// that hang over the grid's edge are clamped to the edge.
+/// that hang over the grid's edge are clamped to the edge. `coverage_weight` scales a coverage
+/// channel's share of the distance.
+///
+/// **Zero blocks.** Blocks whose vector is all zeros (in a geometry field every block where all
+/// rays miss the object, most of a field around a small object) share one reserved codeword,
+/// exactly zero (`zero_codeword`, on by default when K >= 2 and such blocks exist): the other
+/// K - 1 are trained on the remaining blocks, which alone are searched. Trained with the rest, the
+/// zero blocks' codeword averaged in nearly empty blocks, so that the bunny's 2^8 codebook had no
+/// codeword without coverage and 69% of a frame's pixels got a trace of it (with it: as many
+/// as uncompressed).
 ///
 /// **Training** (the generalized Lloyd algorithm, LBG / k-means) runs on a sample of the blocks
 /// (`training_blocks`; all of them when there are fewer), drawn without replacement from a
@@ -98,13 +107,19 @@ struct VqProgress {
 
 struct VqOptions {
   std::size_t codebook_size = 65536;  ///< K, at most the index type's range
-  std::size_t training_blocks = 0;    ///< blocks to train on; 0: min(all, max(2^18, 4 K))
+  std::size_t training_blocks = 0;    ///< blocks to train on; 0: min(all, max(2^18, 4 K)) (zero blocks aside)
   unsigned max_iterations = 12;
   double min_improvement = 1e-3;  ///< stop when the distortion falls by less (relative)
   std::uint64_t seed = 0x5eed;
   VqSearch search = VqSearch::automatic;
   std::size_t probes = 12;        ///< VqSearch::pruned compares about probes * sqrt(K) codewords
   std::size_t verify_blocks = 0;  ///< blocks encoded both pruned and exhaustively, for the report
+  /// Reserve a codeword for blocks whose samples are all zero (where every ray missed the
+  /// object: coverage 0; black radiance), exactly zero, when the field has such blocks and K >= 2:
+  /// they are then neither trained on nor searched, and decode exactly (a codeword mixing them
+  /// with nearly empty blocks gives every pixel around the object a trace of coverage, and the
+  /// renderer then looks up both the object and the background there).
+  bool zero_codeword = true;
   /// Samples with a coverage flag (Covered<...>): the weight of the coverage channel's squared
   /// error in the distance, against 1 for each code channel.
   float coverage_weight = 1.0f;
@@ -113,6 +128,7 @@ struct VqOptions {
 
 struct VqReport {
   std::size_t blocks = 0, training_blocks = 0, codebook_size = 0;
+  std::size_t zero_blocks = 0;  ///< blocks on the reserved zero codeword (VqOptions::zero_codeword)
   std::size_t dimension = 0;  ///< floats per block vector
   bool pruned = false;        ///< the search used
   /// The distortions below are in the training's space: a coverage channel's squared error
@@ -570,8 +586,7 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
   const auto clock_start = std::chrono::steady_clock::now();
   auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count(); };
 
-  const std::size_t K = opt.codebook_size;
-  Out out(field.extents(), K == 0 ? 0 : K);  // throws on a bad codebook size
+  Out out(field.extents(), opt.codebook_size);  // throws on a bad codebook size
   const Extents<R> e = field.extents();
   const Extents<R> nb = out.block_extents();
   const std::size_t n_blocks = out.block_count();
@@ -608,25 +623,64 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
     }
   };
 
+  // ---- zero blocks --------------------------------------------------------------------------
+  // blocks whose vector is all zeros (every ray missed: coverage 0; black radiance) get a
+  // codeword of their own, exactly zero, kept out of training and search
+  std::vector<std::uint8_t> zero(opt.zero_codeword && opt.codebook_size >= 2 ? n_blocks : 0, 0);
+  if (!zero.empty()) {
+    parallel_for(exec, n_blocks, 4096, [&](std::size_t b0, std::size_t b1) {
+      std::vector<float> v(D);
+      for (std::size_t b = b0; b < b1; ++b) {
+        block_vector(b, v.data());
+        zero[b] = std::all_of(v.begin(), v.end(), [](float f) { return f == 0.0f; }) ? 1 : 0;
+      }
+    });
+  }
+  const std::size_t n_zero = static_cast<std::size_t>(std::count(zero.begin(), zero.end(), std::uint8_t{1}));
+  if (n_zero == 0) zero.clear();
+  const std::size_t reserved = n_zero > 0 ? 1 : 0;
+  const std::size_t K = opt.codebook_size - reserved;  // trained codewords 0..K-1; K: the zero one
+  const std::size_t n_cand = n_blocks - n_zero;       // blocks to train on and search for
+  std::vector<std::uint32_t> cand;                     // their ids, where some blocks are zero
+  if (reserved) {
+    cand.reserve(n_cand);
+    for (std::size_t b = 0; b < n_blocks; ++b)
+      if (!zero[b]) cand.push_back(static_cast<std::uint32_t>(b));
+  }
+  auto cand_id = [&](std::size_t i) { return reserved ? cand[i] : static_cast<std::uint32_t>(i); };
+  if (reserved) {
+    std::vector<S> z(V, T::store(Accum<N>{}));
+    out.set_codeword(K, z);
+  }
+  if (n_cand == 0) {  // a zero field: every block on the zero codeword (every codeword is zero)
+    for (auto& i : out.indices()) i = static_cast<I>(K);
+    if (report) {
+      *report = VqReport{};
+      report->blocks = n_blocks;
+      report->zero_blocks = n_zero;
+      report->codebook_size = opt.codebook_size;
+      report->dimension = D;
+    }
+    return LightField<S, P, Vq<I, Shape>>(field.param(), std::move(out));
+  }
+
   // ---- the training sample -------------------------------------------------------------------
   std::mt19937_64 rng(opt.seed);
   const std::size_t n_train =
-      std::min(n_blocks, opt.training_blocks ? opt.training_blocks : std::max<std::size_t>(std::size_t{1} << 18, 4 * K));
+      std::min(n_cand, opt.training_blocks ? opt.training_blocks : std::max<std::size_t>(std::size_t{1} << 18, 4 * K));
   std::vector<std::uint32_t> train_ids(n_train);
-  if (n_train == n_blocks) {
-    std::iota(train_ids.begin(), train_ids.end(), 0u);
+  if (n_train == n_cand) {
+    for (std::size_t i = 0; i < n_train; ++i) train_ids[i] = cand_id(i);
   } else {  // Floyd's sampling without replacement, then sorted (block order: coherent reads)
-    std::vector<std::uint32_t> chosen;
-    chosen.reserve(n_train);
-    std::vector<bool> taken(n_blocks, false);
-    for (std::size_t j = n_blocks - n_train; j < n_blocks; ++j) {
+    std::vector<bool> taken(n_cand, false);
+    for (std::size_t j = n_cand - n_train; j < n_cand; ++j) {
       std::size_t t = std::uniform_int_distribution<std::size_t>(0, j)(rng);
       if (taken[t]) t = j;
       taken[t] = true;
     }
     std::size_t w = 0;
-    for (std::size_t i = 0; i < n_blocks; ++i)
-      if (taken[i]) train_ids[w++] = static_cast<std::uint32_t>(i);
+    for (std::size_t i = 0; i < n_cand; ++i)
+      if (taken[i]) train_ids[w++] = cand_id(i);
   }
   Matrix x(n_train, D);
   parallel_for(exec, n_train, 1024, [&](std::size_t b, std::size_t end) {
@@ -652,7 +706,8 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
   VqReport rep;
   rep.blocks = n_blocks;
   rep.training_blocks = n_train;
-  rep.codebook_size = K;
+  rep.codebook_size = opt.codebook_size;
+  rep.zero_blocks = n_zero;
   rep.dimension = D;
   rep.pruned = pruned;
   auto tell = [&](std::string_view stage, unsigned it, double work_done) {
@@ -894,23 +949,29 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
     parallel_for(exec, ce - cb, 1, [&](std::size_t b0, std::size_t b1) {
       Matrix v(chunk, D), vr(chunk, D);
       std::vector<Match> found(chunk);
+      std::vector<std::uint32_t> ids(chunk);  // the chunk's blocks to search (not the zero ones)
       for (std::size_t ch = cb + b0; ch < cb + b1; ++ch) {
         const std::size_t i0 = ch * chunk, i1 = std::min(n_blocks, (ch + 1) * chunk);
+        std::size_t m = 0;
         for (std::size_t b = i0; b < i1; ++b) {
-          block_vector(b, v.row(b - i0));
-          pca.rotate(v.row(b - i0), vr.row(b - i0));
-          found[b - i0] = Match{};
+          if (reserved && zero[b]) {
+            indices[b] = static_cast<I>(K);  // exact: distortion 0
+            continue;
+          }
+          block_vector(b, v.row(m));
+          pca.rotate(v.row(m), vr.row(m));
+          found[m] = Match{};
+          ids[m++] = static_cast<std::uint32_t>(b);
         }
         if (pruned)
-          ivf.search_batch(i1 - i0, [&](std::size_t j) { return static_cast<const float*>(vr.row(j)); }, budget,
-                           found.data());
+          ivf.search_batch(m, [&](std::size_t j) { return static_cast<const float*>(vr.row(j)); }, budget, found.data());
         else
-          for (std::size_t b = i0; b < i1; ++b) found[b - i0] = nearest_exhaustive(c, vr.row(b - i0));
+          for (std::size_t j = 0; j < m; ++j) found[j] = nearest_exhaustive(c, vr.row(j));
         double s = 0.0;
-        for (std::size_t b = i0; b < i1; ++b) {
-          const std::uint32_t k = found[b - i0].index;
-          indices[b] = static_cast<I>(k);
-          s += dist2(v.row(b - i0), cq.row(k), cq.stride, std::numeric_limits<float>::infinity());
+        for (std::size_t j = 0; j < m; ++j) {
+          const std::uint32_t k = found[j].index;
+          indices[ids[j]] = static_cast<I>(k);
+          s += dist2(v.row(j), cq.row(k), cq.stride, std::numeric_limits<float>::infinity());
         }
         partial[ch] = s;
       }
@@ -921,13 +982,13 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
   rep.encode_seconds = seconds() - encode_start;
 
   if (opt.verify_blocks > 0) {
-    const std::size_t m = std::min(opt.verify_blocks, n_blocks);
+    const std::size_t m = std::min(opt.verify_blocks, n_cand);
     std::vector<double> ds(m, 0.0), de(m, 0.0);
     parallel_for(exec, m, 64, [&](std::size_t b0, std::size_t b1) {
       std::vector<float> v(c.stride, 0.0f), vr(c.stride, 0.0f);
       constexpr float inf = std::numeric_limits<float>::infinity();
       for (std::size_t j = b0; j < b1; ++j) {
-        const std::size_t b = j * n_blocks / m;
+        const std::size_t b = cand_id(j * n_cand / m);
         block_vector(b, v.data());
         pca.rotate(v.data(), vr.data());
         ds[j] = dist2(v.data(), cq.row(search(vr.data(), Match{}).index), cq.stride, inf);
