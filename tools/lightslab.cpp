@@ -1815,9 +1815,9 @@ int compress_as(const CompressArgs& a, const ls::FieldHeader& h, const ls::SlabS
     const std::size_t vq_bytes = slabs.back().size_bytes();
     std::printf("slab %zu: codebook %zu", k, rep.codebook_size);
     if (rep.codebook_size < asked) std::printf(" (--codebook %zu, but the slab has %zu blocks)", asked, rep.blocks);
-    std::printf(", %zu blocks, %zu training blocks, %zu iteration(s), distortion %.6g seeded -> %.6g last, "
+    std::printf(", %zu blocks, %zu zero blocks, %zu training blocks, %zu iteration(s), distortion %.6g seeded -> %.6g last, "
                 "encode distortion %.6g, %s search, train %.3f s, encode %.3f s, memory %s dense -> %s vq (ratio %.2f)",
-                rep.blocks, rep.training_blocks, rep.distortion.size() - 1, rep.distortion.front(),
+                rep.blocks, rep.zero_blocks, rep.training_blocks, rep.distortion.size() - 1, rep.distortion.front(),
                 rep.distortion.back(), rep.encode_distortion, rep.pruned ? "pruned" : "exhaustive",
                 rep.seed_seconds + rep.train_seconds, rep.encode_seconds, human_bytes(dense_bytes).c_str(),
                 human_bytes(vq_bytes).c_str(), double(dense_bytes) / double(vq_bytes));

@@ -130,7 +130,11 @@ grep -q "leaks" bake.txt || fail "bake summary"
 # average (random directions would be off by about 1.5; the compression's accuracy on real
 # fields is measured in bench/vq_bench); the lossless case below is exact.
 "$tool" compress sphere.exr --codebook 64 --seed 7 --iterations 4 -o sphere.vq.exr > compress.txt 2> compress_err.txt
-grep -qE '^slab 0: codebook 64, 4096 blocks, 4096 training blocks, [1-4] iteration\(s\), distortion [0-9.e+-]+ seeded -> [0-9.e+-]+ last, encode distortion [0-9.e+-]+, exhaustive search, train [0-9.]+ s, encode [0-9.]+ s, memory 512.0 KiB dense -> [0-9.]+ KiB vq \(ratio [0-9.]+\)$' compress.txt || { cat compress.txt >&2; fail "compress: slab line"; }
+grep -qE '^slab 0: codebook 64, 4096 blocks, [0-9]+ zero blocks, [0-9]+ training blocks, [1-4] iteration\(s\), distortion [0-9.e+-]+ seeded -> [0-9.e+-]+ last, encode distortion [0-9.e+-]+, exhaustive search, train [0-9.]+ s, encode [0-9.]+ s, memory 512.0 KiB dense -> [0-9.]+ KiB vq \(ratio [0-9.]+\)$' compress.txt || { cat compress.txt >&2; fail "compress: slab line"; }
+# the blocks where every ray missed the sphere go to the zero codeword; every other block is trained on
+zero_blocks=$(sed -nE 's/^slab 0: .*, ([0-9]+) zero blocks, ([0-9]+) training blocks.*/\1 \2/p' compress.txt)
+read -r nz nt <<<"$zero_blocks"
+((nz > 0 && nz + nt == 4096)) || fail "compress: $nz zero blocks and $nt training blocks, not 4096 together"
 grep -qE '^file [0-9.]+ KiB -> [0-9.]+ KiB \(ratio [0-9.]+\); index coding slab 0 zstd(-planes)? \([0-9.]+ (B|KiB) of stream\)$' compress.txt || { cat compress.txt >&2; fail "compress: file sizes"; }
 grep -q "converted" compress.txt && fail "compress converted an f16 field"
 for stage in seeding training encoding; do grep -q "slab 0 \[1/1\] $stage" compress_err.txt || fail "compress: no '$stage' line on stderr"; done

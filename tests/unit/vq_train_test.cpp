@@ -226,6 +226,8 @@ TEST(VqTrain, BlocksWhereEveryRayMissedKeepAnExactlyZeroCodeword) {
   ls::VqReport rep;
   const auto vq = ls::compress(empty, {.codebook_size = 8}, &rep);
   EXPECT_EQ(rep.zero_blocks, vq.storage().block_count());
+  EXPECT_EQ(rep.distortion, std::vector<double>{0.0});
+  EXPECT_EQ(rep.encode_distortion, 0.0);
   for (const auto& x : vq.storage().codewords()) EXPECT_EQ(T::load(x)[3], 0.0f);
   EXPECT_EQ(vq.lookup(ls::Ray{{0.0f, 0.0f, -1.0f}, {0.0f, 0.0f, 1.0f}}).value.coverage, 0.0f);
 }

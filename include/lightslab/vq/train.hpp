@@ -660,6 +660,7 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
       report->zero_blocks = n_zero;
       report->codebook_size = opt.codebook_size;
       report->dimension = D;
+      report->distortion = {0.0};  // exact
     }
     return LightField<S, P, Vq<I, Shape>>(field.param(), std::move(out));
   }
