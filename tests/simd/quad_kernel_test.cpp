@@ -38,6 +38,9 @@ static_assert(ls::detail::PadsOneSample<ls::PaperVq::storage<ls::Rgb<ls::Half>, 
               ls::detail::PadsOneSample<ls::Cpu<>::storage<ls::Rgb<ls::Half>, 4>> &&
               !ls::detail::PadsOneSample<ls::test::detail::NamedFetchOnlyStorage<ls::Rgb<ls::Half>, 4>>,
               "Cpu's grid and Vq's codebook are padded for the 3-channel kernel");
+static_assert(ls::detail::uses_quad_kernel<ls::Rgb<ls::Half>, ls::Cpu<>::storage<ls::Rgb<ls::Half>, 4>> &&
+              !ls::detail::uses_quad_kernel<ls::Rgb<ls::Half>, ls::test::detail::NamedFetchOnlyStorage<ls::Rgb<ls::Half>, 4>> &&
+              ls::detail::uses_quad_kernel<ls::TexCoord2<ls::Half>, ls::test::detail::NamedFetchOnlyStorage<ls::TexCoord2<ls::Half>, 4>>);
 static_assert(!ls::detail::has_quad_kernel<ls::TexCoord2<ls::Unorm8>>, "unorm loads scale: no raw kernel");
 
 namespace {

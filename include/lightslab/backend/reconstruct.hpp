@@ -302,6 +302,13 @@ inline sample_accum_t<S> lerp_fetch(const St& st, Extents<R> idx, const std::arr
 template <class St>
 concept PadsOneSample = requires { requires St::pads_one_sample; };
 
+#if defined(LIGHTSLAB_QUAD_AVX)
+/// Whether a rank-4 lookup in storage St of samples S runs in the AVX kernels: 2 or 4 raw
+/// channels (or a covered 3-channel code) anywhere, 3 raw channels where St is padded.
+template <class S, class St>
+inline constexpr bool uses_quad_kernel = has_quad_kernel<S> || (has_padded_quad_kernel<S> && PadsOneSample<St>);
+#endif
+
 template <class St>
 concept DenseStorage = requires(const St& st) {
   { st.data() };
@@ -434,9 +441,7 @@ class LinearSampler {
       const sample_type* c[std::size_t{1} << rank];
       st_->corners(i0, next_, c);
 #if defined(LIGHTSLAB_QUAD_AVX)
-      if constexpr (rank == 4 && (detail::has_quad_kernel<sample_type> ||
-                                  (detail::has_padded_quad_kernel<sample_type> && detail::PadsOneSample<St>)))
-        return detail::lerp_quad_avx_corners(c, f);
+      if constexpr (rank == 4 && detail::uses_quad_kernel<sample_type, St>) return detail::lerp_quad_avx_corners(c, f);
 #endif
       return detail::lerp_corner_ptrs<sample_type, rank, rank - 1>(c, 0, f);
     } else {
@@ -449,8 +454,7 @@ class LinearSampler {
   template <class Ptr>
   accum_type dense_at(Ptr p, const std::array<float, rank>& f) const noexcept {
 #if defined(LIGHTSLAB_QUAD_AVX)
-    if constexpr (rank == 4 && (detail::has_quad_kernel<sample_type> ||
-                                (detail::has_padded_quad_kernel<sample_type> && detail::PadsOneSample<St>))) {
+    if constexpr (rank == 4 && detail::uses_quad_kernel<sample_type, St>) {
       if (step_[0] == 1) return detail::lerp_quad_avx(p, step_, f);
     }
 #endif

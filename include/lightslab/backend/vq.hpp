@@ -97,16 +97,8 @@ struct Vq {
       return true;
     }();
     /// The parity step of each dimension (parity_of's weights): the product of the lower
-    /// dimensions' block sides.
-    static constexpr std::array<std::size_t, R> parity_stride = [] {
-      std::array<std::size_t, R> s{};
-      std::size_t acc = 1;
-      for (std::size_t d = 0; d < R; ++d) {
-        s[d] = acc;
-        acc *= block[d];
-      }
-      return s;
-    }();
+    /// dimensions' block sides, as ImageMajor lays out a grid of the block's extents.
+    static constexpr std::array<std::size_t, R> parity_stride = ImageMajor::strides<R>(block);
     /// One zero sample follows the codebook, so that vector loads of a sample's channels may read
     /// past the last one (the 3-channel quadrilinear kernel, backend/reconstruct.hpp).
     static constexpr bool pads_one_sample = true;
@@ -125,11 +117,7 @@ struct Vq {
       const std::size_t n_blocks = detail::checked_count(blocks_, sizeof(Index), "lightslab::Vq storage (index array)");
       check_codebook_size(codebook_size);
       k_ = codebook_size;
-      std::size_t acc = 1;
-      for (std::size_t d = 0; d < R; ++d) {
-        index_stride_[d] = acc;
-        acc *= blocks_[d];
-      }
+      index_stride_ = ImageMajor::strides<R>(blocks_);
       indices_.assign(n_blocks, Index{0});
       codebook_.assign(block_volume * k_ + 1, S{});  // + the padding sample (pads_one_sample)
     }
