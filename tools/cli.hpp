@@ -766,8 +766,7 @@ struct CommandLine {
     cr->add_option("--repeat", render.repeat, "render N frames and print frame_ms, their median");
     cr->add_option("--backend", render.backend,
                    "cpu (default) or gl: OpenGL 4.5 on a headless EGL context (a GPU, else Mesa's llvmpipe); the same "
-                   "flags and output (VQ fields rendered from their compressed form); not yet for dispersive (three-field) "
-                   "renders");
+                   "flags and output (VQ fields rendered from their compressed form, dispersive three-field renders)");
     cr->add_option("-o,--output", render.out, "output image (.exr linear, .png sRGB)");
 
     cf = app.add_subcommand("reference", "ray trace the same view directly with Embree (the ground truth)");

@@ -1666,8 +1666,6 @@ int run_render(const RenderArgs& a) {
         throw ls::Error(f + ": a VQ field; the three fields of a dispersive render must be dense (bake them)");
   if (vq) require_tool_vq(first, h, "render", true, "covered_direction3 or covered_texcoord2");
   const bool gl = a.backend == "gl";
-  if (gl && a.fields.size() == 3)
-    throw ls::Error("--backend gl: dispersive (three-field) renders are CPU only so far (use --backend cpu)");
   if (gl && !have_gl())  // before loading anything
     throw ls::Error("--backend gl: this lightslab was built without the GL backend (lightslab::gl needs OpenGL, EGL and "
                     "libepoxy: Debian libgl-dev libegl-dev libepoxy-dev)");
@@ -1731,7 +1729,10 @@ int run_render(const RenderArgs& a) {
       }
       const Refl* r = refl ? &*refl : nullptr;
       if (gl) {
-        run_gl(refr[0], r, env, glossy ? &*glossy : nullptr);
+        if (refr.size() == 3)
+          run_gl(ls::PerChannel<ls::SlabSet<S>>{{&refr[0], &refr[1], &refr[2]}}, r, env, glossy ? &*glossy : nullptr);
+        else
+          run_gl(refr[0], r, env, glossy ? &*glossy : nullptr);
         return;
       }
       if (refr.size() == 3) {

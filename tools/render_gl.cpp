@@ -55,7 +55,8 @@ GlResult render_gl(const Refr&, const Refl*, const Env&, const Env*, const ls::P
                               ls::shading::Fresnel, unsigned);
 #define LIGHTSLAB_TOOL_GL_STORAGES(Refr, Env)                 \
   LIGHTSLAB_TOOL_GL_MODELS(Refr, GlReflSet, Env)              \
-  LIGHTSLAB_TOOL_GL_MODELS(Vq##Refr, GlVqReflSet, Env)
+  LIGHTSLAB_TOOL_GL_MODELS(Vq##Refr, GlVqReflSet, Env)        \
+  LIGHTSLAB_TOOL_GL_MODELS(ls::PerChannel<Refr>, GlReflSet, Env)
 
 using DirSet = ls::SlabSet<ls::Covered<ls::Direction3<ls::Half>>>;
 using CoordSet = ls::SlabSet<ls::Covered<ls::TexCoord2<ls::Half>>>;

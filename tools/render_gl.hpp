@@ -37,7 +37,8 @@ using GlVqReflSet = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>, ls::Paper
 
 /// Renders with gl::TwoPassRenderer on a headless context. Refr is a SlabSet of
 /// Covered<Direction3<Half>> (Env: lat-long) or Covered<TexCoord2<Half>> (Env: any map), dense
-/// (Refl: GlReflSet) or VQ (PaperVq, Refl: GlVqReflSet; rendered from the compressed form).
+/// (Refl: GlReflSet) or VQ (PaperVq, Refl: GlVqReflSet; rendered from the compressed form), or
+/// a dense PerChannel of them (dispersion; Refl: GlReflSet).
 /// @throws lightslab::gl::ContextError (no context), lightslab::Error (a field does not fit)
 template <class Refr, class Refl, class Env, class Model>
 GlResult render_gl(const Refr& refr, const Refl* refl, const Env& env, const Env* glossy,

@@ -456,6 +456,88 @@ TEST(GlVq, BothGpuMethodsRenderTheCompressedFieldAsItsDecompressedCopy) {
   run(ls::shading::Fresnel{});
 }
 
+TEST(GlRenderer, ADispersiveObjectRendersEachChannelThroughItsOwnFieldAsTheCpuDoes) {
+  // PerChannel: three refraction fields baked with the red, green and blue indices; pass 1 runs
+  // once per field, pass 2 takes each pixel channel from its own field's code (coverage from
+  // green). Against the CPU's dispersive render, for direction codes in every model (the
+  // reflection with the green pass), coordinate codes with direction blending, and the fans; and
+  // channel by channel against single-field GL renders where all three fields cover the pixel.
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  const Scene& s = Scene::get();
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::dispersive({1.45f, 1.5f, 1.6f}));
+  std::vector<Refr> dirs;
+  std::vector<Coord> coords;
+  const ls::LatLong ll(128, 64);
+  for (unsigned c = 0; c < 3; ++c) {
+    const ls::Tracer t(scene, {.channel = c});
+    dirs.push_back(std::move(ls::bake<ls::Covered<ls::Direction3<ls::Half>>>(t, s.slab).slabs[0]));
+    coords.push_back(std::move(ls::bake(t, s.slab, {}, ls::EnvCoordCode<float, ls::LatLong>{ll}).slabs[0]));
+  }
+  const auto env = make_env(ll);
+  using Env = ls::EnvironmentMap<ls::LatLong>;
+  using PD = ls::PerChannel<Refr>;
+  using PCo = ls::PerChannel<Coord>;
+  const PD pd{{&dirs[0], &dirs[1], &dirs[2]}};
+  const PCo pco{{&coords[0], &coords[1], &coords[2]}};
+  auto expect_close = [](const ls::RenderedFrame& a, const ls::RenderedFrame& b, const char* what) {
+    const auto d = compare_frames(a, b);
+    SCOPED_TRACE(what);
+    EXPECT_EQ(d.coverage_mismatch, 0u) << d;
+    EXPECT_GT(d.pixels, 1000u) << d;
+    EXPECT_LT(d.mean, 1e-5) << d;
+    EXPECT_LT(d.max, 1e-3) << d;
+    EXPECT_LT(d.max_silhouette, 1e-3) << d;
+    std::cout << "[ dispersion ] " << what << ": " << d << "\n";
+  };
+  {
+    ls::TwoPassRenderer<PD, Refl, Env> cpu(pd, &s.refl, env);
+    ls::gl::TwoPassRenderer<PD, Refl, Env> gpu(*ctx, pd, &s.refl, env);
+    expect_close(cpu.render(camera), gpu.render(camera), "directions, refract");
+    expect_close(cpu.render(camera, ls::shading::Mirror{}), gpu.render(camera, ls::shading::Mirror{}), "directions, mirror");
+    const ls::RenderedFrame a = cpu.render(camera, ls::shading::Fresnel{});
+    const ls::RenderedFrame g = gpu.render(camera, ls::shading::Fresnel{});
+    expect_close(a, g, "directions, fresnel");
+    // channel by channel the single-field renders, where every field covers the pixel
+    const ls::RenderedFrame d = gpu.render(camera);
+    std::vector<ls::RenderedFrame> single;
+    for (std::size_t c = 0; c < 3; ++c) {
+      ls::gl::TwoPassRenderer<Refr, Refl, Env> one(*ctx, dirs[c], nullptr, env);
+      single.push_back(one.render(camera));
+    }
+    std::size_t inside = 0;
+    double spread = 0.0;
+    for (std::size_t i = 0; i < d.pixels.size(); ++i) {
+      if (!(single[0].coverage[i] >= 1.0f && single[1].coverage[i] >= 1.0f && single[2].coverage[i] >= 1.0f)) continue;
+      ++inside;
+      for (int c = 0; c < 3; ++c) ASSERT_EQ(d.pixels[i][c], single[static_cast<std::size_t>(c)].pixels[i][c]) << i;
+      spread = std::max<double>(spread, std::abs(single[0].pixels[i].x - single[2].pixels[i].x));
+    }
+    EXPECT_GT(inside, 500u);
+    EXPECT_GT(spread, 0.01);  // the channels really differ: the object disperses
+  }
+  {
+    ls::TwoPassRenderer<PCo, Refl, Env, ls::blend::Directions> cpu(pco, nullptr, env);
+    ls::gl::TwoPassRenderer<PCo, Refl, Env, ls::blend::Directions> gpu(*ctx, pco, nullptr, env);
+    expect_close(cpu.render(camera), gpu.render(camera), "lat-long coordinates, blend::Directions");
+  }
+  {
+    // the fans, each channel's summed in turn, against the single-field fans
+    using Fan = ls::gl::pass1::TriangleFan;
+    ls::gl::TwoPassRenderer<PD, Refl, Env, ls::blend::Detect, ls::silhouette::Blend, Fan> fan(*ctx, pd, nullptr, env);
+    const ls::RenderedFrame f = fan.render(camera);
+    for (std::size_t c = 0; c < 3; ++c) {
+      ls::gl::TwoPassRenderer<Refr, Refl, Env, ls::blend::Detect, ls::silhouette::Blend, Fan> one(*ctx, dirs[c], nullptr, env);
+      const ls::RenderedFrame o = one.render(camera);
+      for (std::size_t i = 0; i < f.pixels.size(); ++i) {
+        if (!(o.coverage[i] >= 1.0f && f.coverage[i] >= 1.0f)) continue;
+        ASSERT_EQ(f.pixels[i][static_cast<int>(c)], o.pixels[i][static_cast<int>(c)]) << c << " " << i;
+      }
+    }
+  }
+  EXPECT_THROW((ls::gl::TwoPassRenderer<PD, Refl, Env>(*ctx, PD{}, nullptr, env)), ls::Error);
+}
+
 TEST(GlRenderer, Ray4CodesLookUpAnIlluminationLightFieldAsTheCpuDoes) {
   // Pass 2 as a 4D lookup: the coded-ray image holds (u,v,s,t) in an illumination light field,
   // read with exact quadrilinear interpolation; the background is the light field along the

@@ -3,7 +3,7 @@
 # `lightslab render --backend gl`, end to end: the same flags and output as the CPU, the image
 # within float (and half-output) rounding of the CPU's, for direction and coordinate codes, every
 # material and a VQ field; a machine without a GL driver (glvnd given no vendor) is one clear error line,
-# exit 1, and no output file; refusals of what the GL backend does not do yet.
+# exit 1, and no output file; a dispersive (three-field) render.
 # Usage: gl_test.sh <lightslab executable> <data dir> <scratch dir>
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -53,6 +53,14 @@ expect_error 2 "is not cpu or gl" "$tool" render sphere.exr --env "$data/studio.
   --backend gl 2> /dev/null
 p=$(psnr gl.exr cpu.exr)
 at_least "$p" 50 || fail "VQ: GL image is $p dB from the CPU's, want >= 50"
-"$tool" bake --sphere 0,0,0,1 --ior 1.45,1.5,1.55 --channel R --st-res 4 --uv-res 16 -o red.exr --quiet
-expect_error 1 "three-field" "$tool" render red.exr red.exr red.exr --env "$data/studio.exr" -o x.exr --backend gl
+# A dispersive object: three fields, one per channel, on the GPU as on the CPU.
+for c in R G B; do
+  "$tool" bake --sphere 0,0,0,1 --ior 1.45,1.5,1.6 --channel $c --st-res 8 --uv-res 32 -o disp-$c.exr --quiet
+done
+"$tool" render disp-R.exr disp-G.exr disp-B.exr --reflect refl.exr --material fresnel --env "$data/studio.exr" \
+  "${cam[@]}" -o cpu.exr
+"$tool" render disp-R.exr disp-G.exr disp-B.exr --reflect refl.exr --material fresnel --env "$data/studio.exr" \
+  "${cam[@]}" -o gl.exr --backend gl 2> /dev/null
+p=$(psnr gl.exr cpu.exr)
+at_least "$p" 50 || fail "dispersion: GL image is $p dB from the CPU's, want >= 50"
 echo "tool.gl: all checks passed"

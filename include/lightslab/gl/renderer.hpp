@@ -28,8 +28,10 @@
 /// field is uploaded compressed and decoded per tap, or by the paper's parity passes with
 /// pass1::TriangleFan); the environment any SeamAware map, or for Covered<Ray4> codes an
 /// illumination light field (one TwoPlane slab; pass 2 is then a quadrilinear 4D lookup, the
-/// refract model only). Not yet on the GPU: PerChannel (dispersion). RenderedFrame's
-/// direction_blended is not counted (0).
+/// refract model only). Dispersion: a PerChannel of three refraction fields (render/two_pass.hpp)
+/// runs pass 1 once per field into its own code image (the reflection with the green one,
+/// whose coverage counts), and pass 2 takes each channel of a pixel from its own field's code,
+/// as on the CPU. RenderedFrame's direction_blended is not counted (0).
 ///
 /// The context must be current on the calling thread for every call (ContextError otherwise,
 /// and when the context was lost).
@@ -306,7 +308,13 @@ vec3 camera_dir(ivec2 px) {
 template <class RefractionField, class ReflectionField, class Environment, CodeBlend Blend = blend::Detect,
           SilhouettePolicy Silhouette = silhouette::Blend, Pass1Method Pass1 = pass1::Quadrilinear>
 class TwoPassRenderer {
-  using refr_view = detail::slab_view<RefractionField>;
+  using channels = lightslab::detail::channel_fields<RefractionField>;
+  using refr_set = typename channels::field_type;
+  /// Refraction fields: 1, or 3 for PerChannel (dispersion).
+  static constexpr std::size_t nch = channels::count;
+  /// The channel whose coverage counts (and whose pass 1 also looks up the reflection): green.
+  static constexpr std::size_t cc = nch == 3 ? 1 : 0;
+  using refr_view = detail::slab_view<refr_set>;
   using refl_view = detail::slab_view<ReflectionField>;
   using refr_sample = typename refr_view::field_type::sample_type;
   using refl_sample = typename refl_view::field_type::sample_type;
@@ -338,7 +346,16 @@ class TwoPassRenderer {
                   const Environment& env, Blend blend = {}, Silhouette silhouette = {})
       : ctx_(&ctx), blend_(blend), silhouette_(silhouette) {
     ctx.check("lightslab::gl::TwoPassRenderer");
-    refr_ = detail::upload_slabs(ctx, refraction, "the refraction field");
+    if constexpr (nch == 3) {
+      static constexpr std::array<const char*, 3> names = {"the red channel's refraction field",
+                                                           "the green channel's refraction field",
+                                                           "the blue channel's refraction field"};
+      for (std::size_t c = 0; c < 3; ++c)
+        if (!refraction.fields[c]) throw Error("gl::TwoPassRenderer: PerChannel needs three refraction fields");
+      for (std::size_t c = 0; c < 3; ++c) refr_[c] = detail::upload_slabs(ctx, *refraction.fields[c], names[c]);
+    } else {
+      refr_[0] = detail::upload_slabs(ctx, refraction, "the refraction field");
+    }
     if (reflection) refl_ = detail::upload_slabs(ctx, *reflection, "the reflection field");
     has_reflection_ = reflection != nullptr;
     set_environment(env);
@@ -375,7 +392,9 @@ class TwoPassRenderer {
   /// Bytes the fields and maps take on the GPU.
   std::size_t gpu_bytes() const noexcept {
     auto b = [](const std::shared_ptr<const FieldTexture>& t) { return t ? t->bytes : std::size_t{0}; };
-    return b(refr_.tex) + refr_.index_bytes + b(refl_.tex) + refl_.index_bytes + b(env_) + b(refl_env_);
+    std::size_t n = b(refl_.tex) + refl_.index_bytes + b(env_) + b(refl_env_);
+    for (std::size_t c = 0; c < nch; ++c) n += b(refr_[c].tex) + refr_[c].index_bytes;
+    return n;
   }
 
   /// Renders a frame and reads it back into frame() (pixels, coverage, pass times: GPU time of
@@ -421,9 +440,7 @@ class TwoPassRenderer {
                   " frame exceeds GL_MAX_RENDERBUFFER_SIZE " + std::to_string(lim.max_renderbuffer_size) + " on " +
                   ctx_->renderer());
     ensure_targets(camera.width(), camera.height());
-    Program& p1 = pass1_program(M::needs_reflection);
     Program& p2 = pass2_program<M>();
-    set_camera(p1.get(), camera);
     set_camera(p2.get(), camera);
     glBindVertexArray(vao_.get());
     glViewport(0, 0, static_cast<GLsizei>(camera.width()), static_cast<GLsizei>(camera.height()));
@@ -436,37 +453,51 @@ class TwoPassRenderer {
     }
     glQueryCounter(queries_[0], GL_TIMESTAMP);
     auto second = [](const detail::SlabTexture& t) { return t.tex->texture2 ? t.tex->texture2.get() : t.tex->texture.get(); };
-    // Pass 1
-    if constexpr (fan) {
-      // The fans of every (s,t) point of every slab, summed into the accumulators; then a
-      // full-screen pass decodes them into the code images.
-      fan_pass(camera, refr_, fan_program(false), acc_fbo_[0], second);
-      if (M::needs_reflection) fan_pass(camera, refl_, fan_program(true), acc_fbo_[1], second);
-      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo1_.get());
-      glUseProgram(p1.get());
-      glBindTextureUnit(0, acc_[0].get());
-      glBindTextureUnit(4, acc_[1].get());
-      glBindTextureUnit(1, acc_[2].get());
-      glBindTextureUnit(5, acc_[3].get());
-    } else {
-      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo1_.get());
-      glUseProgram(p1.get());
-      glBindTextureUnit(0, refr_.tex->texture.get());
-      glBindTextureUnit(4, second(refr_));
-      if (refr_.index) glBindTextureUnit(6, refr_.index->get());
-      if (M::needs_reflection) {
-        glBindTextureUnit(1, refl_.tex->texture.get());
-        glBindTextureUnit(5, second(refl_));
-        if (refl_.index) glBindTextureUnit(7, refl_.index->get());
+    // Pass 1, once per refraction field (dispersion: per channel; a model without refraction
+    // still looks up the channel whose coverage counts), the reflection with that channel.
+    for (std::size_t ch = 0; ch < nch; ++ch) {
+      if (!(M::needs_refraction || ch == cc)) continue;
+      const bool with_refl = M::needs_reflection && ch == cc;
+      Program& p1 = pass1_program(with_refl, ch);
+      set_camera(p1.get(), camera);
+      const detail::SlabTexture& rt = refr_[ch];
+      if constexpr (fan) {
+        // The fans of every (s,t) point of every slab, summed into the accumulators; then a
+        // full-screen pass decodes them into the code images.
+        fan_pass(camera, rt, fan_program(false), acc_fbo_[0], second);
+        if (with_refl) fan_pass(camera, refl_, fan_program(true), acc_fbo_[1], second);
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo1_[ch].get());
+        glUseProgram(p1.get());
+        glBindTextureUnit(0, acc_[0].get());
+        glBindTextureUnit(4, acc_[1].get());
+        glBindTextureUnit(1, acc_[2].get());
+        glBindTextureUnit(5, acc_[3].get());
+      } else {
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo1_[ch].get());
+        glUseProgram(p1.get());
+        glBindTextureUnit(0, rt.tex->texture.get());
+        glBindTextureUnit(4, second(rt));
+        if (rt.index) glBindTextureUnit(6, rt.index->get());
+        if (with_refl) {
+          glBindTextureUnit(1, refl_.tex->texture.get());
+          glBindTextureUnit(5, second(refl_));
+          if (refl_.index) glBindTextureUnit(7, refl_.index->get());
+        }
       }
+      glDrawArrays(GL_TRIANGLES, 0, 3);
     }
-    glDrawArrays(GL_TRIANGLES, 0, 3);
     glQueryCounter(queries_[1], GL_TIMESTAMP);
     // Pass 2: the coded-ray images are texture coordinates into the environment.
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo2_.get());
     glUseProgram(p2.get());
-    glBindTextureUnit(0, code_.get());
-    glBindTextureUnit(1, refl_code_.get());
+    glBindTextureUnit(0, code_[cc].get());
+    glBindTextureUnit(1, side_[cc].get());
+    if constexpr (nch == 3) {  // the red and blue channels' codes (and Ray4 coverages)
+      glBindTextureUnit(10, code_[0].get());
+      glBindTextureUnit(11, code_[2].get());
+      glBindTextureUnit(12, side_[0].get());
+      glBindTextureUnit(13, side_[2].get());
+    }
     glBindTextureUnit(2, env_->texture.get());
     glBindTextureUnit(3, refl_env_ ? refl_env_->texture.get() : env_->texture.get());
     glBindTextureUnit(9, env_->texture2 ? env_->texture2.get() : env_->texture.get());
@@ -493,7 +524,7 @@ class TwoPassRenderer {
 
  private:
   void ensure_targets(std::uint32_t w, std::uint32_t h) {
-    if (w == target_w_ && h == target_h_ && fbo1_) return;
+    if (w == target_w_ && h == target_h_ && fbo2_) return;
     auto make = [&](Texture& t) {
       GLuint id = 0;
       glCreateTextures(GL_TEXTURE_2D, 1, &id);
@@ -502,8 +533,10 @@ class TwoPassRenderer {
       glTextureParameteri(id, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
       glTextureParameteri(id, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     };
-    make(code_);
-    make(refl_code_);
+    for (std::size_t ch = 0; ch < nch; ++ch) {
+      make(code_[ch]);
+      make(side_[ch]);
+    }
     make(image_);
     if constexpr (fan) {
       for (auto& t : acc_) make(t);
@@ -519,16 +552,18 @@ class TwoPassRenderer {
           throw Error("lightslab::gl: the RGBA32F accumulation targets are incomplete on " + ctx_->renderer());
       }
     }
-    GLuint f[2];
-    glCreateFramebuffers(2, f);
-    fbo1_ = Framebuffer(f[0]);
-    fbo2_ = Framebuffer(f[1]);
-    glNamedFramebufferTexture(f[0], GL_COLOR_ATTACHMENT0, code_.get(), 0);
-    glNamedFramebufferTexture(f[0], GL_COLOR_ATTACHMENT1, refl_code_.get(), 0);
-    const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
-    glNamedFramebufferDrawBuffers(f[0], 2, bufs);
-    glNamedFramebufferTexture(f[1], GL_COLOR_ATTACHMENT0, image_.get(), 0);
-    glNamedFramebufferDrawBuffer(f[1], GL_COLOR_ATTACHMENT0);
+    GLuint f[nch + 1];
+    glCreateFramebuffers(static_cast<GLsizei>(nch + 1), f);
+    for (std::size_t ch = 0; ch < nch; ++ch) {
+      fbo1_[ch] = Framebuffer(f[ch]);
+      glNamedFramebufferTexture(f[ch], GL_COLOR_ATTACHMENT0, code_[ch].get(), 0);
+      glNamedFramebufferTexture(f[ch], GL_COLOR_ATTACHMENT1, side_[ch].get(), 0);
+      const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+      glNamedFramebufferDrawBuffers(f[ch], 2, bufs);
+    }
+    fbo2_ = Framebuffer(f[nch]);
+    glNamedFramebufferTexture(f[nch], GL_COLOR_ATTACHMENT0, image_.get(), 0);
+    glNamedFramebufferDrawBuffer(f[nch], GL_COLOR_ATTACHMENT0);
     for (GLuint id : f)
       if (glCheckNamedFramebufferStatus(id, GL_DRAW_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
         throw Error("lightslab::gl: the RGBA32F render targets are incomplete on " + ctx_->renderer());
@@ -547,8 +582,9 @@ class TwoPassRenderer {
     uniform(prog, "frame_size", glm::ivec2(c.width(), c.height()));
   }
 
-  Program& pass1_program(bool with_reflection) {
-    Program& p = pass1_[with_reflection ? 1 : 0];
+  /// Pass 1 of refraction field `ch` (its slabs' uniforms set once), with the reflection or not.
+  Program& pass1_program(bool with_reflection, std::size_t ch) {
+    Program& p = pass1_[ch][with_reflection ? 1 : 0];
     if (p) return p;
     std::string fs = "#version 450 core\n";
     fs += "#define MAX_SLABS " + std::to_string(max_slabs) + "\n";
@@ -641,7 +677,7 @@ void main() {
 }
 )";
     p = link_program(*ctx_, "pass 1", fullscreen_vertex_glsl(), fs);
-    detail::set_slab_uniforms(p.get(), "refr_slabs", refr_);
+    detail::set_slab_uniforms(p.get(), "refr_slabs", refr_[ch]);
     if (with_reflection) detail::set_slab_uniforms(p.get(), "refl_slabs", refl_);
     if constexpr (std::same_as<Blend, blend::Detect>) uniform(p.get(), "max_spread", blend_.max_spread);
     return p;
@@ -741,10 +777,6 @@ void main() {
 }
 )";
     p = link_program(*ctx_, reflection ? "triangle-fan (reflection)" : "triangle-fan (refraction)", vs, fs);
-    const detail::SlabTexture& t = reflection ? refl_ : refr_;
-    for (std::size_t k = 0; k < t.params.size(); ++k)
-      uniform(p.get(), "slabs_axis[" + std::to_string(k) + "]", travel_axis(t.params[k]));
-    uniform(p.get(), "slabs_count", static_cast<int>(t.params.size()));
     return p;
   }
 
@@ -758,6 +790,9 @@ void main() {
     glClearBufferfv(GL_COLOR, 1, zero);
     glUseProgram(p.get());
     set_camera(p.get(), camera);
+    for (std::size_t k = 0; k < t.params.size(); ++k)  // the fields' slabs (one program serves every channel)
+      uniform(p.get(), "slabs_axis[" + std::to_string(k) + "]", travel_axis(t.params[k]));
+    uniform(p.get(), "slabs_count", static_cast<int>(t.params.size()));
     glBindTextureUnit(0, t.tex->texture.get());
     glBindTextureUnit(4, second(t));
     if (t.index) glBindTextureUnit(6, t.index->get());
@@ -817,6 +852,7 @@ void main() {
     fs += "#define MODEL " + std::to_string(mi) + "\n";
     if (coordinate_codes) fs += "#define COORDINATE_CODES 1\n";
     if (std::same_as<Silhouette, silhouette::Hard>) fs += "#define HARD_SILHOUETTE 1\n";
+    if (nch == 3) fs += "#define DISPERSION 1\n";
     fs += common_glsl() + detail::camera_glsl();
     if constexpr (ray_codes) {
       using illum_sample = typename Environment::sample_type;
@@ -858,14 +894,34 @@ vec3 env_dir(sampler2DArray tex, ivec2 size, vec3 d) {
   return env_at(tex, size, c);
 }
 #endif
+// the radiance a pixel's refraction code points at
+vec3 refr_of(vec4 code) {
+#if defined(RAY_CODES)
+  return illum_at(code);
+#elif defined(COORDINATE_CODES)
+  return env_at(env_tex, env_size, code.xy);
+#else
+  return env_dir(env_tex, env_size, code.xyz);
+#endif
+}
+// a refraction code's coverage: in the code's w, for Ray4 codes in the side image's x
+float cov_of(vec4 code, vec4 side) {
+#ifdef RAY_CODES
+  return side.x;
+#else
+  return code.w;
+#endif
+}
+#ifdef DISPERSION
+layout(binding = 10) uniform sampler2D code_img_r;
+layout(binding = 11) uniform sampler2D code_img_b;
+layout(binding = 12) uniform sampler2D side_img_r;
+layout(binding = 13) uniform sampler2D side_img_b;
+#endif
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
   vec4 code = texelFetch(code_img, px, 0);
-#ifdef RAY_CODES
-  float c = texelFetch(refl_img, px, 0).x;
-#else
-  float c = code.w;
-#endif
+  float c = cov_of(code, texelFetch(refl_img, px, 0));
 #ifdef HARD_SILHOUETTE
   c = (c >= hard_threshold && c > 0.0) ? 1.0 : 0.0;
 #endif
@@ -879,12 +935,14 @@ void main() {
   vec3 refr = vec3(0.0), refl = vec3(0.0);
   float F = 0.0;
 #if MODEL != 1
-#if defined(RAY_CODES)
-  refr = illum_at(code);
-#elif defined(COORDINATE_CODES)
-  refr = env_at(env_tex, env_size, code.xy);
+#ifdef DISPERSION
+  // each channel from its own field; a channel whose taps covered nothing looks up nothing
+  vec4 code_r = texelFetch(code_img_r, px, 0), code_b = texelFetch(code_img_b, px, 0);
+  refr.r = cov_of(code_r, texelFetch(side_img_r, px, 0)) > 0.0 ? refr_of(code_r).r : 0.0;
+  refr.g = cov_of(code, texelFetch(refl_img, px, 0)) > 0.0 ? refr_of(code).g : 0.0;
+  refr.b = cov_of(code_b, texelFetch(side_img_b, px, 0)) > 0.0 ? refr_of(code_b).b : 0.0;
 #else
-  refr = env_dir(env_tex, env_size, code.xyz);
+  refr = refr_of(code);
 #endif
 #endif
 #if MODEL != 0
@@ -918,16 +976,22 @@ void main() {
   const Context* ctx_;
   Blend blend_;
   Silhouette silhouette_;
-  detail::SlabTexture refr_, refl_;
+  std::array<detail::SlabTexture, nch> refr_;  // per channel (dispersion) or one
+  detail::SlabTexture refl_;
   bool has_reflection_ = false;
   std::shared_ptr<const FieldTexture> env_, refl_env_;
   detail::SlabTexture illum_;  // Ray4 codes: the illumination light field
   glm::ivec2 env_size_{0}, refl_env_size_{0};
   VertexArray vao_;
-  Texture code_, refl_code_, image_;
-  Framebuffer fbo1_, fbo2_;
+  // pass 1's targets per refraction field: the code image and the side image (the reflection
+  // with its Fresnel weight in channel cc's, a Ray4 code's coverage in x)
+  std::array<Texture, nch> code_, side_;
+  Texture image_;
+  std::array<Framebuffer, nch> fbo1_;
+  Framebuffer fbo2_;
   std::uint32_t target_w_ = 0, target_h_ = 0;
-  std::array<Program, 2> pass1_, fan_;
+  std::array<std::array<Program, 2>, nch> pass1_;
+  std::array<Program, 2> fan_;
   std::array<Texture, 4> acc_;        // triangle fans: refraction planes 0, 1, reflection planes 0, 1
   std::array<Framebuffer, 2> acc_fbo_;
   Texture basis_;                     // VQ triangle fans: the 2 x 2 basis texture
