@@ -519,9 +519,6 @@ struct RenderArgs {
       if (material != "refract")
         throw UsageError("--illumination: renders --material refract only so far (mirror and fresnel reflect "
                          "directions, which a light field of the surroundings cannot look up), not " + material);
-      if (backend != "cpu")
-        throw UsageError("--illumination: renders with --backend cpu only so far (the GL backend reads environment "
-                         "maps, not illumination light fields)");
       if (fields.size() != 1) throw UsageError("--illumination: renders one geometry field (no dispersion so far)");
       if (!reflect.empty()) throw UsageError("--illumination: --reflect is not used (--material refract only)");
     }
@@ -757,7 +754,7 @@ struct CommandLine {
                    "that leave through none of its slabs (black without)");
     cr->add_option("--illumination", render.illumination,
                    "for a covered_ray4 field (bake --code ray4): the illumination light field it was baked against "
-                   "(lightslab capture); --material refract and --backend cpu only");
+                   "(lightslab capture); --material refract only");
     cr->add_option("--material", render.material, "refract (default), mirror or fresnel");
     cr->add_option("--roughness", render.roughness,
                    "glossy reflection: the reflection part (mirror, fresnel) reads the environment prefiltered with a "

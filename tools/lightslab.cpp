@@ -325,7 +325,7 @@ ls::FieldHeader illumination_header(const std::string& path) {
 }
 
 using IllumSlab = ls::LightField<ls::Rgb<ls::Half>, ls::TwoPlane, ls::Cpu<>>;
-using Illum = ls::Illumination<ls::Rgb<ls::Half>, ls::EnvironmentMap<ls::LatLong>>;
+using Illum = GlIllum;  // render_gl.hpp: the GL renderer is instantiated for it too
 
 template <class S>
 constexpr bool is_rgb_code = false;
@@ -1605,7 +1605,7 @@ template <class S>
 struct covered_ray4_kind : std::bool_constant<is_covered_ray4<S>> {};
 
 /// A field of Ray4 codes (bake --code ray4) in its illumination light field (capture), with
-/// --env as the fallback map: refraction only, on the CPU (RenderArgs::check).
+/// --env as the fallback map: refraction only (RenderArgs::check), on the CPU or the GPU.
 int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::FieldHeader& h) {
   const std::string& path = a.fields[0];
   const auto& x = h.info.extra;
@@ -1627,8 +1627,19 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
                     a.illumination + "'s): bake it again with --illumination " + a.illumination);
   using S = ls::Covered<ls::Ray4<ls::Half>>;
   const auto refr = load_as<S, covered_ray4_kind>(path, "covered_ray4");
+  if (a.backend == "gl" && !have_gl())  // before loading the illumination
+    throw ls::Error("--backend gl: this lightslab was built without the GL backend (lightslab::gl needs OpenGL, EGL and "
+                    "libepoxy: Debian libgl-dev libegl-dev libepoxy-dev)");
   const Illum illum(load_illumination(a.illumination), optional_environment(a.env));
   using Refl = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>;
+  if (a.backend == "gl") {
+    const GlResult res = render_gl(refr, static_cast<const Refl*>(nullptr), illum, static_cast<const Illum*>(nullptr),
+                                   camera, ls::shading::Refract{}, a.repeat);
+    write_radiance(a.out, res.frame.pixels, res.frame.width, res.frame.height);
+    std::fprintf(stderr, "lightslab render: backend gl on %s\n", res.renderer.c_str());
+    if (a.repeat) std::printf("frame_ms %.3f\n", res.frame_ms);
+    return 0;
+  }
   ls::TwoPassRenderer<ls::SlabSet<S>, Refl, Illum> renderer(refr, nullptr, illum);
   const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, ls::shading::Refract{}); });
   const auto& f = renderer.frame();

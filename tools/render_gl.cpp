@@ -21,7 +21,8 @@ GlResult render_gl(const Refr& refr, const Refl* refl, const Env& env, const Env
                    const ls::PinholeCamera& camera, Model model, unsigned repeat) {
   const ls::gl::Context ctx = ls::gl::Context::headless();
   ls::gl::TwoPassRenderer<Refr, Refl, Env> renderer(ctx, refr, refl, env);
-  if (glossy) renderer.set_reflection_environment(glossy);
+  if constexpr (Env::rank == 2)
+    if (glossy) renderer.set_reflection_environment(glossy);
   GlResult r;
   r.renderer = ctx.renderer();
   std::vector<double> t;
@@ -69,5 +70,7 @@ LIGHTSLAB_TOOL_GL_STORAGES(CoordSet, ls::EnvironmentMap<ls::Parabolic>)
 LIGHTSLAB_TOOL_GL_STORAGES(CoordSet, ls::EnvironmentMap<ls::DualParaboloid>)
 LIGHTSLAB_TOOL_GL_STORAGES(CoordSet, ls::EnvironmentMap<ls::CubeMap>)
 LIGHTSLAB_TOOL_GL_STORAGES(CoordSet, ls::EnvironmentMap<ls::Octahedral>)
+template GlResult render_gl(const GlRay4Set&, const GlReflSet*, const GlIllum&, const GlIllum*,
+                            const ls::PinholeCamera&, ls::shading::Refract, unsigned);
 
 }  // namespace lightslab_tool

@@ -8,6 +8,7 @@
 
 #include <lightslab/core/camera.hpp>
 #include <lightslab/field/aliases.hpp>
+#include <lightslab/field/illumination.hpp>
 #include <lightslab/field/slab_set.hpp>
 #include <lightslab/param/cube_map.hpp>
 #include <lightslab/param/dual_paraboloid.hpp>
@@ -33,12 +34,16 @@ struct GlResult {
 };
 
 using GlReflSet = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>;
+/// render --illumination: Ray4 codes (GlRay4Set) in a captured illumination light field.
+using GlIllum = ls::Illumination<ls::Rgb<ls::Half>, ls::EnvironmentMap<ls::LatLong>>;
+using GlRay4Set = ls::SlabSet<ls::Covered<ls::Ray4<ls::Half>>>;
 using GlVqReflSet = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>, ls::PaperVq>;
 
 /// Renders with gl::TwoPassRenderer on a headless context. Refr is a SlabSet of
 /// Covered<Direction3<Half>> (Env: lat-long) or Covered<TexCoord2<Half>> (Env: any map), dense
 /// (Refl: GlReflSet) or VQ (PaperVq, Refl: GlVqReflSet; rendered from the compressed form), or
-/// a dense PerChannel of them (dispersion; Refl: GlReflSet).
+/// a dense PerChannel of them (dispersion; Refl: GlReflSet); or GlRay4Set in a GlIllum (refract
+/// only, no glossy map).
 /// @throws lightslab::gl::ContextError (no context), lightslab::Error (a field does not fit)
 template <class Refr, class Refl, class Env, class Model>
 GlResult render_gl(const Refr& refr, const Refl* refl, const Env& env, const Env* glossy,

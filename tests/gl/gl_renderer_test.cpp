@@ -10,7 +10,10 @@
 #include <typeinfo>
 
 #include <lightslab/bake/bake.hpp>
+#include <lightslab/bake/capture.hpp>
+#include <lightslab/bake/surroundings.hpp>
 #include <lightslab/field/aliases.hpp>
+#include <lightslab/field/illumination.hpp>
 #include <lightslab/field/slab_set.hpp>
 #include <lightslab/gl/backend.hpp>
 #include <lightslab/gl/renderer.hpp>
@@ -29,6 +32,7 @@
 #include <lightslab/vq/train.hpp>
 
 #include "gl_support.hpp"
+#include "near_field.hpp"
 #include "ray4_scene.hpp"
 
 namespace ls = lightslab;
@@ -567,4 +571,83 @@ TEST(GlRenderer, Ray4CodesLookUpAnIlluminationLightFieldAsTheCpuDoes) {
   const auto f = compare_frames(a, fan.render(cam));
   std::cout << "[ ray4 ] quadrilinear: " << d << "\n[ ray4 ] fans: " << f << "\n";
   EXPECT_LT(f.mean, 0.05) << f;
+}
+
+TEST(GlRenderer, AtlasRay4CodesLookUpAMultiSlabIlluminationAsTheCpuDoes) {
+  // The paper's section 4.1 with several slabs: a glass sphere in a near-field room, its
+  // surroundings captured over the six box slabs around it plus a fallback map, the sphere's
+  // rays baked as Ray4 codes in their SlabAtlas. Pass 2 finds each code's band (a slab, or the
+  // fallback map by direction); pass 1 blends the taps of pixels at the bands' seams as rays
+  // (blend::Detect, Directions) or not (Codes). Against the CPU renderer, with and without a
+  // free volume (background lines that miss it read the fallback map) and without a map.
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  ls::Surroundings sur;
+  ls::test::add_near_field_room(sur, 1.0f);
+  ls::Scene scene;
+  ls::test::add_near_field_object(scene);
+  const ls::Tracer tracer(scene);
+  const glm::vec3 eye(0.15f, 0.25f, 2.6f);
+  const ls::PinholeCamera cam(eye, {0, 0, 0}, {0, 1, 0}, 30.0f, 64, 64);
+  const ls::TwoPlane view = ls::fit_view_slab(ls::test::near_field_sphere, eye, 0.2f, {6, 6}, {48, 48});
+  const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {8, 8}, {16, 16});
+  const std::vector<ls::TwoPlane> slabs(box.begin(), box.end());
+  using Env = ls::EnvironmentMap<ls::LatLong>;
+  using Illum = ls::Illumination<ls::Rgb<ls::Half>, Env>;
+  using R4 = ls::LightField<ls::Covered<ls::Ray4<ls::Half>>, ls::TwoPlane>;
+  Env fallback = ls::capture_environment(sur, glm::vec3(0.0f), ls::LatLong(128, 64), ls::test::Sky{});
+  Illum illum(ls::capture<ls::Rgb<ls::Half>>(sur, slabs, ls::test::near_field_volume, ls::test::Sky{}), fallback);
+  R4 codes = std::move(ls::bake(tracer, view, ls::BakeOptions{}, ls::AtlasRay4Code<ls::Half>{illum.atlas()}).slabs[0]);
+  auto run = [&]<class B>(B, const Illum& il, const char* what) {
+    ls::TwoPassRenderer<R4, Refl, Illum, B> cpu(codes, nullptr, il);
+    ls::gl::TwoPassRenderer<R4, Refl, Illum, B> gpu(*ctx, codes, nullptr, il);
+    const ls::RenderedFrame a = cpu.render(cam), b = gpu.render(cam);
+    const auto d = compare_frames(a, b);
+    SCOPED_TRACE(std::string(what) + " " + std::string(B::name));
+    std::cout << "[ atlas ] " << what << ", " << B::name << ": " << d << " (CPU blended " << a.direction_blended
+              << " pixels as rays)\n";
+    EXPECT_EQ(d.coverage_mismatch, 0u) << d;
+    EXPECT_GT(d.pixels, 1000u) << d;
+    // measured on llvmpipe: mean <= 4.4e-7, max <= 5.2e-5
+    EXPECT_LT(d.mean, 1e-5) << d;
+    EXPECT_LT(d.max, 1e-3) << d;
+    return a;
+  };
+  const ls::RenderedFrame codes_only = run(ls::blend::Codes{}, illum, "fallback map");
+  run(ls::blend::Directions{}, illum, "fallback map");
+  const ls::RenderedFrame detect = run(ls::blend::Detect{}, illum, "fallback map");
+  EXPECT_GT(detect.direction_blended, 20u);  // the bands' seams are crossed and detected
+  double seam = 0.0;  // the blend changes the seam pixels (else the test would not see it)
+  for (std::size_t i = 0; i < detect.pixels.size(); ++i)
+    seam = std::max<double>(seam, glm::length(detect.pixels[i] - codes_only.pixels[i]));
+  EXPECT_GT(seam, 0.05);
+  Illum bounded = illum;
+  bounded.set_free_volume(ls::test::near_field_volume);
+  const ls::RenderedFrame b = run(ls::blend::Detect{}, bounded, "free volume");
+  double background = 0.0;  // the free volume changes the background
+  for (std::size_t i = 0; i < b.pixels.size(); ++i)
+    if (b.coverage[i] == 0.0f) background = std::max<double>(background, glm::length(b.pixels[i] - detect.pixels[i]));
+  EXPECT_GT(background, 0.01);
+  Illum bare(std::vector<Illum::slab_field>(illum.slabs().begin(), illum.slabs().end()));
+  bare.set_free_volume(ls::test::near_field_volume);
+  run(ls::blend::Detect{}, bare, "no map");
+  // The environment exchanged at run time: the renderer made for one reads the other's.
+  {
+    ls::gl::TwoPassRenderer<R4, Refl, Illum> gpu(*ctx, codes, nullptr, illum);
+    gpu.set_environment(bounded);
+    EXPECT_LT(compare_frames(b, gpu.render(cam)).mean, 1e-5);
+  }
+  // Three of the six slabs: the rays that leave through the others are coded in the fallback
+  // band (their direction, looked up in the map), and seams run between slabs and that band.
+  Illum half(std::vector<Illum::slab_field>{illum[0], illum[2], illum[4]}, fallback);
+  codes = std::move(ls::bake(tracer, view, ls::BakeOptions{}, ls::AtlasRay4Code<ls::Half>{half.atlas()}).slabs[0]);
+  std::size_t fell_back = 0;
+  using tr = ls::sample_traits<ls::Covered<ls::Ray4<ls::Half>>>;
+  for (std::uint32_t i = 0; i < codes.size(); ++i) {
+    const auto v = tr::decode(tr::load(codes.storage().data()[i]));
+    fell_back += v.coverage > 0.0f && half.atlas().band_of(v.value) == half.atlas().fallback_band();
+  }
+  EXPECT_GT(fell_back, 500u);  // measured 946
+  run(ls::blend::Codes{}, half, "three slabs");
+  run(ls::blend::Directions{}, half, "three slabs");
+  EXPECT_GT(run(ls::blend::Detect{}, half, "three slabs").direction_blended, 20u);
 }

@@ -63,4 +63,15 @@ done
   "${cam[@]}" -o gl.exr --backend gl 2> /dev/null
 p=$(psnr gl.exr cpu.exr)
 at_least "$p" 50 || fail "dispersion: GL image is $p dB from the CPU's, want >= 50"
+# Near-field illumination: Ray4 codes in a captured illumination light field of six slabs, with
+# the map as the fallback, on the GPU as on the CPU.
+room=(--room -1.5,-0.6,-1.2,1.5,2,3.2 --wall-texture "$data/bricks.png" --floor-texture "$data/tiles.png")
+"$tool" capture --bound 0,0,0,0.55 "${room[@]}" --st-res 4 --uv-res 8 -o illum.exr > /dev/null
+"$tool" bake --sphere 0,0,0,0.5 --ior 1.5 --slab view:0.15,0.25,2.6,0.2 --st-res 4 --uv-res 32 --code ray4 \
+  --illumination illum.exr -o ray4.exr --quiet
+ncam=(--eye 0.15,0.25,2.6 --target 0,0,0 --fov 26 --size 64x64)
+"$tool" render ray4.exr --illumination illum.exr --env "$data/studio.exr" "${ncam[@]}" -o cpu.exr
+"$tool" render ray4.exr --illumination illum.exr --env "$data/studio.exr" "${ncam[@]}" -o gl.exr --backend gl 2> /dev/null
+p=$(psnr gl.exr cpu.exr)
+at_least "$p" 50 || fail "illumination: GL image is $p dB from the CPU's, want >= 50"
 echo "tool.gl: all checks passed"

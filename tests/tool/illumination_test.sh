@@ -69,6 +69,5 @@ expect_error 1 "render it with --illumination" "$tool" render ray4.exr --env "$d
 expect_error 1 "renders covered_ray4 fields" "$tool" render dir3.exr --illumination illum.exr -o x.png
 expect_error 1 "another illumination" "$tool" render ray4.exr --illumination other.exr -o x.png
 expect_error 2 "refract only" "$tool" render ray4.exr --illumination illum.exr --material fresnel -o x.png
-expect_error 2 "backend cpu only" "$tool" render ray4.exr --illumination illum.exr --backend gl -o x.png
 [[ ! -e x.exr && ! -e x.png ]] || fail "a refused command wrote a file"
 echo "illumination tests passed"

@@ -27,6 +27,7 @@
 #include "../param/lat_long.hpp"
 #include "../param/octahedral.hpp"
 #include "../param/parabolic.hpp"
+#include "../param/slab_atlas.hpp"
 #include "../param/sphere_map.hpp"
 #include "../sample/covered.hpp"
 #include "../sample/direction3.hpp"
@@ -446,6 +447,7 @@ struct Slab {
   vec3 origin, x, y, z;     // the frame
   float st_z, uv_z, dir_sign;
   vec2 st_min, uv_min, inv_st_size, inv_uv_size;
+  vec2 st_size, uv_size;    // the rectangles' sizes (decode)
   vec4 grid_scale;          // (nu - 1, nv - 1, ns - 1, nt - 1), 0 where n == 1
   ivec4 ext;                // (nu, nv, ns, nt)
   int layer0;               // the array layer of sample (s, t) = (0, 0)
@@ -453,28 +455,41 @@ struct Slab {
   int vq_index0, vq_table0;  // VQ: first layer of this slab's index array, of its parity tables
 };
 // TwoPlane::encode's classification: 0 no coordinates (parallel, backward, invalid), 1 ok (the ray
-// crosses both rectangles forwards), 2 outside (g unclamped: a lookup clamps it to the edge);
-// g = to_grid(coordinates).
-int slab_encode_status(Slab sl, vec3 ro, vec3 rd, out vec4 g) {
+// crosses both rectangles forwards), 2 outside (c unclamped: a lookup clamps it to the edge);
+// c = the normalized coordinates (u, v, s, t).
+int slab_encode_c(Slab sl, vec3 ro, vec3 rd, out vec4 c) {
   vec3 ol = ro - sl.origin;
   vec3 o = vec3(dot(ol, sl.x), dot(ol, sl.y), dot(ol, sl.z));
   vec3 d = vec3(dot(rd, sl.x), dot(rd, sl.y), dot(rd, sl.z));
-  g = vec4(0.0);
+  c = vec4(0.0);
   if (!(d.z * sl.dir_sign > 0.0)) return 0;
   float inv_dz = 1.0 / d.z;
   float ts = (sl.st_z - o.z) * inv_dz, tu = (sl.uv_z - o.z) * inv_dz;
-  vec4 c = vec4((fma(tu, d.x, o.x) - sl.uv_min.x) * sl.inv_uv_size.x,
-                (fma(tu, d.y, o.y) - sl.uv_min.y) * sl.inv_uv_size.y,
-                (fma(ts, d.x, o.x) - sl.st_min.x) * sl.inv_st_size.x,
-                (fma(ts, d.y, o.y) - sl.st_min.y) * sl.inv_st_size.y);
+  c = vec4((fma(tu, d.x, o.x) - sl.uv_min.x) * sl.inv_uv_size.x,
+           (fma(tu, d.y, o.y) - sl.uv_min.y) * sl.inv_uv_size.y,
+           (fma(ts, d.x, o.x) - sl.st_min.x) * sl.inv_st_size.x,
+           (fma(ts, d.y, o.y) - sl.st_min.y) * sl.inv_st_size.y);
   const float tol = 1e-5;
-  if (any(isnan(c)) || any(isinf(c))) return 0;
-  if (any(lessThan(c, vec4(-tol))) || any(greaterThan(c, vec4(1.0 + tol)))) {
-    g = c * sl.grid_scale;
-    return 2;
-  }
-  g = clamp(c, 0.0, 1.0) * sl.grid_scale;
+  if (any(isnan(c)) || any(isinf(c))) { c = vec4(0.0); return 0; }
+  if (any(lessThan(c, vec4(-tol))) || any(greaterThan(c, vec4(1.0 + tol)))) return 2;
+  c = clamp(c, 0.0, 1.0);
   return 1;
+}
+// the same with g = to_grid(coordinates)
+int slab_encode_status(Slab sl, vec3 ro, vec3 rd, out vec4 g) {
+  vec4 c;
+  int status = slab_encode_c(sl, ro, rd, c);
+  g = c * sl.grid_scale;
+  return status;
+}
+// TwoPlane::decode of coordinates in [0, 1]: the ray from the (s,t) point towards the (u,v) point.
+void slab_decode(Slab sl, vec4 c, out vec3 o, out vec3 d) {
+  vec3 ps = sl.origin + (sl.st_min.x + c.z * sl.st_size.x) * sl.x + (sl.st_min.y + c.w * sl.st_size.y) * sl.y +
+            sl.st_z * sl.z;
+  vec3 pu = sl.origin + (sl.uv_min.x + c.x * sl.uv_size.x) * sl.x + (sl.uv_min.y + c.y * sl.uv_size.y) * sl.y +
+            sl.uv_z * sl.z;
+  o = ps;
+  d = normalize(pu - ps);
 }
 bool slab_encode(Slab sl, vec3 ro, vec3 rd, out vec4 g) { return slab_encode_status(sl, ro, rd, g) == 1; }
 // The taps of a linear lookup at grid position g, per dimension (detail::axis_tap): lower index
@@ -492,6 +507,128 @@ void slab_taps(Slab sl, vec4 g, out ivec4 i0, out vec4 f, out ivec4 nx) {
   }
 }
 )";
+}
+
+/// SlabAtlas (param/slab_atlas.hpp) in GLSL, over the uniforms `Slab atlas_slabs[MAX_SLABS]`,
+/// `vec3 atlas_slabs_axis[MAX_SLABS]`, `int atlas_slabs_count` and `vec3 atlas_center`:
+/// atlas_band, atlas_local, atlas_to, atlas_fallback (encode_fallback), atlas_encode (false for
+/// an invalid ray) and atlas_decode, with the CPU's arithmetic. Needs slab_glsl() and
+/// common_glsl(); defines oct_encode and oct_decode.
+inline std::string atlas_glsl() {
+  std::ostringstream s;
+  s << env_encode_glsl<Octahedral>("oct") << env_decode_glsl<Octahedral>("oct") << "const float atlas_margin = "
+    << detail::glsl_float(SlabAtlas::band_margin) << ";\n"
+    << R"(uniform Slab atlas_slabs[MAX_SLABS];
+uniform vec3 atlas_slabs_axis[MAX_SLABS];
+uniform int atlas_slabs_count;
+uniform vec3 atlas_center;
+float atlas_bands() { return float(atlas_slabs_count + 1); }
+int atlas_band(vec4 c) {
+  float b = floor(c.z * atlas_bands());
+  if (!(b > 0.0)) return 0;
+  if (b >= float(atlas_slabs_count)) return atlas_slabs_count;
+  return int(b);
+}
+vec4 atlas_local(vec4 c, int band) {
+  float s = (c.z * atlas_bands() - float(band) - atlas_margin) / (1.0 - 2.0 * atlas_margin);
+  return vec4(c.x, c.y, clamp01(s), c.w);
+}
+vec4 atlas_to(int k, vec4 c) {
+  float s = clamp01(c.z);
+  return vec4(c.x, c.y, (float(k) + atlas_margin + s * (1.0 - 2.0 * atlas_margin)) / atlas_bands(), c.w);
+}
+bool atlas_fallback(vec3 d, out vec4 c) {
+  vec2 o;
+  c = vec4(0.0);
+  if (oct_encode(d, o) == 0) return false;
+  c = vec4(o, (float(atlas_slabs_count) + 0.5) / atlas_bands(), 0.5);
+  return true;
+}
+// the slab whose travel axis is closest to the ray among those that hold it, else the fallback band
+bool atlas_encode(vec3 o, vec3 d, out vec4 c) {
+  vec3 n;
+  c = vec4(0.0);
+  if (any(isnan(o)) || any(isinf(o)) || !unit_direction(d, n)) return false;
+  int best = -1;
+  float best_dot = -2.0;
+  vec4 best_c = vec4(0.0);
+  for (int k = 0; k < atlas_slabs_count; ++k) {
+    float x = dot(atlas_slabs_axis[k], n);
+    if (!(x > best_dot)) continue;
+    vec4 lc;
+    if (slab_encode_c(atlas_slabs[k], o, n, lc) != 1) continue;
+    best = k;
+    best_dot = x;
+    best_c = lc;
+  }
+  if (best >= 0) { c = atlas_to(best, best_c); return true; }
+  return atlas_fallback(n, c);
+}
+void atlas_decode(vec4 c, out vec3 o, out vec3 d) {
+  int b = atlas_band(c);
+  if (b < atlas_slabs_count) { slab_decode(atlas_slabs[b], atlas_local(c, b), o, d); return; }
+  o = atlas_center;
+  d = oct_decode(c.xy);
+}
+)";
+  return s.str();
+}
+
+/// `void <name>_blend(sampler2DArray t0, sampler2DArray t1, Slab sl, vec4 g, out vec4 value, out
+/// float cov)` for atlas Ray4 codes (Covered<Ray4>): with BLEND_DIRECTIONS, the ray-space blend of
+/// TwoPassRenderer::blend_pixel (each covered tap decoded to its ray in the atlas, taken as its
+/// point nearest the atlas's centre and its direction, blended with the taps' weights and encoded
+/// anew; the heaviest tap where the blend has no direction); with BLEND_DETECT, that blend only
+/// where the covered taps lie in different bands or, all in the fallback band, spread over more
+/// than `max_spread` in u or v (SeamMask's atlas criterion on the same 16 samples), else the
+/// codes' interpolation. Needs atlas_glsl() and <name>_load, <name>_fetch, <name>_decode.
+inline std::string ray_blend_glsl(const std::string& name) {
+  std::ostringstream s;
+  s << "uniform float max_spread;\n"
+    << "void " << name << "_blend(sampler2DArray t0, sampler2DArray t1, Slab sl, vec4 g, out vec4 value, out float cov) {\n"
+    << R"(  ivec4 i0; vec4 f; ivec4 nx;
+  slab_taps(sl, g, i0, f, nx);
+  mat2x4 acc = mat2x4(0.0);
+  vec3 lo = vec3(1e30), hi = vec3(-1e30);
+  vec3 P = vec3(0.0), D = vec3(0.0);
+  vec4 heaviest = vec4(0.0);
+  float best_w = -1.0;
+  cov = 0.0;
+  for (int corner = 0; corner < 16; ++corner) {
+    ivec4 up = ivec4(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1, (corner >> 3) & 1);
+    vec4 wv = mix(1.0 - f, f, vec4(up));
+    float w = wv.x * wv.y * wv.z * wv.w;
+    ivec4 idx = i0 + up * nx;
+    mat2x4 a = )" << name << R"(_load()" << name << R"(_fetch(t0, t1, sl, idx));
+    acc += w * a;
+    float cw = a[1].x * w;
+    cov += cw;
+    if (!(a[1].x > 0.0)) continue;
+    vec4 c = a[0] / a[1].x;
+    int b = atlas_band(c);
+    bool fb = b == atlas_slabs_count;
+    vec3 key = vec3(float(b), fb ? c.x : 0.0, fb ? c.y : 0.0);
+    lo = min(lo, key); hi = max(hi, key);
+    vec3 o, d;
+    atlas_decode(c, o, d);
+    P += cw * (o + dot(atlas_center - o, d) * d);
+    D += cw * d;
+    if (cw > best_w) { best_w = cw; heaviest = c; }
+  }
+  value = vec4(0.0);
+  if (!(cov > 0.0)) { cov = 0.0; return; }
+#ifdef BLEND_DETECT
+  if (!(hi.x - lo.x > 0.5 || hi.y - lo.y > max_spread || hi.z - lo.z > max_spread)) {
+    )" << name << R"(_decode(acc, value, cov);
+    return;
+  }
+#endif
+  float wsum = best_w >= 0.0 ? length(D) : 0.0;
+  vec4 e;
+  value = (wsum > 1e-6 && atlas_encode(P / cov, D, e)) ? e : heaviest;
+}
+)";
+  return s.str();
 }
 
 /// `mat2x4 <name>_quad(sampler2DArray t0, sampler2DArray t1, Slab sl, vec4 g)`: the 16-tap

@@ -27,8 +27,12 @@
 /// (a `Gl` field keeps its upload, other fields are uploaded when the renderer is made; a `Vq`
 /// field is uploaded compressed and decoded per tap, or by the paper's parity passes with
 /// pass1::TriangleFan); the environment any SeamAware map, or for Covered<Ray4> codes an
-/// illumination light field (one TwoPlane slab; pass 2 is then a quadrilinear 4D lookup, the
-/// refract model only). Dispersion: a PerChannel of three refraction fields (render/two_pass.hpp)
+/// illumination light field (the refract model only): one TwoPlane slab (pass 2 a quadrilinear
+/// 4D lookup in it), or an `Illumination` of up to `max_slabs` slabs and a fallback map, its
+/// codes in the SlabAtlas (pass 2 finds each code's band: a quadrilinear lookup in that slab, or
+/// the map along the fallback band's direction; the background is encoded in the atlas, with the
+/// free volume's test; the CodeBlend policy blends the taps of pixels at the bands' seams as rays,
+/// as the CPU's blend_pixel, in pass 1). Dispersion: a PerChannel of three refraction fields (render/two_pass.hpp)
 /// runs pass 1 once per field into its own code image (the reflection with the green one,
 /// whose coverage counts), and pass 2 takes each channel of a pixel from its own field's code,
 /// as on the CPU. RenderedFrame's direction_blended is not counted (0).
@@ -44,6 +48,8 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <glm/vec2.hpp>
@@ -51,6 +57,7 @@
 #include <glm/vec4.hpp>
 
 #include "../core/camera.hpp"
+#include "../field/illumination.hpp"
 #include "../field/slab_set.hpp"
 #include "../render/shading.hpp"
 #include "../render/two_pass.hpp"
@@ -102,6 +109,22 @@ struct slab_view<SlabSet<S, B>> {
   using field_type = typename SlabSet<S, B>::field_type;
   static std::size_t count(const SlabSet<S, B>& f) { return f.size(); }
   static const field_type& slab(const SlabSet<S, B>& f, std::size_t i) { return f[i]; }
+};
+/// The parameterization an environment's lookups are coded in (an Illumination's: its atlas).
+template <class E>
+struct env_param_of {
+  using type = typename E::parameterization_type;
+};
+template <SampleType S, class EnvMap, class B>
+struct env_param_of<Illumination<S, EnvMap, B>> {
+  using type = SlabAtlas;
+};
+template <SampleType S, class EnvMap, class B>
+struct slab_view<Illumination<S, EnvMap, B>> {  // an illumination's slabs, in its atlas's order
+  static constexpr bool is_set = true;
+  using field_type = typename Illumination<S, EnvMap, B>::slab_field;
+  static std::size_t count(const Illumination<S, EnvMap, B>& f) { return f.slabs().size(); }
+  static const field_type& slab(const Illumination<S, EnvMap, B>& f, std::size_t i) { return f[i]; }
 };
 
 /// The slabs of a geometry field in one 2D array texture: slab k's (u,v) images are layers
@@ -275,6 +298,8 @@ inline void set_slab(GLuint prog, const std::string& b, const TwoPlane& p, std::
   uniform(prog, b + "uv_min", p.uv_plane().min);
   uniform(prog, b + "inv_st_size", 1.0f / (p.st_plane().max - p.st_plane().min));
   uniform(prog, b + "inv_uv_size", 1.0f / (p.uv_plane().max - p.uv_plane().min));
+  uniform(prog, b + "st_size", p.st_plane().max - p.st_plane().min);
+  uniform(prog, b + "uv_size", p.uv_plane().max - p.uv_plane().min);
   const auto e = p.extents();
   auto sc = [](std::uint32_t n) { return n > 1 ? static_cast<float>(n - 1) : 0.0f; };
   uniform(prog, b + "grid_scale", glm::vec4(sc(e[0]), sc(e[1]), sc(e[2]), sc(e[3])));
@@ -319,7 +344,7 @@ class TwoPassRenderer {
   using refr_sample = typename refr_view::field_type::sample_type;
   using refl_sample = typename refl_view::field_type::sample_type;
   using refr_value = typename refr_view::field_type::value_type;
-  using env_param = typename Environment::parameterization_type;
+  using env_param = typename detail::env_param_of<Environment>::type;
 
  public:
   static constexpr bool coordinate_codes = std::same_as<refr_value, CoveredValue<glm::vec2>>;
@@ -328,6 +353,9 @@ class TwoPassRenderer {
   static_assert(coordinate_codes || ray_codes || std::same_as<refr_value, CoveredValue<glm::vec3>>,
                 "gl::TwoPassRenderer: the refraction field's value must be CoveredValue<vec3> (a direction code), "
                 "CoveredValue<vec2> (environment-map coordinates) or CoveredValue<vec4> (Ray4 codes)");
+  /// Ray4 codes in the SlabAtlas of an Illumination (field/illumination.hpp): several slabs and a
+  /// fallback map, the CodeBlend policy applied at the bands' seams (as on the CPU).
+  static constexpr bool atlas_codes = ray_codes && requires(const Environment& e) { e.atlas(); };
   static_assert(ray_codes == (Environment::rank == 4),
                 "gl::TwoPassRenderer: Ray4 codes are looked up in an illumination light field (rank 4), the other "
                 "codes in an environment map (rank 2)");
@@ -336,8 +364,9 @@ class TwoPassRenderer {
   static constexpr bool fan = std::same_as<Pass1, pass1::TriangleFan>;
   static constexpr bool refr_vq = detail::VqStorage<typename refr_view::field_type::storage_type>;
   static constexpr bool refl_vq = detail::VqStorage<typename refl_view::field_type::storage_type>;
-  static_assert(!fan || !coordinate_codes || std::same_as<Blend, blend::Codes>,
-                "gl::TwoPassRenderer: pass1::TriangleFan interpolates coordinate codes as codes: use blend::Codes");
+  static_assert(!fan || !(coordinate_codes || atlas_codes) || std::same_as<Blend, blend::Codes>,
+                "gl::TwoPassRenderer: pass1::TriangleFan interpolates coordinate (and atlas Ray4) codes as codes: use "
+                "blend::Codes");
 
   /// Uploads the fields and the environment. `reflection` may be null for shading::Refract.
   /// @throws Error when a field does not fit the context; ContextError when the context is not
@@ -371,7 +400,23 @@ class TwoPassRenderer {
     if constexpr (ray_codes) {
       illum_ = detail::upload_slabs(*ctx_, env, "the illumination light field");
       env_ = illum_.tex;
-      if (pass2_[0]) detail::set_slab(pass2_[0].get(), "illum_slab.", illum_.params[0], 0);
+      if constexpr (atlas_codes) {
+        fallback_.reset();
+        fallback_size_ = glm::ivec2(0);
+        if (env.fallback()) {
+          fallback_ = detail::environment_texture(*ctx_, *env.fallback());
+          fallback_size_ = {static_cast<int>(env.fallback()->extents()[0]), static_cast<int>(env.fallback()->extents()[1])};
+        }
+        atlas_center_ = env.atlas().center();
+        free_volume_ = env.free_volume() ? glm::vec4(env.free_volume()->center, env.free_volume()->radius) : glm::vec4(0, 0, 0, -1);
+        for (auto& p : pass2_)
+          if (p) set_atlas_uniforms(p.get());
+        for (auto& per : pass1_)
+          for (auto& p : per)
+            if (p) set_atlas_uniforms(p.get());
+      } else {
+        if (pass2_[0]) detail::set_slab(pass2_[0].get(), "illum_slab.", illum_.params[0], 0);
+      }
     } else {
       env_ = detail::environment_texture(*ctx_, env);
       env_size_ = {static_cast<int>(env.extents()[0]), static_cast<int>(env.extents()[1])};
@@ -392,7 +437,7 @@ class TwoPassRenderer {
   /// Bytes the fields and maps take on the GPU.
   std::size_t gpu_bytes() const noexcept {
     auto b = [](const std::shared_ptr<const FieldTexture>& t) { return t ? t->bytes : std::size_t{0}; };
-    std::size_t n = b(refl_.tex) + refl_.index_bytes + b(env_) + b(refl_env_);
+    std::size_t n = b(refl_.tex) + refl_.index_bytes + b(env_) + b(refl_env_) + b(fallback_);
     for (std::size_t c = 0; c < nch; ++c) n += b(refr_[c].tex) + refr_[c].index_bytes;
     return n;
   }
@@ -499,7 +544,10 @@ class TwoPassRenderer {
       glBindTextureUnit(13, side_[2].get());
     }
     glBindTextureUnit(2, env_->texture.get());
-    glBindTextureUnit(3, refl_env_ ? refl_env_->texture.get() : env_->texture.get());
+    if constexpr (atlas_codes)  // the fallback map (the slabs' texture when there is none: not read)
+      glBindTextureUnit(3, fallback_ ? fallback_->texture.get() : env_->texture.get());
+    else
+      glBindTextureUnit(3, refl_env_ ? refl_env_->texture.get() : env_->texture.get());
     glBindTextureUnit(9, env_->texture2 ? env_->texture2.get() : env_->texture.get());
     uniform(p2.get(), "env_size", env_size_);
     uniform(p2.get(), "refl_env_size", refl_env_ ? refl_env_size_ : env_size_);
@@ -595,11 +643,13 @@ class TwoPassRenderer {
     fs += sample_glsl<refr_sample>("refr") + fetch_source<refr_sample, refr_vq>("refr", 6) + quad_glsl("refr");
     if (with_reflection)
       fs += sample_glsl<refl_sample>("refl") + fetch_source<refl_sample, refl_vq>("refl", 7) + quad_glsl("refl");
-    constexpr bool blend_dirs = coordinate_codes && !std::same_as<Blend, blend::Codes>;
+    constexpr bool blend_dirs = (coordinate_codes || atlas_codes) && !std::same_as<Blend, blend::Codes>;
     if constexpr (blend_dirs) {
-      fs += env_encode_glsl<env_param>("env") + env_decode_glsl<env_param>("env");
       fs += std::same_as<Blend, blend::Detect> ? "#define BLEND_DETECT 1\n" : "#define BLEND_DIRECTIONS 1\n";
-      fs += direction_blend_glsl("refr");
+      if constexpr (atlas_codes)
+        fs += atlas_glsl() + ray_blend_glsl("refr");  // taps blended as rays in the atlas
+      else
+        fs += env_encode_glsl<env_param>("env") + env_decode_glsl<env_param>("env") + direction_blend_glsl("refr");
     }
     fs += R"(
 layout(location = 0) out vec4 o_code;
@@ -680,6 +730,7 @@ void main() {
     detail::set_slab_uniforms(p.get(), "refr_slabs", refr_[ch]);
     if (with_reflection) detail::set_slab_uniforms(p.get(), "refl_slabs", refl_);
     if constexpr (std::same_as<Blend, blend::Detect>) uniform(p.get(), "max_spread", blend_.max_spread);
+    if constexpr (atlas_codes) set_atlas_uniforms(p.get());
     return p;
   }
 
@@ -854,7 +905,47 @@ void main() {
     if (std::same_as<Silhouette, silhouette::Hard>) fs += "#define HARD_SILHOUETTE 1\n";
     if (nch == 3) fs += "#define DISPERSION 1\n";
     fs += common_glsl() + detail::camera_glsl();
-    if constexpr (ray_codes) {
+    if constexpr (atlas_codes) {
+      using illum_sample = typename detail::slab_view<Environment>::field_type::sample_type;
+      using fallback_param = typename std::remove_cvref_t<decltype(*std::declval<const Environment&>().fallback())>::parameterization_type;
+      fs += "#define RAY_CODES 1\n#define MAX_SLABS " + std::to_string(max_slabs) + "\n" + slab_glsl() + atlas_glsl() +
+            sample_glsl<illum_sample>("illum") + fetch_glsl<illum_sample>("illum") + quad_glsl("illum") +
+            env_encode_glsl<fallback_param>("fb") + env_lookup_glsl<fallback_param>("fb") + R"(
+layout(binding = 2) uniform sampler2DArray illum_tex;
+layout(binding = 9) uniform sampler2DArray illum_tex2;
+layout(binding = 3) uniform sampler2DArray fb_tex;
+uniform ivec2 fb_size;
+uniform int has_fallback;
+uniform vec4 free_volume;   // centre, radius; radius < 0: none
+// Illumination::at_coord: the band's slab, or the fallback map along the band's direction
+vec3 illum_at(vec4 c) {
+  int b = atlas_band(c);
+  if (b < atlas_slabs_count) {
+    vec4 v; float cov;
+    illum_decode(illum_quad(illum_tex, illum_tex2, atlas_slabs[b], atlas_local(c, b) * atlas_slabs[b].grid_scale), v, cov);
+    return v.xyz;
+  }
+  if (has_fallback == 0) return vec3(0.0);
+  vec2 fc;
+  if (fb_encode(oct_decode(c.xy), fc) == 0) return vec3(0.0);
+  return fb_at(fb_tex, fb_size, fc);
+}
+// Illumination::lookup along a ray: encoded in the atlas; a line that misses the free volume
+// reads the fallback band
+vec3 illum_ray(vec3 o, vec3 d) {
+  vec4 c;
+  if (!atlas_encode(o, d, c)) return vec3(0.0);
+  if (free_volume.w >= 0.0 && atlas_band(c) < atlas_slabs_count) {
+    vec3 n;
+    unit_direction(d, n);
+    vec3 f = o - free_volume.xyz;
+    vec3 closest = f - dot(f, n) * n;
+    if (dot(closest, closest) > free_volume.w * free_volume.w) atlas_fallback(n, c);
+  }
+  return illum_at(c);
+}
+)";
+    } else if constexpr (ray_codes) {
       using illum_sample = typename Environment::sample_type;
       fs += "#define RAY_CODES 1\n" + slab_glsl() + sample_glsl<illum_sample>("illum") +
             fetch_glsl<illum_sample>("illum") + quad_glsl("illum") + R"(
@@ -962,8 +1053,20 @@ void main() {
 )";
     p = link_program(*ctx_, "pass 2", fullscreen_vertex_glsl(), fs);
     if constexpr (std::same_as<Silhouette, silhouette::Hard>) uniform(p.get(), "hard_threshold", silhouette_.threshold);
-    if constexpr (ray_codes) detail::set_slab(p.get(), "illum_slab.", illum_.params[0], 0);
+    if constexpr (atlas_codes)
+      set_atlas_uniforms(p.get());
+    else if constexpr (ray_codes)
+      detail::set_slab(p.get(), "illum_slab.", illum_.params[0], 0);
     return p;
+  }
+
+  /// The atlas of an Illumination's slabs, its fallback map and free volume, in program p.
+  void set_atlas_uniforms(GLuint p) {
+    detail::set_slab_uniforms(p, "atlas_slabs", illum_);
+    uniform(p, "atlas_center", atlas_center_);
+    uniform(p, "fb_size", fallback_size_);
+    uniform(p, "has_fallback", fallback_ ? 1 : 0);
+    uniform(p, "free_volume", free_volume_);
   }
 
   void read_times() {
@@ -980,7 +1083,11 @@ void main() {
   detail::SlabTexture refl_;
   bool has_reflection_ = false;
   std::shared_ptr<const FieldTexture> env_, refl_env_;
-  detail::SlabTexture illum_;  // Ray4 codes: the illumination light field
+  detail::SlabTexture illum_;  // Ray4 codes: the illumination light field (an Illumination's slabs)
+  std::shared_ptr<const FieldTexture> fallback_;  // an Illumination's fallback map
+  glm::ivec2 fallback_size_{0};
+  glm::vec3 atlas_center_{0.0f};
+  glm::vec4 free_volume_{0, 0, 0, -1};
   glm::ivec2 env_size_{0}, refl_env_size_{0};
   VertexArray vao_;
   // pass 1's targets per refraction field: the code image and the side image (the reflection
