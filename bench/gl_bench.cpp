@@ -16,12 +16,18 @@
 // (PaperVq, K = 4096: single-pass decode per tap; fans: the paper's four parity passes), for the
 // refract and fresnel models. For each: frame ms (wall, median of 9, read-back of the RGBA32F
 // frame included), the GPU time of pass 1 and pass 2 (timer queries), and PSNR (8-bit sRGB) against
-// the reference and against the CPU's frame of the same field. Then Ray4 codes into an
-// illumination light field (pass 2 as a 4D lookup), on a synthetic scene, CPU and GL.
+// the reference and against the CPU's frame of the same field. Then a dispersive bunny (IOR 1.48 /
+// 1.5 / 1.53: three refraction fields, PerChannel), CPU and GL; Ray4 codes into an illumination
+// light field of one slab (pass 2 as a 4D lookup), on a synthetic scene, CPU and GL; and Ray4 codes
+// in the SlabAtlas of a multi-slab Illumination (tests/support/near_field.hpp: a glass sphere in a
+// room, six box slabs of 16^2 x 24^2 and a fallback map; geometry on a view slab 16 x 16 x 192 x 192,
+// --quick 8 x 8 x 96 x 96; blend::Detect), CPU and GL, against the reference of the same room.
 //
 //   gl_bench [--quick] [--threads N]
 #include <lightslab/bake/bake.hpp>
+#include <lightslab/bake/capture.hpp>
 #include <lightslab/bake/reference.hpp>
+#include <lightslab/field/illumination.hpp>
 #include <lightslab/gl/context.hpp>
 #include <lightslab/gl/renderer.hpp>
 #include <lightslab/io/environment.hpp>
@@ -41,6 +47,7 @@
 #include <string>
 #include <vector>
 
+#include "../tests/support/near_field.hpp"
 #include "common.hpp"
 
 namespace ls = lightslab;
@@ -101,17 +108,19 @@ int main(int argc, char** argv) try {
   const ls::Parallel exec{.threads = threads};
   const ls::gl::Context ctx = ls::gl::Context::headless();
 
-  ls::Scene scene;
-  {
+  // the bunny in the unit sphere, of a material
+  auto add_bunny = [](ls::Scene& scene, const ls::Material& m) {
     ls::TriangleMesh mesh = ls::load_mesh(data_dir() / "bunny.obj");
     if (!mesh.has_normals()) mesh.compute_vertex_normals();
     const ls::Bounds3 b = mesh.bounds();
     const float s = 1.0f / b.radius();
     glm::mat4 t(s);
     t[3] = glm::vec4(-s * b.center(), 1.0f);
-    scene.add(std::move(mesh), ls::Material::glass(kIor), t);
-  }
-  scene.commit();
+    scene.add(std::move(mesh), m, t);
+    scene.commit();
+  };
+  ls::Scene scene;
+  add_bunny(scene, ls::Material::glass(kIor));
   const ls::Sphere bound{scene.bounds().center(), scene.bounds().radius()};
   const ls::TraceOptions trace{.max_interactions = 8};
   const ls::Tracer tracer(scene, trace), first(scene, {.max_interactions = 1});
@@ -186,6 +195,43 @@ int main(int argc, char** argv) try {
   std::printf("\nx CPU: the CPU dense frame's ms over this row's (same model, same run). PSNR vs CPU: against the CPU "
               "frame of the same field (dense or VQ).\n\n");
 
+  // Dispersion: three refraction fields, one per channel (the green one is geo), pass 1 once per
+  // field, pass 2 each channel from its own.
+  {
+    ls::Scene disp;
+    add_bunny(disp, ls::Material::dispersive({1.48f, kIor, 1.53f}));
+    std::vector<Field<Geo>> fields;
+    for (unsigned c : {0u, 2u}) {
+      std::fprintf(stderr, "bake channel %u ...\n", c);
+      ls::TraceOptions o = trace;
+      o.channel = c;
+      const ls::Tracer t(disp, o);
+      fields.push_back(std::move(ls::bake<Geo>(t, slab, bo).slabs[0]));
+    }
+    using PC = ls::PerChannel<Field<Geo>>;
+    const PC pc{{&fields[0], &geo, &fields[1]}};
+    const auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
+    std::fprintf(stderr, "reference (dispersive) ...\n");
+    const auto ref = ls::render_reference(disp, cam, env_fn, env_fn, ls::shading::Refract{}, trace, exec);
+    ls::TwoPassRenderer<PC, Field<ReflS>, Env> cpu(pc, nullptr, env);
+    const Timed c = time_frames(cpu, cam, ls::shading::Refract{}, exec);
+    std::printf("Dispersion (IOR 1.48 / 1.5 / 1.53, three %u x %u x %u x %u fields, refract):\n\n", st, st, uv, uv);
+    std::printf("| backend | frame ms | pass 1 ms | pass 2 ms | x CPU | PSNR vs reference dB | PSNR vs CPU dB |\n"
+                "|---|---|---|---|---|---|---|\n");
+    auto rowd = [&](const char* backend, const Timed& t) {
+      std::printf("| %s | %.2f | %.3f | %.3f | %.2f | %.2f | %s |\n", backend, t.ms, t.pass1, t.pass2, c.ms / t.ms,
+                  ls::compare_images(t.pixels, ref.pixels, size, size, 1.0).psnr_8bit,
+                  &t == &c ? "-" : std::to_string(ls::compare_images(t.pixels, c.pixels, size, size, 1.0).psnr_8bit)
+                                       .substr(0, 6)
+                                       .c_str());
+      std::fflush(stdout);
+    };
+    rowd("cpu", c);
+    ls::gl::TwoPassRenderer<PC, Field<ReflS>, Env> g(ctx, pc, nullptr, env);
+    rowd("gl", time_frames(g, cam, ls::shading::Refract{}));
+    std::printf("\n");
+  }
+
   // Pass 2 as a 4D lookup: Covered<Ray4<Half>> codes into an illumination light field. Until
   // issue 5 bakes such codes with Embree, a synthetic scene (as tests/support/ray4_scene.hpp):
   // each ray that hits a sphere of radius 0.8 leaves on a bent path, stored as (u,v,s,t) in an
@@ -245,7 +291,52 @@ int main(int argc, char** argv) try {
           g(ctx, geo4, nullptr, illum);
       row4("gl", "triangle fan", time_frames(g, cam4, ls::shading::Refract{}));
     }
-    std::printf("\nPass times: the CPU's wall time, the GPU's timer queries.\n");
+    std::printf("\n");
+  }
+
+  // Ray4 codes in the SlabAtlas of a multi-slab Illumination: the near-field room.
+  {
+    using Illum = ls::Illumination<ls::Rgb<ls::Half>, Env>;
+    const unsigned gst = quick ? 8 : 16, guv = quick ? 96 : 192;
+    ls::Surroundings room;
+    ls::test::add_near_field_room(room, 1.0f);
+    room.commit();
+    ls::Scene sphere;
+    ls::test::add_near_field_object(sphere);
+    const ls::Tracer st4(sphere);
+    const glm::vec3 eye(0.15f, 0.25f, 2.6f);
+    const ls::PinholeCamera camn(eye, {0, 0, 0}, {0, 1, 0}, 26.0f, size, size);
+    const ls::TwoPlane view = ls::fit_view_slab(ls::test::near_field_sphere, eye, 0.2f, {gst, gst}, {guv, guv});
+    std::fprintf(stderr, "capture and bake (near field) ...\n");
+    const Env map = ls::capture_environment(room, glm::vec3(0.0f), ls::LatLong(1024, 512), ls::test::Sky{}, exec);
+    const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {16, 16}, {24, 24});
+    const Illum illum(ls::capture<ls::Rgb<ls::Half>>(room, std::vector<ls::TwoPlane>(box.begin(), box.end()),
+                                                     ls::test::near_field_volume, ls::test::Sky{}, ls::CaptureOptions{exec, 1}),
+                      map);
+    using R4 = ls::Covered<ls::Ray4<ls::Half>>;
+    const Field<R4> codes = std::move(ls::bake(st4, view, bo, ls::AtlasRay4Code<ls::Half>{illum.atlas()}).slabs[0]);
+    const auto ref = ls::render_reference(sphere, camn, ls::SurroundingsRadiance{&room, ls::test::Sky{}},
+                                          ls::shading::Refract{}, {}, exec);
+    ls::TwoPassRenderer<Field<R4>, Field<ReflS>, Illum> cpu(codes, nullptr, illum);
+    const Timed c = time_frames(cpu, camn, ls::shading::Refract{}, exec);
+    std::printf("Ray4 codes in a multi-slab illumination (near-field room; six slabs of 16^2 x 24^2 Rgb<Half> + a "
+                "1024 x 512 fallback map; geometry view slab %u x %u x %u x %u, %.1f MiB; blend::Detect):\n\n",
+                gst, gst, guv, guv, codes.size_bytes() / 1048576.0);
+    std::printf("| backend | frame ms | pass 1 ms | pass 2 ms | x CPU | PSNR vs reference dB | PSNR vs CPU dB |\n"
+                "|---|---|---|---|---|---|---|\n");
+    auto rowa = [&](const char* backend, const Timed& t) {
+      std::printf("| %s | %.2f | %.3f | %.3f | %.2f | %.2f | %s |\n", backend, t.ms, t.pass1, t.pass2, c.ms / t.ms,
+                  ls::compare_images(t.pixels, ref.pixels, size, size, 1.0).psnr_8bit,
+                  &t == &c ? "-" : std::to_string(ls::compare_images(t.pixels, c.pixels, size, size, 1.0).psnr_8bit)
+                                       .substr(0, 6)
+                                       .c_str());
+      std::fflush(stdout);
+    };
+    rowa("cpu", c);
+    ls::gl::TwoPassRenderer<Field<R4>, Field<ReflS>, Illum> g(ctx, codes, nullptr, illum);
+    rowa("gl", time_frames(g, camn, ls::shading::Refract{}));
+    std::printf("\nPSNR vs reference: the whole frame (the background is the illumination along the camera ray). "
+                "Pass times: the CPU's wall time, the GPU's timer queries.\n");
   }
   return 0;
 } catch (const std::exception& e) {

@@ -136,7 +136,7 @@ class Illumination {
   Encoded<4> encode(const Ray& r) const noexcept {
     Encoded<4> e = atlas_.encode(r);
     if (e.status == QueryStatus::ok && volume_ && atlas_.band_of(e.coord) < slabs_.size()) {
-      glm::vec3 d;  // finite and non-zero (the atlas said ok), of any length: denormal to FLT_MAX
+      glm::vec3 d(0.0f);  // finite and non-zero (the atlas said ok), of any length: denormal to FLT_MAX
       detail::unit_direction(r.direction, d);
       const glm::vec3 f = r.origin - volume_->center;
       const glm::vec3 closest = f - glm::dot(f, d) * d;
