@@ -90,6 +90,18 @@ Timed time_frames(R& r, const ls::PinholeCamera& cam, M model, const Exec&... ex
   return {median(t), median(p1), median(p2), r.frame().pixels};
 }
 
+/// A row of a backend table: frame and pass ms, the speed against the CPU's frame `cpu`, PSNR
+/// (8-bit) against the reference and against the CPU's frame ("-" for the CPU's own row).
+void backend_row(const char* backend, const Timed& t, const Timed& cpu, const std::vector<glm::vec3>& ref,
+                 std::uint32_t size) {
+  std::printf("| %s | %.2f | %.3f | %.3f | %.2f | %.2f | %s |\n", backend, t.ms, t.pass1, t.pass2, cpu.ms / t.ms,
+              ls::compare_images(t.pixels, ref, size, size, 1.0).psnr_8bit,
+              &t == &cpu ? "-" : std::to_string(ls::compare_images(t.pixels, cpu.pixels, size, size, 1.0).psnr_8bit)
+                                     .substr(0, 6)
+                                     .c_str());
+  std::fflush(stdout);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) try {
@@ -218,14 +230,7 @@ int main(int argc, char** argv) try {
     std::printf("Dispersion (IOR 1.48 / 1.5 / 1.53, three %u x %u x %u x %u fields, refract):\n\n", st, st, uv, uv);
     std::printf("| backend | frame ms | pass 1 ms | pass 2 ms | x CPU | PSNR vs reference dB | PSNR vs CPU dB |\n"
                 "|---|---|---|---|---|---|---|\n");
-    auto rowd = [&](const char* backend, const Timed& t) {
-      std::printf("| %s | %.2f | %.3f | %.3f | %.2f | %.2f | %s |\n", backend, t.ms, t.pass1, t.pass2, c.ms / t.ms,
-                  ls::compare_images(t.pixels, ref.pixels, size, size, 1.0).psnr_8bit,
-                  &t == &c ? "-" : std::to_string(ls::compare_images(t.pixels, c.pixels, size, size, 1.0).psnr_8bit)
-                                       .substr(0, 6)
-                                       .c_str());
-      std::fflush(stdout);
-    };
+    auto rowd = [&](const char* backend, const Timed& t) { backend_row(backend, t, c, ref.pixels, size); };
     rowd("cpu", c);
     ls::gl::TwoPassRenderer<PC, Field<ReflS>, Env> g(ctx, pc, nullptr, env);
     rowd("gl", time_frames(g, cam, ls::shading::Refract{}));
@@ -324,14 +329,7 @@ int main(int argc, char** argv) try {
                 gst, gst, guv, guv, codes.size_bytes() / 1048576.0);
     std::printf("| backend | frame ms | pass 1 ms | pass 2 ms | x CPU | PSNR vs reference dB | PSNR vs CPU dB |\n"
                 "|---|---|---|---|---|---|---|\n");
-    auto rowa = [&](const char* backend, const Timed& t) {
-      std::printf("| %s | %.2f | %.3f | %.3f | %.2f | %.2f | %s |\n", backend, t.ms, t.pass1, t.pass2, c.ms / t.ms,
-                  ls::compare_images(t.pixels, ref.pixels, size, size, 1.0).psnr_8bit,
-                  &t == &c ? "-" : std::to_string(ls::compare_images(t.pixels, c.pixels, size, size, 1.0).psnr_8bit)
-                                       .substr(0, 6)
-                                       .c_str());
-      std::fflush(stdout);
-    };
+    auto rowa = [&](const char* backend, const Timed& t) { backend_row(backend, t, c, ref.pixels, size); };
     rowa("cpu", c);
     ls::gl::TwoPassRenderer<Field<R4>, Field<ReflS>, Illum> g(ctx, codes, nullptr, illum);
     rowa("gl", time_frames(g, camn, ls::shading::Refract{}));

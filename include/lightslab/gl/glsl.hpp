@@ -339,6 +339,29 @@ std::string env_decode_glsl(const std::string& name) {
   return s.str();
 }
 
+namespace detail {
+/// The blends' common start: `uniform float max_spread;`, the signature of <name>_blend, the
+/// taps of g (i0, f, nx) and the accumulator acc; then the blend's own declarations.
+inline std::string blend_head_glsl(const std::string& name) {
+  return "uniform float max_spread;\nvoid " + name +
+         "_blend(sampler2DArray t0, sampler2DArray t1, Slab sl, vec4 g, out vec4 value, out float cov) {\n"
+         "  ivec4 i0; vec4 f; ivec4 nx;\n  slab_taps(sl, g, i0, f, nx);\n  mat2x4 acc = mat2x4(0.0);\n";
+}
+/// The loop over the 16 taps: tap weight w, its loaded sample a (premultiplied), acc and cov
+/// summed; cov = 0 first. The blend's loop body follows (with `float cw = <coverage> * w;`).
+inline std::string blend_tap_loop_glsl(const std::string& name) {
+  return R"(  cov = 0.0;
+  for (int corner = 0; corner < 16; ++corner) {
+    ivec4 up = ivec4(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1, (corner >> 3) & 1);
+    vec4 wv = mix(1.0 - f, f, vec4(up));
+    float w = wv.x * wv.y * wv.z * wv.w;
+    ivec4 idx = i0 + up * nx;
+    mat2x4 a = )" + name + "_load(" + name + R"(_fetch(t0, t1, sl, idx));
+    acc += w * a;
+)";
+}
+}  // namespace detail
+
 /// `void <name>_blend(sampler2DArray tex, Slab sl, vec4 g, out vec4 value, out float cov)` for a
 /// coordinate code (Covered<TexCoord2>): with BLEND_DIRECTIONS, the direction-space blend of
 /// TwoPassRenderer::blend_pixel (every covered tap decoded to its direction, blended with the
@@ -348,22 +371,10 @@ std::string env_decode_glsl(const std::string& name) {
 /// env_encode, env_decode and <name>_load.
 inline std::string direction_blend_glsl(const std::string& name) {
   std::ostringstream s;
-  s << "uniform float max_spread;\n"
-    << "void " << name << "_blend(sampler2DArray t0, sampler2DArray t1, Slab sl, vec4 g, out vec4 value, out float cov) {\n"
-    << R"(  ivec4 i0; vec4 f; ivec4 nx;
-  slab_taps(sl, g, i0, f, nx);
-  vec2 uv[16]; float tw[16]; int n = 0;
-  mat2x4 acc = mat2x4(0.0);
+  s << detail::blend_head_glsl(name) << R"(  vec2 uv[16]; float tw[16]; int n = 0;
   vec2 lo = vec2(1e30), hi = vec2(-1e30);
-  cov = 0.0;
-  for (int corner = 0; corner < 16; ++corner) {
-    ivec4 up = ivec4(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1, (corner >> 3) & 1);
-    vec4 wv = mix(1.0 - f, f, vec4(up));
-    float w = wv.x * wv.y * wv.z * wv.w;
-    ivec4 idx = i0 + up * nx;
-    mat2x4 a = )" << name << R"(_load()" << name << R"(_fetch(t0, t1, sl, idx));
-    acc += w * a;
-    float cw = a[0].z * w;
+)" << detail::blend_tap_loop_glsl(name)
+    << R"(    float cw = a[0].z * w;
     cov += cw;
     if (a[0].z > 0.0) {
       vec2 c = a[0].xy / a[0].z;
@@ -584,24 +595,12 @@ void atlas_decode(vec4 c, out vec3 o, out vec3 d) {
 /// codes' interpolation. Needs atlas_glsl() and <name>_load, <name>_fetch, <name>_decode.
 inline std::string ray_blend_glsl(const std::string& name) {
   std::ostringstream s;
-  s << "uniform float max_spread;\n"
-    << "void " << name << "_blend(sampler2DArray t0, sampler2DArray t1, Slab sl, vec4 g, out vec4 value, out float cov) {\n"
-    << R"(  ivec4 i0; vec4 f; ivec4 nx;
-  slab_taps(sl, g, i0, f, nx);
-  mat2x4 acc = mat2x4(0.0);
-  vec3 lo = vec3(1e30), hi = vec3(-1e30);
+  s << detail::blend_head_glsl(name) << R"(  vec3 lo = vec3(1e30), hi = vec3(-1e30);
   vec3 P = vec3(0.0), D = vec3(0.0);
   vec4 heaviest = vec4(0.0);
   float best_w = -1.0;
-  cov = 0.0;
-  for (int corner = 0; corner < 16; ++corner) {
-    ivec4 up = ivec4(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1, (corner >> 3) & 1);
-    vec4 wv = mix(1.0 - f, f, vec4(up));
-    float w = wv.x * wv.y * wv.z * wv.w;
-    ivec4 idx = i0 + up * nx;
-    mat2x4 a = )" << name << R"(_load()" << name << R"(_fetch(t0, t1, sl, idx));
-    acc += w * a;
-    float cw = a[1].x * w;
+)" << detail::blend_tap_loop_glsl(name)
+    << R"(    float cw = a[1].x * w;
     cov += cw;
     if (!(a[1].x > 0.0)) continue;
     vec4 c = a[0] / a[1].x;
