@@ -16,6 +16,9 @@
 #include <lightslab/field/illumination.hpp>
 #include <lightslab/field/slab_set.hpp>
 #include <lightslab/gl/backend.hpp>
+#include <lightslab/gl/present.hpp>
+#include <lightslab/gl/program.hpp>
+#include <lightslab/gl/state.hpp>
 #include <lightslab/gl/renderer.hpp>
 #include <lightslab/gl/texture.hpp>
 #include <lightslab/param/cube_map.hpp>
@@ -650,4 +653,98 @@ TEST(GlRenderer, AtlasRay4CodesLookUpAMultiSlabIlluminationAsTheCpuDoes) {
   run(ls::blend::Codes{}, half, "three slabs");
   run(ls::blend::Directions{}, half, "three slabs");
   EXPECT_GT(run(ls::blend::Detect{}, half, "three slabs").direction_blended, 20u);
+}
+
+TEST(GlRenderer, LeavesTheStateOfTheContextAsItFoundIt) {
+  // A context of the user's own (a window's) keeps its framebuffer, program, vertex array,
+  // viewport, blending, depth test, sRGB and pixel-store state across uploads, renders and a
+  // presented frame (gl::StateGuard).
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  const Scene& s = Scene::get();
+  const auto env = make_env(ls::LatLong(64, 32));
+  GLuint fbo = 0, vao = 0, tex = 0;
+  glCreateFramebuffers(1, &fbo);
+  glCreateTextures(GL_TEXTURE_2D, 1, &tex);
+  glTextureStorage2D(tex, 1, GL_RGBA8, 8, 8);
+  glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT0, tex, 0);
+  glCreateVertexArrays(1, &vao);
+  const ls::gl::Program user = ls::gl::link_program(*ctx, "user", ls::gl::fullscreen_vertex_glsl(),
+                                                    "#version 450 core\nout vec4 c;\nvoid main() { c = vec4(1.0); }\n");
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+  glUseProgram(user.get());
+  glBindVertexArray(vao);
+  glViewport(1, 2, 5, 6);
+  glEnable(GL_BLEND);
+  glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ZERO);
+  glBlendEquation(GL_MAX);
+  glEnable(GL_DEPTH_TEST);
+  glEnable(GL_FRAMEBUFFER_SRGB);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 2);
+  glPixelStorei(GL_PACK_ALIGNMENT, 8);
+  glPixelStorei(GL_UNPACK_ROW_LENGTH, 3);
+  auto expect_user_state = [&](const char* after) {
+    SCOPED_TRACE(after);
+    GLint v = 0, vp[4] = {0, 0, 0, 0};
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &v);
+    EXPECT_EQ(static_cast<GLuint>(v), fbo);
+    glGetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &v);
+    EXPECT_EQ(static_cast<GLuint>(v), fbo);
+    glGetIntegerv(GL_CURRENT_PROGRAM, &v);
+    EXPECT_EQ(static_cast<GLuint>(v), user.get());
+    glGetIntegerv(GL_VERTEX_ARRAY_BINDING, &v);
+    EXPECT_EQ(static_cast<GLuint>(v), vao);
+    glGetIntegerv(GL_VIEWPORT, vp);
+    EXPECT_TRUE(vp[0] == 1 && vp[1] == 2 && vp[2] == 5 && vp[3] == 6);
+    EXPECT_TRUE(glIsEnabled(GL_BLEND) && glIsEnabled(GL_DEPTH_TEST) && glIsEnabled(GL_FRAMEBUFFER_SRGB));
+    glGetIntegerv(GL_BLEND_SRC_RGB, &v);
+    EXPECT_EQ(v, GL_SRC_ALPHA);
+    glGetIntegerv(GL_BLEND_DST_RGB, &v);
+    EXPECT_EQ(v, GL_ONE_MINUS_SRC_ALPHA);
+    glGetIntegerv(GL_BLEND_EQUATION_RGB, &v);
+    EXPECT_EQ(v, GL_MAX);
+    glGetIntegerv(GL_UNPACK_ALIGNMENT, &v);
+    EXPECT_EQ(v, 2);
+    glGetIntegerv(GL_PACK_ALIGNMENT, &v);
+    EXPECT_EQ(v, 8);
+    glGetIntegerv(GL_UNPACK_ROW_LENGTH, &v);
+    EXPECT_EQ(v, 3);
+  };
+  {
+    using Fan = ls::gl::pass1::TriangleFan;
+    ls::gl::TwoPassRenderer<Refr, Refl, ls::EnvironmentMap<ls::LatLong>, ls::blend::Detect, ls::silhouette::Blend, Fan>
+        gpu(*ctx, s.refr, &s.refl, env);
+    expect_user_state("constructing a renderer");
+    gpu.set_environment(env);
+    gpu.set_reflection_environment(&env);
+    expect_user_state("exchanging environments");
+    const ls::RenderedFrame f = gpu.render(camera, ls::shading::Fresnel{});
+    expect_user_state("rendering a frame");
+    gpu.draw(camera);
+    expect_user_state("drawing a frame");
+    ls::gl::Presenter presenter(*ctx);
+    presenter.draw(gpu.image(), camera.width(), camera.height(), 0, 0, 8, 8);
+    expect_user_state("presenting a frame");
+    // and what the renderer drew is right despite the user's state (blending, sRGB, alignment)
+    ls::TwoPassRenderer<Refr, Refl, ls::EnvironmentMap<ls::LatLong>> cpu(s.refr, &s.refl, env);
+    cpu.set_reflection_environment(&env);
+    const auto d = compare_frames(cpu.render(camera, ls::shading::Fresnel{}), f);
+    EXPECT_GT(d.pixels, 1000u) << d;
+    EXPECT_LT(d.mean, 0.05) << d;  // the fans' approximation (mean 0.0047 on this sphere, README)
+  }
+  ls::gl::upload_environment(*ctx, env);
+  expect_user_state("uploading a map");
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  glUseProgram(0);
+  glBindVertexArray(0);
+  glDisable(GL_BLEND);
+  glDisable(GL_DEPTH_TEST);
+  glDisable(GL_FRAMEBUFFER_SRGB);
+  glBlendFunc(GL_ONE, GL_ZERO);
+  glBlendEquation(GL_FUNC_ADD);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  glPixelStorei(GL_PACK_ALIGNMENT, 4);
+  glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
+  glDeleteVertexArrays(1, &vao);
+  glDeleteFramebuffers(1, &fbo);
+  glDeleteTextures(1, &tex);
 }

@@ -10,7 +10,10 @@
 ///    device platform on a software device. `HeadlessOptions::platform` forces one. The
 ///    context is made current on the calling thread and stays bound to it.
 ///  - `Context::adopt_current()`: the context the caller already made current (a GLFW window of
-///    their own, say). lightslab never destroys or re-binds an adopted context.
+///    their own, say). lightslab never destroys or re-binds an adopted context, and its draws
+///    and uploads leave the context's state as they found it (gl/state.hpp: framebuffers,
+///    program, vertex array, viewport, blending, depth test, sRGB, pixel store), except the
+///    texture bindings of the units they use (0 to 13).
 /// Function pointers come from libepoxy, for EGL and GL alike.
 ///
 /// Failures are `gl::ContextError` (a lightslab::Error) naming the step that failed and the EGL

@@ -45,6 +45,7 @@ void main() {
   /// (nearest texel: a window the image's size shows it texel for texel).
   void draw(GLuint image, std::uint32_t w, std::uint32_t h, int x, int y, int vw, int vh, float exposure = 1.0f) {
     ctx_->check("lightslab::gl::Presenter::draw");
+    const StateGuard guard;  // the viewport, blending, program, VAO and framebuffer bindings as they were
     glViewport(x, y, vw, vh);
     glDisable(GL_BLEND);
     glDisable(GL_DEPTH_TEST);

@@ -375,6 +375,7 @@ class TwoPassRenderer {
                   const Environment& env, Blend blend = {}, Silhouette silhouette = {})
       : ctx_(&ctx), blend_(blend), silhouette_(silhouette) {
     ctx.check("lightslab::gl::TwoPassRenderer");
+    const StateGuard guard;
     if constexpr (nch == 3) {
       static constexpr std::array<const char*, 3> names = {"the red channel's refraction field",
                                                            "the green channel's refraction field",
@@ -397,6 +398,7 @@ class TwoPassRenderer {
   /// Exchanges the environment (uploads it; no re-bake, no new fields).
   void set_environment(const Environment& env) {
     ctx_->check("lightslab::gl::TwoPassRenderer::set_environment");
+    const StateGuard guard;
     if constexpr (ray_codes) {
       illum_ = detail::upload_slabs(*ctx_, env, "the illumination light field");
       env_ = illum_.tex;
@@ -426,6 +428,7 @@ class TwoPassRenderer {
   /// prefiltered one for glossy reflection; null: the environment itself.
   void set_reflection_environment(const Environment* env) {
     ctx_->check("lightslab::gl::TwoPassRenderer::set_reflection_environment");
+    const StateGuard guard;
     if (env) {
       refl_env_ = detail::environment_texture(*ctx_, *env);
       refl_env_size_ = {static_cast<int>(env->extents()[0]), static_cast<int>(env->extents()[1])};
@@ -446,6 +449,7 @@ class TwoPassRenderer {
   /// each pass from timer queries).
   template <shading::Model M = shading::Refract>
   const RenderedFrame& render(const PinholeCamera& camera, M model = {}) {
+    const StateGuard guard;  // the read framebuffer and pack alignment too
     draw(camera, model);
     const std::size_t n = camera.pixel_count();
     readback_.resize(n);
@@ -474,6 +478,7 @@ class TwoPassRenderer {
   template <shading::Model M = shading::Refract>
   void draw(const PinholeCamera& camera, M = {}) {
     ctx_->check("lightslab::gl::TwoPassRenderer::render");
+    const StateGuard guard;
     static_assert(!(M::needs_reflection && ray_codes),
                   "gl::TwoPassRenderer: with an illumination light field only shading::Refract is rendered so far");
     if constexpr (M::needs_reflection)

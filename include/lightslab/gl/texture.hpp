@@ -36,6 +36,7 @@
 #include "../core/half.hpp"
 #include "../core/unorm.hpp"
 #include "context.hpp"
+#include "state.hpp"
 
 namespace lightslab::gl {
 
@@ -279,6 +280,7 @@ void upload_slab_layers(const Context& ctx, const FieldTexture& t, std::uint32_t
 template <class Field>
   requires(Field::rank == 4 && TexelSample<typename Field::sample_type>)
 FieldTexture upload_field(const Context& ctx, const Field& field) {
+  const StateGuard guard;
   using S = typename Field::sample_type;
   const auto e = field.extents();
   std::ostringstream name;
@@ -296,6 +298,7 @@ FieldTexture upload_field(const Context& ctx, const Field& field) {
 template <class Env>
   requires(Env::rank == 2 && TexelSample<typename Env::sample_type> && SeamAware<typename Env::parameterization_type>)
 FieldTexture upload_environment(const Context& ctx, const Env& env) {
+  const StateGuard guard;
   using S = typename Env::sample_type;
   using P = typename Env::parameterization_type;
   const auto e = env.extents();
