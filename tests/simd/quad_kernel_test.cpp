@@ -26,6 +26,11 @@ namespace ls = lightslab;
 #if !defined(LIGHTSLAB_QUAD_AVX) || !defined(__F16C__)
 #error "tests/simd must be compiled with AVX, FMA and F16C"
 #endif
+#if defined(__AVX512F__)  // lightslab_simd512_tests: the batch setup in 16 lanes
+static_assert(ls::detail::block_lanes == 16);
+#else
+static_assert(ls::detail::block_lanes == 8);
+#endif
 
 static_assert(ls::detail::has_quad_kernel<ls::TexCoord2<float>> && ls::detail::has_quad_kernel<ls::TexCoord2<ls::Half>> &&
               ls::detail::has_quad_kernel<ls::Ray4<float>> && ls::detail::has_quad_kernel<ls::Ray4<ls::Half>> &&

@@ -22,9 +22,12 @@
 
 namespace lightslab::detail {
 
-/// Queries per block of the batch lookup setup: one vector register of floats (AVX: 8, else 4,
-/// so that no vector type wider than the target's registers appears in a function signature).
-#if defined(__AVX__)
+/// Queries per block of the batch lookup setup: one vector register of floats (AVX-512: 16, AVX:
+/// 8, else 4, so that no vector type wider than the target's registers appears in a function
+/// signature).
+#if defined(__AVX512F__)
+inline constexpr std::size_t block_lanes = 16;
+#elif defined(__AVX__)
 inline constexpr std::size_t block_lanes = 8;
 #else
 inline constexpr std::size_t block_lanes = 4;
@@ -55,7 +58,11 @@ inline f32xN load(const float* p) noexcept {
 inline void store(float* p, f32xN v) noexcept { std::memcpy(p, &v, sizeof v); }
 inline void store(std::int32_t* p, i32xN v) noexcept { std::memcpy(p, &v, sizeof v); }
 inline f32xN madd(f32xN a, f32xN b, f32xN c) noexcept {
-#if defined(__FMA__) && defined(__AVX__)
+#if defined(__AVX512F__)
+  static_assert(sizeof(f32xN) == sizeof(__m512));
+  return reinterpret_cast<f32xN>(_mm512_fmadd_ps(reinterpret_cast<__m512>(a), reinterpret_cast<__m512>(b),
+                                                 reinterpret_cast<__m512>(c)));
+#elif defined(__FMA__) && defined(__AVX__)
   static_assert(block_lanes == 8);
   static_assert(sizeof(f32xN) == sizeof(__m256));
   return reinterpret_cast<f32xN>(_mm256_fmadd_ps(reinterpret_cast<__m256>(a), reinterpret_cast<__m256>(b),
