@@ -15,9 +15,22 @@ set(_support_dirs "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/sup
 
 # ---------------------------------------------------------------------------------------------
 # GoogleTest suites
-# LIGHTSLAB_TEST_SUITES=OFF leaves them out (the header, compile-fail, package, tool and example
-# tests remain): scripts/test builds and runs the suites in its sanitizer configuration only.
-option(LIGHTSLAB_TEST_SUITES "With the tests, build and run the GoogleTest suites" ON)
+# LIGHTSLAB_TEST_SUITES: ON (every suite), unit (the foundation's: tests/unit and tests/simd) or
+# OFF (none; the header, compile-fail, package, tool and example tests remain). scripts/test
+# builds and runs every suite in its sanitizer configuration and the foundation's in Debug too.
+set(LIGHTSLAB_TEST_SUITES ON CACHE STRING "With the tests, the GoogleTest suites to build and run: ON (all), unit, OFF")
+set_property(CACHE LIGHTSLAB_TEST_SUITES PROPERTY STRINGS ON unit OFF)
+if(NOT LIGHTSLAB_TEST_SUITES MATCHES "^(unit|ON|OFF|on|off|TRUE|FALSE|true|false|1|0)$")
+  message(FATAL_ERROR "LIGHTSLAB_TEST_SUITES is '${LIGHTSLAB_TEST_SUITES}': ON, unit or OFF")
+endif()
+set(_lightslab_unit_suites OFF)
+set(_lightslab_component_suites OFF)
+if(LIGHTSLAB_TEST_SUITES STREQUAL "unit")
+  set(_lightslab_unit_suites ON)
+elseif(LIGHTSLAB_TEST_SUITES)
+  set(_lightslab_unit_suites ON)
+  set(_lightslab_component_suites ON)
+endif()
 option(LIGHTSLAB_TEST_PCH "Precompile the headers the GoogleTest suites share" ON)
 set(_lightslab_pch_oiio <lightslab/io/field_file.hpp> <lightslab/io/vq_file.hpp> <lightslab/io/image.hpp>)
 set(_lightslab_pch_embree <lightslab/bake/bake.hpp> <lightslab/bake/reference.hpp> <lightslab/render/two_pass.hpp>)
@@ -58,7 +71,7 @@ include(\"${PROJECT_SOURCE_DIR}/cmake/scripts/gtest_suites.cmake\")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${_include}")
 endfunction()
 
-if(LIGHTSLAB_TEST_SUITES)
+if(_lightslab_unit_suites)
   _lightslab_add_suite(lightslab_unit_tests unit unit)
   # tests/simd: the vector kernels, compiled with the instruction sets they need whatever the
   # build's flags (the kernels are chosen at compile time), skipped at run time on CPUs without them.
@@ -86,28 +99,30 @@ if(LIGHTSLAB_TEST_SUITES)
       message(STATUS "lightslab: skipping the AVX-512 batch tests (no -mavx512f, or this machine has no AVX-512)")
     endif()
   endif()
-  foreach(_comp IN ITEMS oiio embree gl mesh)
-    file(GLOB _have CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${_comp}/*_test.cpp")
-    if(NOT _have)
-      continue()
-    endif()
-    if(_comp STREQUAL "gl" AND NOT TARGET lightslab::embree)
-      message(STATUS "lightslab: skipping tests/gl (they bake their fields: no lightslab::embree)")
-    elseif(TARGET lightslab::${_comp})
-      _lightslab_add_suite(lightslab_${_comp}_tests ${_comp} ${_comp} lightslab::${_comp})
-      target_compile_definitions(lightslab_${_comp}_tests PRIVATE
-        LIGHTSLAB_TEST_DATA="${PROJECT_SOURCE_DIR}/examples/data")
-      if(_comp STREQUAL "gl")  # the GL tests render fields baked with Embree
-        target_link_libraries(lightslab_gl_tests PRIVATE lightslab::embree)
+  if(_lightslab_component_suites)  # the components' suites (LIGHTSLAB_TEST_SUITES=ON)
+    foreach(_comp IN ITEMS oiio embree gl mesh)
+      file(GLOB _have CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${_comp}/*_test.cpp")
+      if(NOT _have)
+        continue()
       endif()
-      if(_comp STREQUAL "embree" AND TARGET lightslab::mesh)  # the tracer tests also trace the shipped meshes
-        target_link_libraries(lightslab_embree_tests PRIVATE lightslab::mesh)
-        target_compile_definitions(lightslab_embree_tests PRIVATE LIGHTSLAB_TEST_HAVE_MESH=1)
+      if(_comp STREQUAL "gl" AND NOT TARGET lightslab::embree)
+        message(STATUS "lightslab: skipping tests/gl (they bake their fields: no lightslab::embree)")
+      elseif(TARGET lightslab::${_comp})
+        _lightslab_add_suite(lightslab_${_comp}_tests ${_comp} ${_comp} lightslab::${_comp})
+        target_compile_definitions(lightslab_${_comp}_tests PRIVATE
+          LIGHTSLAB_TEST_DATA="${PROJECT_SOURCE_DIR}/examples/data")
+        if(_comp STREQUAL "gl")  # the GL tests render fields baked with Embree
+          target_link_libraries(lightslab_gl_tests PRIVATE lightslab::embree)
+        endif()
+        if(_comp STREQUAL "embree" AND TARGET lightslab::mesh)  # the tracer tests also trace the shipped meshes
+          target_link_libraries(lightslab_embree_tests PRIVATE lightslab::mesh)
+          target_compile_definitions(lightslab_embree_tests PRIVATE LIGHTSLAB_TEST_HAVE_MESH=1)
+        endif()
+      else()
+        message(STATUS "lightslab: skipping tests/${_comp} (no lightslab::${_comp})")
       endif()
-    else()
-      message(STATUS "lightslab: skipping tests/${_comp} (no lightslab::${_comp})")
-    endif()
-  endforeach()
+    endforeach()
+  endif()
 endif()
 
 # The hard-case suite's list (tests/hard_cases.list, run by scripts/hard-cases): every name in it
