@@ -309,9 +309,9 @@ int main(int argc, char** argv) try {
     ls::Scene sphere;
     ls::test::add_near_field_object(sphere);
     const ls::Tracer st4(sphere);
-    const glm::vec3 eye(0.15f, 0.25f, 2.6f);
+    const glm::vec3 eye = ls::test::near_field_eye;
     const ls::PinholeCamera camn(eye, {0, 0, 0}, {0, 1, 0}, 26.0f, size, size);
-    const ls::TwoPlane view = ls::fit_view_slab(ls::test::near_field_sphere, eye, 0.2f, {gst, gst}, {guv, guv});
+    const ls::TwoPlane view = ls::test::near_field_view(gst, guv);
     std::fprintf(stderr, "capture and bake (near field) ...\n");
     const Env map = ls::capture_environment(room, glm::vec3(0.0f), ls::LatLong(1024, 512), ls::test::Sky{}, exec);
     const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {16, 16}, {24, 24});

@@ -83,9 +83,9 @@ int main(int argc, char** argv) try {
   ls::Scene scene;
   ls::test::add_near_field_object(scene);
   const ls::Tracer tracer(scene);
-  const glm::vec3 eye(0.15f, 0.25f, 2.6f);
+  const glm::vec3 eye = ls::test::near_field_eye;
   const ls::PinholeCamera cam(eye, {0, 0, 0}, {0, 1, 0}, 26.0f, size, size);
-  const ls::TwoPlane view = ls::fit_view_slab(ls::test::near_field_sphere, eye, 0.2f, {gst, gst}, {guv, guv});
+  const ls::TwoPlane view = ls::test::near_field_view(gst, guv);
   ls::BakeOptions bo;
   bo.exec = exec;
   const auto dirs = ls::bake<ls::Covered<ls::Direction3<ls::Half>>>(tracer, view, bo);

@@ -1627,9 +1627,6 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
                     a.illumination + "'s): bake it again with --illumination " + a.illumination);
   using S = ls::Covered<ls::Ray4<ls::Half>>;
   const auto refr = load_as<S, covered_ray4_kind>(path, "covered_ray4");
-  if (a.backend == "gl" && !have_gl())  // before loading the illumination
-    throw ls::Error("--backend gl: this lightslab was built without the GL backend (lightslab::gl needs OpenGL, EGL and "
-                    "libepoxy: Debian libgl-dev libegl-dev libepoxy-dev)");
   const Illum illum(load_illumination(a.illumination), optional_environment(a.env));
   using Refl = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>;
   if (a.backend == "gl") {
@@ -1650,6 +1647,7 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
 
 int run_render(const RenderArgs& a) {
   a.check();
+  if (a.backend == "gl") require_gl();  // before loading anything
   const ls::PinholeCamera camera = a.cam.camera();
   const std::string& first = a.fields[0];
   const ls::FieldHeader h = ls::read_field_header(first);
@@ -1677,9 +1675,6 @@ int run_render(const RenderArgs& a) {
         throw ls::Error(f + ": a VQ field; the three fields of a dispersive render must be dense (bake them)");
   if (vq) require_tool_vq(first, h, "render", true, "covered_direction3 or covered_texcoord2");
   const bool gl = a.backend == "gl";
-  if (gl && !have_gl())  // before loading anything
-    throw ls::Error("--backend gl: this lightslab was built without the GL backend (lightslab::gl needs OpenGL, EGL and "
-                    "libepoxy: Debian libgl-dev libegl-dev libepoxy-dev)");
   if (!a.reflect.empty()) {
     const ls::FieldHeader hr = ls::read_field_header(a.reflect);
     if (is_vq(hr) != vq)

@@ -41,10 +41,16 @@ bool have_gl() { return false; }
 
 template <class Refr, class Refl, class Env, class Model>
 GlResult render_gl(const Refr&, const Refl*, const Env&, const Env*, const ls::PinholeCamera&, Model, unsigned) {
-  throw ls::Error("--backend gl: this lightslab was built without the GL backend (lightslab::gl needs OpenGL, EGL "
-                  "and libepoxy: Debian libgl-dev libegl-dev libepoxy-dev)");
+  require_gl();
+  return {};
 }
 #endif
+
+void require_gl() {
+  if (!have_gl())
+    throw ls::Error("--backend gl: this lightslab was built without the GL backend (lightslab::gl needs OpenGL, EGL "
+                    "and libepoxy: Debian libgl-dev libegl-dev libepoxy-dev)");
+}
 
 // The instantiations lightslab.cpp uses.
 #define LIGHTSLAB_TOOL_GL_MODELS(Refr, Refl, Env)                                                                \

@@ -26,6 +26,8 @@ namespace ls = lightslab;
 
 /// Whether this build of the tool has the GL backend.
 bool have_gl();
+/// @throws lightslab::Error, saying what to install, when it has not.
+void require_gl();
 
 struct GlResult {
   ls::RenderedFrame frame;

@@ -141,9 +141,9 @@ NearFieldResult near_field(float scale, unsigned st = 16, unsigned uv = 24) {
   ls::Scene scene;
   ls::test::add_near_field_object(scene);
   const ls::Tracer tracer(scene);
-  const glm::vec3 eye(0.15f, 0.25f, 2.6f);
+  const glm::vec3 eye = ls::test::near_field_eye;
   const ls::PinholeCamera cam(eye, {0, 0, 0}, {0, 1, 0}, 26.0f, 72, 72);
-  const ls::TwoPlane view = ls::fit_view_slab(ls::test::near_field_sphere, eye, 0.2f, {6, 6}, {64, 64});
+  const ls::TwoPlane view = ls::test::near_field_view(6, 64);
 
   const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {st, st}, {uv, uv});
   const std::vector<ls::TwoPlane> slabs(box.begin(), box.end());

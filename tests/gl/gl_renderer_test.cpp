@@ -589,9 +589,9 @@ TEST(GlRenderer, AtlasRay4CodesLookUpAMultiSlabIlluminationAsTheCpuDoes) {
   ls::Scene scene;
   ls::test::add_near_field_object(scene);
   const ls::Tracer tracer(scene);
-  const glm::vec3 eye(0.15f, 0.25f, 2.6f);
+  const glm::vec3 eye = ls::test::near_field_eye;
   const ls::PinholeCamera cam(eye, {0, 0, 0}, {0, 1, 0}, 30.0f, 64, 64);
-  const ls::TwoPlane view = ls::fit_view_slab(ls::test::near_field_sphere, eye, 0.2f, {6, 6}, {48, 48});
+  const ls::TwoPlane view = ls::test::near_field_view(6, 48);
   const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {8, 8}, {16, 16});
   const std::vector<ls::TwoPlane> slabs(box.begin(), box.end());
   using Env = ls::EnvironmentMap<ls::LatLong>;

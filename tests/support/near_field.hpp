@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <memory>
 
 #include <glm/geometric.hpp>
@@ -16,6 +17,7 @@
 #include <lightslab/bake/scene.hpp>
 #include <lightslab/bake/surroundings.hpp>
 #include <lightslab/core/mesh.hpp>
+#include <lightslab/param/slab_fit.hpp>
 
 namespace lightslab::test {
 
@@ -60,5 +62,12 @@ inline constexpr Sphere near_field_sphere{{0.0f, 0.0f, 0.0f}, 0.5f};
 inline constexpr Sphere near_field_volume{{0.0f, 0.0f, 0.0f}, 0.55f};
 
 inline void add_near_field_object(Scene& scene) { scene.add(near_field_sphere, Material::glass(1.5f)); }
+
+/// The eye the near-field tests and benchmarks look at the sphere from (26 degrees frame it).
+inline constexpr glm::vec3 near_field_eye{0.15f, 0.25f, 2.6f};
+/// The view slab through that eye around the sphere: (s,t) st x st, (u,v) uv x uv.
+inline TwoPlane near_field_view(std::uint32_t st, std::uint32_t uv) {
+  return fit_view_slab(near_field_sphere, near_field_eye, 0.2f, {st, st}, {uv, uv});
+}
 
 }  // namespace lightslab::test

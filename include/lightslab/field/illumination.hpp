@@ -37,6 +37,7 @@ template <SampleType S, class EnvMap, class B = Cpu<>>
 class Illumination {
  public:
   using slab_field = LightField<S, TwoPlane, B>;
+  using fallback_type = EnvMap;  ///< the map the fallback band is looked up in
   using value_type = typename slab_field::value_type;
   using query_type = Ray;
   using coord_type = glm::vec4;

@@ -48,7 +48,6 @@
 #include <memory>
 #include <string>
 #include <string_view>
-#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -449,8 +448,9 @@ class TwoPassRenderer {
   /// each pass from timer queries).
   template <shading::Model M = shading::Refract>
   const RenderedFrame& render(const PinholeCamera& camera, M model = {}) {
+    ctx_->check("lightslab::gl::TwoPassRenderer::render");
     const StateGuard guard;  // the read framebuffer and pack alignment too
-    draw(camera, model);
+    draw_passes(camera, model);
     const std::size_t n = camera.pixel_count();
     readback_.resize(n);
     glNamedFramebufferReadBuffer(fbo2_.get(), GL_COLOR_ATTACHMENT0);
@@ -476,9 +476,16 @@ class TwoPassRenderer {
   /// Renders a frame into the renderer's own RGBA32F image (radiance, coverage), without
   /// reading it back: `image()` is the texture, for a viewer to display.
   template <shading::Model M = shading::Refract>
-  void draw(const PinholeCamera& camera, M = {}) {
-    ctx_->check("lightslab::gl::TwoPassRenderer::render");
+  void draw(const PinholeCamera& camera, M model = {}) {
+    ctx_->check("lightslab::gl::TwoPassRenderer::draw");
     const StateGuard guard;
+    draw_passes(camera, model);
+  }
+
+ private:
+  /// Both passes into image() (draw and render check the context and guard its state).
+  template <class M>
+  void draw_passes(const PinholeCamera& camera, M) {
     static_assert(!(M::needs_reflection && ray_codes),
                   "gl::TwoPassRenderer: with an illumination light field only shading::Refract is rendered so far");
     if constexpr (M::needs_reflection)
@@ -564,6 +571,7 @@ class TwoPassRenderer {
     ctx_->check_errors("rendering a frame");
   }
 
+ public:
   /// The last frame drawn: RGBA32F, radiance and coverage, row 0 at the top of the image.
   GLuint image() const noexcept { return image_.get(); }
   const RenderedFrame& frame() const noexcept { return frame_; }
@@ -912,7 +920,7 @@ void main() {
     fs += common_glsl() + detail::camera_glsl();
     if constexpr (atlas_codes) {
       using illum_sample = typename detail::slab_view<Environment>::field_type::sample_type;
-      using fallback_param = typename std::remove_cvref_t<decltype(*std::declval<const Environment&>().fallback())>::parameterization_type;
+      using fallback_param = typename Environment::fallback_type::parameterization_type;
       fs += "#define RAY_CODES 1\n#define MAX_SLABS " + std::to_string(max_slabs) + "\n" + slab_glsl() + atlas_glsl() +
             sample_glsl<illum_sample>("illum") + fetch_glsl<illum_sample>("illum") + quad_glsl("illum") +
             env_encode_glsl<fallback_param>("fb") + env_lookup_glsl<fallback_param>("fb") + R"(
