@@ -19,11 +19,13 @@
 #include <cmath>
 #include <concepts>
 #include <cstdint>
+#include <cstring>
 
 #include <glm/vec2.hpp>
 
 #include "../concepts/backend.hpp"
 #include "../concepts/parameterization.hpp"
+#include "../detail/simd.hpp"
 #include "reconstruct.hpp"
 
 namespace lightslab {
@@ -85,7 +87,42 @@ inline typename St::sample_type seam_fetch(const St& st, const P& p, int x, int 
 
 }  // namespace detail
 
+namespace detail {
+
+#if defined(LIGHTSLAB_QUAD_AVX)
+/// Whether a bilinear seam lookup of samples S in storage St runs in the AVX kernel below:
+/// dense storage, and 4 raw float/Half channels (or a covered 3-channel code), or 3 raw
+/// channels where St is padded (Rgb<Half>, the environment maps' sample).
+template <class S, class St>
+inline constexpr bool uses_bilinear_kernel =
+    DenseStorage<St> && uses_quad_kernel<S, St> && sample_traits<S>::channels != 2;
+
+/// Bilinear interpolation of the 2x2 samples at p00, p10 (upper in x), p01, p11 (upper in y) in
+/// AVX registers: lerp_accum along x, then y, lane for lane (fma(f, b, (1 - f) * a)), so the
+/// result is bit-identical to the nested scalar lerps of SeamLinearSampler.
+template <class S>
+inline sample_accum_t<S> lerp_bilinear_avx(const S* p00, const S* p10, const S* p01, const S* p11, float fx,
+                                           float fy) noexcept {
+  const __m256 lo = load_split4(p00, p01);  // [t00 | t01]
+  const __m256 hi = load_split4(p10, p11);  // [t10 | t11]
+  const __m256 ab = lerp8(lo, hi, fx);      // [a | b]
+  const __m128 r = lerp4(_mm256_castps256_ps128(ab), _mm256_extractf128_ps(ab, 1), fy);
+  alignas(16) float out[4];
+  _mm_store_ps(out, r);
+  sample_accum_t<S> acc;
+  for (std::size_t c = 0; c < sample_traits<S>::channels; ++c) acc[c] = out[c];
+  return acc;
+}
+#endif
+
+}  // namespace detail
+
 /// Bilinear reconstruction across seams.
+///
+/// A footprint wholly inside the grid reads its four texels directly (for a dense storage, by
+/// offset, and with the AVX kernel where the sample type allows); one that touches a seam goes
+/// through remap_texel (or remap_tap). Batch lookups prepare the taps of detail::block_lanes
+/// positions at once (`taps`, lane-wise code equal bit for bit to seam_tap).
 template <class St, SeamAware P>
   requires(St::rank == 2)
 class SeamLinearSampler {
@@ -99,12 +136,78 @@ class SeamLinearSampler {
   SeamLinearSampler(const St& st, const P& p) noexcept : st_(&st), p_(&p) {}
 
   accum_type operator()(const position_type& g) const noexcept {
-    using T = sample_traits<sample_type>;
     const auto& e = st_->extents();
     int x0, y0;
     float fx, fy;
     detail::seam_tap(g.x, e[0], x0, fx);
     detail::seam_tap(g.y, e[1], y0, fy);
+    return at_taps(g, x0, y0, fx, fy);
+  }
+
+  /// The taps of detail::block_lanes grid positions: for lane i, x0[i], fx[i] (y0, fy) are
+  /// seam_tap of g[0][i] (g[1][i]), bit for bit; gx, gy keep the positions (a seam's anchor).
+  struct TapBlock {
+    std::int32_t x0[detail::block_lanes], y0[detail::block_lanes];
+    float fx[detail::block_lanes], fy[detail::block_lanes];
+    float gx[detail::block_lanes], gy[detail::block_lanes];
+  };
+  void taps(const float (&g)[2][detail::block_lanes], TapBlock& t) const noexcept {
+    const auto& e = st_->extents();
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    auto axis = [](const float* gp, std::uint32_t n, std::int32_t* i0, float* f) {
+      using detail::f32xN;
+      using detail::i32xN;
+      f32xN x = detail::load(gp);
+      x = x == x ? x : f32xN{};  // NaN -> 0
+      x = x > -1.0f ? x : detail::splat(-1.0f);
+      const float hi = static_cast<float>(n);
+      x = x < hi ? x : detail::splat(hi);
+      i32xN i = detail::to_int(x);  // truncation; floor below for negative non-integers
+      i += (detail::to_float(i) > x);  // the comparison's true is -1
+      f32xN fr = x - detail::to_float(i);
+      const i32xN top = i >= static_cast<std::int32_t>(n);  // x == n: [n - 1, n], all weight on n
+      i = top ? i32xN{} + (static_cast<std::int32_t>(n) - 1) : i;
+      fr = top ? detail::splat(1.0f) : fr;
+      detail::store(i0, i);
+      detail::store(f, fr);
+    };
+    axis(g[0], e[0], t.x0, t.fx);
+    axis(g[1], e[1], t.y0, t.fy);
+#else
+    for (std::size_t k = 0; k < detail::block_lanes; ++k) {
+      int x0, y0;
+      detail::seam_tap(g[0][k], e[0], x0, t.fx[k]);
+      detail::seam_tap(g[1][k], e[1], y0, t.fy[k]);
+      t.x0[k] = x0;
+      t.y0[k] = y0;
+    }
+#endif
+    std::memcpy(t.gx, g[0], sizeof t.gx);
+    std::memcpy(t.gy, g[1], sizeof t.gy);
+  }
+  /// The filtered accumulator at the taps of lane k of a block (== operator() of its position).
+  accum_type operator()(const TapBlock& t, std::size_t k) const noexcept {
+    return at_taps(position_type(t.gx[k], t.gy[k]), t.x0[k], t.y0[k], t.fx[k], t.fy[k]);
+  }
+
+ private:
+  accum_type at_taps(const position_type& g, int x0, int y0, float fx, float fy) const noexcept {
+    using T = sample_traits<sample_type>;
+    const auto& e = st_->extents();
+    if constexpr (detail::DenseStorage<St> && !detail::AnchoredSeams<P>) {
+      // inside the grid: no seam, the four texels by offset
+      if (x0 >= 0 && y0 >= 0 && x0 + 1 < static_cast<int>(e[0]) && y0 + 1 < static_cast<int>(e[1])) {
+        const std::size_t sx = st_->strides()[0], sy = st_->strides()[1];
+        const sample_type* p = st_->data() + static_cast<std::size_t>(x0) * sx + static_cast<std::size_t>(y0) * sy;
+#if defined(LIGHTSLAB_QUAD_AVX)
+        if constexpr (detail::uses_bilinear_kernel<sample_type, St>)
+          return detail::lerp_bilinear_avx(p, p + sx, p + sy, p + sx + sy, fx, fy);
+#endif
+        const auto a = detail::lerp_accum(T::load(p[0]), T::load(p[sx]), fx);
+        const auto b = detail::lerp_accum(T::load(p[sy]), T::load(p[sx + sy]), fx);
+        return detail::lerp_accum(a, b, fy);
+      }
+    }
     const glm::ivec2 an = detail::seam_anchor(g.x, g.y, e[0], e[1]);
     const auto a = detail::lerp_accum(T::load(detail::seam_fetch(*st_, *p_, x0, y0, an)),
                                       T::load(detail::seam_fetch(*st_, *p_, x0 + 1, y0, an)), fx);
@@ -113,7 +216,6 @@ class SeamLinearSampler {
     return detail::lerp_accum(a, b, fy);
   }
 
- private:
   const St* st_;
   const P* p_;
 };

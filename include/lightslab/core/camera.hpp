@@ -18,6 +18,7 @@
 #include <sstream>
 #include <vector>
 
+#include "../detail/simd.hpp"
 #include "error.hpp"
 #include "ray.hpp"
 
@@ -70,28 +71,46 @@ class PinholeCamera {
 
   /// The ray through the point (x, y) of the image, both in [0, 1], y = 0 at the top.
   Ray ray_at(float x, float y) const noexcept {
-    const glm::vec3 d = forward_ + ((2.0f * x - 1.0f) * half_w_) * right_ +
-                        ((1.0f - 2.0f * y) * half_h_) * true_up_;
-    if (glm::dot(d, d) <= 0x1p100f) return {eye_, glm::normalize(d)};  // |d| >= 1: d . forward = 1
-    // A point far outside the image (or a NaN one, which stays NaN): in double, where the
-    // offsets cannot overflow.
-    const glm::dvec3 e = glm::dvec3(forward_) + ((2.0 * x - 1.0) * half_w_) * glm::dvec3(right_) +
-                         ((1.0 - 2.0 * y) * half_h_) * glm::dvec3(true_up_);
-    return {eye_, glm::vec3(e / glm::length(e))};
+    const glm::vec3 d = image_point(horizontal(x), row_base(vertical(y)));
+    const float dd = detail::madd(d.z, d.z, detail::madd(d.y, d.y, d.x * d.x));
+    if (dd <= 0x1p100f) return {eye_, d * (1.0f / std::sqrt(dd))};  // |d| >= 1: d . forward = 1
+    return far_ray(x, y);
   }
 
   /// The ray through the centre of pixel (i, j): column i, row j (row 0 at the top).
-  Ray ray(std::uint32_t i, std::uint32_t j) const noexcept {
-    return ray_at((static_cast<float>(i) + 0.5f) / static_cast<float>(width_),
-                  (static_cast<float>(j) + 0.5f) / static_cast<float>(height_));
-  }
+  Ray ray(std::uint32_t i, std::uint32_t j) const noexcept { return ray_at(column_x(i), row_y(j)); }
 
-  /// Writes the rays of rows [row_begin, row_end) into `out`, row-major, column fastest.
+  /// Writes the rays of rows [row_begin, row_end) into `out`, row-major, column fastest: out[k]
+  /// is ray(i, j) bit for bit (detail::block_lanes columns at a time in vector code).
   /// @pre out.size() >= (row_end - row_begin) * width()
   void generate_rows(std::uint32_t row_begin, std::uint32_t row_end, std::span<Ray> out) const noexcept {
     std::size_t k = 0;
-    for (std::uint32_t j = row_begin; j < row_end; ++j)
-      for (std::uint32_t i = 0; i < width_; ++i) out[k++] = ray(i, j);
+    for (std::uint32_t j = row_begin; j < row_end; ++j) {
+      const float y = row_y(j);
+      const glm::vec3 base = row_base(vertical(y));
+      std::uint32_t i = 0;
+#if defined(LIGHTSLAB_VECTOR_EXT)
+      constexpr std::size_t W = detail::block_lanes;
+      using detail::f32xN;
+      f32xN lane{};
+      for (std::size_t l = 0; l < W; ++l) lane[l] = static_cast<float>(l);
+      for (; i + W <= width_; i += W, k += W) {
+        // column_x, horizontal, image_point and the normalization of ray_at, lane-wise
+        const f32xN x = (lane + static_cast<float>(i) + 0.5f) / static_cast<float>(width_);
+        const f32xN a = (2.0f * x - 1.0f) * half_w_;
+        const f32xN dx = detail::madd(a, detail::splat(right_.x), detail::splat(base.x));
+        const f32xN dy = detail::madd(a, detail::splat(right_.y), detail::splat(base.y));
+        const f32xN dz = detail::madd(a, detail::splat(right_.z), detail::splat(base.z));
+        const f32xN dd = detail::madd(dz, dz, detail::madd(dy, dy, dx * dx));
+        const f32xN inv = 1.0f / detail::sqrt_of(dd);
+        const f32xN nx = dx * inv, ny = dy * inv, nz = dz * inv;
+        const auto near = dd <= 0x1p100f;
+        for (std::size_t l = 0; l < W; ++l)
+          out[k + l] = near[l] ? Ray{eye_, {nx[l], ny[l], nz[l]}} : far_ray(x[l], y);
+      }
+#endif
+      for (; i < width_; ++i) out[k++] = ray_at(column_x(i), y);
+    }
   }
 
   /// All rays of the frame, row-major (index j * width + i).
@@ -102,6 +121,28 @@ class PinholeCamera {
   }
 
  private:
+
+  float column_x(std::uint32_t i) const noexcept { return (static_cast<float>(i) + 0.5f) / static_cast<float>(width_); }
+  float row_y(std::uint32_t j) const noexcept { return (static_cast<float>(j) + 0.5f) / static_cast<float>(height_); }
+  /// The offsets of image point (x, y) along right_ and true_up_ (2x and 2y are exact).
+  float horizontal(float x) const noexcept { return (2.0f * x - 1.0f) * half_w_; }
+  float vertical(float y) const noexcept { return (1.0f - 2.0f * y) * half_h_; }
+  /// forward + b up, then + a right: fused explicitly, so that ray_at and generate_rows's lanes
+  /// round alike whatever the compiler contracts.
+  glm::vec3 row_base(float b) const noexcept {
+    return {detail::madd(b, true_up_.x, forward_.x), detail::madd(b, true_up_.y, forward_.y),
+            detail::madd(b, true_up_.z, forward_.z)};
+  }
+  glm::vec3 image_point(float a, const glm::vec3& base) const noexcept {
+    return {detail::madd(a, right_.x, base.x), detail::madd(a, right_.y, base.y), detail::madd(a, right_.z, base.z)};
+  }
+  /// A point far outside the image (or a NaN one, which stays NaN): in double, where the
+  /// offsets cannot overflow.
+  Ray far_ray(float x, float y) const noexcept {
+    const glm::dvec3 e = glm::dvec3(forward_) + ((2.0 * x - 1.0) * half_w_) * glm::dvec3(right_) +
+                         ((1.0 - 2.0 * y) * half_h_) * glm::dvec3(true_up_);
+    return {eye_, glm::vec3(e / glm::length(e))};
+  }
 
   [[noreturn]] static void fail(const char* what) {
     std::ostringstream s;

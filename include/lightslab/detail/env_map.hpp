@@ -11,6 +11,8 @@
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
+#include "simd.hpp"
+
 namespace lightslab::detail {
 
 /// Clamps to [0, 1]; NaN becomes 0.
@@ -29,7 +31,8 @@ inline bool unit_direction(const glm::vec3& d, glm::vec3& n) noexcept {
 
 /// Texel-centred grid position of normalized coordinates c on a w x h grid, and its inverse.
 inline glm::vec2 texel_to_grid(const glm::vec2& c, std::uint32_t w, std::uint32_t h) noexcept {
-  return {c.x * static_cast<float>(w) - 0.5f, c.y * static_cast<float>(h) - 0.5f};
+  // fused where the target has FMA, as the lat-long block encoder's lanes (detail/simd.hpp)
+  return {madd(c.x, static_cast<float>(w), -0.5f), madd(c.y, static_cast<float>(h), -0.5f)};
 }
 inline glm::vec2 texel_from_grid(const glm::vec2& g, std::uint32_t w, std::uint32_t h) noexcept {
   return {(g.x + 0.5f) / static_cast<float>(w), (g.y + 0.5f) / static_cast<float>(h)};

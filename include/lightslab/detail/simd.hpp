@@ -44,6 +44,11 @@ inline float madd(float a, float b, float c) noexcept {
 #endif
 }
 
+/// Correctly rounded square root (lane-wise for a vector): the same result on both sides.
+inline float sqrt_of(float x) noexcept { return std::sqrt(x); }
+/// |x| (lane-wise for a vector: the sign bit cleared).
+inline float abs_of(float x) noexcept { return std::fabs(x); }
+
 #if defined(__GNUC__)
 #define LIGHTSLAB_VECTOR_EXT 1
 typedef float f32xN __attribute__((vector_size(block_lanes * sizeof(float))));
@@ -84,6 +89,24 @@ inline f32xN clamp0(f32xN x, f32xN hi) noexcept {
 inline i32xN to_int(f32xN x) noexcept { return __builtin_convertvector(x, i32xN); }
 inline f32xN to_float(i32xN x) noexcept { return __builtin_convertvector(x, f32xN); }
 inline i32xN min(i32xN a, i32xN b) noexcept { return a < b ? a : b; }
+inline f32xN abs_of(f32xN x) noexcept {
+  i32xN b;
+  std::memcpy(&b, &x, sizeof b);
+  b &= 0x7fffffff;
+  std::memcpy(&x, &b, sizeof b);
+  return x;
+}
+/// Correctly rounded lane-wise square root (as std::sqrt).
+inline f32xN sqrt_of(f32xN x) noexcept {
+#if defined(__AVX512F__)
+  return reinterpret_cast<f32xN>(_mm512_sqrt_ps(reinterpret_cast<__m512>(x)));
+#elif defined(__AVX__) && defined(__FMA__)
+  return reinterpret_cast<f32xN>(_mm256_sqrt_ps(reinterpret_cast<__m256>(x)));
+#else
+  for (std::size_t k = 0; k < block_lanes; ++k) x[k] = std::sqrt(x[k]);
+  return x;
+#endif
+}
 /// Bit mask of the lanes where m is true.
 inline unsigned mask_bits(i32xN m) noexcept {
   unsigned r = 0;

@@ -40,7 +40,9 @@
 
 #include "../concepts/parameterization.hpp"
 #include "../core/error.hpp"
+#include "../detail/atan2.hpp"
 #include "../detail/env_map.hpp"
+#include "../detail/simd.hpp"
 
 namespace lightslab {
 
@@ -67,14 +69,60 @@ class LatLong {
 
   Encoded<2> encode(const glm::vec3& d) const noexcept {
     Encoded<2> e;
-    glm::vec3 n;
-    if (!detail::unit_direction(d, n)) return e;  // invalid, coordinates 0
-    const float phi = std::atan2(n.x, -n.z);
+    if (!std::isfinite(d.x) || !std::isfinite(d.y) || !std::isfinite(d.z)) return e;  // invalid, coordinates 0
+    const float m = std::fmax(std::fabs(d.x), std::fmax(std::fabs(d.y), std::fabs(d.z)));
+    if (!(m > 0.0f)) return e;
+    // Both angles are ratios: the direction is only scaled (largest component +-1, so no
+    // overflow or underflow in the horizontal length), not normalized.
+    const float x = d.x / m, y = d.y / m, z = d.z / m;
+    const float phi = detail::atan2_poly(x, -z);
     // atan2 of the horizontal length and y: accurate at the poles, where acos(y) is not
-    const float theta = std::atan2(std::sqrt(n.x * n.x + n.z * n.z), n.y);
-    e.coord = {detail::clamp01(0.5f + phi * inv_two_pi), detail::clamp01(theta * inv_pi)};
+    const float theta = detail::atan2_poly(std::sqrt(detail::madd(x, x, z * z)), y);
+    e.coord = {detail::clamp01(detail::madd(phi, inv_two_pi, 0.5f)), detail::clamp01(theta * inv_pi)};
     e.status = QueryStatus::ok;
     return e;
+  }
+
+  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
+  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
+  /// encode(q[i]).status, bit for bit (the same operations lane by lane, detail/atan2.hpp).
+  /// @pre q points at detail::block_lanes directions
+  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
+    constexpr std::size_t W = detail::block_lanes;
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    using detail::f32xN;
+    float in[3][W];
+    for (std::size_t i = 0; i < W; ++i) {
+      in[0][i] = q[i].x;
+      in[1][i] = q[i].y;
+      in[2][i] = q[i].z;
+    }
+    const f32xN dx = detail::load(in[0]), dy = detail::load(in[1]), dz = detail::load(in[2]);
+    const f32xN ax = detail::abs_of(dx), ay = detail::abs_of(dy), az = detail::abs_of(dz);
+    const auto finite = (ax <= 3.402823466e+38f) & (ay <= 3.402823466e+38f) & (az <= 3.402823466e+38f);
+    const f32xN mxy = ax > ay ? ax : ay;
+    const f32xN m = mxy > az ? mxy : az;  // == fmax of the three where they are finite
+    const auto ok = finite & (m > 0.0f);
+    const f32xN s = ok ? m : detail::splat(1.0f);
+    const f32xN x = dx / s, y = dy / s, z = dz / s;
+    const f32xN phi = detail::atan2_poly(x, -z);
+    const f32xN theta = detail::atan2_poly(detail::sqrt_of(detail::madd(x, x, z * z)), y);
+    const f32xN one = detail::splat(1.0f);
+    const f32xN u = detail::clamp0(detail::madd(phi, detail::splat(inv_two_pi), detail::splat(0.5f)), one);
+    const f32xN v = detail::clamp0(theta * inv_pi, one);
+    const f32xN cu = ok ? u : f32xN{}, cv = ok ? v : f32xN{};
+    detail::store(g[0], detail::madd(cu, detail::splat(static_cast<float>(w_)), detail::splat(-0.5f)));
+    detail::store(g[1], detail::madd(cv, detail::splat(static_cast<float>(h_)), detail::splat(-0.5f)));
+    for (std::size_t i = 0; i < W; ++i) status[i] = ok[i] ? QueryStatus::ok : QueryStatus::invalid;
+#else
+    for (std::size_t i = 0; i < W; ++i) {
+      const Encoded<2> e = encode(q[i]);
+      const glm::vec2 gi = to_grid(e.coord);
+      g[0][i] = gi.x;
+      g[1][i] = gi.y;
+      status[i] = e.status;
+    }
+#endif
   }
 
   glm::vec3 decode(const glm::vec2& c) const noexcept {

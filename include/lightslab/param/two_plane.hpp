@@ -155,12 +155,36 @@ class TwoPlane {
     auto ok = (c[0] >= 0.0f) & (c[0] <= 1.0f) & (c[1] >= 0.0f) & (c[1] <= 1.0f) & (c[2] >= 0.0f) &
               (c[2] <= 1.0f) & (c[3] >= 0.0f) & (c[3] <= 1.0f) & (sz > 0.0f) & (dz <= 3.402823466e+38f) &
               (dz >= -3.402823466e+38f);
-    for (std::size_t k = 0; k < 4; ++k) detail::store(g[k], c[k] * grid_scale_[static_cast<int>(k)]);
-    for (std::size_t i = 0; i < W; ++i) status[i] = QueryStatus::ok;
-    if (detail::mask_bits(ok) == (1u << W) - 1u) return;
-    // some lane is off the short path: classify it in full, as encode does
+    if (detail::mask_bits(ok) == (1u << W) - 1u) {
+      for (std::size_t k = 0; k < 4; ++k) detail::store(g[k], c[k] * grid_scale_[static_cast<int>(k)]);
+      for (std::size_t i = 0; i < W; ++i) status[i] = QueryStatus::ok;
+      return;
+    }
+    // Some lane is off the short path. Lanes with finite coordinates, a finite non-zero d.z and
+    // a direction not tiny (so finite inputs: a non-finite one makes some coordinate non-finite)
+    // are classified here lane-wise, as classify does them: coordinates within edge_tolerance
+    // outside [0, 1] clamped onto it, then backward, ok or outside. The rest go to classify.
+    auto finite = [](f32xN x) { return (x <= 3.402823466e+38f) & (x >= -3.402823466e+38f); };
+    const f32xN ax = detail::abs_of(vx), ay = detail::abs_of(vy), az = detail::abs_of(vz);
+    const f32xN m = ax > ay ? (ax > az ? ax : az) : (ay > az ? ay : az);
+    const auto simple = finite(c[0]) & finite(c[1]) & finite(c[2]) & finite(c[3]) & finite(dz) & (dz != 0.0f) &
+                        (m >= 0x1p-60f);
+    const auto handled = simple | ok;  // ok lanes: encode's short path (c in [0, 1] already)
+    auto inside = handled;
+    for (std::size_t k = 0; k < 4; ++k) {
+      f32xN x = c[k];
+      x = (x < 0.0f) & (x >= -edge_tolerance) ? f32xN{} : x;
+      x = (x > 1.0f) & (x <= 1.0f + edge_tolerance) ? detail::splat(1.0f) : x;
+      inside &= (x >= 0.0f) & (x <= 1.0f);
+      detail::store(g[k], x * grid_scale_[static_cast<int>(k)]);
+    }
+    const auto backward = sz < 0.0f;
+    for (std::size_t i = 0; i < W; ++i)
+      status[i] = ok[i] ? QueryStatus::ok
+                        : backward[i] ? QueryStatus::backward : inside[i] ? QueryStatus::ok : QueryStatus::outside;
+    if (detail::mask_bits(handled) == (1u << W) - 1u) return;
     for (std::size_t i = 0; i < W; ++i) {
-      if (ok[i]) continue;
+      if (handled[i]) continue;
       Encoded<4> e;
       e.coord = {c[0][i], c[1][i], c[2][i], c[3][i]};
       classify(q[i], {dx[i], dy[i], dz[i]}, e);

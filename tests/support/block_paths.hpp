@@ -1,0 +1,221 @@
+// SPDX-License-Identifier: MIT
+// Checks that a block (vector) path gives its per-element twin's results bit for bit, shared by
+// tests/unit (whatever lanes the build has: 4 without AVX) and tests/simd (8 with AVX2, 16 with
+// AVX-512): the lat-long map's block encoder, the camera's row generator and the seam-aware
+// bilinear sampler's fast paths.
+#pragma once
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include <lightslab/backend/cpu.hpp>
+#include <lightslab/backend/seam.hpp>
+#include <lightslab/core/camera.hpp>
+#include <lightslab/detail/simd.hpp>
+#include <lightslab/param/lat_long.hpp>
+#include <lightslab/param/two_plane.hpp>
+#include <lightslab/concepts/sample.hpp>
+
+#include "archetypes.hpp"
+#include "random.hpp"
+
+namespace lightslab::test {
+
+template <class T>
+inline bool same_bits(const T& a, const T& b) {
+  return std::memcmp(&a, &b, sizeof(T)) == 0;
+}
+
+/// Directions that exercise every branch of an encoder: random ones of every length, the axes
+/// with both signs of zero in the other components, the seams and poles, zero, NaN, infinities,
+/// the largest and smallest floats.
+inline std::vector<glm::vec3> hard_directions(Rng& rng, std::size_t random_count) {
+  constexpr float inf = std::numeric_limits<float>::infinity();
+  constexpr float nan = std::numeric_limits<float>::quiet_NaN();
+  constexpr float big = std::numeric_limits<float>::max();
+  constexpr float tiny = std::numeric_limits<float>::denorm_min();
+  std::vector<glm::vec3> d;
+  const float zeros[2] = {0.0f, -0.0f};
+  for (float a : zeros)
+    for (float b : zeros)
+      for (float one : {1.0f, -1.0f}) {
+        d.push_back({one, a, b});
+        d.push_back({a, one, b});
+        d.push_back({a, b, one});
+        d.push_back({a, b, 0.0f});
+      }
+  const float specials[] = {0.0f, -0.0f, 1.0f, -1.0f, tiny, -tiny, big, -big, inf, -inf, nan, 1e-30f, -3e30f};
+  for (float x : specials)
+    for (float y : specials)
+      for (float z : specials) d.push_back({x, y, z});
+  for (std::size_t i = 0; i < random_count; ++i) {
+    glm::vec3 v(rng.uniformf(-1.0f, 1.0f), rng.uniformf(-1.0f, 1.0f), rng.uniformf(-1.0f, 1.0f));
+    const int e = rng.integer(-120, 120);
+    v *= std::ldexp(1.0f, e);
+    if (rng.coin(0.1)) v[rng.integer(0, 2)] = 0.0f;  // on a seam or a meridian plane
+    d.push_back(v);
+  }
+  return d;
+}
+
+/// LatLong::encode_grid_block against to_grid(encode(d)) per direction: coordinates and status,
+/// bit for bit, in blocks of lightslab::detail::block_lanes.
+inline void expect_latlong_block_matches_encode(std::size_t random_count) {
+  Rng rng("block_paths.latlong");
+  SCOPED_TRACE(seed_trace());
+  constexpr std::size_t W = lightslab::detail::block_lanes;
+  std::vector<glm::vec3> dirs = hard_directions(rng, random_count);
+  while (dirs.size() % W) dirs.push_back(dirs[dirs.size() % 7]);
+  std::size_t compared = 0;
+  for (const LatLong& p : {LatLong(512, 256), LatLong(7, 3), LatLong(1, 1)}) {
+    for (std::size_t i = 0; i < dirs.size(); i += W) {
+      float g[2][W];
+      QueryStatus st[W];
+      p.encode_grid_block(dirs.data() + i, g, st);
+      for (std::size_t k = 0; k < W; ++k) {
+        const glm::vec3& d = dirs[i + k];
+        const Encoded<2> e = p.encode(d);
+        const glm::vec2 want = p.to_grid(e.coord);
+        ASSERT_EQ(st[k], e.status) << "direction " << d.x << ", " << d.y << ", " << d.z;
+        ASSERT_TRUE(same_bits(g[0][k], want.x) && same_bits(g[1][k], want.y))
+            << "direction " << d.x << ", " << d.y << ", " << d.z << ": block " << g[0][k] << ", " << g[1][k]
+            << ", encode " << want.x << ", " << want.y;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_EQ(compared, 3 * dirs.size());
+}
+
+/// TwoPlane::encode_grid_block against to_grid(encode(r)) per ray, bit for bit: rays inside the
+/// slab, outside it, within edge_tolerance of its edges (clamped), backward, parallel to the
+/// planes, with tiny (denormal) and huge directions, and with NaN or infinite components, mixed
+/// in every block.
+inline void expect_two_plane_block_matches_encode(std::size_t random_count) {
+  Rng rng("block_paths.two_plane");
+  SCOPED_TRACE(seed_trace());
+  constexpr std::size_t W = lightslab::detail::block_lanes;
+  constexpr float inf = std::numeric_limits<float>::infinity();
+  constexpr float nan = std::numeric_limits<float>::quiet_NaN();
+  const TwoPlane p(Frame{}, {1.0f, glm::vec2(-1), glm::vec2(1), {8, 6}}, {0.0f, glm::vec2(-1), glm::vec2(1), {32, 16}});
+  // a frame turned about two axes and moved off the origin
+  Frame f;
+  f.origin = {0.3f, -0.2f, 1.0f};
+  f.z = glm::normalize(glm::vec3(0.2f, 0.1f, 1.0f));
+  f.x = glm::normalize(glm::cross(glm::vec3(0.0f, 1.0f, 0.0f), f.z));
+  f.y = glm::cross(f.z, f.x);
+  const TwoPlane tilted(f, {2.0f, glm::vec2(-0.5f), glm::vec2(0.7f), {5, 4}}, {0.0f, glm::vec2(-1), glm::vec2(1), {16, 16}});
+  std::vector<Ray> rays;
+  for (std::size_t i = 0; i < random_count; ++i) {
+    // through the (s,t) square (or up to twice as far out) towards the (u,v) square (or out)
+    const float reach = rng.coin(0.6) ? 1.0f : 2.0f;
+    glm::vec3 o(rng.uniformf(-reach, reach), rng.uniformf(-reach, reach), 1.0f + rng.uniformf(-0.5f, 0.5f));
+    glm::vec3 t(rng.uniformf(-reach, reach), rng.uniformf(-reach, reach), 0.0f);
+    if (rng.coin(0.1)) t.x = rng.coin() ? 1.0f + rng.uniformf(-6e-5f, 6e-5f) : -1.0f + rng.uniformf(-6e-5f, 6e-5f);
+    if (rng.coin(0.1)) o.y = rng.coin() ? 1.0f + rng.uniformf(-6e-5f, 6e-5f) : -1.0f + rng.uniformf(-6e-5f, 6e-5f);
+    glm::vec3 d = t - o;
+    if (rng.coin(0.1)) d = -d;  // backward
+    if (rng.coin(0.03)) d.z = 0.0f;  // parallel
+    if (rng.coin(0.03)) d *= 1e-42f;  // denormal
+    if (rng.coin(0.03)) d *= 1e30f;
+    if (rng.coin(0.02)) o[rng.integer(0, 2)] = rng.coin() ? nan : inf;
+    if (rng.coin(0.02)) d[rng.integer(0, 2)] = rng.coin() ? nan : -inf;
+    if (rng.coin(0.01)) d = glm::vec3(0.0f);
+    rays.push_back({o, d});
+  }
+  while (rays.size() % W) rays.push_back(rays[rays.size() % 5]);
+  std::size_t compared = 0, statuses[5] = {};
+  for (const TwoPlane* slab : {&p, &tilted})
+    for (std::size_t i = 0; i < rays.size(); i += W) {
+      float g[4][W];
+      QueryStatus st[W];
+      slab->encode_grid_block(rays.data() + i, g, st);
+      for (std::size_t k = 0; k < W; ++k) {
+        const Ray& r = rays[i + k];
+        const Encoded<4> e = slab->encode(r);
+        const glm::vec4 want = slab->to_grid(e.coord);
+        ASSERT_EQ(st[k], e.status) << "ray " << r.origin.x << "," << r.origin.y << "," << r.origin.z << " -> "
+                                   << r.direction.x << "," << r.direction.y << "," << r.direction.z;
+        for (int d = 0; d < 4; ++d)
+          ASSERT_TRUE(same_bits(g[d][k], want[d])) << "dimension " << d << ": block " << g[d][k] << ", encode " << want[d];
+        ++statuses[static_cast<int>(e.status)];
+        ++compared;
+      }
+    }
+  EXPECT_EQ(compared, 2 * rays.size());
+  for (std::size_t s = 0; s < 5; ++s)  // every status occurs
+    EXPECT_GT(statuses[s], 0u) << to_string(static_cast<QueryStatus>(s));
+}
+
+/// PinholeCamera::generate_rows against ray(i, j), bit for bit, for widths that fill whole blocks
+/// and leave remainders, and for cameras with extreme fields of view.
+inline void expect_generate_rows_matches_ray() {
+  std::size_t compared = 0;
+  for (std::uint32_t w : {1u, 3u, 16u, 37u, 64u, 130u})
+    for (float fov : {36.0f, 0.001f, 179.9f}) {
+      const PinholeCamera cam({0.15f, 0.2f, 3.6f}, {0.0f, 0.01f, 0.0f}, {0.1f, 1.0f, 0.0f}, fov, w, 5);
+      const std::vector<Ray> rays = cam.generate();
+      for (std::uint32_t j = 0; j < 5; ++j)
+        for (std::uint32_t i = 0; i < w; ++i) {
+          ASSERT_TRUE(same_bits(rays[j * w + i], cam.ray(i, j))) << "width " << w << ", fov " << fov << ", pixel " << i << ", " << j;
+          ++compared;
+        }
+    }
+  EXPECT_GT(compared, 0u);
+}
+
+/// SeamLinearSampler over dense Cpu storage (fast interior paths, AVX kernel where it applies)
+/// against the same samples in fetch-only storage (every tap through seam_fetch), through the
+/// per-position and the block entry points, at random positions in and around the grid and at
+/// its edges, NaN included.
+template <class S, class P>
+void expect_seam_sampler_paths_agree(const P& p) {
+  using T = sample_traits<S>;
+  constexpr std::size_t N = T::channels;
+  constexpr std::size_t W = lightslab::detail::block_lanes;
+  Rng rng("block_paths.seam");
+  SCOPED_TRACE(seed_trace());
+  const Extents<2> e = p.extents();
+  Cpu<ImageMajor>::storage<S, 2> dense(e);
+  std::vector<S> samples(dense.size());
+  for (auto& s : samples) {
+    Accum<N> a;
+    for (auto& c : a) c = rng.uniformf(0.0f, 4.0f);
+    s = T::store(a);
+  }
+  std::memcpy(static_cast<void*>(dense.data()), samples.data(), samples.size() * sizeof(S));
+  const test::detail::NamedFetchOnlyStorage<S, 2> fetch(e, samples);
+  const SeamLinearSampler<decltype(dense), P> fast(dense, p);
+  const SeamLinearSampler<test::detail::NamedFetchOnlyStorage<S, 2>, P> generic(fetch, p);
+  const float wx = static_cast<float>(e[0]), wy = static_cast<float>(e[1]);
+  const float edges[] = {-2.0f, -1.0f, -0.5f, -0.0f, 0.0f, 0.25f, wx - 1.0f, wx - 0.5f, wx, wx + 1.0f,
+                         std::numeric_limits<float>::quiet_NaN()};
+  std::size_t compared = 0;
+  for (int block = 0; block < 300; ++block) {
+    float g[2][W];
+    for (std::size_t k = 0; k < W; ++k) {
+      g[0][k] = rng.coin(0.2) ? edges[rng.integer(0, 10)] : rng.uniformf(-1.5f, wx + 0.5f);
+      g[1][k] = rng.coin(0.2) ? edges[rng.integer(0, 10)] * (wy / wx) : rng.uniformf(-1.5f, wy + 0.5f);
+    }
+    typename SeamLinearSampler<decltype(dense), P>::TapBlock taps;
+    fast.taps(g, taps);
+    for (std::size_t k = 0; k < W; ++k) {
+      const glm::vec2 q(g[0][k], g[1][k]);
+      const auto want = generic(q);
+      const auto direct = fast(q);
+      const auto blocked = fast(taps, k);
+      ASSERT_TRUE(same_bits(want, direct)) << "at grid position " << q.x << ", " << q.y;
+      ASSERT_TRUE(same_bits(want, blocked)) << "block lane " << k << " at grid position " << q.x << ", " << q.y;
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 300 * W);
+}
+
+}  // namespace lightslab::test

@@ -1,0 +1,31 @@
+// SPDX-License-Identifier: MIT
+// Block paths against their per-element twins, bit for bit, with the lanes this build has
+// (detail::block_lanes: 4 without AVX, 8 with it, 16 with AVX-512, where tests/simd runs the
+// same checks again): the lat-long block encoder, the camera's row generator, the seam-aware
+// bilinear sampler's interior and block paths.
+#include <gtest/gtest.h>
+
+#include <lightslab/param/cube_map.hpp>
+#include <lightslab/param/lat_long.hpp>
+#include <lightslab/param/octahedral.hpp>
+#include <lightslab/sample/rgb.hpp>
+#include <lightslab/sample/texcoord2.hpp>
+
+#include "block_paths.hpp"
+
+namespace ls = lightslab;
+
+TEST(BlockPaths, LatLongBlockEncodeIsEncodeBitForBit) { ls::test::expect_latlong_block_matches_encode(20000); }
+
+TEST(BlockPaths, TwoPlaneBlockEncodeIsEncodeBitForBit) { ls::test::expect_two_plane_block_matches_encode(20000); }
+
+TEST(BlockPaths, GenerateRowsIsRayBitForBit) { ls::test::expect_generate_rows_matches_ray(); }
+
+TEST(BlockPaths, SeamSamplerFastPathsAreTheSeamPathBitForBit) {
+  ls::test::expect_seam_sampler_paths_agree<ls::Rgb<ls::Half>>(ls::LatLong(16, 8));
+  ls::test::expect_seam_sampler_paths_agree<ls::Rgb<float>>(ls::LatLong(5, 3));
+  ls::test::expect_seam_sampler_paths_agree<ls::Rgb<ls::Unorm8>>(ls::LatLong(12, 6));
+  ls::test::expect_seam_sampler_paths_agree<ls::Rgb<ls::Half>>(ls::Octahedral(9, 9));
+  ls::test::expect_seam_sampler_paths_agree<ls::TexCoord2<float>>(ls::Octahedral(8, 8));
+  ls::test::expect_seam_sampler_paths_agree<ls::Rgb<ls::Half>>(ls::CubeMap(24, 4));
+}
