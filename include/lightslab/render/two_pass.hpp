@@ -53,6 +53,16 @@
 /// Dispersion: `PerChannel<Field>` holds three refraction fields, one per colour channel (each
 /// baked with that channel's index of refraction); pass 1 and pass 2 run once per channel and
 /// each channel of the pixel is taken from its own field. Coverage comes from the green field.
+///
+/// Speed: the passes run interleaved over chunks of rows on the threads of the execution policy
+/// (a chunk's camera rays, codes and values stay in cache from one step to the next; the
+/// frame's `pass1_ms` and `pass2_ms` split its time in proportion to the threads' time in each).
+/// Pass 1 skips the lookups it knows the result of: rays outside the slab (pass 2 shows the
+/// background along them) and rays whose 16 taps all missed the object, found through a
+/// CoverageTiles of each one-slab field (render/coverage_tiles.hpp, built from the fields'
+/// samples when the renderer is constructed: a field changed afterwards needs a new renderer).
+/// The image is the same, bit for bit, as without the skipping. Pass 2 looks up the background
+/// only where coverage < 1 and the codes only where it is > 0.
 #pragma once
 
 #include <algorithm>
@@ -79,6 +89,7 @@
 #include "../sample/covered.hpp"
 #include "../field/taps.hpp"
 #include "../sample/reflection.hpp"
+#include "coverage_tiles.hpp"
 #include "seam_mask.hpp"
 #include "shading.hpp"
 
@@ -88,6 +99,8 @@ struct RenderedFrame {
   std::uint32_t width = 0, height = 0;
   std::vector<glm::vec3> pixels;  ///< linear radiance, row-major, row 0 at the top
   std::vector<float> coverage;    ///< interpolated coverage of the object per pixel (0 or 1 for silhouette::Hard)
+  /// The frame's time in the two passes: the passes run interleaved, chunk by chunk of rows,
+  /// so the frame's wall time is split in the proportion of the threads' time in each.
   double pass1_ms = 0.0, pass2_ms = 0.0;
   /// Pixels whose coordinate code was blended in direction space (blend::Detect found a seam;
   /// every covered pixel for blend::Directions; 0 for direction codes).
@@ -190,6 +203,10 @@ class TwoPassRenderer {
     } else {
       fields_[0] = &refraction;
     }
+    for (std::size_t c = 0; c < nch; ++c)
+      if constexpr (tileable<refr_field>) refr_tiles_[c] = CoverageTiles(*fields_[c]);
+    if constexpr (tileable<ReflectionField>)
+      if (reflection_) refl_tiles_ = CoverageTiles(*reflection_);
     if constexpr ((coordinate_codes || atlas_codes) && std::same_as<Blend, blend::Detect>)
       for (std::size_t c = 0; c < nch; ++c) {
         const refr_field& f = *fields_[c];
@@ -223,112 +240,52 @@ class TwoPassRenderer {
     frame_.width = camera.width();
     frame_.height = camera.height();
     resize(n);
-    const auto t0 = std::chrono::steady_clock::now();
-    parallel_for(exec, camera.height(), 16, [&](std::size_t b, std::size_t e) {
-      const std::size_t w = camera.width();
-      camera.generate_rows(static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(e),
-                           std::span(rays_).subspan(b * w, (e - b) * w));
-    });
-    // Pass 1: the codes.
+    frame_.coverage.resize(n);
     // The refraction field also gives the coverage: a model without refraction still looks up
     // the channel whose coverage counts.
     const std::size_t cc = nch == 3 ? 1 : 0;
-    std::size_t blended = 0;
-    for (std::size_t c = 0; c < nch; ++c)
-      if (M::needs_refraction || c == cc) blended += pass1_refraction(c, exec);
-    if constexpr (M::needs_reflection)
-      reflection_->lookup(std::span<const Ray>(rays_), std::span(refl_), std::span(refl_status_), Linear{}, exec);
+    // Both passes in one parallel loop over chunks of whole rows, so that a chunk's rays, codes
+    // and values are still in cache from one step to the next: its camera rays; pass 1, the
+    // codes (quadrilinear lookups in the geometry fields); pass 2, the directions (or
+    // coordinates) they point at, looked up in the environment, each only where it is needed
+    // (the background where coverage < 1, the object's codes where > 0), and the composite.
+    const std::uint32_t w = camera.width();
+    const std::size_t rows_per_chunk = w >= pass2_chunk ? 1 : pass2_chunk / w;
+    std::atomic<std::size_t> blended{0};
+    std::atomic<std::int64_t> pass1_ns{0}, pass2_ns{0};
+    const auto t0 = std::chrono::steady_clock::now();
+    parallel_for(exec, camera.height(), rows_per_chunk, [&](std::size_t rb, std::size_t re) {
+      std::size_t local_blended = 0;
+      std::int64_t ns1 = 0, ns2 = 0;
+      for (std::size_t r0 = rb; r0 < re; r0 += rows_per_chunk) {
+        const std::size_t r1 = re - r0 < rows_per_chunk ? re : r0 + rows_per_chunk;
+        const std::size_t p0 = r0 * w, p1 = r1 * w;
+        const auto c0 = std::chrono::steady_clock::now();
+        camera.generate_rows(static_cast<std::uint32_t>(r0), static_cast<std::uint32_t>(r1),
+                             std::span(rays_).subspan(p0, p1 - p0));
+        for (std::size_t c = 0; c < nch; ++c)
+          if (M::needs_refraction || c == cc) local_blended += pass1_refraction(c, p0, p1);
+        if constexpr (M::needs_reflection)
+          culled_lookup(*reflection_, refl_tiles_, std::span<const Ray>(rays_).subspan(p0, p1 - p0),
+                        std::span(refl_).subspan(p0, p1 - p0), std::span(refl_status_).subspan(p0, p1 - p0));
+        const auto c1 = std::chrono::steady_clock::now();
+        for (std::size_t q0 = p0; q0 < p1; q0 += pass2_chunk)
+          pass2_chunk_range(model, q0, p1 - q0 < pass2_chunk ? p1 : q0 + pass2_chunk, cc);
+        const auto c2 = std::chrono::steady_clock::now();
+        ns1 += std::chrono::duration_cast<std::chrono::nanoseconds>(c1 - c0).count();
+        ns2 += std::chrono::duration_cast<std::chrono::nanoseconds>(c2 - c1).count();
+      }
+      blended.fetch_add(local_blended, std::memory_order_relaxed);
+      pass1_ns.fetch_add(ns1, std::memory_order_relaxed);
+      pass2_ns.fetch_add(ns2, std::memory_order_relaxed);
+    });
     const auto t1 = std::chrono::steady_clock::now();
-    // Pass 2: the directions (or coordinates) they point at, looked up in the environment, each
-    // only where it is needed: the background where coverage < 1, the object's codes where > 0.
-    parallel_for(exec, n, 4096, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) {
-        const bool ok = refr_status_[cc][i] == QueryStatus::ok;
-        cov_[i] = ok ? refr_[cc][i].coverage : 0.0f;
-        if constexpr (std::same_as<Silhouette, silhouette::Hard>)
-          cov_[i] = cov_[i] >= silhouette_.threshold && cov_[i] > 0.0f ? 1.0f : 0.0f;
-      }
-    });
-    bg_idx_.clear();
-    obj_idx_.clear();
-    for (std::size_t i = 0; i < n; ++i) {
-      if (cov_[i] < 1.0f) bg_idx_.push_back(static_cast<std::uint32_t>(i));
-      if (cov_[i] > 0.0f) obj_idx_.push_back(static_cast<std::uint32_t>(i));
-    }
-    // Gathers query(i) for the listed pixels, looks them up, scatters the values into out.
-    auto compact = [&](const std::vector<std::uint32_t>& idx, auto&& query, auto&& lookup, std::vector<env_value>& out) {
-      using Q = std::remove_cvref_t<decltype(query(std::size_t{0}))>;
-      auto& q = [&]() -> std::vector<Q>& {
-        if constexpr (std::same_as<Q, glm::vec2>) return q2_;
-        else if constexpr (std::same_as<Q, glm::vec4>) return q4_;
-        else if constexpr (std::same_as<Q, Ray>) return qr_;
-        else return q3_;
-      }();
-      q.resize(idx.size());
-      vals_.resize(idx.size());
-      parallel_for(exec, idx.size(), 4096, [&](std::size_t b, std::size_t e) {
-        for (std::size_t k = b; k < e; ++k) q[k] = query(idx[k]);
-      });
-      lookup(std::span<const Q>(q), std::span(vals_));
-      parallel_for(exec, idx.size(), 4096, [&](std::size_t b, std::size_t e) {
-        for (std::size_t k = b; k < e; ++k) out[idx[k]] = vals_[k];
-      });
-    };
-    auto by_direction = [&](const Environment* env) {  // by the query: a direction (a map) or a ray (a light field)
-      return [&, env]<class Q>(std::span<const Q> q, std::span<env_value> v) { env->lookup(q, v, {}, Linear{}, exec); };
-    };
-    if constexpr (ray_codes)
-      compact(bg_idx_, [&](std::size_t i) { return rays_[i]; }, by_direction(env_), bg_);
-    else
-      compact(bg_idx_, [&](std::size_t i) { return rays_[i].direction; }, by_direction(env_), bg_);
-    if constexpr (M::needs_refraction)
-      for (std::size_t c = 0; c < nch; ++c) {
-        if constexpr (ray_codes)
-          compact(obj_idx_, [&](std::size_t i) { return refr_[c][i].value; },
-                  [&](std::span<const glm::vec4> q, std::span<env_value> v) { env_->lookup_coords(q, v, Linear{}, exec); },
-                  refr_rgb_[c]);
-        else if constexpr (coordinate_codes)
-          compact(obj_idx_, [&](std::size_t i) { return refr_[c][i].value; },
-                  [&](std::span<const glm::vec2> q, std::span<env_value> v) { env_->lookup_coords(q, v, Linear{}, exec); },
-                  refr_rgb_[c]);
-        else  // a zero direction (a path that never got out) looks up nothing: black
-          compact(obj_idx_, [&](std::size_t i) { return refr_[c][i].value; }, by_direction(env_), refr_rgb_[c]);
-      }
-    if constexpr (M::needs_reflection)
-      compact(obj_idx_,
-              [&](std::size_t i) { return refl_status_[i] == QueryStatus::ok ? refl_[i].value.direction : glm::vec3(0.0f); },
-              by_direction(refl_env_ ? refl_env_ : env_), refl_rgb_);
-    parallel_for(exec, n, 4096, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) {
-        const float c = cov_[i];
-        if (!(c > 0.0f)) {
-          frame_.pixels[i] = bg_[i];
-          continue;
-        }
-        glm::vec3 refl(0.0f), refr(0.0f);
-        float F = 0.0f;
-        if constexpr (M::needs_refraction) {
-          if constexpr (nch == 3)
-            refr = glm::vec3(refr_rgb_[0][i].r, refr_rgb_[1][i].g, refr_rgb_[2][i].b);
-          else
-            refr = refr_rgb_[0][i];
-          if constexpr (coordinate_codes || ray_codes)  // a pixel no channel's taps covered looks up nothing
-            for (std::size_t k = 0; k < nch; ++k)
-              if (!(refr_[k][i].coverage > 0.0f)) refr[static_cast<int>(nch == 3 ? k : 0)] = 0.0f;
-        }
-        if constexpr (M::needs_reflection) {
-          refl = refl_rgb_[i];
-          F = refl_[i].value.fresnel;
-        }
-        const glm::vec3 L = shading::combine(model, F, refl, refr);
-        frame_.pixels[i] = c < 1.0f ? c * L + (1.0f - c) * bg_[i] : L;
-      }
-    });
-    frame_.coverage = cov_;
-    frame_.direction_blended = blended;
-    const auto t2 = std::chrono::steady_clock::now();
-    frame_.pass1_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
-    frame_.pass2_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
+    frame_.direction_blended = blended.load();
+    // The frame's time, split between the passes in the proportion of the threads' time in each.
+    const double frame_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    const double busy = static_cast<double>(pass1_ns.load() + pass2_ns.load());
+    frame_.pass1_ms = busy > 0.0 ? frame_ms * static_cast<double>(pass1_ns.load()) / busy : 0.0;
+    frame_.pass2_ms = frame_ms - frame_.pass1_ms;
     return frame_;
   }
 
@@ -338,59 +295,200 @@ class TwoPassRenderer {
   using refl_value = typename ReflectionField::value_type;
   using env_value = typename Environment::value_type;
 
-  /// Pass 1 of one refraction field into refr_[c] and refr_status_[c] (channel c).
-  /// Returns how many pixels were blended in direction space.
-  template <ExecutionPolicy E>
-  std::size_t pass1_refraction(std::size_t c, const E& exec) {
+  /// Pixels per pass-2 chunk (its queries and values stay in the cache between the steps).
+  static constexpr std::size_t pass2_chunk = 512;
+
+  /// Pass 2 of the pixels [c0, c1) (at most pass2_chunk), on the calling thread; cc is the
+  /// refraction channel whose coverage counts.
+  template <shading::Model M>
+  void pass2_chunk_range(M model, std::size_t c0, std::size_t c1, std::size_t cc) {
+    float* cov = frame_.coverage.data();
+    std::uint32_t bg_idx[pass2_chunk], obj_idx[pass2_chunk];
+    std::size_t nbg = 0, nobj = 0;
+    for (std::size_t i = c0; i < c1; ++i) {
+      const bool ok = refr_status_[cc][i] == QueryStatus::ok;
+      float c = ok ? refr_[cc][i].coverage : 0.0f;
+      if constexpr (std::same_as<Silhouette, silhouette::Hard>) c = c >= silhouette_.threshold && c > 0.0f ? 1.0f : 0.0f;
+      cov[i] = c;
+      if (c < 1.0f) bg_idx[nbg++] = static_cast<std::uint32_t>(i);
+      if (c > 0.0f) obj_idx[nobj++] = static_cast<std::uint32_t>(i);
+    }
+    // Gathers query(i) for the listed pixels and looks them up: lookup(queries, values).
+    auto listed = [&](const std::uint32_t* idx, std::size_t m, auto&& query, auto&& lookup, env_value* values) {
+      if (m == 0) return;
+      using Q = std::remove_cvref_t<decltype(query(std::size_t{0}))>;
+      Q q[pass2_chunk];
+      for (std::size_t k = 0; k < m; ++k) q[k] = query(idx[k]);
+      lookup(std::span<const Q>(q, m), std::span<env_value>(values, m));
+    };
+    auto by_query = [](const Environment* env) {  // by the query: a direction (a map) or a ray (a light field)
+      return [env]<class Q>(std::span<const Q> q, std::span<env_value> v) { env->lookup(q, v, {}, Linear{}, Serial{}); };
+    };
+    auto by_coords = [this]<class Q>(std::span<const Q> q, std::span<env_value> v) {
+      env_->lookup_coords(q, v, Linear{}, Serial{});
+    };
+    // The background, straight into the frame (the object's pixels are composited over it below).
+    glm::vec3* pixels = frame_.pixels.data();
+    {
+      env_value bg[pass2_chunk];
+      if constexpr (ray_codes)
+        listed(bg_idx, nbg, [&](std::size_t i) { return rays_[i]; }, by_query(env_), bg);
+      else
+        listed(bg_idx, nbg, [&](std::size_t i) { return rays_[i].direction; }, by_query(env_), bg);
+      for (std::size_t k = 0; k < nbg; ++k) pixels[bg_idx[k]] = bg[k];
+    }
+    if (nobj == 0) return;
+    // The object's values, k-th for the k-th pixel of obj_idx.
+    env_value refr_rgb[nch][M::needs_refraction ? pass2_chunk : 1];
+    env_value refl_rgb[M::needs_reflection ? pass2_chunk : 1];
+    if constexpr (M::needs_refraction)
+      for (std::size_t c = 0; c < nch; ++c) {
+        auto code = [&](std::size_t i) { return refr_[c][i].value; };
+        if constexpr (ray_codes || coordinate_codes)
+          listed(obj_idx, nobj, code, by_coords, refr_rgb[c]);
+        else  // a zero direction (a path that never got out) looks up nothing: black
+          listed(obj_idx, nobj, code, by_query(env_), refr_rgb[c]);
+      }
+    if constexpr (M::needs_reflection)
+      listed(
+          obj_idx, nobj,
+          [&](std::size_t i) { return refl_status_[i] == QueryStatus::ok ? refl_[i].value.direction : glm::vec3(0.0f); },
+          by_query(refl_env_ ? refl_env_ : env_), refl_rgb);
+    for (std::size_t k = 0; k < nobj; ++k) {
+      const std::size_t i = obj_idx[k];
+      const float c = cov[i];
+      glm::vec3 refl(0.0f), refr(0.0f);
+      float F = 0.0f;
+      if constexpr (M::needs_refraction) {
+        if constexpr (nch == 3)
+          refr = glm::vec3(refr_rgb[0][k].r, refr_rgb[1][k].g, refr_rgb[2][k].b);
+        else
+          refr = refr_rgb[0][k];
+        if constexpr (coordinate_codes || ray_codes)  // a pixel no channel's taps covered looks up nothing
+          for (std::size_t ch = 0; ch < nch; ++ch)
+            if (!(refr_[ch][i].coverage > 0.0f)) refr[static_cast<int>(nch == 3 ? ch : 0)] = 0.0f;
+      }
+      if constexpr (M::needs_reflection) {
+        refl = refl_rgb[k];
+        F = refl_[i].value.fresnel;
+      }
+      const glm::vec3 L = shading::combine(model, F, refl, refr);
+      pixels[i] = c < 1.0f ? c * L + (1.0f - c) * pixels[i] : L;
+    }
+  }
+
+  /// Fields whose empty tiles pass 1 skips: one two-plane slab of covered samples.
+  template <class F>
+  static constexpr bool tileable = requires(const F& f) { CoverageTiles(f); };
+
+  /// field.lookup(rays, out, status) on the calling thread, except that a ray whose encoding is
+  /// not `ok` (pass 2 shows the background there, whatever the code) or whose footprint's samples
+  /// all missed the object (`tiles`: the lookup would give the default value with coverage 0)
+  /// gets the default value with coverage 0 and its status without the 16-tap interpolation.
+  template <class F>
+  static void culled_lookup(const F& field, const CoverageTiles& tiles, std::span<const Ray> rays,
+                            std::span<typename F::value_type> out, std::span<QueryStatus> status) {
+    if constexpr (!tileable<F>) {
+      (void)tiles;
+      field.lookup(rays, out, status, Linear{}, Serial{});
+    } else {
+      if (!tiles.enabled()) {
+        field.lookup(rays, out, status, Linear{}, Serial{});
+        return;
+      }
+      culled_lookup_tiled(field, tiles, rays, out, status);
+    }
+  }
+  template <class F>
+  static void culled_lookup_tiled(const F& field, const CoverageTiles& tiles, std::span<const Ray> rays,
+                                  std::span<typename F::value_type> out, std::span<QueryStatus> status) {
+    constexpr std::size_t W = detail::block_lanes;
+    using value = typename F::value_type;
+    const auto& param = field.param();
+    for (std::size_t b = 0; b < rays.size(); b += pass2_chunk) {
+      const std::size_t m = rays.size() - b < pass2_chunk ? rays.size() - b : pass2_chunk;
+      Ray kept[pass2_chunk];
+      std::uint32_t where[pass2_chunk];
+      std::size_t nk = 0;
+      for (std::size_t i = 0; i < m; i += W) {
+        float g[4][W];
+        QueryStatus st[W];
+        const std::size_t lanes = m - i < W ? m - i : W;
+        if (lanes == W) {
+          param.encode_grid_block(rays.data() + b + i, g, st);
+        } else {
+          Ray pad[W];
+          for (std::size_t k = 0; k < W; ++k) pad[k] = rays[b + i + (k < lanes ? k : lanes - 1)];
+          param.encode_grid_block(pad, g, st);
+        }
+        const unsigned empty = tiles.empty_block(g);
+        for (std::size_t k = 0; k < lanes; ++k) {
+          const std::size_t j = b + i + k;
+          if (st[k] == QueryStatus::ok && !((empty >> k) & 1u)) {
+            kept[nk] = rays[j];
+            where[nk++] = static_cast<std::uint32_t>(j);
+          } else {
+            out[j] = value{};
+            status[j] = st[k];
+          }
+        }
+      }
+      value v[pass2_chunk];
+      QueryStatus vs[pass2_chunk];
+      field.lookup(std::span<const Ray>(kept, nk), std::span<value>(v, nk), std::span<QueryStatus>(vs, nk), Linear{},
+                   Serial{});
+      for (std::size_t k = 0; k < nk; ++k) {
+        out[where[k]] = v[k];
+        status[where[k]] = vs[k];
+      }
+    }
+  }
+
+  /// Pass 1 of one refraction field into refr_[c] and refr_status_[c] (channel c), for the
+  /// pixels [p0, p1), on the calling thread. Returns how many pixels were blended in direction space.
+  std::size_t pass1_refraction(std::size_t c, std::size_t p0, std::size_t p1) {
     const refr_field& field = *fields_[c];
-    auto& out = refr_[c];
-    auto& status = refr_status_[c];
-    const std::size_t n = rays_.size();
+    const std::span<const Ray> rays = std::span<const Ray>(rays_).subspan(p0, p1 - p0);
+    const std::span<refr_value> out = std::span(refr_[c]).subspan(p0, p1 - p0);
+    const std::span<QueryStatus> status = std::span(refr_status_[c]).subspan(p0, p1 - p0);
+    const std::size_t n = rays.size();
     if constexpr (!(coordinate_codes || atlas_codes) || std::same_as<Blend, blend::Codes>) {
-      field.lookup(std::span<const Ray>(rays_), std::span(out), std::span(status), Linear{}, exec);
+      culled_lookup(field, refr_tiles_[c], rays, out, status);
       return 0;
     } else if constexpr (std::same_as<Blend, blend::Detect>) {
       // The batch lookup, then direction blending where the pixel's cell is flagged.
-      field.lookup(std::span<const Ray>(rays_), std::span(out), std::span(status), Linear{}, exec);
-      std::atomic<std::size_t> blended{0};
+      culled_lookup(field, refr_tiles_[c], rays, out, status);
+      std::size_t blended = 0;
       const auto& env_param = blend_space();
       const auto& masks = masks_[c];
-      parallel_for(exec, n, 4096, [&](std::size_t b, std::size_t e) {
-        std::size_t local = 0;
-        for (std::size_t i = b; i < e; ++i) {
-          if (!has_coordinates(status[i]) || !(out[i].coverage > 0.0f)) continue;
-          const Ray& ray = rays_[i];
-          std::size_t k = 0;
-          const TwoPlane* param;
-          if constexpr (requires { field.slabs(); }) {
-            k = field.select(ray);
-            param = &field[k].param();
-          } else {
-            param = &field.param();
-          }
-          const Encoded<4> en = param->encode(ray);
-          if (!masks[k].flagged_at(param->to_grid(en.coord))) continue;
-          const auto r = blend_pixel(field, env_param, ray);
-          out[i] = r.value;
-          local += r.by_direction;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!has_coordinates(status[i]) || !(out[i].coverage > 0.0f)) continue;
+        const Ray& ray = rays[i];
+        std::size_t k = 0;
+        const TwoPlane* param;
+        if constexpr (requires { field.slabs(); }) {
+          k = field.select(ray);
+          param = &field[k].param();
+        } else {
+          param = &field.param();
         }
-        blended.fetch_add(local, std::memory_order_relaxed);
-      });
-      return blended.load();
+        const Encoded<4> en = param->encode(ray);
+        if (!masks[k].flagged_at(param->to_grid(en.coord))) continue;
+        const auto r = blend_pixel(field, env_param, ray);
+        out[i] = r.value;
+        blended += r.by_direction;
+      }
+      return blended;
     } else {
-      std::atomic<std::size_t> blended{0};
+      std::size_t blended = 0;
       const auto& env_param = blend_space();
-      parallel_for(exec, n, 1024, [&](std::size_t b, std::size_t e) {
-        std::size_t local = 0;
-        for (std::size_t i = b; i < e; ++i) {
-          const auto r = blend_pixel(field, env_param, rays_[i]);
-          out[i] = r.value;
-          status[i] = r.status;
-          local += r.by_direction;
-        }
-        blended.fetch_add(local, std::memory_order_relaxed);
-      });
-      return blended.load();
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto r = blend_pixel(field, env_param, rays[i]);
+        out[i] = r.value;
+        status[i] = r.status;
+        blended += r.by_direction;
+      }
+      return blended;
     }
   }
 
@@ -494,18 +592,16 @@ class TwoPassRenderer {
     for (std::size_t c = 0; c < nch; ++c) {
       refr_[c].resize(n);
       refr_status_[c].resize(n);
-      refr_rgb_[c].resize(n);
     }
     refl_.resize(n);
     refl_status_.resize(n);
-    cov_.resize(n);
-    bg_.resize(n);
-    refl_rgb_.resize(n);
     frame_.pixels.resize(n);
   }
 
   std::array<const refr_field*, nch> fields_{};
-  std::array<std::vector<SeamMask>, nch> masks_;  // blend::Detect: per field (per slab of a SlabSet)
+  std::array<std::vector<SeamMask>, nch> masks_;
+  std::array<CoverageTiles, nch> refr_tiles_;  // pass 1's empty tiles, per refraction field (where tileable)
+  CoverageTiles refl_tiles_;  // blend::Detect: per field (per slab of a SlabSet)
   const ReflectionField* reflection_;
   const Environment* env_;
   const Environment* refl_env_ = nullptr;
@@ -515,17 +611,8 @@ class TwoPassRenderer {
   std::vector<Ray> rays_;
   std::array<std::vector<refr_value>, nch> refr_;
   std::array<std::vector<QueryStatus>, nch> refr_status_;
-  std::array<std::vector<env_value>, nch> refr_rgb_;
   std::vector<refl_value> refl_;
   std::vector<QueryStatus> refl_status_;
-  std::vector<float> cov_;
-  std::vector<std::uint32_t> bg_idx_, obj_idx_;  // pixels that need the background / the object's codes
-  std::vector<glm::vec2> q2_;                     // compact queries and values of one pass-2 lookup
-  std::vector<glm::vec3> q3_;
-  std::vector<glm::vec4> q4_;
-  std::vector<Ray> qr_;
-  std::vector<env_value> vals_;
-  std::vector<env_value> bg_, refl_rgb_;
 };
 
 }  // namespace lightslab
