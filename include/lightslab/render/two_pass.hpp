@@ -255,22 +255,23 @@ class TwoPassRenderer {
     std::atomic<std::int64_t> pass1_ns{0}, pass2_ns{0};
     const auto t0 = std::chrono::steady_clock::now();
     parallel_for(exec, camera.height(), rows_per_chunk, [&](std::size_t rb, std::size_t re) {
+      Chunk& ch = chunk_buffers();
       std::size_t local_blended = 0;
       std::int64_t ns1 = 0, ns2 = 0;
       for (std::size_t r0 = rb; r0 < re; r0 += rows_per_chunk) {
         const std::size_t r1 = re - r0 < rows_per_chunk ? re : r0 + rows_per_chunk;
         const std::size_t p0 = r0 * w, p1 = r1 * w;
         const auto c0 = std::chrono::steady_clock::now();
-        camera.generate_rows(static_cast<std::uint32_t>(r0), static_cast<std::uint32_t>(r1),
-                             std::span(rays_).subspan(p0, p1 - p0));
+        ch.resize(p0, p1 - p0, M::needs_reflection);
+        camera.generate_rows(static_cast<std::uint32_t>(r0), static_cast<std::uint32_t>(r1), std::span(ch.rays));
         for (std::size_t c = 0; c < nch; ++c)
-          if (M::needs_refraction || c == cc) local_blended += pass1_refraction(c, p0, p1);
+          if (M::needs_refraction || c == cc) local_blended += pass1_refraction(ch, c);
         if constexpr (M::needs_reflection)
-          culled_lookup(*reflection_, refl_tiles_, std::span<const Ray>(rays_).subspan(p0, p1 - p0),
-                        std::span(refl_).subspan(p0, p1 - p0), std::span(refl_status_).subspan(p0, p1 - p0));
+          culled_lookup(*reflection_, refl_tiles_, std::span<const Ray>(ch.rays), std::span(ch.refl),
+                        std::span(ch.refl_status));
         const auto c1 = std::chrono::steady_clock::now();
         for (std::size_t q0 = p0; q0 < p1; q0 += pass2_chunk)
-          pass2_chunk_range(model, q0, p1 - q0 < pass2_chunk ? p1 : q0 + pass2_chunk, cc);
+          pass2_chunk_range(model, ch, q0, p1 - q0 < pass2_chunk ? p1 : q0 + pass2_chunk, cc);
         const auto c2 = std::chrono::steady_clock::now();
         ns1 += std::chrono::duration_cast<std::chrono::nanoseconds>(c1 - c0).count();
         ns2 += std::chrono::duration_cast<std::chrono::nanoseconds>(c2 - c1).count();
@@ -294,6 +295,7 @@ class TwoPassRenderer {
  private:
   using refl_value = typename ReflectionField::value_type;
   using env_value = typename Environment::value_type;
+  struct Chunk;
 
   /// Pixels per pass-2 chunk (its queries and values stay in the cache between the steps).
   static constexpr std::size_t pass2_chunk = 512;
@@ -301,13 +303,14 @@ class TwoPassRenderer {
   /// Pass 2 of the pixels [c0, c1) (at most pass2_chunk), on the calling thread; cc is the
   /// refraction channel whose coverage counts.
   template <shading::Model M>
-  void pass2_chunk_range(M model, std::size_t c0, std::size_t c1, std::size_t cc) {
+  void pass2_chunk_range(M model, const Chunk& ch, std::size_t c0, std::size_t c1, std::size_t cc) {
+    const std::size_t b = ch.base;  // pixel i's codes are at i - b in the chunk's buffers
     float* cov = frame_.coverage.data();
     std::uint32_t bg_idx[pass2_chunk], obj_idx[pass2_chunk];
     std::size_t nbg = 0, nobj = 0;
     for (std::size_t i = c0; i < c1; ++i) {
-      const bool ok = refr_status_[cc][i] == QueryStatus::ok;
-      float c = ok ? refr_[cc][i].coverage : 0.0f;
+      const bool ok = ch.refr_status[cc][i - b] == QueryStatus::ok;
+      float c = ok ? ch.refr[cc][i - b].coverage : 0.0f;
       if constexpr (std::same_as<Silhouette, silhouette::Hard>) c = c >= silhouette_.threshold && c > 0.0f ? 1.0f : 0.0f;
       cov[i] = c;
       if (c < 1.0f) bg_idx[nbg++] = static_cast<std::uint32_t>(i);
@@ -332,9 +335,9 @@ class TwoPassRenderer {
     {
       env_value bg[pass2_chunk];
       if constexpr (ray_codes)
-        listed(bg_idx, nbg, [&](std::size_t i) { return rays_[i]; }, by_query(env_), bg);
+        listed(bg_idx, nbg, [&](std::size_t i) { return ch.rays[i - b]; }, by_query(env_), bg);
       else
-        listed(bg_idx, nbg, [&](std::size_t i) { return rays_[i].direction; }, by_query(env_), bg);
+        listed(bg_idx, nbg, [&](std::size_t i) { return ch.rays[i - b].direction; }, by_query(env_), bg);
       for (std::size_t k = 0; k < nbg; ++k) pixels[bg_idx[k]] = bg[k];
     }
     if (nobj == 0) return;
@@ -343,7 +346,7 @@ class TwoPassRenderer {
     env_value refl_rgb[M::needs_reflection ? pass2_chunk : 1];
     if constexpr (M::needs_refraction)
       for (std::size_t c = 0; c < nch; ++c) {
-        auto code = [&](std::size_t i) { return refr_[c][i].value; };
+        auto code = [&](std::size_t i) { return ch.refr[c][i - b].value; };
         if constexpr (ray_codes || coordinate_codes)
           listed(obj_idx, nobj, code, by_coords, refr_rgb[c]);
         else  // a zero direction (a path that never got out) looks up nothing: black
@@ -352,7 +355,9 @@ class TwoPassRenderer {
     if constexpr (M::needs_reflection)
       listed(
           obj_idx, nobj,
-          [&](std::size_t i) { return refl_status_[i] == QueryStatus::ok ? refl_[i].value.direction : glm::vec3(0.0f); },
+          [&](std::size_t i) {
+            return ch.refl_status[i - b] == QueryStatus::ok ? ch.refl[i - b].value.direction : glm::vec3(0.0f);
+          },
           by_query(refl_env_ ? refl_env_ : env_), refl_rgb);
     for (std::size_t k = 0; k < nobj; ++k) {
       const std::size_t i = obj_idx[k];
@@ -365,12 +370,12 @@ class TwoPassRenderer {
         else
           refr = refr_rgb[0][k];
         if constexpr (coordinate_codes || ray_codes)  // a pixel no channel's taps covered looks up nothing
-          for (std::size_t ch = 0; ch < nch; ++ch)
-            if (!(refr_[ch][i].coverage > 0.0f)) refr[static_cast<int>(nch == 3 ? ch : 0)] = 0.0f;
+          for (std::size_t k2 = 0; k2 < nch; ++k2)
+            if (!(ch.refr[k2][i - b].coverage > 0.0f)) refr[static_cast<int>(nch == 3 ? k2 : 0)] = 0.0f;
       }
       if constexpr (M::needs_reflection) {
         refl = refl_rgb[k];
-        F = refl_[i].value.fresnel;
+        F = ch.refl[i - b].value.fresnel;
       }
       const glm::vec3 L = shading::combine(model, F, refl, refr);
       pixels[i] = c < 1.0f ? c * L + (1.0f - c) * pixels[i] : L;
@@ -444,13 +449,13 @@ class TwoPassRenderer {
     }
   }
 
-  /// Pass 1 of one refraction field into refr_[c] and refr_status_[c] (channel c), for the
-  /// pixels [p0, p1), on the calling thread. Returns how many pixels were blended in direction space.
-  std::size_t pass1_refraction(std::size_t c, std::size_t p0, std::size_t p1) {
+  /// Pass 1 of one refraction field (channel c) for the chunk's rays into its codes and
+  /// statuses, on the calling thread. Returns how many pixels were blended in direction space.
+  std::size_t pass1_refraction(Chunk& ch, std::size_t c) {
     const refr_field& field = *fields_[c];
-    const std::span<const Ray> rays = std::span<const Ray>(rays_).subspan(p0, p1 - p0);
-    const std::span<refr_value> out = std::span(refr_[c]).subspan(p0, p1 - p0);
-    const std::span<QueryStatus> status = std::span(refr_status_[c]).subspan(p0, p1 - p0);
+    const std::span<const Ray> rays(ch.rays);
+    const std::span<refr_value> out(ch.refr[c]);
+    const std::span<QueryStatus> status(ch.refr_status[c]);
     const std::size_t n = rays.size();
     if constexpr (!(coordinate_codes || atlas_codes) || std::same_as<Blend, blend::Codes>) {
       culled_lookup(field, refr_tiles_[c], rays, out, status);
@@ -587,14 +592,35 @@ class TwoPassRenderer {
     return r;
   }
 
-  void resize(std::size_t n) {
-    rays_.resize(n);
-    for (std::size_t c = 0; c < nch; ++c) {
-      refr_[c].resize(n);
-      refr_status_[c].resize(n);
+  /// One thread's buffers for a chunk of pixels (their rays, codes and statuses), reused from
+  /// chunk to chunk and frame to frame: they stay in the thread's cache.
+  struct Chunk {
+    std::size_t base = 0;  ///< the chunk's first pixel
+    std::vector<Ray> rays;
+    std::array<std::vector<refr_value>, nch> refr;
+    std::array<std::vector<QueryStatus>, nch> refr_status;
+    std::vector<refl_value> refl;
+    std::vector<QueryStatus> refl_status;
+    void resize(std::size_t first, std::size_t n, bool reflection) {
+      base = first;
+      rays.resize(n);
+      for (std::size_t c = 0; c < nch; ++c) {
+        refr[c].resize(n);
+        refr_status[c].resize(n);
+      }
+      if (reflection) {
+        refl.resize(n);
+        refl_status.resize(n);
+      }
     }
-    refl_.resize(n);
-    refl_status_.resize(n);
+  };
+  /// The calling thread's chunk buffers (one set per thread and renderer type).
+  static Chunk& chunk_buffers() {
+    static thread_local Chunk chunk;
+    return chunk;
+  }
+
+  void resize(std::size_t n) {
     frame_.pixels.resize(n);
   }
 
@@ -608,11 +634,6 @@ class TwoPassRenderer {
   Blend blend_;
   Silhouette silhouette_;
   RenderedFrame frame_;
-  std::vector<Ray> rays_;
-  std::array<std::vector<refr_value>, nch> refr_;
-  std::array<std::vector<QueryStatus>, nch> refr_status_;
-  std::vector<refl_value> refl_;
-  std::vector<QueryStatus> refl_status_;
 };
 
 }  // namespace lightslab
