@@ -157,7 +157,8 @@ int main(int argc, char** argv) try {
   });
   const double fresnel_ms = time_ms(repeats, render_fresnel);
   fresnel_frame = renderer.frame().pixels;
-  // Pass 1's lookup alone, on rays generated once (the renderer's pass 1 also generates them).
+  // A plain batch lookup of every camera ray, on rays generated once: what pass 1 would cost
+  // without skipping the rays outside the slab and the empty tiles (render/coverage_tiles.hpp).
   const std::vector<ls::Ray> rays = camera.generate();
   std::vector<ls::CoveredValue<glm::vec3>> codes(n);
   const double lookup_ms = time_ms(repeats, [&] {
@@ -219,9 +220,9 @@ int main(int argc, char** argv) try {
   std::printf("  %-40s %9.1f %10.2f %8.1fx %9.2f %8.3f %9.4f\n", "geometry fields, Fresnel combination",
               (refr_field.size_bytes() + refl_field.size_bytes()) / 1048576.0, fresnel_ms, trace_fresnel_ms / fresnel_ms,
               fresnel_err.psnr, fresnel_err.max, fresnel_err.ssim);
-  std::printf("  refraction frame: pass 1 (camera rays + quadrilinear lookup of the codes) %.3f ms (the lookup alone\n"
-              "  %.3f ms), pass 2 (lat-long lookups, background and refraction) %.3f ms; with coordinate codes\n"
-              "  pass 1 %.3f ms (%zu pixels blended as directions across a seam), pass 2 %.3f ms\n",
+  std::printf("  refraction frame: pass 1 (camera rays + quadrilinear lookups of the codes, empty tiles skipped) %.3f ms\n"
+              "  (a plain lookup of every ray: %.3f ms), pass 2 (lat-long lookups, background and refraction) %.3f ms;\n"
+              "  with coordinate codes pass 1 %.3f ms (%zu pixels blended as directions across a seam), pass 2 %.3f ms\n",
               pass1_ms, lookup_ms, pass2_ms, coord_pass1, coord_renderer.frame().direction_blended, coord_pass2);
   std::printf("  (frame ms: medians; PSNR on the 8-bit sRGB image, max on sRGB of clamped radiance, SSIM on 8-bit luma)\n");
   std::printf("  wrote %s, %s, %s, %s, %s and %s (Fresnel: light field | reference | 4x difference)\n",

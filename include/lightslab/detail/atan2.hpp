@@ -7,7 +7,8 @@
 /// Not part of the API.
 ///
 /// Method: the octant is reduced to a = min(|x|, |y|) / max(|x|, |y|) in [0, 1], then to
-/// t = (a - 1) / (a + 1) when a > tan(pi/8), so |t| <= tan(pi/8); atan(t) = t + t z p(z), z = t^2,
+/// t = (a - 1) / (a + 1) when a > tan(pi/8) (computed as (min - max) / (min + max): one division),
+/// so |t| <= tan(pi/8); atan(t) = t + t z p(z), z = t^2,
 /// with p a degree-4 polynomial interpolating (atan(sqrt z) / sqrt z - 1) / z at the Chebyshev
 /// nodes of [0, tan^2(pi/8)] (fitted in long double for this library). The octant is restored
 /// in one rounding, with pi/2 and pi split into a float and its remainder. Measured over 2e7
@@ -59,11 +60,11 @@ inline V atan2_poly(V y, V x) noexcept {
   const V ax = abs_of(x), ay = abs_of(y);
   const auto steep = ay > ax;
   const V mx = steep ? ay : ax, mn = steep ? ax : ay;
+  // t = a or (a - 1) / (a + 1) for a = mn / mx, in one division of the unrounded terms
   const auto any = mx > zero;
-  const V safe = any ? mx : zero + 1.0f;
-  const V a = any ? mn / safe : zero;
-  const auto big = a > tan_pi_8;
-  const V t = big ? (a - 1.0f) / (a + 1.0f) : a;
+  const auto big = mn > tan_pi_8 * mx;
+  const V num = big ? mn - mx : mn, den = big ? mn + mx : mx;
+  const V t = any ? num / (any ? den : zero + 1.0f) : zero;
   const V z = t * t;
   V p = madd(zero + c4, z, zero + c3);
   p = madd(p, z, zero + c2);

@@ -74,7 +74,7 @@ class LatLong {
     if (!(m > 0.0f)) return e;
     // Both angles are ratios: the direction is only scaled (largest component +-1, so no
     // overflow or underflow in the horizontal length), not normalized.
-    const float x = d.x / m, y = d.y / m, z = d.z / m;
+    const float x = d.x / m, y = d.y / m, z = d.z / m;  // not * (1 / m): 1 / m overflows for denormal m
     const float phi = detail::atan2_poly(x, -z);
     // atan2 of the horizontal length and y: accurate at the poles, where acos(y) is not
     const float theta = detail::atan2_poly(std::sqrt(detail::madd(x, x, z * z)), y);

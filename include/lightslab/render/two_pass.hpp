@@ -313,8 +313,9 @@ class TwoPassRenderer {
       float c = ok ? ch.refr[cc][i - b].coverage : 0.0f;
       if constexpr (std::same_as<Silhouette, silhouette::Hard>) c = c >= silhouette_.threshold && c > 0.0f ? 1.0f : 0.0f;
       cov[i] = c;
-      if (c < 1.0f) bg_idx[nbg++] = static_cast<std::uint32_t>(i);
-      if (c > 0.0f) obj_idx[nobj++] = static_cast<std::uint32_t>(i);
+      bg_idx[nbg] = obj_idx[nobj] = static_cast<std::uint32_t>(i);  // kept where it belongs (branch-free)
+      nbg += c < 1.0f;
+      nobj += c > 0.0f;
     }
     // Gathers query(i) for the listed pixels and looks them up: lookup(queries, values).
     auto listed = [&](const std::uint32_t* idx, std::size_t m, auto&& query, auto&& lookup, env_value* values) {
