@@ -99,7 +99,7 @@ inline f32xN abs_of(f32xN x) noexcept {
 /// Correctly rounded lane-wise square root (as std::sqrt).
 inline f32xN sqrt_of(f32xN x) noexcept {
 #if defined(__AVX512F__)
-  return reinterpret_cast<f32xN>(_mm512_sqrt_ps(reinterpret_cast<__m512>(x)));
+  return reinterpret_cast<f32xN>(_mm512_maskz_sqrt_ps(0xFFFF, reinterpret_cast<__m512>(x)));  // maskz: GCC 12 warns of _mm512_sqrt_ps's undefined source
 #elif defined(__AVX__) && defined(__FMA__)
   return reinterpret_cast<f32xN>(_mm256_sqrt_ps(reinterpret_cast<__m256>(x)));
 #else
