@@ -19,6 +19,7 @@
 #include <lightslab/sample/texcoord2.hpp>
 
 #include "archetypes.hpp"
+#include "block_paths.hpp"
 #include "random.hpp"
 
 namespace ls = lightslab;
@@ -145,6 +146,18 @@ void expect_vq_corners_bit_identical_to_fetch_path() {
 TYPED_TEST(QuadKernel, VqCornersBitIdenticalToFetchPath) {
   if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";
   expect_vq_corners_bit_identical_to_fetch_path<TypeParam>();
+}
+
+/// Vq's block corner addressing with this suite's lanes (8 with AVX2: the 256-bit index gather;
+/// 16 in the AVX-512 build), as tests/unit checks it with 4.
+TEST(QuadKernelBlock, VqCornerBlockIsCornersBitForBit) {
+  if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";
+  for (const ls::Extents<4> e : {ls::Extents<4>{7, 5, 4, 6}, ls::Extents<4>{2, 2, 2, 2}, ls::Extents<4>{1, 3, 1, 5}}) {
+    ls::test::expect_vq_corner_block_matches_corners<ls::Rgb<ls::Half>, std::uint16_t>(e, 37, "simd_vq_block_rgb16");
+    ls::test::expect_vq_corner_block_matches_corners<ls::Covered<ls::Direction3<ls::Half>>, std::uint16_t>(
+        e, 300, "simd_vq_block_dir16");
+    ls::test::expect_vq_corner_block_matches_corners<ls::TexCoord2<float>, std::uint32_t>(e, 9, "simd_vq_block_tc32");
+  }
 }
 
 /// Three raw channels: the kernels read each sample as four lanes (Cpu's grid and Vq's codebook

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Checks that a block (vector) path gives its per-element twin's results bit for bit, shared by
 // tests/unit (whatever lanes the build has: 4 without AVX) and tests/simd (8 with AVX2, 16 with
-// AVX-512): the lat-long map's block encoder, the camera's row generator and the seam-aware
-// bilinear sampler's fast paths.
+// AVX-512): the lat-long map's block encoder, the camera's row generator, the seam-aware
+// bilinear sampler's fast paths and the Vq storage's block corner addressing.
 #pragma once
 
 #include <cmath>
@@ -15,7 +15,9 @@
 #include <gtest/gtest.h>
 
 #include <lightslab/backend/cpu.hpp>
+#include <lightslab/backend/reconstruct.hpp>
 #include <lightslab/backend/seam.hpp>
+#include <lightslab/backend/vq.hpp>
 #include <lightslab/core/camera.hpp>
 #include <lightslab/detail/simd.hpp>
 #include <lightslab/param/lat_long.hpp>
@@ -216,6 +218,61 @@ void expect_seam_sampler_paths_agree(const P& p) {
     }
   }
   EXPECT_EQ(compared, 300 * W);
+}
+
+/// Vq's corner_block (the corner offsets of a block of lanes at once: gathers of index pairs
+/// where the target has them) against corners() lane by lane, and LinearSampler's block path
+/// (taps, then lane k) against its per-position path, bit for bit: random codewords and
+/// indices (index type I), positions over the whole grid and past its edges (clamped taps,
+/// the last block of odd extents, extents of one and two, where the paired index read meets
+/// the padding index).
+template <class S, std::unsigned_integral I>
+void expect_vq_corner_block_matches_corners(const Extents<4>& e, std::size_t k, const std::string& salt) {
+  using St = typename Vq<I, CubicBlock<2>>::template storage<S, 4>;
+  using T = sample_traits<S>;
+  constexpr std::size_t W = lightslab::detail::block_lanes;
+  Rng rng(salt);
+  St st(e, k);
+  std::vector<S> block(St::block_volume);
+  for (std::size_t c = 0; c < k; ++c) {
+    for (auto& smp : block) {
+      Accum<T::channels> a;
+      for (auto& x : a) x = rng.uniformf(0.0f, 1.0f);
+      smp = T::store(a);
+    }
+    st.set_codeword(c, block);
+  }
+  for (auto& i : st.indices()) i = static_cast<I>(rng.integer<std::size_t>(0, k - 1));
+  ASSERT_TRUE(st.has_corner_block());
+  const LinearSampler<St> sampler(st);
+  static_assert(LinearSampler<St>::block_corners);
+  std::array<std::uint32_t, 4> next{};
+  for (std::size_t d = 0; d < 4; ++d) next[d] = e[d] > 1 ? 1u : 0u;
+  std::size_t lanes = 0;
+  for (int n = 0; n < 400; ++n) {
+    float g[4][W];
+    for (std::size_t d = 0; d < 4; ++d)
+      for (std::size_t j = 0; j < W; ++j) {
+        const float top = static_cast<float>(e[d]) - 1.0f;
+        const int kind = rng.integer<int>(0, 5);  // 0: below 0, 1: 0, 2: the top, 3: past it, else inside
+        g[d][j] = kind == 0 ? -0.7f : kind == 1 ? 0.0f : kind == 2 ? top : kind == 3 ? top + 0.6f : rng.uniformf(0.0f, top);
+      }
+    typename LinearSampler<St>::TapBlock t;
+    sampler.taps(g, t);
+    for (std::size_t j = 0; j < W; ++j) {
+      Extents<4> i0;
+      for (std::size_t d = 0; d < 4; ++d) i0[d] = static_cast<std::uint32_t>(t.i0[d][j]);
+      const S* want[16];
+      st.corners(i0, next, want);
+      for (std::size_t c = 0; c < 16; ++c)
+        ASSERT_EQ(st.corner_origin() + t.corner.at[c][j], want[c]) << "lane " << j << " corner " << c;
+      const glm::vec4 p(g[0][j], g[1][j], g[2][j], g[3][j]);
+      const auto a = sampler(t, j), b = sampler(p);
+      ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "lane " << j;
+      ++lanes;
+    }
+  }
+  EXPECT_EQ(lanes, 400 * W);
 }
 
 }  // namespace lightslab::test

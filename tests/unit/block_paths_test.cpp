@@ -2,7 +2,7 @@
 // Block paths against their per-element twins, bit for bit, with the lanes this build has
 // (detail::block_lanes: 4 without AVX, 8 with it, 16 with AVX-512, where tests/simd runs the
 // same checks again): the lat-long block encoder, the camera's row generator, the seam-aware
-// bilinear sampler's interior and block paths.
+// bilinear sampler's interior and block paths, the Vq storage's block corner addressing.
 #include <gtest/gtest.h>
 
 #include <lightslab/param/cube_map.hpp>
@@ -28,4 +28,14 @@ TEST(BlockPaths, SeamSamplerFastPathsAreTheSeamPathBitForBit) {
   ls::test::expect_seam_sampler_paths_agree<ls::Rgb<ls::Half>>(ls::Octahedral(9, 9));
   ls::test::expect_seam_sampler_paths_agree<ls::TexCoord2<float>>(ls::Octahedral(8, 8));
   ls::test::expect_seam_sampler_paths_agree<ls::Rgb<ls::Half>>(ls::CubeMap(24, 4));
+}
+
+TEST(BlockPaths, VqCornerBlockIsCornersBitForBit) {
+  for (const ls::Extents<4> e : {ls::Extents<4>{7, 5, 4, 6}, ls::Extents<4>{4, 1, 3, 2}, ls::Extents<4>{2, 2, 2, 2},
+                                 ls::Extents<4>{1, 3, 1, 5}}) {
+    ls::test::expect_vq_corner_block_matches_corners<ls::Rgb<ls::Half>, std::uint16_t>(e, 37, "vq_block_rgb16");
+    ls::test::expect_vq_corner_block_matches_corners<ls::TexCoord2<float>, std::uint16_t>(e, 5, "vq_block_tc16");
+    ls::test::expect_vq_corner_block_matches_corners<ls::Rgb<ls::Half>, std::uint8_t>(e, 200, "vq_block_rgb8");
+    ls::test::expect_vq_corner_block_matches_corners<ls::TexCoord2<ls::Half>, std::uint32_t>(e, 70000, "vq_block_tc32");
+  }
 }

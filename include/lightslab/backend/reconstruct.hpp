@@ -322,6 +322,26 @@ template <class St, std::size_t R>
 concept CornerStorage = requires(const St& st, const Extents<R>& i0, const std::array<std::uint32_t, R>& next,
                                  const typename St::sample_type** out) { st.corners(i0, next, out); };
 
+/// A CornerStorage that also finds the corners of detail::block_lanes footprints at once (Vq
+/// with blocks of 2): corner_block(i0, next, out) sets out[c][k] to the offset from
+/// corner_origin() of corner c of lane k, lower taps i0[d][k], where has_corner_block().
+template <class St, std::size_t R>
+concept BlockCornerStorage =
+    CornerStorage<St, R> &&
+    requires(const St& st, const std::int32_t (&i0)[R][block_lanes], const std::array<std::uint32_t, R>& next,
+             std::int32_t (&out)[std::size_t{1} << R][block_lanes]) {
+      st.corner_block(i0, next, out);
+      { st.has_corner_block() } -> std::convertible_to<bool>;
+      { st.corner_origin() } -> std::convertible_to<const typename St::sample_type*>;
+    };
+
+/// The corner offsets of a block of lanes (LinearSampler::TapBlock of a BlockCornerStorage).
+template <std::size_t R>
+struct CornerOffsets {
+  std::int32_t at[std::size_t{1} << R][block_lanes];
+};
+struct NoCornerOffsets {};
+
 /// lerp_fetch's nesting over corner addresses (corner c: bit d = upper in dimension d).
 template <SampleType S, std::size_t R, std::size_t D>
 inline sample_accum_t<S> lerp_corner_ptrs(const S* const* c, std::size_t base, const std::array<float, R>& f) noexcept {
@@ -348,6 +368,8 @@ class LinearSampler {
   static_assert(InterpolableSample<sample_type>,
                 "Linear reconstruction needs an interpolable sample type; use Nearest");
 
+  static constexpr bool block_corners = detail::BlockCornerStorage<St, rank>;
+
   explicit LinearSampler(const St& st) noexcept : st_(&st) {
     const auto& e = st.extents();
     for (std::size_t d = 0; d < rank; ++d) {
@@ -363,6 +385,7 @@ class LinearSampler {
       for (std::size_t d = 0; d < rank; ++d) last += std::size_t{e[d] - 1} * stride_[d];
       small_offsets_ = last <= static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max());
     }
+    if constexpr (block_corners) block_corners_ = st.has_corner_block();
   }
 
   /// The filtered accumulator at grid position g.
@@ -381,10 +404,13 @@ class LinearSampler {
   /// i0[d][i] and f[d][i] are axis_tap(g[d][i]) of dimension d (bit for bit).
   /// For dense storage whose offsets fit in int32 (small_offsets_), base[i] is also the
   /// offset of the lower corner sample of lane i.
+  /// For a BlockCornerStorage (Vq), corner.at[c][i] is also the offset of corner c of lane i
+  /// from the storage's corner_origin(), when its has_corner_block().
   struct TapBlock {
     std::int32_t i0[rank][detail::block_lanes];
     float f[rank][detail::block_lanes];
     std::int32_t base[detail::block_lanes];
+    [[no_unique_address]] std::conditional_t<block_corners, detail::CornerOffsets<rank>, detail::NoCornerOffsets> corner;
   };
   void taps(const float (&g)[rank][detail::block_lanes], TapBlock& t) const noexcept {
 #if defined(LIGHTSLAB_VECTOR_EXT)
@@ -406,6 +432,9 @@ class LinearSampler {
       }
 #endif
     }
+    if constexpr (block_corners) {
+      if (block_corners_) st_->corner_block(t.i0, next_, t.corner.at);
+    }
 #if defined(LIGHTSLAB_VECTOR_EXT)
     detail::store(t.base, base);
 #else
@@ -424,6 +453,14 @@ class LinearSampler {
     if constexpr (detail::DenseStorage<St>) {
       if (small_offsets_) return dense_at(st_->data() + t.base[k], f);
     }
+    if constexpr (block_corners) {
+      if (block_corners_) {
+        const sample_type* const origin = st_->corner_origin();
+        const sample_type* c[std::size_t{1} << rank];
+        for (std::size_t j = 0; j < (std::size_t{1} << rank); ++j) c[j] = origin + t.corner.at[j][k];
+        return corner_lerp(c, f);
+      }
+    }
     Extents<rank> i0;
     for (std::size_t d = 0; d < rank; ++d) i0[d] = static_cast<std::uint32_t>(t.i0[d][k]);
     return at_taps(i0, f);
@@ -440,13 +477,18 @@ class LinearSampler {
       // the same nesting as lerp_fetch over the same samples, so the same bits
       const sample_type* c[std::size_t{1} << rank];
       st_->corners(i0, next_, c);
-#if defined(LIGHTSLAB_QUAD_AVX)
-      if constexpr (rank == 4 && detail::uses_quad_kernel<sample_type, St>) return detail::lerp_quad_avx_corners(c, f);
-#endif
-      return detail::lerp_corner_ptrs<sample_type, rank, rank - 1>(c, 0, f);
+      return corner_lerp(c, f);
     } else {
       return detail::lerp_fetch<St, sample_type, rank, rank - 1>(*st_, i0, next_, f);
     }
+  }
+
+  /// The interpolation over gathered corner addresses c (corner c: bit d = upper in dimension d).
+  static accum_type corner_lerp(const sample_type* const* c, const std::array<float, rank>& f) noexcept {
+#if defined(LIGHTSLAB_QUAD_AVX)
+    if constexpr (rank == 4 && detail::uses_quad_kernel<sample_type, St>) return detail::lerp_quad_avx_corners(c, f);
+#endif
+    return detail::lerp_corner_ptrs<sample_type, rank, rank - 1>(c, 0, f);
   }
 
   /// The dense interpolation from the lower corner sample p: the vector kernel where the
@@ -466,6 +508,7 @@ class LinearSampler {
   std::array<std::uint32_t, rank> next_{};
   std::array<std::size_t, rank> stride_{}, step_{};
   bool small_offsets_ = false;  ///< dense, and every sample offset fits in int32
+  bool block_corners_ = false;  ///< a BlockCornerStorage whose has_corner_block()
 };
 
 /// Nearest-sample reconstruction of a storage, prepared for many lookups.

@@ -30,9 +30,11 @@
 #pragma once
 
 #include <array>
+#include <bit>
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <span>
 #include <sstream>
@@ -43,7 +45,12 @@
 #include "../concepts/backend.hpp"
 #include "../core/error.hpp"
 #include "../core/strided_span.hpp"
+#include "../detail/simd.hpp"
 #include "cpu.hpp"
+
+#if defined(__AVX2__) || defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 namespace lightslab {
 
@@ -118,7 +125,8 @@ struct Vq {
       check_codebook_size(codebook_size);
       k_ = codebook_size;
       index_stride_ = ImageMajor::strides<R>(blocks_);
-      indices_.assign(n_blocks, Index{0});
+      n_blocks_ = n_blocks;
+      indices_.assign(n_blocks + 1, Index{0});  // + one padding index (corner_block's paired reads)
       codebook_.assign(block_volume * k_ + 1, S{});  // + the padding sample (pads_one_sample)
     }
 
@@ -133,10 +141,10 @@ struct Vq {
     }
     /// Bytes of the compressed form: the index array plus the codebook.
     std::size_t size_bytes() const noexcept { return index_bytes() + codebook_bytes(); }
-    std::size_t index_bytes() const noexcept { return indices_.size() * sizeof(Index); }
+    std::size_t index_bytes() const noexcept { return n_blocks_ * sizeof(Index); }
     std::size_t codebook_bytes() const noexcept { return block_volume * k_ * sizeof(S); }
     std::size_t codebook_size() const noexcept { return k_; }
-    std::size_t block_count() const noexcept { return indices_.size(); }
+    std::size_t block_count() const noexcept { return n_blocks_; }
 
     /// The stored sample at grid index idx: table[parity][index of its block].
     /// @pre idx[d] < extents()[d]
@@ -194,6 +202,106 @@ struct Vq {
       }
     }
 
+    /// The origin of corner_block's offsets: the first codebook sample.
+    const S* corner_origin() const noexcept { return codebook_.data(); }
+    /// Whether corner_block's int32 offsets reach every index and every codebook sample.
+    bool has_corner_block() const noexcept {
+      constexpr std::size_t top = static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max());
+      return sides_of_two && n_blocks_ < top && k_ * block_volume < top;
+    }
+
+    /// corners() for detail::block_lanes footprints at once, in lane-wise vector code (blocks of
+    /// 2): out[c][k] = the offset from codewords().data() of corner c of lane k, whose lower
+    /// taps are i0[d][k]: the sample corners() addresses for that lane, lane for lane. The
+    /// index pairs of dimension-0 neighbour blocks are read as one 32-bit word per lane (one
+    /// gather per corner pair, 16-bit indices on AVX2 / AVX-512), hence the padding index.
+    /// @pre has_corner_block(); for every lane the preconditions of corners()
+    void corner_block(const std::int32_t (&i0)[R][detail::block_lanes], const std::array<std::uint32_t, R>& next,
+                      std::int32_t (&out)[std::size_t{1} << R][detail::block_lanes]) const noexcept
+      requires sides_of_two
+    {
+      constexpr std::size_t C = std::size_t{1} << R;
+#if defined(LIGHTSLAB_VECTOR_EXT)
+      using detail::i32xN;
+      i32xN base{}, parity{}, step[R];
+      std::int32_t flip = 0;
+      for (std::size_t d = 0; d < R; ++d) {
+        i32xN i;
+        std::memcpy(&i, i0[d], sizeof i);
+        const i32xN odd = i & 1;
+        const auto stride = static_cast<std::int32_t>(index_stride_[d]);
+        base += (i >> 1) * stride;
+        parity |= odd << static_cast<int>(d);
+        step[d] = next[d] ? odd * stride : i32xN{};
+        flip |= static_cast<std::int32_t>(next[d] << d);
+      }
+      // the 2^R block offsets: sums over the subsets of step, doubling per dimension
+      i32xN off[C];
+      off[0] = base;
+      for (std::size_t d = 0; d < R; ++d)
+        for (std::size_t m = 0; m < (std::size_t{1} << d); ++m) off[m + (std::size_t{1} << d)] = off[m] + step[d];
+      // corner c + 1 (upper in dimension 0) is in the block after corner c's where step[0] = 1
+      // (index_stride_[0] == 1), else in the same one
+      const i32xN upper0 = step[0] != 0;
+      for (std::size_t c = 0; c < C; c += 2) {
+        i32xN lo, hi;
+        index_pair(off[c], lo, hi);
+        const i32xN a = lo * static_cast<std::int32_t>(C) + (parity ^ static_cast<std::int32_t>(c & flip));
+        const i32xN b = ((upper0 & hi) | (~upper0 & lo)) * static_cast<std::int32_t>(C) +
+                        (parity ^ static_cast<std::int32_t>((c + 1) & flip));
+        std::memcpy(out[c], &a, sizeof a);
+        std::memcpy(out[c + 1], &b, sizeof b);
+      }
+#else
+      const S* const book = codebook_.data();
+      for (std::size_t k = 0; k < detail::block_lanes; ++k) {
+        Extents<R> lane;
+        for (std::size_t d = 0; d < R; ++d) lane[d] = static_cast<std::uint32_t>(i0[d][k]);
+        const S* c[C];
+        corners(lane, next, c);
+        for (std::size_t j = 0; j < C; ++j) out[j][k] = static_cast<std::int32_t>(c[j] - book);
+      }
+#endif
+    }
+
+   private:
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    /// lo[k] = indices_[off[k]], hi[k] = indices_[off[k] + 1] (the padding index past the last).
+    void index_pair(detail::i32xN off, detail::i32xN& lo, detail::i32xN& hi) const noexcept {
+      const Index* const ix = indices_.data();
+      if constexpr (sizeof(Index) == 2 && std::endian::native == std::endian::little) {
+        detail::i32xN w;
+#if defined(__AVX512F__)
+        static_assert(sizeof w == sizeof(__m512i));
+        // (the masked forms with a zero source: GCC 12's unmasked ones read an undefined register)
+        const __m512i g = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16{0xFFFF},
+                                                      reinterpret_cast<__m512i>(off), ix, 2);
+        std::memcpy(&w, &g, sizeof w);
+#elif defined(__AVX2__)
+        static_assert(sizeof w == sizeof(__m256i));
+        const __m256i g = _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), reinterpret_cast<const int*>(ix),
+                                                      reinterpret_cast<__m256i>(off), _mm256_set1_epi32(-1), 2);
+        std::memcpy(&w, &g, sizeof w);
+#else
+        for (std::size_t k = 0; k < detail::block_lanes; ++k) {
+          std::uint32_t x;
+          std::memcpy(&x, ix + off[k], sizeof x);
+          w[k] = static_cast<std::int32_t>(x);
+        }
+#endif
+        // the little-endian word: index off in the low half, off + 1 in the high half
+        lo = w & 0xFFFF;
+        hi = (w >> 16) & 0xFFFF;
+      } else {
+        for (std::size_t k = 0; k < detail::block_lanes; ++k) {
+          lo[k] = static_cast<std::int32_t>(ix[off[k]]);
+          hi[k] = static_cast<std::int32_t>(ix[off[k] + 1]);
+        }
+      }
+    }
+#endif
+
+   public:
     /// off[m + 2^D] = off[m] + step for m < 2^D.
     template <std::size_t D>
     static void subset_sums(std::size_t* off, std::size_t step) noexcept {
@@ -221,8 +329,8 @@ struct Vq {
     /// @pre b inside block_extents(), k < codebook_size()
     void set_index(const Extents<R>& b, Index k) noexcept { indices_[block_offset(b)] = k; }
     /// Every block's index, dimension 0 fastest.
-    std::span<const Index> indices() const noexcept { return indices_; }
-    std::span<Index> indices() noexcept { return indices_; }
+    std::span<const Index> indices() const noexcept { return {indices_.data(), n_blocks_}; }
+    std::span<Index> indices() noexcept { return {indices_.data(), n_blocks_}; }
 
     // ---- the codebook ---------------------------------------------------------------------------
     /// Parity p of a position inside a block (o[d] < block[d]): sum of o[d] * parity stride.
@@ -250,7 +358,7 @@ struct Vq {
 
     /// Throws Error naming the first index at or above codebook_size(), if any.
     void validate(const std::string& where = "lightslab::Vq storage") const {
-      for (std::size_t i = 0; i < indices_.size(); ++i)
+      for (std::size_t i = 0; i < n_blocks_; ++i)
         if (std::size_t{indices_[i]} >= k_) {
           std::ostringstream s;
           s << where << ": block " << i << " has codeword index " << std::size_t{indices_[i]}
@@ -273,7 +381,8 @@ struct Vq {
     Extents<R> blocks_{};
     std::array<std::size_t, R> index_stride_{};
     std::size_t k_ = 0;
-    std::vector<Index> indices_;
+    std::size_t n_blocks_ = 0;
+    std::vector<Index> indices_;  ///< n_blocks_ indices and one padding index (0)
     std::vector<S> codebook_;  ///< k_ codewords of block_volume samples, codeword k at k * block_volume; one padding sample
   };
 };
