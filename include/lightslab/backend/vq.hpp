@@ -48,9 +48,6 @@
 #include "../detail/simd.hpp"
 #include "cpu.hpp"
 
-#if defined(__AVX2__) || defined(__AVX512F__)
-#include <immintrin.h>
-#endif
 
 namespace lightslab {
 
@@ -212,9 +209,10 @@ struct Vq {
 
     /// corners() for detail::block_lanes footprints at once, in lane-wise vector code (blocks of
     /// 2): out[c][k] = the offset from codewords().data() of corner c of lane k, whose lower
-    /// taps are i0[d][k]: the sample corners() addresses for that lane, lane for lane. The
-    /// index pairs of dimension-0 neighbour blocks are read as one 32-bit word per lane (one
-    /// gather per corner pair, 16-bit indices on AVX2 / AVX-512), hence the padding index.
+    /// taps are i0[d][k]: the sample corners() addresses for that lane, lane for lane. A pair of
+    /// 16-bit indices of dimension-0 neighbour blocks is read as one 32-bit word (scalar loads:
+    /// on Zen 4 they beat AVX-512 gathers, 1.34x against 1.45x the dense lookup's time in one
+    /// measurement), hence the padding index.
     /// @pre has_corner_block(); for every lane the preconditions of corners()
     void corner_block(const std::int32_t (&i0)[R][detail::block_lanes], const std::array<std::uint32_t, R>& next,
                       std::int32_t (&out)[std::size_t{1} << R][detail::block_lanes]) const noexcept
@@ -271,24 +269,11 @@ struct Vq {
       const Index* const ix = indices_.data();
       if constexpr (sizeof(Index) == 2 && std::endian::native == std::endian::little) {
         detail::i32xN w;
-#if defined(__AVX512F__)
-        static_assert(sizeof w == sizeof(__m512i));
-        // (the masked forms with a zero source: GCC 12's unmasked ones read an undefined register)
-        const __m512i g = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16{0xFFFF},
-                                                      reinterpret_cast<__m512i>(off), ix, 2);
-        std::memcpy(&w, &g, sizeof w);
-#elif defined(__AVX2__)
-        static_assert(sizeof w == sizeof(__m256i));
-        const __m256i g = _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), reinterpret_cast<const int*>(ix),
-                                                      reinterpret_cast<__m256i>(off), _mm256_set1_epi32(-1), 2);
-        std::memcpy(&w, &g, sizeof w);
-#else
         for (std::size_t k = 0; k < detail::block_lanes; ++k) {
           std::uint32_t x;
           std::memcpy(&x, ix + off[k], sizeof x);
           w[k] = static_cast<std::int32_t>(x);
         }
-#endif
         // the little-endian word: index off in the low half, off + 1 in the high half
         lo = w & 0xFFFF;
         hi = (w >> 16) & 0xFFFF;
