@@ -344,3 +344,48 @@ TEST(VqTrain, BatchedInvertedFileSearchEqualsPerQuerySearchAndCrowdedCellsSplit)
     EXPECT_EQ(differ, 0u) << "budget " << budget;
   }
 }
+
+TEST(VqTrain, OrderedCodewordsAreARenumberingOfTheSameCodebook) {
+  // order_codewords renumbers the trained codewords by their first principal coordinate: the
+  // same codewords (as a set) and, with the exhaustive search, the same block -> codeword
+  // assignment, so the decompressed fields agree bit for bit; neighbouring blocks of a smooth
+  // field then get nearby numbers (smaller index differences than in the seeding's order).
+  Rng rng("vq_order");
+  const auto field = smooth_field({8, 8}, {24, 24}, rng);
+  const ls::VqOptions on{.codebook_size = 64, .max_iterations = 6, .seed = 3, .search = ls::VqSearch::exhaustive};
+  ls::VqOptions off = on;
+  off.order_codewords = false;
+  const auto a = ls::compress(field, on, nullptr, ls::Serial{});
+  const auto b = ls::compress(field, off, nullptr, ls::Serial{});
+  EXPECT_TRUE(same_samples(ls::decompress(a), ls::decompress(b)));
+  // a permutation: every codeword of one is a codeword of the other
+  const auto& sa = a.storage();
+  const auto& sb = b.storage();
+  ASSERT_EQ(sa.codebook_size(), sb.codebook_size());
+  std::vector<bool> used(sb.codebook_size(), false);
+  for (std::size_t k = 0; k < sa.codebook_size(); ++k) {
+    const auto wa = sa.codeword(k);
+    bool found = false;
+    for (std::size_t j = 0; j < sb.codebook_size() && !found; ++j) {
+      if (used[j]) continue;
+      const auto wb = sb.codeword(j);
+      if (std::memcmp(wa.data(), wb.data(), wa.size_bytes()) == 0) used[j] = found = true;
+    }
+    ASSERT_TRUE(found) << "codeword " << k;
+  }
+  EXPECT_NE(std::memcmp(sa.codewords().data(), sb.codewords().data(), sa.codewords().size_bytes()), 0);
+  // index differences between dimension-0 neighbour blocks: smaller when ordered
+  auto mean_step = [](const auto& st) {
+    const auto idx = st.indices();
+    const std::size_t n0 = st.block_extents()[0];
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i + 1 < idx.size(); ++i)
+      if ((i + 1) % n0 != 0) {
+        sum += std::abs(double(idx[i + 1]) - double(idx[i]));
+        ++n;
+      }
+    return sum / double(n);
+  };
+  EXPECT_LT(mean_step(sa), 0.85 * mean_step(sb));  // measured: 11.8 against 17.4
+}

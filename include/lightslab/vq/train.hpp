@@ -123,6 +123,13 @@ struct VqOptions {
   /// Samples with a coverage flag (Covered<...>): the weight of the coverage channel's squared
   /// error in the distance, against 1 for each code channel.
   float coverage_weight = 1.0f;
+  /// Number the trained codewords in the order of their first principal coordinate (the
+  /// blocks' largest axis of variation) instead of the seeding's random order, so that blocks
+  /// of similar content, which neighbouring blocks of a smooth field are, get nearby codewords:
+  /// their samples lie close in memory for the renderer (fewer cache and TLB misses with large
+  /// codebooks) and their indices differ little, which the entropy coder of the index array
+  /// (io/index_coding.hpp) turns into smaller files. The same codewords and assignment either way.
+  bool order_codewords = true;
   std::function<void(const VqProgress&)> progress{};  ///< called from the calling thread
 };
 
@@ -937,6 +944,27 @@ LightField<S, P, Vq<I, Shape>> compress(const LightField<S, P, B>& field, const 
       out.set_codeword(k, samples);
       pca.rotate(cq.row(k), c.row(k));
     }
+  }
+  if (opt.order_codewords && K > 1) {
+    // renumber: codeword j becomes the one of rank j in the first principal coordinate (the
+    // rotated c's coordinate 0; ties in the trained order), the stored codewords and both
+    // matrices alike; the encoding below then assigns the new numbers
+    std::vector<std::uint32_t> rank(K);
+    std::iota(rank.begin(), rank.end(), std::uint32_t{0});
+    std::stable_sort(rank.begin(), rank.end(), [&](std::uint32_t a, std::uint32_t b) { return c.row(a)[0] < c.row(b)[0]; });
+    Matrix c2(K, D), cq2(K, D);
+    std::vector<S> stored(std::size_t{K} * V);
+    for (std::size_t k = 0; k < K; ++k) {
+      const auto w = out.codeword(k);
+      std::copy(w.begin(), w.end(), stored.begin() + static_cast<std::ptrdiff_t>(k * V));
+    }
+    for (std::size_t j = 0; j < K; ++j) {
+      std::copy_n(c.row(rank[j]), c.stride, c2.row(j));
+      std::copy_n(cq.row(rank[j]), cq.stride, cq2.row(j));
+      out.set_codeword(j, std::span<const S>(stored.data() + std::size_t{rank[j]} * V, V));
+    }
+    std::copy_n(c2.data.data(), std::size_t{K} * c.stride, c.data.data());
+    cq = std::move(cq2);
   }
   if (pruned) ivf.build(c, exec);
   const double encode_start = seconds();
