@@ -182,6 +182,46 @@ TYPED_TEST(BatchLookup, LookupCoordsEqualsAtCoord) {
   check("Parallel{2, 7}", ls::Parallel{.threads = 2, .grain = 7});
 }
 
+TYPED_TEST(BatchLookup, LookupGridOfEncodedRaysEqualsLookup) {
+  // lookup_grid at the grid positions the parameterization's block encoder gives (the renderer's
+  // culled pass 1 encodes once and looks up only what it keeps): lookup's values bit for bit,
+  // for every ray with coordinates, in any subset and order, Linear and Nearest
+  using S = TypeParam;
+  using Field = ls::LightField<S, ls::TwoPlane>;
+  using V = typename Field::value_type;
+  constexpr std::size_t W = ls::detail::block_lanes;
+  Rng rng("BatchLookup.LookupGrid." + lightslab::test::TypeName<S>::get());
+  SCOPED_TRACE(lightslab::test::seed_trace());
+  Field field(slab());
+  field.fill_index([&](const auto&) { return lightslab::test::random_sample<S>(rng); }, ls::Serial{});
+  std::vector<ls::Ray> rays = test_rays(rng);
+  while (rays.size() % W) rays.push_back(rays.back());
+  std::vector<float> g[4];
+  std::vector<std::size_t> which;
+  for (std::size_t i = 0; i < rays.size(); i += W) {
+    float gb[4][W];
+    ls::QueryStatus st[W];
+    field.param().encode_grid_block(rays.data() + i, gb, st);
+    for (std::size_t k = 0; k < W; ++k)
+      if (ls::has_coordinates(st[k]) && rng.coin(0.8)) {  // a subset, as the culling keeps
+        for (std::size_t d = 0; d < 4; ++d) g[d].push_back(gb[d][k]);
+        which.push_back(i + k);
+      }
+  }
+  ASSERT_GT(which.size(), 1000u);
+  for (const bool nearest : {false, true}) {
+    std::vector<V> got(which.size());
+    if (nearest)
+      field.lookup_grid({g[0].data(), g[1].data(), g[2].data(), g[3].data()}, which.size(), got.data(), ls::Nearest{});
+    else
+      field.lookup_grid({g[0].data(), g[1].data(), g[2].data(), g[3].data()}, which.size(), got.data());
+    for (std::size_t j = 0; j < which.size(); ++j) {
+      const auto want = nearest ? field.lookup(rays[which[j]], ls::Nearest{}) : field.lookup(rays[which[j]]);
+      ASSERT_TRUE(same_bits(got[j], want.value)) << "ray " << which[j] << (nearest ? " (nearest)" : "");
+    }
+  }
+}
+
 TEST(BatchLookup, EmptyBatchIsFine) {
   ls::LightField<ls::Rgb<float>, ls::TwoPlane> field(slab());
   std::vector<ls::Ray> rays;

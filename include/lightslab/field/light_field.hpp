@@ -179,6 +179,34 @@ class LightField {
     });
   }
 
+  /// Lookups at n grid positions given as structure of arrays, on the calling thread: out[i] is
+  /// the filtered value at (g[0][i], ..., g[rank - 1][i]). For positions that the
+  /// parameterization's encode_grid_block gave for queries with coordinates, out[i] is
+  /// lookup(query).value bit for bit (the same taps and kernel), without encoding the queries
+  /// again: for callers that encoded them already (the renderer's culled pass 1).
+  template <ReconstructionFilter F = Linear>
+  void lookup_grid(const std::array<const float*, rank>& g, std::size_t n, value_type* out, F filter = {}) const noexcept {
+    constexpr std::size_t W = detail::block_lanes;
+    const auto sampler = sampler_for(filter);
+    for (std::size_t i = 0; i < n; i += W) {
+      const std::size_t m = n - i < W ? n - i : W;
+      float gb[rank][W];
+      for (std::size_t d = 0; d < rank; ++d)
+        for (std::size_t k = 0; k < W; ++k) gb[d][k] = g[d][i + (k < m ? k : m - 1)];
+      if constexpr (requires { sampler.taps(gb, std::declval<typename decltype(sampler)::TapBlock&>()); }) {
+        typename decltype(sampler)::TapBlock taps;
+        sampler.taps(gb, taps);
+        for (std::size_t k = 0; k < m; ++k) out[i + k] = traits_type::decode(sampler(taps, k));
+      } else {
+        for (std::size_t k = 0; k < m; ++k) {
+          coord_type p;
+          for (std::size_t d = 0; d < rank; ++d) p[static_cast<int>(d)] = gb[d][k];
+          out[i + k] = traits_type::decode(sampler(p));
+        }
+      }
+    }
+  }
+
   /// Batch lookup at normalized coordinates (what pass 2 does with a frame of codes).
   template <ReconstructionFilter F = Linear, ExecutionPolicy E = Parallel>
   void lookup_coords(std::span<const coord_type> coords, std::span<value_type> out, F filter = {},

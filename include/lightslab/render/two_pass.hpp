@@ -240,7 +240,6 @@ class TwoPassRenderer {
     frame_.width = camera.width();
     frame_.height = camera.height();
     resize(n);
-    frame_.coverage.resize(n);
     // The refraction field also gives the coverage: a model without refraction still looks up
     // the channel whose coverage counts.
     const std::size_t cc = nch == 3 ? 1 : 0;
@@ -413,7 +412,8 @@ class TwoPassRenderer {
     const auto& param = field.param();
     for (std::size_t b = 0; b < rays.size(); b += pass2_chunk) {
       const std::size_t m = rays.size() - b < pass2_chunk ? rays.size() - b : pass2_chunk;
-      Ray kept[pass2_chunk];
+      // the kept rays' grid positions (looked up as they are: encoded once) and pixels
+      float kept[4][pass2_chunk];
       std::uint32_t where[pass2_chunk];
       std::size_t nk = 0;
       for (std::size_t i = 0; i < m; i += W) {
@@ -430,23 +430,18 @@ class TwoPassRenderer {
         const unsigned empty = tiles.empty_block(g);
         for (std::size_t k = 0; k < lanes; ++k) {
           const std::size_t j = b + i + k;
+          status[j] = st[k];
           if (st[k] == QueryStatus::ok && !((empty >> k) & 1u)) {
-            kept[nk] = rays[j];
+            for (std::size_t d = 0; d < 4; ++d) kept[d][nk] = g[d][k];
             where[nk++] = static_cast<std::uint32_t>(j);
           } else {
             out[j] = value{};
-            status[j] = st[k];
           }
         }
       }
       value v[pass2_chunk];
-      QueryStatus vs[pass2_chunk];
-      field.lookup(std::span<const Ray>(kept, nk), std::span<value>(v, nk), std::span<QueryStatus>(vs, nk), Linear{},
-                   Serial{});
-      for (std::size_t k = 0; k < nk; ++k) {
-        out[where[k]] = v[k];
-        status[where[k]] = vs[k];
-      }
+      field.lookup_grid({kept[0], kept[1], kept[2], kept[3]}, nk, v, Linear{});
+      for (std::size_t k = 0; k < nk; ++k) out[where[k]] = v[k];
     }
   }
 
@@ -621,14 +616,16 @@ class TwoPassRenderer {
     return chunk;
   }
 
+  /// The frame's per-pixel arrays for n pixels.
   void resize(std::size_t n) {
     frame_.pixels.resize(n);
+    frame_.coverage.resize(n);
   }
 
   std::array<const refr_field*, nch> fields_{};
-  std::array<std::vector<SeamMask>, nch> masks_;
+  std::array<std::vector<SeamMask>, nch> masks_;  // blend::Detect: per field (per slab of a SlabSet)
   std::array<CoverageTiles, nch> refr_tiles_;  // pass 1's empty tiles, per refraction field (where tileable)
-  CoverageTiles refl_tiles_;  // blend::Detect: per field (per slab of a SlabSet)
+  CoverageTiles refl_tiles_;  // the reflection field's empty tiles
   const ReflectionField* reflection_;
   const Environment* env_;
   const Environment* refl_env_ = nullptr;
