@@ -15,6 +15,7 @@
 #include <lightslab/sample/covered.hpp>
 #include <lightslab/sample/direction3.hpp>
 #include <lightslab/sample/ray4.hpp>
+#include <lightslab/sample/reflection.hpp>
 #include <lightslab/sample/rgb.hpp>
 #include <lightslab/sample/texcoord2.hpp>
 
@@ -48,6 +49,15 @@ static_assert(ls::detail::uses_quad_kernel<ls::Rgb<ls::Half>, ls::Cpu<>::storage
               !ls::detail::uses_quad_kernel<ls::Rgb<ls::Half>, ls::test::detail::NamedFetchOnlyStorage<ls::Rgb<ls::Half>, 4>> &&
               ls::detail::uses_quad_kernel<ls::TexCoord2<ls::Half>, ls::test::detail::NamedFetchOnlyStorage<ls::TexCoord2<ls::Half>, 4>>);
 static_assert(!ls::detail::has_quad_kernel<ls::TexCoord2<ls::Unorm8>>, "unorm loads scale: no raw kernel");
+// the 5-channel kernel (the reflection code): eight-lane loads, so padded storages only
+static_assert(ls::detail::uses_quad_kernel5<ls::Covered<ls::Reflection<ls::Half>>,
+                                            ls::Cpu<>::storage<ls::Covered<ls::Reflection<ls::Half>>, 4>> &&
+              ls::detail::uses_quad_kernel5<ls::Covered<ls::Reflection<float>>,
+                                            ls::PaperVq::storage<ls::Covered<ls::Reflection<float>>, 4>> &&
+              !ls::detail::uses_quad_kernel5<ls::Covered<ls::Reflection<ls::Half>>,
+                                             ls::test::detail::NamedFetchOnlyStorage<ls::Covered<ls::Reflection<ls::Half>>, 4>> &&
+              !ls::detail::uses_quad_kernel5<ls::Covered<ls::Reflection<ls::Unorm8>>,
+                                             ls::Cpu<>::storage<ls::Covered<ls::Reflection<ls::Unorm8>>, 4>>);
 
 namespace {
 
@@ -160,11 +170,13 @@ TEST(QuadKernelBlock, VqCornerBlockIsCornersBitForBit) {
   }
 }
 
-/// Three raw channels: the kernels read each sample as four lanes (Cpu's grid and Vq's codebook
-/// keep a padding sample after their last), with the same bits as the fetch path.
+/// Three raw channels, and the covered four of the reflection code: the kernels read each sample
+/// as four lanes (eight for the reflection code; Cpu's grid and Vq's codebook keep a padding
+/// sample after their last), with the same bits as the fetch path.
 template <class S>
 class PaddedQuadKernel : public ::testing::Test {};
-using PaddedKernelSamples = ::testing::Types<ls::Rgb<ls::Half>, ls::Rgb<float>, ls::Direction3<ls::Half>>;
+using PaddedKernelSamples = ::testing::Types<ls::Rgb<ls::Half>, ls::Rgb<float>, ls::Direction3<ls::Half>,
+                                             ls::Covered<ls::Reflection<ls::Half>>, ls::Covered<ls::Reflection<float>>>;
 TYPED_TEST_SUITE(PaddedQuadKernel, PaddedKernelSamples);
 TYPED_TEST(PaddedQuadKernel, VqCornersBitIdenticalToFetchPath) {
   if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";

@@ -22,6 +22,7 @@
 #include <cstring>
 #include <limits>
 #include <type_traits>
+#include <utility>
 
 #include <glm/vec2.hpp>
 #include <glm/vec4.hpp>
@@ -175,6 +176,21 @@ inline __m128 lerp4(__m128 a, __m128 b, float f) noexcept {
   return _mm_fmadd_ps(_mm_set1_ps(f), b, _mm_mul_ps(_mm_set1_ps(1.0f - f), a));
 }
 
+/// The 4-lane tree of the kernels: y[j] = [a_j | b_j] (lower and upper dimension-0 tap of
+/// kernel corner j, bit 2: dimension 1, bit 1: 2, bit 0: 3) -> the interpolated 4 lanes.
+inline __m128 lerp_tree4(const __m256 (&y)[8], const std::array<float, 4>& f) noexcept {
+  // Level 0: [r_c | r_c+1] for c = 0, 2, 4, 6.
+  __m256 l0[4];
+  for (int k = 0; k < 4; ++k)
+    l0[k] = lerp8(_mm256_permute2f128_ps(y[2 * k], y[2 * k + 1], 0x20),
+                  _mm256_permute2f128_ps(y[2 * k], y[2 * k + 1], 0x31), f[0]);
+  // Level 1: corners c and c + 4 -> [s0 | s1], [s2 | s3]; level 2: [t0 | t1]; level 3.
+  const __m256 s01 = lerp8(l0[0], l0[2], f[1]);
+  const __m256 s23 = lerp8(l0[1], l0[3], f[1]);
+  const __m256 t01 = lerp8(s01, s23, f[2]);
+  return lerp4(_mm256_castps256_ps128(t01), _mm256_extractf128_ps(t01, 1), f[3]);
+}
+
 /// The kernel over any source of corner pairs: pair(j) is the [a | b] vector (lower and upper
 /// dimension-0 tap) of corner j of dimensions 1..3 (bit 2: dimension 1, bit 1: 2, bit 0: 3),
 /// 4 floats (2 channels) or 8 (4 channels).
@@ -204,20 +220,51 @@ inline sample_accum_t<S> lerp_quad_avx_pairs(Pair&& pair, const std::array<float
   } else {
     __m256 y[8];
     for (int c = 0; c < 8; ++c) y[c] = pair(c);  // [a_c | b_c]
-    // Level 0: [r_c | r_c+1] for c = 0, 2, 4, 6.
-    __m256 l0[4];
-    for (int k = 0; k < 4; ++k)
-      l0[k] = lerp8(_mm256_permute2f128_ps(y[2 * k], y[2 * k + 1], 0x20),
-                    _mm256_permute2f128_ps(y[2 * k], y[2 * k + 1], 0x31), f[0]);
-    // Level 1: corners c and c + 4 -> [s0 | s1], [s2 | s3]; level 2: [t0 | t1]; level 3.
-    const __m256 s01 = lerp8(l0[0], l0[2], f[1]);
-    const __m256 s23 = lerp8(l0[1], l0[3], f[1]);
-    const __m256 t01 = lerp8(s01, s23, f[2]);
-    const __m128 l3 = lerp4(_mm256_castps256_ps128(t01), _mm256_extractf128_ps(t01, 1), f[3]);
     alignas(16) float out[4];
-    _mm_store_ps(out, l3);
+    _mm_store_ps(out, lerp_tree4(y, f));
     for (std::size_t k = 0; k < N; ++k) r[k] = out[k];
   }
+  return r;
+}
+
+/// Covered<S> of a raw 4-channel S (Covered<Reflection<Half>>, the reflection code): five
+/// channels, each sample read as eight lanes (three past it: the next sample's, or the padding
+/// sample of a storage that keeps one), premultiplied by coverage on load.
+template <class S>
+struct covered_raw4 : std::false_type {};
+template <class S>
+struct covered_raw4<Covered<S>> : std::bool_constant<raw_half_or_float_lanes<S> && sample_traits<S>::channels == 4> {};
+
+/// The eight lanes at q as floats (a 5-channel sample and three lanes past it).
+template <class S>
+inline __m256 load8(const S* q) noexcept {
+  if constexpr (std::is_same_v<typename sample_traits<S>::scalar_type, float>)
+    return _mm256_loadu_ps(reinterpret_cast<const float*>(q));
+  else
+    return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(q)));
+}
+
+/// The 5-channel kernel (covered_raw4) over any source of corner pairs: pair(j) gives the
+/// lower and upper dimension-0 taps of kernel corner j (as lerp_quad_avx_pairs). The four
+/// premultiplied code channels and the coverage run through the 4-lane tree separately, each
+/// lane with lerp_dense's operations, so the result is bit-identical to it.
+template <class S, class Pair>
+inline sample_accum_t<S> lerp_quad_avx5_pairs(Pair&& pair, const std::array<float, 4>& f) noexcept {
+  __m256 code[8], cov[8];
+  for (int j = 0; j < 8; ++j) {
+    const auto [a, b] = pair(j);
+    const __m256 la = load8(a), lb = load8(b);  // (x y z f | c . . .) of each
+    const __m256 hi = _mm256_permute2f128_ps(la, lb, 0x31);  // [c_a . . . | c_b . . .]
+    // [x y z f of a | of b], times each sample's coverage, as sample_traits<Covered<S>>::load
+    code[j] = _mm256_mul_ps(_mm256_permute2f128_ps(la, lb, 0x20), _mm256_permute_ps(hi, 0x00));
+    cov[j] = hi;
+  }
+  alignas(16) float c4[4], v4[4];
+  _mm_store_ps(c4, lerp_tree4(code, f));
+  _mm_store_ps(v4, lerp_tree4(cov, f));
+  sample_accum_t<S> r;
+  for (std::size_t k = 0; k < 4; ++k) r[k] = c4[k];
+  r[4] = v4[0];
   return r;
 }
 
@@ -258,7 +305,9 @@ inline sample_accum_t<S> lerp_quad_avx(const S* p, const std::array<std::size_t,
   constexpr std::size_t N = sample_traits<S>::channels;
   const std::size_t s1 = step[1], s2 = step[2], s3 = step[3];
   const S* q[8] = {p, p + s3, p + s2, p + s2 + s3, p + s1, p + s1 + s3, p + s1 + s2, p + s1 + s2 + s3};
-  if constexpr (N == 2) {
+  if constexpr (covered_raw4<S>::value) {  // uses_quad_kernel5: eight lanes from each of q and q + 1
+    return lerp_quad_avx5_pairs<S>([&](int j) { return std::pair{q[j], q[j] + 1}; }, f);
+  } else if constexpr (N == 2) {
     return lerp_quad_avx_pairs<S>([&](int j) { return load_pair2(q[j]); }, f);
   } else if constexpr (N == 3) {  // has_padded_quad_kernel: four lanes from each of q and q + 1
     return lerp_quad_avx_pairs<S>([&](int j) { return load_split4(q[j], q[j] + 1); }, f);
@@ -273,7 +322,9 @@ inline sample_accum_t<S> lerp_quad_avx_corners(const S* const* corner, const std
   constexpr std::size_t N = sample_traits<S>::channels;
   // kernel corner j (bit 2: dimension 1, bit 1: 2, bit 0: 3) -> corner index of its lower tap
   constexpr int lower[8] = {0, 8, 4, 12, 2, 10, 6, 14};
-  if constexpr (N == 2) {
+  if constexpr (covered_raw4<S>::value) {
+    return lerp_quad_avx5_pairs<S>([&](int j) { return std::pair{corner[lower[j]], corner[lower[j] + 1]}; }, f);
+  } else if constexpr (N == 2) {
     return lerp_quad_avx_pairs<S>([&](int j) { return load_split2(corner[lower[j]], corner[lower[j] + 1]); }, f);
   } else {
     return lerp_quad_avx_pairs<S>([&](int j) { return load_split4(corner[lower[j]], corner[lower[j] + 1]); }, f);
@@ -307,6 +358,10 @@ concept PadsOneSample = requires { requires St::pads_one_sample; };
 /// channels (or a covered 3-channel code) anywhere, 3 raw channels where St is padded.
 template <class S, class St>
 inline constexpr bool uses_quad_kernel = has_quad_kernel<S> || (has_padded_quad_kernel<S> && PadsOneSample<St>);
+/// Whether a rank-4 lookup runs in the 5-channel kernel: a covered 4-channel code
+/// (Covered<Reflection<Half or float>>) in a padded storage (its eight-lane loads).
+template <class S, class St>
+inline constexpr bool uses_quad_kernel5 = covered_raw4<S>::value && PadsOneSample<St>;
 #endif
 
 template <class St>
@@ -486,7 +541,8 @@ class LinearSampler {
   /// The interpolation over gathered corner addresses c (corner c: bit d = upper in dimension d).
   static accum_type corner_lerp(const sample_type* const* c, const std::array<float, rank>& f) noexcept {
 #if defined(LIGHTSLAB_QUAD_AVX)
-    if constexpr (rank == 4 && detail::uses_quad_kernel<sample_type, St>) return detail::lerp_quad_avx_corners(c, f);
+    if constexpr (rank == 4 && (detail::uses_quad_kernel<sample_type, St> || detail::uses_quad_kernel5<sample_type, St>))
+      return detail::lerp_quad_avx_corners(c, f);
 #endif
     return detail::lerp_corner_ptrs<sample_type, rank, rank - 1>(c, 0, f);
   }
@@ -496,7 +552,7 @@ class LinearSampler {
   template <class Ptr>
   accum_type dense_at(Ptr p, const std::array<float, rank>& f) const noexcept {
 #if defined(LIGHTSLAB_QUAD_AVX)
-    if constexpr (rank == 4 && detail::uses_quad_kernel<sample_type, St>) {
+    if constexpr (rank == 4 && (detail::uses_quad_kernel<sample_type, St> || detail::uses_quad_kernel5<sample_type, St>)) {
       if (step_[0] == 1) return detail::lerp_quad_avx(p, step_, f);
     }
 #endif
