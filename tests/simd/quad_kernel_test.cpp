@@ -176,7 +176,8 @@ TEST(QuadKernelBlock, VqCornerBlockIsCornersBitForBit) {
 template <class S>
 class PaddedQuadKernel : public ::testing::Test {};
 using PaddedKernelSamples = ::testing::Types<ls::Rgb<ls::Half>, ls::Rgb<float>, ls::Direction3<ls::Half>,
-                                             ls::Covered<ls::Reflection<ls::Half>>, ls::Covered<ls::Reflection<float>>>;
+                                             ls::Covered<ls::Reflection<ls::Half>>, ls::Covered<ls::Reflection<float>>,
+                                             ls::Covered<ls::Ray4<ls::Half>>>;
 TYPED_TEST_SUITE(PaddedQuadKernel, PaddedKernelSamples);
 TYPED_TEST(PaddedQuadKernel, VqCornersBitIdenticalToFetchPath) {
   if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";

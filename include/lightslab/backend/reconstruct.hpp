@@ -227,9 +227,10 @@ inline sample_accum_t<S> lerp_quad_avx_pairs(Pair&& pair, const std::array<float
   return r;
 }
 
-/// Covered<S> of a raw 4-channel S (Covered<Reflection<Half>>, the reflection code): five
-/// channels, each sample read as eight lanes (three past it: the next sample's, or the padding
-/// sample of a storage that keeps one), premultiplied by coverage on load.
+/// Covered<S> of a raw 4-channel S (Covered<Reflection<Half>>, the reflection code;
+/// Covered<Ray4<Half>>, the ray code of illumination light fields): five channels, each sample
+/// read as eight lanes (three past it: the next sample's, or the padding sample of a storage
+/// that keeps one), premultiplied by coverage on load.
 template <class S>
 struct covered_raw4 : std::false_type {};
 template <class S>
