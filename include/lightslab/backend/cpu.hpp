@@ -63,6 +63,36 @@ struct AlignedFree {
 inline constexpr std::size_t huge_page_threshold = std::size_t{4} << 20;
 inline constexpr std::size_t huge_page_bytes = std::size_t{2} << 20;
 
+/// A std::allocator-like allocator with the Cpu storage's policy for large arrays: blocks of
+/// huge_page_threshold bytes or more are aligned to huge_page_bytes and, on Linux, advised as
+/// huge pages (the Vq storage's index array and codebook; advice only: failure changes nothing
+/// but speed). The alignment depends only on the element count, so deallocate finds it again.
+template <class T>
+struct HugePageAllocator {
+  using value_type = T;
+  HugePageAllocator() noexcept = default;
+  template <class U>
+  HugePageAllocator(const HugePageAllocator<U>&) noexcept {}
+  static std::align_val_t alignment(std::size_t n) noexcept {
+    return std::align_val_t{n * sizeof(T) >= huge_page_threshold ? huge_page_bytes
+                                                                 : std::max<std::size_t>(alignof(T), 64)};
+  }
+  T* allocate(std::size_t n) {
+    if (n > std::numeric_limits<std::size_t>::max() / sizeof(T)) throw std::bad_array_new_length();
+    const std::size_t bytes = n * sizeof(T);
+    void* p = ::operator new(bytes, alignment(n));
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    if (bytes >= huge_page_threshold) (void)::madvise(p, bytes / huge_page_bytes * huge_page_bytes, MADV_HUGEPAGE);
+#endif
+    return static_cast<T*>(p);
+  }
+  void deallocate(T* p, std::size_t n) noexcept { ::operator delete(static_cast<void*>(p), alignment(n)); }
+  template <class U>
+  friend bool operator==(const HugePageAllocator&, const HugePageAllocator<U>&) noexcept {
+    return true;
+  }
+};
+
 /// Number of elements of the extents, or throws when it (or its size in bytes) overflows.
 template <std::size_t R>
 std::size_t checked_count(const Extents<R>& e, std::size_t element_bytes, const char* who) {

@@ -367,8 +367,10 @@ struct Vq {
     std::array<std::size_t, R> index_stride_{};
     std::size_t k_ = 0;
     std::size_t n_blocks_ = 0;
-    std::vector<Index> indices_;  ///< n_blocks_ indices and one padding index (0)
-    std::vector<S> codebook_;  ///< k_ codewords of block_volume samples, codeword k at k * block_volume; one padding sample
+    // both arrays as the Cpu storage allocates its grid: 2 MiB aligned and advised as huge pages
+    // from 4 MiB on (4 KiB pages cost a 2^16 codebook's random reads TLB misses)
+    std::vector<Index, detail::HugePageAllocator<Index>> indices_;  ///< n_blocks_ indices and one padding index (0)
+    std::vector<S, detail::HugePageAllocator<S>> codebook_;  ///< k_ codewords of block_volume samples, codeword k at k * block_volume; one padding sample
   };
 };
 
