@@ -38,7 +38,9 @@ static_assert(ls::detail::has_quad_kernel<ls::TexCoord2<float>> && ls::detail::h
               ls::detail::has_quad_kernel<ls::Ray4<float>> && ls::detail::has_quad_kernel<ls::Ray4<ls::Half>> &&
               ls::detail::has_quad_kernel<ls::Covered<ls::Direction3<ls::Half>>> &&
               ls::detail::has_quad_kernel<ls::Covered<ls::Direction3<float>>>);
-static_assert(!ls::detail::has_quad_kernel<ls::Covered<ls::TexCoord2<ls::Half>>>, "3 channels: no kernel");
+static_assert(!ls::detail::has_quad_kernel<ls::Covered<ls::TexCoord2<ls::Half>>> &&
+                  ls::detail::has_padded_quad_kernel<ls::Covered<ls::TexCoord2<ls::Half>>>,
+              "a covered coordinate code: 3 channels, read as four lanes from padded storage");
 static_assert(ls::detail::has_padded_quad_kernel<ls::Rgb<ls::Half>> && ls::detail::has_padded_quad_kernel<ls::Rgb<float>> &&
               !ls::detail::has_padded_quad_kernel<ls::Rgb<ls::Unorm8>>);
 static_assert(ls::detail::PadsOneSample<ls::PaperVq::storage<ls::Rgb<ls::Half>, 4>> &&
@@ -177,7 +179,8 @@ template <class S>
 class PaddedQuadKernel : public ::testing::Test {};
 using PaddedKernelSamples = ::testing::Types<ls::Rgb<ls::Half>, ls::Rgb<float>, ls::Direction3<ls::Half>,
                                              ls::Covered<ls::Reflection<ls::Half>>, ls::Covered<ls::Reflection<float>>,
-                                             ls::Covered<ls::Ray4<ls::Half>>>;
+                                             ls::Covered<ls::Ray4<ls::Half>>, ls::Covered<ls::TexCoord2<ls::Half>>,
+                                             ls::Covered<ls::TexCoord2<float>>>;
 TYPED_TEST_SUITE(PaddedQuadKernel, PaddedKernelSamples);
 TYPED_TEST(PaddedQuadKernel, VqCornersBitIdenticalToFetchPath) {
   if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";

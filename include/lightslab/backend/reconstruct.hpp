@@ -139,11 +139,19 @@ template <class S>
 inline constexpr bool has_quad_kernel =
     (raw_half_or_float_lanes<S> && (sample_traits<S>::channels == 2 || sample_traits<S>::channels == 4)) ||
     covered_raw3<S>::value;
-/// Three raw channels (Rgb, Direction3 of float or Half) in the kernels: each sample is read as
-/// four lanes, the fourth being the next sample's first channel (or padding), unused. Only for
-/// storages that keep one readable sample past their last (`pads_one_sample`: Cpu, Vq).
+/// Covered<S> of a raw 2-channel S (Covered<TexCoord2<Half>>, the environment-map coordinate
+/// code): three channels, premultiplied by coverage on load.
 template <class S>
-inline constexpr bool has_padded_quad_kernel = raw_half_or_float_lanes<S> && sample_traits<S>::channels == 3;
+struct covered_raw2 : std::false_type {};
+template <class S>
+struct covered_raw2<Covered<S>> : std::bool_constant<raw_half_or_float_lanes<S> && sample_traits<S>::channels == 2> {};
+/// Three raw channels (Rgb, Direction3 of float or Half), or a covered coordinate code, in the
+/// kernels: each sample is read as four lanes, the fourth being the next sample's first channel
+/// (or padding), unused. Only for storages that keep one readable sample past their last
+/// (`pads_one_sample`: Cpu, Vq).
+template <class S>
+inline constexpr bool has_padded_quad_kernel =
+    (raw_half_or_float_lanes<S> && sample_traits<S>::channels == 3) || covered_raw2<S>::value;
 
 /// The channels of the sample at q and of its successor, as floats: 2 channels -> 4 floats,
 /// 4 channels -> 8 floats (low half: q, high half: q + 1).
@@ -295,6 +303,9 @@ inline __m256 load_split4(const S* a, const S* b) noexcept {
   if constexpr (covered_raw3<S>::value) {
     const __m256 c = _mm256_permute_ps(y, 0xFF);
     y = _mm256_mul_ps(y, _mm256_blend_ps(c, _mm256_set1_ps(1.0f), 0x88));
+  } else if constexpr (covered_raw2<S>::value) {  // (u c, v c, c, .), as sample_traits<Covered<S>>::load
+    const __m256 c = _mm256_permute_ps(y, 0xAA);
+    y = _mm256_mul_ps(y, _mm256_blend_ps(c, _mm256_set1_ps(1.0f), 0xCC));
   }
   return y;
 }

@@ -404,9 +404,12 @@ class TwoPassRenderer {
       culled_lookup_tiled(field, tiles, rays, out, status);
     }
   }
+  /// grid: null, or four arrays of rays.size() that receive every ray's grid position (its
+  /// encode_grid_block, whatever its status: what to_grid(encode(ray).coord) gives, bit for bit).
   template <class F>
   static void culled_lookup_tiled(const F& field, const CoverageTiles& tiles, std::span<const Ray> rays,
-                                  std::span<typename F::value_type> out, std::span<QueryStatus> status) {
+                                  std::span<typename F::value_type> out, std::span<QueryStatus> status,
+                                  float* const* grid = nullptr) {
     constexpr std::size_t W = detail::block_lanes;
     using value = typename F::value_type;
     const auto& param = field.param();
@@ -428,6 +431,9 @@ class TwoPassRenderer {
           param.encode_grid_block(pad, g, st);
         }
         const unsigned empty = tiles.empty_block(g);
+        if (grid)
+          for (std::size_t d = 0; d < 4; ++d)
+            for (std::size_t k = 0; k < lanes; ++k) grid[d][b + i + k] = g[d][k];
         for (std::size_t k = 0; k < lanes; ++k) {
           const std::size_t j = b + i + k;
           status[j] = st[k];
@@ -457,14 +463,34 @@ class TwoPassRenderer {
       culled_lookup(field, refr_tiles_[c], rays, out, status);
       return 0;
     } else if constexpr (std::same_as<Blend, blend::Detect>) {
-      // The batch lookup, then direction blending where the pixel's cell is flagged.
-      culled_lookup(field, refr_tiles_[c], rays, out, status);
+      // The batch lookup, then direction blending where the pixel's cell is flagged. A culled
+      // lookup of a one-slab field also hands back each ray's grid position, where the mask is read.
+      bool have_grid = false;
+      float* grid[4] = {};
+      if constexpr (tileable<refr_field>) {
+        if (refr_tiles_[c].enabled()) {
+          for (std::size_t d = 0; d < 4; ++d) {
+            ch.grid[d].resize(n);
+            grid[d] = ch.grid[d].data();
+          }
+          culled_lookup_tiled(field, refr_tiles_[c], rays, out, status, grid);
+          have_grid = true;
+        }
+      }
+      if (!have_grid) culled_lookup(field, refr_tiles_[c], rays, out, status);
       std::size_t blended = 0;
       const auto& env_param = blend_space();
       const auto& masks = masks_[c];
       for (std::size_t i = 0; i < n; ++i) {
         if (!has_coordinates(status[i]) || !(out[i].coverage > 0.0f)) continue;
         const Ray& ray = rays[i];
+        if (have_grid) {
+          if (!masks[0].flagged_at(glm::vec4(grid[0][i], grid[1][i], grid[2][i], grid[3][i]))) continue;
+          const auto r = blend_pixel(field, env_param, ray);
+          out[i] = r.value;
+          blended += r.by_direction;
+          continue;
+        }
         std::size_t k = 0;
         const TwoPlane* param;
         if constexpr (requires { field.slabs(); }) {
@@ -597,6 +623,7 @@ class TwoPassRenderer {
     std::array<std::vector<QueryStatus>, nch> refr_status;
     std::vector<refl_value> refl;
     std::vector<QueryStatus> refl_status;
+    std::array<std::vector<float>, 4> grid;  ///< blend::Detect: the rays' grid positions (pass1_refraction)
     void resize(std::size_t first, std::size_t n, bool reflection) {
       base = first;
       rays.resize(n);
