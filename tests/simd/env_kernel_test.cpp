@@ -30,9 +30,10 @@ static_assert(ls::detail::uses_bilinear_kernel<ls::Rgb<ls::Half>, ls::Cpu<>::sto
               ls::detail::uses_bilinear_kernel<ls::Covered<ls::Direction3<ls::Half>>,
                                                ls::Cpu<>::storage<ls::Covered<ls::Direction3<ls::Half>>, 2>>,
               "environment maps' samples take the AVX bilinear kernel");
-static_assert(!ls::detail::uses_bilinear_kernel<ls::Rgb<ls::Unorm8>, ls::Cpu<>::storage<ls::Rgb<ls::Unorm8>, 2>> &&
-              !ls::detail::uses_bilinear_kernel<ls::Rgb<ls::Half>, ls::test::detail::NamedFetchOnlyStorage<ls::Rgb<ls::Half>, 2>>,
-              "unorm samples and fetch-only storage take the nested path");
+static_assert(ls::detail::uses_bilinear_kernel<ls::Rgb<ls::Unorm8>, ls::Cpu<>::storage<ls::Rgb<ls::Unorm8>, 2>>,
+              "unorm samples too: the loads convert them lane by lane");
+static_assert(!ls::detail::uses_bilinear_kernel<ls::Rgb<ls::Half>, ls::test::detail::NamedFetchOnlyStorage<ls::Rgb<ls::Half>, 2>>,
+              "fetch-only storage takes the nested path");
 
 namespace {
 

@@ -42,7 +42,7 @@ static_assert(!ls::detail::has_quad_kernel<ls::Covered<ls::TexCoord2<ls::Half>>>
                   ls::detail::has_padded_quad_kernel<ls::Covered<ls::TexCoord2<ls::Half>>>,
               "a covered coordinate code: 3 channels, read as four lanes from padded storage");
 static_assert(ls::detail::has_padded_quad_kernel<ls::Rgb<ls::Half>> && ls::detail::has_padded_quad_kernel<ls::Rgb<float>> &&
-              !ls::detail::has_padded_quad_kernel<ls::Rgb<ls::Unorm8>>);
+              ls::detail::has_padded_quad_kernel<ls::Rgb<ls::Unorm8>>);
 static_assert(ls::detail::PadsOneSample<ls::PaperVq::storage<ls::Rgb<ls::Half>, 4>> &&
               ls::detail::PadsOneSample<ls::Cpu<>::storage<ls::Rgb<ls::Half>, 4>> &&
               !ls::detail::PadsOneSample<ls::test::detail::NamedFetchOnlyStorage<ls::Rgb<ls::Half>, 4>>,
@@ -50,7 +50,9 @@ static_assert(ls::detail::PadsOneSample<ls::PaperVq::storage<ls::Rgb<ls::Half>, 
 static_assert(ls::detail::uses_quad_kernel<ls::Rgb<ls::Half>, ls::Cpu<>::storage<ls::Rgb<ls::Half>, 4>> &&
               !ls::detail::uses_quad_kernel<ls::Rgb<ls::Half>, ls::test::detail::NamedFetchOnlyStorage<ls::Rgb<ls::Half>, 4>> &&
               ls::detail::uses_quad_kernel<ls::TexCoord2<ls::Half>, ls::test::detail::NamedFetchOnlyStorage<ls::TexCoord2<ls::Half>, 4>>);
-static_assert(!ls::detail::has_quad_kernel<ls::TexCoord2<ls::Unorm8>>, "unorm loads scale: no raw kernel");
+static_assert(ls::detail::has_quad_kernel<ls::TexCoord2<ls::Unorm8>> && ls::detail::has_quad_kernel<ls::Ray4<ls::Unorm16>> &&
+                  ls::detail::has_quad_kernel<ls::Covered<ls::Direction3<ls::Unorm16>>>,
+              "unorm lanes: converted (code / max, then 2 f - 1 where signed) in the loads");
 // the 5-channel kernel (the reflection code): eight-lane loads, so padded storages only
 static_assert(ls::detail::uses_quad_kernel5<ls::Covered<ls::Reflection<ls::Half>>,
                                             ls::Cpu<>::storage<ls::Covered<ls::Reflection<ls::Half>>, 4>> &&
@@ -58,8 +60,8 @@ static_assert(ls::detail::uses_quad_kernel5<ls::Covered<ls::Reflection<ls::Half>
                                             ls::PaperVq::storage<ls::Covered<ls::Reflection<float>>, 4>> &&
               !ls::detail::uses_quad_kernel5<ls::Covered<ls::Reflection<ls::Half>>,
                                              ls::test::detail::NamedFetchOnlyStorage<ls::Covered<ls::Reflection<ls::Half>>, 4>> &&
-              !ls::detail::uses_quad_kernel5<ls::Covered<ls::Reflection<ls::Unorm8>>,
-                                             ls::Cpu<>::storage<ls::Covered<ls::Reflection<ls::Unorm8>>, 4>>);
+              ls::detail::uses_quad_kernel5<ls::Covered<ls::Reflection<ls::Unorm8>>,
+                                            ls::Cpu<>::storage<ls::Covered<ls::Reflection<ls::Unorm8>>, 4>>);
 
 namespace {
 
@@ -160,6 +162,23 @@ TYPED_TEST(QuadKernel, VqCornersBitIdenticalToFetchPath) {
   expect_vq_corners_bit_identical_to_fetch_path<TypeParam>();
 }
 
+/// Unorm samples in the kernels (2, 4, covered 3 channels): the loads convert lane by lane as
+/// VectorSampleTraits::load does (code / max, then 2 f - 1 for signed channels, coverage not),
+/// the same bits as the fetch path for dense and Vq storage.
+template <class S>
+class UnormQuadKernel : public ::testing::Test {};
+using UnormKernelSamples = ::testing::Types<ls::TexCoord2<ls::Unorm8>, ls::Ray4<ls::Unorm16>,
+                                            ls::Covered<ls::Direction3<ls::Unorm16>>, ls::Covered<ls::Direction3<ls::Unorm8>>>;
+TYPED_TEST_SUITE(UnormQuadKernel, UnormKernelSamples);
+TYPED_TEST(UnormQuadKernel, DenseBitIdenticalToFetchPath) {
+  if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";
+  expect_dense_bit_identical_to_fetch_path<TypeParam>();
+}
+TYPED_TEST(UnormQuadKernel, VqCornersBitIdenticalToFetchPath) {
+  if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";
+  expect_vq_corners_bit_identical_to_fetch_path<TypeParam>();
+}
+
 /// Vq's block corner addressing with this suite's lanes (8 with AVX2: the 256-bit index gather;
 /// 16 in the AVX-512 build), as tests/unit checks it with 4.
 TEST(QuadKernelBlock, VqCornerBlockIsCornersBitForBit) {
@@ -180,7 +199,8 @@ class PaddedQuadKernel : public ::testing::Test {};
 using PaddedKernelSamples = ::testing::Types<ls::Rgb<ls::Half>, ls::Rgb<float>, ls::Direction3<ls::Half>,
                                              ls::Covered<ls::Reflection<ls::Half>>, ls::Covered<ls::Reflection<float>>,
                                              ls::Covered<ls::Ray4<ls::Half>>, ls::Covered<ls::TexCoord2<ls::Half>>,
-                                             ls::Covered<ls::TexCoord2<float>>>;
+                                             ls::Covered<ls::TexCoord2<float>>, ls::Rgb<ls::Unorm8>, ls::Direction3<ls::Unorm16>,
+                                             ls::Covered<ls::Reflection<ls::Unorm8>>, ls::Covered<ls::TexCoord2<ls::Unorm16>>>;
 TYPED_TEST_SUITE(PaddedQuadKernel, PaddedKernelSamples);
 TYPED_TEST(PaddedQuadKernel, VqCornersBitIdenticalToFetchPath) {
   if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";

@@ -100,14 +100,16 @@ inline sample_accum_t<S> lerp_dense(const S* p, const std::array<std::size_t, R>
   }
 }
 
-/// Samples of N float or Half channels whose accumulator is the channels themselves, in memory
-/// order (TexCoord2, Ray4 of float or Half; not unorm, whose load scales): the quadrilinear
-/// kernels below read a pair of dimension-0 neighbours with one vector load.
+/// Samples of N float, Half or unorm channels whose load is VectorSampleTraits' (float and Half
+/// as they are, a unorm channel as code / max, then 2 f - 1 where the channels are signed), in
+/// memory order (TexCoord2, Ray4, Direction3, Rgb, Reflection): the quadrilinear kernels below
+/// read a pair of dimension-0 neighbours with one vector load and convert lane by lane.
 template <class S>
 inline constexpr bool raw_float_channels = [] {
   using Tr = sample_traits<S>;
   using T = typename Tr::scalar_type;
-  if constexpr (!std::is_same_v<T, float> && !std::is_same_v<T, Half>) {
+  if constexpr (!std::is_same_v<T, float> && !std::is_same_v<T, Half> && !std::is_same_v<T, Unorm8> &&
+                !std::is_same_v<T, Unorm16>) {
     return false;
   } else {
     return std::is_base_of_v<VectorSampleTraits<S, T, Tr::channels, false>, Tr> ||
@@ -124,10 +126,73 @@ template <class S>
 inline constexpr bool raw_half_or_float_lanes =
     raw_float_channels<S> &&
     (std::is_same_v<typename sample_traits<S>::scalar_type, float>
+#if defined(__AVX2__)  // the unorm conversion's integer widening
+     || std::is_same_v<typename sample_traits<S>::scalar_type, Unorm8> ||
+     std::is_same_v<typename sample_traits<S>::scalar_type, Unorm16>
+#endif
 #if defined(__F16C__)
      || std::is_same_v<typename sample_traits<S>::scalar_type, Half>
 #endif
     );
+
+/// The lanes of one sample that load as 2 f - 1 (bit i: lane i): the channels of a signed unorm
+/// sample (Direction3, Reflection of Unorm8/16), not a Covered sample's coverage; none for float
+/// and Half.
+template <class S>
+struct signed_lanes : std::integral_constant<unsigned, 0u> {};
+template <class S>
+  requires requires { sample_traits<S>::signed_channels; }
+struct signed_lanes<S>
+    : std::integral_constant<unsigned, sample_traits<S>::signed_channels ? (1u << sample_traits<S>::channels) - 1u : 0u> {};
+template <class S>
+struct signed_lanes<Covered<S>> : signed_lanes<S> {};
+
+/// n lanes (2, 4 or 8) of scalars at p as floats, as scalar_traits::to_float converts them
+/// (float: as is; Half: F16C; unorm: code / max, both exact in float and correctly rounded).
+template <class S, int L>
+inline auto load_lanes(const void* p) noexcept {
+  using T = typename sample_traits<S>::scalar_type;
+  if constexpr (std::is_same_v<T, float>) {
+    if constexpr (L == 2) return _mm_castpd_ps(_mm_load_sd(static_cast<const double*>(p)));
+    else if constexpr (L == 4) return _mm_loadu_ps(static_cast<const float*>(p));
+    else return _mm256_loadu_ps(static_cast<const float*>(p));
+  } else if constexpr (std::is_same_v<T, Half>) {
+    if constexpr (L == 2) {
+      std::uint32_t x;
+      std::memcpy(&x, p, 4);
+      return _mm_cvtph_ps(_mm_cvtsi32_si128(static_cast<int>(x)));
+    } else if constexpr (L == 4) {
+      return _mm_cvtph_ps(_mm_loadl_epi64(static_cast<const __m128i*>(p)));
+    } else {
+      return _mm256_cvtph_ps(_mm_loadu_si128(static_cast<const __m128i*>(p)));
+    }
+  } else {  // Unorm8, Unorm16
+    constexpr std::size_t B = sizeof(T);
+    std::uint64_t bits[2] = {0, 0};
+    std::memcpy(bits, p, B * L);
+    const __m128i raw = _mm_loadu_si128(reinterpret_cast<const __m128i*>(bits));
+    const float top = static_cast<float>(T::max_code);
+    if constexpr (L <= 4) {
+      const __m128i w = B == 1 ? _mm_cvtepu8_epi32(raw) : _mm_cvtepu16_epi32(raw);
+      return _mm_div_ps(_mm_cvtepi32_ps(w), _mm_set1_ps(top));
+    } else {
+      const __m256i w = B == 1 ? _mm256_cvtepu8_epi32(raw) : _mm256_cvtepu16_epi32(raw);
+      return _mm256_div_ps(_mm256_cvtepi32_ps(w), _mm256_set1_ps(top));
+    }
+  }
+}
+/// 2 f - 1 on the lanes of `mask` (VectorSampleTraits::load_channel of a signed channel: 2 f is
+/// exact, so the one rounding is the subtraction's, as in the scalar code).
+template <unsigned Mask>
+inline __m128 signed_fix(__m128 y) noexcept {
+  if constexpr (Mask == 0) return y;
+  else return _mm_blend_ps(y, _mm_sub_ps(_mm_add_ps(y, y), _mm_set1_ps(1.0f)), static_cast<int>(Mask & 0xFu));
+}
+template <unsigned Mask>
+inline __m256 signed_fix(__m256 y) noexcept {
+  if constexpr (Mask == 0) return y;
+  else return _mm256_blend_ps(y, _mm256_sub_ps(_mm256_add_ps(y, y), _mm256_set1_ps(1.0f)), static_cast<int>(Mask & 0xFFu));
+}
 /// Covered<S> of a raw 3-channel S (Covered<Direction3<Half>>, the renderer's direction code):
 /// four channels, premultiplied by coverage on load.
 template <class S>
@@ -157,20 +222,13 @@ inline constexpr bool has_padded_quad_kernel =
 /// 4 channels -> 8 floats (low half: q, high half: q + 1).
 template <class S>
 inline __m128 load_pair2(const S* q) noexcept {
-  if constexpr (std::is_same_v<typename sample_traits<S>::scalar_type, float>) {
-    return _mm_loadu_ps(reinterpret_cast<const float*>(q));
-  } else {
-    return _mm_cvtph_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(q)));
-  }
+  constexpr unsigned m = signed_lanes<S>::value;
+  return signed_fix<m | (m << 2)>(load_lanes<S, 4>(q));
 }
 template <class S>
 inline __m256 load_pair4(const S* q) noexcept {
-  __m256 y;
-  if constexpr (std::is_same_v<typename sample_traits<S>::scalar_type, float>) {
-    y = _mm256_loadu_ps(reinterpret_cast<const float*>(q));
-  } else {
-    y = _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(q)));
-  }
+  constexpr unsigned m = signed_lanes<S>::value;
+  __m256 y = signed_fix<m | (m << 4)>(load_lanes<S, 8>(q));
   if constexpr (covered_raw3<S>::value) {  // (x c, y c, z c, c), as sample_traits<Covered<S>>::load
     const __m256 c = _mm256_permute_ps(y, 0xFF);
     y = _mm256_mul_ps(y, _mm256_blend_ps(c, _mm256_set1_ps(1.0f), 0x88));
@@ -247,10 +305,7 @@ struct covered_raw4<Covered<S>> : std::bool_constant<raw_half_or_float_lanes<S> 
 /// The eight lanes at q as floats (a 5-channel sample and three lanes past it).
 template <class S>
 inline __m256 load8(const S* q) noexcept {
-  if constexpr (std::is_same_v<typename sample_traits<S>::scalar_type, float>)
-    return _mm256_loadu_ps(reinterpret_cast<const float*>(q));
-  else
-    return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(q)));
+  return signed_fix<signed_lanes<S>::value>(load_lanes<S, 8>(q));
 }
 
 /// The 5-channel kernel (covered_raw4) over any source of corner pairs: pair(j) gives the
@@ -282,7 +337,11 @@ inline sample_accum_t<S> lerp_quad_avx5_pairs(Pair&& pair, const std::array<floa
 /// channels: load_split4 reads a fourth lane past each, unused; has_padded_quad_kernel).
 template <class S>
 inline __m128 load_split2(const S* a, const S* b) noexcept {
-  if constexpr (std::is_same_v<typename sample_traits<S>::scalar_type, float>) {
+  using T = typename sample_traits<S>::scalar_type;
+  if constexpr (!std::is_same_v<T, float> && !std::is_same_v<T, Half>) {
+    constexpr unsigned m = signed_lanes<S>::value;
+    return signed_fix<m | (m << 2)>(_mm_movelh_ps(load_lanes<S, 2>(a), load_lanes<S, 2>(b)));
+  } else if constexpr (std::is_same_v<T, float>) {
     return _mm_castpd_ps(_mm_loadh_pd(_mm_load_sd(reinterpret_cast<const double*>(a)), reinterpret_cast<const double*>(b)));
   } else {
     std::uint32_t x, y;
@@ -293,8 +352,12 @@ inline __m128 load_split2(const S* a, const S* b) noexcept {
 }
 template <class S>
 inline __m256 load_split4(const S* a, const S* b) noexcept {
+  using T = typename sample_traits<S>::scalar_type;
   __m256 y;
-  if constexpr (std::is_same_v<typename sample_traits<S>::scalar_type, float>) {
+  if constexpr (!std::is_same_v<T, float> && !std::is_same_v<T, Half>) {
+    constexpr unsigned m = signed_lanes<S>::value;
+    y = signed_fix<m | (m << 4)>(_mm256_set_m128(load_lanes<S, 4>(b), load_lanes<S, 4>(a)));
+  } else if constexpr (std::is_same_v<T, float>) {
     y = _mm256_set_m128(_mm_loadu_ps(reinterpret_cast<const float*>(b)), _mm_loadu_ps(reinterpret_cast<const float*>(a)));
   } else {
     y = _mm256_cvtph_ps(_mm_unpacklo_epi64(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(a)),
