@@ -167,10 +167,23 @@ inline auto load_lanes(const void* p) noexcept {
       return _mm256_cvtph_ps(_mm_loadu_si128(static_cast<const __m128i*>(p)));
     }
   } else {  // Unorm8, Unorm16
-    constexpr std::size_t B = sizeof(T);
-    std::uint64_t bits[2] = {0, 0};
-    std::memcpy(bits, p, B * L);
-    const __m128i raw = _mm_loadu_si128(reinterpret_cast<const __m128i*>(bits));
+    constexpr std::size_t B = sizeof(T), bytes = B * L;
+    // one load of exactly the lanes' bytes (a wider read of a stack copy would stall store forwarding)
+    __m128i raw;
+    if constexpr (bytes == 16) {
+      raw = _mm_loadu_si128(static_cast<const __m128i*>(p));
+    } else if constexpr (bytes == 8) {
+      raw = _mm_loadl_epi64(static_cast<const __m128i*>(p));
+    } else if constexpr (bytes == 4) {
+      std::uint32_t x;
+      std::memcpy(&x, p, 4);
+      raw = _mm_cvtsi32_si128(static_cast<int>(x));
+    } else {
+      static_assert(bytes == 2);
+      std::uint16_t x;
+      std::memcpy(&x, p, 2);
+      raw = _mm_cvtsi32_si128(x);
+    }
     const float top = static_cast<float>(T::max_code);
     if constexpr (L <= 4) {
       const __m128i w = B == 1 ? _mm_cvtepu8_epi32(raw) : _mm_cvtepu16_epi32(raw);
