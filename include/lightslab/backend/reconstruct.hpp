@@ -118,7 +118,8 @@ inline constexpr bool raw_float_channels = [] {
 }();
 
 #if defined(LIGHTSLAB_QUAD_AVX)
-/// Quadrilinear interpolation in AVX registers, for rank 4 and 2 or 4 raw float/Half channels,
+/// Quadrilinear interpolation in AVX registers, for rank 4 and raw_float_channels samples whose
+/// scalar the target converts in vector registers (float; Half with F16C; unorm with AVX2),
 /// when the upper dimension-0 neighbour is the next sample (step[0] == 1). Lane for lane the
 /// same operations as lerp_dense (fma(f, b, (1 - f) * a) at each of the four levels, in the same
 /// nesting), so the result is bit-identical to it and to the fetch path.
