@@ -54,19 +54,14 @@ struct ImageMajor {
 
 namespace detail {
 
-struct AlignedFree {
-  std::align_val_t align{64};
-  void operator()(void* p) const noexcept { ::operator delete(p, align); }
-};
-
 /// Bytes from which storage is aligned to and advised as huge pages.
 inline constexpr std::size_t huge_page_threshold = std::size_t{4} << 20;
 inline constexpr std::size_t huge_page_bytes = std::size_t{2} << 20;
 
-/// A std::allocator-like allocator with the Cpu storage's policy for large arrays: blocks of
-/// huge_page_threshold bytes or more are aligned to huge_page_bytes and, on Linux, advised as
-/// huge pages (the Vq storage's index array and codebook; advice only: failure changes nothing
-/// but speed). The alignment depends only on the element count, so deallocate finds it again.
+/// A std::allocator-like allocator with the policy for large arrays (the Cpu storage's grid, the
+/// Vq storage's index array and codebook): blocks of huge_page_threshold bytes or more are
+/// aligned to huge_page_bytes and, on Linux, advised as huge pages (advice only: failure changes
+/// nothing but speed); smaller ones are aligned to 64 bytes. The alignment depends only on the element count, so deallocate finds it again.
 template <class T>
 struct HugePageAllocator {
   using value_type = T;
@@ -167,27 +162,25 @@ struct Cpu {
 
    private:
     void allocate() {
-      const std::size_t bytes = (size_ + 1) * sizeof(S);  // + the padding sample
-      const std::align_val_t align{bytes >= detail::huge_page_threshold ? detail::huge_page_bytes : 64};
+      const std::size_t n = size_ + 1;  // + the padding sample
       try {
-        data_ = std::unique_ptr<S[], detail::AlignedFree>(static_cast<S*>(::operator new(bytes, align)),
-                                                          detail::AlignedFree{align});
+        data_ = std::unique_ptr<S[], Free>(detail::HugePageAllocator<S>{}.allocate(n), Free{n});
       } catch (const std::bad_alloc&) {
         std::ostringstream s;
         s << "lightslab::Cpu storage: cannot allocate " << size_ * sizeof(S) << " bytes";
         throw Error(s.str());
       }
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-      if (bytes >= detail::huge_page_threshold)  // advice only: failure changes nothing but speed
-        (void)::madvise(static_cast<void*>(data_.get()), bytes / detail::huge_page_bytes * detail::huge_page_bytes,
-                        MADV_HUGEPAGE);
-#endif
     }
+    /// Gives the grid back to the allocator it came from.
+    struct Free {
+      std::size_t n = 0;
+      void operator()(S* p) const noexcept { detail::HugePageAllocator<S>{}.deallocate(p, n); }
+    };
 
     Extents<R> extents_;
     std::array<std::size_t, R> strides_;
     std::size_t size_;
-    std::unique_ptr<S[], detail::AlignedFree> data_;
+    std::unique_ptr<S[], Free> data_;
   };
 };
 

@@ -48,7 +48,6 @@
 #include "../detail/simd.hpp"
 #include "cpu.hpp"
 
-
 namespace lightslab {
 
 /// Blocks of Side samples in every dimension (the paper's: CubicBlock<2>).

@@ -484,23 +484,19 @@ class TwoPassRenderer {
       for (std::size_t i = 0; i < n; ++i) {
         if (!has_coordinates(status[i]) || !(out[i].coverage > 0.0f)) continue;
         const Ray& ray = rays[i];
-        if (have_grid) {
-          if (!masks[0].flagged_at(glm::vec4(grid[0][i], grid[1][i], grid[2][i], grid[3][i]))) continue;
-          const auto r = blend_pixel(field, env_param, ray);
-          out[i] = r.value;
-          blended += r.by_direction;
-          continue;
-        }
-        std::size_t k = 0;
-        const TwoPlane* param;
-        if constexpr (requires { field.slabs(); }) {
-          k = field.select(ray);
-          param = &field[k].param();
-        } else {
-          param = &field.param();
-        }
-        const Encoded<4> en = param->encode(ray);
-        if (!masks[k].flagged_at(param->to_grid(en.coord))) continue;
+        auto flagged = [&] {
+          if (have_grid) return masks[0].flagged_at(glm::vec4(grid[0][i], grid[1][i], grid[2][i], grid[3][i]));
+          std::size_t k = 0;
+          const TwoPlane* param;
+          if constexpr (requires { field.slabs(); }) {
+            k = field.select(ray);
+            param = &field[k].param();
+          } else {
+            param = &field.param();
+          }
+          return masks[k].flagged_at(param->to_grid(param->encode(ray).coord));
+        };
+        if (!flagged()) continue;
         const auto r = blend_pixel(field, env_param, ray);
         out[i] = r.value;
         blended += r.by_direction;
