@@ -371,11 +371,16 @@ struct Object {
     const auto e = field->extents();
     ls::Extents<4> idx{0, static_cast<std::uint32_t>(row % e[1]), static_cast<std::uint32_t>(row / e[1] % e[2]),
                        static_cast<std::uint32_t>(row / e[1] / e[2])};
+    thread_local std::vector<std::uint32_t> us, vs;
+    thread_local std::vector<ls::Ray> queries;
     out.resize(e[0]);
-    for (std::uint32_t u = 0; u < e[0]; ++u) {
-      idx[0] = u;
-      out[u] = ls::detail::line_from_outside(field->sample_query(idx), center, radius);
-    }
+    us.resize(e[0]);
+    vs.assign(e[0], idx[1]);
+    queries.resize(e[0]);
+    for (std::uint32_t u = 0; u < e[0]; ++u) us[u] = u;
+    // The baker's own line setup (several lines at a time), so that both sides pay the same for it.
+    ls::detail::sample_lines(field->param(), idx[2], idx[3], us.data(), vs.data(), e[0], center, radius, queries.data(),
+                             out.data());
   }
 
   // The plain bake: every line of the slab, in parallel over chunks of rows.

@@ -4,6 +4,8 @@
 // baked into held fields, bake_into), cancellation, progress, statistics, reflection codes and six-slab sets.
 #include <gtest/gtest.h>
 
+#include <bit>
+
 #include <atomic>
 #include <cmath>
 #include <cstring>
@@ -90,6 +92,39 @@ TEST(Bake, SamplesAreTheTracedLines) {
             EXPECT_LT(angle_between(got.value, want.out.direction), 1e-5);
           }
         }
+}
+
+TEST(Bake, LineSetupIsSampleQueryThenLineFromOutsideBitForBit) {
+  // detail::sample_lines (the bakers' setup, several lines at a time) against the per-line
+  // definition, on a slab that is not axis-aligned, for fans that cross the lane width.
+  const auto slab = ls::fit_slab({{0.5f, 0.3f, -0.25f}, 1.3f}, glm::normalize(glm::vec3(0.3f, -0.2f, 1.0f)), 35.0f,
+                                 {5, 4}, {37, 9});
+  const ls::LightField<DirCode, ls::TwoPlane> f(slab);
+  const glm::dvec3 center(0.5, 0.3, -0.25);
+  const auto e = f.extents();
+  auto bits = [](float x) { return std::bit_cast<std::uint32_t>(x); };
+  for (std::uint32_t t = 0; t < e[3]; ++t)
+    for (std::uint32_t s = 0; s < e[2]; ++s) {
+      std::vector<std::uint32_t> u, v;
+      for (std::uint32_t j = 0; j < e[1]; ++j)
+        for (std::uint32_t i = 0; i < e[0]; ++i) u.push_back(i), v.push_back(j);
+      std::vector<ls::Ray> queries(u.size()), lines(u.size());
+      ls::detail::sample_lines(f.param(), s, t, u.data(), v.data(), u.size(), center, 1.3, queries.data(), lines.data());
+      for (std::size_t k = 0; k < u.size(); ++k) {
+        const ls::Ray q = f.sample_query({u[k], v[k], s, t});
+        const ls::Ray l = ls::detail::line_from_outside(q, center, 1.3);
+        for (int c = 0; c < 3; ++c) {
+          ASSERT_EQ(bits(queries[k].origin[c]), bits(q.origin[c])) << k;
+          ASSERT_EQ(bits(queries[k].direction[c]), bits(q.direction[c])) << k;
+          ASSERT_EQ(bits(lines[k].origin[c]), bits(l.origin[c])) << k;
+          ASSERT_EQ(bits(lines[k].direction[c]), bits(l.direction[c])) << k;
+        }
+        // the line starts outside the sphere (radius 1.3 * 1.01), on the query's line
+        const glm::dvec3 o(lines[k].origin);
+        ASSERT_GT(glm::length(o - center), 1.3 * 1.01 - 1e-5);
+        ASSERT_LT(glm::length(glm::cross(glm::dvec3(l.origin - q.origin), glm::dvec3(q.direction))), 1e-5);
+      }
+    }
 }
 
 TEST(Bake, QuadrilinearQueriesConvergeToTheAnalyticSphere) {

@@ -3,6 +3,8 @@
 // internal reflection in a cube, mirrors, far-from-origin scenes, edges and vertices.
 #include <gtest/gtest.h>
 
+#include <bit>
+
 #include <cmath>
 #include <filesystem>
 #include <numbers>
@@ -82,6 +84,44 @@ TEST(Tracer, PacketsAgreeWithSingleRays) {
     EXPECT_EQ(one.end, out[i].end);
     EXPECT_LT(angle_between(one.out.direction, out[i].out.direction), 1e-6);
   }
+}
+
+TEST(Tracer, PacketsOfAnalyticScenesAreSingleRaysBitForBit) {
+  // Whole paths in packets (the sphere's lanes solved several at a time) against one ray at a
+  // time, bit for bit: glass and mirror spheres, hits, misses, grazing lines and total internal
+  // reflection, in packets that are full and not.
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  scene.add(ls::Sphere{{2.5f, 0.2f, -0.5f}, 0.6f}, ls::Material::mirror());
+  ls::Tracer tracer(scene);
+  std::vector<ls::Ray> rays;
+  for (int i = 0; i < 203; ++i) {
+    const float x = -1.3f + 4.6f * static_cast<float>(i % 29) / 28.0f, y = -1.1f + 2.2f * static_cast<float>(i / 29) / 6.0f;
+    rays.push_back({{x, y, 6.0f}, glm::normalize(glm::vec3(0.02f * static_cast<float>(i % 7) - 0.06f, 0.01f, -1.0f))});
+  }
+  rays.push_back({{1.0f, 0.0f, 6.0f}, {0, 0, -1}});  // grazing the glass sphere
+  rays.push_back({{0.0f, 0.0f, 6.0f}, {0, 0, -1}});  // through its centre
+  std::vector<ls::TraceResult> out(rays.size());
+  tracer.trace(rays, out, ls::Packets::whole_paths);
+  auto bits = [](float x) { return std::bit_cast<std::uint32_t>(x); };
+  int hits = 0, tir = 0;
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    const auto one = tracer.trace(rays[i]);
+    ASSERT_EQ(one.end, out[i].end) << i;
+    ASSERT_EQ(one.interactions, out[i].interactions) << i;
+    ASSERT_EQ(one.segments, out[i].segments) << i;
+    for (int c = 0; c < 3; ++c) {
+      ASSERT_EQ(bits(one.out.origin[c]), bits(out[i].out.origin[c])) << i;
+      ASSERT_EQ(bits(one.out.direction[c]), bits(out[i].out.direction[c])) << i;
+      ASSERT_EQ(bits(one.reflected[c]), bits(out[i].reflected[c])) << i;
+    }
+    ASSERT_EQ(bits(one.fresnel), bits(out[i].fresnel)) << i;
+    ASSERT_EQ(bits(one.transmittance), bits(out[i].transmittance)) << i;
+    hits += one.hit();
+    tir += one.interactions > 2 && one.end == ls::PathEnd::exit;
+  }
+  EXPECT_GT(hits, 60);
+  EXPECT_GT(tir, 0) << "some paths reflect inside the glass or off the mirror";
 }
 
 TEST(Tracer, IorOneIsTheIdentity) {

@@ -7,10 +7,13 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <string>
+#include <vector>
 
 #include <lightslab/core/error.hpp>
 #include <lightslab/param/two_plane.hpp>
@@ -442,6 +445,41 @@ TEST(TwoPlane, ExtentsAndGridMapping) {
   EXPECT_NEAR(r.origin.z, 0.0f, 1e-6f);
   const glm::vec3 want = glm::normalize(glm::vec3{-1.0f, 1.0f, 1.0f} - glm::vec3{1.0f, 0.0f, 0.0f});
   EXPECT_NEAR(glm::length(r.direction - want), 0.0f, 1e-6f);
+}
+
+TEST(TwoPlane, DecodeGridFanIsDecodeOfFromGridBitForBit) {
+  // The bakers' line setup: decode_grid_fan's lanes against the scalar decode(from_grid(g)), on
+  // every test slab, a slab of one sample in (u,v) (coordinates 0.5), and a slab so small that
+  // every lane takes decode's double-precision fallback. Fan sizes cross the lane width.
+  Rng rng("TwoPlane.DecodeGridFanIsDecodeOfFromGridBitForBit");
+  SCOPED_TRACE(lightslab::test::seed_trace());
+  auto slabs = lightslab::test::test_slabs(rng);
+  slabs.push_back({"one_uv_sample", TwoPlane(PlaneRect{0.0f, {-1.0f, -1.0f}, {1.0f, 1.0f}, {3, 3}},
+                                             PlaneRect{1.0f, {-1.0f, -1.0f}, {1.0f, 1.0f}, {1, 1}})});
+  slabs.push_back({"tiny", TwoPlane(PlaneRect{0.0f, {-1e-30f, -1e-30f}, {1e-30f, 1e-30f}, {3, 3}},
+                                    PlaneRect{1e-31f, {-1e-30f, -1e-30f}, {1e-30f, 1e-30f}, {9, 9}})});
+  auto bits = [](float x) { return std::bit_cast<std::uint32_t>(x); };
+  for (const auto& slab : slabs) {
+    SCOPED_TRACE(slab.name);
+    const ls::Extents<4> e = slab.param.extents();
+    for (std::size_t n : {1u, 3u, 16u, 37u, 64u}) {
+      const auto s = rng.integer<std::uint32_t>(0, e[2] - 1), t = rng.integer<std::uint32_t>(0, e[3] - 1);
+      std::vector<std::uint32_t> u(n), v(n);
+      for (std::size_t i = 0; i < n; ++i)
+        u[i] = rng.integer<std::uint32_t>(0, e[0] - 1), v[i] = rng.integer<std::uint32_t>(0, e[1] - 1);
+      std::vector<Ray> fan(n);
+      slab.param.decode_grid_fan(s, t, u.data(), v.data(), n, fan.data());
+      for (std::size_t i = 0; i < n; ++i) {
+        const Ray want = slab.param.decode(slab.param.from_grid(
+            {static_cast<float>(u[i]), static_cast<float>(v[i]), static_cast<float>(s), static_cast<float>(t)}));
+        for (int k = 0; k < 3; ++k) {
+          ASSERT_EQ(bits(fan[i].origin[k]), bits(want.origin[k])) << "n " << n << " lane " << i << " origin " << k;
+          ASSERT_EQ(bits(fan[i].direction[k]), bits(want.direction[k])) << "n " << n << " lane " << i << " direction " << k;
+        }
+        ASSERT_NEAR(glm::length(fan[i].direction), 1.0f, 1e-6f);
+      }
+    }
+  }
 }
 
 TEST(TwoPlane, EqualityComparesTheDescription) {

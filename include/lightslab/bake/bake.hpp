@@ -45,6 +45,7 @@
 
 #include "../core/error.hpp"
 #include "../core/parallel.hpp"
+#include "../detail/simd.hpp"
 #include "../field/light_field.hpp"
 #include "../field/part.hpp"
 #include "../field/slab_set.hpp"
@@ -233,11 +234,51 @@ struct BakeResult {
 
 namespace detail {
 
+/// The lines through n samples' rays q[i], each with its origin moved back (in double) to just
+/// outside the scene's bounding sphere, and its direction normalized in double: out[i]. Plain
+/// loops over lanes (through madd and sqrt_lanes, detail/simd.hpp), which compilers vectorize.
+inline void lines_from_outside(const Ray* q, std::size_t n, const glm::dvec3& center, double radius, Ray* out) noexcept {
+  constexpr std::size_t B = 64;
+  const double reach = radius * 1.01;
+  double ox[B], oy[B], oz[B], dx[B], dy[B], dz[B], len[B];
+  for (std::size_t b = 0; b < n; b += B) {
+    const std::size_t m = std::min(B, n - b);
+    for (std::size_t i = 0; i < m; ++i) {
+      const Ray& r = q[b + i];
+      ox[i] = r.origin.x, oy[i] = r.origin.y, oz[i] = r.origin.z;
+      dx[i] = r.direction.x, dy[i] = r.direction.y, dz[i] = r.direction.z;
+    }
+    for (std::size_t i = 0; i < m; ++i) len[i] = madd(dz[i], dz[i], madd(dy[i], dy[i], dx[i] * dx[i]));
+    sqrt_lanes(len, m);
+    for (std::size_t i = 0; i < m; ++i) {
+      const double inv = 1.0 / len[i];
+      dx[i] *= inv, dy[i] *= inv, dz[i] *= inv;
+      const double along = madd(center.z - oz[i], dz[i], madd(center.y - oy[i], dy[i], (center.x - ox[i]) * dx[i]));
+      const double back = (along - reach) - 1e-6;
+      const double s = back < 0.0 ? back : 0.0;  // never forward
+      ox[i] = madd(s, dx[i], ox[i]), oy[i] = madd(s, dy[i], oy[i]), oz[i] = madd(s, dz[i], oz[i]);
+    }
+    for (std::size_t i = 0; i < m; ++i)
+      out[b + i] = Ray{{static_cast<float>(ox[i]), static_cast<float>(oy[i]), static_cast<float>(oz[i])},
+                       {static_cast<float>(dx[i]), static_cast<float>(dy[i]), static_cast<float>(dz[i])}};
+  }
+}
+
 /// The line through a sample, with its origin moved back outside the scene's bounding sphere.
 inline Ray line_from_outside(const Ray& q, const glm::dvec3& center, double radius) noexcept {
-  const glm::dvec3 o(q.origin), d(glm::normalize(glm::dvec3(q.direction)));
-  const double s = std::min(0.0, glm::dot(center - o, d) - radius * 1.01 - 1e-6);
-  return Ray{glm::vec3(o + s * d), glm::vec3(d)};
+  Ray out;
+  lines_from_outside(&q, 1, center, radius, &out);
+  return out;
+}
+
+/// The rays of the samples (u[i], v[i], s, t) of a two-plane slab (LightField::sample_query's,
+/// into queries) and their lines moved back outside the sphere (center, radius) (into lines):
+/// what the bakers trace, bit for bit as line_from_outside(field.sample_query(...)).
+inline void sample_lines(const TwoPlane& slab, std::uint32_t s, std::uint32_t t, const std::uint32_t* u,
+                         const std::uint32_t* v, std::size_t n, const glm::dvec3& center, double radius, Ray* queries,
+                         Ray* lines) noexcept {
+  slab.decode_grid_fan(s, t, u, v, n, queries);
+  lines_from_outside(queries, n, center, radius, lines);
 }
 
 class ProgressReporter {
@@ -340,6 +381,7 @@ BakeStats bake_into(const Tracer& tracer, std::span<LightField<Code, TwoPlane, C
     BakeStats local;
     std::vector<Ray> lines, queries;
     std::vector<Extents<4>> where;
+    std::vector<std::uint32_t> us, vs;
     std::vector<TraceResult> traced;
     std::size_t si = 0;
     for (std::size_t item = begin; item < end; ++item) {
@@ -359,16 +401,20 @@ BakeStats bake_into(const Tracer& tracer, std::span<LightField<Code, TwoPlane, C
       const auto t_index = static_cast<std::uint32_t>(sp.t0 + r / e[2]);
       const std::uint32_t nv = std::min(block, e[1] - v0);
       where.clear();
+      us.clear();
+      vs.clear();
       for (std::uint32_t u0 = 0; u0 < e[0]; u0 += 4)
         for (std::uint32_t v = v0; v < v0 + nv; ++v)
-          for (std::uint32_t u = u0; u < std::min(u0 + 4, e[0]); ++u) where.push_back({u, v, s_index, t_index});
+          for (std::uint32_t u = u0; u < std::min(u0 + 4, e[0]); ++u) {
+            where.push_back({u, v, s_index, t_index});
+            us.push_back(u);
+            vs.push_back(v);
+          }
       lines.resize(where.size());
       queries.resize(where.size());
       traced.resize(where.size());
-      for (std::size_t i = 0; i < where.size(); ++i) {
-        queries[i] = field.sample_query(where[i]);
-        lines[i] = detail::line_from_outside(queries[i], center, radius);
-      }
+      detail::sample_lines(field.param(), s_index, t_index, us.data(), vs.data(), where.size(), center, radius,
+                           queries.data(), lines.data());
       tracer.trace(lines, traced);
       for (std::size_t i = 0; i < where.size(); ++i) {
         const TraceResult& t = traced[i];

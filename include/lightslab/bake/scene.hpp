@@ -22,11 +22,14 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <memory>
 #include <string>
 #include <utility>
 #include <vector>
+
 
 #include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
@@ -36,6 +39,7 @@
 
 #include "../core/error.hpp"
 #include "../core/mesh.hpp"
+#include "../detail/simd.hpp"
 #include "embree.hpp"
 
 namespace lightslab {
@@ -310,61 +314,93 @@ class Scene {
     b->upper_z = static_cast<float>(g->center.z + g->radius + pad);
   }
 
-  /// The nearest root of |o + t d - c| = r in (tnear, tfar), solved in double with the stable
-  /// quadratic formula (Ray Tracing Gems, ch. 7); NaN when there is none.
-  static double sphere_hit(const detail::SceneGeometry& g, const glm::dvec3& o, const glm::dvec3& d, double tnear,
-                           double tfar) noexcept {
-    const double a = glm::dot(d, d);
-    const glm::dvec3 f = o - g.center;
-    const double b = -glm::dot(f, d);  // t of the closest approach times a
-    const glm::dvec3 l = f + (b / a) * d;  // closest-approach vector, accurate for far origins
-    const double disc = a * (g.radius * g.radius - glm::dot(l, l));
-    if (!(disc >= 0.0)) return std::numeric_limits<double>::quiet_NaN();
-    const double q = b + std::copysign(std::sqrt(disc), b);
-    double t0 = q != 0.0 ? (glm::dot(f, f) - g.radius * g.radius) / q : 0.0;
-    double t1 = q / a;
-    if (t0 > t1) std::swap(t0, t1);
-    if (t0 > tnear && t0 <= tfar) return t0;
-    if (t1 > tnear && t1 <= tfar) return t1;
-    return std::numeric_limits<double>::quiet_NaN();
+  static constexpr unsigned max_packet = 16;
+
+  /// The nearest roots of |o + t d - c| = r in (tnear, tfar) of the valid lanes of a packet of
+  /// N <= 16 rays, solved in double with the stable quadratic formula (Ray Tracing Gems, ch. 7),
+  /// NaN for invalid lanes and misses; and the unnormalized outward normals at them. Written as
+  /// loops over the lanes without branches, so that they vectorize; the square roots are taken by
+  /// detail::sqrt_lanes (std::sqrt may set errno, which keeps a compiler from vectorizing it).
+  /// A lane's root is the same bits in any packet, alone or not.
+  template <class RayN>
+  static void sphere_roots(const detail::SceneGeometry& g, const int* valid, RayN* ray, unsigned N, double* t,
+                           float* nx, float* ny, float* nz) noexcept {
+    const float* org_x = &RTCRayN_org_x(ray, N, 0);
+    const float* org_y = &RTCRayN_org_y(ray, N, 0);
+    const float* org_z = &RTCRayN_org_z(ray, N, 0);
+    const float* dir_x = &RTCRayN_dir_x(ray, N, 0);
+    const float* dir_y = &RTCRayN_dir_y(ray, N, 0);
+    const float* dir_z = &RTCRayN_dir_z(ray, N, 0);
+    const float* tnear = &RTCRayN_tnear(ray, N, 0);
+    const float* tfar = &RTCRayN_tfar(ray, N, 0);
+    const double cx = g.center.x, cy = g.center.y, cz = g.center.z, r = g.radius;
+    alignas(64) double a[max_packet], b[max_packet], c[max_packet], disc[max_packet], root[max_packet];
+    for (unsigned i = 0; i < N; ++i) {
+      const double dx = dir_x[i], dy = dir_y[i], dz = dir_z[i];
+      const double fx = org_x[i] - cx, fy = org_y[i] - cy, fz = org_z[i] - cz;
+      a[i] = dx * dx + dy * dy + dz * dz;
+      b[i] = -(fx * dx + fy * dy + fz * dz);  // t of the closest approach times a
+      const double ba = b[i] / a[i];
+      const double lx = fx + ba * dx, ly = fy + ba * dy, lz = fz + ba * dz;  // closest approach, accurate far out
+      disc[i] = a[i] * (r * r - (lx * lx + ly * ly + lz * lz));
+      c[i] = (fx * fx + fy * fy + fz * fz) - r * r;
+      root[i] = disc[i] >= 0.0 ? disc[i] : 0.0;
+    }
+    detail::sqrt_lanes(root, N);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    for (unsigned i = 0; i < N; ++i) {
+      const double q = b[i] + std::copysign(root[i], b[i]);
+      const double r0 = q != 0.0 ? c[i] / q : 0.0, r1 = q / a[i];
+      const double t0 = r0 > r1 ? r1 : r0, t1 = r0 > r1 ? r0 : r1;
+      const double tn = tnear[i], tf = tfar[i];
+      const double ti = t0 > tn && t0 <= tf ? t0 : (t1 > tn && t1 <= tf ? t1 : nan);
+      t[i] = valid[i] == -1 && disc[i] >= 0.0 ? ti : nan;
+      nx[i] = static_cast<float>(org_x[i] + ti * dir_x[i] - cx);
+      ny[i] = static_cast<float>(org_y[i] + ti * dir_y[i] - cy);
+      nz[i] = static_cast<float>(org_z[i] + ti * dir_z[i] - cz);
+    }
   }
+
 
   static void sphere_intersect(const RTCIntersectFunctionNArguments* args) {
     const auto* g = static_cast<const detail::SceneGeometry*>(args->geometryUserPtr);
-    RTCRayN* ray = RTCRayHitN_RayN(args->rayhit, args->N);
-    RTCHitN* hit = RTCRayHitN_HitN(args->rayhit, args->N);
-    for (unsigned i = 0; i < args->N; ++i) {
-      if (args->valid[i] != -1) continue;
-      const glm::dvec3 o(RTCRayN_org_x(ray, args->N, i), RTCRayN_org_y(ray, args->N, i),
-                         RTCRayN_org_z(ray, args->N, i));
-      const glm::dvec3 d(RTCRayN_dir_x(ray, args->N, i), RTCRayN_dir_y(ray, args->N, i),
-                         RTCRayN_dir_z(ray, args->N, i));
-      const double t = sphere_hit(*g, o, d, RTCRayN_tnear(ray, args->N, i), RTCRayN_tfar(ray, args->N, i));
-      if (!(t == t)) continue;
-      const glm::dvec3 n = o + t * d - g->center;
-      RTCRayN_tfar(ray, args->N, i) = static_cast<float>(t);
-      RTCHitN_Ng_x(hit, args->N, i) = static_cast<float>(n.x);
-      RTCHitN_Ng_y(hit, args->N, i) = static_cast<float>(n.y);
-      RTCHitN_Ng_z(hit, args->N, i) = static_cast<float>(n.z);
-      RTCHitN_u(hit, args->N, i) = 0.0f;
-      RTCHitN_v(hit, args->N, i) = 0.0f;
-      RTCHitN_primID(hit, args->N, i) = args->primID;
-      RTCHitN_geomID(hit, args->N, i) = args->geomID;
-      RTCHitN_instID(hit, args->N, i, 0) = args->context->instID[0];
+    const unsigned N = args->N;
+    if (N > max_packet) abort_unexpected_packet(N);
+    RTCRayN* ray = RTCRayHitN_RayN(args->rayhit, N);
+    RTCHitN* hit = RTCRayHitN_HitN(args->rayhit, N);
+    alignas(64) double t[max_packet];
+    alignas(64) float nx[max_packet], ny[max_packet], nz[max_packet];
+    sphere_roots(*g, args->valid, ray, N, t, nx, ny, nz);
+    for (unsigned i = 0; i < N; ++i) {
+      if (!(t[i] == t[i])) continue;
+      RTCRayN_tfar(ray, N, i) = static_cast<float>(t[i]);
+      RTCHitN_Ng_x(hit, N, i) = nx[i];
+      RTCHitN_Ng_y(hit, N, i) = ny[i];
+      RTCHitN_Ng_z(hit, N, i) = nz[i];
+      RTCHitN_u(hit, N, i) = 0.0f;
+      RTCHitN_v(hit, N, i) = 0.0f;
+      RTCHitN_primID(hit, N, i) = args->primID;
+      RTCHitN_geomID(hit, N, i) = args->geomID;
+      RTCHitN_instID(hit, N, i, 0) = args->context->instID[0];
     }
   }
 
   static void sphere_occluded(const RTCOccludedFunctionNArguments* args) {
     const auto* g = static_cast<const detail::SceneGeometry*>(args->geometryUserPtr);
-    for (unsigned i = 0; i < args->N; ++i) {
-      if (args->valid[i] != -1) continue;
-      const glm::dvec3 o(RTCRayN_org_x(args->ray, args->N, i), RTCRayN_org_y(args->ray, args->N, i),
-                         RTCRayN_org_z(args->ray, args->N, i));
-      const glm::dvec3 d(RTCRayN_dir_x(args->ray, args->N, i), RTCRayN_dir_y(args->ray, args->N, i),
-                         RTCRayN_dir_z(args->ray, args->N, i));
-      const double t = sphere_hit(*g, o, d, RTCRayN_tnear(args->ray, args->N, i), RTCRayN_tfar(args->ray, args->N, i));
-      if (t == t) RTCRayN_tfar(args->ray, args->N, i) = -std::numeric_limits<float>::infinity();
-    }
+    const unsigned N = args->N;
+    if (N > max_packet) abort_unexpected_packet(N);
+    alignas(64) double t[max_packet];
+    alignas(64) float nx[max_packet], ny[max_packet], nz[max_packet];
+    sphere_roots(*g, args->valid, args->ray, N, t, nx, ny, nz);
+    for (unsigned i = 0; i < N; ++i)
+      if (t[i] == t[i]) RTCRayN_tfar(args->ray, N, i) = -std::numeric_limits<float>::infinity();
+  }
+
+  // Embree passes packets of at most 16 rays (its widest); anything else is a broken contract
+  // that must not write past the buffers (an exception cannot cross Embree's C frames).
+  [[noreturn]] static void abort_unexpected_packet(unsigned N) noexcept {
+    std::fprintf(stderr, "lightslab: Embree called a user geometry with a packet of %u rays (at most 16 expected)\n", N);
+    std::abort();
   }
 
   EmbreeDevice device_;

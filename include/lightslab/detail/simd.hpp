@@ -44,6 +44,27 @@ inline float madd(float a, float b, float c) noexcept {
 #endif
 }
 
+/// The double twin of madd, for double lanes written as plain loops (which compilers vectorize).
+inline double madd(double a, double b, double c) noexcept {
+#if defined(__FMA__)
+  return std::fma(a, b, c);
+#else
+  return a * b + c;
+#endif
+}
+
+/// x[i] = std::sqrt(x[i]) for i < n, several at a time where the target has the instructions
+/// (a loop calling std::sqrt does not vectorize: it may set errno). The same IEEE square roots.
+inline void sqrt_lanes(double* x, std::size_t n) noexcept {
+  std::size_t i = 0;
+#if defined(__AVX512F__)
+  for (; i + 8 <= n; i += 8) _mm512_storeu_pd(x + i, _mm512_maskz_sqrt_pd(0xFF, _mm512_loadu_pd(x + i)));
+#elif defined(__AVX__) && defined(__FMA__)
+  for (; i + 4 <= n; i += 4) _mm256_storeu_pd(x + i, _mm256_sqrt_pd(_mm256_loadu_pd(x + i)));
+#endif
+  for (; i < n; ++i) x[i] = std::sqrt(x[i]);
+}
+
 /// Correctly rounded square root (lane-wise for a vector): the same result on both sides.
 inline float sqrt_of(float x) noexcept { return std::sqrt(x); }
 /// |x| (lane-wise for a vector: the sign bit cleared).

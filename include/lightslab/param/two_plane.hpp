@@ -204,19 +204,58 @@ class TwoPlane {
 
   /// World position of the (s,t) point and the (u,v) point of coordinates c.
   glm::vec3 st_point(const glm::vec4& c) const noexcept {
-    return frame_.to_world_point({st_.min.x + c.z * st_size_.x, st_.min.y + c.w * st_size_.y, st_.z});
+    return world_point(detail::madd(c.z, st_size_.x, st_.min.x), detail::madd(c.w, st_size_.y, st_.min.y), st_.z);
   }
   glm::vec3 uv_point(const glm::vec4& c) const noexcept {
-    return frame_.to_world_point({uv_.min.x + c.x * uv_size_.x, uv_.min.y + c.y * uv_size_.y, uv_.z});
+    return world_point(detail::madd(c.x, uv_size_.x, uv_.min.x), detail::madd(c.y, uv_size_.y, uv_.min.y), uv_.z);
   }
 
   Ray decode(const glm::vec4& coord) const noexcept {
     const glm::vec4 c = readable(coord);
     const glm::vec3 ps = st_point(c);
     const glm::vec3 v = uv_point(c) - ps;
-    const float l2 = glm::dot(v, v);
-    if (l2 >= 0x1p-100f && l2 <= 0x1p100f && all_finite(ps)) return {ps, glm::normalize(v)};
+    const float l2 = detail::madd(v.z, v.z, detail::madd(v.y, v.y, v.x * v.x));
+    if (l2 >= 0x1p-100f && l2 <= 0x1p100f && all_finite(ps)) return {ps, v * (1.0f / std::sqrt(l2))};
     return decode_precise(c);  // a slab far below or above unit size, or extrapolated far out
+  }
+
+  /// decode(from_grid(g_i)) of the n grid points g_i = (u[i], v[i], s, t), which share one (s,t)
+  /// point (the rays of one eye point: a baker's lines), bit for bit, several lanes at a time
+  /// (detail/simd.hpp).
+  void decode_grid_fan(std::uint32_t s, std::uint32_t t, const std::uint32_t* u, const std::uint32_t* v, std::size_t n,
+                       Ray* out) const noexcept {
+    std::size_t i = 0;
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    constexpr std::size_t W = detail::block_lanes;
+    using detail::f32xN;
+    using detail::splat;
+    const glm::vec3 ps = st_point(from_grid({0.0f, 0.0f, static_cast<float>(s), static_cast<float>(t)}));
+    if (all_finite(ps)) {
+      const std::uint32_t nu = uv_.resolution.x, nv = uv_.resolution.y;
+      for (; i + W <= n; i += W) {
+        float gu[W], gv[W];
+        for (std::size_t k = 0; k < W; ++k) gu[k] = static_cast<float>(u[i + k]), gv[k] = static_cast<float>(v[i + k]);
+        const f32xN cu = nu > 1 ? detail::load(gu) / static_cast<float>(nu - 1) : splat(0.5f);
+        const f32xN cv = nv > 1 ? detail::load(gv) / static_cast<float>(nv - 1) : splat(0.5f);
+        const f32xN x = detail::madd(cu, splat(uv_size_.x), splat(uv_.min.x));
+        const f32xN y = detail::madd(cv, splat(uv_size_.y), splat(uv_.min.y));
+        auto world = [&](int k) {
+          return detail::madd(splat(uv_.z), splat(frame_.z[k]),
+                              detail::madd(y, splat(frame_.y[k]), detail::madd(x, splat(frame_.x[k]), splat(frame_.origin[k]))));
+        };
+        const f32xN vx = world(0) - ps.x, vy = world(1) - ps.y, vz = world(2) - ps.z;
+        const f32xN l2 = detail::madd(vz, vz, detail::madd(vy, vy, vx * vx));
+        const f32xN inv = splat(1.0f) / detail::sqrt_of(l2);
+        const f32xN dx = vx * inv, dy = vy * inv, dz = vz * inv;
+        const auto ok = (l2 >= 0x1p-100f) & (l2 <= 0x1p100f);
+        for (std::size_t k = 0; k < W; ++k)
+          out[i + k] = ok[k] ? Ray{ps, {dx[k], dy[k], dz[k]}}
+                             : decode(from_grid({gu[k], gv[k], static_cast<float>(s), static_cast<float>(t)}));
+      }
+    }
+#endif
+    for (; i < n; ++i)
+      out[i] = decode(from_grid({static_cast<float>(u[i]), static_cast<float>(v[i]), static_cast<float>(s), static_cast<float>(t)}));
   }
 
   glm::vec4 to_grid(const glm::vec4& c) const noexcept { return c * grid_scale_; }
@@ -277,6 +316,15 @@ class TwoPlane {
     }
     if (dl.z * direction_sign_ < 0.0f) e.status = QueryStatus::backward;
     else e.status = inside ? QueryStatus::ok : QueryStatus::outside;
+  }
+
+  /// frame_.to_world_point({x, y, z}) through detail::madd (so that decode and decode_grid_fan
+  /// round identically).
+  glm::vec3 world_point(float x, float y, float z) const noexcept {
+    auto c = [&](int k) {
+      return detail::madd(z, frame_.z[k], detail::madd(y, frame_.y[k], detail::madd(x, frame_.x[k], frame_.origin[k])));
+    };
+    return {c(0), c(1), c(2)};
   }
 
   /// Frame-local components of a world vector: dot products with the axes, multiply-adds
