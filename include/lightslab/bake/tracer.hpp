@@ -43,6 +43,7 @@
 
 #include "../core/error.hpp"
 #include "../core/ray.hpp"
+#include "../detail/simd.hpp"
 #include "scene.hpp"
 
 namespace lightslab {
@@ -173,7 +174,7 @@ class Tracer {
     std::uint32_t inside = RTC_INVALID_GEOMETRY_ID;
     bool active = false;
     bool grazing_entry = false;  // the last interaction entered a surface at a tangent
-    // The path as it was before that tangent entry, to undo it (see step()).
+    // The path as it was before that tangent entry, to undo it (see begin_step()).
     struct {
       glm::vec3 d{0.0f}, last_point{0.0f};
       float transmittance = 1.0f;
@@ -234,8 +235,10 @@ class Tracer {
       rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
       rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
       rtcIntersect1(scene_->handle(), &ctx, &rh);
-      step(s, rh.hit.geomID, rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v,
-           glm::vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+      Hit h;
+      if (begin_step(s, rh.hit.geomID, rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v,
+                     glm::vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z), h))
+        interact(&h, 1);
     }
   }
 
@@ -255,9 +258,22 @@ class Tracer {
     }
   }
 
-  /// One segment's outcome: the hit (or miss) of the ray (s.o, s.d).
-  void step(State& s, unsigned geom_id, float t, unsigned prim, float u, float v,
-            [[maybe_unused]] const glm::vec3& embree_ng) const {
+  /// One surface interaction between the phases of a segment's outcome (begin_step, interact).
+  struct Hit {
+    State* s = nullptr;
+    const detail::SceneGeometry* g = nullptr;
+    unsigned geom_id = 0;
+    bool on_edge = false;         // mesh: within edge_barycentric of an edge or vertex
+    float t = 0.0f;               // Embree's hit distance
+    glm::vec3 embree_ng{0.0f};    // Embree's geometric normal (sphere: its fallback)
+    glm::vec3 p{0.0f}, ng{0.0f}, ns{0.0f};  // the point, the outward geometric and shading normals
+  };
+
+  /// The first phase of a segment's outcome (the hit or miss of the ray (s.o, s.d)): counts the
+  /// segment, ends the path at a miss or at the interaction limit (false), else fills h with
+  /// the surface: a mesh's point and normals here, a sphere's by refine_spheres.
+  bool begin_step(State& s, unsigned geom_id, float t, unsigned prim, float u, float v, const glm::vec3& embree_ng,
+                  Hit& h) const {
     if (s.result.segments < 0xFFFF) ++s.result.segments;
     if (geom_id == RTC_INVALID_GEOMETRY_ID) {
       if (s.inside != RTC_INVALID_GEOMETRY_ID) {
@@ -268,58 +284,180 @@ class Tracer {
         // the mesh is open.
         if (!s.grazing_entry) {
           finish(s, PathEnd::leak);
-          return;
+          return false;
         }
         undo_touch(s);
         finish(s, s.result.interactions == 0 ? PathEnd::miss : PathEnd::exit);
       } else
         finish(s, s.result.interactions == 0 ? PathEnd::miss : PathEnd::exit);
-      return;
+      return false;
     }
     if (s.result.interactions >= options_.max_interactions || s.result.segments > 2 * options_.max_interactions + 64) {
       finish(s, PathEnd::bounce_limit);
-      return;
+      return false;
     }
     const detail::SceneGeometry& g = scene_->geometry(geom_id);
-    glm::vec3 p, ng, ns;
-    if (g.shape == detail::SceneGeometry::Shape::sphere) {
-      // Embree hands back t in float; refine the point in double and put it on the sphere.
-      const glm::dvec3 od(s.o), dd(s.d);
-      glm::dvec3 pd = od + double(t) * dd;
-      const glm::dvec3 rel = pd - g.center;
-      const double lr = glm::length(rel);
-      const glm::dvec3 nd = lr > 0.0 ? rel / lr : glm::dvec3(glm::normalize(embree_ng));
-      pd = g.center + g.radius * nd;
-      p = glm::vec3(pd);
-      ng = glm::vec3(nd);  // outward
-      ns = ng;
+    h.s = &s;
+    h.g = &g;
+    h.geom_id = geom_id;
+    h.t = t;
+    h.embree_ng = embree_ng;
+    h.on_edge = false;
+    if (g.shape == detail::SceneGeometry::Shape::sphere) return true;  // refine_spheres
+    const glm::vec4 plane = g.planes[prim];
+    h.ng = glm::vec3(plane);
+    // The float t puts the point slightly off the plane: project it back (one Newton step).
+    h.p = s.o + t * s.d;
+    h.p -= (glm::dot(h.p, h.ng) + plane.w) * h.ng;
+    if (!g.normals.empty()) {
+      const auto& tri = g.triangles[prim];
+      glm::vec3 ns = (1.0f - u - v) * g.normals[tri[0]] + u * g.normals[tri[1]] + v * g.normals[tri[2]];
+      const float ls = glm::length(ns);
+      ns = ls > 0.0f ? ns / ls : h.ng;
+      if (glm::dot(ns, h.ng) <= 0.0f) ns = h.ng;
+      h.ns = ns;
     } else {
-      const glm::vec4 plane = g.planes[prim];
-      ng = glm::vec3(plane);
-      // The float t puts the point slightly off the plane: project it back (one Newton step).
-      p = s.o + t * s.d;
-      p -= (glm::dot(p, ng) + plane.w) * ng;
-      if (!g.normals.empty()) {
-        const auto& tri = g.triangles[prim];
-        ns = (1.0f - u - v) * g.normals[tri[0]] + u * g.normals[tri[1]] + v * g.normals[tri[2]];
-        const float ls = glm::length(ns);
-        ns = ls > 0.0f ? ns / ls : ng;
-        if (glm::dot(ns, ng) <= 0.0f) ns = ng;
-      } else {
-        ns = ng;
+      h.ns = h.ng;
+    }
+    h.on_edge = std::min({u, v, 1.0f - u - v}) < edge_barycentric;
+    return true;
+  }
+
+  /// Embree hands a sphere's t back in float: the points of the hits on spheres are refined in
+  /// double and put on their spheres, lane by lane in loops that vectorize.
+  static void refine_spheres(Hit* h, std::size_t n) noexcept {
+    constexpr std::size_t W = packet_size;
+    std::size_t at[W], m = 0;
+    for (std::size_t k = 0; k < n; ++k)
+      if (h[k].g->shape == detail::SceneGeometry::Shape::sphere) at[m++] = k;
+    if (m == 0) return;
+    struct {
+      double x[W], y[W], z[W], cx[W], cy[W], cz[W], r[W], len[W];
+    } a;
+    for (std::size_t i = 0; i < m; ++i) {
+      const Hit& hi = h[at[i]];
+      const glm::vec3 &o = hi.s->o, &d = hi.s->d;
+      a.cx[i] = hi.g->center.x, a.cy[i] = hi.g->center.y, a.cz[i] = hi.g->center.z, a.r[i] = hi.g->radius;
+      const double t = hi.t;
+      a.x[i] = detail::madd(t, double(d.x), double(o.x)) - a.cx[i];  // relative to the centre
+      a.y[i] = detail::madd(t, double(d.y), double(o.y)) - a.cy[i];
+      a.z[i] = detail::madd(t, double(d.z), double(o.z)) - a.cz[i];
+    }
+    for (std::size_t i = 0; i < m; ++i) a.len[i] = detail::madd(a.z[i], a.z[i], detail::madd(a.y[i], a.y[i], a.x[i] * a.x[i]));
+    detail::sqrt_lanes(a.len, m);
+    for (std::size_t i = 0; i < m; ++i) {
+      const double l = a.len[i] > 0.0 ? a.len[i] : 1.0;
+      a.x[i] /= l, a.y[i] /= l, a.z[i] /= l;
+    }
+    for (std::size_t i = 0; i < m; ++i) {
+      Hit& hi = h[at[i]];
+      glm::dvec3 nd(a.x[i], a.y[i], a.z[i]);
+      if (!(a.len[i] > 0.0)) nd = glm::dvec3(glm::normalize(hi.embree_ng));  // the centre itself
+      hi.ng = glm::vec3(nd);  // outward
+      hi.ns = hi.ng;
+      hi.p = glm::vec3(detail::madd(a.r[i], nd.x, a.cx[i]), detail::madd(a.r[i], nd.y, a.cy[i]),
+                       detail::madd(a.r[i], nd.z, a.cz[i]));
+    }
+  }
+
+  /// The refraction and reflection arithmetic of up to packet_size interactions, lane by lane in
+  /// loops that vectorize (through detail::madd and sqrt_lanes, so that a lane's results are the
+  /// same bits in a packet as alone): the normals facing the ray, the first-surface mirror
+  /// direction, the exact Fresnel reflectance (as fresnel_dielectric) and the refracted direction.
+  struct Lanes {
+    static constexpr std::size_t W = packet_size;
+    // in: the unit ray direction, the outward geometric and shading normals, the index of refraction
+    float dx[W], dy[W], dz[W], gx[W], gy[W], gz[W], sx[W], sy[W], sz[W], ior[W];
+    // out: dot(d, ng); the shading normal facing the ray (the geometric one where the shading
+    // normal faces away); normalize(reflect(d, nsf)); -dot(d, nsf); F; cos of the refracted
+    // angle (0 past the critical angle); the refracted direction (where F < 1)
+    float dn[W], fx[W], fy[W], fz[W], rx[W], ry[W], rz[W], cos_i[W], F[W], cos_t[W], tx[W], ty[W], tz[W];
+    // between the loops
+    float rl[W], ct[W], tl[W], eta[W], n1[W], n2[W], ci[W];
+
+    void compute(std::size_t n) noexcept {
+      using detail::madd;
+      for (std::size_t i = 0; i < n; ++i) {
+        const float d0 = dx[i], d1 = dy[i], d2 = dz[i];
+        const float ndot = madd(d2, gz[i], madd(d1, gy[i], d0 * gx[i]));
+        dn[i] = ndot;
+        const bool ent = ndot < 0.0f;
+        const float gf0 = ent ? gx[i] : -gx[i], gf1 = ent ? gy[i] : -gy[i], gf2 = ent ? gz[i] : -gz[i];
+        float f0 = ent ? sx[i] : -sx[i], f1 = ent ? sy[i] : -sy[i], f2 = ent ? sz[i] : -sz[i];
+        const bool away = madd(f2, d2, madd(f1, d1, f0 * d0)) >= 0.0f;
+        f0 = away ? gf0 : f0, f1 = away ? gf1 : f1, f2 = away ? gf2 : f2;
+        fx[i] = f0, fy[i] = f1, fz[i] = f2;
+        const float dd = madd(d2, f2, madd(d1, f1, d0 * f0));
+        const float two = 2.0f * dd;
+        const float r0 = madd(-two, f0, d0), r1 = madd(-two, f1, d1), r2 = madd(-two, f2, d2);
+        rx[i] = r0, ry[i] = r1, rz[i] = r2;
+        rl[i] = madd(r2, r2, madd(r1, r1, r0 * r0));
+        cos_i[i] = -dd;
+        const float c = -dd < 0.0f ? 0.0f : (-dd > 1.0f ? 1.0f : -dd);
+        ci[i] = c;
+        const float a = ent ? 1.0f : ior[i], b = ent ? ior[i] : 1.0f;
+        n1[i] = a, n2[i] = b;
+        const float e = a / b;
+        eta[i] = e;
+        const float k = madd(-c, c, 1.0f);
+        const float sin2_t = e * e * (k > 0.0f ? k : 0.0f);
+        ct[i] = sin2_t >= 1.0f ? 0.0f : 1.0f - sin2_t;
+        F[i] = sin2_t >= 1.0f ? 1.0f : 0.0f;  // 1: past the critical angle
+      }
+      detail::sqrt_lanes(rl, n);
+      detail::sqrt_lanes(ct, n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const float inv = 1.0f / rl[i];
+        rx[i] *= inv, ry[i] *= inv, rz[i] *= inv;
+        const float c = ci[i], t = ct[i], a = n1[i], b = n2[i];
+        const float rs = madd(a, c, -(b * t)) / madd(a, c, b * t);
+        const float rp = madd(b, c, -(a * t)) / madd(b, c, a * t);
+        F[i] = F[i] >= 1.0f ? 1.0f : 0.5f * madd(rs, rs, rp * rp);
+        cos_t[i] = t;
+        const float e = eta[i], k = madd(e, cos_i[i], -t);
+        const float t0 = madd(k, fx[i], e * dx[i]), t1 = madd(k, fy[i], e * dy[i]), t2 = madd(k, fz[i], e * dz[i]);
+        tx[i] = t0, ty[i] = t1, tz[i] = t2;
+        tl[i] = madd(t2, t2, madd(t1, t1, t0 * t0));
+      }
+      detail::sqrt_lanes(tl, n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const float inv = 1.0f / tl[i];
+        tx[i] *= inv, ty[i] *= inv, tz[i] *= inv;
       }
     }
-    const float dn = glm::dot(s.d, ng);
+  };
+
+  /// The rest of n segments' outcomes (after begin_step): spheres refined, the arithmetic of the
+  /// interactions lane by lane (Lanes), then each path's bookkeeping (apply).
+  void interact(Hit* h, std::size_t n) const {
+    refine_spheres(h, n);
+    Lanes L;
+    for (std::size_t k = 0; k < n; ++k) {
+      const glm::vec3& d = h[k].s->d;
+      L.dx[k] = d.x, L.dy[k] = d.y, L.dz[k] = d.z;
+      L.gx[k] = h[k].ng.x, L.gy[k] = h[k].ng.y, L.gz[k] = h[k].ng.z;
+      L.sx[k] = h[k].ns.x, L.sy[k] = h[k].ns.y, L.sz[k] = h[k].ns.z;
+      L.ior[k] = h[k].g->material.ior[options_.channel];
+    }
+    L.compute(n);
+    for (std::size_t k = 0; k < n; ++k) apply(h[k], L, k);
+  }
+
+  /// One interaction's bookkeeping, from its lane k of L.
+  void apply(const Hit& h, const Lanes& L, std::size_t k) const {
+    State& s = *h.s;
+    const detail::SceneGeometry& g = *h.g;
+    const glm::vec3 p = h.p;
+    const float dn = L.dn[k];
     const bool entering = dn < 0.0f;
     // Normals facing the incoming ray.
-    const glm::vec3 ngf = entering ? ng : -ng;
-    glm::vec3 nsf = entering ? ns : -ns;
-    if (glm::dot(nsf, s.d) >= 0.0f) nsf = ngf;
+    const glm::vec3 ngf = entering ? h.ng : -h.ng;
+    const glm::vec3 nsf(L.fx[k], L.fy[k], L.fz[k]);
 
     const bool first = s.result.interactions == 0;
-    const bool on_edge = g.shape == detail::SceneGeometry::Shape::mesh && std::min({u, v, 1.0f - u - v}) < edge_barycentric;
-    const bool touch = std::abs(dn) < grazing_cos || on_edge;
+    const bool touch = std::abs(dn) < grazing_cos || h.on_edge;
     const float eps = offset(p);
+    const unsigned geom_id = h.geom_id;
     if (!g.material.is_mirror() && touch && (entering ? s.inside != RTC_INVALID_GEOMETRY_ID : s.inside != geom_id)) {
       // A tangent touch at a silhouette edge or vertex, seen from the side the ray is already on
       // (e.g. the back face below a rim vertex): the ray passes the point unchanged.
@@ -347,16 +485,16 @@ class Tracer {
     }
     const float ior = g.material.ior[options_.channel];
     const float n1 = entering ? 1.0f : ior, n2 = entering ? ior : 1.0f;
-    const glm::vec3 r = glm::normalize(reflect_direction(s.d, nsf));
-    float cos_t = 0.0f;
-    float cos_i = -glm::dot(s.d, nsf);
-    float F = fresnel_dielectric(cos_i, n1, n2, &cos_t);
+    const glm::vec3 r(L.rx[k], L.ry[k], L.rz[k]);
+    float cos_t = L.cos_t[k];
+    float cos_i = L.cos_i[k];
+    float F = L.F[k];
     glm::vec3 tdir{0.0f};
     bool tir = F >= 1.0f;
     if (!tir) {
-      const float eta = n1 / n2;
-      tdir = glm::normalize(eta * s.d + (eta * cos_i - cos_t) * nsf);
+      tdir = glm::vec3(L.tx[k], L.ty[k], L.tz[k]);
       if (glm::dot(tdir, ngf) >= 0.0f) {  // the shading normal sent it back: use the true surface
+        const float eta = n1 / n2;
         cos_i = -glm::dot(s.d, ngf);
         F = fresnel_dielectric(cos_i, n1, n2, &cos_t);
         tir = F >= 1.0f;
@@ -433,11 +571,14 @@ class Tracer {
       }
       if (!any) break;
       rtcIntersect16(valid, scene_->handle(), &ctx, &rh);
+      std::array<Hit, packet_size> hits;
+      std::size_t nh = 0;
       for (std::size_t i = 0; i < n; ++i) {
         if (!valid[i]) continue;
-        step(st[i], rh.hit.geomID[i], rh.ray.tfar[i], rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
-             glm::vec3(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]));
+        nh += begin_step(st[i], rh.hit.geomID[i], rh.ray.tfar[i], rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
+                         glm::vec3(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]), hits[nh]);
       }
+      interact(hits.data(), nh);
       // In triangle scenes the paths diverge after the coherent first segment, and Embree's
       // single-ray traversal is then faster than half-empty packets (measured in bench/bake_bench).
       if (!whole_paths) {
