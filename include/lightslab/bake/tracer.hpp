@@ -547,6 +547,13 @@ class Tracer {
     ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     alignas(64) RTCRayHit16 rh;
     alignas(64) int valid[packet_size];
+    for (std::size_t i = 0; i < packet_size; ++i) {  // the fields Embree only reads
+      rh.ray.tnear[i] = 0.0f;
+      rh.ray.time[i] = 0.0f;
+      rh.ray.mask[i] = ~0u;
+      rh.ray.id[i] = static_cast<unsigned>(i);
+      rh.ray.flags[i] = 0;
+    }
     for (;;) {
       bool any = false;
       for (std::size_t i = 0; i < packet_size; ++i) {
@@ -560,12 +567,7 @@ class Tracer {
         rh.ray.dir_x[i] = a ? s.d.x : 0.0f;
         rh.ray.dir_y[i] = a ? s.d.y : 0.0f;
         rh.ray.dir_z[i] = a ? s.d.z : 1.0f;
-        rh.ray.tnear[i] = 0.0f;
         rh.ray.tfar[i] = a ? std::numeric_limits<float>::infinity() : -1.0f;
-        rh.ray.time[i] = 0.0f;
-        rh.ray.mask[i] = ~0u;
-        rh.ray.id[i] = static_cast<unsigned>(i);
-        rh.ray.flags[i] = 0;
         rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
         rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
       }
