@@ -342,7 +342,7 @@ struct Object {
   ls::Scene scene;
   std::unique_ptr<ls::Tracer> tracer;
   std::unique_ptr<PlainScene> plain;
-  std::unique_ptr<ls::LightField<Code, ls::TwoPlane>> field;  // the slab; only for sample_query
+  std::unique_ptr<ls::LightField<Code, ls::TwoPlane>> field;  // the slab: its lines, and BM_bake_library's output
   glm::dvec3 center{0.0};
   double radius = 1.0;
   std::vector<glm::vec3> plain_out;  // per line (plain bake) / per pixel (plain frame)
@@ -486,10 +486,13 @@ void BM_bake_library(benchmark::State& state) {
   ls::BakeOptions options;
   options.exec = ls::Parallel{.threads = kThreads};
   std::uint64_t segments = 0;
+  // Into a field held across iterations (bake_into), as the plain loop writes into a held buffer:
+  // both sides trace and store, neither allocates.
   for (auto _ : state) {
-    auto r = ls::bake<Code>(*ob.tracer, ob.field->param(), options);
-    segments = r.stats.segments;
-    benchmark::DoNotOptimize(r.slabs[0].storage().data());
+    const auto stats = ls::bake_into(*ob.tracer, std::span<ls::LightField<Code, ls::TwoPlane>>(ob.field.get(), 1), options);
+    segments = stats.segments;
+    benchmark::DoNotOptimize(ob.field->storage().data());
+    benchmark::ClobberMemory();
   }
   set_counters(state, "BM_bake_library/object:" + std::to_string(state.range(0)), segments, ob.lines());
 }
