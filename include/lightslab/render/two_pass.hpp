@@ -309,7 +309,8 @@ class TwoPassRenderer {
     std::size_t nbg = 0, nobj = 0;
     for (std::size_t i = c0; i < c1; ++i) {
       const bool ok = ch.refr_status[cc][i - b] == QueryStatus::ok;
-      float c = ok ? ch.refr[cc][i - b].coverage : 0.0f;
+      const float looked_up = ch.refr[cc][i - b].coverage;  // read either way: a select, not a branch
+      float c = ok ? looked_up : 0.0f;
       if constexpr (std::same_as<Silhouette, silhouette::Hard>) c = c >= silhouette_.threshold && c > 0.0f ? 1.0f : 0.0f;
       cov[i] = c;
       bg_idx[nbg] = obj_idx[nobj] = static_cast<std::uint32_t>(i);  // kept where it belongs (branch-free)
@@ -334,11 +335,15 @@ class TwoPassRenderer {
     glm::vec3* pixels = frame_.pixels.data();
     {
       env_value bg[pass2_chunk];
+      env_value* out = bg;
+      if constexpr (std::same_as<env_value, glm::vec3>)
+        if (nbg == c1 - c0) out = pixels + c0;  // all background (bg_idx[k] = c0 + k): no scatter
       if constexpr (ray_codes)
-        listed(bg_idx, nbg, [&](std::size_t i) { return ch.rays[i - b]; }, by_query(env_), bg);
+        listed(bg_idx, nbg, [&](std::size_t i) { return ch.rays[i - b]; }, by_query(env_), out);
       else
-        listed(bg_idx, nbg, [&](std::size_t i) { return ch.rays[i - b].direction; }, by_query(env_), bg);
-      for (std::size_t k = 0; k < nbg; ++k) pixels[bg_idx[k]] = bg[k];
+        listed(bg_idx, nbg, [&](std::size_t i) { return ch.rays[i - b].direction; }, by_query(env_), out);
+      if (out == bg)
+        for (std::size_t k = 0; k < nbg; ++k) pixels[bg_idx[k]] = bg[k];
     }
     if (nobj == 0) return;
     // The object's values, k-th for the k-th pixel of obj_idx.
