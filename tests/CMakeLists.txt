@@ -81,7 +81,7 @@ if(_lightslab_unit_suites)
     _lightslab_add_suite(lightslab_simd_tests simd unit)
     target_compile_options(lightslab_simd_tests PRIVATE -mavx2 -mfma -mf16c)
     # With AVX-512 the batch lookups' setup runs 16 lanes at once (detail/simd.hpp): the kernels'
-    # and the batch lookups' bit-identity tests (and the two-plane fan decode's) again, built with -mavx512f, where the building
+    # and the batch lookups' bit-identity tests (and the fan decode's and sqrt_lanes') again, built with -mavx512f, where the building
     # machine can run them (the binary may use AVX-512 anywhere, so no run-time skip is possible).
     check_cxx_compiler_flag("-mavx512f -mavx2 -mfma -mf16c" LIGHTSLAB_CXX_HAS_AVX512_FLAGS)
     set(_host_avx512 OFF)
@@ -95,7 +95,7 @@ if(_lightslab_unit_suites)
       _lightslab_add_suite(lightslab_simd512_tests simd simd512 SOURCES
         "${CMAKE_CURRENT_SOURCE_DIR}/simd/quad_kernel_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/simd/env_kernel_test.cpp"
         "${CMAKE_CURRENT_SOURCE_DIR}/unit/batch_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/block_paths_test.cpp"
-        "${CMAKE_CURRENT_SOURCE_DIR}/unit/two_plane_test.cpp")
+        "${CMAKE_CURRENT_SOURCE_DIR}/unit/two_plane_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/lanes_test.cpp")
       target_compile_options(lightslab_simd512_tests PRIVATE -mavx512f -mavx2 -mfma -mf16c)
     else()
       message(STATUS "lightslab: skipping the AVX-512 batch tests (no -mavx512f, or this machine has no AVX-512)")

@@ -1,0 +1,72 @@
+// SPDX-License-Identifier: MIT
+// detail::sqrt_lanes and detail::madd (detail/simd.hpp), the building blocks of the loops over a
+// packet's lanes (the tracer's arithmetic, the sphere's roots, the bakers' line setup): the
+// square roots are std::sqrt's bit for bit (positive, zero, negative zero, subnormal, huge,
+// infinite, NaN and negative inputs) at every count across the vector widths, and madd is fused
+// exactly when the target has FMA. Also built into the AVX-512 suite.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include <lightslab/detail/simd.hpp>
+
+#include "support/random.hpp"
+
+namespace {
+
+template <class T>
+std::vector<T> hard_values(lightslab::test::Rng& rng, std::size_t n) {
+  using L = std::numeric_limits<T>;
+  const T special[] = {T(0), -T(0), T(1), T(2), T(0.25), L::denorm_min(), L::min(), L::max(), L::infinity(),
+                       -L::infinity(), L::quiet_NaN(), -T(1), -L::denorm_min(), T(1) + L::epsilon()};
+  std::vector<T> v;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i % 3 == 0) v.push_back(special[(i / 3) % (sizeof special / sizeof special[0])]);
+    else v.push_back(static_cast<T>(std::ldexp(rng.uniform(0.5, 1.0), static_cast<int>(rng.integer(-60, 60)))));
+  }
+  return v;
+}
+
+template <class T>
+void expect_sqrt_lanes_is_std_sqrt(const char* name) {
+  SCOPED_TRACE(name);
+  using Bits = std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>;
+  lightslab::test::Rng rng(std::string("Lanes.SqrtLanesIsStdSqrt.") + name);
+  SCOPED_TRACE(lightslab::test::seed_trace());
+  for (std::size_t n : {0u, 1u, 3u, 4u, 7u, 8u, 9u, 15u, 16u, 17u, 33u, 64u}) {
+    const std::vector<T> in = hard_values<T>(rng, n);
+    std::vector<T> out = in;
+    lightslab::detail::sqrt_lanes(out.data(), n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const T want = std::sqrt(in[i]);
+      if (std::isnan(want)) {
+        EXPECT_TRUE(std::isnan(out[i])) << "n " << n << " lane " << i << " input " << in[i];
+      } else {
+        EXPECT_EQ(std::bit_cast<Bits>(out[i]), std::bit_cast<Bits>(want)) << "n " << n << " lane " << i << " input " << in[i];
+      }
+    }
+  }
+}
+
+}  // namespace
+
+TEST(Lanes, SqrtLanesIsStdSqrtForFloat) { expect_sqrt_lanes_is_std_sqrt<float>("float"); }
+TEST(Lanes, SqrtLanesIsStdSqrtForDouble) { expect_sqrt_lanes_is_std_sqrt<double>("double"); }
+
+TEST(Lanes, MaddIsFusedExactlyWithFma) {
+  // (1 + 2^-30)^2 - 1 - 2^-29 = 2^-60: a fused multiply-add keeps it, a rounded product loses it.
+  const double a = 1.0 + 0x1p-30, c = -(1.0 + 0x1p-29);
+  const float af = 1.0f + 0x1p-12f, cf = -(1.0f + 0x1p-11f);
+#if defined(__FMA__)
+  EXPECT_EQ(lightslab::detail::madd(a, a, c), 0x1p-60);
+  EXPECT_EQ(lightslab::detail::madd(af, af, cf), 0x1p-24f);
+#else
+  EXPECT_EQ(lightslab::detail::madd(a, a, c), 0.0);
+  EXPECT_EQ(lightslab::detail::madd(af, af, cf), 0.0f);
+#endif
+  EXPECT_EQ(lightslab::detail::madd(3.0, 4.0, 5.0), 17.0);
+}
