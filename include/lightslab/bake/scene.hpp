@@ -30,7 +30,6 @@
 #include <utility>
 #include <vector>
 
-
 #include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
 #include <glm/mat4x4.hpp>
@@ -360,7 +359,6 @@ class Scene {
       nz[i] = static_cast<float>(org_z[i] + ti * dir_z[i] - cz);
     }
   }
-
 
   static void sphere_intersect(const RTCIntersectFunctionNArguments* args) {
     const auto* g = static_cast<const detail::SceneGeometry*>(args->geometryUserPtr);
