@@ -18,7 +18,7 @@
 // the default, and the 32-bit ZIP atlas), and the error:
 //  - geometry field: the two-pass frame rendered from the Vq field (TwoPassRenderer, Refract) against
 //    the frame from the uncompressed field (PSNR, 8-bit sRGB) and against the direct Embree
-//    reference; frame ms, median of 9, and its ratio to the uncompressed frame's median, the two
+//    reference; frame ms, median of 25, and its ratio to the uncompressed frame's median, the two
 //    fields' frames alternating (so both medians come from the same stretch of the run);
 //  - radiance field: the batch lookup of the camera's rays (quadrilinear), against the same lookup
 //    in the uncompressed field (PSNR on 8-bit sRGB); lookup ms and ratio likewise.
@@ -79,7 +79,7 @@ template <class S, class B = ls::Cpu<>>
 using Field = ls::LightField<S, ls::TwoPlane, B>;
 using Refl = Field<ls::Covered<ls::Reflection<ls::Half>>>;
 
-// The median times of `a` and `b` (ms), run alternately 9 times each after one warm-up of each:
+// The median times of `a` and `b` (ms), run alternately 25 times each after one warm-up of each:
 // both medians from the same stretch of this shared machine's time, so their ratio holds when
 // the machine's load changes between configurations.
 template <class A, class B>
@@ -87,7 +87,7 @@ std::pair<double, double> paired_ms(A&& a, B&& b) {
   a();
   b();
   std::vector<double> ta, tb;
-  for (int i = 0; i < 9; ++i) {
+  for (int i = 0; i < 25; ++i) {
     auto t0 = Clock::now();
     a();
     ta.push_back(seconds_since(t0) * 1e3);
@@ -264,7 +264,7 @@ int main(int argc, char** argv) {
               "(zstd level 12, byte planes or not, the smaller); file zstd / ZIP atlas: the whole VQ file (codebook "
               "ZIP-compressed, metadata) with zstd index parts (the default) or the 32-bit index atlas in ZIP; "
               "train s: seeding and Lloyd iterations on up to max(2^18, 4K) blocks; encode s: every block; "
-              "ms: median of 9 frames (geometry: two-pass, Refract) or batch lookups (radiance); ms ratio: "
+              "ms: median of 25 frames (geometry: two-pass, Refract) or batch lookups (radiance); ms ratio: "
               "against the uncompressed field's median, its frames alternating with these; last column: 10 log10 of the pruned search's "
               "distortion over exhaustive search's on 20,000 blocks, 0 when the search is exhaustive)\n");
   return 0;
