@@ -61,7 +61,8 @@ inline constexpr std::size_t huge_page_bytes = std::size_t{2} << 20;
 /// A std::allocator-like allocator with the policy for large arrays (the Cpu storage's grid, the
 /// Vq storage's index array and codebook): blocks of huge_page_threshold bytes or more are
 /// aligned to huge_page_bytes and, on Linux, advised as huge pages (advice only: failure changes
-/// nothing but speed); smaller ones are aligned to 64 bytes. The alignment depends only on the element count, so deallocate finds it again.
+/// nothing but speed); smaller ones are aligned to 64 bytes. The alignment depends only on the
+/// element count, so deallocate finds it again.
 template <class T>
 struct HugePageAllocator {
   using value_type = T;

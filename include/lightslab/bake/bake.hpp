@@ -380,8 +380,7 @@ BakeStats bake_into(const Tracer& tracer, std::span<LightField<Code, TwoPlane, C
     }
     BakeStats local;
     std::vector<Ray> lines, queries;
-    std::vector<Extents<4>> where;
-    std::vector<std::uint32_t> us, vs;
+    std::vector<std::uint32_t> us, vs;  // the (u,v) indices of a work item's lines, in tracing order
     std::vector<TraceResult> traced;
     std::size_t si = 0;
     for (std::size_t item = begin; item < end; ++item) {
@@ -400,32 +399,31 @@ BakeStats bake_into(const Tracer& tracer, std::span<LightField<Code, TwoPlane, C
       const auto s_index = static_cast<std::uint32_t>(r % e[2]);
       const auto t_index = static_cast<std::uint32_t>(sp.t0 + r / e[2]);
       const std::uint32_t nv = std::min(block, e[1] - v0);
-      where.clear();
       us.clear();
       vs.clear();
       for (std::uint32_t u0 = 0; u0 < e[0]; u0 += 4)
         for (std::uint32_t v = v0; v < v0 + nv; ++v)
           for (std::uint32_t u = u0; u < std::min(u0 + 4, e[0]); ++u) {
-            where.push_back({u, v, s_index, t_index});
             us.push_back(u);
             vs.push_back(v);
           }
-      lines.resize(where.size());
-      queries.resize(where.size());
-      traced.resize(where.size());
-      detail::sample_lines(field.param(), s_index, t_index, us.data(), vs.data(), where.size(), center, radius,
-                           queries.data(), lines.data());
+      const std::size_t n = us.size();
+      lines.resize(n);
+      queries.resize(n);
+      traced.resize(n);
+      detail::sample_lines(field.param(), s_index, t_index, us.data(), vs.data(), n, center, radius, queries.data(),
+                           lines.data());
       tracer.trace(lines, traced);
-      for (std::size_t i = 0; i < where.size(); ++i) {
+      for (std::size_t i = 0; i < n; ++i) {
         const TraceResult& t = traced[i];
         local.segments += t.segments;
         local.hits += t.hit();
         local.misses += !t.hit();
         local.bounce_limit += t.end == PathEnd::bounce_limit;
         local.leaks += t.end == PathEnd::leak;
-        field.set(where[i], make(t, queries[i]));
+        field.set({us[i], vs[i], s_index, t_index}, make(t, queries[i]));
       }
-      local.lines += where.size();
+      local.lines += n;
     }
     progress.add(local.lines);
     std::lock_guard lk(stats_m);

@@ -88,21 +88,33 @@ struct TraceResult {
   bool valid() const noexcept { return end == PathEnd::miss || end == PathEnd::exit; }
 };
 
+namespace detail {
+/// sin^2 of the refracted angle, (n1 / n2)^2 (1 - c^2), for c = cos_i in [0, 1] and eta = n1 / n2;
+/// 1 or more past the critical angle. Shared by fresnel_dielectric and the tracer's lanes.
+inline float sin2_refracted(float c, float eta) noexcept {
+  const float k = madd(-c, c, 1.0f);
+  return eta * eta * (k > 0.0f ? k : 0.0f);
+}
+/// The unpolarized reflectance (rs^2 + rp^2) / 2 from cos_i (in [0, 1]) and cos_t (>= 0).
+inline float fresnel_from_cosines(float cos_i, float cos_t, float n1, float n2) noexcept {
+  const float rs = madd(n1, cos_i, -(n2 * cos_t)) / madd(n1, cos_i, n2 * cos_t);
+  const float rp = madd(n2, cos_i, -(n1 * cos_t)) / madd(n2, cos_i, n1 * cos_t);
+  return 0.5f * madd(rs, rs, rp * rp);
+}
+}  // namespace detail
+
 /// Unpolarized Fresnel reflectance of a dielectric interface for a ray arriving at cos_i (> 0)
 /// from index n1 into index n2; 1 past the critical angle. Also gives cos of the refracted angle.
 inline float fresnel_dielectric(float cos_i, float n1, float n2, float* cos_t_out = nullptr) noexcept {
   cos_i = std::clamp(cos_i, 0.0f, 1.0f);
-  const float eta = n1 / n2;
-  const float sin2_t = eta * eta * std::max(0.0f, 1.0f - cos_i * cos_i);
+  const float sin2_t = detail::sin2_refracted(cos_i, n1 / n2);
   if (sin2_t >= 1.0f) {
     if (cos_t_out) *cos_t_out = 0.0f;
     return 1.0f;
   }
   const float cos_t = std::sqrt(1.0f - sin2_t);
   if (cos_t_out) *cos_t_out = cos_t;
-  const float rs = (n1 * cos_i - n2 * cos_t) / (n1 * cos_i + n2 * cos_t);
-  const float rp = (n2 * cos_i - n1 * cos_t) / (n2 * cos_i + n1 * cos_t);
-  return 0.5f * (rs * rs + rp * rp);
+  return detail::fresnel_from_cosines(cos_i, cos_t, n1, n2);
 }
 
 /// Mirror direction of d about the unit normal n.
@@ -218,6 +230,7 @@ class Tracer {
   void continue_single(State& s) const {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
+    Hit h;
     while (s.active) {
       RTCRayHit rh;
       rh.ray.org_x = s.o.x;
@@ -235,7 +248,6 @@ class Tracer {
       rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
       rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
       rtcIntersect1(scene_->handle(), &ctx, &rh);
-      Hit h;
       if (begin_step(s, rh.hit.geomID, rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v,
                      glm::vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z), h))
         interact(&h, 1);
@@ -363,7 +375,8 @@ class Tracer {
   /// The refraction and reflection arithmetic of up to packet_size interactions, lane by lane in
   /// loops that vectorize (through detail::madd and sqrt_lanes, so that a lane's results are the
   /// same bits in a packet as alone): the normals facing the ray, the first-surface mirror
-  /// direction, the exact Fresnel reflectance (as fresnel_dielectric) and the refracted direction.
+  /// direction, the exact Fresnel reflectance (fresnel_dielectric's formulas) and the refracted
+  /// direction.
   struct Lanes {
     static constexpr std::size_t W = packet_size;
     // in: the unit ray direction, the outward geometric and shading normals, the index of refraction
@@ -399,8 +412,7 @@ class Tracer {
         n1[i] = a, n2[i] = b;
         const float e = a / b;
         eta[i] = e;
-        const float k = madd(-c, c, 1.0f);
-        const float sin2_t = e * e * (k > 0.0f ? k : 0.0f);
+        const float sin2_t = detail::sin2_refracted(c, e);
         ct[i] = sin2_t >= 1.0f ? 0.0f : 1.0f - sin2_t;
         F[i] = sin2_t >= 1.0f ? 1.0f : 0.0f;  // 1: past the critical angle
       }
@@ -409,7 +421,10 @@ class Tracer {
       for (std::size_t i = 0; i < n; ++i) {
         const float inv = 1.0f / rl[i];
         rx[i] *= inv, ry[i] *= inv, rz[i] *= inv;
-        const float c = ci[i], t = ct[i], a = n1[i], b = n2[i];
+        const float t = ct[i];
+        // detail::fresnel_from_cosines written out: calling it here made the sphere's bake 8% slower
+        // (GCC 12, the same bits)
+        const float c = ci[i], a = n1[i], b = n2[i];
         const float rs = madd(a, c, -(b * t)) / madd(a, c, b * t);
         const float rp = madd(b, c, -(a * t)) / madd(b, c, a * t);
         F[i] = F[i] >= 1.0f ? 1.0f : 0.5f * madd(rs, rs, rp * rp);
@@ -547,6 +562,7 @@ class Tracer {
     ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     alignas(64) RTCRayHit16 rh;
     alignas(64) int valid[packet_size];
+    std::array<Hit, packet_size> hits;  // the round's interactions (begin_step fills each it counts)
     for (std::size_t i = 0; i < packet_size; ++i) {  // the fields Embree only reads
       rh.ray.tnear[i] = 0.0f;
       rh.ray.time[i] = 0.0f;
@@ -573,7 +589,6 @@ class Tracer {
       }
       if (!any) break;
       rtcIntersect16(valid, scene_->handle(), &ctx, &rh);
-      std::array<Hit, packet_size> hits;
       std::size_t nh = 0;
       for (std::size_t i = 0; i < n; ++i) {
         if (!valid[i]) continue;

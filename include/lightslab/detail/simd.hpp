@@ -65,17 +65,6 @@ inline void sqrt_lanes(double* x, std::size_t n) noexcept {
   for (; i < n; ++i) x[i] = std::sqrt(x[i]);
 }
 
-/// The float twin of sqrt_lanes(double*, n).
-inline void sqrt_lanes(float* x, std::size_t n) noexcept {
-  std::size_t i = 0;
-#if defined(__AVX512F__)
-  for (; i + 16 <= n; i += 16) _mm512_storeu_ps(x + i, _mm512_maskz_sqrt_ps(0xFFFF, _mm512_loadu_ps(x + i)));
-#elif defined(__AVX__) && defined(__FMA__)
-  for (; i + 8 <= n; i += 8) _mm256_storeu_ps(x + i, _mm256_sqrt_ps(_mm256_loadu_ps(x + i)));
-#endif
-  for (; i < n; ++i) x[i] = std::sqrt(x[i]);
-}
-
 /// Correctly rounded square root (lane-wise for a vector): the same result on both sides.
 inline float sqrt_of(float x) noexcept { return std::sqrt(x); }
 /// |x| (lane-wise for a vector: the sign bit cleared).
@@ -146,5 +135,14 @@ inline unsigned mask_bits(i32xN m) noexcept {
   return r;
 }
 #endif
+
+/// The float twin of sqrt_lanes(double*, n): block_lanes at a time through sqrt_of.
+inline void sqrt_lanes(float* x, std::size_t n) noexcept {
+  std::size_t i = 0;
+#if defined(LIGHTSLAB_VECTOR_EXT)
+  for (; i + block_lanes <= n; i += block_lanes) store(x + i, sqrt_of(load(x + i)));
+#endif
+  for (; i < n; ++i) x[i] = std::sqrt(x[i]);
+}
 
 }  // namespace lightslab::detail
