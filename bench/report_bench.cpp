@@ -41,7 +41,7 @@
 //
 // Per point: frame ms (median of 5 renders after a warm-up), bake s (the f32 bake, or the coordinate
 // bake; VQ: plus its compression), MiB of the field, ref ms (the direct reference of the same view,
-// median of 2), PSNR (8-bit sRGB), SSIM (8-bit luma) and max error (linear) against it.
+// median of 3 after an untimed one), PSNR (8-bit sRGB), SSIM (8-bit luma) and max error (linear) against it.
 // Output (--out DIR): report.csv (every point), report.md (per scene and configuration: mean and
 // worst PSNR over the 9 views, mean SSIM, mean frame and reference ms), report-error-time.png and
 // report-error-memory.png (mean PSNR against frame ms and against MiB, one colour per scene), with
@@ -139,7 +139,7 @@ struct Point {
   ls::ImageMetrics m;
 };
 
-/// A direct reference of one view, and its time (median of 2 traces).
+/// A direct reference of one view, and its time (median of 3 traces after an untimed one).
 struct Reference {
   ls::ReferenceImage image;
   double ms = 0.0;
@@ -155,16 +155,17 @@ struct Context {
   std::map<std::string, Reference> refs;
 };
 
-/// The reference `key` (traced by `trace`, a callable returning a ReferenceImage, on first use).
+/// The reference `key` (traced by `trace`, a callable rendering into a ReferenceImage, on first use).
 template <class Trace>
 const Reference& reference(Context& c, const std::string& key, Trace&& trace) {
   const auto it = c.refs.find(key);
   if (it != c.refs.end()) return it->second;
   Reference r;
+  trace(r.image);  // untimed, as the frames' warm-up: a first run pays for page faults on fresh buffers
   std::vector<double> rt;
-  for (int i = 0; i < 2; ++i) {
+  for (int i = 0; i < 3; ++i) {
     const auto a = Clock::now();
-    r.image = trace();
+    trace(r.image);
     rt.push_back(seconds_since(a) * 1e3);
   }
   r.ms = median(rt);
@@ -174,9 +175,9 @@ const Reference& reference(Context& c, const std::string& key, Trace&& trace) {
 /// The refraction reference of view v in env (the scene's glass, up to 8 interactions).
 template <class Env>
 const Reference& refract_reference(Context& c, ls::Scene& scene, const View& v, const Env& env, const std::string& env_name) {
-  return reference(c, env_name + "/" + std::to_string(v.camera) + "/refract", [&] {
+  return reference(c, env_name + "/" + std::to_string(v.camera) + "/refract", [&](ls::ReferenceImage& img) {
     const auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
-    return ls::render_reference(scene, v.cam, env_fn, ls::shading::Refract{}, {.max_interactions = 8}, c.exec);
+    ls::render_reference_into(img, scene, v.cam, env_fn, ls::shading::Refract{}, {.max_interactions = 8}, c.exec);
   });
 }
 
@@ -514,10 +515,11 @@ int main(int argc, char** argv) try {
           p.bake_s = bs + refl_s;
           const LatLongMap& env = maps.at(v.hdri);
           const LatLongMap& refl_env = rough ? glossy.at(v.hdri) : env;
-          const Reference& ref = reference(c, v.hdri + "/" + std::to_string(v.camera) + "/" + model_name, [&] {
+          const Reference& ref = reference(c, v.hdri + "/" + std::to_string(v.camera) + "/" + model_name,
+                                           [&](ls::ReferenceImage& img) {
             const auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
             const auto refl_fn = [&](const glm::vec3& d) { return refl_env.lookup(d).value; };
-            return ls::render_reference(scene, v.cam, env_fn, refl_fn, m, {.max_interactions = 8}, c.exec);
+            ls::render_reference_into(img, scene, v.cam, env_fn, refl_fn, m, {.max_interactions = 8}, c.exec);
           });
           ls::TwoPassRenderer<Field<F16>, Refl, LatLongMap> r(f16, &refl, env);
           if (rough) r.set_reflection_environment(&refl_env);
@@ -591,9 +593,9 @@ int main(int argc, char** argv) try {
     const LatLongMap env = ls::capture_environment(room, glm::vec3(0.0f), ls::LatLong(1024, 512), ls::test::Sky{}, c.exec);
     const double env_s = seconds_since(t0);
     auto room_reference = [&](const View& v) -> const Reference& {
-      return reference(c, "room/" + std::to_string(v.camera), [&] {
-        return ls::render_reference(scene, v.cam, ls::SurroundingsRadiance{&room, ls::test::Sky{}}, ls::shading::Refract{},
-                                    {.max_interactions = 8}, c.exec);
+      return reference(c, "room/" + std::to_string(v.camera), [&](ls::ReferenceImage& img) {
+        ls::render_reference_into(img, scene, v.cam, ls::SurroundingsRadiance{&room, ls::test::Sky{}},
+                                  ls::shading::Refract{}, {.max_interactions = 8}, c.exec);
       });
     };
     auto base = [&](const std::string& config) {

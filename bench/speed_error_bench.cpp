@@ -207,13 +207,14 @@ void measure(World& w, const F& field, const Env& env, Row row) {
   row.frame_ms = median(total);
   row.pass1_ms = median(p1);
   row.pass2_ms = median(p2);
-  // The direct reference through the same map, in the same run.
+  // The direct reference through the same map, in the same run; after one untimed run, as the
+  // frames (a first run pays for page faults on fresh allocations).
   const auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
-  ls::ReferenceImage ref;
+  ls::ReferenceImage ref = ls::render_reference(w.scene, w.camera, env_fn, ls::shading::Refract{}, w.trace, w.exec);
   std::vector<double> rt;
   for (int i = 0; i < 3; ++i) {
     const auto t = Clock::now();
-    ref = ls::render_reference(w.scene, w.camera, env_fn, ls::shading::Refract{}, w.trace, w.exec);
+    ls::render_reference_into(ref, w.scene, w.camera, env_fn, ls::shading::Refract{}, w.trace, w.exec);
     rt.push_back(seconds_since(t) * 1e3);
   }
   row.ref_ms = median(rt);
@@ -423,7 +424,7 @@ int main(int argc, char** argv) try {
   const auto& oct = w.octahedral->param();
   const ls::TwoPlane centre_slab = make_slab(w.bound, st0, uv0);
   std::printf("## Speed against error: glass bunny in city.exr%s\n\n", quick ? " (--quick)" : "");
-  std::string command = "build-speed/bench/speed_error_bench";
+  std::string command = argv[0];
   for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
   std::printf("- command: `%s` (built with -DCMAKE_BUILD_TYPE=Release -DLIGHTSLAB_BUILD_BENCH=ON: -O3 -march=native)\n",
               command.c_str());
@@ -456,7 +457,7 @@ int main(int argc, char** argv) try {
   std::printf("- Parabolic coordinate codes are not in the table: a parabolic map holds one hemisphere, a +Z viewer "
               "sees refracted directions on both sides\n");
   std::printf("- frame ms: median of 7 two-pass renders (after a warm-up); pass 1/2 their medians; ref ms: median of "
-              "3 render_reference in the same row; speed-up = ref ms / frame ms; PSNR 8-bit on sRGB of clamped "
+              "3 render_reference in the same row (after an untimed one); speed-up = ref ms / frame ms; PSNR 8-bit on sRGB of clamped "
               "radiance, PSNR lin on linear radiance (peak 1), SSIM on 8-bit luma, max = largest linear channel "
               "error\n\n");
   print_table(g_rows);

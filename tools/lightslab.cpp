@@ -1483,8 +1483,11 @@ void write_radiance(const std::string& path, const std::vector<glm::vec3>& px, s
   ls::write_radiance(path, px, w, h);
 }
 
+// The median over `repeat` timed frames; with more than one, after one untimed frame (a first
+// frame pays for page faults on fresh allocations, which steady-state rendering does not).
 template <class Fn>
 double median_frame_ms(unsigned repeat, Fn&& fn) {
+  if (repeat > 1) fn();
   std::vector<double> t;
   for (unsigned i = 0; i < std::max(1u, repeat); ++i) {
     const auto a = std::chrono::steady_clock::now();
@@ -1894,8 +1897,8 @@ int run_reference(const ReferenceArgs& a) {
     visit_material(a.material, [&]<class M>(M model) {
       ls::ReferenceImage img;
       const double ms = median_frame_ms(a.repeat, [&] {
-        img = ls::render_reference(scene, camera, radiance, radiance, model,
-                                   {.max_interactions = a.scene.max_bounces}, {}, a.spp);
+        ls::render_reference_into(img, scene, camera, radiance, radiance, model,
+                                  {.max_interactions = a.scene.max_bounces}, {}, a.spp);
       });
       write_radiance(a.out, img.pixels, img.width, img.height);
       if (a.repeat) std::printf("frame_ms %.3f\n", ms);
@@ -1910,8 +1913,8 @@ int run_reference(const ReferenceArgs& a) {
     const auto refl_fn = [&](const glm::vec3& d) { return (glossy ? *glossy : env).lookup(d).value; };
     ls::ReferenceImage img;
     const double ms = median_frame_ms(a.repeat, [&] {
-      img = ls::render_reference(scene, camera, env_fn, refl_fn, model, {.max_interactions = a.scene.max_bounces}, {},
-                                 a.spp);
+      ls::render_reference_into(img, scene, camera, env_fn, refl_fn, model, {.max_interactions = a.scene.max_bounces},
+                                {}, a.spp);
     });
     write_radiance(a.out, img.pixels, img.width, img.height);
     if (a.repeat) std::printf("frame_ms %.3f\n", ms);

@@ -38,8 +38,12 @@ double median_ms(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// The median of `repeats` timed runs of f after one untimed run: steady state for both sides of
+// every comparison (a first run pays for page faults on fresh buffers: a 512x512 image's cost
+// about 8 ms here; the renderer keeps its frame, the reference renders into its image again).
 template <class F>
 double time_ms(int repeats, F&& f) {
+  f();
   std::vector<double> t;
   for (int i = 0; i < repeats; ++i) {
     const auto a = Clock::now();
@@ -150,10 +154,10 @@ int main(int argc, char** argv) try {
   const int repeats = small ? 3 : 7;
   ls::ReferenceImage reference, reference_fresnel;
   const double trace_ms = time_ms(small ? 1 : 3, [&] {
-    reference = ls::render_reference(scene, camera, env_fn, ls::shading::Refract{}, trace_options, exec);
+    ls::render_reference_into(reference, scene, camera, env_fn, ls::shading::Refract{}, trace_options, exec);
   });
   const double trace_fresnel_ms = time_ms(small ? 1 : 3, [&] {
-    reference_fresnel = ls::render_reference(scene, camera, env_fn, ls::shading::Fresnel{}, trace_options, exec);
+    ls::render_reference_into(reference_fresnel, scene, camera, env_fn, ls::shading::Fresnel{}, trace_options, exec);
   });
   const double fresnel_ms = time_ms(repeats, render_fresnel);
   fresnel_frame = renderer.frame().pixels;
@@ -224,7 +228,7 @@ int main(int argc, char** argv) try {
               "  (a plain lookup of every ray: %.3f ms), pass 2 (lat-long lookups, background and refraction) %.3f ms;\n"
               "  with coordinate codes pass 1 %.3f ms (%zu pixels blended as directions across a seam), pass 2 %.3f ms\n",
               pass1_ms, lookup_ms, pass2_ms, coord_pass1, coord_renderer.frame().direction_blended, coord_pass2);
-  std::printf("  (frame ms: medians; PSNR on the 8-bit sRGB image, max on sRGB of clamped radiance, SSIM on 8-bit luma)\n");
+  std::printf("  (frame ms: medians after an untimed run; PSNR on the 8-bit sRGB image, max on sRGB of clamped radiance, SSIM on 8-bit luma)\n");
   std::printf("  wrote %s, %s, %s, %s, %s and %s (Fresnel: light field | reference | 4x difference)\n",
               png.string().c_str(), exr.string().c_str(), fresnel_png.string().c_str(), reference_png.string().c_str(),
               reference_fresnel_png.string().c_str(), compare_png.string().c_str());
@@ -241,7 +245,7 @@ int main(int argc, char** argv) try {
     const auto other_fn = [&](const glm::vec3& d) { return other.lookup(d).value; };
     ls::ReferenceImage ref_img;
     const double ref_ms = time_ms(small ? 1 : 3, [&] {
-      ref_img = ls::render_reference(scene, camera, other_fn, ls::shading::Fresnel{}, trace_options, exec);
+      ls::render_reference_into(ref_img, scene, camera, other_fn, ls::shading::Fresnel{}, trace_options, exec);
     });
     const Error e = measure(img, ref_img.pixels, image, image);
     const auto out = out_dir / ("lightslab-demo-" + std::filesystem::path(name).stem().string() + ".png");

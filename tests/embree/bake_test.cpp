@@ -436,3 +436,27 @@ TEST(Reference, DispersionTracesEachChannelWithItsIndex) {
   }
   EXPECT_EQ(img.stats.lines, 3u * 256u);
 }
+
+TEST(Reference, IntoAnImageReusesItsBuffersWithTheSameResult) {
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  const ls::PinholeCamera cam({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 40.0f, 48, 32);
+  const ls::PinholeCamera small({0.3f, 0, 5}, {0, 0, 0}, {0, 1, 0}, 40.0f, 24, 16);
+  const auto env = [](const glm::vec3& d) { return 0.5f * d + 0.5f; };
+  const auto want = ls::render_reference(scene, cam, env, ls::shading::Fresnel{}, {}, {}, 4);
+  // an image holding another frame (another size, other statistics) is overwritten entirely
+  ls::ReferenceImage img = ls::render_reference(scene, small, env, ls::shading::Refract{});
+  img.pixels.reserve(48 * 32);
+  const glm::vec3* buffer = img.pixels.data();
+  ls::render_reference_into(img, scene, cam, env, ls::shading::Fresnel{}, {}, {}, 4);
+  EXPECT_EQ(img.pixels.data(), buffer) << "the image's buffer was not reused";
+  EXPECT_EQ(img.width, 48u);
+  EXPECT_EQ(img.height, 32u);
+  ASSERT_EQ(img.pixels.size(), want.pixels.size());
+  EXPECT_EQ(0, std::memcmp(img.pixels.data(), want.pixels.data(), want.pixels.size() * sizeof(glm::vec3)));
+  EXPECT_EQ(img.coverage, want.coverage);
+  EXPECT_EQ(img.stats.lines, want.stats.lines);
+  EXPECT_EQ(img.stats.segments, want.stats.segments);
+  EXPECT_EQ(img.stats.hits, want.stats.hits);
+  EXPECT_EQ(img.stats.misses, want.stats.misses);
+}

@@ -67,10 +67,15 @@ inline bool scene_is_dispersive(const Scene& s) {
 /// render looks up) at the points ((k + 1/2) / spp, frac(phi2(k) + 1/(2 spp))) of the pixel,
 /// k < spp, phi2 the base-2 radical inverse (a shifted Hammersley set, deterministic), averaged
 /// with equal weights; coverage is then the fraction of them that hit.
+///
+/// render_reference_into renders into `img`, reusing its buffers: for repeated frames, as the
+/// light-field renderer keeps its frame. (A fresh 512x512 image's first touch costs about 8 ms of
+/// page faults on the 2-core build machine, a third of a frame's trace.)
 /// @throws Error when spp is 0 or above 4096.
 template <shading::Model M, class Env, class ReflEnv>
-ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const Env& env, const ReflEnv& reflection_env,
-                                M model, const TraceOptions& trace = {}, const Parallel& exec = {}, unsigned spp = 1) {
+void render_reference_into(ReferenceImage& img, Scene& scene, const PinholeCamera& camera, const Env& env,
+                           const ReflEnv& reflection_env, M model, const TraceOptions& trace = {},
+                           const Parallel& exec = {}, unsigned spp = 1) {
   if (spp < 1 || spp > 4096) throw Error("render_reference: " + std::to_string(spp) + " samples per pixel is not in [1, 4096]");
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<glm::vec2> offsets(spp);
@@ -89,7 +94,7 @@ ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const
     if (dispersive) o.channel = c;
     tracers.emplace_back(scene, o);
   }
-  ReferenceImage img;
+  img.stats = {};
   img.width = camera.width();
   img.height = camera.height();
   img.pixels.assign(camera.pixel_count(), glm::vec3(0.0f));
@@ -157,6 +162,14 @@ ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const
   });
   img.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   img.stats.seconds = img.seconds;
+}
+
+/// The reference in a new image (render_reference_into).
+template <shading::Model M, class Env, class ReflEnv>
+ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const Env& env, const ReflEnv& reflection_env,
+                                M model, const TraceOptions& trace = {}, const Parallel& exec = {}, unsigned spp = 1) {
+  ReferenceImage img;
+  render_reference_into(img, scene, camera, env, reflection_env, model, trace, exec, spp);
   return img;
 }
 
@@ -191,6 +204,11 @@ template <shading::Model M = shading::Refract, class Env>
 ReferenceImage render_reference(Scene& scene, const PinholeCamera& camera, const Env& env, M model = {},
                                 const TraceOptions& trace = {}, const Parallel& exec = {}, unsigned spp = 1) {
   return render_reference(scene, camera, env, env, model, trace, exec, spp);
+}
+template <shading::Model M = shading::Refract, class Env>
+void render_reference_into(ReferenceImage& img, Scene& scene, const PinholeCamera& camera, const Env& env, M model = {},
+                           const TraceOptions& trace = {}, const Parallel& exec = {}, unsigned spp = 1) {
+  render_reference_into(img, scene, camera, env, env, model, trace, exec, spp);
 }
 
 }  // namespace lightslab

@@ -24,17 +24,21 @@ namespace detail {
 /// channel is not finite: the decode of every sample whose first channels are a direction or a
 /// normal. Finite channels too large to square in float (beyond about 1.8e19: float storage)
 /// are normalized, not zeroed.
+/// unit_or_zero's rare cases (zero, tiny, huge or non-finite channels), out of line so that the
+/// common case inlines into the lookup loops (a call per lookup cost 4% of a refraction frame).
+[[gnu::noinline, gnu::cold]] inline glm::vec3 unit_or_zero_rare(float a0, float a1, float a2, float len2) noexcept {
+  if (!(len2 > 3.402823466e+38f) || !std::isfinite(a0) || !std::isfinite(a1) || !std::isfinite(a2))
+    return glm::vec3(0.0f);
+  const float m = std::fmax(std::fabs(a0), std::fmax(std::fabs(a1), std::fabs(a2)));
+  const glm::vec3 s{a0 / m, a1 / m, a2 / m};  // largest component +-1: no overflow
+  return s / std::sqrt(s.x * s.x + s.y * s.y + s.z * s.z);
+}
 template <std::size_t N>
-glm::vec3 unit_or_zero(const Accum<N>& a, float zero_length) noexcept {
+[[gnu::always_inline]] inline glm::vec3 unit_or_zero(const Accum<N>& a, float zero_length) noexcept {
   static_assert(N >= 3);
   const float len2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-  if (!(len2 > zero_length * zero_length) || !std::isfinite(len2)) {
-    if (!(len2 > 3.402823466e+38f) || !std::isfinite(a[0]) || !std::isfinite(a[1]) || !std::isfinite(a[2]))
-      return glm::vec3(0.0f);
-    const float m = std::fmax(std::fabs(a[0]), std::fmax(std::fabs(a[1]), std::fabs(a[2])));
-    const glm::vec3 s{a[0] / m, a[1] / m, a[2] / m};  // largest component +-1: no overflow
-    return s / std::sqrt(s.x * s.x + s.y * s.y + s.z * s.z);
-  }
+  if (!(len2 > zero_length * zero_length) || !std::isfinite(len2)) [[unlikely]]
+    return unit_or_zero_rare(a[0], a[1], a[2], len2);
   const float inv = 1.0f / std::sqrt(len2);
   return {a[0] * inv, a[1] * inv, a[2] * inv};
 }
