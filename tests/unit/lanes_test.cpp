@@ -3,7 +3,8 @@
 // packet's lanes (the tracer's arithmetic, the sphere's roots, the bakers' line setup): the
 // square roots are std::sqrt's bit for bit (positive, zero, negative zero, subnormal, huge,
 // infinite, NaN and negative inputs) at every count across the vector widths, and madd is fused
-// exactly when the target has FMA. Also built into the AVX-512 suite.
+// exactly when the target has FMA; split_by_unit (pass 2's background/object lists) lists what a
+// scalar loop does, in order, NaN in neither list. Also built into the AVX-512 suite.
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -69,4 +70,37 @@ TEST(Lanes, MaddIsFusedExactlyWithFma) {
   EXPECT_EQ(lightslab::detail::madd(af, af, cf), 0.0f);
 #endif
   EXPECT_EQ(lightslab::detail::madd(3.0, 4.0, 5.0), 17.0);
+}
+
+TEST(Lanes, SplitByUnitListsBelowOneAndAboveZeroInOrder) {
+  // coverage-like values and the hard ones: 0, 1, just inside, outside, signed zero, NaN, inf
+  const float special[] = {0.0f, 1.0f, 0.5f, -0.0f, 1e-30f, std::nextafter(1.0f, 0.0f), 1.5f, -0.25f,
+                           std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(),
+                           -std::numeric_limits<float>::infinity(), std::numeric_limits<float>::denorm_min()};
+  lightslab::test::Rng rng("Lanes.SplitByUnit");
+  SCOPED_TRACE(lightslab::test::seed_trace());
+  for (std::size_t n : {0u, 1u, 5u, 15u, 16u, 17u, 31u, 32u, 33u, 100u, 512u}) {
+    for (int pattern = 0; pattern < 4; ++pattern) {
+      std::vector<float> v(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        if (pattern == 0) v[i] = special[i % (sizeof special / sizeof special[0])];
+        else if (pattern == 1) v[i] = rng.integer(0, 2) == 0 ? 1.0f : static_cast<float>(rng.uniform(0.0, 1.0));
+        else if (pattern == 2) v[i] = 1.0f;                                   // all object
+        else v[i] = i % 37 < 20 ? 0.0f : (i % 37 < 30 ? 1.0f : 0.5f);       // runs
+      }
+      const std::uint32_t first = 1000u + static_cast<std::uint32_t>(n);
+      std::vector<std::uint32_t> want_below, want_above;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (v[i] < 1.0f) want_below.push_back(first + static_cast<std::uint32_t>(i));
+        if (v[i] > 0.0f) want_above.push_back(first + static_cast<std::uint32_t>(i));
+      }
+      std::vector<std::uint32_t> below(n + lightslab::detail::split_slack), above(n + lightslab::detail::split_slack);
+      std::size_t nb = 99, na = 99;
+      lightslab::detail::split_by_unit(v.data(), n, first, below.data(), nb, above.data(), na);
+      ASSERT_EQ(nb, want_below.size()) << "n " << n << " pattern " << pattern;
+      ASSERT_EQ(na, want_above.size()) << "n " << n << " pattern " << pattern;
+      for (std::size_t k = 0; k < nb; ++k) EXPECT_EQ(below[k], want_below[k]) << "n " << n << " k " << k;
+      for (std::size_t k = 0; k < na; ++k) EXPECT_EQ(above[k], want_above[k]) << "n " << n << " k " << k;
+    }
+  }
 }

@@ -85,6 +85,7 @@
 #include "../core/camera.hpp"
 #include "../core/error.hpp"
 #include "../core/parallel.hpp"
+#include "../detail/simd.hpp"
 #include "../param/slab_atlas.hpp"
 #include "../sample/covered.hpp"
 #include "../field/taps.hpp"
@@ -305,18 +306,17 @@ class TwoPassRenderer {
   void pass2_chunk_range(M model, const Chunk& ch, std::size_t c0, std::size_t c1, std::size_t cc) {
     const std::size_t b = ch.base;  // pixel i's codes are at i - b in the chunk's buffers
     float* cov = frame_.coverage.data();
-    std::uint32_t bg_idx[pass2_chunk], obj_idx[pass2_chunk];
-    std::size_t nbg = 0, nobj = 0;
     for (std::size_t i = c0; i < c1; ++i) {
       const bool ok = ch.refr_status[cc][i - b] == QueryStatus::ok;
       const float looked_up = ch.refr[cc][i - b].coverage;  // read either way: a select, not a branch
       float c = ok ? looked_up : 0.0f;
       if constexpr (std::same_as<Silhouette, silhouette::Hard>) c = c >= silhouette_.threshold && c > 0.0f ? 1.0f : 0.0f;
       cov[i] = c;
-      bg_idx[nbg] = obj_idx[nobj] = static_cast<std::uint32_t>(i);  // kept where it belongs (branch-free)
-      nbg += c < 1.0f;
-      nobj += c > 0.0f;
     }
+    // the pixels that show background (coverage < 1) and the object (> 0)
+    std::uint32_t bg_idx[pass2_chunk + detail::split_slack], obj_idx[pass2_chunk + detail::split_slack];
+    std::size_t nbg = 0, nobj = 0;
+    detail::split_by_unit(cov + c0, c1 - c0, static_cast<std::uint32_t>(c0), bg_idx, nbg, obj_idx, nobj);
     // Gathers query(i) for the listed pixels and looks them up: lookup(queries, values).
     auto listed = [&](const std::uint32_t* idx, std::size_t m, auto&& query, auto&& lookup, env_value* values) {
       if (m == 0) return;
