@@ -591,7 +591,8 @@ class LinearSampler {
 #endif
   }
   /// The filtered accumulator at the taps of lane k of a block (== operator() of its position).
-  accum_type operator()(const TapBlock& t, std::size_t k) const noexcept {
+  /// Inlined always, with its kernels: in a large program GCC otherwise calls it once per lookup.
+  [[gnu::always_inline]] accum_type operator()(const TapBlock& t, std::size_t k) const noexcept {
     std::array<float, rank> f;
     for (std::size_t d = 0; d < rank; ++d) f[d] = t.f[d][k];
     if constexpr (detail::DenseStorage<St>) {
@@ -628,7 +629,8 @@ class LinearSampler {
   }
 
   /// The interpolation over gathered corner addresses c (corner c: bit d = upper in dimension d).
-  static accum_type corner_lerp(const sample_type* const* c, const std::array<float, rank>& f) noexcept {
+  [[gnu::always_inline]] static accum_type corner_lerp(const sample_type* const* c,
+                                                       const std::array<float, rank>& f) noexcept {
 #if defined(LIGHTSLAB_QUAD_AVX)
     if constexpr (rank == 4 && (detail::uses_quad_kernel<sample_type, St> || detail::uses_quad_kernel5<sample_type, St>))
       return detail::lerp_quad_avx_corners(c, f);
@@ -639,7 +641,7 @@ class LinearSampler {
   /// The dense interpolation from the lower corner sample p: the vector kernel where the
   /// sample type, rank and layout allow it (same result, bit for bit), else the nested one.
   template <class Ptr>
-  accum_type dense_at(Ptr p, const std::array<float, rank>& f) const noexcept {
+  [[gnu::always_inline]] accum_type dense_at(Ptr p, const std::array<float, rank>& f) const noexcept {
 #if defined(LIGHTSLAB_QUAD_AVX)
     if constexpr (rank == 4 && (detail::uses_quad_kernel<sample_type, St> || detail::uses_quad_kernel5<sample_type, St>)) {
       if (step_[0] == 1) return detail::lerp_quad_avx(p, step_, f);

@@ -186,12 +186,14 @@ class SeamLinearSampler {
     std::memcpy(t.gy, g[1], sizeof t.gy);
   }
   /// The filtered accumulator at the taps of lane k of a block (== operator() of its position).
-  accum_type operator()(const TapBlock& t, std::size_t k) const noexcept {
+  /// Inlined always (as is the interior case below): in a large program GCC otherwise calls it
+  /// once per lookup, which made the demo's pass 2 a third slower than a small driver's.
+  [[gnu::always_inline]] accum_type operator()(const TapBlock& t, std::size_t k) const noexcept {
     return at_taps(position_type(t.gx[k], t.gy[k]), t.x0[k], t.y0[k], t.fx[k], t.fy[k]);
   }
 
  private:
-  accum_type at_taps(const position_type& g, int x0, int y0, float fx, float fy) const noexcept {
+  [[gnu::always_inline]] accum_type at_taps(const position_type& g, int x0, int y0, float fx, float fy) const noexcept {
     using T = sample_traits<sample_type>;
     const auto& e = st_->extents();
     if constexpr (detail::DenseStorage<St> && !detail::AnchoredSeams<P>) {
@@ -208,6 +210,13 @@ class SeamLinearSampler {
         return detail::lerp_accum(a, b, fy);
       }
     }
+    return across_seams(g, x0, y0, fx, fy);
+  }
+
+  /// A footprint that touches a seam (or any footprint of other storages): out of line.
+  [[gnu::noinline]] accum_type across_seams(const position_type& g, int x0, int y0, float fx, float fy) const noexcept {
+    using T = sample_traits<sample_type>;
+    const auto& e = st_->extents();
     const glm::ivec2 an = detail::seam_anchor(g.x, g.y, e[0], e[1]);
     const auto a = detail::lerp_accum(T::load(detail::seam_fetch(*st_, *p_, x0, y0, an)),
                                       T::load(detail::seam_fetch(*st_, *p_, x0 + 1, y0, an)), fx);
