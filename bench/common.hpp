@@ -28,6 +28,20 @@ inline double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+/// The median wall time (ms) of n runs of f after one untimed run: the steady state, as the
+/// frames of a renderer that keeps its buffers (a first run pays for page faults on fresh ones).
+template <class F>
+double warm_median_ms(int n, F&& f) {
+  f();
+  std::vector<double> t;
+  for (int i = 0; i < n; ++i) {
+    const auto a = Clock::now();
+    f();
+    t.push_back(seconds_since(a) * 1e3);
+  }
+  return median(t);
+}
+
 /// The "model name" of /proc/cpuinfo, or "unknown CPU".
 inline std::string cpu_model() {
   std::ifstream f("/proc/cpuinfo");

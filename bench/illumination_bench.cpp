@@ -34,6 +34,8 @@
 #include <string>
 #include <vector>
 
+#include "common.hpp"
+
 #include "../tests/support/near_field.hpp"
 
 namespace ls = lightslab;
@@ -97,19 +99,10 @@ int main(int argc, char** argv) try {
   // the reference: the median of 3 traces after an untimed one (a first run pays for page faults
   // on fresh allocations), as the frames' medians are of warm renderers
   ls::ReferenceImage ref;
-  auto trace_ref = [&] {
+  const double ref_ms = lightslab_bench::warm_median_ms(3, [&] {
     ls::render_reference_into(ref, scene, cam, ls::SurroundingsRadiance{&room, ls::test::Sky{}}, ls::shading::Refract{},
                               {}, exec);
-  };
-  trace_ref();
-  std::vector<double> ref_t;
-  for (int i = 0; i < 3; ++i) {
-    t0 = Clock::now();
-    trace_ref();
-    ref_t.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-  }
-  std::sort(ref_t.begin(), ref_t.end());
-  const double ref_ms = ref_t[1];
+  });
 
   ls::TwoPassRenderer<std::decay_t<decltype(dirs.slabs[0])>, Refl, Env> map_r(dirs.slabs[0], nullptr, env);
   const Timed map_t = time_frames(map_r, cam, exec);

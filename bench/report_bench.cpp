@@ -161,14 +161,7 @@ const Reference& reference(Context& c, const std::string& key, Trace&& trace) {
   const auto it = c.refs.find(key);
   if (it != c.refs.end()) return it->second;
   Reference r;
-  trace(r.image);  // untimed, as the frames' warm-up: a first run pays for page faults on fresh buffers
-  std::vector<double> rt;
-  for (int i = 0; i < 3; ++i) {
-    const auto a = Clock::now();
-    trace(r.image);
-    rt.push_back(seconds_since(a) * 1e3);
-  }
-  r.ms = median(rt);
+  r.ms = lightslab_bench::warm_median_ms(3, [&] { trace(r.image); });
   return c.refs.emplace(key, std::move(r)).first->second;
 }
 

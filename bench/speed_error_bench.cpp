@@ -210,14 +210,9 @@ void measure(World& w, const F& field, const Env& env, Row row) {
   // The direct reference through the same map, in the same run; after one untimed run, as the
   // frames (a first run pays for page faults on fresh allocations).
   const auto env_fn = [&](const glm::vec3& d) { return env.lookup(d).value; };
-  ls::ReferenceImage ref = ls::render_reference(w.scene, w.camera, env_fn, ls::shading::Refract{}, w.trace, w.exec);
-  std::vector<double> rt;
-  for (int i = 0; i < 3; ++i) {
-    const auto t = Clock::now();
-    ls::render_reference_into(ref, w.scene, w.camera, env_fn, ls::shading::Refract{}, w.trace, w.exec);
-    rt.push_back(seconds_since(t) * 1e3);
-  }
-  row.ref_ms = median(rt);
+  ls::ReferenceImage ref;
+  row.ref_ms = lightslab_bench::warm_median_ms(
+      3, [&] { ls::render_reference_into(ref, w.scene, w.camera, env_fn, ls::shading::Refract{}, w.trace, w.exec); });
   row.mib = double(field.size_bytes()) / 1048576.0;
   row.m = ls::compare_images(renderer.frame().pixels, ref.pixels, w.size, w.size, 1.0);
   row.direction_blended = renderer.frame().direction_blended;

@@ -19,11 +19,6 @@
 namespace lightslab {
 
 namespace detail {
-/// The unit vector along the first three channels of an accumulator, or zero where their length
-/// is not above `zero_length` (indistinguishable from zero at the scalar's precision) or a
-/// channel is not finite: the decode of every sample whose first channels are a direction or a
-/// normal. Finite channels too large to square in float (beyond about 1.8e19: float storage)
-/// are normalized, not zeroed.
 /// unit_or_zero's rare cases (zero, tiny, huge or non-finite channels), out of line so that the
 /// common case inlines into the lookup loops (a call per lookup cost 4% of a refraction frame).
 [[gnu::noinline, gnu::cold]] inline glm::vec3 unit_or_zero_rare(float a0, float a1, float a2, float len2) noexcept {
@@ -33,6 +28,11 @@ namespace detail {
   const glm::vec3 s{a0 / m, a1 / m, a2 / m};  // largest component +-1: no overflow
   return s / std::sqrt(s.x * s.x + s.y * s.y + s.z * s.z);
 }
+/// The unit vector along the first three channels of an accumulator, or zero where their length
+/// is not above `zero_length` (indistinguishable from zero at the scalar's precision) or a
+/// channel is not finite: the decode of every sample whose first channels are a direction or a
+/// normal. Finite channels too large to square in float (beyond about 1.8e19: float storage)
+/// are normalized, not zeroed.
 template <std::size_t N>
 [[gnu::always_inline]] inline glm::vec3 unit_or_zero(const Accum<N>& a, float zero_length) noexcept {
   static_assert(N >= 3);
