@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include <lightslab/detail/simd.hpp>
@@ -104,3 +105,58 @@ TEST(Lanes, SplitByUnitListsBelowOneAndAboveZeroInOrder) {
     }
   }
 }
+
+#if defined(LIGHTSLAB_VECTOR_EXT)
+namespace {
+// load_soa<C> and store_aos<C> against the element loops, bit for bit (NaN payloads, signed
+// zeros and denormals are data like any other), with a guard past the records.
+template <std::size_t C>
+void expect_soa_round_trip(lightslab::test::Rng& rng) {
+  SCOPED_TRACE(::testing::Message() << "C " << C);
+  namespace d = lightslab::detail;
+  constexpr std::size_t W = d::block_lanes, N = C * W;
+  std::uint32_t bits[N + 2];
+  for (std::size_t k = 0; k < N + 2; ++k) bits[k] = static_cast<std::uint32_t>(rng.bits());
+  bits[0] = 0x7fc01234u;  // a NaN with a payload
+  bits[N - 1] = 0x80000000u;
+  const std::uint32_t guard = bits[N];
+  d::f32xN soa[C];
+  d::load_soa<C>(bits, soa);
+  for (std::size_t j = 0; j < C; ++j)
+    for (std::size_t i = 0; i < W; ++i)
+      EXPECT_EQ(std::bit_cast<std::uint32_t>(soa[j][i]), bits[C * i + j]) << "component " << j << " lane " << i;
+  std::uint32_t back[N + 1];
+  back[N] = 0xdeadbeefu;
+  d::store_aos<C>(back, soa);
+  for (std::size_t k = 0; k < N; ++k) EXPECT_EQ(back[k], bits[k]) << "float " << k;
+  EXPECT_EQ(back[N], 0xdeadbeefu) << "store_aos wrote past its records";
+  EXPECT_EQ(bits[N], guard);
+}
+template <std::size_t... C>
+void expect_soa_round_trips(lightslab::test::Rng& rng, std::index_sequence<C...>) {
+  (expect_soa_round_trip<C + 1>(rng), ...);
+}
+}  // namespace
+
+TEST(Lanes, LoadSoaAndStoreAosMoveEveryFloatBitForBit) {
+  lightslab::test::Rng rng("Lanes.LoadSoa");
+  SCOPED_TRACE(lightslab::test::seed_trace());
+  for (int round = 0; round < 8; ++round) expect_soa_round_trips(rng, std::make_index_sequence<7>{});
+}
+
+TEST(Lanes, MaskBitsHasOneBitPerTrueLane) {
+  namespace d = lightslab::detail;
+  lightslab::test::Rng rng("Lanes.MaskBits");
+  SCOPED_TRACE(lightslab::test::seed_trace());
+  for (int round = 0; round < 200; ++round) {
+    d::i32xN m{};
+    unsigned want = 0;
+    for (std::size_t k = 0; k < d::block_lanes; ++k) {
+      const bool on = round == 1 || (round > 1 && rng.integer(0, 1) == 1);
+      m[k] = on ? -1 : 0;
+      want |= (on ? 1u : 0u) << k;
+    }
+    EXPECT_EQ(d::mask_bits(m), want) << "round " << round;
+  }
+}
+#endif

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <span>
 #include <sstream>
+#include <type_traits>
 #include <vector>
 
 #include "../detail/simd.hpp"
@@ -105,8 +106,14 @@ class PinholeCamera {
         const f32xN inv = 1.0f / detail::sqrt_of(dd);
         const f32xN nx = dx * inv, ny = dy * inv, nz = dz * inv;
         const auto near = dd <= 0x1p100f;
-        for (std::size_t l = 0; l < W; ++l)
-          out[k + l] = near[l] ? Ray{eye_, {nx[l], ny[l], nz[l]}} : far_ray(x[l], y);
+        if (detail::mask_bits(near) == (1u << W) - 1u) {
+          static_assert(sizeof(Ray) == 6 * sizeof(float) && std::is_trivially_copyable_v<Ray>);
+          const f32xN soa[6] = {detail::splat(eye_.x), detail::splat(eye_.y), detail::splat(eye_.z), nx, ny, nz};
+          detail::store_aos<6>(out.data() + k, soa);  // whole registers, not one float at a time
+        } else {
+          for (std::size_t l = 0; l < W; ++l)
+            out[k + l] = near[l] ? Ray{eye_, {nx[l], ny[l], nz[l]}} : far_ray(x[l], y);
+        }
       }
 #endif
       for (; i < width_; ++i) out[k++] = ray_at(column_x(i), y);

@@ -130,9 +130,17 @@ inline f32xN sqrt_of(f32xN x) noexcept {
 }
 /// Bit mask of the lanes where m is true.
 inline unsigned mask_bits(i32xN m) noexcept {
+#if defined(__AVX512F__) && defined(__FMA__)
+  static_assert(sizeof(i32xN) == sizeof(__m512i));
+  return _mm512_test_epi32_mask(reinterpret_cast<__m512i>(m), reinterpret_cast<__m512i>(m));
+#elif defined(__AVX__) && defined(__FMA__)
+  static_assert(sizeof(i32xN) == sizeof(__m256));
+  return static_cast<unsigned>(_mm256_movemask_ps(reinterpret_cast<__m256>(m)));  // the sign bits: -1 where true
+#else
   unsigned r = 0;
   for (std::size_t k = 0; k < block_lanes; ++k) r |= (m[k] ? 1u : 0u) << k;
   return r;
+#endif
 }
 #endif
 
@@ -144,6 +152,107 @@ inline void sqrt_lanes(float* x, std::size_t n) noexcept {
 #endif
   for (; i < n; ++i) x[i] = std::sqrt(x[i]);
 }
+
+#if defined(LIGHTSLAB_VECTOR_EXT)
+/// Records of C floats, block_lanes of them (record i's component j at float C * i + j of p,
+/// e.g. glm::vec3 or Ray arrays), to structure of arrays and back: out[j][i] = record i's
+/// component j. Pure data movement, so the same bits as the element-wise loop; with GCC whole
+/// registers are loaded and the lanes permuted (two-source shuffles over pairs of registers,
+/// then blends by lane), where the loop inserts one float at a time (a third of the camera's
+/// and the encoders' block setup).
+namespace soa {
+template <std::size_t C>
+inline constexpr std::size_t pairs = (C + 1) / 2;
+/// For a load: lane i of the shuffle of register pair (2w, 2w + 1) that gives component j reads
+/// the float s = C * i + j of the pair (0 where s lies in another pair); sel marks the lanes
+/// whose float lies in pair w.
+template <std::size_t C>
+struct LoadTables {
+  std::int32_t idx[C][pairs<C>][block_lanes]{}, sel[C][pairs<C>][block_lanes]{};
+  constexpr LoadTables() {
+    for (std::size_t j = 0; j < C; ++j)
+      for (std::size_t w = 0; w < pairs<C>; ++w)
+        for (std::size_t i = 0; i < block_lanes; ++i) {
+          const std::size_t s = C * i + j, first = 2 * w * block_lanes;
+          const bool here = s >= first && s < first + 2 * block_lanes;
+          idx[j][w][i] = here ? static_cast<std::int32_t>(s - first) : 0;
+          sel[j][w][i] = here ? -1 : 0;
+        }
+  }
+};
+/// For a store: float e of output register q holds component j = s mod C of lane s / C
+/// (s = q * block_lanes + e), read from the component pair (2m, 2m + 1).
+template <std::size_t C>
+struct StoreTables {
+  std::int32_t idx[C][pairs<C>][block_lanes]{}, sel[C][pairs<C>][block_lanes]{};
+  constexpr StoreTables() {
+    for (std::size_t q = 0; q < C; ++q)
+      for (std::size_t m = 0; m < pairs<C>; ++m)
+        for (std::size_t e = 0; e < block_lanes; ++e) {
+          const std::size_t s = q * block_lanes + e, j = s % C, i = s / C;
+          const bool here = j / 2 == m;
+          idx[q][m][e] = here ? static_cast<std::int32_t>((j - 2 * m) * block_lanes + i) : 0;
+          sel[q][m][e] = here ? -1 : 0;
+        }
+  }
+};
+template <std::size_t C>
+inline constexpr LoadTables<C> load_tables{};
+template <std::size_t C>
+inline constexpr StoreTables<C> store_tables{};
+inline i32xN row(const std::int32_t (&r)[block_lanes]) noexcept {
+  i32xN v;
+  std::memcpy(&v, r, sizeof v);
+  return v;
+}
+}  // namespace soa
+
+/// out[j][i] = the float at C * i + j of p (block_lanes records of C floats, any alignment).
+template <std::size_t C>
+inline void load_soa(const void* p, f32xN (&out)[C]) noexcept {
+#if defined(__clang__)
+  float x[C * block_lanes];
+  std::memcpy(x, p, sizeof x);
+  for (std::size_t j = 0; j < C; ++j)
+    for (std::size_t i = 0; i < block_lanes; ++i) out[j][i] = x[C * i + j];
+#else
+  f32xN v[C];
+  std::memcpy(v, p, sizeof v);
+  constexpr const auto& T = soa::load_tables<C>;
+  for (std::size_t j = 0; j < C; ++j) {
+    f32xN r = __builtin_shuffle(v[0], v[C > 1 ? 1 : 0], soa::row(T.idx[j][0]));
+    for (std::size_t w = 1; w < soa::pairs<C>; ++w) {
+      const f32xN t = __builtin_shuffle(v[2 * w], v[2 * w + 1 < C ? 2 * w + 1 : 2 * w], soa::row(T.idx[j][w]));
+      r = soa::row(T.sel[j][w]) ? t : r;
+    }
+    out[j] = r;
+  }
+#endif
+}
+
+/// The float at C * i + j of p = in[j][i]: load_soa's inverse (all C * block_lanes floats written).
+template <std::size_t C>
+inline void store_aos(void* p, const f32xN (&in)[C]) noexcept {
+#if defined(__clang__)
+  float x[C * block_lanes];
+  for (std::size_t j = 0; j < C; ++j)
+    for (std::size_t i = 0; i < block_lanes; ++i) x[C * i + j] = in[j][i];
+  std::memcpy(p, x, sizeof x);
+#else
+  f32xN v[C];
+  constexpr const auto& T = soa::store_tables<C>;
+  for (std::size_t q = 0; q < C; ++q) {
+    f32xN r = __builtin_shuffle(in[0], in[C > 1 ? 1 : 0], soa::row(T.idx[q][0]));
+    for (std::size_t m = 1; m < soa::pairs<C>; ++m) {
+      const f32xN t = __builtin_shuffle(in[2 * m], in[2 * m + 1 < C ? 2 * m + 1 : 2 * m], soa::row(T.idx[q][m]));
+      r = soa::row(T.sel[q][m]) ? t : r;
+    }
+    v[q] = r;
+  }
+  std::memcpy(p, v, sizeof v);
+#endif
+}
+#endif
 
 /// Blocks of split_by_unit: its output arrays need this many entries past n (the vector path
 /// stores whole blocks).

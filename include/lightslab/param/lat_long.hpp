@@ -34,6 +34,7 @@
 #include <cstdint>
 #include <numbers>
 #include <string>
+#include <type_traits>
 
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
@@ -91,13 +92,10 @@ class LatLong {
     constexpr std::size_t W = detail::block_lanes;
 #if defined(LIGHTSLAB_VECTOR_EXT)
     using detail::f32xN;
-    float in[3][W];
-    for (std::size_t i = 0; i < W; ++i) {
-      in[0][i] = q[i].x;
-      in[1][i] = q[i].y;
-      in[2][i] = q[i].z;
-    }
-    const f32xN dx = detail::load(in[0]), dy = detail::load(in[1]), dz = detail::load(in[2]);
+    static_assert(sizeof(glm::vec3) == 3 * sizeof(float) && std::is_trivially_copyable_v<glm::vec3>);
+    f32xN in[3];
+    detail::load_soa<3>(q, in);
+    const f32xN dx = in[0], dy = in[1], dz = in[2];
     const f32xN ax = detail::abs_of(dx), ay = detail::abs_of(dy), az = detail::abs_of(dz);
     const auto finite = (ax <= 3.402823466e+38f) & (ay <= 3.402823466e+38f) & (az <= 3.402823466e+38f);
     const f32xN mxy = ax > ay ? ax : ay;

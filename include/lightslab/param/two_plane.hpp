@@ -40,6 +40,7 @@
 #include <cstdint>
 #include <sstream>
 #include <string>
+#include <type_traits>
 
 #include <glm/geometric.hpp>
 
@@ -127,18 +128,11 @@ class TwoPlane {
     using detail::f32xN;
     using detail::splat;
     // AoS -> SoA
-    float in[6][W];
-    for (std::size_t i = 0; i < W; ++i) {
-      in[0][i] = q[i].origin.x;
-      in[1][i] = q[i].origin.y;
-      in[2][i] = q[i].origin.z;
-      in[3][i] = q[i].direction.x;
-      in[4][i] = q[i].direction.y;
-      in[5][i] = q[i].direction.z;
-    }
-    const f32xN px = detail::load(in[0]) - frame_.origin.x, py = detail::load(in[1]) - frame_.origin.y,
-                pz = detail::load(in[2]) - frame_.origin.z;
-    const f32xN vx = detail::load(in[3]), vy = detail::load(in[4]), vz = detail::load(in[5]);
+    static_assert(sizeof(Ray) == 6 * sizeof(float) && std::is_trivially_copyable_v<Ray>);
+    f32xN in[6];
+    detail::load_soa<6>(q, in);
+    const f32xN px = in[0] - frame_.origin.x, py = in[1] - frame_.origin.y, pz = in[2] - frame_.origin.z;
+    const f32xN vx = in[3], vy = in[4], vz = in[5];
     auto dot = [](f32xN a, f32xN b, f32xN c, const glm::vec3& axis) {
       return detail::madd(c, splat(axis.z), detail::madd(b, splat(axis.y), a * axis.x));
     };
