@@ -14,7 +14,11 @@
 #include <utility>
 #include <vector>
 
+#include <lightslab/core/half.hpp>
+#include <lightslab/core/unorm.hpp>
 #include <lightslab/detail/simd.hpp>
+#include <lightslab/sample/covered.hpp>
+#include <lightslab/sample/direction3.hpp>
 
 #include "support/random.hpp"
 
@@ -158,5 +162,65 @@ TEST(Lanes, MaskBitsHasOneBitPerTrueLane) {
     }
     EXPECT_EQ(d::mask_bits(m), want) << "round " << round;
   }
+}
+#endif
+
+#if defined(LIGHTSLAB_VECTOR_EXT)
+namespace {
+template <class S>
+void expect_decode_lanes_is_decode(const char* name) {
+  SCOPED_TRACE(name);
+  namespace ls = lightslab;
+  using T = ls::sample_traits<ls::Covered<S>>;
+  using A = ls::Accum<4>;
+  constexpr std::size_t W = ls::detail::block_lanes;
+  using L = std::numeric_limits<float>;
+  ls::test::Rng rng(std::string("Lanes.DecodeLanes.") + name);
+  SCOPED_TRACE(ls::test::seed_trace());
+  const float zl = ls::sample_traits<S>::zero_length;
+  // hard accumulators: uncovered, signed zero, NaN and infinite coverage, a denormal coverage
+  // (its inverse overflows), a vector at and just above zero_length, zero, non-finite and
+  // huge channels (their squares overflow)
+  const A hard[] = {{0, 0, 1, 0},          {0.5f, 0, 0, -0.0f},        {1, 0, 0, L::quiet_NaN()},
+                    {1, 0, 0, L::infinity()}, {1e-40f, 0, 0, 1e-40f}, {zl, 0, 0, 1},
+                    {std::nextafter(zl, 1.0f), 0, 0, 1}, {0, 0, 0, 1}, {L::quiet_NaN(), 0, 0, 1},
+                    {L::infinity(), 1, 0, 1}, {3e19f, -2e19f, 1e19f, 1}, {1, 2, 3, L::max()},
+                    {-0.0f, -0.0f, -1e-30f, 0.25f}, {0.3f, -0.4f, 0.5f, 0.5f}};
+  std::size_t compared = 0;
+  for (int round = 0; round < 64; ++round) {
+    A a[W];
+    for (std::size_t k = 0; k < W; ++k) {
+      if (round % 2 == 0 && rng.integer(0, 2) == 0) {
+        a[k] = hard[rng.integer<std::size_t>(0, sizeof hard / sizeof hard[0] - 1)];
+      } else {
+        const float c = rng.integer(0, 3) == 0 ? 1.0f : rng.uniformf(0.0f, 1.0f);
+        for (std::size_t j = 0; j < 3; ++j) a[k][j] = c * rng.uniformf(-1.0f, 1.0f);
+        a[k][3] = c;
+      }
+    }
+    const std::size_t m = 1 + static_cast<std::size_t>(round) % W;
+    typename T::value_type out[W + 1];
+    out[m].coverage = 42.0f;
+    T::decode_lanes(a, m, out);
+    EXPECT_EQ(out[m].coverage, 42.0f) << "decode_lanes wrote past m";
+    for (std::size_t k = 0; k < m; ++k) {
+      const auto want = T::decode(a[k]);
+      for (int j = 0; j < 3; ++j)
+        EXPECT_EQ(std::bit_cast<std::uint32_t>(out[k].value[j]), std::bit_cast<std::uint32_t>(want.value[j]))
+            << "round " << round << " lane " << k << " channel " << j << " accum " << a[k][0] << " " << a[k][1] << " "
+            << a[k][2] << " " << a[k][3];
+      EXPECT_EQ(std::bit_cast<std::uint32_t>(out[k].coverage), std::bit_cast<std::uint32_t>(want.coverage))
+          << "round " << round << " lane " << k;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 0u);
+}
+}  // namespace
+
+TEST(Lanes, CoveredDirectionDecodeLanesIsDecode) {
+  expect_decode_lanes_is_decode<lightslab::Direction3<lightslab::Half>>("Half");
+  expect_decode_lanes_is_decode<lightslab::Direction3<float>>("float");
+  expect_decode_lanes_is_decode<lightslab::Direction3<lightslab::Unorm8>>("Unorm8");
 }
 #endif

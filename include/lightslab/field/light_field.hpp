@@ -196,7 +196,13 @@ class LightField {
       if constexpr (requires { sampler.taps(gb, std::declval<typename decltype(sampler)::TapBlock&>()); }) {
         typename decltype(sampler)::TapBlock taps;
         sampler.taps(gb, taps);
-        for (std::size_t k = 0; k < m; ++k) out[i + k] = traits_type::decode(sampler(taps, k));
+        if constexpr (requires(const accum_type (&acc)[W], value_type* o) { traits_type::decode_lanes(acc, m, o); }) {
+          accum_type acc[W]{};
+          for (std::size_t k = 0; k < m; ++k) acc[k] = sampler(taps, k);
+          traits_type::decode_lanes(acc, m, out + i);
+        } else {
+          for (std::size_t k = 0; k < m; ++k) out[i + k] = traits_type::decode(sampler(taps, k));
+        }
       } else {
         for (std::size_t k = 0; k < m; ++k) {
           coord_type p;

@@ -16,8 +16,10 @@
 
 #include <cstddef>
 #include <limits>
+#include <type_traits>
 
 #include "../concepts/sample.hpp"
+#include "../detail/simd.hpp"
 
 namespace lightslab {
 
@@ -66,6 +68,36 @@ struct sample_traits<Covered<S>> {
     if (!(c > 0.0f) || !(c <= std::numeric_limits<float>::max())) return {typename inner::value_type{}, 0.0f};
     return {inner::decode(unpremultiply(a)), c};
   }
+#if defined(LIGHTSLAB_VECTOR_EXT)
+  /// decode of detail::block_lanes accumulators at once, for a covered unit vector (an inner
+  /// type whose decode is detail::unit_or_zero: Direction3): out[k] = decode(a[k]) for k < m,
+  /// bit for bit. The common case (covered, the inverse coverage finite, the length above
+  /// zero_length and finite) runs in vector registers, one division and one square root for
+  /// all lanes; the other lanes go through decode. The batch lookups use it where it exists.
+  static void decode_lanes(const Accum<channels> (&a)[detail::block_lanes], std::size_t m, value_type* out) noexcept
+    requires(requires { inner::decodes_to_unit; } && channels == 4)
+  {
+    namespace d = detail;
+    static_assert(sizeof(Accum<channels>) == 4 * sizeof(float) && sizeof(value_type) == 4 * sizeof(float) &&
+                  std::is_trivially_copyable_v<value_type>);
+    constexpr float fmax = std::numeric_limits<float>::max();
+    constexpr float zl = inner::zero_length;
+    d::f32xN v[4];
+    d::load_soa<4>(a, v);  // x c, y c, z c, c
+    const d::f32xN c = v[3];
+    // unpremultiply's common case, then unit_or_zero's, the same operations lane by lane
+    const d::f32xN inv = d::splat(1.0f) / c;
+    const d::f32xN r0 = v[0] * inv, r1 = v[1] * inv, r2 = v[2] * inv;
+    const d::f32xN len2 = d::madd(r2, r2, d::madd(r1, r1, r0 * r0));
+    const auto common = (c > 0.0f) & (c <= fmax) & (inv <= fmax) & (len2 > zl * zl) & (len2 <= fmax);
+    const d::f32xN n = d::splat(1.0f) / d::sqrt_of(len2);
+    const d::f32xN o[4] = {r0 * n, r1 * n, r2 * n, c};
+    value_type lanes[d::block_lanes];
+    d::store_aos<4>(lanes, o);
+    const unsigned bits = d::mask_bits(common);
+    for (std::size_t k = 0; k < m; ++k) out[k] = (bits >> k) & 1u ? lanes[k] : decode(a[k]);
+  }
+#endif
   static constexpr Covered<S> encode(const value_type& v) noexcept {
     Covered<S> s{};
     s.value = inner::encode(v.value);

@@ -36,7 +36,9 @@ namespace detail {
 template <std::size_t N>
 [[gnu::always_inline]] inline glm::vec3 unit_or_zero(const Accum<N>& a, float zero_length) noexcept {
   static_assert(N >= 3);
-  const float len2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+  // multiply-adds through madd: the same rounding whatever the compiler contracts, and the
+  // same as decode_lanes's vector lanes (Covered's)
+  const float len2 = detail::madd(a[2], a[2], detail::madd(a[1], a[1], a[0] * a[0]));
   if (!(len2 > zero_length * zero_length) || !std::isfinite(len2)) [[unlikely]]
     return unit_or_zero_rare(a[0], a[1], a[2], len2);
   const float inv = 1.0f / std::sqrt(len2);
@@ -59,6 +61,8 @@ struct sample_traits<Direction3<T>> : detail::VectorSampleTraits<Direction3<T>, 
   static constexpr float zero_length = 2.0f * 1.7320508f * base::max_error(0.0f) + 1e-15f;
 
   static value_type decode(const Accum<3>& a) noexcept { return detail::unit_or_zero(a, zero_length); }
+  /// decode is unit_or_zero with zero_length (Covered's decode_lanes does it in vector lanes).
+  static constexpr bool decodes_to_unit = true;
   static constexpr Direction3<T> encode(const value_type& v) noexcept {
     return base::store({v.x, v.y, v.z});
   }
