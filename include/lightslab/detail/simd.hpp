@@ -288,4 +288,38 @@ inline void split_by_unit(const float* v, std::size_t n, std::uint32_t first, st
   n_above = na;
 }
 
+/// Appends the lanes of one block selected by `keep` (bit k: lane k) to dst in lane order:
+/// dst[0, popcount(keep)) = src[k] for the set bits k. dst needs block_lanes entries (whole
+/// blocks are stored with AVX-512); returns the count.
+inline std::size_t compress_block(const float* src, unsigned keep, float* dst) noexcept {
+#if defined(__AVX512F__) && defined(__FMA__)
+  static_assert(block_lanes == 16);
+  _mm512_storeu_ps(dst, _mm512_maskz_compress_ps(static_cast<__mmask16>(keep), _mm512_loadu_ps(src)));
+  return static_cast<std::size_t>(__builtin_popcount(keep));
+#else
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < block_lanes; ++k) {
+    dst[n] = src[k];
+    n += (keep >> k) & 1u;
+  }
+  return n;
+#endif
+}
+/// compress_block of the positions first + k: dst[0, popcount(keep)) = first + k for the set bits k.
+inline std::size_t compress_positions(std::uint32_t first, unsigned keep, std::uint32_t* dst) noexcept {
+#if defined(__AVX512F__) && defined(__FMA__)
+  const __m512i at = _mm512_add_epi32(_mm512_set1_epi32(static_cast<int>(first)),
+                                      _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0));
+  _mm512_storeu_si512(dst, _mm512_maskz_compress_epi32(static_cast<__mmask16>(keep), at));
+  return static_cast<std::size_t>(__builtin_popcount(keep));
+#else
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < block_lanes; ++k) {
+    dst[n] = first + static_cast<std::uint32_t>(k);
+    n += (keep >> k) & 1u;
+  }
+  return n;
+#endif
+}
+
 }  // namespace lightslab::detail

@@ -421,8 +421,8 @@ class TwoPassRenderer {
     for (std::size_t b = 0; b < rays.size(); b += pass2_chunk) {
       const std::size_t m = rays.size() - b < pass2_chunk ? rays.size() - b : pass2_chunk;
       // the kept rays' grid positions (looked up as they are: encoded once) and pixels
-      float kept[4][pass2_chunk];
-      std::uint32_t where[pass2_chunk];
+      float kept[4][pass2_chunk + W];
+      std::uint32_t where[pass2_chunk + W];
       std::size_t nk = 0;
       for (std::size_t i = 0; i < m; i += W) {
         float g[4][W];
@@ -439,16 +439,17 @@ class TwoPassRenderer {
         if (grid)
           for (std::size_t d = 0; d < 4; ++d)
             for (std::size_t k = 0; k < lanes; ++k) grid[d][b + i + k] = g[d][k];
+        // every lane's status and the default value (the kept ones get theirs below); the
+        // kept lanes (ok and not in an empty tile) appended in order, a block at a time
+        unsigned keep = 0;
         for (std::size_t k = 0; k < lanes; ++k) {
-          const std::size_t j = b + i + k;
-          status[j] = st[k];
-          if (st[k] == QueryStatus::ok && !((empty >> k) & 1u)) {
-            for (std::size_t d = 0; d < 4; ++d) kept[d][nk] = g[d][k];
-            where[nk++] = static_cast<std::uint32_t>(j);
-          } else {
-            out[j] = value{};
-          }
+          status[b + i + k] = st[k];
+          out[b + i + k] = value{};
+          keep |= static_cast<unsigned>(st[k] == QueryStatus::ok) << k;
         }
+        keep &= ~empty;
+        for (std::size_t d = 0; d < 4; ++d) detail::compress_block(g[d], keep, kept[d] + nk);
+        nk += detail::compress_positions(static_cast<std::uint32_t>(b + i), keep, where + nk);
       }
       value v[pass2_chunk];
       field.lookup_grid({kept[0], kept[1], kept[2], kept[3]}, nk, v, Linear{});
