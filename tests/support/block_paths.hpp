@@ -163,9 +163,20 @@ inline void expect_generate_rows_matches_ray() {
     for (float fov : {36.0f, 0.001f, 179.9f}) {
       const PinholeCamera cam({0.15f, 0.2f, 3.6f}, {0.0f, 0.01f, 0.0f}, {0.1f, 1.0f, 0.0f}, fov, w, 5);
       const std::vector<Ray> rays = cam.generate();
+      // rows 1 to 3 with their directions (the renderer's form): the same rays, and the
+      // directions the rays' own
+      std::vector<Ray> part(3 * std::size_t{w});
+      std::vector<glm::vec3> dirs(part.size());
+      cam.generate_rows(1, 4, part, dirs);
       for (std::uint32_t j = 0; j < 5; ++j)
         for (std::uint32_t i = 0; i < w; ++i) {
           ASSERT_TRUE(same_bits(rays[j * w + i], cam.ray(i, j))) << "width " << w << ", fov " << fov << ", pixel " << i << ", " << j;
+          if (j >= 1 && j < 4) {
+            const std::size_t k = (j - 1) * std::size_t{w} + i;
+            ASSERT_TRUE(same_bits(part[k], cam.ray(i, j))) << "width " << w << ", fov " << fov << ", pixel " << i << ", " << j;
+            ASSERT_EQ(std::memcmp(&dirs[k], &part[k].direction, sizeof(glm::vec3)), 0)
+                << "width " << w << ", fov " << fov << ", pixel " << i << ", " << j;
+          }
           ++compared;
         }
     }

@@ -85,6 +85,26 @@ class PinholeCamera {
   /// is ray(i, j) bit for bit (detail::block_lanes columns at a time in vector code).
   /// @pre out.size() >= (row_end - row_begin) * width()
   void generate_rows(std::uint32_t row_begin, std::uint32_t row_end, std::span<Ray> out) const noexcept {
+    generate_rows_into(row_begin, row_end, out.data(), nullptr);
+  }
+  /// generate_rows, and the rays' directions again, contiguous: directions[k] = out[k].direction
+  /// (what an environment-map lookup of the background reads).
+  /// @pre out.size() and directions.size() >= (row_end - row_begin) * width()
+  void generate_rows(std::uint32_t row_begin, std::uint32_t row_end, std::span<Ray> out,
+                     std::span<glm::vec3> directions) const noexcept {
+    generate_rows_into(row_begin, row_end, out.data(), directions.data());
+  }
+
+  /// All rays of the frame, row-major (index j * width + i).
+  std::vector<Ray> generate() const {
+    std::vector<Ray> rays(pixel_count());
+    generate_rows(0, height_, rays);
+    return rays;
+  }
+
+ private:
+
+  void generate_rows_into(std::uint32_t row_begin, std::uint32_t row_end, Ray* out, glm::vec3* dirs) const noexcept {
     std::size_t k = 0;
     for (std::uint32_t j = row_begin; j < row_end; ++j) {
       const float y = row_y(j);
@@ -109,25 +129,26 @@ class PinholeCamera {
         if (detail::mask_bits(near) == (1u << W) - 1u) {
           static_assert(sizeof(Ray) == 6 * sizeof(float) && std::is_trivially_copyable_v<Ray>);
           const f32xN soa[6] = {detail::splat(eye_.x), detail::splat(eye_.y), detail::splat(eye_.z), nx, ny, nz};
-          detail::store_aos<6>(out.data() + k, soa);  // whole registers, not one float at a time
+          detail::store_aos<6>(out + k, soa);  // whole registers, not one float at a time
+          if (dirs) {
+            static_assert(sizeof(glm::vec3) == 3 * sizeof(float) && std::is_trivially_copyable_v<glm::vec3>);
+            const f32xN d[3] = {nx, ny, nz};
+            detail::store_aos<3>(dirs + k, d);
+          }
         } else {
-          for (std::size_t l = 0; l < W; ++l)
+          for (std::size_t l = 0; l < W; ++l) {
             out[k + l] = near[l] ? Ray{eye_, {nx[l], ny[l], nz[l]}} : far_ray(x[l], y);
+            if (dirs) dirs[k + l] = out[k + l].direction;
+          }
         }
       }
 #endif
-      for (; i < width_; ++i) out[k++] = ray_at(column_x(i), y);
+      for (; i < width_; ++i, ++k) {
+        out[k] = ray_at(column_x(i), y);
+        if (dirs) dirs[k] = out[k].direction;
+      }
     }
   }
-
-  /// All rays of the frame, row-major (index j * width + i).
-  std::vector<Ray> generate() const {
-    std::vector<Ray> rays(pixel_count());
-    generate_rows(0, height_, rays);
-    return rays;
-  }
-
- private:
 
   float column_x(std::uint32_t i) const noexcept { return (static_cast<float>(i) + 0.5f) / static_cast<float>(width_); }
   float row_y(std::uint32_t j) const noexcept { return (static_cast<float>(j) + 0.5f) / static_cast<float>(height_); }

@@ -263,7 +263,8 @@ class TwoPassRenderer {
         const std::size_t p0 = r0 * w, p1 = r1 * w;
         const auto c0 = std::chrono::steady_clock::now();
         ch.resize(p0, p1 - p0, M::needs_reflection);
-        camera.generate_rows(static_cast<std::uint32_t>(r0), static_cast<std::uint32_t>(r1), std::span(ch.rays));
+        camera.generate_rows(static_cast<std::uint32_t>(r0), static_cast<std::uint32_t>(r1), std::span(ch.rays),
+                             std::span(ch.directions));
         for (std::size_t c = 0; c < nch; ++c)
           if (M::needs_refraction || c == cc) local_blended += pass1_refraction(ch, c);
         if constexpr (M::needs_reflection)
@@ -335,15 +336,32 @@ class TwoPassRenderer {
     glm::vec3* pixels = frame_.pixels.data();
     {
       env_value bg[pass2_chunk];
-      env_value* out = bg;
-      if constexpr (std::same_as<env_value, glm::vec3>)
-        if (nbg == c1 - c0) out = pixels + c0;  // all background (bg_idx[k] = c0 + k): no scatter
-      if constexpr (ray_codes)
-        listed(bg_idx, nbg, [&](std::size_t i) { return ch.rays[i - b]; }, by_query(env_), out);
-      else
-        listed(bg_idx, nbg, [&](std::size_t i) { return ch.rays[i - b].direction; }, by_query(env_), out);
-      if (out == bg)
+      if constexpr (ray_codes) {
+        listed(bg_idx, nbg, [&](std::size_t i) { return ch.rays[i - b]; }, by_query(env_), bg);
         for (std::size_t k = 0; k < nbg; ++k) pixels[bg_idx[k]] = bg[k];
+      } else {
+        // The leading and trailing runs of background pixels (a whole chunk that misses the
+        // object, else the parts left and right of it) straight from the directions into the
+        // frame; the pixels between through the lists.
+        const std::size_t lead = run_length(bg_idx, nbg, static_cast<std::uint32_t>(c0));
+        const std::size_t trail = lead == nbg ? 0 : tail_length(bg_idx, nbg, static_cast<std::uint32_t>(c1));
+        auto direct = [&](std::size_t first, std::size_t m) {
+          if (m == 0) return;
+          if constexpr (std::same_as<env_value, glm::vec3>) {
+            env_->lookup(std::span<const glm::vec3>(ch.directions.data() + (first - b), m),
+                         std::span<env_value>(pixels + first, m), {}, Linear{}, Serial{});
+          } else {
+            env_->lookup(std::span<const glm::vec3>(ch.directions.data() + (first - b), m), std::span<env_value>(bg, m),
+                         {}, Linear{}, Serial{});
+            for (std::size_t k = 0; k < m; ++k) pixels[first + k] = bg[k];
+          }
+        };
+        direct(c0, lead);
+        direct(c1 - trail, trail);
+        const std::size_t mid = nbg - lead - trail;
+        listed(bg_idx + lead, mid, [&](std::size_t i) { return ch.directions[i - b]; }, by_query(env_), bg);
+        for (std::size_t k = 0; k < mid; ++k) pixels[bg_idx[lead + k]] = bg[k];
+      }
     }
     if (nobj == 0) return;
     // The object's values, k-th for the k-th pixel of obj_idx.
@@ -385,6 +403,29 @@ class TwoPassRenderer {
       const glm::vec3 L = shading::combine(model, F, refl, refr);
       pixels[i] = c < 1.0f ? c * L + (1.0f - c) * pixels[i] : L;
     }
+  }
+
+  /// The length of the run idx[0, r) = first, first + 1, ... (idx: increasing, n entries).
+  static std::size_t run_length(const std::uint32_t* idx, std::size_t n, std::uint32_t first) noexcept {
+    // idx[k] >= first + k, with equality exactly on the run: bisect for its end
+    std::size_t lo = 0, hi = n;
+    while (lo < hi) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (idx[mid] == first + mid) lo = mid + 1;
+      else hi = mid;
+    }
+    return lo;
+  }
+  /// The length of the run ending the list at end - 1, end - 2, ... (idx: increasing, below end).
+  static std::size_t tail_length(const std::uint32_t* idx, std::size_t n, std::uint32_t end) noexcept {
+    // idx[n - 1 - k] <= end - 1 - k, with equality exactly on the run
+    std::size_t lo = 0, hi = n;
+    while (lo < hi) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (idx[n - 1 - mid] == end - 1 - mid) lo = mid + 1;
+      else hi = mid;
+    }
+    return lo;
   }
 
   /// Fields whose empty tiles pass 1 skips: one two-plane slab of covered samples.
@@ -621,6 +662,7 @@ class TwoPassRenderer {
   struct Chunk {
     std::size_t base = 0;  ///< the chunk's first pixel
     std::vector<Ray> rays;
+    std::vector<glm::vec3> directions;  ///< the rays' directions, contiguous (pass 2's background)
     std::array<std::vector<refr_value>, nch> refr;
     std::array<std::vector<QueryStatus>, nch> refr_status;
     std::vector<refl_value> refl;
@@ -629,6 +671,7 @@ class TwoPassRenderer {
     void resize(std::size_t first, std::size_t n, bool reflection) {
       base = first;
       rays.resize(n);
+      directions.resize(n);
       for (std::size_t c = 0; c < nch; ++c) {
         refr[c].resize(n);
         refr_status[c].resize(n);
