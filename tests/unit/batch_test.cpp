@@ -16,6 +16,10 @@
 #include <vector>
 
 #include <lightslab/lightslab.hpp>
+#include <lightslab/param/cube_map.hpp>
+#include <lightslab/param/dual_paraboloid.hpp>
+#include <lightslab/param/lat_long.hpp>
+#include <lightslab/param/octahedral.hpp>
 
 #include "support/random.hpp"
 #include "support/types.hpp"
@@ -354,4 +358,43 @@ TEST(ThreadPool, ConcurrentCallersEachGetTheirWholeRange) {
   }
   for (auto& t : threads) t.join();
   EXPECT_EQ(failures.load(), 0);
+}
+
+namespace {
+template <class P>
+void expect_map_single_lookups_are_the_batch(const P& param, const char* name) {
+  SCOPED_TRACE(name);
+  using Map = ls::LightField<ls::Rgb<ls::Half>, P>;
+  Rng rng(std::string("BatchLookup.MapSingle.") + name);
+  SCOPED_TRACE(lightslab::test::seed_trace());
+  Map map(param);
+  map.fill_index([&](const auto&) { return lightslab::test::random_sample<ls::Rgb<ls::Half>>(rng); }, ls::Serial{});
+  // directions everywhere, the axes (poles, seams, cube edges), zero and non-finite ones
+  std::vector<glm::vec3> q;
+  for (const ls::Ray& r : test_rays(rng)) q.push_back(r.direction);
+  for (int i = 0; i < 2000; ++i)
+    q.push_back({rng.uniformf(-1.0f, 1.0f), rng.uniformf(-1.0f, 1.0f), rng.uniformf(-1.0f, 1.0f)});
+  const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+  for (const glm::vec3 d : {glm::vec3(0, 1, 0), glm::vec3(0, -1, 0), glm::vec3(1, 0, 0), glm::vec3(0, 0, -1),
+                            glm::vec3(0, 0, 1), glm::vec3(-0.0f, 0, -1), glm::vec3(1, 1, 1), glm::vec3(0),
+                            glm::vec3(inf, 0, 0), glm::vec3(nan, 1, 0), glm::vec3(1e-40f, 0, 1e-40f)})
+    q.push_back(d);
+  std::vector<glm::vec3> batch(q.size());
+  std::vector<ls::QueryStatus> status(q.size());
+  map.lookup(std::span<const glm::vec3>(q), std::span(batch), std::span(status), ls::Linear{}, ls::Serial{});
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    const auto one = map.lookup(q[i]);
+    ASSERT_TRUE(same_bits(one.value, batch[i])) << "query " << i << " (" << q[i].x << ", " << q[i].y << ", " << q[i].z << ")";
+    ASSERT_EQ(one.status, status[i]) << "query " << i;
+  }
+}
+}  // namespace
+
+TEST(BatchLookup, AMapsSingleLookupIsItsBatchLookupBitForBit) {
+  // a single lookup runs the per-query path (encode, to_grid, the sampler at one position);
+  // the batch runs the block setup: the same bits
+  expect_map_single_lookups_are_the_batch(ls::LatLong(64, 32), "LatLong");
+  expect_map_single_lookups_are_the_batch(ls::CubeMap(96, 16), "CubeMap");
+  expect_map_single_lookups_are_the_batch(ls::Octahedral(33, 33), "Octahedral");
+  expect_map_single_lookups_are_the_batch(ls::DualParaboloid(64, 32), "DualParaboloid");
 }

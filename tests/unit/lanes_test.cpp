@@ -224,3 +224,27 @@ TEST(Lanes, CoveredDirectionDecodeLanesIsDecode) {
   expect_decode_lanes_is_decode<lightslab::Direction3<lightslab::Unorm8>>("Unorm8");
 }
 #endif
+
+#if defined(LIGHTSLAB_VECTOR_EXT)
+TEST(Lanes, PadRecordsCopiesTheLastRecordIntoTheRest) {
+  namespace d = lightslab::detail;
+  constexpr std::size_t W = d::block_lanes;
+  lightslab::test::Rng rng("Lanes.PadRecords");
+  SCOPED_TRACE(lightslab::test::seed_trace());
+  auto check = [&]<std::size_t C>(std::integral_constant<std::size_t, C>) {
+    for (std::size_t m = 1; m <= W; ++m) {
+      std::uint32_t q[C * W], pad[C * W + 1];
+      for (auto& x : q) x = static_cast<std::uint32_t>(rng.bits());
+      pad[C * W] = 0xdeadbeefu;
+      d::pad_records<C>(q, m, pad);
+      for (std::size_t k = 0; k < W; ++k)
+        for (std::size_t j = 0; j < C; ++j)
+          ASSERT_EQ(pad[C * k + j], q[C * (k < m ? k : m - 1) + j]) << "C " << C << " m " << m << " record " << k;
+      ASSERT_EQ(pad[C * W], 0xdeadbeefu) << "C " << C << " m " << m;
+    }
+  };
+  check(std::integral_constant<std::size_t, 2>{});
+  check(std::integral_constant<std::size_t, 3>{});
+  check(std::integral_constant<std::size_t, 6>{});
+}
+#endif

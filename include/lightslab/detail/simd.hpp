@@ -252,6 +252,31 @@ inline void store_aos(void* p, const f32xN (&in)[C]) noexcept {
   std::memcpy(p, v, sizeof v);
 #endif
 }
+/// Fills pad with block_lanes records of C floats, record k a copy of record min(k, m - 1) of
+/// q (a short block padded to a whole one), with whole-register stores: load_soa of pad then
+/// reads them back without stalling (a wide load of fresh narrow stores cannot be forwarded
+/// from them, which made a single lookup's block encode a quarter slower).
+/// @pre 1 <= m <= block_lanes
+template <std::size_t C>
+inline void pad_records(const void* q, std::size_t m, void* pad) noexcept {
+  const unsigned char* const src = static_cast<const unsigned char*>(q);
+  f32xN v[C];
+  for (std::size_t j = 0; j < C; ++j) {
+    if (m == 1) {
+      float x;
+      std::memcpy(&x, src + sizeof(float) * j, sizeof x);
+      v[j] = splat(x);
+    } else {
+      for (std::size_t k = 0; k < block_lanes; ++k) {
+        float x;
+        std::memcpy(&x, src + sizeof(float) * (C * (k < m ? k : m - 1) + j), sizeof x);
+        v[j][k] = x;
+      }
+    }
+  }
+  store_aos<C>(pad, v);
+}
+
 #endif
 
 /// Blocks of split_by_unit: its output arrays need this many entries past n (the vector path

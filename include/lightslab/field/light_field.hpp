@@ -147,11 +147,15 @@ class LightField {
 
   /// Filtered value along a query, with the query's status. Queries with no coordinates
   /// (parallel, invalid) and backward rays give value_type{}; `outside` queries are clamped
-  /// to the edge. This is the batch lookup of one query (same code, same results).
+  /// to the edge. The same results as the batch lookup of one query, bit for bit (whose block
+  /// setup runs the same operations lane by lane), without its setup of a whole block of
+  /// lanes (half of a single lookup's time in a lat-long map).
   template <ReconstructionFilter F = Linear>
   Lookup<value_type> lookup(const query_type& q, F filter = {}) const noexcept {
     Lookup<value_type> r;
-    lookup_block(&q, 1, &r.value, &r.status, filter);
+    const Encoded<rank> e = param_.encode(q);
+    r.status = e.status;
+    if (has_coordinates(e.status)) r.value = traits_type::decode(sampler_for(filter)(param_.to_grid(e.coord)));
     return r;
   }
 
@@ -244,7 +248,14 @@ class LightField {
         encode_grid_block(q + i, g, st);
       } else if constexpr (requires { param_.encode_grid_block(q, g, st); }) {
         query_type pad[W];
-        for (std::size_t k = 0; k < W; ++k) pad[k] = q[i + (k < m ? k : m - 1)];
+#if defined(LIGHTSLAB_VECTOR_EXT)
+        if constexpr (std::is_trivially_copyable_v<query_type> && sizeof(query_type) % sizeof(float) == 0) {
+          detail::pad_records<sizeof(query_type) / sizeof(float)>(q + i, m, pad);  // see there: no stall
+        } else
+#endif
+        {
+          for (std::size_t k = 0; k < W; ++k) pad[k] = q[i + (k < m ? k : m - 1)];
+        }
         encode_grid_block(pad, g, st);
       } else {  // one query at a time anyway: encode only the m real ones, copy the last into the rest
         encode_grid_lanes(q + i, m, g, st);
