@@ -95,7 +95,8 @@ if(_lightslab_unit_suites)
       _lightslab_add_suite(lightslab_simd512_tests simd simd512 SOURCES
         "${CMAKE_CURRENT_SOURCE_DIR}/simd/quad_kernel_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/simd/env_kernel_test.cpp"
         "${CMAKE_CURRENT_SOURCE_DIR}/unit/batch_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/block_paths_test.cpp"
-        "${CMAKE_CURRENT_SOURCE_DIR}/unit/two_plane_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/lanes_test.cpp")
+        "${CMAKE_CURRENT_SOURCE_DIR}/unit/two_plane_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/lanes_test.cpp"
+        "${CMAKE_CURRENT_SOURCE_DIR}/unit/coverage_tiles_test.cpp")
       target_compile_options(lightslab_simd512_tests PRIVATE -mavx512f -mavx2 -mfma -mf16c)
     else()
       message(STATUS "lightslab: skipping the AVX-512 batch tests (no -mavx512f, or this machine has no AVX-512)")

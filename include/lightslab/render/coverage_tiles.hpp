@@ -21,6 +21,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -105,6 +106,16 @@ class CoverageTiles {
     const i32xN bit = (i[1] >> static_cast<std::int32_t>(shift_v_)) * static_cast<std::int32_t>(tiles_u_) +
                       (i[0] >> static_cast<std::int32_t>(shift_u_));
     const i32xN word = cell + (bit >> 6), shift = bit & 63;
+#if defined(__AVX512F__) && defined(__FMA__)
+    if (cells_.size() * 2 <= 0x7fffffffu) {
+      // the 32-bit half of each lane's word that holds its bit, gathered at once
+      static_assert(W == 16 && std::endian::native == std::endian::little);
+      const i32xN half = word * 2 + (shift >> 5), bit32 = shift & 31;
+      const __m512i v = _mm512_i32gather_epi32(reinterpret_cast<__m512i>(half), cells_.data(), 4);
+      const __m512i one = _mm512_srlv_epi32(v, reinterpret_cast<__m512i>(bit32));
+      return static_cast<unsigned>(_mm512_testn_epi32_mask(one, _mm512_set1_epi32(1)));
+    }
+#endif
     for (std::size_t k = 0; k < W; ++k)
       r |= static_cast<unsigned>(((cells_[static_cast<std::size_t>(word[k])] >> shift[k]) & 1u) == 0) << k;
 #else

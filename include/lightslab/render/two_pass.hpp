@@ -476,7 +476,6 @@ class TwoPassRenderer {
           for (std::size_t k = 0; k < W; ++k) pad[k] = rays[b + i + (k < lanes ? k : lanes - 1)];
           param.encode_grid_block(pad, g, st);
         }
-        const unsigned empty = tiles.empty_block(g);
         if (grid)
           for (std::size_t d = 0; d < 4; ++d)
             for (std::size_t k = 0; k < lanes; ++k) grid[d][b + i + k] = g[d][k];
@@ -488,7 +487,8 @@ class TwoPassRenderer {
           out[b + i + k] = value{};
           keep |= static_cast<unsigned>(st[k] == QueryStatus::ok) << k;
         }
-        keep &= ~empty;
+        if (keep != 0) keep &= ~tiles.empty_block(g);
+        if (keep == 0) continue;  // most blocks: outside the slab, or in empty tiles
         for (std::size_t d = 0; d < 4; ++d) detail::compress_block(g[d], keep, kept[d] + nk);
         nk += detail::compress_positions(static_cast<std::uint32_t>(b + i), keep, where + nk);
       }
