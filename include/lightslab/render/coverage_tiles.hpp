@@ -24,6 +24,7 @@
 #include <bit>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "../backend/reconstruct.hpp"
@@ -111,9 +112,12 @@ class CoverageTiles {
       // the 32-bit half of each lane's word that holds its bit, gathered at once
       static_assert(W == 16 && std::endian::native == std::endian::little);
       const i32xN half = word * 2 + (shift >> 5), bit32 = shift & 31;
-      const __m512i v = _mm512_i32gather_epi32(reinterpret_cast<__m512i>(half), cells_.data(), 4);
-      const __m512i one = _mm512_srlv_epi32(v, reinterpret_cast<__m512i>(bit32));
-      return static_cast<unsigned>(_mm512_testn_epi32_mask(one, _mm512_set1_epi32(1)));
+      // (masked, from zero: GCC 12 warns of the unmasked form's undefined source)
+      const __m512i v = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), 0xFFFF, reinterpret_cast<__m512i>(half),
+                                                    cells_.data(), 4);
+      i32xN words;
+      std::memcpy(&words, &v, sizeof words);
+      return detail::mask_bits((words & ((i32xN{} + 1) << bit32)) == 0);
     }
 #endif
     for (std::size_t k = 0; k < W; ++k)
