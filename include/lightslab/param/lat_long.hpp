@@ -32,6 +32,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <numbers>
 #include <string>
 #include <type_traits>
@@ -73,9 +74,25 @@ class LatLong {
     if (!std::isfinite(d.x) || !std::isfinite(d.y) || !std::isfinite(d.z)) return e;  // invalid, coordinates 0
     const float m = std::fmax(std::fabs(d.x), std::fmax(std::fabs(d.y), std::fabs(d.z)));
     if (!(m > 0.0f)) return e;
-    // Both angles are ratios: the direction is only scaled (largest component +-1, so no
-    // overflow or underflow in the horizontal length), not normalized.
-    const float x = d.x / m, y = d.y / m, z = d.z / m;  // not * (1 / m): 1 / m overflows for denormal m
+    // Both angles are ratios, so the direction is not normalized, only brought to its largest
+    // component in [1/2, 1) by a power of two: exact, so every power-of-two multiple of d
+    // encodes to the same bits, with no overflow or underflow in the horizontal length. A unit
+    // direction is there already (largest component 3^-1/2 to 1) and is used as it is (where a
+    // division by m cost a tenth of a lookup).
+    float x = d.x, y = d.y, z = d.z;
+    if (!(m >= 0.5f && m < 1.0f)) {
+      float sm = m;
+      if (sm < 0x1p-126f) {  // denormal: up by 2^64 first (exact)
+        x *= 0x1p64f;
+        y *= 0x1p64f;
+        z *= 0x1p64f;
+        sm *= 0x1p64f;
+      }
+      const float f = to_half_binade(sm);
+      x *= f;
+      y *= f;
+      z *= f;
+    }
     const float phi = detail::atan2_poly(x, -z);
     // atan2 of the horizontal length and y: accurate at the poles, where acos(y) is not
     const float theta = detail::atan2_poly(std::sqrt(detail::madd(x, x, z * z)), y);
@@ -101,8 +118,16 @@ class LatLong {
     const f32xN mxy = ax > ay ? ax : ay;
     const f32xN m = mxy > az ? mxy : az;  // == fmax of the three where they are finite
     const auto ok = finite & (m > 0.0f);
-    const f32xN s = ok ? m : detail::splat(1.0f);
-    const f32xN x = dx / s, y = dy / s, z = dz / s;
+    // encode's power of two, lane-wise (see there): none where every lane is a unit direction
+    f32xN x = dx, y = dy, z = dz;
+    if (detail::mask_bits((m >= 0.5f) & (m < 1.0f)) != (1u << W) - 1u) {
+      const auto denormal = m < 0x1p-126f;
+      const f32xN up = denormal ? detail::splat(0x1p64f) : detail::splat(1.0f);
+      const f32xN f = to_half_binade(m * up);
+      x = dx * up * f;
+      y = dy * up * f;
+      z = dz * up * f;
+    }
     const f32xN phi = detail::atan2_poly(x, -z);
     const f32xN theta = detail::atan2_poly(detail::sqrt_of(detail::madd(x, x, z * z)), y);
     const f32xN one = detail::splat(1.0f);
@@ -122,6 +147,30 @@ class LatLong {
     }
 #endif
   }
+
+  /// The power of two 2^-(e + 1) that brings a normal m = 1.x 2^e into [1/2, 1) (exactly 1 for
+  /// an m there); for e = 126 and 127 it is a denormal, exact too.
+  static float to_half_binade(float m) noexcept {
+    std::uint32_t b;
+    std::memcpy(&b, &m, sizeof b);
+    const int e = static_cast<int>((b >> 23) & 0xffu) - 127;
+    const std::uint32_t fb = e <= 125 ? static_cast<std::uint32_t>(126 - e) << 23 : 1u << (148 - e);
+    float f;
+    std::memcpy(&f, &fb, sizeof f);
+    return f;
+  }
+#if defined(LIGHTSLAB_VECTOR_EXT)
+  static detail::f32xN to_half_binade(detail::f32xN m) noexcept {
+    detail::i32xN b;
+    std::memcpy(&b, &m, sizeof b);
+    const detail::i32xN e = ((b >> 23) & 0xff) - 127;
+    const detail::i32xN one = detail::i32xN{} + 1;
+    const detail::i32xN fb = e <= 125 ? (126 - e) << 23 : one << ((148 - e) & 31);
+    detail::f32xN f;
+    std::memcpy(&f, &fb, sizeof f);
+    return f;
+  }
+#endif
 
   glm::vec3 decode(const glm::vec2& c) const noexcept {
     float u = std::isfinite(c.x) ? c.x : 0.0f;
