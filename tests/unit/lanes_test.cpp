@@ -248,3 +248,20 @@ TEST(Lanes, PadRecordsCopiesTheLastRecordIntoTheRest) {
   check(std::integral_constant<std::size_t, 6>{});
 }
 #endif
+
+#if defined(LIGHTSLAB_VECTOR_EXT)
+TEST(Lanes, StoreBytesWritesEachLanesLowByte) {
+  namespace d = lightslab::detail;
+  lightslab::test::Rng rng("Lanes.StoreBytes");
+  SCOPED_TRACE(lightslab::test::seed_trace());
+  for (int round = 0; round < 50; ++round) {
+    d::i32xN v;
+    for (std::size_t k = 0; k < d::block_lanes; ++k) v[k] = static_cast<std::int32_t>(rng.integer(0, 255));
+    unsigned char out[d::block_lanes + 1];
+    out[d::block_lanes] = 0xA5;
+    d::store_bytes(out, v);
+    for (std::size_t k = 0; k < d::block_lanes; ++k) EXPECT_EQ(out[k], static_cast<unsigned char>(v[k])) << "lane " << k;
+    EXPECT_EQ(out[d::block_lanes], 0xA5) << "store_bytes wrote past its lanes";
+  }
+}
+#endif

@@ -279,6 +279,21 @@ inline void pad_records(const void* q, std::size_t m, void* pad) noexcept {
 
 #endif
 
+#if defined(LIGHTSLAB_VECTOR_EXT)
+/// dst[k] = the low byte of v[k], for the block_lanes lanes (one narrowing store with AVX-512).
+inline void store_bytes(void* dst, i32xN v) noexcept {
+#if defined(__AVX512F__) && defined(__FMA__)
+  static_assert(sizeof(i32xN) == sizeof(__m512i));
+  // (masked: GCC 12 warns of the unmasked form's undefined source)
+  _mm_storeu_si128(static_cast<__m128i*>(dst), _mm512_maskz_cvtepi32_epi8(0xFFFF, reinterpret_cast<__m512i>(v)));
+#else
+  unsigned char b[block_lanes];
+  for (std::size_t k = 0; k < block_lanes; ++k) b[k] = static_cast<unsigned char>(v[k]);
+  std::memcpy(dst, b, sizeof b);
+#endif
+}
+#endif
+
 /// Blocks of split_by_unit: its output arrays need this many entries past n (the vector path
 /// stores whole blocks).
 inline constexpr std::size_t split_slack = 16;

@@ -136,7 +136,9 @@ class LatLong {
     const f32xN cu = ok ? u : f32xN{}, cv = ok ? v : f32xN{};
     detail::store(g[0], detail::madd(cu, detail::splat(static_cast<float>(w_)), detail::splat(-0.5f)));
     detail::store(g[1], detail::madd(cv, detail::splat(static_cast<float>(h_)), detail::splat(-0.5f)));
-    for (std::size_t i = 0; i < W; ++i) status[i] = ok[i] ? QueryStatus::ok : QueryStatus::invalid;
+    static_assert(sizeof(QueryStatus) == 1);
+    detail::store_bytes(status, ok ? detail::i32xN{} + static_cast<std::int32_t>(QueryStatus::ok)
+                                   : detail::i32xN{} + static_cast<std::int32_t>(QueryStatus::invalid));
 #else
     for (std::size_t i = 0; i < W; ++i) {
       const Encoded<2> e = encode(q[i]);

@@ -173,9 +173,14 @@ class TwoPlane {
       detail::store(g[k], x * grid_scale_[static_cast<int>(k)]);
     }
     const auto backward = sz < 0.0f;
-    for (std::size_t i = 0; i < W; ++i)
-      status[i] = ok[i] ? QueryStatus::ok
-                        : backward[i] ? QueryStatus::backward : inside[i] ? QueryStatus::ok : QueryStatus::outside;
+    // ok where ok, else backward, else ok inside (within the tolerance), else outside: lane-wise
+    static_assert(sizeof(QueryStatus) == 1);
+    using detail::i32xN;
+    const i32xN sv = ok ? i32xN{} + static_cast<std::int32_t>(QueryStatus::ok)
+                        : (backward ? i32xN{} + static_cast<std::int32_t>(QueryStatus::backward)
+                                    : (inside ? i32xN{} + static_cast<std::int32_t>(QueryStatus::ok)
+                                              : i32xN{} + static_cast<std::int32_t>(QueryStatus::outside)));
+    detail::store_bytes(status, sv);
     if (detail::mask_bits(handled) == (1u << W) - 1u) return;
     for (std::size_t i = 0; i < W; ++i) {
       if (handled[i]) continue;
