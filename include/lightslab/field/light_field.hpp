@@ -18,6 +18,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstring>
 #include <span>
 #include <sstream>
 #include <type_traits>
@@ -195,8 +196,13 @@ class LightField {
     for (std::size_t i = 0; i < n; i += W) {
       const std::size_t m = n - i < W ? n - i : W;
       float gb[rank][W];
-      for (std::size_t d = 0; d < rank; ++d)
-        for (std::size_t k = 0; k < W; ++k) gb[d][k] = g[d][i + (k < m ? k : m - 1)];
+      for (std::size_t d = 0; d < rank; ++d) {
+        if (m == W) {
+          std::memcpy(gb[d], g[d] + i, sizeof gb[d]);  // whole registers: the taps' loads forward from them
+        } else {
+          for (std::size_t k = 0; k < W; ++k) gb[d][k] = g[d][i + (k < m ? k : m - 1)];
+        }
+      }
       if constexpr (requires { sampler.taps(gb, std::declval<typename decltype(sampler)::TapBlock&>()); }) {
         typename decltype(sampler)::TapBlock taps;
         sampler.taps(gb, taps);
