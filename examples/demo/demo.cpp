@@ -151,12 +151,13 @@ int main(int argc, char** argv) try {
     pass2_ms = f.pass2_ms;
   };
   auto render_fresnel = [&] { renderer.render(camera, ls::shading::Fresnel{}, exec); };
-  const int repeats = small ? 3 : 7;
+  // medians of about 60 ms of frames on each side (a shared machine's bursts move a short run)
+  const int repeats = small ? 3 : 31, trace_repeats = small ? 1 : 5;
   ls::ReferenceImage reference, reference_fresnel;
-  const double trace_ms = time_ms(small ? 1 : 3, [&] {
+  const double trace_ms = time_ms(trace_repeats, [&] {
     ls::render_reference_into(reference, scene, camera, env_fn, ls::shading::Refract{}, trace_options, exec);
   });
-  const double trace_fresnel_ms = time_ms(small ? 1 : 3, [&] {
+  const double trace_fresnel_ms = time_ms(trace_repeats, [&] {
     ls::render_reference_into(reference_fresnel, scene, camera, env_fn, ls::shading::Fresnel{}, trace_options, exec);
   });
   const double fresnel_ms = time_ms(repeats, render_fresnel);
@@ -244,7 +245,7 @@ int main(int argc, char** argv) try {
     const std::vector<glm::vec3> img = renderer.frame().pixels;
     const auto other_fn = [&](const glm::vec3& d) { return other.lookup(d).value; };
     ls::ReferenceImage ref_img;
-    const double ref_ms = time_ms(small ? 1 : 3, [&] {
+    const double ref_ms = time_ms(trace_repeats, [&] {
       ls::render_reference_into(ref_img, scene, camera, other_fn, ls::shading::Fresnel{}, trace_options, exec);
     });
     const Error e = measure(img, ref_img.pixels, image, image);
