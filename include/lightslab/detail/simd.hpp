@@ -205,6 +205,21 @@ inline i32xN row(const std::int32_t (&r)[block_lanes]) noexcept {
   std::memcpy(&v, r, sizeof v);
   return v;
 }
+#if !defined(__clang__)
+/// out[q] = the lanes tables T pick for output q from the register pairs (2m, 2m + 1) of in:
+/// load_soa's and store_aos's one permutation, with their tables.
+template <std::size_t C, class Tables>
+inline void permute(const Tables& T, const f32xN (&in)[C], f32xN (&out)[C]) noexcept {
+  for (std::size_t q = 0; q < C; ++q) {
+    f32xN r = __builtin_shuffle(in[0], in[C > 1 ? 1 : 0], row(T.idx[q][0]));
+    for (std::size_t m = 1; m < pairs<C>; ++m) {
+      const f32xN t = __builtin_shuffle(in[2 * m], in[2 * m + 1 < C ? 2 * m + 1 : 2 * m], row(T.idx[q][m]));
+      r = row(T.sel[q][m]) ? t : r;
+    }
+    out[q] = r;
+  }
+}
+#endif
 }  // namespace soa
 
 /// out[j][i] = the float at C * i + j of p (block_lanes records of C floats, any alignment).
@@ -218,15 +233,7 @@ inline void load_soa(const void* p, f32xN (&out)[C]) noexcept {
 #else
   f32xN v[C];
   std::memcpy(v, p, sizeof v);
-  constexpr const auto& T = soa::load_tables<C>;
-  for (std::size_t j = 0; j < C; ++j) {
-    f32xN r = __builtin_shuffle(v[0], v[C > 1 ? 1 : 0], soa::row(T.idx[j][0]));
-    for (std::size_t w = 1; w < soa::pairs<C>; ++w) {
-      const f32xN t = __builtin_shuffle(v[2 * w], v[2 * w + 1 < C ? 2 * w + 1 : 2 * w], soa::row(T.idx[j][w]));
-      r = soa::row(T.sel[j][w]) ? t : r;
-    }
-    out[j] = r;
-  }
+  soa::permute<C>(soa::load_tables<C>, v, out);
 #endif
 }
 
@@ -240,15 +247,7 @@ inline void store_aos(void* p, const f32xN (&in)[C]) noexcept {
   std::memcpy(p, x, sizeof x);
 #else
   f32xN v[C];
-  constexpr const auto& T = soa::store_tables<C>;
-  for (std::size_t q = 0; q < C; ++q) {
-    f32xN r = __builtin_shuffle(in[0], in[C > 1 ? 1 : 0], soa::row(T.idx[q][0]));
-    for (std::size_t m = 1; m < soa::pairs<C>; ++m) {
-      const f32xN t = __builtin_shuffle(in[2 * m], in[2 * m + 1 < C ? 2 * m + 1 : 2 * m], soa::row(T.idx[q][m]));
-      r = soa::row(T.sel[q][m]) ? t : r;
-    }
-    v[q] = r;
-  }
+  soa::permute<C>(soa::store_tables<C>, in, v);
   std::memcpy(p, v, sizeof v);
 #endif
 }
