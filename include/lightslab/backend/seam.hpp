@@ -196,9 +196,13 @@ class SeamLinearSampler {
   [[gnu::always_inline]] accum_type at_taps(const position_type& g, int x0, int y0, float fx, float fy) const noexcept {
     using T = sample_traits<sample_type>;
     const auto& e = st_->extents();
-    if constexpr (detail::DenseStorage<St> && !detail::AnchoredSeams<P>) {
+    // (a cube map's strip: inside the grid and on one face, where remap_tap leaves every tap)
+    constexpr bool direct = !detail::AnchoredSeams<P> || requires(const P& p) { p.footprint_on_one_face(0, 0); };
+    if constexpr (detail::DenseStorage<St> && direct) {
       // inside the grid: no seam, the four texels by offset
-      if (x0 >= 0 && y0 >= 0 && x0 + 1 < static_cast<int>(e[0]) && y0 + 1 < static_cast<int>(e[1])) {
+      bool inside = x0 >= 0 && y0 >= 0 && x0 + 1 < static_cast<int>(e[0]) && y0 + 1 < static_cast<int>(e[1]);
+      if constexpr (detail::AnchoredSeams<P>) inside = inside && p_->footprint_on_one_face(x0, y0);
+      if (inside) {
         const std::size_t sx = st_->strides()[0], sy = st_->strides()[1];
         const sample_type* p = st_->data() + static_cast<std::size_t>(x0) * sx + static_cast<std::size_t>(y0) * sy;
 #if defined(LIGHTSLAB_QUAD_AVX)

@@ -210,6 +210,14 @@ class CubeMap {
   /// lookup position lies in texel `anchor`: taps are continued from the anchor's face, so a
   /// footprint never blends across the strip's inner face boundaries (which are not neighbours
   /// on the sphere). @pre anchor inside the grid; t at most one texel off the anchor's face.
+  /// Whether the 2x2 footprint whose lower texel is (x0, y0), inside the strip, lies on one
+  /// face: then remap_tap leaves its four taps as they are (the seam-aware filter reads them
+  /// directly).
+  bool footprint_on_one_face(int x0, int y0) const noexcept {
+    (void)y0;  // rows: the caller's footprint is inside the strip, so on its face
+    const int h = static_cast<int>(n_);
+    return x0 >= 0 && x0 / h == (x0 + 1) / h;
+  }
   glm::ivec2 remap_tap(glm::ivec2 anchor, glm::ivec2 t) const noexcept {
     const int h = static_cast<int>(n_);
     const int face = std::clamp(anchor.x / h, 0, 5);

@@ -14,6 +14,7 @@
 
 #include <glm/vec3.hpp>
 
+#include "../detail/simd.hpp"
 #include "../detail/vector_sample.hpp"
 
 namespace lightslab {
