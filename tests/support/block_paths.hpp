@@ -1,12 +1,13 @@
 // SPDX-License-Identifier: MIT
 // Checks that a block (vector) path gives its per-element twin's results bit for bit, shared by
 // tests/unit (whatever lanes the build has: 4 without AVX) and tests/simd (8 with AVX2, 16 with
-// AVX-512): the lat-long map's block encoder, the camera's row generator, the seam-aware
+// AVX-512): the environment maps' block encoders, the camera's row generator, the seam-aware
 // bilinear sampler's fast paths and the Vq storage's block corner addressing.
 #pragma once
 
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -20,7 +21,12 @@
 #include <lightslab/backend/vq.hpp>
 #include <lightslab/core/camera.hpp>
 #include <lightslab/detail/simd.hpp>
+#include <lightslab/param/cube_map.hpp>
+#include <lightslab/param/dual_paraboloid.hpp>
 #include <lightslab/param/lat_long.hpp>
+#include <lightslab/param/octahedral.hpp>
+#include <lightslab/param/parabolic.hpp>
+#include <lightslab/param/sphere_map.hpp>
 #include <lightslab/param/two_plane.hpp>
 #include <lightslab/concepts/sample.hpp>
 
@@ -66,16 +72,40 @@ inline std::vector<glm::vec3> hard_directions(Rng& rng, std::size_t random_count
   return d;
 }
 
-/// LatLong::encode_grid_block against to_grid(encode(d)) per direction: coordinates and status,
-/// bit for bit, in blocks of lightslab::detail::block_lanes.
-inline void expect_latlong_block_matches_encode(std::size_t random_count) {
-  Rng rng("block_paths.latlong");
+/// Directions on and next to the cube's edges and corners, where two or three components tie
+/// or differ by an ulp (a cube map's face choice and its u kept on its face; the octahedron's
+/// fold; the paraboloids' equator).
+inline std::vector<glm::vec3> edge_directions(Rng& rng, std::size_t count) {
+  std::vector<glm::vec3> d;
+  for (std::size_t i = 0; i < count; ++i) {
+    const float a = rng.uniformf(0.25f, 1.0f) * (rng.coin(0.5) ? 1.0f : -1.0f);
+    float b = rng.coin(0.5) ? a : -a;
+    if (rng.coin(0.5)) b = std::nextafter(b, rng.coin(0.5) ? 2.0f : -2.0f);
+    float c = rng.coin(0.3) ? (rng.coin(0.5) ? a : -a) : rng.uniformf(-1.0f, 1.0f) * std::abs(a);
+    if (rng.coin(0.2)) c = 0.0f;
+    glm::vec3 v;
+    switch (rng.integer(0, 2)) {
+      case 0: v = {a, b, c}; break;
+      case 1: v = {c, a, b}; break;
+      default: v = {b, c, a}; break;
+    }
+    d.push_back(v * std::ldexp(1.0f, rng.integer(-60, 60)));
+  }
+  return d;
+}
+
+/// P::encode_grid_block against to_grid(encode(d)) per direction, for each map in `maps`:
+/// coordinates and status, bit for bit, in blocks of lightslab::detail::block_lanes.
+template <class P>
+inline void expect_env_block_matches_encode(std::initializer_list<P> maps, std::size_t random_count, const char* seed) {
+  Rng rng(seed);
   SCOPED_TRACE(seed_trace());
   constexpr std::size_t W = lightslab::detail::block_lanes;
   std::vector<glm::vec3> dirs = hard_directions(rng, random_count);
+  for (const glm::vec3& v : edge_directions(rng, random_count / 4 + 64)) dirs.push_back(v);
   while (dirs.size() % W) dirs.push_back(dirs[dirs.size() % 7]);
   std::size_t compared = 0;
-  for (const LatLong& p : {LatLong(512, 256), LatLong(7, 3), LatLong(1, 1)}) {
+  for (const P& p : maps) {
     for (std::size_t i = 0; i < dirs.size(); i += W) {
       float g[2][W];
       QueryStatus st[W];
@@ -92,7 +122,42 @@ inline void expect_latlong_block_matches_encode(std::size_t random_count) {
       }
     }
   }
-  EXPECT_EQ(compared, 3 * dirs.size());
+  EXPECT_EQ(compared, maps.size() * dirs.size());
+}
+
+/// LatLong::encode_grid_block against to_grid(encode(d)) per direction (see above).
+inline void expect_latlong_block_matches_encode(std::size_t random_count) {
+  expect_env_block_matches_encode({LatLong(512, 256), LatLong(7, 3), LatLong(1, 1)}, random_count, "block_paths.latlong");
+}
+
+/// The other maps' block encoders against their encode (see above): octahedral, cube, dual
+/// paraboloid, parabolic and sphere maps, of a usual size, an odd one and one texel.
+inline void expect_env_maps_block_match_encode(std::size_t random_count) {
+  {
+    SCOPED_TRACE("Octahedral");
+    expect_env_block_matches_encode({Octahedral(256, 256), Octahedral(7, 3), Octahedral(1, 1)}, random_count,
+                                    "block_paths.octahedral");
+  }
+  {
+    SCOPED_TRACE("CubeMap");
+    expect_env_block_matches_encode({CubeMap(6 * 128, 128), CubeMap(6 * 7, 7), CubeMap(6, 1)}, random_count,
+                                    "block_paths.cube");
+  }
+  {
+    SCOPED_TRACE("DualParaboloid");
+    expect_env_block_matches_encode({DualParaboloid(512, 256), DualParaboloid(14, 7), DualParaboloid(2, 1)},
+                                    random_count, "block_paths.dual_paraboloid");
+  }
+  {
+    SCOPED_TRACE("Parabolic");
+    expect_env_block_matches_encode({Parabolic(256, 256), Parabolic(7, 3), Parabolic(1, 1)}, random_count,
+                                    "block_paths.parabolic");
+  }
+  {
+    SCOPED_TRACE("SphereMap");
+    expect_env_block_matches_encode({SphereMap(256, 256), SphereMap(7, 3), SphereMap(1, 1)}, random_count,
+                                    "block_paths.sphere_map");
+  }
 }
 
 /// TwoPlane::encode_grid_block against to_grid(encode(r)) per ray, bit for bit: rays inside the

@@ -20,6 +20,8 @@
 #include <lightslab/param/dual_paraboloid.hpp>
 #include <lightslab/param/lat_long.hpp>
 #include <lightslab/param/octahedral.hpp>
+#include <lightslab/param/parabolic.hpp>
+#include <lightslab/param/sphere_map.hpp>
 
 #include "support/random.hpp"
 #include "support/types.hpp"
@@ -397,4 +399,6 @@ TEST(BatchLookup, AMapsSingleLookupIsItsBatchLookupBitForBit) {
   expect_map_single_lookups_are_the_batch(ls::CubeMap(96, 16), "CubeMap");
   expect_map_single_lookups_are_the_batch(ls::Octahedral(33, 33), "Octahedral");
   expect_map_single_lookups_are_the_batch(ls::DualParaboloid(64, 32), "DualParaboloid");
+  expect_map_single_lookups_are_the_batch(ls::Parabolic(32, 32), "Parabolic");
+  expect_map_single_lookups_are_the_batch(ls::SphereMap(32, 32), "SphereMap");
 }

@@ -17,6 +17,8 @@ namespace ls = lightslab;
 
 TEST(BlockPaths, LatLongBlockEncodeIsEncodeBitForBit) { ls::test::expect_latlong_block_matches_encode(20000); }
 
+TEST(BlockPaths, EnvironmentMapBlockEncodesAreEncodeBitForBit) { ls::test::expect_env_maps_block_match_encode(20000); }
+
 TEST(BlockPaths, TwoPlaneBlockEncodeIsEncodeBitForBit) { ls::test::expect_two_plane_block_matches_encode(20000); }
 
 TEST(BlockPaths, GenerateRowsIsRayBitForBit) { ls::test::expect_generate_rows_matches_ray(); }

@@ -7,10 +7,12 @@
 
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
+#include "../concepts/parameterization.hpp"
 #include "simd.hpp"
 
 namespace lightslab::detail {
@@ -25,8 +27,66 @@ inline bool unit_direction(const glm::vec3& d, glm::vec3& n) noexcept {
   const float m = std::fmax(std::fabs(d.x), std::fmax(std::fabs(d.y), std::fabs(d.z)));
   if (!(m > 0.0f)) return false;
   const glm::vec3 s = d / m;  // largest component +-1: no overflow or underflow below
-  n = s / std::sqrt(s.x * s.x + s.y * s.y + s.z * s.z);
+  n = s / std::sqrt(madd(s.z, s.z, madd(s.y, s.y, s.x * s.x)));  // madd: as the lanes below
   return true;
+}
+
+#if defined(LIGHTSLAB_VECTOR_EXT)
+/// unit_direction of block_lanes directions (x, y, z) at once, lane for lane the same bits:
+/// returns the lanes where it returns true (-1) and sets (nx, ny, nz) there; elsewhere they are 0.
+inline i32xN unit_direction(f32xN x, f32xN y, f32xN z, f32xN& nx, f32xN& ny, f32xN& nz) noexcept {
+  const f32xN ax = abs_of(x), ay = abs_of(y), az = abs_of(z);
+  const auto finite = (ax <= 3.402823466e+38f) & (ay <= 3.402823466e+38f) & (az <= 3.402823466e+38f);
+  const f32xN mxy = ax > ay ? ax : ay;
+  const f32xN m = mxy > az ? mxy : az;  // == fmax of the three where they are finite
+  const i32xN ok = finite & (m > 0.0f);
+  const f32xN one = splat(1.0f), zero{};
+  const f32xN mm = ok ? m : one;
+  const f32xN sx = (ok ? x : zero) / mm, sy = (ok ? y : zero) / mm, sz = (ok ? z : zero) / mm;
+  const f32xN l = sqrt_of(madd(sz, sz, madd(sy, sy, sx * sx)));
+  const f32xN ll = ok ? l : one;
+  nx = sx / ll;
+  ny = sy / ll;
+  nz = sz / ll;
+  return ok;
+}
+
+/// texel_to_grid of block_lanes coordinates (u, v), lane-wise (fused as there): the end of the
+/// environment maps' block encoders.
+inline void store_texel_grid(f32xN u, f32xN v, std::uint32_t w, std::uint32_t h, float (&g)[2][block_lanes]) noexcept {
+  store(g[0], madd(u, splat(static_cast<float>(w)), splat(-0.5f)));
+  store(g[1], madd(v, splat(static_cast<float>(h)), splat(-0.5f)));
+}
+
+/// Query statuses of block_lanes lanes, one byte each: `if_ok` (QueryStatus::ok unless given)
+/// where ok, QueryStatus::invalid elsewhere.
+inline i32xN status_lanes(QueryStatus s) noexcept { return i32xN{} + static_cast<std::int32_t>(s); }
+inline void store_status(QueryStatus* status, i32xN ok, i32xN if_ok = status_lanes(QueryStatus::ok)) noexcept {
+  static_assert(sizeof(QueryStatus) == 1);
+  store_bytes(status, ok ? if_ok : status_lanes(QueryStatus::invalid));
+}
+
+/// The directions q[0 .. block_lanes) in structure-of-arrays form, made unit by unit_direction:
+/// returns its lanes that are valid.
+inline i32xN load_unit_directions(const glm::vec3* q, f32xN& nx, f32xN& ny, f32xN& nz) noexcept {
+  static_assert(sizeof(glm::vec3) == 3 * sizeof(float) && std::is_trivially_copyable_v<glm::vec3>);
+  f32xN in[3];
+  load_soa<3>(q, in);
+  return unit_direction(in[0], in[1], in[2], nx, ny, nz);
+}
+#endif
+
+/// What an environment map's encode_grid_block gives, one lane at a time (its form without
+/// vector extensions): g[k][i] = p.to_grid(p.encode(q[i]).coord)[k], status[i] its status.
+template <class P>
+inline void encode_grid_lanes(const P& p, const glm::vec3* q, float (&g)[2][block_lanes], QueryStatus* status) noexcept {
+  for (std::size_t i = 0; i < block_lanes; ++i) {
+    const Encoded<2> e = p.encode(q[i]);
+    const glm::vec2 gi = p.to_grid(e.coord);
+    g[0][i] = gi.x;
+    g[1][i] = gi.y;
+    status[i] = e.status;
+  }
 }
 
 /// Texel-centred grid position of normalized coordinates c on a w x h grid, and its inverse.

@@ -169,7 +169,7 @@ class CubeMap {
     }
     const float sc = dot(q, frames[static_cast<std::size_t>(f)].s) / ma,
                 tc = dot(q, frames[static_cast<std::size_t>(f)].t) / ma;
-    const float s = detail::clamp01(0.5f + 0.5f * sc), t = detail::clamp01(0.5f + 0.5f * tc);
+    const float s = detail::clamp01(detail::madd(0.5f, sc, 0.5f)), t = detail::clamp01(detail::madd(0.5f, tc, 0.5f));
     float u = (static_cast<float>(f) + s) / 6.0f;
     // keep u on its own face, as decode reads it
     while (face_of(u) > f) u = std::nextafter(u, 0.0f);
@@ -177,6 +177,50 @@ class CubeMap {
     e.coord = {u, t};
     e.status = QueryStatus::ok;
     return e;
+  }
+
+  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
+  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
+  /// encode(q[i]).status, bit for bit (the same operations lane by lane; the rare lane whose u
+  /// must be stepped back onto its face goes through encode itself).
+  /// @pre q points at detail::block_lanes directions
+  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    using detail::f32xN;
+    using detail::i32xN;
+    f32xN x, y, z;
+    const i32xN ok = detail::load_unit_directions(q, x, y, z);
+    const f32xN ax = detail::abs_of(x), ay = detail::abs_of(y), az = detail::abs_of(z);
+    // the major axis as encode picks it (ties to X, then Y), and the table's (sc, tc) on its face
+    const i32xN on_x = (ax >= ay) & (ax >= az), on_y = ~on_x & (ay >= az);
+    const f32xN ma = on_x ? ax : (on_y ? ay : az);
+    const i32xN face = on_x ? (x >= 0.0f ? i32xN{} : i32xN{} + 1)
+                            : (on_y ? (y >= 0.0f ? i32xN{} + 2 : i32xN{} + 3) : (z >= 0.0f ? i32xN{} + 4 : i32xN{} + 5));
+    // dot(q, s) and dot(q, t) of the face's axes (+-1 in one component, 0 elsewhere) are exact:
+    // the component itself, negated where the axis is
+    const f32xN sc_num = on_x ? (x >= 0.0f ? -z : z) : (on_y ? x : (z >= 0.0f ? x : -x));
+    const f32xN tc_num = on_x ? -y : (on_y ? (y >= 0.0f ? z : -z) : -y);
+    const f32xN one = detail::splat(1.0f), half = detail::splat(0.5f), zero{};
+    const f32xN mm = ok ? ma : one;
+    const f32xN s = detail::clamp0(detail::madd(half, sc_num / mm, half), one);
+    const f32xN t = detail::clamp0(detail::madd(half, tc_num / mm, half), one);
+    const f32xN u = (detail::to_float(face) + s) / 6.0f;
+    // face_of(u) (u >= 0 here, so truncation is floor)
+    const i32xN fu = detail::min(detail::to_int(detail::clamp0(u, one) * 6.0f), i32xN{} + 5);
+    const f32xN cu = ok ? u : zero, cv = ok ? t : zero;
+    detail::store_texel_grid(cu, cv, w_, n_, g);
+    detail::store_status(status, ok);
+    if (const unsigned off = detail::mask_bits(ok & (fu != face))) {
+      for (std::size_t k = 0; k < detail::block_lanes; ++k) {
+        if (!(off >> k & 1u)) continue;
+        const glm::vec2 gk = to_grid(encode(q[k]).coord);
+        g[0][k] = gk.x;
+        g[1][k] = gk.y;
+      }
+    }
+#else
+    detail::encode_grid_lanes(*this, q, g, status);
+#endif
   }
 
   /// The unit direction at c: the point (sc, tc) of face floor(6 u) (see the file comment).

@@ -79,14 +79,40 @@ class DualParaboloid {
     if (!detail::unit_direction(d, n)) return e;  // invalid, coordinates 0
     if (n.z >= 0.0f) {
       const glm::vec2 p = glm::vec2(n.x, n.y) / (1.0f + n.z);
-      const float u = clamp(0.25f + 0.25f * p.x, 0.0f, front_max_u);
-      e.coord = {u, clamp(0.5f - 0.5f * p.y, 0.0f, 1.0f)};
+      const float u = clamp(detail::madd(0.25f, p.x, 0.25f), 0.0f, front_max_u);
+      e.coord = {u, clamp(detail::madd(-0.5f, p.y, 0.5f), 0.0f, 1.0f)};
     } else {
       const glm::vec2 p = glm::vec2(-n.x, n.y) / (1.0f - n.z);
-      e.coord = {clamp(0.75f + 0.25f * p.x, 0.5f, 1.0f), clamp(0.5f - 0.5f * p.y, 0.0f, 1.0f)};
+      e.coord = {clamp(detail::madd(0.25f, p.x, 0.75f), 0.5f, 1.0f), clamp(detail::madd(-0.5f, p.y, 0.5f), 0.0f, 1.0f)};
     }
     e.status = QueryStatus::ok;
     return e;
+  }
+
+  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
+  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
+  /// encode(q[i]).status, bit for bit (the same operations, lane by lane).
+  /// @pre q points at detail::block_lanes directions
+  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    using detail::f32xN;
+    using detail::i32xN;
+    f32xN x, y, z;
+    const i32xN ok = detail::load_unit_directions(q, x, y, z);
+    const f32xN one = detail::splat(1.0f), zero{};
+    const i32xN front = z >= 0.0f;
+    const f32xN den = front ? one + z : one - z;
+    const f32xN px = (front ? x : -x) / den, py = y / den;
+    // clamp(x, lo, hi) = x > lo ? (x < hi ? x : hi) : lo, lane-wise
+    const auto clamp = [](f32xN v, f32xN lo, f32xN hi) { return v > lo ? (v < hi ? v : hi) : lo; };
+    const f32xN uf = clamp(detail::madd(detail::splat(0.25f), px, detail::splat(0.25f)), zero, detail::splat(front_max_u));
+    const f32xN ub = clamp(detail::madd(detail::splat(0.25f), px, detail::splat(0.75f)), detail::splat(0.5f), one);
+    const f32xN v = clamp(detail::madd(detail::splat(-0.5f), py, detail::splat(0.5f)), zero, one);
+    detail::store_texel_grid(ok ? (front ? uf : ub) : zero, ok ? v : zero, w_, h_, g);
+    detail::store_status(status, ok);
+#else
+    detail::encode_grid_lanes(*this, q, g, status);
+#endif
   }
 
   /// The unit direction at c (see the file comment); a point outside its half's disk is first

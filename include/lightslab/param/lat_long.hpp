@@ -106,8 +106,8 @@ class LatLong {
   /// encode(q[i]).status, bit for bit (the same operations lane by lane, detail/atan2.hpp).
   /// @pre q points at detail::block_lanes directions
   void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
-    constexpr std::size_t W = detail::block_lanes;
 #if defined(LIGHTSLAB_VECTOR_EXT)
+    constexpr std::size_t W = detail::block_lanes;
     using detail::f32xN;
     static_assert(sizeof(glm::vec3) == 3 * sizeof(float) && std::is_trivially_copyable_v<glm::vec3>);
     f32xN in[3];
@@ -134,19 +134,10 @@ class LatLong {
     const f32xN u = detail::clamp0(detail::madd(phi, detail::splat(inv_two_pi), detail::splat(0.5f)), one);
     const f32xN v = detail::clamp0(theta * inv_pi, one);
     const f32xN cu = ok ? u : f32xN{}, cv = ok ? v : f32xN{};
-    detail::store(g[0], detail::madd(cu, detail::splat(static_cast<float>(w_)), detail::splat(-0.5f)));
-    detail::store(g[1], detail::madd(cv, detail::splat(static_cast<float>(h_)), detail::splat(-0.5f)));
-    static_assert(sizeof(QueryStatus) == 1);
-    detail::store_bytes(status, ok ? detail::i32xN{} + static_cast<std::int32_t>(QueryStatus::ok)
-                                   : detail::i32xN{} + static_cast<std::int32_t>(QueryStatus::invalid));
+    detail::store_texel_grid(cu, cv, w_, h_, g);
+    detail::store_status(status, ok);
 #else
-    for (std::size_t i = 0; i < W; ++i) {
-      const Encoded<2> e = encode(q[i]);
-      const glm::vec2 gi = to_grid(e.coord);
-      g[0][i] = gi.x;
-      g[1][i] = gi.y;
-      status[i] = e.status;
-    }
+    detail::encode_grid_lanes(*this, q, g, status);
 #endif
   }
 

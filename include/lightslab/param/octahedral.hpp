@@ -81,9 +81,35 @@ class Octahedral {
       py = (1.0f - std::fabs(px)) * sgn(py);
       px = fx;
     }
-    e.coord = {detail::clamp01(0.5f + 0.5f * px), detail::clamp01(0.5f - 0.5f * py)};
+    e.coord = {detail::clamp01(detail::madd(0.5f, px, 0.5f)), detail::clamp01(detail::madd(-0.5f, py, 0.5f))};
     e.status = QueryStatus::ok;
     return e;
+  }
+
+  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
+  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
+  /// encode(q[i]).status, bit for bit (the same operations, lane by lane).
+  /// @pre q points at detail::block_lanes directions
+  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    using detail::f32xN;
+    f32xN nx, ny, nz;
+    const detail::i32xN ok = detail::load_unit_directions(q, nx, ny, nz);
+    const f32xN l1 = detail::abs_of(nx) + detail::abs_of(ny) + detail::abs_of(nz);
+    const f32xN one = detail::splat(1.0f), zero{};
+    const f32xN px = nx / (ok ? l1 : one), py = ny / (ok ? l1 : one);
+    // the lower hemisphere folded into the corners, as encode
+    const f32xN fx = (one - detail::abs_of(py)) * (px >= 0.0f ? one : -one);
+    const f32xN fy = (one - detail::abs_of(px)) * (py >= 0.0f ? one : -one);
+    const auto lower = nz < 0.0f;
+    const f32xN x = lower ? fx : px, y = lower ? fy : py;
+    const f32xN u = detail::clamp0(detail::madd(detail::splat(0.5f), x, detail::splat(0.5f)), one);
+    const f32xN v = detail::clamp0(detail::madd(detail::splat(-0.5f), y, detail::splat(0.5f)), one);
+    detail::store_texel_grid(ok ? u : zero, ok ? v : zero, w_, h_, g);
+    detail::store_status(status, ok);
+#else
+    detail::encode_grid_lanes(*this, q, g, status);
+#endif
   }
 
   glm::vec3 decode(const glm::vec2& c) const noexcept {

@@ -75,8 +75,37 @@ class Parabolic {
       p = rim(n.x, n.y);
       e.status = QueryStatus::outside;
     }
-    e.coord = {detail::clamp01(0.5f + 0.5f * p.x), detail::clamp01(0.5f - 0.5f * p.y)};
+    e.coord = {detail::clamp01(detail::madd(0.5f, p.x, 0.5f)), detail::clamp01(detail::madd(-0.5f, p.y, 0.5f))};
     return e;
+  }
+
+  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
+  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
+  /// encode(q[i]).status, bit for bit (the same operations, lane by lane).
+  /// @pre q points at detail::block_lanes directions
+  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    using detail::f32xN;
+    using detail::i32xN;
+    f32xN x, y, z;
+    const i32xN ok = detail::load_unit_directions(q, x, y, z);
+    const f32xN one = detail::splat(1.0f), zero{};
+    const i32xN upper = z >= 0.0f;
+    // the upper hemisphere's paraboloid point; below, rim(x, y): the unit (x, y) (1, 0 for none)
+    const f32xN pu = one + z;
+    const f32xN m = detail::abs_of(x) > detail::abs_of(y) ? detail::abs_of(x) : detail::abs_of(y);
+    const i32xN round = m > 0.0f;
+    const f32xN mm = round ? m : one;
+    const f32xN a = round ? x / mm : one, b = round ? y / mm : zero;
+    const f32xN l = detail::sqrt_of(detail::madd(b, b, a * a));
+    const f32xN px = upper ? x / pu : a / l, py = upper ? y / pu : b / l;
+    const f32xN u = detail::clamp0(detail::madd(detail::splat(0.5f), px, detail::splat(0.5f)), one);
+    const f32xN v = detail::clamp0(detail::madd(detail::splat(-0.5f), py, detail::splat(0.5f)), one);
+    detail::store_texel_grid(ok ? u : zero, ok ? v : zero, w_, h_, g);
+    detail::store_status(status, ok, upper ? detail::status_lanes(QueryStatus::ok) : detail::status_lanes(QueryStatus::outside));
+#else
+    detail::encode_grid_lanes(*this, q, g, status);
+#endif
   }
 
   /// The unit direction (2p, 1 - |p|^2) / (1 + |p|^2) at c, p = (2u - 1, 1 - 2v); a point outside
@@ -123,7 +152,7 @@ class Parabolic {
     const float m = std::fmax(std::fabs(x), std::fabs(y));
     if (!(m > 0.0f)) return {1.0f, 0.0f};
     const float a = x / m, b = y / m;
-    const float l = std::sqrt(a * a + b * b);
+    const float l = std::sqrt(detail::madd(b, b, a * a));  // madd: as encode_grid_block's lanes
     return {a / l, b / l};
   }
 

@@ -100,6 +100,45 @@ class SphereMap {
     return e;
   }
 
+  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
+  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
+  /// encode(q[i]).status, bit for bit: the same double operations lane by lane, in loops that
+  /// vectorize (every product encode adds to is exact in double, so fusing cannot change a bit).
+  /// @pre q points at detail::block_lanes directions
+  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    using detail::f32xN;
+    using detail::i32xN;
+    constexpr std::size_t W = detail::block_lanes;
+    f32xN x, y, z;
+    const i32xN ok = detail::load_unit_directions(q, x, y, z);
+    // both halves are h.xy = (x, y) / sqrt(R): R = 2 + 2 z above, r^2 (1 + r^2 / (1 - z)^2) below
+    alignas(64) double root[W], hx[W], hy[W];
+    for (std::size_t k = 0; k < W; ++k) {
+      const double xk = x[k], yk = y[k], zk = z[k], r2 = xk * xk + yk * yk, c = 1.0 - zk;
+      const double below = r2 > 0.0 ? r2 * (1.0 + r2 / (c * c)) : 1.0;
+      root[k] = zk >= 0.0 ? 2.0 + 2.0 * zk : below;
+    }
+    detail::sqrt_lanes(root, W);
+    for (std::size_t k = 0; k < W; ++k) {
+      const double xk = x[k], yk = y[k], inv = 1.0 / root[k];
+      const bool rim = !(z[k] >= 0.0f) && !(xk * xk + yk * yk > 0.0);  // d = -Z: the rim point (1, 0.5)
+      hx[k] = rim ? 1.0 : xk * inv;
+      hy[k] = rim ? 0.0 : yk * inv;
+    }
+    f32xN u, v;
+    for (std::size_t k = 0; k < W; ++k) {
+      u[k] = static_cast<float>(0.5 + 0.5 * hx[k]);
+      v[k] = static_cast<float>(0.5 - 0.5 * hy[k]);
+    }
+    const f32xN one = detail::splat(1.0f), zero{};
+    detail::store_texel_grid(ok ? detail::clamp0(u, one) : zero, ok ? detail::clamp0(v, one) : zero, w_, h_, g);
+    detail::store_status(status, ok);
+#else
+    detail::encode_grid_lanes(*this, q, g, status);
+#endif
+  }
+
   /// The unit direction at c: the reflection of Z about h = (2u - 1, 1 - 2v, sqrt(1 - |h.xy|^2)).
   /// Points on or outside the rim give -Z (see the file comment); NaN coordinates read as 0.
   glm::vec3 decode(const glm::vec2& c) const noexcept {
