@@ -60,6 +60,11 @@ TEST(EnvKernel, EnvironmentMapBlockEncodesAreEncodeBitForBit) {
   ls::test::expect_env_maps_block_match_encode(50000);
 }
 
+TEST(EnvKernel, EnvironmentMapBlockDecodesAreDecodeBitForBit) {
+  if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";
+  ls::test::expect_env_maps_decode_block_match_decode(50000);
+}
+
 TEST(EnvKernel, TwoPlaneBlockEncodeIsEncodeBitForBit) {
   if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";
   ls::test::expect_two_plane_block_matches_encode(100000);

@@ -130,6 +130,66 @@ inline void expect_latlong_block_matches_encode(std::size_t random_count) {
   expect_env_block_matches_encode({LatLong(512, 256), LatLong(7, 3), LatLong(1, 1)}, random_count, "block_paths.latlong");
 }
 
+/// P::decode_block against decode per coordinate pair, for each map in `maps`, bit for bit:
+/// random coordinates in and around [0, 1]^2, the edges, the centre, the cube's face
+/// boundaries k / 6 and their neighbouring floats, NaN and infinities.
+template <class P>
+inline void expect_env_decode_block_matches_decode(std::initializer_list<P> maps, std::size_t random_count,
+                                                   const char* seed) {
+  Rng rng(seed);
+  SCOPED_TRACE(seed_trace());
+  constexpr std::size_t W = lightslab::detail::block_lanes;
+  constexpr float inf = std::numeric_limits<float>::infinity();
+  constexpr float nan = std::numeric_limits<float>::quiet_NaN();
+  std::vector<float> special = {0.0f, -0.0f, 1.0f, 0.5f, 0.25f, 0.75f, -1e-30f, 1.5f, -0.5f, inf, -inf, nan};
+  for (int k = 1; k < 6; ++k) {
+    const float b = static_cast<float>(k) / 6.0f;
+    special.insert(special.end(), {b, std::nextafter(b, 0.0f), std::nextafter(b, 1.0f)});
+  }
+  special.insert(special.end(), {std::nextafter(1.0f, 0.0f), std::nextafter(0.5f, 0.0f), std::nextafter(0.5f, 1.0f)});
+  std::vector<glm::vec2> c;
+  for (float a : special)
+    for (float b : special) c.push_back({a, b});
+  for (std::size_t i = 0; i < random_count; ++i) c.push_back({rng.uniformf(-0.1f, 1.1f), rng.uniformf(-0.1f, 1.1f)});
+  while (c.size() % W) c.push_back(c[c.size() % 5]);
+  std::size_t compared = 0;
+  for (const P& p : maps) {
+    for (std::size_t i = 0; i < c.size(); i += W) {
+      float u[W], v[W], x[W], y[W], z[W];
+      for (std::size_t k = 0; k < W; ++k) u[k] = c[i + k].x, v[k] = c[i + k].y;
+      p.decode_block(u, v, x, y, z);
+      for (std::size_t k = 0; k < W; ++k) {
+        const glm::vec3 want = p.decode(c[i + k]);
+        ASSERT_TRUE(same_bits(x[k], want.x) && same_bits(y[k], want.y) && same_bits(z[k], want.z))
+            << "coordinates " << c[i + k].x << ", " << c[i + k].y << ": block " << x[k] << ", " << y[k] << ", " << z[k]
+            << ", decode " << want.x << ", " << want.y << ", " << want.z;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_EQ(compared, maps.size() * c.size());
+}
+
+/// The maps' decode_block against their decode (see above).
+inline void expect_env_maps_decode_block_match_decode(std::size_t random_count) {
+  {
+    SCOPED_TRACE("Octahedral");
+    expect_env_decode_block_matches_decode({Octahedral(256, 256), Octahedral(7, 3)}, random_count, "block_paths.oct_decode");
+  }
+  {
+    SCOPED_TRACE("CubeMap");
+    expect_env_decode_block_matches_decode({CubeMap(6 * 128, 128), CubeMap(6, 1)}, random_count, "block_paths.cube_decode");
+  }
+  {
+    SCOPED_TRACE("DualParaboloid");
+    expect_env_decode_block_matches_decode({DualParaboloid(512, 256)}, random_count, "block_paths.dual_decode");
+  }
+  {
+    SCOPED_TRACE("Parabolic");
+    expect_env_decode_block_matches_decode({Parabolic(256, 256)}, random_count, "block_paths.parabolic_decode");
+  }
+}
+
 /// The other maps' block encoders against their encode (see above): octahedral, cube, dual
 /// paraboloid, parabolic and sphere maps, of a usual size, an odd one and one texel.
 inline void expect_env_maps_block_match_encode(std::size_t random_count) {

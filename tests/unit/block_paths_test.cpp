@@ -19,6 +19,10 @@ TEST(BlockPaths, LatLongBlockEncodeIsEncodeBitForBit) { ls::test::expect_latlong
 
 TEST(BlockPaths, EnvironmentMapBlockEncodesAreEncodeBitForBit) { ls::test::expect_env_maps_block_match_encode(20000); }
 
+TEST(BlockPaths, EnvironmentMapBlockDecodesAreDecodeBitForBit) {
+  ls::test::expect_env_maps_decode_block_match_decode(20000);
+}
+
 TEST(BlockPaths, TwoPlaneBlockEncodeIsEncodeBitForBit) { ls::test::expect_two_plane_block_matches_encode(20000); }
 
 TEST(BlockPaths, GenerateRowsIsRayBitForBit) { ls::test::expect_generate_rows_matches_ray(); }

@@ -275,7 +275,7 @@ inline __m128 lerp_tree4(const __m256 (&y)[8], const std::array<float, 4>& f) no
 /// dimension-0 tap) of corner j of dimensions 1..3 (bit 2: dimension 1, bit 1: 2, bit 0: 3),
 /// 4 floats (2 channels) or 8 (4 channels).
 template <class S, class Pair>
-inline sample_accum_t<S> lerp_quad_avx_pairs(Pair&& pair, const std::array<float, 4>& f) noexcept {
+[[gnu::always_inline]] inline sample_accum_t<S> lerp_quad_avx_pairs(Pair&& pair, const std::array<float, 4>& f) noexcept {
   constexpr std::size_t N = sample_traits<S>::channels;
   sample_accum_t<S> r;
   if constexpr (N == 2) {
@@ -327,7 +327,7 @@ inline __m256 load8(const S* q) noexcept {
 /// premultiplied code channels and the coverage run through the 4-lane tree separately, each
 /// lane with lerp_dense's operations, so the result is bit-identical to it.
 template <class S, class Pair>
-inline sample_accum_t<S> lerp_quad_avx5_pairs(Pair&& pair, const std::array<float, 4>& f) noexcept {
+[[gnu::always_inline]] inline sample_accum_t<S> lerp_quad_avx5_pairs(Pair&& pair, const std::array<float, 4>& f) noexcept {
   __m256 code[8], cov[8];
   for (int j = 0; j < 8; ++j) {
     const auto [a, b] = pair(j);
@@ -389,7 +389,7 @@ inline __m256 load_split4(const S* a, const S* b) noexcept {
 
 /// Dense samples: corner pairs are neighbours in memory, one load each.
 template <class S>
-inline sample_accum_t<S> lerp_quad_avx(const S* p, const std::array<std::size_t, 4>& step,
+[[gnu::always_inline]] inline sample_accum_t<S> lerp_quad_avx(const S* p, const std::array<std::size_t, 4>& step,
                                        const std::array<float, 4>& f) noexcept {
   constexpr std::size_t N = sample_traits<S>::channels;
   const std::size_t s1 = step[1], s2 = step[2], s3 = step[3];
@@ -407,7 +407,7 @@ inline sample_accum_t<S> lerp_quad_avx(const S* p, const std::array<std::size_t,
 
 /// Gathered corners: corner[c] points at the sample i0 + bits of c (bit d: dimension d).
 template <class S>
-inline sample_accum_t<S> lerp_quad_avx_corners(const S* const* corner, const std::array<float, 4>& f) noexcept {
+[[gnu::always_inline]] inline sample_accum_t<S> lerp_quad_avx_corners(const S* const* corner, const std::array<float, 4>& f) noexcept {
   constexpr std::size_t N = sample_traits<S>::channels;
   // kernel corner j (bit 2: dimension 1, bit 1: 2, bit 0: 3) -> corner index of its lower tap
   constexpr int lower[8] = {0, 8, 4, 12, 2, 10, 6, 14};

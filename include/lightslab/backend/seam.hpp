@@ -101,7 +101,7 @@ inline constexpr bool uses_bilinear_kernel =
 /// AVX registers: lerp_accum along x, then y, lane for lane (fma(f, b, (1 - f) * a)), so the
 /// result is bit-identical to the nested scalar lerps of SeamLinearSampler.
 template <class S>
-inline sample_accum_t<S> lerp_bilinear_avx(const S* p00, const S* p10, const S* p01, const S* p11, float fx,
+[[gnu::always_inline]] inline sample_accum_t<S> lerp_bilinear_avx(const S* p00, const S* p10, const S* p01, const S* p11, float fx,
                                            float fy) noexcept {
   const __m256 lo = load_split4(p00, p01);  // [t00 | t01]
   const __m256 hi = load_split4(p10, p11);  // [t10 | t11]
@@ -135,7 +135,8 @@ class SeamLinearSampler {
 
   SeamLinearSampler(const St& st, const P& p) noexcept : st_(&st), p_(&p) {}
 
-  accum_type operator()(const position_type& g) const noexcept {
+  /// Inlined always, as the block form below.
+  [[gnu::always_inline]] accum_type operator()(const position_type& g) const noexcept {
     const auto& e = st_->extents();
     int x0, y0;
     float fx, fy;

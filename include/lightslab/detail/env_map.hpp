@@ -66,6 +66,20 @@ inline void store_status(QueryStatus* status, i32xN ok, i32xN if_ok = status_lan
   store_bytes(status, ok ? if_ok : status_lanes(QueryStatus::invalid));
 }
 
+/// The paraboloid maps' decode, lane-wise: the point p (px, py) pulled onto the unit disk where
+/// it lies outside, s = |p|^2 (1 there) and k = 1 / (1 + s); the direction is (2 p k, (1 - s) k)
+/// on the front paraboloid.
+inline void paraboloid_disk(f32xN& px, f32xN& py, f32xN& s, f32xN& k) noexcept {
+  const f32xN one = splat(1.0f);
+  s = madd(py, py, px * px);
+  const auto out = s > 1.0f;
+  const f32xN r = sqrt_of(out ? s : one);
+  px = out ? px / r : px;
+  py = out ? py / r : py;
+  s = out ? one : s;
+  k = one / (one + s);
+}
+
 /// The directions q[0 .. block_lanes) in structure-of-arrays form, made unit by unit_direction:
 /// returns its lanes that are valid.
 inline i32xN load_unit_directions(const glm::vec3* q, f32xN& nx, f32xN& ny, f32xN& nz) noexcept {
@@ -75,6 +89,18 @@ inline i32xN load_unit_directions(const glm::vec3* q, f32xN& nx, f32xN& ny, f32x
   return unit_direction(in[0], in[1], in[2], nx, ny, nz);
 }
 #endif
+
+/// What an environment map's decode_block gives, one lane at a time (its form without vector
+/// extensions): (x, y, z)[i] = p.decode((u[i], v[i])).
+template <class P>
+inline void decode_lanes(const P& p, const float* u, const float* v, float* x, float* y, float* z) noexcept {
+  for (std::size_t i = 0; i < block_lanes; ++i) {
+    const glm::vec3 d = p.decode(glm::vec2(u[i], v[i]));
+    x[i] = d.x;
+    y[i] = d.y;
+    z[i] = d.z;
+  }
+}
 
 /// What an environment map's encode_grid_block gives, one lane at a time (its form without
 /// vector extensions): g[k][i] = p.to_grid(p.encode(q[i]).coord)[k], status[i] its status.

@@ -27,13 +27,11 @@
 
 namespace lightslab {
 
-/// Calls `fn(const S& sample, float weight)` for each tap of `query`; returns the query's status.
+/// Calls `fn(const S& sample, float weight)` for each tap of the grid position g (what
+/// to_grid(encode(query).coord) gives for a query with coordinates).
 template <SampleType S, Parameterization P, class B, class Fn>
-QueryStatus visit_taps(const LightField<S, P, B>& field, const typename P::query_type& query, Fn&& fn) {
+void visit_taps_at(const LightField<S, P, B>& field, const typename P::coord_type& g, Fn&& fn) {
   constexpr std::size_t R = P::rank;
-  const Encoded<R> e = field.param().encode(query);
-  if (!has_coordinates(e.status)) return e.status;
-  const auto g = field.param().to_grid(e.coord);
   const Extents<R> ext = field.extents();
   std::array<std::uint32_t, R> i0{}, next{};
   std::array<float, R> f{};
@@ -54,6 +52,14 @@ QueryStatus visit_taps(const LightField<S, P, B>& field, const typename P::query
     }
     fn(field.storage().fetch(idx), w);
   }
+}
+
+/// Calls `fn(const S& sample, float weight)` for each tap of `query`; returns the query's status.
+template <SampleType S, Parameterization P, class B, class Fn>
+QueryStatus visit_taps(const LightField<S, P, B>& field, const typename P::query_type& query, Fn&& fn) {
+  const Encoded<P::rank> e = field.param().encode(query);
+  if (!has_coordinates(e.status)) return e.status;
+  visit_taps_at(field, field.param().to_grid(e.coord), std::forward<Fn>(fn));
   return e.status;
 }
 

@@ -227,11 +227,43 @@ class CubeMap {
   glm::vec3 decode(const glm::vec2& c) const noexcept {
     const float u = detail::clamp01(c.x);
     const int f = face_of(u);
-    const float s = detail::clamp01(u * 6.0f - static_cast<float>(f));
+    const float s = detail::clamp01(detail::madd(u, 6.0f, -static_cast<float>(f)));
     const float sc = 2.0f * s - 1.0f, tc = 2.0f * detail::clamp01(c.y) - 1.0f;
-    const Frame& fr = frames[static_cast<std::size_t>(f)];
-    const glm::vec3 p = vec(fr.a) + sc * vec(fr.s) + tc * vec(fr.t);
-    return p / std::sqrt(1.0f + sc * sc + tc * tc);
+    // a + sc s + tc t of the face's frame (the table above), written out per face: each
+    // component is one of +-1, +-sc, +-tc
+    glm::vec3 p;
+    switch (f) {
+      case 0: p = {1.0f, -tc, -sc}; break;
+      case 1: p = {-1.0f, -tc, sc}; break;
+      case 2: p = {sc, 1.0f, tc}; break;
+      case 3: p = {sc, -1.0f, -tc}; break;
+      case 4: p = {sc, -tc, 1.0f}; break;
+      default: p = {-sc, -tc, -1.0f}; break;
+    }
+    return p / std::sqrt(detail::madd(tc, tc, detail::madd(sc, sc, 1.0f)));  // madd: as decode_block
+  }
+
+  /// decode of detail::block_lanes coordinates at once, structure of arrays: (x, y, z)[i] =
+  /// decode((u[i], v[i])), bit for bit (the same operations, lane by lane).
+  void decode_block(const float* uu, const float* vv, float* x, float* y, float* z) const noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    using detail::f32xN;
+    using detail::i32xN;
+    const f32xN one = detail::splat(1.0f), two = detail::splat(2.0f);
+    const f32xN u = detail::clamp0(detail::load(uu), one);
+    const i32xN f = detail::min(detail::to_int(u * 6.0f), i32xN{} + 5);  // face_of (u >= 0: truncation is floor)
+    const f32xN s = detail::clamp0(detail::madd(u, detail::splat(6.0f), -detail::to_float(f)), one);
+    const f32xN sc = two * s - one, tc = two * detail::clamp0(detail::load(vv), one) - one;
+    const f32xN px = f == 0 ? one : (f == 1 ? -one : (f == 5 ? -sc : sc));
+    const f32xN py = f == 0 || f == 1 || f == 4 || f == 5 ? -tc : (f == 2 ? one : -one);
+    const f32xN pz = f == 0 ? -sc : (f == 1 ? sc : (f == 2 ? tc : (f == 3 ? -tc : (f == 4 ? one : -one))));
+    const f32xN l = detail::sqrt_of(detail::madd(tc, tc, detail::madd(sc, sc, one)));
+    detail::store(x, px / l);
+    detail::store(y, py / l);
+    detail::store(z, pz / l);
+#else
+    detail::decode_lanes(*this, uu, vv, x, y, z);
+#endif
   }
 
   glm::vec2 to_grid(const glm::vec2& c) const noexcept {

@@ -121,7 +121,7 @@ class DualParaboloid {
     const float u = clamp(c.x, 0.0f, 1.0f);
     const bool front = u < 0.5f;
     glm::vec2 p{4.0f * (u - (front ? 0.25f : 0.75f)), 1.0f - 2.0f * clamp(c.y, 0.0f, 1.0f)};
-    float s = p.x * p.x + p.y * p.y;
+    float s = detail::madd(p.y, p.y, p.x * p.x);  // madd: as decode_block
     if (s > 1.0f) {
       p /= std::sqrt(s);
       s = 1.0f;
@@ -129,6 +129,27 @@ class DualParaboloid {
     const float k = 1.0f / (1.0f + s);
     if (front) return {2.0f * p.x * k, 2.0f * p.y * k, (1.0f - s) * k};
     return {-2.0f * p.x * k, 2.0f * p.y * k, (s - 1.0f) * k};
+  }
+
+  /// decode of detail::block_lanes coordinates at once, structure of arrays: (x, y, z)[i] =
+  /// decode((u[i], v[i])), bit for bit (the same operations, lane by lane).
+  void decode_block(const float* uu, const float* vv, float* x, float* y, float* z) const noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    using detail::f32xN;
+    const f32xN one = detail::splat(1.0f), two = detail::splat(2.0f), zero{};
+    const auto clamp = [](f32xN a, f32xN lo, f32xN hi) { return a > lo ? (a < hi ? a : hi) : lo; };
+    const f32xN u = clamp(detail::load(uu), zero, one);
+    const auto front = u < 0.5f;
+    f32xN px = 4.0f * (u - (front ? detail::splat(0.25f) : detail::splat(0.75f)));
+    f32xN py = one - two * clamp(detail::load(vv), zero, one);
+    f32xN s, k;
+    detail::paraboloid_disk(px, py, s, k);
+    detail::store(x, ((front ? two : -two) * px) * k);
+    detail::store(y, (two * py) * k);
+    detail::store(z, (front ? one - s : s - one) * k);
+#else
+    detail::decode_lanes(*this, uu, vv, x, y, z);
+#endif
   }
 
   glm::vec2 to_grid(const glm::vec2& c) const noexcept {

@@ -114,7 +114,29 @@ class Octahedral {
 
   glm::vec3 decode(const glm::vec2& c) const noexcept {
     const glm::vec3 q = octahedron_point(c);
-    return q / std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z);
+    return q / std::sqrt(detail::madd(q.z, q.z, detail::madd(q.y, q.y, q.x * q.x)));  // madd: as decode_block
+  }
+
+  /// decode of detail::block_lanes coordinates at once, structure of arrays: (x, y, z)[i] =
+  /// decode((u[i], v[i])), bit for bit (the same operations, lane by lane).
+  void decode_block(const float* u, const float* v, float* x, float* y, float* z) const noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    using detail::f32xN;
+    const f32xN one = detail::splat(1.0f), two = detail::splat(2.0f);
+    f32xN px = two * detail::clamp0(detail::load(u), one) - one, py = one - two * detail::clamp0(detail::load(v), one);
+    const f32xN pz = one - detail::abs_of(px) - detail::abs_of(py);
+    const f32xN fx = (one - detail::abs_of(py)) * (px >= 0.0f ? one : -one);
+    const f32xN fy = (one - detail::abs_of(px)) * (py >= 0.0f ? one : -one);
+    const auto lower = pz < 0.0f;
+    px = lower ? fx : px;
+    py = lower ? fy : py;
+    const f32xN l = detail::sqrt_of(detail::madd(pz, pz, detail::madd(py, py, px * px)));
+    detail::store(x, px / l);
+    detail::store(y, py / l);
+    detail::store(z, pz / l);
+#else
+    detail::decode_lanes(*this, u, v, x, y, z);
+#endif
   }
 
   glm::vec2 to_grid(const glm::vec2& c) const noexcept {

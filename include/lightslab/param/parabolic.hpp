@@ -112,13 +112,31 @@ class Parabolic {
   /// the disk is first moved to the nearest rim point. NaN coordinates read as 0.
   glm::vec3 decode(const glm::vec2& c) const noexcept {
     glm::vec2 p{2.0f * detail::clamp01(c.x) - 1.0f, 1.0f - 2.0f * detail::clamp01(c.y)};
-    float s = p.x * p.x + p.y * p.y;
+    float s = detail::madd(p.y, p.y, p.x * p.x);  // madd: as decode_block
     if (s > 1.0f) {
       p /= std::sqrt(s);
       s = 1.0f;
     }
     const float k = 1.0f / (1.0f + s);
     return {2.0f * p.x * k, 2.0f * p.y * k, (1.0f - s) * k};
+  }
+
+  /// decode of detail::block_lanes coordinates at once, structure of arrays: (x, y, z)[i] =
+  /// decode((u[i], v[i])), bit for bit (the same operations, lane by lane).
+  void decode_block(const float* uu, const float* vv, float* x, float* y, float* z) const noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    using detail::f32xN;
+    const f32xN one = detail::splat(1.0f), two = detail::splat(2.0f);
+    f32xN px = two * detail::clamp0(detail::load(uu), one) - one;
+    f32xN py = one - two * detail::clamp0(detail::load(vv), one);
+    f32xN s, k;
+    detail::paraboloid_disk(px, py, s, k);
+    detail::store(x, (two * px) * k);
+    detail::store(y, (two * py) * k);
+    detail::store(z, (one - s) * k);
+#else
+    detail::decode_lanes(*this, uu, vv, x, y, z);
+#endif
   }
 
   glm::vec2 to_grid(const glm::vec2& c) const noexcept {
