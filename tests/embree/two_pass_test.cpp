@@ -20,6 +20,7 @@
 #include <lightslab/param/env_params.hpp>
 #include <lightslab/param/lat_long.hpp>
 #include <lightslab/param/octahedral.hpp>
+#include <lightslab/param/parabolic.hpp>
 #include <lightslab/param/sphere_map.hpp>
 #include <lightslab/param/slab_fit.hpp>
 #include <lightslab/render/metrics.hpp>
@@ -217,6 +218,51 @@ TEST(TwoPass, CoordinateCodesInEveryMapMatchDirectionCodes) {
   check(ls::Octahedral(64, 64), 0.005);
   check(ls::DualParaboloid(128, 64), 0.003);
   check(ls::SphereMap(64, 64), 0.016);
+}
+
+TEST(TwoPass, DirectionBlendingInLanesIsThePerPixelBlendBitForBit) {
+  // blend::Detect blends the pixels its mask flags a block of lanes at a time, from the grid
+  // positions pass 1 encoded (and each map's decode_block); blend::Directions blends every covered
+  // pixel one by one. Where the mask flags a pixel, the two frames agree bit for bit. A tiny
+  // max_spread flags nearly every covered cell, so most of the sphere is compared.
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  ls::Tracer tracer(scene);
+  const auto slab = ls::fit_slab({{0, 0, 0}, 1.0f}, {0, 0, 1}, 35.0f, {8, 8}, {32, 32});
+  const ls::PinholeCamera cam({0.05f, 0.12f, 4.0f}, {0, 0, 0}, {0, 1, 0}, 35.0f, 61, 53);  // blocks with a short tail
+  const auto rays = cam.generate();
+  auto check = [&]<class T, class P>(const P& param) {
+    SCOPED_TRACE(std::string(ls::env_param_name<P>) + (std::is_same_v<T, ls::Half> ? " (Half codes)" : " (float codes)"));
+    ls::EnvironmentMap<P> env(param);
+    env.fill([](const glm::vec3& d) { return glm::max(glm::vec3(0.6f + 0.4f * d.x, 0.5f + 0.5f * d.y, 0.7f - 0.3f * d.z), glm::vec3(0.0f)); });
+    using F = ls::LightField<ls::Covered<ls::TexCoord2<T>>, ls::TwoPlane, ls::Cpu<>>;
+    const F coords = std::move(ls::bake(tracer, slab, {}, ls::EnvCoordCode<T, P>{param}).slabs[0]);
+    const ls::blend::Detect all{.max_spread = 1e-30f};
+    ls::TwoPassRenderer<F, Refl, ls::EnvironmentMap<P>> lanes(coords, nullptr, env, all);
+    ls::TwoPassRenderer<F, Refl, ls::EnvironmentMap<P>, ls::blend::Directions> one_by_one(coords, nullptr, env);
+    const ls::RenderedFrame a = lanes.render(cam), b = one_by_one.render(cam);
+    const ls::SeamMask mask(coords, all.max_spread, ls::Serial{});
+    std::size_t compared = 0;
+    for (std::size_t i = 0; i < rays.size(); ++i) {
+      const ls::Encoded<4> e = coords.param().encode(rays[i]);
+      if (e.status != ls::QueryStatus::ok || !(a.coverage[i] > 0.0f)) continue;
+      if (!mask.flagged_at(coords.param().to_grid(e.coord))) continue;
+      ASSERT_TRUE(std::memcmp(&a.pixels[i], &b.pixels[i], sizeof(glm::vec3)) == 0)
+          << "pixel " << i << ": lanes " << a.pixels[i].x << " " << a.pixels[i].y << " " << a.pixels[i].z << ", one by one "
+          << b.pixels[i].x << " " << b.pixels[i].y << " " << b.pixels[i].z;
+      ASSERT_TRUE(std::memcmp(&a.coverage[i], &b.coverage[i], sizeof(float)) == 0) << "pixel " << i;
+      ++compared;
+    }
+    EXPECT_GT(compared, 400u);
+    EXPECT_EQ(a.direction_blended, compared);
+  };
+  check.template operator()<float>(ls::LatLong(128, 64));
+  check.template operator()<float>(ls::CubeMap(6 * 32, 32));
+  check.template operator()<float>(ls::Octahedral(64, 64));
+  check.template operator()<ls::Half>(ls::Octahedral(64, 64));
+  check.template operator()<float>(ls::DualParaboloid(128, 64));
+  check.template operator()<float>(ls::Parabolic(64, 64));
+  check.template operator()<float>(ls::SphereMap(64, 64));
 }
 
 TEST(TwoPass, DetectBlendsDirectionsAcrossTheLatLongSeam) {

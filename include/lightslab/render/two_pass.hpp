@@ -552,19 +552,29 @@ class TwoPassRenderer {
           return masks[k].flagged_at(param->to_grid(param->encode(ray).coord));
         };
         if (!flagged()) continue;
+        if constexpr (blends_in_lanes<std::decay_t<decltype(env_param)>>) {
+          // the grid position the lookup encoded: blended below, a block of pixels at a time
+          if (have_grid) {
+            ch.flagged.push_back(static_cast<std::uint32_t>(i));
+            continue;
+          }
+        }
         Blended r;
         if constexpr (!std::same_as<std::decay_t<decltype(env_param)>, SlabAtlas>) {
-          // the grid position the lookup encoded: its taps without encoding the ray again
-          if (have_grid) {
-            r = blend_pixel(field, env_param, ray, glm::vec4(grid[0][i], grid[1][i], grid[2][i], grid[3][i]));
-          } else {
-            r = blend_pixel(field, env_param, ray);
-          }
+          r = have_grid ? blend_pixel(field, env_param, ray, glm::vec4(grid[0][i], grid[1][i], grid[2][i], grid[3][i]))
+                        : blend_pixel(field, env_param, ray);
         } else {
           r = blend_pixel(field, env_param, ray);
         }
         out[i] = r.value;
         blended += r.by_direction;
+      }
+      if constexpr (blends_in_lanes<std::decay_t<decltype(env_param)>>) {
+        for (std::size_t j = 0; j < ch.flagged.size(); j += detail::block_lanes) {
+          const std::size_t m = std::min(detail::block_lanes, ch.flagged.size() - j);
+          blended += blend_lanes(field, env_param, ch.flagged.data() + j, m, grid, out.data());
+        }
+        ch.flagged.clear();
       }
       return blended;
     } else {
@@ -670,9 +680,9 @@ class TwoPassRenderer {
       alignas(64) float x[T + W], y[T + W], z[T + W];
       for (std::size_t j = k; j < T + W; ++j) tu[j] = tv[j] = 0.5f;
       for (std::size_t j = 0; j < k; j += W) env_param.decode_block(tu + j, tv + j, x + j, y + j, z + j);
-      for (std::size_t j = 0; j < k; ++j) d += tw[j] * glm::vec3(x[j], y[j], z[j]);
+      for (std::size_t j = 0; j < k; ++j) d = madd3(tw[j], glm::vec3(x[j], y[j], z[j]), d);
     } else {
-      for (std::size_t j = 0; j < k; ++j) d += tw[j] * env_param.decode(glm::vec2(tu[j], tv[j]));
+      for (std::size_t j = 0; j < k; ++j) d = madd3(tw[j], env_param.decode(glm::vec2(tu[j], tv[j])), d);
     }
     const Encoded<2> e = env_param.encode(d);
     // Directions that cancel out (taps pointing in opposite ways) have no blend: take the
@@ -687,6 +697,94 @@ class TwoPassRenderer {
     }
     r.by_direction = true;
     return r;
+  }
+
+  /// w * a + d per component, through madd (blend_pixel and blend_lanes round alike).
+  static glm::vec3 madd3(float w, const glm::vec3& a, const glm::vec3& d) noexcept {
+    return {detail::madd(w, a.x, d.x), detail::madd(w, a.y, d.y), detail::madd(w, a.z, d.z)};
+  }
+
+  /// Whether flagged pixels blend in blend_lanes (a one-slab dense field, a map's directions).
+  template <class EnvParam>
+  static constexpr bool blends_in_lanes =
+      !std::same_as<EnvParam, SlabAtlas> && tileable<refr_field> &&
+      requires(const refr_field& f) { f.storage().data(); f.storage().strides(); };
+
+  /// blend_pixel of the m (<= block_lanes) pixels pix[k] at once, a lane each, from the grid
+  /// positions grid[d][pix[k]] the lookup encoded; the results go to out[pix[k]]. The same
+  /// operations as blend_pixel lane by lane (the taps in the same order, the covered ones summed
+  /// through madd, the encode per pixel), so the same bits; returns the pixels blended.
+  template <class EnvParam>
+  std::size_t blend_lanes(const refr_field& field, const EnvParam& env_param, const std::uint32_t* pix, std::size_t m,
+                          float* const* grid, refr_value* out) const {
+    using code = typename refr_field::sample_type;
+    using tr = sample_traits<code>;
+    using St = std::decay_t<decltype(field.storage())>;
+    constexpr std::size_t W = detail::block_lanes;
+    float g[4][W];
+    for (std::size_t d = 0; d < 4; ++d)
+      for (std::size_t k = 0; k < W; ++k) g[d][k] = grid[d][pix[k < m ? k : m - 1]];
+    const LinearSampler<St> sampler(field.storage());
+    typename LinearSampler<St>::TapBlock t;
+    sampler.taps(g, t);  // i0 and f of every lane: axis_tap's, bit for bit
+    const auto& st = field.storage();
+    const Extents<4> ext = field.extents();
+    std::size_t base[W];
+    for (std::size_t k = 0; k < W; ++k) {
+      base[k] = 0;
+      for (std::size_t d = 0; d < 4; ++d) base[k] += static_cast<std::size_t>(t.i0[d][k]) * st.strides()[d];
+    }
+    std::size_t step[4];
+    for (std::size_t d = 0; d < 4; ++d) step[d] = detail::make_axis(ext[d]).has_next ? st.strides()[d] : 0;
+    alignas(64) float cov[W] = {}, dx[W] = {}, dy[W] = {}, dz[W] = {}, best_w[W] = {}, best_u[W] = {}, best_v[W] = {};
+    bool any[W] = {};
+    for (std::uint32_t corner = 0; corner < 16; ++corner) {
+      std::size_t off = 0;
+      for (std::size_t d = 0; d < 4; ++d) off += (corner >> d & 1u) ? step[d] : 0;
+      // lane by lane in scalar code (a vector load of fresh scalar stores would stall)
+      alignas(64) float cw[W], u[W], v[W], x[W], y[W], z[W];
+      bool covered[W];
+      for (std::size_t k = 0; k < W; ++k) {
+        float wk = 1.0f;  // visit_taps_at's product, in its order
+        for (std::size_t d = 0; d < 4; ++d) wk *= (corner >> d & 1u) ? t.f[d][k] : 1.0f - t.f[d][k];
+        const auto a = tr::load(st.data()[base[k] + off]);
+        cw[k] = a[2] * wk;
+        cov[k] += cw[k];
+        covered[k] = a[2] > 0.0f;
+        const float c = covered[k] ? a[2] : 1.0f;
+        u[k] = a[0] / c;
+        v[k] = a[1] / c;
+      }
+      if constexpr (requires(float* q) { env_param.decode_block(q, q, q, q, q); }) {
+        env_param.decode_block(u, v, x, y, z);
+      } else {
+        detail::decode_lanes(env_param, u, v, x, y, z);
+      }
+      for (std::size_t k = 0; k < W; ++k) {
+        // blend_pixel's heaviest covered tap: the first of the largest weights
+        const bool better = covered[k] && (!any[k] || cw[k] > best_w[k]);
+        best_w[k] = better ? cw[k] : best_w[k];
+        best_u[k] = better ? u[k] : best_u[k];
+        best_v[k] = better ? v[k] : best_v[k];
+        any[k] = any[k] || covered[k];
+        dx[k] = covered[k] ? detail::madd(cw[k], x[k], dx[k]) : dx[k];
+        dy[k] = covered[k] ? detail::madd(cw[k], y[k], dy[k]) : dy[k];
+        dz[k] = covered[k] ? detail::madd(cw[k], z[k], dz[k]) : dz[k];
+      }
+    }
+    std::size_t blended = 0;
+    for (std::size_t k = 0; k < m; ++k) {
+      refr_value& o = out[pix[k]];
+      if (!(cov[k] > 0.0f)) {
+        o = {glm::vec2(0.0f), cov[k]};
+        continue;
+      }
+      const Encoded<2> e = env_param.encode(glm::vec3(dx[k], dy[k], dz[k]));
+      o = e.status != QueryStatus::ok ? refr_value{glm::vec2(best_u[k], best_v[k]), cov[k]}
+                                      : refr_value{e.coord, cov[k]};
+      ++blended;
+    }
+    return blended;
   }
 
   /// The ray-space blend of one pixel of atlas Ray4 codes: every covered tap decoded to its ray,
@@ -731,6 +829,7 @@ class TwoPassRenderer {
   /// chunk to chunk and frame to frame: they stay in the thread's cache.
   struct Chunk {
     std::size_t base = 0;  ///< the chunk's first pixel
+    std::vector<std::uint32_t> flagged;  ///< pass 1's pixels to blend in direction space (blend_lanes)
     std::vector<Ray> rays;
     std::vector<glm::vec3> directions;  ///< the rays' directions, contiguous (pass 2's background)
     std::array<std::vector<refr_value>, nch> refr;
