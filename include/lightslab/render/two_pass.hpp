@@ -607,26 +607,27 @@ class TwoPassRenderer {
   /// The direction-space blend of one pixel: every covered tap decoded to its direction, the
   /// directions blended with the taps' weights, encoded back (blend::Directions; blend::Detect for
   /// the pixels its SeamMask flags). The ray's grid position in a one-slab field, where the
-  /// caller has it (what to_grid(encode(ray).coord) gives), saves encoding the ray again; maps
-  /// with a decode_block decode the taps a block of lanes at a time.
+  /// caller has it (what to_grid(encode(ray).coord) gives), saves encoding the ray again. One tap
+  /// at a time: the reference that blend_lanes (the Detect policy's fast path) matches bit for bit.
   template <class EnvParam>
-  [[gnu::always_inline]] Blended blend_pixel(const refr_field& field, const EnvParam& env_param, const Ray& ray,
+  Blended blend_pixel(const refr_field& field, const EnvParam& env_param, const Ray& ray,
                       std::optional<glm::vec4> grid = std::nullopt) const {
     using code = typename refr_field::sample_type;
     using tr = sample_traits<code>;
-    constexpr std::size_t T = 16;  // taps of a 4D linear lookup
-    constexpr std::size_t W = detail::block_lanes;
-    // every tap: the premultiplied code (u c, v c, c) and the weight, in visit order
-    alignas(64) float a0[T], a1[T], a2[T], wt[T];
-    std::size_t n = 0;
+    struct TapValue {
+      glm::vec2 uv;
+      float w;  // weight * coverage
+    };
+    std::array<TapValue, 16> taps;
+    std::size_t k = 0;
+    float cov = 0.0f;
     Blended r;
     const auto tap = [&](const code& s, float w) {
-      if (n == T) return;
-      const auto a = tr::load(s);
-      a0[n] = a[0];
-      a1[n] = a[1];
-      a2[n] = a[2];
-      wt[n++] = w;
+      const auto a = tr::load(s);  // premultiplied: (u c, v c, c)
+      const float cw = a[2] * w;
+      cov += cw;
+      if (!(a[2] > 0.0f)) return;
+      if (k < taps.size()) taps[k++] = {glm::vec2(a[0] / a[2], a[1] / a[2]), cw};
     };
     if constexpr (requires { field.param().to_grid(glm::vec4{}); field.storage(); }) {
       if (grid) {
@@ -638,60 +639,20 @@ class TwoPassRenderer {
     } else {
       r.status = visit_taps(field, ray, tap);
     }
-    // the covered taps (coverage > 0), in order: coordinates (u, v) and weight * coverage, a
-    // block of lanes at a time; the coverage summed over every tap, in order
-    alignas(64) float tu[T + W], tv[T + W], tw[T + W];
-    std::size_t k = 0;
-    float cov = 0.0f;
-    for (std::size_t j = n; j < T; ++j) a0[j] = a1[j] = a2[j] = wt[j] = 0.0f;
-    for (std::size_t j = 0; j < T; j += W) {
-#if defined(LIGHTSLAB_VECTOR_EXT)
-      const detail::f32xN c = detail::load(a2 + j), one = detail::splat(1.0f);
-      const auto covered = c > 0.0f;
-      const detail::f32xN safe = covered ? c : one;
-      alignas(64) float cw[W], u[W], v[W];
-      detail::store(cw, c * detail::load(wt + j));
-      detail::store(u, detail::load(a0 + j) / safe);
-      detail::store(v, detail::load(a1 + j) / safe);
-      const std::size_t live = n > j ? (n - j < W ? n - j : W) : 0;  // the visited taps of this block
-      const unsigned keep = detail::mask_bits(covered) & (live == W ? ~0u : (1u << live) - 1u);
-      for (std::size_t i = 0; i < live; ++i) cov += cw[i];
-      detail::compress_block(u, keep, tu + k);
-      detail::compress_block(v, keep, tv + k);
-      k += detail::compress_block(cw, keep, tw + k);
-#else
-      for (std::size_t i = j; i < j + W && i < n; ++i) {
-        const float cw = a2[i] * wt[i];
-        cov += cw;
-        if (!(a2[i] > 0.0f)) continue;
-        tu[k] = a0[i] / a2[i];
-        tv[k] = a1[i] / a2[i];
-        tw[k++] = cw;
-      }
-#endif
-    }
     if (!has_coordinates(r.status) || !(cov > 0.0f)) {
       r.value = {glm::vec2(0.0f), has_coordinates(r.status) ? cov : 0.0f};
       return r;
     }
     glm::vec3 d(0.0f);
-    if constexpr (requires(float* p) { env_param.decode_block(p, p, p, p, p); }) {
-      // the taps' directions a block of lanes at a time (the same bits as decode), summed in order
-      alignas(64) float x[T + W], y[T + W], z[T + W];
-      for (std::size_t j = k; j < T + W; ++j) tu[j] = tv[j] = 0.5f;
-      for (std::size_t j = 0; j < k; j += W) env_param.decode_block(tu + j, tv + j, x + j, y + j, z + j);
-      for (std::size_t j = 0; j < k; ++j) d = madd3(tw[j], glm::vec3(x[j], y[j], z[j]), d);
-    } else {
-      for (std::size_t j = 0; j < k; ++j) d = madd3(tw[j], env_param.decode(glm::vec2(tu[j], tv[j])), d);
-    }
+    for (std::size_t j = 0; j < k; ++j) d = madd3(taps[j].w, env_param.decode(taps[j].uv), d);
     const Encoded<2> e = env_param.encode(d);
     // Directions that cancel out (taps pointing in opposite ways) have no blend: take the
     // heaviest tap's coordinates.
     if (e.status != QueryStatus::ok) {
       std::size_t best = 0;
       for (std::size_t j = 1; j < k; ++j)
-        if (tw[j] > tw[best]) best = j;
-      r.value = {glm::vec2(tu[best], tv[best]), cov};
+        if (taps[j].w > taps[best].w) best = j;
+      r.value = {taps[best].uv, cov};
     } else {
       r.value = {e.coord, cov};
     }
