@@ -400,8 +400,9 @@ void expect_vq_corner_block_matches_corners(const Extents<4>& e, std::size_t k, 
       for (std::size_t d = 0; d < 4; ++d) i0[d] = static_cast<std::uint32_t>(t.i0[d][j]);
       const S* want[16];
       st.corners(i0, next, want);
+      const auto* origin = reinterpret_cast<const std::byte*>(st.corner_origin());  // offsets in bytes
       for (std::size_t c = 0; c < 16; ++c)
-        ASSERT_EQ(st.corner_origin() + t.corner.at[c][j], want[c]) << "lane " << j << " corner " << c;
+        ASSERT_EQ(reinterpret_cast<const S*>(origin + t.corner.at[c][j]), want[c]) << "lane " << j << " corner " << c;
       const glm::vec4 p(g[0][j], g[1][j], g[2][j], g[3][j]);
       const auto a = sampler(t, j), b = sampler(p);
       ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "lane " << j;

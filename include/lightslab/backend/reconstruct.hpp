@@ -467,7 +467,7 @@ concept CornerStorage = requires(const St& st, const Extents<R>& i0, const std::
                                  const typename St::sample_type** out) { st.corners(i0, next, out); };
 
 /// A CornerStorage that also finds the corners of detail::block_lanes footprints at once (Vq
-/// with blocks of 2): corner_block(i0, next, out) sets out[c][k] to the offset from
+/// with blocks of 2): corner_block(i0, next, out) sets out[c][k] to the offset in bytes from
 /// corner_origin() of corner c of lane k, lower taps i0[d][k], where has_corner_block().
 template <class St, std::size_t R>
 concept BlockCornerStorage =
@@ -548,8 +548,8 @@ class LinearSampler {
   /// i0[d][i] and f[d][i] are axis_tap(g[d][i]) of dimension d (bit for bit).
   /// For dense storage whose offsets fit in int32 (small_offsets_), base[i] is also the
   /// offset of the lower corner sample of lane i.
-  /// For a BlockCornerStorage (Vq), corner.at[c][i] is also the offset of corner c of lane i
-  /// from the storage's corner_origin(), when its has_corner_block().
+  /// For a BlockCornerStorage (Vq), corner.at[c][i] is also the offset in bytes of corner c of
+  /// lane i from the storage's corner_origin(), when its has_corner_block().
   struct TapBlock {
     std::int32_t i0[rank][detail::block_lanes];
     float f[rank][detail::block_lanes];
@@ -600,9 +600,10 @@ class LinearSampler {
     }
     if constexpr (block_corners) {
       if (block_corners_) {
-        const sample_type* const origin = st_->corner_origin();
+        const auto* const origin = reinterpret_cast<const std::byte*>(st_->corner_origin());
         const sample_type* c[std::size_t{1} << rank];
-        for (std::size_t j = 0; j < (std::size_t{1} << rank); ++j) c[j] = origin + t.corner.at[j][k];
+        for (std::size_t j = 0; j < (std::size_t{1} << rank); ++j)
+          c[j] = reinterpret_cast<const sample_type*>(origin + t.corner.at[j][k]);
         return corner_lerp(c, f);
       }
     }

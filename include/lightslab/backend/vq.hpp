@@ -200,15 +200,16 @@ struct Vq {
 
     /// The origin of corner_block's offsets: the first codebook sample.
     const S* corner_origin() const noexcept { return codebook_.data(); }
-    /// Whether corner_block's int32 offsets reach every index and every codebook sample.
+    /// Whether corner_block's int32 offsets reach every index and every codebook sample's byte.
     bool has_corner_block() const noexcept {
       constexpr std::size_t top = static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max());
-      return sides_of_two && n_blocks_ < top && k_ * block_volume < top;
+      return sides_of_two && n_blocks_ < top && k_ < top / (block_volume * sizeof(S));
     }
 
     /// corners() for detail::block_lanes footprints at once, in lane-wise vector code (blocks of
-    /// 2): out[c][k] = the offset from codewords().data() of corner c of lane k, whose lower
-    /// taps are i0[d][k]: the sample corners() addresses for that lane, lane for lane. A pair of
+    /// 2): out[c][k] = the offset in bytes from corner_origin() of corner c of lane k, whose
+    /// lower taps are i0[d][k]: the sample corners() addresses for that lane, lane for lane (in
+    /// bytes, so that the per-lane loads need no scaling of their own). A pair of
     /// 16-bit indices of dimension-0 neighbour blocks is read as one 32-bit word (scalar loads:
     /// on Zen 4 they beat AVX-512 gathers, 1.34x against 1.45x the dense lookup's time in one
     /// measurement), hence the padding index.
@@ -240,12 +241,13 @@ struct Vq {
       // corner c + 1 (upper in dimension 0) is in the block after corner c's where step[0] = 1
       // (index_stride_[0] == 1), else in the same one
       const i32xN upper0 = step[0] != 0;
+      constexpr auto word = static_cast<std::int32_t>(C * sizeof(S));  // bytes of a codeword
+      constexpr auto size = static_cast<std::int32_t>(sizeof(S));
       for (std::size_t c = 0; c < C; c += 2) {
         i32xN lo, hi;
         index_pair(off[c], lo, hi);
-        const i32xN a = lo * static_cast<std::int32_t>(C) + (parity ^ static_cast<std::int32_t>(c & flip));
-        const i32xN b = ((upper0 & hi) | (~upper0 & lo)) * static_cast<std::int32_t>(C) +
-                        (parity ^ static_cast<std::int32_t>((c + 1) & flip));
+        const i32xN a = lo * word + (parity ^ static_cast<std::int32_t>(c & flip)) * size;
+        const i32xN b = ((upper0 & hi) | (~upper0 & lo)) * word + (parity ^ static_cast<std::int32_t>((c + 1) & flip)) * size;
         std::memcpy(out[c], &a, sizeof a);
         std::memcpy(out[c + 1], &b, sizeof b);
       }
@@ -256,7 +258,7 @@ struct Vq {
         for (std::size_t d = 0; d < R; ++d) lane[d] = static_cast<std::uint32_t>(i0[d][k]);
         const S* c[C];
         corners(lane, next, c);
-        for (std::size_t j = 0; j < C; ++j) out[j][k] = static_cast<std::int32_t>(c[j] - book);
+        for (std::size_t j = 0; j < C; ++j) out[j][k] = static_cast<std::int32_t>((c[j] - book) * sizeof(S));
       }
 #endif
     }
