@@ -238,7 +238,8 @@ class LightField {
   /// The one lookup loop, shared by the per-query and batch calls. Queries go in blocks of
   /// detail::block_lanes: the setup (encode, to_grid, filter taps) runs for the whole block in
   /// structure-of-arrays form, where the parameterization and the sampler offer it (TwoPlane,
-  /// LinearSampler: lane-wise vector code), then each query is reconstructed on its own. A
+  /// LinearSampler: lane-wise vector code), then each query is reconstructed on its own, the
+  /// next block's setup running before this block's reconstruction (two blocks in flight). A
   /// short last block is padded with copies of its last query, so every query, whatever its
   /// block or position in it, goes through the same arithmetic: results are bit-identical to
   /// the per-query path (encode, to_grid, sampler) for any n and any split of a batch.
@@ -246,44 +247,68 @@ class LightField {
   void lookup_block(const query_type* q, std::size_t n, value_type* out, QueryStatus* status, F filter) const noexcept {
     constexpr std::size_t W = detail::block_lanes;
     const auto sampler = sampler_for(filter);
+    using Sampler = std::remove_const_t<decltype(sampler)>;
     float g[rank][W];
-    QueryStatus st[W];
-    for (std::size_t i = 0; i < n; i += W) {
-      const std::size_t m = n - i < W ? n - i : W;
-      if (m == W) {
-        encode_grid_block(q + i, g, st);
-      } else if constexpr (requires { param_.encode_grid_block(q, g, st); }) {
-        query_type pad[W];
-#if defined(LIGHTSLAB_VECTOR_EXT)
-        if constexpr (std::is_trivially_copyable_v<query_type> && sizeof(query_type) % sizeof(float) == 0) {
-          detail::pad_records<sizeof(query_type) / sizeof(float)>(q + i, m, pad);  // see there: no stall
-        } else
-#endif
-        {
-          for (std::size_t k = 0; k < W; ++k) pad[k] = q[i + (k < m ? k : m - 1)];
-        }
-        encode_grid_block(pad, g, st);
-      } else {  // one query at a time anyway: encode only the m real ones, copy the last into the rest
-        encode_grid_lanes(q + i, m, g, st);
-        for (std::size_t k = m; k < W; ++k) {
-          for (std::size_t d = 0; d < rank; ++d) g[d][k] = g[d][m - 1];
-          st[k] = st[m - 1];
-        }
-      }
-      if constexpr (requires { sampler.taps(g, std::declval<typename decltype(sampler)::TapBlock&>()); }) {
-        typename decltype(sampler)::TapBlock taps;
-        sampler.taps(g, taps);
+    if constexpr (requires(typename Sampler::TapBlock& t) { sampler.taps(g, t); }) {
+      // Two blocks in flight: block i + 1 is encoded and its taps found before block i is
+      // interpolated, so that the interpolation's loads need not wait for the setup's chain.
+      typename Sampler::TapBlock taps[2];
+      QueryStatus st[2][W];
+      const auto prepare = [&](std::size_t i, std::size_t slot) {
+        encode_block_at(q, n, i, g, st[slot]);
+        sampler.taps(g, taps[slot]);
+      };
+      if (n > 0) prepare(0, 0);
+      std::size_t slot = 0;
+      for (std::size_t i = 0; i < n; i += W, slot ^= 1) {
+        const std::size_t m = n - i < W ? n - i : W;
+        if (i + W < n) prepare(i + W, slot ^ 1);
         for (std::size_t k = 0; k < m; ++k)
-          out[i + k] = has_coordinates(st[k]) ? traits_type::decode(sampler(taps, k)) : value_type{};
-      } else {
+          out[i + k] = has_coordinates(st[slot][k]) ? traits_type::decode(sampler(taps[slot], k)) : value_type{};
+        if (status)
+          for (std::size_t k = 0; k < m; ++k) status[i + k] = st[slot][k];
+      }
+    } else {
+      QueryStatus st[W];
+      for (std::size_t i = 0; i < n; i += W) {
+        const std::size_t m = n - i < W ? n - i : W;
+        encode_block_at(q, n, i, g, st);
         for (std::size_t k = 0; k < m; ++k) {
           coord_type p;
           for (std::size_t d = 0; d < rank; ++d) p[static_cast<int>(d)] = g[d][k];
           out[i + k] = has_coordinates(st[k]) ? traits_type::decode(sampler(p)) : value_type{};
         }
+        if (status)
+          for (std::size_t k = 0; k < m; ++k) status[i + k] = st[k];
       }
-      if (status)
-        for (std::size_t k = 0; k < m; ++k) status[i + k] = st[k];
+    }
+  }
+
+  /// g and st of the block of queries q[i, i + W) of n (a short last block padded with copies of
+  /// its last query, so that every query goes through the same arithmetic).
+  void encode_block_at(const query_type* q, std::size_t n, std::size_t i, float (&g)[rank][detail::block_lanes],
+                       QueryStatus* st) const noexcept {
+    constexpr std::size_t W = detail::block_lanes;
+    const std::size_t m = n - i < W ? n - i : W;
+    if (m == W) {
+      encode_grid_block(q + i, g, st);
+    } else if constexpr (requires { param_.encode_grid_block(q, g, st); }) {
+      query_type pad[W];
+#if defined(LIGHTSLAB_VECTOR_EXT)
+      if constexpr (std::is_trivially_copyable_v<query_type> && sizeof(query_type) % sizeof(float) == 0) {
+        detail::pad_records<sizeof(query_type) / sizeof(float)>(q + i, m, pad);  // see there: no stall
+      } else
+#endif
+      {
+        for (std::size_t k = 0; k < W; ++k) pad[k] = q[i + (k < m ? k : m - 1)];
+      }
+      encode_grid_block(pad, g, st);
+    } else {  // one query at a time anyway: encode only the m real ones, copy the last into the rest
+      encode_grid_lanes(q + i, m, g, st);
+      for (std::size_t k = m; k < W; ++k) {
+        for (std::size_t d = 0; d < rank; ++d) g[d][k] = g[d][m - 1];
+        st[k] = st[m - 1];
+      }
     }
   }
 
