@@ -183,7 +183,8 @@ TYPED_TEST(UnormQuadKernel, VqCornersBitIdenticalToFetchPath) {
 /// 16 in the AVX-512 build), as tests/unit checks it with 4.
 TEST(QuadKernelBlock, VqCornerBlockIsCornersBitForBit) {
   if (!cpu_has_kernel_isa()) GTEST_SKIP() << "this CPU lacks AVX2/FMA/F16C";
-  for (const ls::Extents<4> e : {ls::Extents<4>{7, 5, 4, 6}, ls::Extents<4>{2, 2, 2, 2}, ls::Extents<4>{1, 3, 1, 5}}) {
+  for (const ls::Extents<4> e : {ls::Extents<4>{7, 5, 4, 6}, ls::Extents<4>{2, 2, 2, 2}, ls::Extents<4>{1, 3, 1, 5},
+                                 ls::Extents<4>{70, 5, 4, 6}, ls::Extents<4>{129, 2, 3, 1}}) {
     ls::test::expect_vq_corner_block_matches_corners<ls::Rgb<ls::Half>, std::uint16_t>(e, 37, "simd_vq_block_rgb16");
     ls::test::expect_vq_corner_block_matches_corners<ls::Covered<ls::Direction3<ls::Half>>, std::uint16_t>(
         e, 300, "simd_vq_block_dir16");

@@ -410,6 +410,48 @@ void expect_vq_corner_block_matches_corners(const Extents<4>& e, std::size_t k, 
     }
   }
   EXPECT_EQ(lanes, 400 * W);
+  // Rows: the lanes of a block share their positions in dimensions 1 to 3 and step along
+  // dimension 0, as a frame's neighbouring pixels do (where corner_block reads each pair of
+  // index rows from one window of the index array with AVX-512), with spreads up to past the
+  // window's reach, now and then one lane off the row, rows at the array's end (a window past
+  // it), and lanes clamped at both ends of dimension 0.
+  std::size_t rows = 0;
+  for (int n = 0; n < 400; ++n) {
+    float g[4][W];
+    const float top0 = static_cast<float>(e[0]) - 1.0f;
+    const float step = std::array<float, 6>{0.0f, 0.3f, 1.0f, 2.0f, 4.2f, 5.0f}[rng.integer<std::size_t>(0, 5)];
+    const float start = rng.uniformf(-2.0f, top0);
+    for (std::size_t j = 0; j < W; ++j) g[0][j] = start + step * static_cast<float>(j);
+    for (std::size_t d = 1; d < 4; ++d) {
+      const float top = static_cast<float>(e[d]) - 1.0f;
+      const float v = rng.integer<int>(0, 3) == 0 ? top : rng.uniformf(0.0f, top);  // the top: the array's end
+      for (std::size_t j = 0; j < W; ++j) g[d][j] = v;
+    }
+    if (rng.integer<int>(0, 4) == 0) g[1][rng.integer<std::size_t>(0, W - 1)] = rng.uniformf(0.0f, static_cast<float>(e[1]) - 1.0f);
+    typename LinearSampler<St>::TapBlock t;
+    sampler.taps(g, t);
+    for (std::size_t j = 0; j < W; ++j) {
+      Extents<4> i0;
+      for (std::size_t d = 0; d < 4; ++d) i0[d] = static_cast<std::uint32_t>(t.i0[d][j]);
+      const S* want[16];
+      st.corners(i0, next, want);
+      const auto* origin = reinterpret_cast<const std::byte*>(st.corner_origin());
+      for (std::size_t c = 0; c < 16; ++c)
+        ASSERT_EQ(reinterpret_cast<const S*>(origin + t.corner.at[c][j]), want[c]) << "row " << n << " lane " << j << " corner " << c;
+      const glm::vec4 p(g[0][j], g[1][j], g[2][j], g[3][j]);
+      const auto a = sampler(t, j), b = sampler(p);
+      ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "row " << n << " lane " << j;
+    }
+    bool one_row = true;  // what the window needs: one row of blocks, spread at most 30 blocks
+    int lo = t.i0[0][0] / 2, hi = lo;
+    for (std::size_t j = 0; j < W; ++j) {
+      for (std::size_t d = 1; d < 4; ++d) one_row = one_row && t.i0[d][j] == t.i0[d][0];
+      lo = std::min(lo, t.i0[0][j] / 2);
+      hi = std::max(hi, t.i0[0][j] / 2);
+    }
+    rows += one_row && hi - lo <= 30;
+  }
+  EXPECT_GT(rows, 100u) << "too few blocks of lanes in one row of blocks";
 }
 
 }  // namespace lightslab::test

@@ -38,7 +38,7 @@ TEST(BlockPaths, SeamSamplerFastPathsAreTheSeamPathBitForBit) {
 
 TEST(BlockPaths, VqCornerBlockIsCornersBitForBit) {
   for (const ls::Extents<4> e : {ls::Extents<4>{7, 5, 4, 6}, ls::Extents<4>{4, 1, 3, 2}, ls::Extents<4>{2, 2, 2, 2},
-                                 ls::Extents<4>{1, 3, 1, 5}}) {
+                                 ls::Extents<4>{1, 3, 1, 5}, ls::Extents<4>{70, 5, 4, 6}, ls::Extents<4>{129, 2, 3, 1}}) {
     ls::test::expect_vq_corner_block_matches_corners<ls::Rgb<ls::Half>, std::uint16_t>(e, 37, "vq_block_rgb16");
     ls::test::expect_vq_corner_block_matches_corners<ls::TexCoord2<float>, std::uint16_t>(e, 5, "vq_block_tc16");
     ls::test::expect_vq_corner_block_matches_corners<ls::Rgb<ls::Half>, std::uint8_t>(e, 200, "vq_block_rgb8");

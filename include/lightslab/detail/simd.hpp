@@ -74,6 +74,7 @@ inline float abs_of(float x) noexcept { return std::fabs(x); }
 #define LIGHTSLAB_VECTOR_EXT 1
 typedef float f32xN __attribute__((vector_size(block_lanes * sizeof(float))));
 typedef std::int32_t i32xN __attribute__((vector_size(block_lanes * sizeof(float))));
+typedef std::uint32_t u32xN __attribute__((vector_size(block_lanes * sizeof(float))));
 
 inline f32xN splat(float x) noexcept { return f32xN{} + x; }
 inline f32xN load(const float* p) noexcept {
