@@ -151,7 +151,7 @@ struct signed_lanes<Covered<S>> : signed_lanes<S> {};
 /// n lanes (2, 4 or 8) of scalars at p as floats, as scalar_traits::to_float converts them
 /// (float: as is; Half: F16C; unorm: code / max, both exact in float and correctly rounded).
 template <class S, int L>
-inline auto load_lanes(const void* p) noexcept {
+[[gnu::always_inline]] inline auto load_lanes(const void* p) noexcept {
   using T = typename sample_traits<S>::scalar_type;
   if constexpr (std::is_same_v<T, float>) {
     if constexpr (L == 2) return _mm_castpd_ps(_mm_load_sd(static_cast<const double*>(p)));
@@ -198,12 +198,12 @@ inline auto load_lanes(const void* p) noexcept {
 /// 2 f - 1 on the lanes of `mask` (VectorSampleTraits::load_channel of a signed channel: 2 f is
 /// exact, so the one rounding is the subtraction's, as in the scalar code).
 template <unsigned Mask>
-inline __m128 signed_fix(__m128 y) noexcept {
+[[gnu::always_inline]] inline __m128 signed_fix(__m128 y) noexcept {
   if constexpr (Mask == 0) return y;
   else return _mm_blend_ps(y, _mm_sub_ps(_mm_add_ps(y, y), _mm_set1_ps(1.0f)), static_cast<int>(Mask & 0xFu));
 }
 template <unsigned Mask>
-inline __m256 signed_fix(__m256 y) noexcept {
+[[gnu::always_inline]] inline __m256 signed_fix(__m256 y) noexcept {
   if constexpr (Mask == 0) return y;
   else return _mm256_blend_ps(y, _mm256_sub_ps(_mm256_add_ps(y, y), _mm256_set1_ps(1.0f)), static_cast<int>(Mask & 0xFFu));
 }
@@ -235,12 +235,12 @@ inline constexpr bool has_padded_quad_kernel =
 /// The channels of the sample at q and of its successor, as floats: 2 channels -> 4 floats,
 /// 4 channels -> 8 floats (low half: q, high half: q + 1).
 template <class S>
-inline __m128 load_pair2(const S* q) noexcept {
+[[gnu::always_inline]] inline __m128 load_pair2(const S* q) noexcept {
   constexpr unsigned m = signed_lanes<S>::value;
   return signed_fix<m | (m << 2)>(load_lanes<S, 4>(q));
 }
 template <class S>
-inline __m256 load_pair4(const S* q) noexcept {
+[[gnu::always_inline]] inline __m256 load_pair4(const S* q) noexcept {
   constexpr unsigned m = signed_lanes<S>::value;
   __m256 y = signed_fix<m | (m << 4)>(load_lanes<S, 8>(q));
   if constexpr (covered_raw3<S>::value) {  // (x c, y c, z c, c), as sample_traits<Covered<S>>::load
@@ -249,16 +249,16 @@ inline __m256 load_pair4(const S* q) noexcept {
   }
   return y;
 }
-inline __m256 lerp8(__m256 a, __m256 b, float f) noexcept {
+[[gnu::always_inline]] inline __m256 lerp8(__m256 a, __m256 b, float f) noexcept {
   return _mm256_fmadd_ps(_mm256_set1_ps(f), b, _mm256_mul_ps(_mm256_set1_ps(1.0f - f), a));
 }
-inline __m128 lerp4(__m128 a, __m128 b, float f) noexcept {
+[[gnu::always_inline]] inline __m128 lerp4(__m128 a, __m128 b, float f) noexcept {
   return _mm_fmadd_ps(_mm_set1_ps(f), b, _mm_mul_ps(_mm_set1_ps(1.0f - f), a));
 }
 
 /// The 4-lane tree of the kernels: y[j] = [a_j | b_j] (lower and upper dimension-0 tap of
 /// kernel corner j, bit 2: dimension 1, bit 1: 2, bit 0: 3) -> the interpolated 4 lanes.
-inline __m128 lerp_tree4(const __m256 (&y)[8], const std::array<float, 4>& f) noexcept {
+[[gnu::always_inline]] inline __m128 lerp_tree4(const __m256 (&y)[8], const std::array<float, 4>& f) noexcept {
   // Level 0: [r_c | r_c+1] for c = 0, 2, 4, 6.
   __m256 l0[4];
   for (int k = 0; k < 4; ++k)
@@ -318,7 +318,7 @@ struct covered_raw4<Covered<S>> : std::bool_constant<raw_half_or_float_lanes<S> 
 
 /// The eight lanes at q as floats (a 5-channel sample and three lanes past it).
 template <class S>
-inline __m256 load8(const S* q) noexcept {
+[[gnu::always_inline]] inline __m256 load8(const S* q) noexcept {
   return signed_fix<signed_lanes<S>::value>(load_lanes<S, 8>(q));
 }
 
@@ -350,7 +350,7 @@ template <class S, class Pair>
 /// channels in the low lanes, b's in the high ones, as load_pair2 / load_pair4 give them (3
 /// channels: load_split4 reads a fourth lane past each, unused; has_padded_quad_kernel).
 template <class S>
-inline __m128 load_split2(const S* a, const S* b) noexcept {
+[[gnu::always_inline]] inline __m128 load_split2(const S* a, const S* b) noexcept {
   using T = typename sample_traits<S>::scalar_type;
   if constexpr (!std::is_same_v<T, float> && !std::is_same_v<T, Half>) {
     constexpr unsigned m = signed_lanes<S>::value;
@@ -365,7 +365,7 @@ inline __m128 load_split2(const S* a, const S* b) noexcept {
   }
 }
 template <class S>
-inline __m256 load_split4(const S* a, const S* b) noexcept {
+[[gnu::always_inline]] inline __m256 load_split4(const S* a, const S* b) noexcept {
   using T = typename sample_traits<S>::scalar_type;
   __m256 y;
   if constexpr (!std::is_same_v<T, float> && !std::is_same_v<T, Half>) {
