@@ -385,6 +385,25 @@ void expect_vq_corner_block_matches_corners(const Extents<4>& e, std::size_t k, 
   std::array<std::uint32_t, 4> next{};
   for (std::size_t d = 0; d < 4; ++d) next[d] = e[d] > 1 ? 1u : 0u;
   std::size_t lanes = 0;
+  // every lane of block n: corner_block's offsets are corners()' addresses, and the block path's
+  // interpolation is the per-position one, bit for bit
+  const auto check = [&](const float (&g)[4][W], int n) {
+    typename LinearSampler<St>::TapBlock t;
+    sampler.taps(g, t);
+    const auto* origin = reinterpret_cast<const std::byte*>(st.corner_origin());  // offsets in bytes
+    for (std::size_t j = 0; j < W; ++j) {
+      Extents<4> i0;
+      for (std::size_t d = 0; d < 4; ++d) i0[d] = static_cast<std::uint32_t>(t.i0[d][j]);
+      const S* want[16];
+      st.corners(i0, next, want);
+      for (std::size_t c = 0; c < 16; ++c)
+        ASSERT_EQ(reinterpret_cast<const S*>(origin + t.corner.at[c][j]), want[c]) << "block " << n << " lane " << j << " corner " << c;
+      const glm::vec4 p(g[0][j], g[1][j], g[2][j], g[3][j]);
+      const auto a = sampler(t, j), b = sampler(p);
+      ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "block " << n << " lane " << j;
+      ++lanes;
+    }
+  };
   for (int n = 0; n < 400; ++n) {
     float g[4][W];
     for (std::size_t d = 0; d < 4; ++d)
@@ -393,21 +412,8 @@ void expect_vq_corner_block_matches_corners(const Extents<4>& e, std::size_t k, 
         const int kind = rng.integer<int>(0, 5);  // 0: below 0, 1: 0, 2: the top, 3: past it, else inside
         g[d][j] = kind == 0 ? -0.7f : kind == 1 ? 0.0f : kind == 2 ? top : kind == 3 ? top + 0.6f : rng.uniformf(0.0f, top);
       }
-    typename LinearSampler<St>::TapBlock t;
-    sampler.taps(g, t);
-    for (std::size_t j = 0; j < W; ++j) {
-      Extents<4> i0;
-      for (std::size_t d = 0; d < 4; ++d) i0[d] = static_cast<std::uint32_t>(t.i0[d][j]);
-      const S* want[16];
-      st.corners(i0, next, want);
-      const auto* origin = reinterpret_cast<const std::byte*>(st.corner_origin());  // offsets in bytes
-      for (std::size_t c = 0; c < 16; ++c)
-        ASSERT_EQ(reinterpret_cast<const S*>(origin + t.corner.at[c][j]), want[c]) << "lane " << j << " corner " << c;
-      const glm::vec4 p(g[0][j], g[1][j], g[2][j], g[3][j]);
-      const auto a = sampler(t, j), b = sampler(p);
-      ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "lane " << j;
-      ++lanes;
-    }
+    check(g, n);
+    if (::testing::Test::HasFatalFailure()) return;
   }
   EXPECT_EQ(lanes, 400 * W);
   // Rows: the lanes of a block share their positions in dimensions 1 to 3 and step along
@@ -428,20 +434,10 @@ void expect_vq_corner_block_matches_corners(const Extents<4>& e, std::size_t k, 
       for (std::size_t j = 0; j < W; ++j) g[d][j] = v;
     }
     if (rng.integer<int>(0, 4) == 0) g[1][rng.integer<std::size_t>(0, W - 1)] = rng.uniformf(0.0f, static_cast<float>(e[1]) - 1.0f);
+    check(g, 400 + n);
+    if (::testing::Test::HasFatalFailure()) return;
     typename LinearSampler<St>::TapBlock t;
     sampler.taps(g, t);
-    for (std::size_t j = 0; j < W; ++j) {
-      Extents<4> i0;
-      for (std::size_t d = 0; d < 4; ++d) i0[d] = static_cast<std::uint32_t>(t.i0[d][j]);
-      const S* want[16];
-      st.corners(i0, next, want);
-      const auto* origin = reinterpret_cast<const std::byte*>(st.corner_origin());
-      for (std::size_t c = 0; c < 16; ++c)
-        ASSERT_EQ(reinterpret_cast<const S*>(origin + t.corner.at[c][j]), want[c]) << "row " << n << " lane " << j << " corner " << c;
-      const glm::vec4 p(g[0][j], g[1][j], g[2][j], g[3][j]);
-      const auto a = sampler(t, j), b = sampler(p);
-      ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "row " << n << " lane " << j;
-    }
     bool one_row = true;  // what the window needs: one row of blocks, spread at most 30 blocks
     int lo = t.i0[0][0] / 2, hi = lo;
     for (std::size_t j = 0; j < W; ++j) {
@@ -452,6 +448,7 @@ void expect_vq_corner_block_matches_corners(const Extents<4>& e, std::size_t k, 
     rows += one_row && hi - lo <= 30;
   }
   EXPECT_GT(rows, 100u) << "too few blocks of lanes in one row of blocks";
+  EXPECT_EQ(lanes, 800 * W);
 }
 
 }  // namespace lightslab::test
