@@ -241,7 +241,7 @@ struct Vq {
       // corner c + 1 (upper in dimension 0) is in the block after corner c's where step[0] = 1
       // (index_stride_[0] == 1), else in the same one
       const i32xN upper0 = step[0] != 0;
-#if defined(__AVX512F__)
+#if defined(__AVX512F__) && defined(__FMA__)  // as detail/simd.hpp includes immintrin.h
       // the lanes' dimension-0 blocks, for index_window's reads
       const i32xN b0 = [&] {
         i32xN i;
@@ -255,7 +255,7 @@ struct Vq {
       constexpr auto size = static_cast<std::int32_t>(sizeof(S));
       for (std::size_t c = 0; c < C; c += 2) {
         i32xN lo, hi;
-#if defined(__AVX512F__)
+#if defined(__AVX512F__) && defined(__FMA__)  // as detail/simd.hpp includes immintrin.h
         if (!(narrow && index_window(off[c], b0, b0_min, lo, hi)))
 #endif
           index_pair(off[c], lo, hi);
@@ -277,7 +277,7 @@ struct Vq {
     }
 
    private:
-#if defined(LIGHTSLAB_VECTOR_EXT) && defined(__AVX512F__)
+#if defined(LIGHTSLAB_VECTOR_EXT) && defined(__AVX512F__) && defined(__FMA__)
     /// index_window's reach: the largest spread of the lanes' dimension-0 blocks it serves (the
     /// pair of block b0 + 30 is the last that 32 indices from b0 hold).
     static constexpr std::int32_t window_reach = 30;
