@@ -242,21 +242,18 @@ struct Vq {
       // (index_stride_[0] == 1), else in the same one
       const i32xN upper0 = step[0] != 0;
 #if defined(__AVX512F__) && defined(__FMA__)  // as detail/simd.hpp includes immintrin.h
-      // the lanes' dimension-0 blocks, for index_window's reads
-      const i32xN b0 = [&] {
+      const Window window = [&] {  // the block's lanes in a window of 32 indices, for index_window
         i32xN i;
         std::memcpy(&i, i0[0], sizeof i);
-        return i >> 1;
+        return Window(i >> 1);
       }();
-      const std::int32_t b0_min = _mm512_reduce_min_epi32(reinterpret_cast<__m512i>(b0));
-      const bool narrow = _mm512_reduce_max_epi32(reinterpret_cast<__m512i>(b0)) - b0_min <= window_reach;
 #endif
       constexpr auto word = static_cast<std::int32_t>(C * sizeof(S));  // bytes of a codeword
       constexpr auto size = static_cast<std::int32_t>(sizeof(S));
       for (std::size_t c = 0; c < C; c += 2) {
         i32xN lo, hi;
 #if defined(__AVX512F__) && defined(__FMA__)  // as detail/simd.hpp includes immintrin.h
-        if (!(narrow && index_window(off[c], b0, b0_min, lo, hi)))
+        if (!(window.narrow && index_window(off[c], window, lo, hi)))
 #endif
           index_pair(off[c], lo, hi);
         const i32xN a = lo * word + (parity ^ static_cast<std::int32_t>(c & flip)) * size;
@@ -281,31 +278,43 @@ struct Vq {
     /// index_window's reach: the largest spread of the lanes' dimension-0 blocks it serves (the
     /// pair of block b0 + 30 is the last that 32 indices from b0 hold).
     static constexpr std::int32_t window_reach = 30;
+    /// Where the lanes of a block find their index pairs in a window of 32 indices starting at
+    /// their least dimension-0 block: the same for every pair of the block, so found once.
+    struct Window {
+      explicit Window(detail::i32xN blocks) noexcept : b0(blocks) {
+        b0_min = _mm512_reduce_min_epi32(reinterpret_cast<__m512i>(b0));
+        narrow = _mm512_reduce_max_epi32(reinterpret_cast<__m512i>(b0)) - b0_min <= window_reach;
+        // lane k's pair starts at index d = b0[k] - b0_min of the window: dword d / 2, and for
+        // an odd d the high half of it with the low half of the next
+        const detail::i32xN d = b0 - b0_min;
+        j = reinterpret_cast<__m512i>(d >> 1);
+        j1 = _mm512_min_epi32(_mm512_add_epi32(j, _mm512_set1_epi32(1)), _mm512_set1_epi32(15));
+        odd = reinterpret_cast<detail::u32xN>(d & 1);
+      }
+      detail::i32xN b0;         ///< each lane's dimension-0 block
+      std::int32_t b0_min = 0;  ///< the least of them
+      bool narrow = false;      ///< whether their spread is at most window_reach
+      __m512i j, j1;            ///< the dwords holding each lane's pair, and the next ones
+      detail::u32xN odd;        ///< 1 where a lane's pair starts at an odd index
+    };
     /// index_pair's result, read from one 64-byte window of the index array instead of one word
     /// per lane, where the 16 lanes share the rest of their offset (off[k] - b0[k] is the same in
     /// every lane: they lie in one row of blocks along dimension 0, as a frame's neighbouring
     /// pixels do) and the window lies inside the array. False, with lo and hi untouched, where not.
-    /// @pre the spread of b0 is at most window_reach, b0_min its least lane
-    bool index_window(detail::i32xN off, detail::i32xN b0, std::int32_t b0_min, detail::i32xN& lo,
-                      detail::i32xN& hi) const noexcept {
+    /// @pre w.narrow
+    bool index_window(detail::i32xN off, const Window& w, detail::i32xN& lo, detail::i32xN& hi) const noexcept {
       if constexpr (sizeof(Index) != 2 || std::endian::native != std::endian::little) {
         return false;
       } else {
-        const detail::i32xN row = off - b0;  // the offset of block 0 of each lane's row
+        const detail::i32xN row = off - w.b0;  // the offset of block 0 of each lane's row
         const std::int32_t r0 = row[0];
         if (detail::mask_bits(row != r0) != 0) return false;
-        const std::size_t start = static_cast<std::size_t>(r0) + static_cast<std::size_t>(b0_min);
+        const std::size_t start = static_cast<std::size_t>(r0) + static_cast<std::size_t>(w.b0_min);
         if (start + 32 > indices_.size()) return false;  // the window's 32 indices, the padding one included
-        const __m512i w = _mm512_loadu_si512(indices_.data() + start);
-        // lane k's pair starts at index d = b0[k] - b0_min of the window: dword d / 2, and for
-        // an odd d the high half of it with the low half of the next
-        const detail::i32xN d = b0 - b0_min;
-        const __m512i j = reinterpret_cast<__m512i>(d >> 1);
-        const __m512i j1 = _mm512_min_epi32(_mm512_add_epi32(j, _mm512_set1_epi32(1)), _mm512_set1_epi32(15));
-        const auto a = reinterpret_cast<detail::u32xN>(_mm512_permutexvar_epi32(j, w));
-        const auto b = reinterpret_cast<detail::u32xN>(_mm512_permutexvar_epi32(j1, w));
-        const auto odd = reinterpret_cast<detail::u32xN>(d & 1);
-        const detail::u32xN pair = (a >> (odd * 16u)) | ((b << 16u) & (0u - odd));
+        const __m512i words = _mm512_loadu_si512(indices_.data() + start);
+        const auto a = reinterpret_cast<detail::u32xN>(_mm512_permutexvar_epi32(w.j, words));
+        const auto b = reinterpret_cast<detail::u32xN>(_mm512_permutexvar_epi32(w.j1, words));
+        const detail::u32xN pair = (a >> (w.odd * 16u)) | ((b << 16u) & (0u - w.odd));
         lo = reinterpret_cast<detail::i32xN>(pair & 0xFFFFu);
         hi = reinterpret_cast<detail::i32xN>(pair >> 16u);
         return true;
