@@ -121,6 +121,27 @@ if(_lightslab_unit_suites)
           target_link_libraries(lightslab_embree_tests PRIVATE lightslab::mesh)
           target_compile_definitions(lightslab_embree_tests PRIVATE LIGHTSLAB_TEST_HAVE_MESH=1)
         endif()
+        # The tracer's packets run their lanes' bookkeeping block_lanes at a time (4 with SSE, as
+        # above; 8 with AVX2, 16 with AVX-512): its tests again at the wider widths, where the
+        # compiler has the flags and (for AVX-512, which the binary may use anywhere) this machine
+        # the instructions. Labels embree_avx2, embree_avx512.
+        if(_comp STREQUAL "embree" AND LIGHTSLAB_CXX_HAS_AVX2_FLAGS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+          set(_tracer_widths avx2)
+          if(LIGHTSLAB_CXX_HAS_AVX512_FLAGS AND _host_avx512)
+            list(APPEND _tracer_widths avx512)
+          endif()
+          foreach(_w IN LISTS _tracer_widths)
+            _lightslab_add_suite(lightslab_embree_${_w}_tests embree embree_${_w} lightslab::embree SOURCES
+              "${CMAKE_CURRENT_SOURCE_DIR}/embree/tracer_test.cpp")
+            target_compile_definitions(lightslab_embree_${_w}_tests PRIVATE
+              LIGHTSLAB_TEST_DATA="${PROJECT_SOURCE_DIR}/examples/data")
+            if(_w STREQUAL "avx2")
+              target_compile_options(lightslab_embree_${_w}_tests PRIVATE -mavx2 -mfma -mf16c)
+            else()
+              target_compile_options(lightslab_embree_${_w}_tests PRIVATE -mavx512f -mavx2 -mfma -mf16c)
+            endif()
+          endforeach()
+        endif()
       else()
         message(STATUS "lightslab: skipping tests/${_comp} (no lightslab::${_comp})")
       endif()

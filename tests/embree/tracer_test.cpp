@@ -86,10 +86,45 @@ TEST(Tracer, PacketsAgreeWithSingleRays) {
   }
 }
 
+namespace {
+// Every ray of `rays` traced in packets (whole paths, and first segments then ray by ray) against
+// one at a time, bit for bit; returns the number of hits and of paths with more than two
+// interactions.
+std::pair<int, int> expect_packets_are_single_rays(const ls::Tracer& tracer, const std::vector<ls::Ray>& rays) {
+  auto bits = [](float x) { return std::bit_cast<std::uint32_t>(x); };
+  int hits = 0, long_paths = 0;
+  for (const ls::Packets mode : {ls::Packets::whole_paths, ls::Packets::first_segment}) {
+    std::vector<ls::TraceResult> out(rays.size());
+    tracer.trace(rays, out, mode);
+    for (std::size_t i = 0; i < rays.size(); ++i) {
+      const auto one = tracer.trace(rays[i]);
+      const ls::TraceResult& p = out[i];
+      EXPECT_EQ(one.end, p.end) << i;
+      EXPECT_EQ(one.interactions, p.interactions) << i;
+      EXPECT_EQ(one.segments, p.segments) << i;
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_EQ(bits(one.out.origin[c]), bits(p.out.origin[c])) << i;
+        EXPECT_EQ(bits(one.out.direction[c]), bits(p.out.direction[c])) << i;
+        EXPECT_EQ(bits(one.reflected[c]), bits(p.reflected[c])) << i;
+        EXPECT_EQ(bits(one.first_point[c]), bits(p.first_point[c])) << i;
+        EXPECT_EQ(bits(one.first_normal[c]), bits(p.first_normal[c])) << i;
+      }
+      EXPECT_EQ(bits(one.fresnel), bits(p.fresnel)) << i;
+      EXPECT_EQ(bits(one.transmittance), bits(p.transmittance)) << i;
+      if (mode == ls::Packets::whole_paths) {
+        hits += one.hit();
+        long_paths += one.interactions > 2 && one.end == ls::PathEnd::exit;
+      }
+    }
+  }
+  return {hits, long_paths};
+}
+}  // namespace
+
 TEST(Tracer, PacketsOfAnalyticScenesAreSingleRaysBitForBit) {
-  // Whole paths in packets (the sphere's lanes solved several at a time) against one ray at a
-  // time, bit for bit: glass and mirror spheres, hits, misses, grazing lines and total internal
-  // reflection, in packets that are full and not.
+  // Whole paths in packets (the lanes' bookkeeping and the sphere's roots several at a time)
+  // against one ray at a time, bit for bit: glass and mirror spheres, hits, misses, grazing lines
+  // and total internal reflection, in packets that are full and not.
   ls::Scene scene;
   scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
   scene.add(ls::Sphere{{2.5f, 0.2f, -0.5f}, 0.6f}, ls::Material::mirror());
@@ -101,27 +136,31 @@ TEST(Tracer, PacketsOfAnalyticScenesAreSingleRaysBitForBit) {
   }
   rays.push_back({{1.0f, 0.0f, 6.0f}, {0, 0, -1}});  // grazing the glass sphere
   rays.push_back({{0.0f, 0.0f, 6.0f}, {0, 0, -1}});  // through its centre
-  std::vector<ls::TraceResult> out(rays.size());
-  tracer.trace(rays, out, ls::Packets::whole_paths);
-  auto bits = [](float x) { return std::bit_cast<std::uint32_t>(x); };
-  int hits = 0, tir = 0;
-  for (std::size_t i = 0; i < rays.size(); ++i) {
-    const auto one = tracer.trace(rays[i]);
-    ASSERT_EQ(one.end, out[i].end) << i;
-    ASSERT_EQ(one.interactions, out[i].interactions) << i;
-    ASSERT_EQ(one.segments, out[i].segments) << i;
-    for (int c = 0; c < 3; ++c) {
-      ASSERT_EQ(bits(one.out.origin[c]), bits(out[i].out.origin[c])) << i;
-      ASSERT_EQ(bits(one.out.direction[c]), bits(out[i].out.direction[c])) << i;
-      ASSERT_EQ(bits(one.reflected[c]), bits(out[i].reflected[c])) << i;
-    }
-    ASSERT_EQ(bits(one.fresnel), bits(out[i].fresnel)) << i;
-    ASSERT_EQ(bits(one.transmittance), bits(out[i].transmittance)) << i;
-    hits += one.hit();
-    tir += one.interactions > 2 && one.end == ls::PathEnd::exit;
-  }
+  const auto [hits, tir] = expect_packets_are_single_rays(tracer, rays);
   EXPECT_GT(hits, 60);
   EXPECT_GT(tir, 0) << "some paths reflect inside the glass or off the mirror";
+}
+
+TEST(Tracer, PacketsOfMeshAndMixedScenesAreSingleRaysBitForBit) {
+  // The same for triangles (smooth shading normals, a mirror box) and for a scene of both kinds,
+  // where a packet's lanes hit different objects. (Not lines exactly through edges or vertices:
+  // there Embree's packet and single-ray traversals may break the tie differently, and both
+  // answers are right; RaysThroughEdgesAndVerticesNeitherLeakNorDoubleHit tests them.)
+  for (const bool mixed : {false, true}) {
+    ls::Scene scene;
+    scene.add(ls::make_icosphere(ls::Sphere{{0, 0, 0}, 1.0f}, 2, true), ls::Material::glass(1.7f));
+    scene.add(ls::make_box({1.5f, -0.5f, -0.5f}, {2.5f, 0.5f, 0.5f}), ls::Material::mirror());
+    if (mixed) scene.add(ls::Sphere{{-2.2f, 0.3f, 0.0f}, 0.8f}, ls::Material::glass(1.33f));
+    ls::Tracer tracer(scene);
+    std::vector<ls::Ray> rays;
+    for (int i = 0; i < 29 * 29; ++i) {
+      const float x = -3.2f + 6.0f * static_cast<float>(i % 29) / 28.0f, y = -1.1f + 2.2f * static_cast<float>(i / 29) / 28.0f;
+      rays.push_back({{x, y, 6.0f}, glm::normalize(glm::vec3(0.015f * static_cast<float>(i % 5) - 0.03f, 0.01f, -1.0f))});
+    }
+    const auto [hits, long_paths] = expect_packets_are_single_rays(tracer, rays);
+    EXPECT_GT(hits, 200) << mixed;
+    EXPECT_GT(long_paths, 0) << mixed;
+  }
 }
 
 TEST(Tracer, IorOneIsTheIdentity) {

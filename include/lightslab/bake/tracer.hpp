@@ -101,6 +101,57 @@ inline float fresnel_from_cosines(float cos_i, float cos_t, float n1, float n2) 
   const float rp = madd(n2, cos_i, -(n1 * cos_t)) / madd(n2, cos_i, n1 * cos_t);
   return 0.5f * madd(rs, rs, rp * rp);
 }
+
+/// The tracer's lanes as its loops see them: one (a ray alone; plain scalars) or block_lanes (a
+/// packet's; GNU vectors). The tracer's lane code is written once over these, with element-wise
+/// IEEE arithmetic only and every multiply-add through madd, so that a lane's result is the same
+/// bits in either.
+struct OneLane {
+  static constexpr std::size_t width = 1;
+  using F = float;
+  using I = std::int32_t;
+  using U = std::uint32_t;
+  static F ld(const float* p) noexcept { return *p; }
+  static I ld(const std::int32_t* p) noexcept { return *p; }
+  static U ld(const std::uint32_t* p) noexcept { return *p; }
+  template <class T>
+  static void st(T* p, T v) noexcept { *p = v; }
+  static F f(float x) noexcept { return x; }
+  static I i(std::int32_t x) noexcept { return x; }
+  static U u(std::uint32_t x) noexcept { return x; }
+  static I as_int(bool m) noexcept { return m ? 1 : 0; }
+  static bool any(bool m) noexcept { return m; }
+};
+#if defined(LIGHTSLAB_VECTOR_EXT)
+struct VectorLanes {
+  static constexpr std::size_t width = block_lanes;
+  using F = f32xN;
+  using I = i32xN;
+  using U = u32xN;
+  template <class T>
+  static T load_as(const void* p) noexcept {
+    T v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+  }
+  static F ld(const float* p) noexcept { return load_as<F>(p); }
+  static I ld(const std::int32_t* p) noexcept { return load_as<I>(p); }
+  static U ld(const std::uint32_t* p) noexcept { return load_as<U>(p); }
+  template <class T, class V>
+  static void st(T* p, V v) noexcept {
+    static_assert(sizeof(V) == width * sizeof(T));
+    std::memcpy(p, &v, sizeof v);
+  }
+  static F f(float x) noexcept { return F{} + x; }
+  static I i(std::int32_t x) noexcept { return I{} + x; }
+  static U u(std::uint32_t x) noexcept { return U{} + x; }
+  static I as_int(I m) noexcept { return m & 1; }
+  static bool any(I m) noexcept { return mask_bits(m) != 0; }
+};
+using PacketLanes = VectorLanes;
+#else
+using PacketLanes = OneLane;
+#endif
 }  // namespace detail
 
 /// Unpolarized Fresnel reflectance of a dielectric interface for a ray arriving at cos_i (> 0)
@@ -159,10 +210,13 @@ class Tracer {
   /// miss. An origin more than 65536 scene radii away (up to FLT_MAX) is first moved along the ray
   /// to the scene's bounding sphere (a ray that passes it by is a miss with no segment traced).
   TraceResult trace(const Ray& ray) const {
-    State s;
-    if (!start(ray, s)) return s.result;
-    continue_single(s);
-    return s.result;
+    Paths P;
+    Found f;
+    start(ray, P, 0);
+    continue_single(P, f, 0);
+    TraceResult r;
+    result(P, 0, ray, r);
+    return r;
   }
 
   /// Traces a batch, in packets of 16 rays (rtcIntersect16; in scenes of triangles only, the
@@ -179,66 +233,97 @@ class Tracer {
   }
 
  private:
-  struct State {
-    TraceResult result;
-    glm::vec3 o{0.0f}, d{0.0f};  // local
-    glm::vec3 last_point{0.0f};  // local
-    std::uint32_t inside = RTC_INVALID_GEOMETRY_ID;
-    bool active = false;
-    bool grazing_entry = false;  // the last interaction entered a surface at a tangent
-    // The path as it was before that tangent entry, to undo it (see begin_step()).
-    struct {
-      glm::vec3 d{0.0f}, last_point{0.0f};
-      float transmittance = 1.0f;
-    } before_touch;
+  static constexpr std::size_t W = packet_size;
+
+  /// The state of up to W paths, one per lane, as structure of arrays (local coordinates), so
+  /// that a packet's bookkeeping runs in loops over its lanes that vectorize. A path ray by ray
+  /// is one lane of it, through the same code: a lane's result is the same bits either way.
+  struct Paths {
+    alignas(64) float ox[W], oy[W], oz[W], dx[W], dy[W], dz[W];  // the segment to trace
+    alignas(64) float lx[W], ly[W], lz[W];                       // the last surface point
+    alignas(64) std::uint32_t inside[W];  // the object the path is inside, or RTC_INVALID_GEOMETRY_ID
+    alignas(64) std::int32_t active[W], grazing[W], first_set[W];  // 0 or 1; grazing: see begin()
+    alignas(64) std::int32_t interactions[W], segments[W], end[W];  // end: a PathEnd, once inactive
+    alignas(64) float fresnel[W], trans[W];
+    alignas(64) float rfx[W], rfy[W], rfz[W], fpx[W], fpy[W], fpz[W], fnx[W], fny[W], fnz[W];  // first surface
+    // The path as it was before a tangent entry, to undo it (see begin()).
+    alignas(64) float bdx[W], bdy[W], bdz[W], blx[W], bly[W], blz[W], btr[W];
   };
 
-  bool start(const Ray& ray, State& s) const {
-    s.result.out = ray;
-    s.result.end = PathEnd::miss;
+  /// Embree's answers for the lanes' segments (a packet's, or one lane's).
+  struct Found {
+    alignas(64) std::uint32_t geom[W], prim[W];
+    alignas(64) float t[W], u[W], v[W], nx[W], ny[W], nz[W];
+  };
+
+  bool start(const Ray& ray, Paths& P, std::size_t k) const {
+    P.ox[k] = P.oy[k] = P.oz[k] = 0.0f;
+    P.dx[k] = P.dy[k] = 0.0f, P.dz[k] = 1.0f;
+    P.lx[k] = P.ly[k] = P.lz[k] = 0.0f;
+    P.inside[k] = RTC_INVALID_GEOMETRY_ID;
+    P.active[k] = P.grazing[k] = P.first_set[k] = 0;
+    P.interactions[k] = P.segments[k] = 0;
+    P.end[k] = static_cast<std::int32_t>(PathEnd::miss);
+    P.fresnel[k] = 0.0f, P.trans[k] = 1.0f;
+    P.rfx[k] = P.rfy[k] = P.rfz[k] = P.fpx[k] = P.fpy[k] = P.fpz[k] = P.fnx[k] = P.fny[k] = P.fnz[k] = 0.0f;
+    P.bdx[k] = P.bdy[k] = P.bdz[k] = P.blx[k] = P.bly[k] = P.blz[k] = 0.0f, P.btr[k] = 1.0f;
     glm::vec3 d = ray.direction;
     const float m = std::max({std::abs(d.x), std::abs(d.y), std::abs(d.z)});
-    if (!all_finite(ray.origin) || !all_finite(d) || !(m > 0.0f)) {
-      s.active = false;
-      return false;
-    }
+    if (!all_finite(ray.origin) || !all_finite(d) || !(m > 0.0f)) return false;
     // A direction of denormal or huge length (whose square underflows or overflows) is scaled
     // by a power of two first: exactly the same unit direction as its rescaled self.
     if (!(m >= 0x1p-60f && m <= 0x1p60f)) d = pow2_scaled(d);
-    s.d = d / glm::length(d);
+    d = d / glm::length(d);
     glm::dvec3 o = glm::dvec3(ray.origin) - origin_;
     if (std::max({std::abs(o.x), std::abs(o.y), std::abs(o.z)}) > far_) {
       // Far from the scene (Embree takes origins up to 1.8e18 only, and resolves the hit's t to
       // about |o| epsilon): start at the ray's point just outside the scene's bounding sphere,
       // found in double from the closest approach to its centre; a ray that points away or passes
       // the sphere by is a miss. (The line is then known to about |o| 2^-52.)
-      const glm::dvec3 dd(s.d);
+      const glm::dvec3 dd(d);
       const double tc = -glm::dot(o, dd);
       const glm::dvec3 pc = o + tc * dd;
-      if (!(tc > 0.0) || !(glm::dot(pc, pc) < reach_ * reach_)) {
-        s.active = false;
-        return false;
-      }
+      if (!(tc > 0.0) || !(glm::dot(pc, pc) < reach_ * reach_)) return false;
       o = pc - std::sqrt(reach_ * reach_ - glm::dot(pc, pc)) * dd;
     }
-    s.o = glm::vec3(o);
-    s.active = true;
+    const glm::vec3 of(o);
+    P.ox[k] = of.x, P.oy[k] = of.y, P.oz[k] = of.z;
+    P.dx[k] = d.x, P.dy[k] = d.y, P.dz[k] = d.z;
+    P.active[k] = 1;
     return true;
   }
 
-  /// Follows a path one ray at a time (rtcIntersect1) until it ends.
-  void continue_single(State& s) const {
+  /// Writes lane k's result to r; `ray` is its incoming ray (a miss keeps it). Field by field:
+  /// a TraceResult built on the stack and copied stalled on store forwarding.
+  void result(const Paths& P, std::size_t k, const Ray& ray, TraceResult& r) const {
+    r.end = static_cast<PathEnd>(P.end[k]);
+    if (r.end != PathEnd::miss) {
+      r.out.origin = to_world(glm::vec3(P.lx[k], P.ly[k], P.lz[k]));
+      r.out.direction = glm::vec3(P.dx[k], P.dy[k], P.dz[k]);
+    } else {
+      r.out = ray;
+    }
+    r.interactions = static_cast<std::uint16_t>(P.interactions[k]);
+    r.segments = static_cast<std::uint16_t>(P.segments[k]);
+    r.fresnel = P.fresnel[k];
+    r.transmittance = P.trans[k];
+    r.reflected = glm::vec3(P.rfx[k], P.rfy[k], P.rfz[k]);
+    r.first_point = P.first_set[k] ? to_world(glm::vec3(P.fpx[k], P.fpy[k], P.fpz[k])) : glm::vec3(0.0f);
+    r.first_normal = glm::vec3(P.fnx[k], P.fny[k], P.fnz[k]);
+  }
+
+  /// Follows lane k's path one ray at a time (rtcIntersect1) until it ends.
+  void continue_single(Paths& P, Found& f, std::size_t k) const {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
-    Hit h;
-    while (s.active) {
+    while (P.active[k]) {
       RTCRayHit rh;
-      rh.ray.org_x = s.o.x;
-      rh.ray.org_y = s.o.y;
-      rh.ray.org_z = s.o.z;
-      rh.ray.dir_x = s.d.x;
-      rh.ray.dir_y = s.d.y;
-      rh.ray.dir_z = s.d.z;
+      rh.ray.org_x = P.ox[k];
+      rh.ray.org_y = P.oy[k];
+      rh.ray.org_z = P.oz[k];
+      rh.ray.dir_x = P.dx[k];
+      rh.ray.dir_y = P.dy[k];
+      rh.ray.dir_z = P.dz[k];
       rh.ray.tnear = 0.0f;
       rh.ray.tfar = std::numeric_limits<float>::infinity();
       rh.ray.time = 0.0f;
@@ -248,322 +333,440 @@ class Tracer {
       rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
       rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
       rtcIntersect1(scene_->handle(), &ctx, &rh);
-      if (begin_step(s, rh.hit.geomID, rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v,
-                     glm::vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z), h))
-        interact(&h, 1);
+      f.geom[k] = rh.hit.geomID, f.prim[k] = rh.hit.primID;
+      f.t[k] = rh.ray.tfar, f.u[k] = rh.hit.u, f.v[k] = rh.hit.v;
+      f.nx[k] = rh.hit.Ng_x, f.ny[k] = rh.hit.Ng_y, f.nz[k] = rh.hit.Ng_z;
+      step<detail::OneLane>(P, f, k, k + 1);
     }
   }
 
   glm::vec3 to_world(const glm::vec3& p) const noexcept { return glm::vec3(glm::dvec3(p) + origin_); }
+
+  /// The surfaces that a round's segments found, lane by lane.
+  struct Surfaces {
+    alignas(64) float px[W], py[W], pz[W];  // the point
+    alignas(64) float gx[W], gy[W], gz[W], sx[W], sy[W], sz[W];  // the outward geometric and shading normals
+    alignas(64) float ior[W];
+    alignas(64) double cx[W], cy[W], cz[W], r[W], len[W];  // spheres: centre and radius; |p - c|
+    alignas(64) std::int32_t hit[W], on_edge[W], mirror[W], sphere[W], slow[W];
+  };
+
+  /// The refraction and reflection arithmetic of an interaction: the normals facing the ray,
+  /// the first-surface mirror direction, the exact Fresnel reflectance (fresnel_dielectric's
+  /// formulas) and the refracted direction.
+  template <class F>
+  struct Optics {
+    F dn;             // dot(d, ng)
+    F fx, fy, fz;     // the shading normal facing the ray (the geometric one where it faces away)
+    F ux, uy, uz;     // reflect(d, nsf)
+    F rx, ry, rz;     // its normalized twin
+    F cos_i, Fr, cos_t;  // -dot(d, nsf); F; cos of the refracted angle (0 past the critical angle)
+    F tx, ty, tz;     // the refracted direction (where F < 1)
+  };
+
+  /// The optics of lanes [k, k + V::width), from the ray directions in P and the surfaces in S.
+  template <class V>
+  [[gnu::always_inline]] static Optics<typename V::F> optics(const Paths& P, const Surfaces& S, std::size_t k) noexcept {
+    using detail::madd;
+    using F = typename V::F;
+    Optics<F> o;
+    const F d0 = V::ld(P.dx + k), d1 = V::ld(P.dy + k), d2 = V::ld(P.dz + k);
+    const F gx = V::ld(S.gx + k), gy = V::ld(S.gy + k), gz = V::ld(S.gz + k);
+    const F sx = V::ld(S.sx + k), sy = V::ld(S.sy + k), sz = V::ld(S.sz + k);
+    const F ior = V::ld(S.ior + k), one = V::f(1.0f), zero = V::f(0.0f);
+    const F ndot = madd(d2, gz, madd(d1, gy, d0 * gx));
+    o.dn = ndot;
+    const auto ent = ndot < 0.0f;
+    const F gf0 = ent ? gx : -gx, gf1 = ent ? gy : -gy, gf2 = ent ? gz : -gz;
+    F f0 = ent ? sx : -sx, f1 = ent ? sy : -sy, f2 = ent ? sz : -sz;
+    const auto away = madd(f2, d2, madd(f1, d1, f0 * d0)) >= 0.0f;
+    f0 = away ? gf0 : f0, f1 = away ? gf1 : f1, f2 = away ? gf2 : f2;
+    o.fx = f0, o.fy = f1, o.fz = f2;
+    const F dd = madd(d2, f2, madd(d1, f1, d0 * f0));
+    const F two = 2.0f * dd;
+    const F r0 = madd(-two, f0, d0), r1 = madd(-two, f1, d1), r2 = madd(-two, f2, d2);
+    o.ux = r0, o.uy = r1, o.uz = r2;
+    const F rl = detail::sqrt_of(madd(r2, r2, madd(r1, r1, r0 * r0)));
+    const F ci = -dd;
+    o.cos_i = ci;
+    const F c = ci < 0.0f ? zero : (ci > 1.0f ? one : ci);
+    const F a = ent ? one : ior, b = ent ? ior : one;  // n1, n2
+    const F e = a / b;
+    const F kc = madd(-c, c, one);
+    const F sin2_t = e * e * (kc > 0.0f ? kc : zero);  // detail::sin2_refracted
+    const auto past = sin2_t >= 1.0f;                 // the critical angle
+    const F t = detail::sqrt_of(past ? zero : 1.0f - sin2_t);
+    const F inv = 1.0f / rl;
+    o.rx = r0 * inv, o.ry = r1 * inv, o.rz = r2 * inv;
+    // detail::fresnel_from_cosines written out
+    const F rs = madd(a, c, -(b * t)) / madd(a, c, b * t);
+    const F rp = madd(b, c, -(a * t)) / madd(b, c, a * t);
+    o.Fr = past ? one : 0.5f * madd(rs, rs, rp * rp);
+    o.cos_t = t;
+    const F kt = madd(e, ci, -t);
+    const F t0 = madd(kt, f0, e * d0), t1 = madd(kt, f1, e * d1), t2 = madd(kt, f2, e * d2);
+    const F tinv = 1.0f / detail::sqrt_of(madd(t2, t2, madd(t1, t1, t0 * t0)));
+    o.tx = t0 * tinv, o.ty = t1 * tinv, o.tz = t2 * tinv;
+    return o;
+  }
+
+  /// The outcome of the segments of lanes [lo, hi) (those active when they were traced), found
+  /// by Embree in f: each counted, the paths that miss or reach the limit ended (begin), the
+  /// surfaces of the rest found (surfaces), and their interactions (interact). V::width lanes at
+  /// a time; lo and hi are multiples of it.
+  template <class V>
+  [[gnu::always_inline]] void step(Paths& P, const Found& f, std::size_t lo, std::size_t hi) const {
+    Surfaces S;
+    bool any_hit = false, any_undo = false;
+    alignas(64) std::int32_t undo[W];
+    for (std::size_t k = lo; k < hi; k += V::width) begin<V>(P, f, S, undo, k, any_hit, any_undo);
+    if (any_undo)
+      for (std::size_t k = lo; k < hi; ++k)
+        if (undo[k]) undo_touch(P, k);
+    if (!any_hit) return;
+    surfaces<V>(P, f, S, lo, hi);
+    bool any_slow = false;
+    for (std::size_t k = lo; k < hi; k += V::width) any_slow |= interact<V>(P, f, S, k);
+    if (any_slow)
+      for (std::size_t k = lo; k < hi; ++k)
+        if (S.slow[k]) interact_slow(P, f, S, k);
+  }
+
+  /// Counts each active lane's segment and ends its path at a miss or at the interaction limit:
+  /// a path that misses while inside an object leaks, unless it entered that object at a tangent
+  /// or exactly on an edge or vertex (a silhouette, or a face's rim where the refracted ray leaves
+  /// at once through the neighbouring face, beyond the offset): then the ray only touched the
+  /// surface, so the touch is to be undone (undo) and the path goes on as it came (a miss, when
+  /// it was the first interaction). Marks the lanes that hit a surface (S.hit).
+  template <class V>
+  [[gnu::always_inline]] void begin(Paths& P, const Found& f, Surfaces& S, std::int32_t* undo, std::size_t k,
+                                    bool& any_hit, bool& any_undo) const {
+    using I = typename V::I;
+    const auto max_i = static_cast<std::int32_t>(options_.max_interactions), max_seg = 2 * max_i + 64;
+    const auto a = V::ld(P.active + k) != 0;
+    const I seg0 = V::ld(P.segments + k);
+    const I seg = a && seg0 < 0xFFFF ? seg0 + 1 : seg0;
+    V::st(P.segments + k, seg);
+    const auto miss = V::ld(f.geom + k) == V::u(RTC_INVALID_GEOMETRY_ID);
+    const auto in = V::ld(P.inside + k) != V::u(RTC_INVALID_GEOMETRY_ID);
+    const auto touched = miss && in && V::ld(P.grazing + k) != 0;
+    const I inter0 = V::ld(P.interactions + k);
+    const I inter = touched ? inter0 - 1 : inter0;
+    const auto ends = a && (miss || inter >= max_i || seg > max_seg);
+    I e = inter == 0 ? V::i(static_cast<std::int32_t>(PathEnd::miss)) : V::i(static_cast<std::int32_t>(PathEnd::exit));
+    e = in && !touched ? V::i(static_cast<std::int32_t>(PathEnd::leak)) : e;
+    e = !miss ? V::i(static_cast<std::int32_t>(PathEnd::bounce_limit)) : e;
+    V::st(P.end + k, ends ? e : V::ld(P.end + k));
+    const auto hit = a && !ends;
+    V::st(P.active + k, V::as_int(hit));
+    V::st(S.hit + k, V::as_int(hit));
+    const auto un = a && touched;
+    V::st(undo + k, V::as_int(un));
+    any_hit |= V::any(hit);
+    any_undo |= V::any(un);
+  }
+
+  /// Fills S with the surfaces that the hitting lanes found: a sphere's point refined in double
+  /// and put on the sphere (Embree hands its t back in float), V::width lanes at a time; a mesh's
+  /// from its triangle's plane and vertex normals, lane by lane.
+  template <class V>
+  [[gnu::always_inline]] void surfaces(const Paths& P, const Found& f, Surfaces& S, std::size_t lo,
+                                       std::size_t hi) const {
+    // The common case: every hitting lane found the same object (a scene of one).
+    std::uint32_t g0 = RTC_INVALID_GEOMETRY_ID;
+    bool uniform = true;
+    for (std::size_t k = lo; k < hi; ++k)
+      if (S.hit[k]) {
+        if (g0 == RTC_INVALID_GEOMETRY_ID) g0 = f.geom[k];
+        uniform &= f.geom[k] == g0;
+      }
+    const unsigned channel = options_.channel;
+    bool any_mesh = false, any_sphere = false;
+    if (uniform) {
+      const detail::SceneGeometry& g = scene_->geometry(g0);
+      const bool sph = g.shape == detail::SceneGeometry::Shape::sphere;
+      any_mesh = !sph, any_sphere = sph;
+      for (std::size_t k = lo; k < hi; k += V::width) {
+        V::st(S.ior + k, V::f(g.material.ior[channel]));
+        V::st(S.mirror + k, V::i(g.material.is_mirror()));
+        V::st(S.sphere + k, V::i(sph));
+        V::st(S.on_edge + k, V::i(0));
+      }
+      for (std::size_t k = lo; k < hi; ++k) S.cx[k] = g.center.x, S.cy[k] = g.center.y, S.cz[k] = g.center.z, S.r[k] = g.radius;
+    } else {
+      for (std::size_t k = lo; k < hi; ++k) {
+        const detail::SceneGeometry& g = scene_->geometry(S.hit[k] ? f.geom[k] : g0);
+        const bool sph = g.shape == detail::SceneGeometry::Shape::sphere;
+        any_mesh |= S.hit[k] && !sph, any_sphere |= S.hit[k] && sph;
+        S.cx[k] = g.center.x, S.cy[k] = g.center.y, S.cz[k] = g.center.z, S.r[k] = g.radius;
+        S.ior[k] = g.material.ior[channel];
+        S.mirror[k] = g.material.is_mirror();
+        S.sphere[k] = sph;
+        S.on_edge[k] = 0;
+      }
+    }
+    bool centre = false;
+    if (any_sphere)
+      centre = sphere_points(P, f, S, lo, hi);
+    else  // the lanes that hit nothing get a surface too (the lane code runs on every lane)
+      for (std::size_t k = lo; k < hi; k += V::width) {
+        const auto zero = V::f(0.0f), one = V::f(1.0f);
+        V::st(S.px + k, zero), V::st(S.py + k, zero), V::st(S.pz + k, zero);
+        V::st(S.gx + k, zero), V::st(S.gy + k, zero), V::st(S.gz + k, one);
+        V::st(S.sx + k, zero), V::st(S.sy + k, zero), V::st(S.sz + k, one);
+      }
+    if (centre)
+      for (std::size_t k = lo; k < hi; ++k)
+        if (S.hit[k] && S.sphere[k] && !(S.len[k] > 0.0)) sphere_centre_hit(f, S, k);
+    if (any_mesh)
+      for (std::size_t k = lo; k < hi; ++k)
+        if (S.hit[k] && !S.sphere[k]) mesh_surface(P, f, S, k);
+  }
+
+  /// Lanes [lo, hi) as points on their spheres: o + t d relative to the centre in double,
+  /// normalized, scaled by the radius, in loops that vectorize. True where a lane lies at the
+  /// centre.
+  [[gnu::always_inline]] static bool sphere_points(const Paths& P, const Found& f, Surfaces& S, std::size_t lo,
+                                                   std::size_t hi) noexcept {
+    using detail::madd;
+    for (std::size_t k = lo; k < hi; ++k) {
+      const double t = f.t[k];
+      const double x = madd(t, double(P.dx[k]), double(P.ox[k])) - S.cx[k];
+      const double y = madd(t, double(P.dy[k]), double(P.oy[k])) - S.cy[k];
+      const double z = madd(t, double(P.dz[k]), double(P.oz[k])) - S.cz[k];
+      S.len[k] = madd(z, z, madd(y, y, x * x));
+    }
+    detail::sqrt_lanes(S.len + lo, hi - lo);
+    int centre = 0;
+    for (std::size_t k = lo; k < hi; ++k) {
+      const double t = f.t[k];
+      const double x = madd(t, double(P.dx[k]), double(P.ox[k])) - S.cx[k];
+      const double y = madd(t, double(P.dy[k]), double(P.oy[k])) - S.cy[k];
+      const double z = madd(t, double(P.dz[k]), double(P.oz[k])) - S.cz[k];
+      const bool positive = S.len[k] > 0.0;
+      centre |= !positive;
+      const double l = positive ? S.len[k] : 1.0;
+      const double nx = x / l, ny = y / l, nz = z / l;
+      const float gx = static_cast<float>(nx), gy = static_cast<float>(ny), gz = static_cast<float>(nz);  // outward
+      S.gx[k] = gx, S.gy[k] = gy, S.gz[k] = gz;
+      S.sx[k] = gx, S.sy[k] = gy, S.sz[k] = gz;
+      S.px[k] = static_cast<float>(madd(S.r[k], nx, S.cx[k]));
+      S.py[k] = static_cast<float>(madd(S.r[k], ny, S.cy[k]));
+      S.pz[k] = static_cast<float>(madd(S.r[k], nz, S.cz[k]));
+    }
+    return centre != 0;
+  }
+
+  /// A sphere's "hit" at its very centre (a zero radius): Embree's normal, normalized.
+  [[gnu::noinline]] static void sphere_centre_hit(const Found& f, Surfaces& S, std::size_t k) noexcept {
+    const glm::dvec3 nd(glm::normalize(glm::vec3(f.nx[k], f.ny[k], f.nz[k])));
+    const glm::vec3 ng(nd);
+    S.gx[k] = S.sx[k] = ng.x, S.gy[k] = S.sy[k] = ng.y, S.gz[k] = S.sz[k] = ng.z;
+    S.px[k] = static_cast<float>(detail::madd(S.r[k], nd.x, S.cx[k]));
+    S.py[k] = static_cast<float>(detail::madd(S.r[k], nd.y, S.cy[k]));
+    S.pz[k] = static_cast<float>(detail::madd(S.r[k], nd.z, S.cz[k]));
+  }
+
+  /// Lane k's point on a mesh: its triangle's plane, the shading normal interpolated from the
+  /// vertex normals, and whether it lies on an edge or vertex.
+  void mesh_surface(const Paths& P, const Found& f, Surfaces& S, std::size_t k) const noexcept {
+    const detail::SceneGeometry& g = scene_->geometry(f.geom[k]);
+    const unsigned prim = f.prim[k];
+    const float u = f.u[k], v = f.v[k];
+    const glm::vec4 plane = g.planes[prim];
+    const glm::vec3 ng = glm::vec3(plane);
+    // The float t puts the point slightly off the plane: project it back (one Newton step).
+    glm::vec3 p = glm::vec3(P.ox[k], P.oy[k], P.oz[k]) + f.t[k] * glm::vec3(P.dx[k], P.dy[k], P.dz[k]);
+    p -= (glm::dot(p, ng) + plane.w) * ng;
+    glm::vec3 ns = ng;
+    if (!g.normals.empty()) {
+      const auto& tri = g.triangles[prim];
+      ns = (1.0f - u - v) * g.normals[tri[0]] + u * g.normals[tri[1]] + v * g.normals[tri[2]];
+      const float ls = glm::length(ns);
+      ns = ls > 0.0f ? ns / ls : ng;
+      if (glm::dot(ns, ng) <= 0.0f) ns = ng;
+    }
+    S.px[k] = p.x, S.py[k] = p.y, S.pz[k] = p.z;
+    S.gx[k] = ng.x, S.gy[k] = ng.y, S.gz[k] = ng.z;
+    S.sx[k] = ns.x, S.sy[k] = ns.y, S.sz[k] = ns.z;
+    S.on_edge[k] = std::min({u, v, 1.0f - u - v}) < edge_barycentric;
+  }
+
+  /// The interactions of lanes [k, k + V::width) that hit a surface: their optics and their
+  /// paths' bookkeeping. Robustness: each new segment starts at the hit point offset along the
+  /// geometric normal to the side the ray goes on, by (max norm of the point + a floor) 2^-20.
+  /// The rare lanes whose shading normal sends the new direction to the wrong side of the true
+  /// surface are marked in S.slow and finish in interact_slow; true if there are any.
+  template <class V>
+  [[gnu::always_inline]] bool interact(Paths& P, const Found& f, Surfaces& S, std::size_t k) const noexcept {
+    using detail::madd;
+    using F = typename V::F;
+    using I = typename V::I;
+    using U = typename V::U;
+    const Optics<F> o = optics<V>(P, S, k);
+    const auto h = V::ld(S.hit + k) != 0;
+    const F px = V::ld(S.px + k), py = V::ld(S.py + k), pz = V::ld(S.pz + k);
+    const F dx = V::ld(P.dx + k), dy = V::ld(P.dy + k), dz = V::ld(P.dz + k);
+    const F dn = o.dn;
+    const auto ent = dn < 0.0f;
+    // The normals facing the incoming ray.
+    const F g0 = V::ld(S.gx + k), g1 = V::ld(S.gy + k), g2 = V::ld(S.gz + k);
+    const F gx = ent ? g0 : -g0, gy = ent ? g1 : -g1, gz = ent ? g2 : -g2;
+    const I inter = V::ld(P.interactions + k);
+    const auto first = inter == 0;
+    const auto touch = detail::abs_of(dn) < grazing_cos || V::ld(S.on_edge + k) != 0;
+    const F ax = detail::abs_of(px), ay = detail::abs_of(py), az = detail::abs_of(pz);
+    const F mxy = ax < ay ? ay : ax;
+    const F eps = ((mxy < az ? az : mxy) + offset_floor_) * 0x1p-20f;
+    const U gid = V::ld(f.geom + k), ins = V::ld(P.inside + k);
+    const auto wrong_side = ent ? ins != V::u(RTC_INVALID_GEOMETRY_ID) : ins != gid;
+    const auto mir = V::ld(S.mirror + k) != 0;
+    // A tangent touch at a silhouette edge or vertex, seen from the side the ray is already on
+    // (e.g. the back face below a rim vertex): the ray passes the point unchanged.
+    const auto pass = h && !mir && touch && wrong_side;
+    const auto act = h && !pass;  // an interaction
+    const auto graze = ent && touch;
+    const auto save = act && graze;
+    V::st(P.bdx + k, save ? dx : V::ld(P.bdx + k)), V::st(P.bdy + k, save ? dy : V::ld(P.bdy + k));
+    V::st(P.bdz + k, save ? dz : V::ld(P.bdz + k));
+    const F lx = V::ld(P.lx + k), ly = V::ld(P.ly + k), lz = V::ld(P.lz + k), tr = V::ld(P.trans + k);
+    V::st(P.blx + k, save ? lx : V::ld(P.blx + k)), V::st(P.bly + k, save ? ly : V::ld(P.bly + k));
+    V::st(P.blz + k, save ? lz : V::ld(P.blz + k)), V::st(P.btr + k, save ? tr : V::ld(P.btr + k));
+    V::st(P.grazing + k, act ? V::as_int(graze) : V::ld(P.grazing + k));
+    V::st(P.interactions + k, act ? inter + 1 : inter);
+    V::st(P.lx + k, act ? px : lx), V::st(P.ly + k, act ? py : ly), V::st(P.lz + k, act ? pz : lz);
+    // A dielectric's inside/outside state must agree with the surface's orientation.
+    const auto leak = act && !mir && wrong_side;
+    const auto tir = o.Fr >= 1.0f;
+    const auto mirror_back = madd(o.uz, gz, madd(o.uy, gy, o.ux * gx)) <= 0.0f;
+    const auto tir_back = madd(o.rz, gz, madd(o.ry, gy, o.rx * gx)) <= 0.0f;
+    const auto t_back = madd(o.tz, gz, madd(o.ty, gy, o.tx * gx)) >= 0.0f;
+    const auto slow = act && (mir ? mirror_back : !wrong_side && (tir ? tir_back : t_back));
+    V::st(S.slow + k, V::as_int(slow));
+    const auto go = act && !slow && !leak;  // the lanes finished here
+    const auto refract = go && !mir && !tir;
+    // The first surface: F and the mirror direction (a mirror's F is 1, its direction as reflected).
+    const auto rec = go && first;
+    V::st(P.fresnel + k, rec ? (mir ? V::f(1.0f) : o.Fr) : V::ld(P.fresnel + k));
+    V::st(P.rfx + k, rec ? (mir ? o.ux : o.rx) : V::ld(P.rfx + k));
+    V::st(P.rfy + k, rec ? (mir ? o.uy : o.ry) : V::ld(P.rfy + k));
+    V::st(P.rfz + k, rec ? (mir ? o.uz : o.rz) : V::ld(P.rfz + k));
+    V::st(P.fpx + k, rec ? px : V::ld(P.fpx + k)), V::st(P.fpy + k, rec ? py : V::ld(P.fpy + k));
+    V::st(P.fpz + k, rec ? pz : V::ld(P.fpz + k));
+    V::st(P.fnx + k, rec ? o.fx : V::ld(P.fnx + k)), V::st(P.fny + k, rec ? o.fy : V::ld(P.fny + k));
+    V::st(P.fnz + k, rec ? o.fz : V::ld(P.fnz + k));
+    V::st(P.first_set + k, rec ? V::i(1) : V::ld(P.first_set + k));
+    // The new segment: reflected (mirror, total internal reflection) from the side it came
+    // from, refracted from the other side; a pass goes on along the ray.
+    const F side = refract ? -eps : eps;
+    V::st(P.ox + k, pass ? madd(eps, dx, px) : (go ? madd(side, gx, px) : V::ld(P.ox + k)));
+    V::st(P.oy + k, pass ? madd(eps, dy, py) : (go ? madd(side, gy, py) : V::ld(P.oy + k)));
+    V::st(P.oz + k, pass ? madd(eps, dz, pz) : (go ? madd(side, gz, pz) : V::ld(P.oz + k)));
+    V::st(P.dx + k, go ? (refract ? o.tx : o.rx) : dx);
+    V::st(P.dy + k, go ? (refract ? o.ty : o.ry) : dy);
+    V::st(P.dz + k, go ? (refract ? o.tz : o.rz) : dz);
+    V::st(P.trans + k, refract ? tr * (1.0f - o.Fr) : tr);
+    V::st(P.inside + k, refract ? (ent ? gid : V::u(RTC_INVALID_GEOMETRY_ID)) : ins);
+    V::st(P.end + k, leak ? V::i(static_cast<std::int32_t>(PathEnd::leak)) : V::ld(P.end + k));
+    V::st(P.active + k, leak ? V::i(0) : V::ld(P.active + k));
+    return V::any(slow);
+  }
+
+  /// The rest of lane k's interaction (after interact's common part) where its shading normal
+  /// sent the new direction to the wrong side of the true surface: the geometric normal decides.
+  [[gnu::noinline]] void interact_slow(Paths& P, const Found& f, const Surfaces& S, std::size_t k) const noexcept {
+    const Optics<float> op = optics<detail::OneLane>(P, S, k);  // the same bits as the lane's
+    const glm::vec3 p(S.px[k], S.py[k], S.pz[k]), d(P.dx[k], P.dy[k], P.dz[k]);
+    const bool entering = op.dn < 0.0f;
+    const glm::vec3 ng(S.gx[k], S.gy[k], S.gz[k]);
+    const glm::vec3 ngf = entering ? ng : -ng;
+    const glm::vec3 nsf(op.fx, op.fy, op.fz);
+    const bool first = P.interactions[k] == 1;
+    const float eps = offset(p);
+    glm::vec3 o{0.0f}, nd{0.0f};
+    float F = 1.0f;
+    glm::vec3 r(op.rx, op.ry, op.rz);
+    if (S.mirror[k]) {
+      r = glm::vec3(op.ux, op.uy, op.uz);
+      if (glm::dot(r, ngf) <= 0.0f) r = reflect_direction(d, ngf);
+      nd = glm::normalize(r);
+      o = p + eps * ngf;
+    } else {
+      const float ior = S.ior[k];
+      const float n1 = entering ? 1.0f : ior, n2 = entering ? ior : 1.0f;
+      float cos_t = op.cos_t;
+      float cos_i = op.cos_i;
+      F = op.Fr;
+      glm::vec3 tdir{0.0f};
+      bool tir = F >= 1.0f;
+      if (!tir) {
+        tdir = glm::vec3(op.tx, op.ty, op.tz);
+        if (glm::dot(tdir, ngf) >= 0.0f) {  // the shading normal sent it back: use the true surface
+          const float eta = n1 / n2;
+          cos_i = -glm::dot(d, ngf);
+          F = fresnel_dielectric(cos_i, n1, n2, &cos_t);
+          tir = F >= 1.0f;
+          if (!tir) tdir = glm::normalize(eta * d + (eta * cos_i - cos_t) * ngf);
+        }
+      }
+      if (tir) {
+        nd = r;
+        if (glm::dot(nd, ngf) <= 0.0f) nd = glm::normalize(reflect_direction(d, ngf));
+        o = p + eps * ngf;
+      } else {
+        P.trans[k] *= 1.0f - F;
+        nd = tdir;
+        o = p - eps * ngf;
+        P.inside[k] = entering ? f.geom[k] : RTC_INVALID_GEOMETRY_ID;
+      }
+    }
+    if (first) {
+      P.fresnel[k] = F;
+      P.rfx[k] = r.x, P.rfy[k] = r.y, P.rfz[k] = r.z;
+      P.fpx[k] = p.x, P.fpy[k] = p.y, P.fpz[k] = p.z;
+      P.fnx[k] = nsf.x, P.fny[k] = nsf.y, P.fnz[k] = nsf.z;
+      P.first_set[k] = 1;
+    }
+    P.ox[k] = o.x, P.oy[k] = o.y, P.oz[k] = o.z;
+    P.dx[k] = nd.x, P.dy[k] = nd.y, P.dz[k] = nd.z;
+  }
 
   float offset(const glm::vec3& p) const noexcept {
     const float m = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
     return (m + offset_floor_) * 0x1p-20f;
   }
 
-  void finish(State& s, PathEnd end) const {
-    s.active = false;
-    s.result.end = end;
-    if (end != PathEnd::miss) {  // a miss keeps the incoming ray
-      s.result.out.origin = to_world(s.last_point);
-      s.result.out.direction = s.d;
+  /// Undoes lane k's last interaction, a tangent entry (grazing): the ray goes on as it came.
+  static void undo_touch(Paths& P, std::size_t k) noexcept {
+    --P.interactions[k];
+    P.dx[k] = P.bdx[k], P.dy[k] = P.bdy[k], P.dz[k] = P.bdz[k];
+    P.lx[k] = P.blx[k], P.ly[k] = P.bly[k], P.lz[k] = P.blz[k];
+    P.trans[k] = P.btr[k];
+    P.inside[k] = RTC_INVALID_GEOMETRY_ID;
+    P.grazing[k] = 0;
+    if (P.interactions[k] == 0) {  // it was the first surface: there was none
+      P.fresnel[k] = 0.0f;
+      P.rfx[k] = P.rfy[k] = P.rfz[k] = 0.0f;
+      P.fpx[k] = P.fpy[k] = P.fpz[k] = 0.0f;
+      P.fnx[k] = P.fny[k] = P.fnz[k] = 0.0f;
+      P.first_set[k] = 0;
     }
-  }
-
-  /// One surface interaction between the phases of a segment's outcome (begin_step, interact).
-  struct Hit {
-    State* s = nullptr;
-    const detail::SceneGeometry* g = nullptr;
-    unsigned geom_id = 0;
-    bool on_edge = false;         // mesh: within edge_barycentric of an edge or vertex
-    float t = 0.0f;               // Embree's hit distance
-    glm::vec3 embree_ng{0.0f};    // Embree's geometric normal (sphere: its fallback)
-    glm::vec3 p{0.0f}, ng{0.0f}, ns{0.0f};  // the point, the outward geometric and shading normals
-  };
-
-  /// The first phase of a segment's outcome (the hit or miss of the ray (s.o, s.d)): counts the
-  /// segment, ends the path at a miss or at the interaction limit (false), else fills h with
-  /// the surface: a mesh's point and normals here, a sphere's by refine_spheres.
-  bool begin_step(State& s, unsigned geom_id, float t, unsigned prim, float u, float v, const glm::vec3& embree_ng,
-                  Hit& h) const {
-    if (s.result.segments < 0xFFFF) ++s.result.segments;
-    if (geom_id == RTC_INVALID_GEOMETRY_ID) {
-      if (s.inside != RTC_INVALID_GEOMETRY_ID) {
-        // Entered at a tangent or exactly on an edge or vertex (a silhouette, or a face's rim
-        // where the refracted ray leaves at once through the neighbouring face, beyond the
-        // offset) and found no way out: the ray only touched the surface, so the touch is undone
-        // and the path goes on as it came (a miss, when it was the first interaction). Otherwise
-        // the mesh is open.
-        if (!s.grazing_entry) {
-          finish(s, PathEnd::leak);
-          return false;
-        }
-        undo_touch(s);
-        finish(s, s.result.interactions == 0 ? PathEnd::miss : PathEnd::exit);
-      } else
-        finish(s, s.result.interactions == 0 ? PathEnd::miss : PathEnd::exit);
-      return false;
-    }
-    if (s.result.interactions >= options_.max_interactions || s.result.segments > 2 * options_.max_interactions + 64) {
-      finish(s, PathEnd::bounce_limit);
-      return false;
-    }
-    const detail::SceneGeometry& g = scene_->geometry(geom_id);
-    h.s = &s;
-    h.g = &g;
-    h.geom_id = geom_id;
-    h.t = t;
-    h.embree_ng = embree_ng;
-    h.on_edge = false;
-    if (g.shape == detail::SceneGeometry::Shape::sphere) return true;  // refine_spheres
-    const glm::vec4 plane = g.planes[prim];
-    h.ng = glm::vec3(plane);
-    // The float t puts the point slightly off the plane: project it back (one Newton step).
-    h.p = s.o + t * s.d;
-    h.p -= (glm::dot(h.p, h.ng) + plane.w) * h.ng;
-    if (!g.normals.empty()) {
-      const auto& tri = g.triangles[prim];
-      glm::vec3 ns = (1.0f - u - v) * g.normals[tri[0]] + u * g.normals[tri[1]] + v * g.normals[tri[2]];
-      const float ls = glm::length(ns);
-      ns = ls > 0.0f ? ns / ls : h.ng;
-      if (glm::dot(ns, h.ng) <= 0.0f) ns = h.ng;
-      h.ns = ns;
-    } else {
-      h.ns = h.ng;
-    }
-    h.on_edge = std::min({u, v, 1.0f - u - v}) < edge_barycentric;
-    return true;
-  }
-
-  /// Embree hands a sphere's t back in float: the points of the hits on spheres are refined in
-  /// double and put on their spheres, lane by lane in loops that vectorize.
-  static void refine_spheres(Hit* h, std::size_t n) noexcept {
-    constexpr std::size_t W = packet_size;
-    std::size_t at[W], m = 0;
-    for (std::size_t k = 0; k < n; ++k)
-      if (h[k].g->shape == detail::SceneGeometry::Shape::sphere) at[m++] = k;
-    if (m == 0) return;
-    struct {
-      double x[W], y[W], z[W], cx[W], cy[W], cz[W], r[W], len[W];
-    } a;
-    for (std::size_t i = 0; i < m; ++i) {
-      const Hit& hi = h[at[i]];
-      const glm::vec3 &o = hi.s->o, &d = hi.s->d;
-      a.cx[i] = hi.g->center.x, a.cy[i] = hi.g->center.y, a.cz[i] = hi.g->center.z, a.r[i] = hi.g->radius;
-      const double t = hi.t;
-      a.x[i] = detail::madd(t, double(d.x), double(o.x)) - a.cx[i];  // relative to the centre
-      a.y[i] = detail::madd(t, double(d.y), double(o.y)) - a.cy[i];
-      a.z[i] = detail::madd(t, double(d.z), double(o.z)) - a.cz[i];
-    }
-    for (std::size_t i = 0; i < m; ++i) a.len[i] = detail::madd(a.z[i], a.z[i], detail::madd(a.y[i], a.y[i], a.x[i] * a.x[i]));
-    detail::sqrt_lanes(a.len, m);
-    for (std::size_t i = 0; i < m; ++i) {
-      const double l = a.len[i] > 0.0 ? a.len[i] : 1.0;
-      a.x[i] /= l, a.y[i] /= l, a.z[i] /= l;
-    }
-    for (std::size_t i = 0; i < m; ++i) {
-      Hit& hi = h[at[i]];
-      glm::dvec3 nd(a.x[i], a.y[i], a.z[i]);
-      if (!(a.len[i] > 0.0)) nd = glm::dvec3(glm::normalize(hi.embree_ng));  // the centre itself
-      hi.ng = glm::vec3(nd);  // outward
-      hi.ns = hi.ng;
-      hi.p = glm::vec3(detail::madd(a.r[i], nd.x, a.cx[i]), detail::madd(a.r[i], nd.y, a.cy[i]),
-                       detail::madd(a.r[i], nd.z, a.cz[i]));
-    }
-  }
-
-  /// The refraction and reflection arithmetic of up to packet_size interactions, lane by lane in
-  /// loops that vectorize (through detail::madd and sqrt_lanes, so that a lane's results are the
-  /// same bits in a packet as alone): the normals facing the ray, the first-surface mirror
-  /// direction, the exact Fresnel reflectance (fresnel_dielectric's formulas) and the refracted
-  /// direction.
-  struct Lanes {
-    static constexpr std::size_t W = packet_size;
-    // in: the unit ray direction, the outward geometric and shading normals, the index of refraction
-    float dx[W], dy[W], dz[W], gx[W], gy[W], gz[W], sx[W], sy[W], sz[W], ior[W];
-    // out: dot(d, ng); the shading normal facing the ray (the geometric one where the shading
-    // normal faces away); normalize(reflect(d, nsf)); -dot(d, nsf); F; cos of the refracted
-    // angle (0 past the critical angle); the refracted direction (where F < 1)
-    float dn[W], fx[W], fy[W], fz[W], rx[W], ry[W], rz[W], cos_i[W], F[W], cos_t[W], tx[W], ty[W], tz[W];
-    // between the loops
-    float rl[W], ct[W], tl[W], eta[W], n1[W], n2[W], ci[W];
-
-    void compute(std::size_t n) noexcept {
-      using detail::madd;
-      for (std::size_t i = 0; i < n; ++i) {
-        const float d0 = dx[i], d1 = dy[i], d2 = dz[i];
-        const float ndot = madd(d2, gz[i], madd(d1, gy[i], d0 * gx[i]));
-        dn[i] = ndot;
-        const bool ent = ndot < 0.0f;
-        const float gf0 = ent ? gx[i] : -gx[i], gf1 = ent ? gy[i] : -gy[i], gf2 = ent ? gz[i] : -gz[i];
-        float f0 = ent ? sx[i] : -sx[i], f1 = ent ? sy[i] : -sy[i], f2 = ent ? sz[i] : -sz[i];
-        const bool away = madd(f2, d2, madd(f1, d1, f0 * d0)) >= 0.0f;
-        f0 = away ? gf0 : f0, f1 = away ? gf1 : f1, f2 = away ? gf2 : f2;
-        fx[i] = f0, fy[i] = f1, fz[i] = f2;
-        const float dd = madd(d2, f2, madd(d1, f1, d0 * f0));
-        const float two = 2.0f * dd;
-        const float r0 = madd(-two, f0, d0), r1 = madd(-two, f1, d1), r2 = madd(-two, f2, d2);
-        rx[i] = r0, ry[i] = r1, rz[i] = r2;
-        rl[i] = madd(r2, r2, madd(r1, r1, r0 * r0));
-        cos_i[i] = -dd;
-        const float c = -dd < 0.0f ? 0.0f : (-dd > 1.0f ? 1.0f : -dd);
-        ci[i] = c;
-        const float a = ent ? 1.0f : ior[i], b = ent ? ior[i] : 1.0f;
-        n1[i] = a, n2[i] = b;
-        const float e = a / b;
-        eta[i] = e;
-        const float sin2_t = detail::sin2_refracted(c, e);
-        ct[i] = sin2_t >= 1.0f ? 0.0f : 1.0f - sin2_t;
-        F[i] = sin2_t >= 1.0f ? 1.0f : 0.0f;  // 1: past the critical angle
-      }
-      detail::sqrt_lanes(rl, n);
-      detail::sqrt_lanes(ct, n);
-      for (std::size_t i = 0; i < n; ++i) {
-        const float inv = 1.0f / rl[i];
-        rx[i] *= inv, ry[i] *= inv, rz[i] *= inv;
-        const float t = ct[i];
-        // detail::fresnel_from_cosines written out: calling it here made the sphere's bake 8% slower
-        // (GCC 12, the same bits)
-        const float c = ci[i], a = n1[i], b = n2[i];
-        const float rs = madd(a, c, -(b * t)) / madd(a, c, b * t);
-        const float rp = madd(b, c, -(a * t)) / madd(b, c, a * t);
-        F[i] = F[i] >= 1.0f ? 1.0f : 0.5f * madd(rs, rs, rp * rp);
-        cos_t[i] = t;
-        const float e = eta[i], k = madd(e, cos_i[i], -t);
-        const float t0 = madd(k, fx[i], e * dx[i]), t1 = madd(k, fy[i], e * dy[i]), t2 = madd(k, fz[i], e * dz[i]);
-        tx[i] = t0, ty[i] = t1, tz[i] = t2;
-        tl[i] = madd(t2, t2, madd(t1, t1, t0 * t0));
-      }
-      detail::sqrt_lanes(tl, n);
-      for (std::size_t i = 0; i < n; ++i) {
-        const float inv = 1.0f / tl[i];
-        tx[i] *= inv, ty[i] *= inv, tz[i] *= inv;
-      }
-    }
-  };
-
-  /// The rest of n segments' outcomes (after begin_step): spheres refined, the arithmetic of the
-  /// interactions lane by lane (Lanes), then each path's bookkeeping (apply).
-  void interact(Hit* h, std::size_t n) const {
-    refine_spheres(h, n);
-    Lanes L;
-    for (std::size_t k = 0; k < n; ++k) {
-      const glm::vec3& d = h[k].s->d;
-      L.dx[k] = d.x, L.dy[k] = d.y, L.dz[k] = d.z;
-      L.gx[k] = h[k].ng.x, L.gy[k] = h[k].ng.y, L.gz[k] = h[k].ng.z;
-      L.sx[k] = h[k].ns.x, L.sy[k] = h[k].ns.y, L.sz[k] = h[k].ns.z;
-      L.ior[k] = h[k].g->material.ior[options_.channel];
-    }
-    L.compute(n);
-    for (std::size_t k = 0; k < n; ++k) apply(h[k], L, k);
-  }
-
-  /// One interaction's bookkeeping, from its lane k of L.
-  void apply(const Hit& h, const Lanes& L, std::size_t k) const {
-    State& s = *h.s;
-    const detail::SceneGeometry& g = *h.g;
-    const glm::vec3 p = h.p;
-    const float dn = L.dn[k];
-    const bool entering = dn < 0.0f;
-    // Normals facing the incoming ray.
-    const glm::vec3 ngf = entering ? h.ng : -h.ng;
-    const glm::vec3 nsf(L.fx[k], L.fy[k], L.fz[k]);
-
-    const bool first = s.result.interactions == 0;
-    const bool touch = std::abs(dn) < grazing_cos || h.on_edge;
-    const float eps = offset(p);
-    const unsigned geom_id = h.geom_id;
-    if (!g.material.is_mirror() && touch && (entering ? s.inside != RTC_INVALID_GEOMETRY_ID : s.inside != geom_id)) {
-      // A tangent touch at a silhouette edge or vertex, seen from the side the ray is already on
-      // (e.g. the back face below a rim vertex): the ray passes the point unchanged.
-      s.o = p + eps * s.d;
-      return;
-    }
-    s.grazing_entry = entering && touch;
-    if (s.grazing_entry) s.before_touch = {s.d, s.last_point, s.result.transmittance};
-    ++s.result.interactions;
-    s.last_point = p;
-
-    if (g.material.is_mirror()) {
-      glm::vec3 r = reflect_direction(s.d, nsf);
-      if (glm::dot(r, ngf) <= 0.0f) r = reflect_direction(s.d, ngf);
-      if (first) record_first(s, p, nsf, 1.0f, r);
-      s.d = glm::normalize(r);
-      s.o = p + eps * ngf;
-      return;
-    }
-
-    // Dielectric. Consistency of the inside/outside state with the surface's orientation.
-    if (entering ? s.inside != RTC_INVALID_GEOMETRY_ID : s.inside != geom_id) {
-      finish(s, PathEnd::leak);
-      return;
-    }
-    const float ior = g.material.ior[options_.channel];
-    const float n1 = entering ? 1.0f : ior, n2 = entering ? ior : 1.0f;
-    const glm::vec3 r(L.rx[k], L.ry[k], L.rz[k]);
-    float cos_t = L.cos_t[k];
-    float cos_i = L.cos_i[k];
-    float F = L.F[k];
-    glm::vec3 tdir{0.0f};
-    bool tir = F >= 1.0f;
-    if (!tir) {
-      tdir = glm::vec3(L.tx[k], L.ty[k], L.tz[k]);
-      if (glm::dot(tdir, ngf) >= 0.0f) {  // the shading normal sent it back: use the true surface
-        const float eta = n1 / n2;
-        cos_i = -glm::dot(s.d, ngf);
-        F = fresnel_dielectric(cos_i, n1, n2, &cos_t);
-        tir = F >= 1.0f;
-        if (!tir) tdir = glm::normalize(eta * s.d + (eta * cos_i - cos_t) * ngf);
-      }
-    }
-    if (first) record_first(s, p, nsf, F, r);
-    if (tir) {
-      glm::vec3 rr = r;
-      if (glm::dot(rr, ngf) <= 0.0f) rr = glm::normalize(reflect_direction(s.d, ngf));
-      s.d = rr;
-      s.o = p + eps * ngf;
-      return;
-    }
-    s.result.transmittance *= 1.0f - F;
-    s.d = tdir;
-    s.o = p - eps * ngf;
-    s.inside = entering ? geom_id : RTC_INVALID_GEOMETRY_ID;
-  }
-
-  /// Undoes the last interaction, a tangent entry (grazing_entry): the ray goes on as it came.
-  static void undo_touch(State& s) noexcept {
-    --s.result.interactions;
-    s.d = s.before_touch.d;
-    s.last_point = s.before_touch.last_point;
-    s.result.transmittance = s.before_touch.transmittance;
-    s.inside = RTC_INVALID_GEOMETRY_ID;
-    s.grazing_entry = false;
-    if (s.result.interactions == 0) {  // it was the first surface: there was none
-      s.result.fresnel = 0.0f;
-      s.result.reflected = glm::vec3(0.0f);
-      s.result.first_point = glm::vec3(0.0f);
-      s.result.first_normal = glm::vec3(0.0f);
-    }
-  }
-
-  void record_first(State& s, const glm::vec3& p, const glm::vec3& n, float F, const glm::vec3& r) const {
-    s.result.fresnel = F;
-    s.result.reflected = r;
-    s.result.first_point = to_world(p);
-    s.result.first_normal = n;
   }
 
   void trace_packet(std::span<const Ray> rays, std::span<TraceResult> out, bool whole_paths) const {
-    std::array<State, packet_size> st;
+    Paths P;
+    Found f;
     const std::size_t n = rays.size();
-    for (std::size_t i = 0; i < n; ++i) start(rays[i], st[i]);
+    for (std::size_t i = 0; i < W; ++i) {
+      if (i < n) start(rays[i], P, i);
+      else start(Ray{glm::vec3(0.0f), glm::vec3(0.0f)}, P, i);  // an idle lane
+    }
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     alignas(64) RTCRayHit16 rh;
-    alignas(64) int valid[packet_size];
-    std::array<Hit, packet_size> hits;  // the round's interactions (begin_step fills each it counts)
-    for (std::size_t i = 0; i < packet_size; ++i) {  // the fields Embree only reads
+    alignas(64) int valid[W];
+    for (std::size_t i = 0; i < W; ++i) {  // the fields Embree only reads
       rh.ray.tnear[i] = 0.0f;
       rh.ray.time[i] = 0.0f;
       rh.ray.mask[i] = ~0u;
@@ -571,39 +774,37 @@ class Tracer {
       rh.ray.flags[i] = 0;
     }
     for (;;) {
-      bool any = false;
-      for (std::size_t i = 0; i < packet_size; ++i) {
-        const bool a = i < n && st[i].active;
+      int any = 0;
+      for (std::size_t i = 0; i < W; ++i) {
+        const bool a = P.active[i] != 0;
         valid[i] = a ? -1 : 0;
         any |= a;
-        const State& s = st[i];
-        rh.ray.org_x[i] = a ? s.o.x : 0.0f;
-        rh.ray.org_y[i] = a ? s.o.y : 0.0f;
-        rh.ray.org_z[i] = a ? s.o.z : 0.0f;
-        rh.ray.dir_x[i] = a ? s.d.x : 0.0f;
-        rh.ray.dir_y[i] = a ? s.d.y : 0.0f;
-        rh.ray.dir_z[i] = a ? s.d.z : 1.0f;
+        rh.ray.org_x[i] = P.ox[i];
+        rh.ray.org_y[i] = P.oy[i];
+        rh.ray.org_z[i] = P.oz[i];
+        rh.ray.dir_x[i] = P.dx[i];
+        rh.ray.dir_y[i] = P.dy[i];
+        rh.ray.dir_z[i] = P.dz[i];
         rh.ray.tfar[i] = a ? std::numeric_limits<float>::infinity() : -1.0f;
         rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
         rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
       }
       if (!any) break;
       rtcIntersect16(valid, scene_->handle(), &ctx, &rh);
-      std::size_t nh = 0;
-      for (std::size_t i = 0; i < n; ++i) {
-        if (!valid[i]) continue;
-        nh += begin_step(st[i], rh.hit.geomID[i], rh.ray.tfar[i], rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
-                         glm::vec3(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]), hits[nh]);
+      for (std::size_t i = 0; i < W; ++i) {
+        f.geom[i] = rh.hit.geomID[i], f.prim[i] = rh.hit.primID[i];
+        f.t[i] = rh.ray.tfar[i], f.u[i] = rh.hit.u[i], f.v[i] = rh.hit.v[i];
+        f.nx[i] = rh.hit.Ng_x[i], f.ny[i] = rh.hit.Ng_y[i], f.nz[i] = rh.hit.Ng_z[i];
       }
-      interact(hits.data(), nh);
+      step<detail::PacketLanes>(P, f, 0, W);
       // In triangle scenes the paths diverge after the coherent first segment, and Embree's
       // single-ray traversal is then faster than half-empty packets (measured in bench/bake_bench).
       if (!whole_paths) {
-        for (std::size_t i = 0; i < n; ++i) continue_single(st[i]);
+        for (std::size_t i = 0; i < n; ++i) continue_single(P, f, i);
         break;
       }
     }
-    for (std::size_t i = 0; i < n; ++i) out[i] = st[i].result;
+    for (std::size_t i = 0; i < n; ++i) result(P, i, rays[i], out[i]);
   }
 
   Scene* scene_;
