@@ -132,7 +132,7 @@ if(_lightslab_unit_suites)
           endif()
           foreach(_w IN LISTS _tracer_widths)
             _lightslab_add_suite(lightslab_embree_${_w}_tests embree embree_${_w} lightslab::embree SOURCES
-              "${CMAKE_CURRENT_SOURCE_DIR}/embree/tracer_test.cpp")
+              "${CMAKE_CURRENT_SOURCE_DIR}/embree/tracer_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/embree/hard_inputs_test.cpp")
             target_compile_definitions(lightslab_embree_${_w}_tests PRIVATE
               LIGHTSLAB_TEST_DATA="${PROJECT_SOURCE_DIR}/examples/data")
             if(_w STREQUAL "avx2")

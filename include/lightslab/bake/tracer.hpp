@@ -256,24 +256,67 @@ class Tracer {
     alignas(64) float t[W], u[W], v[W], nx[W], ny[W], nz[W];
   };
 
-  bool start(const Ray& ray, Paths& P, std::size_t k) const {
+  /// Starts lanes [k, k + V::width) on the rays with origins o and directions d (world space):
+  /// the direction normalized, the origin made local. Lanes with a non-finite origin or
+  /// direction, or a zero direction, stay inactive (a miss, unchanged); those whose direction's
+  /// length is denormal or huge, or whose origin lies far away, are marked in `special` for
+  /// start_special.
+  template <class V>
+  [[gnu::always_inline]] void start_at(Paths& P, std::size_t k, typename V::F ox, typename V::F oy, typename V::F oz,
+                                       typename V::F dx, typename V::F dy, typename V::F dz,
+                                       std::int32_t* special) const noexcept {
+    using detail::madd;
+    using F = typename V::F;
+    const F zero = V::f(0.0f), one = V::f(1.0f);
+    const auto iz = V::i(0);
+    for (float* a : {P.lx, P.ly, P.lz, P.fresnel, P.rfx, P.rfy, P.rfz, P.fpx, P.fpy, P.fpz, P.fnx, P.fny, P.fnz, P.bdx,
+                     P.bdy, P.bdz, P.blx, P.bly, P.blz})
+      V::st(a + k, zero);
+    V::st(P.trans + k, one), V::st(P.btr + k, one);
+    for (std::int32_t* a : {P.grazing, P.first_set, P.interactions, P.segments}) V::st(a + k, iz);
+    V::st(P.end + k, V::i(static_cast<std::int32_t>(PathEnd::miss)));
+    V::st(P.inside + k, V::u(RTC_INVALID_GEOMETRY_ID));
+    const auto finite = ox - ox == 0.0f && oy - oy == 0.0f && oz - oz == 0.0f && dx - dx == 0.0f && dy - dy == 0.0f &&
+                        dz - dz == 0.0f;
+    const F ax = detail::abs_of(dx), ay = detail::abs_of(dy), az = detail::abs_of(dz);
+    const F mxy = ax < ay ? ay : ax;
+    const F m = mxy < az ? az : mxy;
+    // A direction of denormal or huge length (whose square underflows or overflows) is scaled
+    // by a power of two first (start_special).
+    const auto plain = finite && m >= 0x1p-60f && m <= 0x1p60f;
+    const auto rescale = finite && m > 0.0f && !plain;
+    const F len = detail::sqrt_of(madd(dz, dz, madd(dy, dy, dx * dx)));
+    V::st(P.dx + k, plain ? dx / len : zero), V::st(P.dy + k, plain ? dy / len : zero);
+    V::st(P.dz + k, plain ? dz / len : one);
+    V::st(P.ox + k, plain ? ox : zero), V::st(P.oy + k, plain ? oy : zero), V::st(P.oz + k, plain ? oz : zero);
+    V::st(P.active + k, V::as_int(plain));
+    V::st(special + k, V::as_int(rescale));
+    // The origin in local coordinates, in double; far ones go to start_special.
+    const double cx = origin_.x, cy = origin_.y, cz = origin_.z, far = far_;
+    for (std::size_t i = k; i < k + V::width; ++i) {
+      const double x = double(P.ox[i]) - cx, y = double(P.oy[i]) - cy, z = double(P.oz[i]) - cz;
+      const bool away = (x < 0.0 ? -x : x) > far || (y < 0.0 ? -y : y) > far || (z < 0.0 ? -z : z) > far;
+      const bool on = P.active[i] != 0;
+      special[i] |= on && away;
+      P.active[i] = on && !away;
+      P.ox[i] = static_cast<float>(x), P.oy[i] = static_cast<float>(y), P.oz[i] = static_cast<float>(z);
+    }
+  }
+
+  /// The unit direction of d (of a length between 2^-60 and 2^60), as start_at computes it.
+  static glm::vec3 unit(const glm::vec3& d) noexcept {
+    const float len = detail::sqrt_of(detail::madd(d.z, d.z, detail::madd(d.y, d.y, d.x * d.x)));
+    return glm::vec3(d.x / len, d.y / len, d.z / len);
+  }
+
+  /// Lane k's start where start_at marked it special: a direction of denormal or huge length is
+  /// scaled by a power of two first (exactly the same unit direction as its rescaled self); an
+  /// origin more than far_ away is moved along the ray to the scene's bounding sphere.
+  [[gnu::noinline]] void start_special(const Ray& ray, Paths& P, std::size_t k) const noexcept {
+    P.active[k] = 0;
     P.ox[k] = P.oy[k] = P.oz[k] = 0.0f;
     P.dx[k] = P.dy[k] = 0.0f, P.dz[k] = 1.0f;
-    P.lx[k] = P.ly[k] = P.lz[k] = 0.0f;
-    P.inside[k] = RTC_INVALID_GEOMETRY_ID;
-    P.active[k] = P.grazing[k] = P.first_set[k] = 0;
-    P.interactions[k] = P.segments[k] = 0;
-    P.end[k] = static_cast<std::int32_t>(PathEnd::miss);
-    P.fresnel[k] = 0.0f, P.trans[k] = 1.0f;
-    P.rfx[k] = P.rfy[k] = P.rfz[k] = P.fpx[k] = P.fpy[k] = P.fpz[k] = P.fnx[k] = P.fny[k] = P.fnz[k] = 0.0f;
-    P.bdx[k] = P.bdy[k] = P.bdz[k] = P.blx[k] = P.bly[k] = P.blz[k] = 0.0f, P.btr[k] = 1.0f;
-    glm::vec3 d = ray.direction;
-    const float m = std::max({std::abs(d.x), std::abs(d.y), std::abs(d.z)});
-    if (!all_finite(ray.origin) || !all_finite(d) || !(m > 0.0f)) return false;
-    // A direction of denormal or huge length (whose square underflows or overflows) is scaled
-    // by a power of two first: exactly the same unit direction as its rescaled self.
-    if (!(m >= 0x1p-60f && m <= 0x1p60f)) d = pow2_scaled(d);
-    d = d / glm::length(d);
+    const glm::vec3 d = unit(pow2_scaled(ray.direction));
     glm::dvec3 o = glm::dvec3(ray.origin) - origin_;
     if (std::max({std::abs(o.x), std::abs(o.y), std::abs(o.z)}) > far_) {
       // Far from the scene (Embree takes origins up to 1.8e18 only, and resolves the hit's t to
@@ -283,14 +326,44 @@ class Tracer {
       const glm::dvec3 dd(d);
       const double tc = -glm::dot(o, dd);
       const glm::dvec3 pc = o + tc * dd;
-      if (!(tc > 0.0) || !(glm::dot(pc, pc) < reach_ * reach_)) return false;
+      if (!(tc > 0.0) || !(glm::dot(pc, pc) < reach_ * reach_)) return;
       o = pc - std::sqrt(reach_ * reach_ - glm::dot(pc, pc)) * dd;
     }
     const glm::vec3 of(o);
     P.ox[k] = of.x, P.oy[k] = of.y, P.oz[k] = of.z;
     P.dx[k] = d.x, P.dy[k] = d.y, P.dz[k] = d.z;
     P.active[k] = 1;
-    return true;
+  }
+
+  /// Starts lane k on a ray.
+  void start(const Ray& ray, Paths& P, std::size_t k) const noexcept {
+    std::int32_t special[W];
+    start_at<detail::OneLane>(P, k, ray.origin.x, ray.origin.y, ray.origin.z, ray.direction.x, ray.direction.y,
+                              ray.direction.z, special);
+    if (special[k]) start_special(ray, P, k);
+  }
+
+  /// Starts the lanes of a packet of n rays (the rest idle).
+  void start_packet(std::span<const Ray> rays, Paths& P) const noexcept {
+    const std::size_t n = rays.size();
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    if (n == W) {
+      using V = detail::VectorLanes;
+      alignas(64) std::int32_t special[W];
+      bool any = false;
+      for (std::size_t k = 0; k < W; k += V::width) {
+        detail::f32xN v[6];
+        detail::load_soa<6>(&rays[k], v);
+        start_at<V>(P, k, v[0], v[1], v[2], v[3], v[4], v[5], special);
+        any |= V::any(V::ld(special + k) != 0);
+      }
+      if (any)
+        for (std::size_t k = 0; k < W; ++k)
+          if (special[k]) start_special(rays[k], P, k);
+      return;
+    }
+#endif
+    for (std::size_t i = 0; i < W; ++i) start(i < n ? rays[i] : Ray{glm::vec3(0.0f), glm::vec3(0.0f)}, P, i);
   }
 
   /// Writes lane k's result to r; `ray` is its incoming ray (a miss keeps it). Field by field:
@@ -757,10 +830,7 @@ class Tracer {
     Paths P;
     Found f;
     const std::size_t n = rays.size();
-    for (std::size_t i = 0; i < W; ++i) {
-      if (i < n) start(rays[i], P, i);
-      else start(Ray{glm::vec3(0.0f), glm::vec3(0.0f)}, P, i);  // an idle lane
-    }
+    start_packet(rays, P);
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
