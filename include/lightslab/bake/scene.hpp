@@ -333,6 +333,40 @@ class Scene {
     const float* tnear = &RTCRayN_tnear(ray, N, 0);
     const float* tfar = &RTCRayN_tfar(ray, N, 0);
     const double cx = g.center.x, cy = g.center.y, cz = g.center.z, r = g.radius;
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    // A packet: detail::double_lanes at a time, in GNU vectors, with the same element-wise
+    // operations as the loops below (for a ray alone, or another packet size): the same bits
+    // (tested). A compiler does not always vectorize the loops themselves.
+    if (N % detail::double_lanes == 0) {
+      using detail::f64xR;
+      const f64xR vcx = detail::splat_d(cx), vcy = detail::splat_d(cy), vcz = detail::splat_d(cz);
+      const double rr = r * r;
+      const f64xR vnan = detail::splat_d(std::numeric_limits<double>::quiet_NaN()), zero = detail::splat_d(0.0);
+      for (unsigned i = 0; i < N; i += detail::double_lanes) {
+        const f64xR dx = detail::load_wide(dir_x + i), dy = detail::load_wide(dir_y + i), dz = detail::load_wide(dir_z + i);
+        const f64xR fx = detail::load_wide(org_x + i) - vcx, fy = detail::load_wide(org_y + i) - vcy,
+                    fz = detail::load_wide(org_z + i) - vcz;
+        const f64xR a = dx * dx + dy * dy + dz * dz;
+        const f64xR b = -(fx * dx + fy * dy + fz * dz);
+        const f64xR ba = b / a;
+        const f64xR lx = fx + ba * dx, ly = fy + ba * dy, lz = fz + ba * dz;
+        const f64xR disc = a * (rr - (lx * lx + ly * ly + lz * lz));
+        const f64xR c = (fx * fx + fy * fy + fz * fz) - rr;
+        const f64xR root = detail::sqrt_of(disc >= 0.0 ? disc : zero);
+        const f64xR q = b + detail::copysign_of(root, b);
+        const f64xR r0 = q != 0.0 ? c / q : zero, r1 = q / a;
+        const f64xR t0 = r0 > r1 ? r1 : r0, t1 = r0 > r1 ? r0 : r1;
+        const f64xR tn = detail::load_wide(tnear + i), tf = detail::load_wide(tfar + i);
+        const f64xR ti = t0 > tn && t0 <= tf ? t0 : (t1 > tn && t1 <= tf ? t1 : vnan);
+        detail::store_d(t + i, detail::load_wide(valid + i) == -1 && disc >= 0.0 ? ti : vnan);
+        detail::store_narrow(nx + i, detail::load_wide(org_x + i) + ti * dx - vcx);
+        detail::store_narrow(ny + i, detail::load_wide(org_y + i) + ti * dy - vcy);
+        detail::store_narrow(nz + i, detail::load_wide(org_z + i) + ti * dz - vcz);
+      }
+      return;
+    }
+#endif
+    const double rr = r * r;
     alignas(64) double a[max_packet], b[max_packet], c[max_packet], disc[max_packet], root[max_packet];
     for (unsigned i = 0; i < N; ++i) {
       const double dx = dir_x[i], dy = dir_y[i], dz = dir_z[i];
@@ -341,8 +375,8 @@ class Scene {
       b[i] = -(fx * dx + fy * dy + fz * dz);  // t of the closest approach times a
       const double ba = b[i] / a[i];
       const double lx = fx + ba * dx, ly = fy + ba * dy, lz = fz + ba * dz;  // closest approach, accurate far out
-      disc[i] = a[i] * (r * r - (lx * lx + ly * ly + lz * lz));
-      c[i] = (fx * fx + fy * fy + fz * fz) - r * r;
+      disc[i] = a[i] * (rr - (lx * lx + ly * ly + lz * lz));
+      c[i] = (fx * fx + fy * fy + fz * fz) - rr;
       root[i] = disc[i] >= 0.0 ? disc[i] : 0.0;
     }
     detail::sqrt_lanes(root, N);

@@ -37,6 +37,7 @@
 #include <cstdint>
 #include <limits>
 #include <span>
+#include <type_traits>
 
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
@@ -295,10 +296,11 @@ class Tracer {
     const double cx = origin_.x, cy = origin_.y, cz = origin_.z, far = far_;
     for (std::size_t i = k; i < k + V::width; ++i) {
       const double x = double(P.ox[i]) - cx, y = double(P.oy[i]) - cy, z = double(P.oz[i]) - cz;
-      const bool away = (x < 0.0 ? -x : x) > far || (y < 0.0 ? -y : y) > far || (z < 0.0 ? -z : z) > far;
-      const bool on = P.active[i] != 0;
-      special[i] |= on && away;
-      P.active[i] = on && !away;
+      // (Bitwise, not logical operators: the loop has no branches, so that it vectorizes.)
+      const std::int32_t away = (std::fabs(x) > far) | (std::fabs(y) > far) | (std::fabs(z) > far);
+      const std::int32_t on = P.active[i];
+      special[i] |= on & away;
+      P.active[i] = on & (away ^ 1);
       P.ox[i] = static_cast<float>(x), P.oy[i] = static_cast<float>(y), P.oz[i] = static_cast<float>(z);
     }
   }
@@ -580,7 +582,7 @@ class Tracer {
     }
     bool centre = false;
     if (any_sphere)
-      centre = sphere_points(P, f, S, lo, hi);
+      centre = sphere_points<V>(P, f, S, lo, hi);
     else  // the lanes that hit nothing get a surface too (the lane code runs on every lane)
       for (std::size_t k = lo; k < hi; k += V::width) {
         const auto zero = V::f(0.0f), one = V::f(1.0f);
@@ -597,37 +599,57 @@ class Tracer {
   }
 
   /// Lanes [lo, hi) as points on their spheres: o + t d relative to the centre in double,
-  /// normalized, scaled by the radius, in loops that vectorize. True where a lane lies at the
-  /// centre.
+  /// normalized, scaled by the radius; V::width > 1: detail::double_lanes at a time in vectors,
+  /// with the same element-wise operations as one lane. True where a lane lies at the centre.
+  template <class V>
   [[gnu::always_inline]] static bool sphere_points(const Paths& P, const Found& f, Surfaces& S, std::size_t lo,
                                                    std::size_t hi) noexcept {
-    using detail::madd;
-    for (std::size_t k = lo; k < hi; ++k) {
-      const double t = f.t[k];
-      const double x = madd(t, double(P.dx[k]), double(P.ox[k])) - S.cx[k];
-      const double y = madd(t, double(P.dy[k]), double(P.oy[k])) - S.cy[k];
-      const double z = madd(t, double(P.dz[k]), double(P.oz[k])) - S.cz[k];
-      S.len[k] = madd(z, z, madd(y, y, x * x));
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    if constexpr (V::width > 1) {
+      using detail::f64xR, detail::load_wide, detail::load_d;
+      bool centre = false;
+      for (std::size_t k = lo; k < hi; k += detail::double_lanes)
+        centre |= sphere_point(load_wide(f.t + k), load_wide(P.ox + k), load_wide(P.oy + k), load_wide(P.oz + k),
+                               load_wide(P.dx + k), load_wide(P.dy + k), load_wide(P.dz + k), load_d(S.cx + k),
+                               load_d(S.cy + k), load_d(S.cz + k), load_d(S.r + k), S, k);
+      return centre;
     }
-    detail::sqrt_lanes(S.len + lo, hi - lo);
-    int centre = 0;
-    for (std::size_t k = lo; k < hi; ++k) {
-      const double t = f.t[k];
-      const double x = madd(t, double(P.dx[k]), double(P.ox[k])) - S.cx[k];
-      const double y = madd(t, double(P.dy[k]), double(P.oy[k])) - S.cy[k];
-      const double z = madd(t, double(P.dz[k]), double(P.oz[k])) - S.cz[k];
-      const bool positive = S.len[k] > 0.0;
-      centre |= !positive;
-      const double l = positive ? S.len[k] : 1.0;
-      const double nx = x / l, ny = y / l, nz = z / l;
+#endif
+    bool centre = false;
+    for (std::size_t k = lo; k < hi; ++k)
+      centre |= sphere_point(double(f.t[k]), double(P.ox[k]), double(P.oy[k]), double(P.oz[k]), double(P.dx[k]),
+                             double(P.dy[k]), double(P.dz[k]), S.cx[k], S.cy[k], S.cz[k], S.r[k], S, k);
+    return centre;
+  }
+
+  /// sphere_points' lanes from k: D is double (one lane) or detail::f64xR.
+  template <class D>
+  [[gnu::always_inline]] static bool sphere_point(D t, D ox, D oy, D oz, D dx, D dy, D dz, D cx, D cy, D cz, D r,
+                                                  Surfaces& S, std::size_t k) noexcept {
+    using detail::madd;
+    const D x = madd(t, dx, ox) - cx, y = madd(t, dy, oy) - cy, z = madd(t, dz, oz) - cz;  // relative to the centre
+    const D len = detail::sqrt_of(madd(z, z, madd(y, y, x * x)));
+    const auto positive = len > 0.0;
+    const D l = positive ? len : D{} + 1.0;
+    const D nx = x / l, ny = y / l, nz = z / l;
+    const D px = madd(r, nx, cx), py = madd(r, ny, cy), pz = madd(r, nz, cz);
+    if constexpr (std::is_same_v<D, double>) {
+      S.len[k] = len;
       const float gx = static_cast<float>(nx), gy = static_cast<float>(ny), gz = static_cast<float>(nz);  // outward
       S.gx[k] = gx, S.gy[k] = gy, S.gz[k] = gz;
       S.sx[k] = gx, S.sy[k] = gy, S.sz[k] = gz;
-      S.px[k] = static_cast<float>(madd(S.r[k], nx, S.cx[k]));
-      S.py[k] = static_cast<float>(madd(S.r[k], ny, S.cy[k]));
-      S.pz[k] = static_cast<float>(madd(S.r[k], nz, S.cz[k]));
+      S.px[k] = static_cast<float>(px), S.py[k] = static_cast<float>(py), S.pz[k] = static_cast<float>(pz);
+      return !positive;
+    } else {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+      using detail::store_narrow;
+      detail::store_d(S.len + k, len);
+      store_narrow(S.gx + k, nx), store_narrow(S.gy + k, ny), store_narrow(S.gz + k, nz);
+      store_narrow(S.sx + k, nx), store_narrow(S.sy + k, ny), store_narrow(S.sz + k, nz);
+      store_narrow(S.px + k, px), store_narrow(S.py + k, py), store_narrow(S.pz + k, pz);
+      return detail::any_of(!positive);
+#endif
     }
-    return centre != 0;
   }
 
   /// A sphere's "hit" at its very centre (a zero radius): Embree's normal, normalized.

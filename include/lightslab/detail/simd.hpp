@@ -67,6 +67,7 @@ inline void sqrt_lanes(double* x, std::size_t n) noexcept {
 
 /// Correctly rounded square root (lane-wise for a vector): the same result on both sides.
 inline float sqrt_of(float x) noexcept { return std::sqrt(x); }
+inline double sqrt_of(double x) noexcept { return std::sqrt(x); }
 /// |x| (lane-wise for a vector: the sign bit cleared).
 inline float abs_of(float x) noexcept { return std::fabs(x); }
 
@@ -142,6 +143,82 @@ inline unsigned mask_bits(i32xN m) noexcept {
   for (std::size_t k = 0; k < block_lanes; ++k) r |= (m[k] ? 1u : 0u) << k;
   return r;
 #endif
+}
+
+/// Doubles in one register of the target (AVX-512: 8, AVX: 4, else 2), for lanes of doubles
+/// (the analytic sphere's roots): f64xR, with its mask type i64xR. Loaded from and stored to
+/// floats, ints and doubles; the half-width float and int vectors stay inside these functions.
+inline constexpr std::size_t double_lanes = block_lanes / 2;
+typedef double f64xR __attribute__((vector_size(double_lanes * sizeof(double))));
+typedef std::int64_t i64xR __attribute__((vector_size(double_lanes * sizeof(double))));
+inline f64xR splat_d(double x) noexcept { return f64xR{} + x; }
+inline f64xR load_d(const double* p) noexcept {
+  f64xR v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void store_d(double* p, f64xR v) noexcept { std::memcpy(p, &v, sizeof v); }
+/// double_lanes floats, widened.
+inline f64xR load_wide(const float* p) noexcept {
+  typedef float h __attribute__((vector_size(double_lanes * sizeof(float))));
+  h v;
+  std::memcpy(&v, p, sizeof v);
+  return __builtin_convertvector(v, f64xR);
+}
+/// double_lanes int32s, widened (e.g. to a mask of -1 and 0).
+inline i64xR load_wide(const std::int32_t* p) noexcept {
+  typedef std::int32_t h __attribute__((vector_size(double_lanes * sizeof(std::int32_t))));
+  h v;
+  std::memcpy(&v, p, sizeof v);
+  return __builtin_convertvector(v, i64xR);
+}
+/// The lanes rounded to float and stored (double_lanes floats).
+inline void store_narrow(float* p, f64xR x) noexcept {
+  typedef float h __attribute__((vector_size(double_lanes * sizeof(float))));
+  const h v = __builtin_convertvector(x, h);
+  std::memcpy(p, &v, sizeof v);
+}
+/// Correctly rounded lane-wise square root (as std::sqrt).
+inline f64xR sqrt_of(f64xR x) noexcept {
+#if defined(__AVX512F__)
+  return reinterpret_cast<f64xR>(_mm512_maskz_sqrt_pd(0xFF, reinterpret_cast<__m512d>(x)));
+#elif defined(__AVX__) && defined(__FMA__)
+  return reinterpret_cast<f64xR>(_mm256_sqrt_pd(reinterpret_cast<__m256d>(x)));
+#else
+  for (std::size_t k = 0; k < double_lanes; ++k) x[k] = std::sqrt(x[k]);
+  return x;
+#endif
+}
+/// a * b + c, fused exactly when the target has FMA (madd's twin).
+inline f64xR madd(f64xR a, f64xR b, f64xR c) noexcept {
+#if defined(__AVX512F__) && defined(__FMA__)
+  return reinterpret_cast<f64xR>(_mm512_fmadd_pd(reinterpret_cast<__m512d>(a), reinterpret_cast<__m512d>(b),
+                                                 reinterpret_cast<__m512d>(c)));
+#elif defined(__FMA__) && defined(__AVX__)
+  return reinterpret_cast<f64xR>(_mm256_fmadd_pd(reinterpret_cast<__m256d>(a), reinterpret_cast<__m256d>(b),
+                                                 reinterpret_cast<__m256d>(c)));
+#elif defined(__FMA__)
+  for (std::size_t k = 0; k < double_lanes; ++k) a[k] = std::fma(a[k], b[k], c[k]);
+  return a;
+#else
+  return a * b + c;
+#endif
+}
+/// Whether any lane of a mask is set.
+inline bool any_of(i64xR m) noexcept {
+  std::int64_t a = 0;
+  for (std::size_t k = 0; k < double_lanes; ++k) a |= m[k];
+  return a != 0;
+}
+/// |x| with the sign of s, lane-wise (as std::copysign).
+inline f64xR copysign_of(f64xR x, f64xR s) noexcept {
+  i64xR a, b;
+  std::memcpy(&a, &x, sizeof a);
+  std::memcpy(&b, &s, sizeof b);
+  const std::int64_t sign = std::int64_t(1) << 63;
+  a = (a & ~sign) | (b & sign);
+  std::memcpy(&x, &a, sizeof a);
+  return x;
 }
 #endif
 
