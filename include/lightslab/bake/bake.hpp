@@ -379,9 +379,11 @@ BakeStats bake_into(const Tracer& tracer, std::span<LightField<Code, TwoPlane, C
       return;
     }
     BakeStats local;
-    std::vector<Ray> lines, queries;
-    std::vector<std::uint32_t> us, vs;  // the (u,v) indices of a work item's lines, in tracing order
-    std::vector<TraceResult> traced;
+    // Scratch kept by each thread across chunks and bakes (a chunk is two work items: allocating
+    // and zeroing its buffers anew cost about 2% of a sphere's bake).
+    thread_local std::vector<Ray> lines, queries;
+    thread_local std::vector<std::uint32_t> us, vs;  // the (u,v) indices of a work item's lines, in tracing order
+    thread_local std::vector<TraceResult> traced;
     std::size_t si = 0;
     for (std::size_t item = begin; item < end; ++item) {
       if (options.cancel && options.cancel->load(std::memory_order_relaxed)) {  // also within a chunk
