@@ -67,7 +67,7 @@ TEST(Lanes, MaddIsFusedExactlyWithFma) {
   // (1 + 2^-30)^2 - 1 - 2^-29 = 2^-60: a fused multiply-add keeps it, a rounded product loses it.
   const double a = 1.0 + 0x1p-30, c = -(1.0 + 0x1p-29);
   const float af = 1.0f + 0x1p-12f, cf = -(1.0f + 0x1p-11f);
-#if defined(__FMA__)
+#if defined(LIGHTSLAB_FMA)  // FMA3, or AVX-512F's own fused multiply-adds
   EXPECT_EQ(lightslab::detail::madd(a, a, c), 0x1p-60);
   EXPECT_EQ(lightslab::detail::madd(af, af, cf), 0x1p-24f);
 #else

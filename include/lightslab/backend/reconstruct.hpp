@@ -78,7 +78,7 @@ template <std::size_t N>
 inline Accum<N> lerp_accum(const Accum<N>& a, const Accum<N>& b, float f) noexcept {
   Accum<N> r;
   const float g = 1.0f - f;
-#if defined(__FMA__)
+#if defined(LIGHTSLAB_FMA)
   // Fused explicitly, so that the compiler's contraction of `g * a + f * b` cannot differ
   // between the dense and the fetch paths (or between call sites) when FMA is available.
   for (std::size_t c = 0; c < N; ++c) r[c] = std::fma(f, b[c], g * a[c]);

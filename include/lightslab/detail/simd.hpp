@@ -16,7 +16,15 @@
 #include <cstdint>
 #include <cstring>
 
-#if defined(__FMA__) && defined(__AVX__)
+/// LIGHTSLAB_FMA: the target fuses multiply-adds, by FMA3 or by AVX-512F's own instructions.
+/// Compilers contract `a * b + c` with either (GCC does with -mavx512f alone), so madd fuses
+/// explicitly with either, and a scalar expression stays the same bits as its lane-wise twin.
+/// The 256-bit FMA3 intrinsics are still used only where __FMA__ says they exist.
+#if defined(__FMA__) || defined(__AVX512F__)
+#define LIGHTSLAB_FMA 1
+#endif
+
+#if defined(LIGHTSLAB_FMA) && defined(__AVX__)
 #include <immintrin.h>
 #endif
 
@@ -37,7 +45,7 @@ inline constexpr std::size_t block_lanes = 4;
 /// compiler's contraction choices cannot make a scalar expression differ from its lane-wise
 /// twin (or one call site from another).
 inline float madd(float a, float b, float c) noexcept {
-#if defined(__FMA__)
+#if defined(LIGHTSLAB_FMA)
   return std::fma(a, b, c);
 #else
   return a * b + c;
@@ -46,7 +54,7 @@ inline float madd(float a, float b, float c) noexcept {
 
 /// The double twin of madd, for double lanes written as plain loops (which compilers vectorize).
 inline double madd(double a, double b, double c) noexcept {
-#if defined(__FMA__)
+#if defined(LIGHTSLAB_FMA)
   return std::fma(a, b, c);
 #else
   return a * b + c;
@@ -95,7 +103,7 @@ inline f32xN madd(f32xN a, f32xN b, f32xN c) noexcept {
   static_assert(sizeof(f32xN) == sizeof(__m256));
   return reinterpret_cast<f32xN>(_mm256_fmadd_ps(reinterpret_cast<__m256>(a), reinterpret_cast<__m256>(b),
                                                  reinterpret_cast<__m256>(c)));
-#elif defined(__FMA__)
+#elif defined(LIGHTSLAB_FMA)
   f32xN r;
   for (std::size_t k = 0; k < block_lanes; ++k) r[k] = std::fma(a[k], b[k], c[k]);
   return r;
@@ -132,7 +140,7 @@ inline f32xN sqrt_of(f32xN x) noexcept {
 }
 /// Bit mask of the lanes where m is true.
 inline unsigned mask_bits(i32xN m) noexcept {
-#if defined(__AVX512F__) && defined(__FMA__)
+#if defined(__AVX512F__)
   static_assert(sizeof(i32xN) == sizeof(__m512i));
   return _mm512_test_epi32_mask(reinterpret_cast<__m512i>(m), reinterpret_cast<__m512i>(m));
 #elif defined(__AVX__) && defined(__FMA__)
@@ -191,13 +199,13 @@ inline f64xR sqrt_of(f64xR x) noexcept {
 }
 /// a * b + c, fused exactly when the target has FMA (madd's twin).
 inline f64xR madd(f64xR a, f64xR b, f64xR c) noexcept {
-#if defined(__AVX512F__) && defined(__FMA__)
+#if defined(__AVX512F__)
   return reinterpret_cast<f64xR>(_mm512_fmadd_pd(reinterpret_cast<__m512d>(a), reinterpret_cast<__m512d>(b),
                                                  reinterpret_cast<__m512d>(c)));
 #elif defined(__FMA__) && defined(__AVX__)
   return reinterpret_cast<f64xR>(_mm256_fmadd_pd(reinterpret_cast<__m256d>(a), reinterpret_cast<__m256d>(b),
                                                  reinterpret_cast<__m256d>(c)));
-#elif defined(__FMA__)
+#elif defined(LIGHTSLAB_FMA)
   for (std::size_t k = 0; k < double_lanes; ++k) a[k] = std::fma(a[k], b[k], c[k]);
   return a;
 #else
