@@ -131,15 +131,18 @@ if(_lightslab_unit_suites)
         # The tracer's packets run their lanes' bookkeeping block_lanes at a time (4 with SSE, as
         # above; 8 with AVX2, 16 with AVX-512): its tests again at the wider widths, where the
         # compiler has the flags and (for AVX-512, which the binary may use anywhere) this machine
-        # the instructions. Labels embree_avx2, embree_avx512.
+        # the instructions (AVX-512: with the two-pass renderer tests too). Labels embree_avx2, embree_avx512.
         if(_comp STREQUAL "embree" AND LIGHTSLAB_CXX_HAS_AVX2_FLAGS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
           set(_tracer_widths avx2)
           if(LIGHTSLAB_CXX_HAS_AVX512_FLAGS AND _host_avx512)
             list(APPEND _tracer_widths avx512)
           endif()
           foreach(_w IN LISTS _tracer_widths)
-            _lightslab_add_suite(lightslab_embree_${_w}_tests embree embree_${_w} lightslab::embree SOURCES
-              "${CMAKE_CURRENT_SOURCE_DIR}/embree/tracer_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/embree/hard_inputs_test.cpp")
+            set(_w_sources "${CMAKE_CURRENT_SOURCE_DIR}/embree/tracer_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/embree/hard_inputs_test.cpp")
+            if(_w STREQUAL "avx512")  # and the renderer's direction blending, whose taps AVX-512 gathers
+              list(APPEND _w_sources "${CMAKE_CURRENT_SOURCE_DIR}/embree/two_pass_test.cpp")
+            endif()
+            _lightslab_add_suite(lightslab_embree_${_w}_tests embree embree_${_w} lightslab::embree SOURCES ${_w_sources})
             target_compile_definitions(lightslab_embree_${_w}_tests PRIVATE
               LIGHTSLAB_TEST_DATA="${PROJECT_SOURCE_DIR}/examples/data")
             if(_w STREQUAL "avx2")

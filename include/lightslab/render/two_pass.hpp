@@ -671,6 +671,90 @@ class TwoPassRenderer {
       !std::same_as<EnvParam, SlabAtlas> && tileable<refr_field> &&
       requires(const refr_field& f) { f.storage().data(); f.storage().strides(); };
 
+#if defined(LIGHTSLAB_VECTOR_EXT) && defined(__AVX512F__)
+  /// Codes whose 16 lanes of taps blend_corners_gathered reads with AVX-512 gathers: coordinate
+  /// pairs with coverage in Half or float, in a storage that keeps a readable sample after its
+  /// last (a Half sample's coverage is read as the dword at byte 4, two bytes past the sample).
+  template <class C, class St>
+  static constexpr bool gathers_coord_taps =
+      detail::PadsOneSample<St> && (std::same_as<C, Covered<TexCoord2<Half>>> || std::same_as<C, Covered<TexCoord2<float>>>) &&
+      detail::block_lanes == 16;
+
+  /// blend_lanes' loop over the 16 corners of every lane, in vectors: each corner's samples
+  /// gathered (two or three dword gathers), premultiplied as sample_traits<Covered>::load does,
+  /// weighted, divided by their coverage, decoded (decode_block) and summed with the same
+  /// element-wise operations as the loop lane by lane, so the same bits. False (nothing written)
+  /// where the byte offsets do not fit the gathers' int32 indices.
+  template <class C, class St, class EnvParam>
+  static bool blend_corners_gathered(const St& st, const EnvParam& env_param, const std::size_t (&base)[16],
+                                     const std::size_t (&step)[4], const float (&f)[4][16], float* cov_out,
+                                     float* dx_out, float* dy_out, float* dz_out, float* bu_out, float* bv_out) noexcept {
+    using detail::f32xN, detail::i32xN;
+    constexpr std::size_t W = 16;
+    if ((st.size() + 1) * sizeof(C) > std::size_t{0x7fffffff}) return false;
+    std::size_t max_off = 0;
+    for (std::size_t d = 0; d < 4; ++d) max_off += step[d];
+    alignas(64) std::int32_t boff[W];
+    for (std::size_t k = 0; k < W; ++k) {
+      if (base[k] + max_off >= st.size()) return false;
+      boff[k] = static_cast<std::int32_t>(base[k] * sizeof(C));
+    }
+    i32xN lane_off;
+    std::memcpy(&lane_off, boff, sizeof lane_off);
+    f32xN fd[4], gd[4];
+    for (std::size_t d = 0; d < 4; ++d) {
+      fd[d] = detail::load(f[d]);
+      gd[d] = 1.0f - fd[d];
+    }
+    const char* const bytes = reinterpret_cast<const char*>(st.data());
+    const f32xN one = detail::splat(1.0f);
+    f32xN cov{}, dx{}, dy{}, dz{}, bw{}, bu{}, bv{};
+    i32xN any{};
+    for (std::uint32_t corner = 0; corner < 16; ++corner) {
+      std::size_t off = 0;
+      for (std::size_t d = 0; d < 4; ++d) off += (corner >> d & 1u) ? step[d] : 0;
+      f32xN wk = one;  // visit_taps_at's product, in its order
+      for (std::size_t d = 0; d < 4; ++d) wk *= (corner >> d & 1u) ? fd[d] : gd[d];
+      const __m512i at = reinterpret_cast<__m512i>(lane_off + static_cast<std::int32_t>(off * sizeof(C)));
+      f32xN us, vs, c;
+      if constexpr (std::same_as<C, Covered<TexCoord2<Half>>>) {
+        const __m512i uv = _mm512_i32gather_epi32(at, bytes, 1);
+        const __m512i cw = _mm512_i32gather_epi32(_mm512_add_epi32(at, _mm512_set1_epi32(4)), bytes, 1);
+        us = reinterpret_cast<f32xN>(_mm512_cvtph_ps(_mm512_cvtepi32_epi16(uv)));
+        vs = reinterpret_cast<f32xN>(_mm512_cvtph_ps(_mm512_cvtepi32_epi16(_mm512_srli_epi32(uv, 16))));
+        c = reinterpret_cast<f32xN>(_mm512_cvtph_ps(_mm512_cvtepi32_epi16(cw)));
+      } else {
+        us = reinterpret_cast<f32xN>(_mm512_i32gather_ps(at, bytes, 1));
+        vs = reinterpret_cast<f32xN>(_mm512_i32gather_ps(_mm512_add_epi32(at, _mm512_set1_epi32(4)), bytes, 1));
+        c = reinterpret_cast<f32xN>(_mm512_i32gather_ps(_mm512_add_epi32(at, _mm512_set1_epi32(8)), bytes, 1));
+      }
+      const f32xN a0 = us * c, a1 = vs * c;  // sample_traits<Covered>::load: premultiplied
+      const f32xN cw = c * wk;
+      cov += cw;
+      const i32xN covered = c > 0.0f;
+      const f32xN cc = covered ? c : one;
+      alignas(64) float u[W], v[W], x[W], y[W], z[W];
+      const f32xN uu = a0 / cc, vv = a1 / cc;
+      detail::store(u, uu), detail::store(v, vv);
+      if constexpr (requires(float* q) { env_param.decode_block(q, q, q, q, q); }) {
+        env_param.decode_block(u, v, x, y, z);
+      } else {
+        detail::decode_lanes(env_param, u, v, x, y, z);
+      }
+      // blend_pixel's heaviest covered tap: the first of the largest weights
+      const i32xN better = covered && (!any || cw > bw);
+      bw = better ? cw : bw, bu = better ? uu : bu, bv = better ? vv : bv;
+      any = any || covered;
+      dx = covered ? detail::madd(cw, detail::load(x), dx) : dx;
+      dy = covered ? detail::madd(cw, detail::load(y), dy) : dy;
+      dz = covered ? detail::madd(cw, detail::load(z), dz) : dz;
+    }
+    detail::store(cov_out, cov), detail::store(dx_out, dx), detail::store(dy_out, dy), detail::store(dz_out, dz);
+    detail::store(bu_out, bu), detail::store(bv_out, bv);
+    return true;
+  }
+#endif
+
   /// blend_pixel of the m (<= block_lanes) pixels pix[k] at once, a lane each, from the grid
   /// positions grid[d][pix[k]] the lookup encoded; the results go to out[pix[k]]. The same
   /// operations as blend_pixel lane by lane (the taps in the same order, the covered ones summed
@@ -699,7 +783,12 @@ class TwoPassRenderer {
     for (std::size_t d = 0; d < 4; ++d) step[d] = detail::make_axis(ext[d]).has_next ? st.strides()[d] : 0;
     alignas(64) float cov[W] = {}, dx[W] = {}, dy[W] = {}, dz[W] = {}, best_w[W] = {}, best_u[W] = {}, best_v[W] = {};
     bool any[W] = {};
-    for (std::uint32_t corner = 0; corner < 16; ++corner) {
+    bool gathered = false;
+#if defined(LIGHTSLAB_VECTOR_EXT) && defined(__AVX512F__)
+    if constexpr (gathers_coord_taps<code, St>)
+      gathered = blend_corners_gathered<code>(st, env_param, base, step, t.f, cov, dx, dy, dz, best_u, best_v);
+#endif
+    for (std::uint32_t corner = 0; corner < (gathered ? 0u : 16u); ++corner) {
       std::size_t off = 0;
       for (std::size_t d = 0; d < 4; ++d) off += (corner >> d & 1u) ? step[d] : 0;
       // lane by lane in scalar code (a vector load of fresh scalar stores would stall)
