@@ -317,10 +317,11 @@ class Scene {
 
   /// The nearest roots of |o + t d - c| = r in (tnear, tfar) of the valid lanes of a packet of
   /// N <= 16 rays, solved in double with the stable quadratic formula (Ray Tracing Gems, ch. 7),
-  /// NaN for invalid lanes and misses; and the unnormalized outward normals at them. Written as
-  /// loops over the lanes without branches, so that they vectorize; the square roots are taken by
-  /// detail::sqrt_lanes (std::sqrt may set errno, which keeps a compiler from vectorizing it).
-  /// A lane's root is the same bits in any packet, alone or not.
+  /// NaN for invalid lanes and misses; and the unnormalized outward normals at them. A packet
+  /// runs detail::double_lanes at a time in GNU vectors (a compiler does not always vectorize a
+  /// loop over the lanes), a ray alone (or an odd packet size) lane by lane, both through
+  /// sphere_root: the same element-wise operations, so a lane's root is the same bits in any
+  /// packet, alone or not (tested).
   template <class RayN>
   static void sphere_roots(const detail::SceneGeometry& g, const int* valid, RayN* ray, unsigned N, double* t,
                            float* nx, float* ny, float* nz) noexcept {
@@ -332,66 +333,52 @@ class Scene {
     const float* dir_z = &RTCRayN_dir_z(ray, N, 0);
     const float* tnear = &RTCRayN_tnear(ray, N, 0);
     const float* tfar = &RTCRayN_tfar(ray, N, 0);
-    const double cx = g.center.x, cy = g.center.y, cz = g.center.z, r = g.radius;
+    const double cx = g.center.x, cy = g.center.y, cz = g.center.z, rr = g.radius * g.radius;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
 #if defined(LIGHTSLAB_VECTOR_EXT)
-    // A packet: detail::double_lanes at a time, in GNU vectors, with the same element-wise
-    // operations as the loops below (for a ray alone, or another packet size): the same bits
-    // (tested). A compiler does not always vectorize the loops themselves.
     if (N % detail::double_lanes == 0) {
-      using detail::f64xR;
-      const f64xR vcx = detail::splat_d(cx), vcy = detail::splat_d(cy), vcz = detail::splat_d(cz);
-      const double rr = r * r;
-      const f64xR vnan = detail::splat_d(std::numeric_limits<double>::quiet_NaN()), zero = detail::splat_d(0.0);
+      using detail::load_wide, detail::splat_d;
       for (unsigned i = 0; i < N; i += detail::double_lanes) {
-        const f64xR dx = detail::load_wide(dir_x + i), dy = detail::load_wide(dir_y + i), dz = detail::load_wide(dir_z + i);
-        const f64xR fx = detail::load_wide(org_x + i) - vcx, fy = detail::load_wide(org_y + i) - vcy,
-                    fz = detail::load_wide(org_z + i) - vcz;
-        const f64xR a = dx * dx + dy * dy + dz * dz;
-        const f64xR b = -(fx * dx + fy * dy + fz * dz);
-        const f64xR ba = b / a;
-        const f64xR lx = fx + ba * dx, ly = fy + ba * dy, lz = fz + ba * dz;
-        const f64xR disc = a * (rr - (lx * lx + ly * ly + lz * lz));
-        const f64xR c = (fx * fx + fy * fy + fz * fz) - rr;
-        const f64xR root = detail::sqrt_of(disc >= 0.0 ? disc : zero);
-        const f64xR q = b + detail::copysign_of(root, b);
-        const f64xR r0 = q != 0.0 ? c / q : zero, r1 = q / a;
-        const f64xR t0 = r0 > r1 ? r1 : r0, t1 = r0 > r1 ? r0 : r1;
-        const f64xR tn = detail::load_wide(tnear + i), tf = detail::load_wide(tfar + i);
-        const f64xR ti = t0 > tn && t0 <= tf ? t0 : (t1 > tn && t1 <= tf ? t1 : vnan);
-        detail::store_d(t + i, detail::load_wide(valid + i) == -1 && disc >= 0.0 ? ti : vnan);
-        detail::store_narrow(nx + i, detail::load_wide(org_x + i) + ti * dx - vcx);
-        detail::store_narrow(ny + i, detail::load_wide(org_y + i) + ti * dy - vcy);
-        detail::store_narrow(nz + i, detail::load_wide(org_z + i) + ti * dz - vcz);
+        detail::f64xR ti, px, py, pz;
+        detail::store(t + i, sphere_root(load_wide(org_x + i), load_wide(org_y + i), load_wide(org_z + i),
+                                         load_wide(dir_x + i), load_wide(dir_y + i), load_wide(dir_z + i),
+                                         load_wide(tnear + i), load_wide(tfar + i), load_wide(valid + i) == -1,
+                                         splat_d(cx), splat_d(cy), splat_d(cz), rr, splat_d(nan), ti, px, py, pz));
+        detail::store_narrow(nx + i, px), detail::store_narrow(ny + i, py), detail::store_narrow(nz + i, pz);
       }
       return;
     }
 #endif
-    const double rr = r * r;
-    alignas(64) double a[max_packet], b[max_packet], c[max_packet], disc[max_packet], root[max_packet];
     for (unsigned i = 0; i < N; ++i) {
-      const double dx = dir_x[i], dy = dir_y[i], dz = dir_z[i];
-      const double fx = org_x[i] - cx, fy = org_y[i] - cy, fz = org_z[i] - cz;
-      a[i] = dx * dx + dy * dy + dz * dz;
-      b[i] = -(fx * dx + fy * dy + fz * dz);  // t of the closest approach times a
-      const double ba = b[i] / a[i];
-      const double lx = fx + ba * dx, ly = fy + ba * dy, lz = fz + ba * dz;  // closest approach, accurate far out
-      disc[i] = a[i] * (rr - (lx * lx + ly * ly + lz * lz));
-      c[i] = (fx * fx + fy * fy + fz * fz) - rr;
-      root[i] = disc[i] >= 0.0 ? disc[i] : 0.0;
+      double ti, px, py, pz;
+      t[i] = sphere_root(double(org_x[i]), double(org_y[i]), double(org_z[i]), double(dir_x[i]), double(dir_y[i]),
+                         double(dir_z[i]), double(tnear[i]), double(tfar[i]), valid[i] == -1, cx, cy, cz, rr, nan, ti,
+                         px, py, pz);
+      nx[i] = static_cast<float>(px), ny[i] = static_cast<float>(py), nz[i] = static_cast<float>(pz);
     }
-    detail::sqrt_lanes(root, N);
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    for (unsigned i = 0; i < N; ++i) {
-      const double q = b[i] + std::copysign(root[i], b[i]);
-      const double r0 = q != 0.0 ? c[i] / q : 0.0, r1 = q / a[i];
-      const double t0 = r0 > r1 ? r1 : r0, t1 = r0 > r1 ? r0 : r1;
-      const double tn = tnear[i], tf = tfar[i];
-      const double ti = t0 > tn && t0 <= tf ? t0 : (t1 > tn && t1 <= tf ? t1 : nan);
-      t[i] = valid[i] == -1 && disc[i] >= 0.0 ? ti : nan;
-      nx[i] = static_cast<float>(org_x[i] + ti * dir_x[i] - cx);
-      ny[i] = static_cast<float>(org_y[i] + ti * dir_y[i] - cy);
-      nz[i] = static_cast<float>(org_z[i] + ti * dir_z[i] - cz);
-    }
+  }
+
+  /// sphere_roots' formula for one lane (D = double, M = bool) or detail::double_lanes of them
+  /// (D = detail::f64xR, M its mask): returns the root of the valid lanes that hit, NaN
+  /// elsewhere; ti is the root whether the lane is valid or not, p the point o + ti d - c.
+  template <class D, class M>
+  static D sphere_root(D ox, D oy, D oz, D dx, D dy, D dz, D tn, D tf, M valid, D cx, D cy, D cz, double rr, D nan,
+                       D& ti, D& px, D& py, D& pz) noexcept {
+    const D zero = D{} + 0.0;
+    const D fx = ox - cx, fy = oy - cy, fz = oz - cz;
+    const D a = dx * dx + dy * dy + dz * dz;
+    const D b = -(fx * dx + fy * dy + fz * dz);  // t of the closest approach times a
+    const D ba = b / a;
+    const D lx = fx + ba * dx, ly = fy + ba * dy, lz = fz + ba * dz;  // closest approach, accurate far out
+    const D disc = a * (rr - (lx * lx + ly * ly + lz * lz));
+    const D c = (fx * fx + fy * fy + fz * fz) - rr;
+    const D root = detail::sqrt_of(disc >= 0.0 ? disc : zero);
+    const D q = b + detail::copysign_of(root, b);
+    const D r0 = q != 0.0 ? c / q : zero, r1 = q / a;
+    const D t0 = r0 > r1 ? r1 : r0, t1 = r0 > r1 ? r0 : r1;
+    ti = t0 > tn && t0 <= tf ? t0 : (t1 > tn && t1 <= tf ? t1 : nan);
+    px = ox + ti * dx - cx, py = oy + ti * dy - cy, pz = oz + ti * dz - cz;
+    return valid && disc >= 0.0 ? ti : nan;
   }
 
   static void sphere_intersect(const RTCIntersectFunctionNArguments* args) {

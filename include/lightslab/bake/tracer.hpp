@@ -606,12 +606,12 @@ class Tracer {
                                                    std::size_t hi) noexcept {
 #if defined(LIGHTSLAB_VECTOR_EXT)
     if constexpr (V::width > 1) {
-      using detail::f64xR, detail::load_wide, detail::load_d;
+      using detail::f64xR, detail::load_wide, detail::load;
       bool centre = false;
       for (std::size_t k = lo; k < hi; k += detail::double_lanes)
         centre |= sphere_point(load_wide(f.t + k), load_wide(P.ox + k), load_wide(P.oy + k), load_wide(P.oz + k),
-                               load_wide(P.dx + k), load_wide(P.dy + k), load_wide(P.dz + k), load_d(S.cx + k),
-                               load_d(S.cy + k), load_d(S.cz + k), load_d(S.r + k), S, k);
+                               load_wide(P.dx + k), load_wide(P.dy + k), load_wide(P.dz + k), load(S.cx + k),
+                               load(S.cy + k), load(S.cz + k), load(S.r + k), S, k);
       return centre;
     }
 #endif
@@ -643,7 +643,7 @@ class Tracer {
     } else {
 #if defined(LIGHTSLAB_VECTOR_EXT)
       using detail::store_narrow;
-      detail::store_d(S.len + k, len);
+      detail::store(S.len + k, len);
       store_narrow(S.gx + k, nx), store_narrow(S.gy + k, ny), store_narrow(S.gz + k, nz);
       store_narrow(S.sx + k, nx), store_narrow(S.sy + k, ny), store_narrow(S.sz + k, nz);
       store_narrow(S.px + k, px), store_narrow(S.py + k, py), store_narrow(S.pz + k, pz);

@@ -78,6 +78,8 @@ inline float sqrt_of(float x) noexcept { return std::sqrt(x); }
 inline double sqrt_of(double x) noexcept { return std::sqrt(x); }
 /// |x| (lane-wise for a vector: the sign bit cleared).
 inline float abs_of(float x) noexcept { return std::fabs(x); }
+/// |x| with the sign of s (lane-wise for a vector).
+inline double copysign_of(double x, double s) noexcept { return std::copysign(x, s); }
 
 #if defined(__GNUC__)
 #define LIGHTSLAB_VECTOR_EXT 1
@@ -160,12 +162,12 @@ inline constexpr std::size_t double_lanes = block_lanes / 2;
 typedef double f64xR __attribute__((vector_size(double_lanes * sizeof(double))));
 typedef std::int64_t i64xR __attribute__((vector_size(double_lanes * sizeof(double))));
 inline f64xR splat_d(double x) noexcept { return f64xR{} + x; }
-inline f64xR load_d(const double* p) noexcept {
+inline f64xR load(const double* p) noexcept {
   f64xR v;
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-inline void store_d(double* p, f64xR v) noexcept { std::memcpy(p, &v, sizeof v); }
+inline void store(double* p, f64xR v) noexcept { std::memcpy(p, &v, sizeof v); }
 /// double_lanes floats, widened.
 inline f64xR load_wide(const float* p) noexcept {
   typedef float h __attribute__((vector_size(double_lanes * sizeof(float))));
