@@ -363,14 +363,14 @@ TEST(ThreadPool, ConcurrentCallersEachGetTheirWholeRange) {
 }
 
 namespace {
-template <class P>
+template <class P, class S = ls::Rgb<ls::Half>>
 void expect_map_single_lookups_are_the_batch(const P& param, const char* name) {
   SCOPED_TRACE(name);
-  using Map = ls::LightField<ls::Rgb<ls::Half>, P>;
+  using Map = ls::LightField<S, P>;
   Rng rng(std::string("BatchLookup.MapSingle.") + name);
   SCOPED_TRACE(lightslab::test::seed_trace());
   Map map(param);
-  map.fill_index([&](const auto&) { return lightslab::test::random_sample<ls::Rgb<ls::Half>>(rng); }, ls::Serial{});
+  map.fill_index([&](const auto&) { return lightslab::test::random_sample<S>(rng); }, ls::Serial{});
   // directions everywhere, the axes (poles, seams, cube edges), zero and non-finite ones
   std::vector<glm::vec3> q;
   for (const ls::Ray& r : test_rays(rng)) q.push_back(r.direction);
@@ -381,13 +381,19 @@ void expect_map_single_lookups_are_the_batch(const P& param, const char* name) {
                             glm::vec3(0, 0, 1), glm::vec3(-0.0f, 0, -1), glm::vec3(1, 1, 1), glm::vec3(0),
                             glm::vec3(inf, 0, 0), glm::vec3(nan, 1, 0), glm::vec3(1e-40f, 0, 1e-40f)})
     q.push_back(d);
-  std::vector<glm::vec3> batch(q.size());
-  std::vector<ls::QueryStatus> status(q.size());
-  map.lookup(std::span<const glm::vec3>(q), std::span(batch), std::span(status), ls::Linear{}, ls::Serial{});
-  for (std::size_t i = 0; i < q.size(); ++i) {
-    const auto one = map.lookup(q[i]);
-    ASSERT_TRUE(same_bits(one.value, batch[i])) << "query " << i << " (" << q[i].x << ", " << q[i].y << ", " << q[i].z << ")";
-    ASSERT_EQ(one.status, status[i]) << "query " << i;
+  // every block length: the whole list, then ones ending inside a block (a short last block)
+  for (const std::size_t n : {q.size(), q.size() - 1, std::size_t{15}, std::size_t{9}, std::size_t{1}}) {
+    SCOPED_TRACE(n);
+    std::vector<glm::vec3> batch(n);
+    std::vector<ls::QueryStatus> status(n);
+    const std::size_t first = q.size() - n;  // the last n: the zero and non-finite directions included
+    map.lookup(std::span<const glm::vec3>(q.data() + first, n), std::span(batch), std::span(status), ls::Linear{}, ls::Serial{});
+    for (std::size_t i = 0; i < n; ++i) {
+      const glm::vec3& d = q[first + i];
+      const auto one = map.lookup(d);
+      ASSERT_TRUE(same_bits(one.value, batch[i])) << "query " << first + i << " (" << d.x << ", " << d.y << ", " << d.z << ")";
+      ASSERT_EQ(one.status, status[i]) << "query " << first + i;
+    }
   }
 }
 }  // namespace
@@ -401,4 +407,7 @@ TEST(BatchLookup, AMapsSingleLookupIsItsBatchLookupBitForBit) {
   expect_map_single_lookups_are_the_batch(ls::DualParaboloid(64, 32), "DualParaboloid");
   expect_map_single_lookups_are_the_batch(ls::Parabolic(32, 32), "Parabolic");
   expect_map_single_lookups_are_the_batch(ls::SphereMap(32, 32), "SphereMap");
+  // float radiance (the block interpolation's other sample type), in a wrapping and an anchored map
+  expect_map_single_lookups_are_the_batch<ls::LatLong, ls::Rgb<float>>(ls::LatLong(64, 32), "LatLong, float");
+  expect_map_single_lookups_are_the_batch<ls::CubeMap, ls::Rgb<float>>(ls::CubeMap(96, 16), "CubeMap, float");
 }

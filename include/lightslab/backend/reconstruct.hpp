@@ -249,12 +249,15 @@ template <class S>
   }
   return y;
 }
-[[gnu::always_inline]] inline __m256 lerp8(__m256 a, __m256 b, float f) noexcept {
-  return _mm256_fmadd_ps(_mm256_set1_ps(f), b, _mm256_mul_ps(_mm256_set1_ps(1.0f - f), a));
+/// fma(f, b, g a) lane-wise, g = 1 - f (lerp_accum's form).
+[[gnu::always_inline]] inline __m256 lerp8(__m256 a, __m256 b, float f, float g) noexcept {
+  return _mm256_fmadd_ps(_mm256_set1_ps(f), b, _mm256_mul_ps(_mm256_set1_ps(g), a));
 }
-[[gnu::always_inline]] inline __m128 lerp4(__m128 a, __m128 b, float f) noexcept {
-  return _mm_fmadd_ps(_mm_set1_ps(f), b, _mm_mul_ps(_mm_set1_ps(1.0f - f), a));
+[[gnu::always_inline]] inline __m256 lerp8(__m256 a, __m256 b, float f) noexcept { return lerp8(a, b, f, 1.0f - f); }
+[[gnu::always_inline]] inline __m128 lerp4(__m128 a, __m128 b, float f, float g) noexcept {
+  return _mm_fmadd_ps(_mm_set1_ps(f), b, _mm_mul_ps(_mm_set1_ps(g), a));
 }
+[[gnu::always_inline]] inline __m128 lerp4(__m128 a, __m128 b, float f) noexcept { return lerp4(a, b, f, 1.0f - f); }
 
 /// The 4-lane tree of the kernels: y[j] = [a_j | b_j] (lower and upper dimension-0 tap of
 /// kernel corner j, bit 2: dimension 1, bit 1: 2, bit 0: 3) -> the interpolated 4 lanes.

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <concepts>
 #include <cstdint>
@@ -100,13 +101,25 @@ inline constexpr bool uses_bilinear_kernel =
 /// Bilinear interpolation of the 2x2 samples at p00, p10 (upper in x), p01, p11 (upper in y) in
 /// AVX registers: lerp_accum along x, then y, lane for lane (fma(f, b, (1 - f) * a)), so the
 /// result is bit-identical to the nested scalar lerps of SeamLinearSampler.
+/// (The four lanes: the channels and one lane of padding. gx = 1 - fx, gy = 1 - fy: a caller
+/// may have them for a block of lanes.)
+template <class S>
+[[gnu::always_inline]] inline __m128 lerp_bilinear_avx4(const S* p00, const S* p10, const S* p01, const S* p11, float fx,
+                                                       float fy, float gx, float gy) noexcept {
+  const __m256 lo = load_split4(p00, p01);  // [t00 | t01]
+  const __m256 hi = load_split4(p10, p11);  // [t10 | t11]
+  const __m256 ab = lerp8(lo, hi, fx, gx);  // [a | b]
+  return lerp4(_mm256_castps256_ps128(ab), _mm256_extractf128_ps(ab, 1), fy, gy);
+}
+/// The three low lanes of r at p (the fourth lane is the kernels' padding).
+[[gnu::always_inline]] inline void store3(float* p, __m128 r) noexcept {
+  _mm_storel_pi(reinterpret_cast<__m64*>(p), r);
+  _mm_store_ss(p + 2, _mm_movehl_ps(r, r));
+}
 template <class S>
 [[gnu::always_inline]] inline sample_accum_t<S> lerp_bilinear_avx(const S* p00, const S* p10, const S* p01, const S* p11, float fx,
                                            float fy) noexcept {
-  const __m256 lo = load_split4(p00, p01);  // [t00 | t01]
-  const __m256 hi = load_split4(p10, p11);  // [t10 | t11]
-  const __m256 ab = lerp8(lo, hi, fx);      // [a | b]
-  const __m128 r = lerp4(_mm256_castps256_ps128(ab), _mm256_extractf128_ps(ab, 1), fy);
+  const __m128 r = lerp_bilinear_avx4(p00, p10, p01, p11, fx, fy, 1.0f - fx, 1.0f - fy);
   alignas(16) float out[4];
   _mm_store_ps(out, r);
   sample_accum_t<S> acc;
@@ -192,6 +205,61 @@ class SeamLinearSampler {
   [[gnu::always_inline]] accum_type operator()(const TapBlock& t, std::size_t k) const noexcept {
     return at_taps(position_type(t.gx[k], t.gy[k]), t.x0[k], t.y0[k], t.fx[k], t.fy[k]);
   }
+
+#if defined(LIGHTSLAB_VECTOR_EXT) && defined(LIGHTSLAB_QUAD_AVX)
+  /// Whether interior_lanes serves this sampler: a dense storage of three channels that the
+  /// bilinear AVX kernel reads (Rgb<float>, Rgb<Half>: environment maps).
+  static constexpr bool block_interior = [] {
+    if constexpr (detail::DenseStorage<St>) {
+      return detail::uses_bilinear_kernel<sample_type, St> && sample_traits<sample_type>::channels == 3;
+    } else {
+      return false;
+    }
+  }();
+
+  /// The filtered channels of the lanes k < m of block t whose footprint lies inside the grid
+  /// (and on one face of a cube map's strip), at rec[3 k, 3 k + 3): the lanes to be done found
+  /// for the whole block at once, then each lane's four texels through the AVX kernel of at_taps,
+  /// so each is operator()(t, k) bit for bit. The result's bit k is set for the lanes written;
+  /// the others (footprints across a seam) are left to operator()(t, k). Written so that the
+  /// storage's pointer, strides and extents stay in registers: at_taps' lanes reload them, as
+  /// its out-of-line seam path might change them for all the compiler knows.
+  [[gnu::always_inline]] std::uint32_t interior_lanes(const TapBlock& t, std::size_t m, float* rec) const noexcept
+    requires block_interior
+  {
+    using detail::i32xN;
+    const auto& e = st_->extents();
+    const i32xN x0 = detail::load(t.x0), y0 = detail::load(t.y0);
+    const i32xN in = x0 >= 0 && y0 >= 0 && x0 + 1 < static_cast<std::int32_t>(e[0]) && y0 + 1 < static_cast<std::int32_t>(e[1]);
+    std::uint32_t done = detail::mask_bits(in) & ((1u << m) - 1u);
+    if constexpr (detail::AnchoredSeams<P>) {
+      for (std::uint32_t rest = done; rest != 0; rest &= rest - 1) {
+        const int k = std::countr_zero(rest);
+        if (!p_->footprint_on_one_face(t.x0[k], t.y0[k])) done &= ~(1u << k);
+      }
+    }
+    const std::size_t sx = st_->strides()[0], sy = st_->strides()[1];
+    const sample_type* const base = st_->data();
+    // each lane's offset in samples (int32 where the storage's size allows), and 1 - f
+    alignas(64) std::int32_t off[detail::block_lanes];
+    alignas(64) float gx[detail::block_lanes], gy[detail::block_lanes];
+    const bool fits = st_->size() < std::size_t{0x7fffffff};
+    if (fits) detail::store(off, in ? x0 * static_cast<std::int32_t>(sx) + y0 * static_cast<std::int32_t>(sy) : i32xN{});
+    detail::store(gx, 1.0f - detail::load(t.fx));
+    detail::store(gy, 1.0f - detail::load(t.fy));
+    const auto lane = [&](std::size_t k) {
+      const sample_type* p = fits ? base + off[k]
+                                  : base + static_cast<std::size_t>(t.x0[k]) * sx + static_cast<std::size_t>(t.y0[k]) * sy;
+      detail::store3(rec + 3 * k, detail::lerp_bilinear_avx4(p, p + sx, p + sy, p + sx + sy, t.fx[k], t.fy[k], gx[k], gy[k]));
+    };
+    if (done == 0xFFFFu >> (16 - detail::block_lanes)) {
+      for (std::size_t k = 0; k < detail::block_lanes; ++k) lane(k);
+    } else {
+      for (std::uint32_t rest = done; rest != 0; rest &= rest - 1) lane(static_cast<std::size_t>(std::countr_zero(rest)));
+    }
+    return done;
+  }
+#endif
 
  private:
   [[gnu::always_inline]] accum_type at_taps(const position_type& g, int x0, int y0, float fx, float fy) const noexcept {

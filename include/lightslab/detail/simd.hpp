@@ -93,6 +93,11 @@ inline f32xN load(const float* p) noexcept {
   std::memcpy(&v, p, sizeof v);
   return v;
 }
+inline i32xN load(const std::int32_t* p) noexcept {
+  i32xN v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
 inline void store(float* p, f32xN v) noexcept { std::memcpy(p, &v, sizeof v); }
 inline void store(std::int32_t* p, i32xN v) noexcept { std::memcpy(p, &v, sizeof v); }
 inline f32xN madd(f32xN a, f32xN b, f32xN c) noexcept {

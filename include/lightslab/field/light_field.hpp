@@ -263,8 +263,7 @@ class LightField {
       for (std::size_t i = 0; i < n; i += W, slot ^= 1) {
         const std::size_t m = n - i < W ? n - i : W;
         if (i + W < n) prepare(i + W, slot ^ 1);
-        for (std::size_t k = 0; k < m; ++k)
-          out[i + k] = has_coordinates(st[slot][k]) ? traits_type::decode(sampler(taps[slot], k)) : value_type{};
+        interpolate_block(sampler, taps[slot], st[slot], m, out + i);
         if (status)
           for (std::size_t k = 0; k < m; ++k) status[i + k] = st[slot][k];
       }
@@ -282,6 +281,31 @@ class LightField {
           for (std::size_t k = 0; k < m; ++k) status[i + k] = st[k];
       }
     }
+  }
+
+  /// out[k] = the decoded value at lane k of taps t, for k < m (value_type{} where st[k] has no
+  /// coordinates): lane by lane through the sampler; where the sampler offers interior_lanes
+  /// and the values are its channels as they are (Rgb), its lanes inside the grid straight into
+  /// out, then the rest. The same bits either way.
+  template <class Sampler>
+  [[gnu::always_inline]] static void interpolate_block(const Sampler& sampler, const typename Sampler::TapBlock& t,
+                                                       const QueryStatus* st, std::size_t m, value_type* out) noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT) && defined(LIGHTSLAB_QUAD_AVX)
+    if constexpr (requires { requires Sampler::block_interior; requires traits_type::decodes_as_is; } &&
+                  sizeof(value_type) == 3 * sizeof(float) && std::is_trivially_copyable_v<value_type>) {
+      const std::uint32_t done = sampler.interior_lanes(t, m, reinterpret_cast<float*>(out));
+      bool all_ok = true;
+      for (std::size_t k = 0; k < m; ++k) all_ok &= st[k] == QueryStatus::ok;
+      if (done == (1u << m) - 1u && all_ok) return;
+      for (std::size_t k = 0; k < m; ++k) {
+        if (!has_coordinates(st[k])) out[k] = value_type{};
+        else if (!(done >> k & 1u)) out[k] = traits_type::decode(sampler(t, k));
+      }
+      return;
+    }
+#endif
+    for (std::size_t k = 0; k < m; ++k)
+      out[k] = has_coordinates(st[k]) ? traits_type::decode(sampler(t, k)) : value_type{};
   }
 
   /// g and st of the block of queries q[i, i + W) of n (a short last block padded with copies of

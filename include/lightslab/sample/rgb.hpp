@@ -22,6 +22,8 @@ struct sample_traits<Rgb<T>> : detail::VectorSampleTraits<Rgb<T>, T, 3, false> {
   using value_type = glm::vec3;
   using base = detail::VectorSampleTraits<Rgb<T>, T, 3, false>;
   static constexpr value_type decode(const Accum<3>& a) noexcept { return {a[0], a[1], a[2]}; }
+  /// decode gives the accumulator's channels as they are (block lookups store them directly).
+  static constexpr bool decodes_as_is = true;
   static constexpr Rgb<T> encode(const value_type& v) noexcept { return base::store({v.x, v.y, v.z}); }
 };
 
