@@ -26,6 +26,9 @@ foreach(_src IN LISTS _benches)
   if(TARGET lightslab::gl)  # benches that can add GL rows (report_bench) say so with this
     target_compile_definitions(${_name} PRIVATE LIGHTSLAB_BENCH_HAVE_GL=1)
   endif()
+  if(TARGET lightslab::oiio)  # benches that can also run without image files (gl_bench) say so with this
+    target_compile_definitions(${_name} PRIVATE LIGHTSLAB_BENCH_HAVE_OIIO=1)
+  endif()
   lightslab_own_target(${_name})
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
     target_compile_options(${_name} PRIVATE ${LIGHTSLAB_BENCH_OPT} $<$<BOOL:${LIGHTSLAB_BENCH_NATIVE}>:-march=native>)

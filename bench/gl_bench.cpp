@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// REQUIRES: embree mesh oiio gl
+// REQUIRES: embree mesh gl
 // The GL backend (issue 7): ms per frame of every GL path beside the CPU backend in the same run,
 // and each path's error against the direct Embree reference and against the CPU's image. Prints
 // GL_RENDERER, so the numbers say what they were measured on (llvmpipe here; the same binary runs
@@ -23,14 +23,21 @@
 // room, six box slabs of 16^2 x 24^2 and a fallback map; geometry on a view slab 16 x 16 x 192 x 192,
 // --quick 8 x 8 x 96 x 96; blend::Detect), CPU and GL, against the reference of the same room.
 //
-//   gl_bench [--quick] [--threads N]
+//   gl_bench [--quick] [--threads N] [--env-raw FILE] [--write-env-raw FILE]
+//
+// Built without lightslab::oiio (scripts/gpu-check's bundle for a GPU machine, which has none of
+// OpenImageIO's libraries), it reads city.exr's texels from the raw file that
+// `gl_bench --write-env-raw FILE` (an OIIO build) wrote: "LSENVRAW", width and height (uint32),
+// then width x height x 3 floats, row 0 at the top. The numbers are then the same as with the EXR.
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/bake/capture.hpp>
 #include <lightslab/bake/reference.hpp>
 #include <lightslab/field/illumination.hpp>
 #include <lightslab/gl/context.hpp>
 #include <lightslab/gl/renderer.hpp>
+#if LIGHTSLAB_BENCH_HAVE_OIIO
 #include <lightslab/io/environment.hpp>
+#endif
 #include <lightslab/io/mesh.hpp>
 #include <lightslab/lightslab.hpp>
 #include <lightslab/param/slab_fit.hpp>
@@ -64,6 +71,61 @@ const glm::vec3 kEye{0.137f, 0.213f, 3.6f};
 std::filesystem::path data_dir() {
   return std::filesystem::path(__FILE__).parent_path().parent_path() / "examples" / "data";
 }
+
+constexpr char kRawMagic[8] = {'L', 'S', 'E', 'N', 'V', 'R', 'A', 'W'};
+
+/// The lat-long map in a raw file (see the top), every texel checked as load_environment does.
+ls::EnvironmentMap<ls::LatLong> read_env_raw(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ls::Error("gl_bench: cannot open " + path.string());
+  char magic[8];
+  std::uint32_t wh[2];
+  if (!in.read(magic, sizeof magic) || !std::equal(magic, magic + 8, kRawMagic) ||
+      !in.read(reinterpret_cast<char*>(wh), sizeof wh))
+    throw ls::Error("gl_bench: " + path.string() + " is not a raw environment (no LSENVRAW header)");
+  if (wh[0] == 0 || wh[0] != 2 * wh[1] || wh[0] > 65536)
+    throw ls::Error("gl_bench: " + path.string() + ": a lat-long map must be twice as wide as high, this is " +
+                    std::to_string(wh[0]) + " x " + std::to_string(wh[1]));
+  std::vector<float> texels(std::size_t{wh[0]} * wh[1] * 3);
+  if (!in.read(reinterpret_cast<char*>(texels.data()), static_cast<std::streamsize>(texels.size() * sizeof(float))) ||
+      in.peek() != std::char_traits<char>::eof())
+    throw ls::Error("gl_bench: " + path.string() + ": the texel data is not " + std::to_string(texels.size()) +
+                    " floats long");
+  ls::EnvironmentMap<ls::LatLong> env(ls::LatLong(wh[0], wh[1]));
+  for (std::uint32_t y = 0; y < wh[1]; ++y)
+    for (std::uint32_t x = 0; x < wh[0]; ++x) {
+      const float* p = texels.data() + (std::size_t{y} * wh[0] + x) * 3;
+      for (int k = 0; k < 3; ++k)
+        if (!std::isfinite(p[k]) || std::abs(p[k]) > 65504.0f)
+          throw ls::Error("gl_bench: " + path.string() + ": texel (" + std::to_string(x) + ", " + std::to_string(y) +
+                          ") is not finite or exceeds half precision");
+      env.set({x, y}, ls::sample_traits<ls::Rgb<ls::Half>>::encode(glm::vec3(p[0], p[1], p[2])));
+    }
+  return env;
+}
+
+#if LIGHTSLAB_BENCH_HAVE_OIIO
+/// city.exr as a raw file for read_env_raw (written to a temporary name, then renamed).
+void write_env_raw(const ls::EnvironmentMap<ls::LatLong>& env, const std::filesystem::path& path) {
+  const std::uint32_t wh[2] = {env.extents()[0], env.extents()[1]};
+  std::vector<float> texels(std::size_t{wh[0]} * wh[1] * 3);
+  for (std::uint32_t y = 0; y < wh[1]; ++y)
+    for (std::uint32_t x = 0; x < wh[0]; ++x) {
+      const glm::vec3 c = ls::sample_traits<ls::Rgb<ls::Half>>::decode(
+          ls::sample_traits<ls::Rgb<ls::Half>>::load(env.storage().fetch(ls::Extents<2>{x, y})));
+      std::copy(&c.x, &c.x + 3, texels.data() + (std::size_t{y} * wh[0] + x) * 3);
+    }
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(kRawMagic, sizeof kRawMagic);
+    out.write(reinterpret_cast<const char*>(wh), sizeof wh);
+    out.write(reinterpret_cast<const char*>(texels.data()), static_cast<std::streamsize>(texels.size() * sizeof(float)));
+    if (!out.flush()) throw ls::Error("gl_bench: cannot write " + tmp.string());
+  }
+  std::filesystem::rename(tmp, path);
+}
+#endif
 
 using Geo = ls::Covered<ls::Direction3<ls::Half>>;
 using ReflS = ls::Covered<ls::Reflection<ls::Half>>;
@@ -107,14 +169,35 @@ void backend_row(const char* backend, const Timed& t, const Timed& cpu, const st
 int main(int argc, char** argv) try {
   bool quick = false;
   unsigned threads = 2;
+  std::filesystem::path env_raw, write_raw;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--quick") quick = true;
     else if (a == "--threads" && i + 1 < argc) threads = static_cast<unsigned>(std::stoul(argv[++i]));
+    else if (a == "--env-raw" && i + 1 < argc) env_raw = argv[++i];
+    else if (a == "--write-env-raw" && i + 1 < argc) write_raw = argv[++i];
     else {
-      std::fprintf(stderr, "usage: gl_bench [--quick] [--threads N]\n");
+      std::fprintf(stderr, "usage: gl_bench [--quick] [--threads N] [--env-raw FILE] [--write-env-raw FILE]\n");
       return 2;
     }
+  }
+  // the environment: city.exr, or its raw copy
+  const Env env = [&] {
+    if (!env_raw.empty()) return read_env_raw(env_raw);
+#if LIGHTSLAB_BENCH_HAVE_OIIO
+    return ls::load_environment(data_dir() / "city.exr");
+#else
+    throw ls::Error("gl_bench: built without lightslab::oiio, so it needs --env-raw FILE (see the top of gl_bench.cpp)");
+#endif
+  }();
+  if (!write_raw.empty()) {
+#if LIGHTSLAB_BENCH_HAVE_OIIO
+    write_env_raw(env, write_raw);
+    std::fprintf(stderr, "wrote %s\n", write_raw.string().c_str());
+    return 0;
+#else
+    throw ls::Error("gl_bench: --write-env-raw needs a build with lightslab::oiio");
+#endif
   }
   const unsigned st = quick ? 16 : 32, uv = quick ? 128 : 256, size = quick ? 256 : 512;
   const ls::Parallel exec{.threads = threads};
@@ -136,7 +219,6 @@ int main(int argc, char** argv) try {
   const ls::Sphere bound{scene.bounds().center(), scene.bounds().radius()};
   const ls::TraceOptions trace{.max_interactions = 8};
   const ls::Tracer tracer(scene, trace), first(scene, {.max_interactions = 1});
-  const Env env = ls::load_environment(data_dir() / "city.exr");
   const ls::PinholeCamera cam(kEye, {0, 0, 0}, {0, 1, 0}, kFov, size, size);
   // A slab around the bunny, facing the eye (not a view slab through the eye: the triangle fans
   // are drawn as seen from the eye and need it off the (s,t) plane).
