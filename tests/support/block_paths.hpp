@@ -141,7 +141,9 @@ inline void expect_env_decode_block_matches_decode(std::initializer_list<P> maps
   constexpr std::size_t W = lightslab::detail::block_lanes;
   constexpr float inf = std::numeric_limits<float>::infinity();
   constexpr float nan = std::numeric_limits<float>::quiet_NaN();
-  std::vector<float> special = {0.0f, -0.0f, 1.0f, 0.5f, 0.25f, 0.75f, -1e-30f, 1.5f, -0.5f, inf, -inf, nan};
+  std::vector<float> special = {0.0f, -0.0f, 1.0f, 0.5f, 0.25f, 0.75f, -1e-30f, 1.5f, -0.5f, inf, -inf, nan,
+                                // far outside (a periodic u's floor: integral from 2^23 on)
+                                -3.0f, 7.25f, -8388607.5f, 8388609.0f, 1e30f, -1e30f};
   for (int k = 1; k < 6; ++k) {
     const float b = static_cast<float>(k) / 6.0f;
     special.insert(special.end(), {b, std::nextafter(b, 0.0f), std::nextafter(b, 1.0f)});
@@ -172,6 +174,10 @@ inline void expect_env_decode_block_matches_decode(std::initializer_list<P> maps
 
 /// The maps' decode_block against their decode (see above).
 inline void expect_env_maps_decode_block_match_decode(std::size_t random_count) {
+  {
+    SCOPED_TRACE("LatLong");
+    expect_env_decode_block_matches_decode({LatLong(512, 256), LatLong(2, 1)}, random_count, "block_paths.latlong_decode");
+  }
   {
     SCOPED_TRACE("Octahedral");
     expect_env_decode_block_matches_decode({Octahedral(256, 256), Octahedral(7, 3)}, random_count, "block_paths.oct_decode");

@@ -5,6 +5,13 @@
 // bilinear sampler's interior and block paths, the Vq storage's block corner addressing.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include <lightslab/detail/sincos.hpp>
+
 #include <lightslab/param/cube_map.hpp>
 #include <lightslab/param/lat_long.hpp>
 #include <lightslab/param/octahedral.hpp>
@@ -21,6 +28,41 @@ TEST(BlockPaths, EnvironmentMapBlockEncodesAreEncodeBitForBit) { ls::test::expec
 
 TEST(BlockPaths, EnvironmentMapBlockDecodesAreDecodeBitForBit) {
   ls::test::expect_env_maps_decode_block_match_decode(20000);
+}
+
+// sincos_poly (the lat-long decode's sines) against sin and cos in double over [-4 pi, 4 pi],
+// uniform, and down to tiny arguments; lane-wise and for a float the same bits. Measured max
+// 9.2e-8 (std::sin and std::cos of float: 3.3e-8); asserted 1.5e-7.
+TEST(BlockPaths, SincosPolyIsAccurateAndTheSameInLanes) {
+  ls::test::Rng rng("BlockPaths.sincos");
+  SCOPED_TRACE(ls::test::seed_trace());
+  constexpr std::size_t W = ls::detail::block_lanes;
+  double worst = 0.0;
+  float xs[W];
+  for (int i = 0; i < 400000 / static_cast<int>(W); ++i) {
+    for (std::size_t k = 0; k < W; ++k) {
+      const float pi4 = 4.0f * std::numbers::pi_v<float>;
+      xs[k] = rng.coin(0.2) ? std::ldexp(rng.uniformf(-1.0f, 1.0f), -rng.integer(0, 60)) : rng.uniformf(-pi4, pi4);
+      if (rng.coin(0.05)) xs[k] = static_cast<float>(rng.integer(-16, 16)) * (std::numbers::pi_v<float> / 4.0f);
+    }
+    ls::detail::f32xN s, c;
+    ls::detail::sincos_poly(ls::detail::load(xs), s, c);
+    for (std::size_t k = 0; k < W; ++k) {
+      float s1, c1;
+      ls::detail::sincos_poly(xs[k], s1, c1);
+      ASSERT_TRUE(ls::test::same_bits(s1, s[k]) && ls::test::same_bits(c1, c[k])) << "lane " << k << ": x = " << xs[k];
+      const double x = xs[k];
+      const double err = std::max(std::abs(s1 - std::sin(x)), std::abs(c1 - std::cos(x)));
+      worst = std::max(worst, err);
+      ASSERT_LE(err, 1.5e-7) << "sincos(" << xs[k] << ") = " << s1 << ", " << c1;
+    }
+  }
+  std::printf("[ measured ] sincos_poly: max error %.3g over 4e5 arguments\n", worst);
+  float s0, c0;
+  ls::detail::sincos_poly(0.0f, s0, c0);
+  EXPECT_TRUE(ls::test::same_bits(s0, 0.0f) && c0 == 1.0f);
+  ls::detail::sincos_poly(-0.0f, s0, c0);  // (the sign of -0 is not kept: the lat-long decode never has it)
+  EXPECT_TRUE(s0 == 0.0f && c0 == 1.0f);
 }
 
 TEST(BlockPaths, TwoPlaneBlockEncodeIsEncodeBitForBit) { ls::test::expect_two_plane_block_matches_encode(20000); }

@@ -44,6 +44,7 @@
 #include "../core/error.hpp"
 #include "../detail/atan2.hpp"
 #include "../detail/env_map.hpp"
+#include "../detail/sincos.hpp"
 #include "../detail/simd.hpp"
 
 namespace lightslab {
@@ -165,13 +166,43 @@ class LatLong {
   }
 #endif
 
+  /// The direction at coordinates c: u periodic (a non-finite u as 0), v clamped to [0, 1].
+  /// Sines and cosines by detail::sincos_poly (within 1e-7 of the exact ones), so that
+  /// decode_block gives the same bits.
   glm::vec3 decode(const glm::vec2& c) const noexcept {
     float u = std::isfinite(c.x) ? c.x : 0.0f;
     u -= std::floor(u);  // periodic
     const float phi = (u - 0.5f) * two_pi;
     const float theta = detail::clamp01(c.y) * pi;
-    const float st = std::sin(theta);
-    return {st * std::sin(phi), std::cos(theta), -st * std::cos(phi)};
+    float sp, cp, st, ct;
+    detail::sincos_poly(phi, sp, cp);
+    detail::sincos_poly(theta, st, ct);
+    return {st * sp, ct, -st * cp};
+  }
+
+  /// decode of detail::block_lanes coordinates at once, structure of arrays: (x, y, z)[i] =
+  /// decode((u[i], v[i])), bit for bit (the same operations, lane by lane).
+  void decode_block(const float* uu, const float* vv, float* x, float* y, float* z) const noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    using detail::f32xN;
+    const f32xN u0 = detail::load(uu), one = detail::splat(1.0f);
+    f32xN u = detail::abs_of(u0) <= 3.402823466e+38f ? u0 : f32xN{};  // NaN and infinities -> 0
+    // floor(u), exact: truncation stepped down for negative non-integers; |u| >= 2^23 is integral
+    const f32xN tr = detail::to_float(detail::to_int(detail::abs_of(u) < 0x1p23f ? u : f32xN{}));
+    const f32xN fl = detail::abs_of(u) < 0x1p23f ? (tr > u ? tr - one : tr) : u;
+    u -= fl;
+    const f32xN phi = (u - 0.5f) * two_pi;
+    const f32xN v0 = detail::load(vv);
+    const f32xN theta = (v0 > 0.0f ? (v0 < 1.0f ? v0 : one) : f32xN{}) * pi;  // clamp01
+    f32xN sp, cp, st, ct;
+    detail::sincos_poly(phi, sp, cp);
+    detail::sincos_poly(theta, st, ct);
+    detail::store(x, st * sp);
+    detail::store(y, ct);
+    detail::store(z, -st * cp);
+#else
+    detail::decode_lanes(*this, uu, vv, x, y, z);
+#endif
   }
 
   glm::vec2 to_grid(const glm::vec2& c) const noexcept {
