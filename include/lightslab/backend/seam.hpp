@@ -243,6 +243,7 @@ class SeamLinearSampler {
     // each lane's offset in samples (int32 where the storage's size allows), and 1 - f
     alignas(64) std::int32_t off[detail::block_lanes];
     alignas(64) float gx[detail::block_lanes], gy[detail::block_lanes];
+    // (every lane's x0 and y0 lie in [-1, n - 1], so x0 sx + y0 sy lies within size + 1 of 0 in every lane)
     const bool fits = st_->size() < std::size_t{0x7fffffff};
     if (fits) detail::store(off, in ? x0 * static_cast<std::int32_t>(sx) + y0 * static_cast<std::int32_t>(sy) : i32xN{});
     detail::store(gx, 1.0f - detail::load(t.fx));
