@@ -65,6 +65,25 @@ TEST(BlockPaths, SincosPolyIsAccurateAndTheSameInLanes) {
   EXPECT_TRUE(s0 == 0.0f && c0 == 1.0f);
 }
 
+#if defined(LIGHTSLAB_VECTOR_EXT)
+// The cube map's lane-wise one-face test (the seam sampler's interior lanes) against the scalar
+// one, for every lower texel of a footprint inside the strip, of faces of 1 to 128 texels.
+TEST(BlockPaths, CubeFootprintLanesAreFootprintOnOneFace) {
+  constexpr std::size_t W = ls::detail::block_lanes;
+  for (const std::uint32_t n : {1u, 2u, 4u, 7u, 128u}) {
+    const ls::CubeMap cube(6 * n, n);
+    const int last = 6 * static_cast<int>(n) - 2;  // x0 + 1 < 6 n
+    for (int x = -1; x <= last; x += static_cast<int>(W)) {
+      std::int32_t x0[W];
+      for (std::size_t k = 0; k < W; ++k) x0[k] = std::min(x + static_cast<int>(k), last);
+      const ls::detail::i32xN mask = cube.footprints_on_one_face(ls::detail::load(x0));
+      for (std::size_t k = 0; k < W; ++k)
+        ASSERT_EQ(mask[k] != 0, cube.footprint_on_one_face(x0[k], 0)) << "n = " << n << ", x0 = " << x0[k];
+    }
+  }
+}
+#endif
+
 TEST(BlockPaths, TwoPlaneBlockEncodeIsEncodeBitForBit) { ls::test::expect_two_plane_block_matches_encode(20000); }
 
 TEST(BlockPaths, GenerateRowsIsRayBitForBit) { ls::test::expect_generate_rows_matches_ray(); }

@@ -230,9 +230,10 @@ class SeamLinearSampler {
     using detail::i32xN;
     const auto& e = st_->extents();
     const i32xN x0 = detail::load(t.x0), y0 = detail::load(t.y0);
-    const i32xN in = x0 >= 0 && y0 >= 0 && x0 + 1 < static_cast<std::int32_t>(e[0]) && y0 + 1 < static_cast<std::int32_t>(e[1]);
+    i32xN in = x0 >= 0 && y0 >= 0 && x0 + 1 < static_cast<std::int32_t>(e[0]) && y0 + 1 < static_cast<std::int32_t>(e[1]);
+    if constexpr (requires { p_->footprints_on_one_face(x0); }) in &= p_->footprints_on_one_face(x0);
     std::uint32_t done = detail::mask_bits(in) & ((1u << m) - 1u);
-    if constexpr (detail::AnchoredSeams<P>) {
+    if constexpr (detail::AnchoredSeams<P> && !requires { p_->footprints_on_one_face(x0); }) {
       for (std::uint32_t rest = done; rest != 0; rest &= rest - 1) {
         const int k = std::countr_zero(rest);
         if (!p_->footprint_on_one_face(t.x0[k], t.y0[k])) done &= ~(1u << k);

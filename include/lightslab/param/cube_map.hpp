@@ -294,6 +294,17 @@ class CubeMap {
     const int h = static_cast<int>(n_);
     return x0 >= 0 && x0 / h == (x0 + 1) / h;
   }
+#if defined(LIGHTSLAB_VECTOR_EXT)
+  /// footprint_on_one_face of detail::block_lanes footprints inside the strip (x0 + 1 < 6 n),
+  /// as a lane mask: x0 / n == (x0 + 1) / n exactly where x0 + 1 is no multiple of n, so five
+  /// comparisons instead of two divisions a lane.
+  detail::i32xN footprints_on_one_face(detail::i32xN x0) const noexcept {
+    const auto h = static_cast<std::int32_t>(n_);
+    detail::i32xN edge = x0 < 0;
+    for (std::int32_t f = 1; f < 6; ++f) edge |= (x0 + 1 == f * h);
+    return ~edge;
+  }
+#endif
   glm::ivec2 remap_tap(glm::ivec2 anchor, glm::ivec2 t) const noexcept {
     const int h = static_cast<int>(n_);
     const int face = std::clamp(anchor.x / h, 0, 5);
