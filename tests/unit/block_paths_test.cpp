@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <numbers>
 
 #include <lightslab/detail/sincos.hpp>
@@ -19,6 +18,7 @@
 #include <lightslab/sample/texcoord2.hpp>
 
 #include "block_paths.hpp"
+#include "measure.hpp"
 
 namespace ls = lightslab;
 
@@ -57,7 +57,9 @@ TEST(BlockPaths, SincosPolyIsAccurateAndTheSameInLanes) {
       ASSERT_LE(err, 1.5e-7) << "sincos(" << xs[k] << ") = " << s1 << ", " << c1;
     }
   }
-  std::printf("[ measured ] sincos_poly: max error %.3g over 4e5 arguments\n", worst);
+  EXPECT_TRUE(ls::test::within_bound("sincos_poly (the lat-long decode's sines), 4e5 arguments in [-4 pi, 4 pi]: "
+                                      "max error against double",
+                                      worst, 1.5e-7));
   float s0, c0;
   ls::detail::sincos_poly(0.0f, s0, c0);
   EXPECT_TRUE(ls::test::same_bits(s0, 0.0f) && c0 == 1.0f);
