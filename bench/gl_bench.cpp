@@ -33,6 +33,7 @@
 #include <lightslab/bake/capture.hpp>
 #include <lightslab/bake/reference.hpp>
 #include <lightslab/field/illumination.hpp>
+#include <lightslab/field/lat_long_texels.hpp>
 #include <lightslab/gl/context.hpp>
 #include <lightslab/gl/renderer.hpp>
 #if LIGHTSLAB_BENCH_HAVE_OIIO
@@ -74,7 +75,7 @@ std::filesystem::path data_dir() {
 
 constexpr char kRawMagic[8] = {'L', 'S', 'E', 'N', 'V', 'R', 'A', 'W'};
 
-/// The lat-long map in a raw file (see the top), every texel checked as load_environment does.
+/// The lat-long map in a raw file (see the top), checked as load_environment checks its images.
 ls::EnvironmentMap<ls::LatLong> read_env_raw(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ls::Error("gl_bench: cannot open " + path.string());
@@ -83,25 +84,21 @@ ls::EnvironmentMap<ls::LatLong> read_env_raw(const std::filesystem::path& path) 
   if (!in.read(magic, sizeof magic) || !std::equal(magic, magic + 8, kRawMagic) ||
       !in.read(reinterpret_cast<char*>(wh), sizeof wh))
     throw ls::Error("gl_bench: " + path.string() + " is not a raw environment (no LSENVRAW header)");
-  if (wh[0] == 0 || wh[0] != 2 * wh[1] || wh[0] > 65536)
-    throw ls::Error("gl_bench: " + path.string() + ": a lat-long map must be twice as wide as high, this is " +
-                    std::to_string(wh[0]) + " x " + std::to_string(wh[1]));
+  if (wh[0] == 0 || wh[0] > 65536 || wh[1] > 32768)  // (the shape itself is lat_long_environment's check)
+    throw ls::Error("gl_bench: " + path.string() + ": a raw environment of " + std::to_string(wh[0]) + " x " +
+                    std::to_string(wh[1]) + " texels is not one this bench wrote");
   std::vector<float> texels(std::size_t{wh[0]} * wh[1] * 3);
   if (!in.read(reinterpret_cast<char*>(texels.data()), static_cast<std::streamsize>(texels.size() * sizeof(float))) ||
       in.peek() != std::char_traits<char>::eof())
     throw ls::Error("gl_bench: " + path.string() + ": the texel data is not " + std::to_string(texels.size()) +
                     " floats long");
-  ls::EnvironmentMap<ls::LatLong> env(ls::LatLong(wh[0], wh[1]));
-  for (std::uint32_t y = 0; y < wh[1]; ++y)
-    for (std::uint32_t x = 0; x < wh[0]; ++x) {
-      const float* p = texels.data() + (std::size_t{y} * wh[0] + x) * 3;
-      for (int k = 0; k < 3; ++k)
-        if (!std::isfinite(p[k]) || std::abs(p[k]) > 65504.0f)
-          throw ls::Error("gl_bench: " + path.string() + ": texel (" + std::to_string(x) + ", " + std::to_string(y) +
-                          ") is not finite or exceeds half precision");
-      env.set({x, y}, ls::sample_traits<ls::Rgb<ls::Half>>::encode(glm::vec3(p[0], p[1], p[2])));
-    }
-  return env;
+  return ls::lat_long_environment(
+      wh[0], wh[1],
+      [&](std::uint32_t x, std::uint32_t y) {
+        const float* p = texels.data() + (std::size_t{y} * wh[0] + x) * 3;
+        return glm::vec3(p[0], p[1], p[2]);
+      },
+      "gl_bench: " + path.string());
 }
 
 #if LIGHTSLAB_BENCH_HAVE_OIIO

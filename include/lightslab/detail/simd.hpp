@@ -80,6 +80,9 @@ inline double sqrt_of(double x) noexcept { return std::sqrt(x); }
 inline float abs_of(float x) noexcept { return std::fabs(x); }
 /// |x| with the sign of s (lane-wise for a vector).
 inline double copysign_of(double x, double s) noexcept { return std::copysign(x, s); }
+/// Truncation toward zero and back (the lane-wise to_int and to_float's scalar twins).
+inline std::int32_t to_int(float x) noexcept { return static_cast<std::int32_t>(x); }
+inline float to_float(std::int32_t i) noexcept { return static_cast<float>(i); }
 
 #if defined(__GNUC__)
 #define LIGHTSLAB_VECTOR_EXT 1

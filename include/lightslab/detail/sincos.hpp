@@ -16,13 +16,6 @@
 
 namespace lightslab::detail {
 
-inline std::int32_t trunc_to_int(float x) noexcept { return static_cast<std::int32_t>(x); }
-inline float int_to_float(std::int32_t i) noexcept { return static_cast<float>(i); }
-#if defined(LIGHTSLAB_VECTOR_EXT)
-inline i32xN trunc_to_int(f32xN x) noexcept { return to_int(x); }
-inline f32xN int_to_float(i32xN i) noexcept { return to_float(i); }
-#endif
-
 /// s = sin(x), c = cos(x), lane-wise for V = f32xN (sin(-0) is +0).
 /// @pre |x| <= 2^20 (NaN and larger arguments give unspecified finite values or NaN)
 template <class V>
@@ -34,8 +27,8 @@ inline void sincos_poly(V x, V& s, V& c) noexcept {
   constexpr float c1 = 4.166664568298827e-2f, c2 = -1.388731625493765e-3f, c3 = 2.443315711809948e-5f;
   const V zero = V{};
   const V t = x * two_over_pi;
-  const auto k = trunc_to_int(t + with_sign(zero + 0.5f, t));  // the nearest integer (ties away from 0)
-  const V kf = int_to_float(k);
+  const auto k = to_int(t + with_sign(zero + 0.5f, t));  // the nearest integer (ties away from 0)
+  const V kf = to_float(k);
   V r = madd(kf, zero - p1, x);
   r = madd(kf, zero - p2, r);
   r = madd(kf, zero - p3, r);  // x - k pi/2, in [-pi/4, pi/4] (a little beyond for large k)

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "../field/aliases.hpp"
+#include "../field/lat_long_texels.hpp"
 #include "../param/lat_long.hpp"
 #include "image.hpp"
 
@@ -22,22 +23,13 @@ namespace lightslab {
 ///         (beyond half precision) overflowing values.
 inline EnvironmentMap<LatLong> load_environment(const std::filesystem::path& path) {
   const Image img = read_image(path);
-  if (img.width != 2 * img.height)
-    throw Error("lightslab::load_environment: " + path.string() + ": a lat-long environment map must be twice as wide "
-                "as high (360 x 180 degrees), this image is " + std::to_string(img.width) + " x " +
-                std::to_string(img.height));
-  EnvironmentMap<LatLong> env(LatLong(img.width, img.height));
-  for (std::uint32_t y = 0; y < img.height; ++y)
-    for (std::uint32_t x = 0; x < img.width; ++x) {
-      const float* p = img.pixel(x, y);
-      const glm::vec3 c = img.channels >= 3 ? glm::vec3(p[0], p[1], p[2]) : glm::vec3(p[0]);
-      for (int k = 0; k < 3; ++k)
-        if (!std::isfinite(c[k]) || std::abs(c[k]) > 65504.0f)
-          throw Error("lightslab::load_environment: " + path.string() + ": pixel (" + std::to_string(x) + ", " +
-                      std::to_string(y) + ") is not finite or exceeds half precision");
-      env.set({x, y}, sample_traits<Rgb<Half>>::encode(c));
-    }
-  return env;
+  return lat_long_environment(
+      img.width, img.height,
+      [&](std::uint32_t x, std::uint32_t y) {
+        const float* p = img.pixel(x, y);
+        return img.channels >= 3 ? glm::vec3(p[0], p[1], p[2]) : glm::vec3(p[0]);
+      },
+      "lightslab::load_environment: " + path.string());
 }
 
 }  // namespace lightslab

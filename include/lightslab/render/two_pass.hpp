@@ -699,8 +699,7 @@ class TwoPassRenderer {
       if (base[k] + max_off >= st.size()) return false;
       boff[k] = static_cast<std::int32_t>(base[k] * sizeof(C));
     }
-    i32xN lane_off;
-    std::memcpy(&lane_off, boff, sizeof lane_off);
+    const i32xN lane_off = detail::load(boff);
     f32xN fd[4], gd[4];
     for (std::size_t d = 0; d < 4; ++d) {
       fd[d] = detail::load(f[d]);
