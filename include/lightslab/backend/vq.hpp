@@ -282,13 +282,25 @@ struct Vq {
     /// their least dimension-0 block: the same for every pair of the block, so found once.
     struct Window {
       explicit Window(detail::i32xN blocks) noexcept : b0(blocks) {
-        b0_min = _mm512_reduce_min_epi32(reinterpret_cast<__m512i>(b0));
-        narrow = _mm512_reduce_max_epi32(reinterpret_cast<__m512i>(b0)) - b0_min <= window_reach;
+        // (no _mm512_reduce_*, _mm512_min_epi32 or unmasked permutes: GCC 12 warns of the
+        // undefined sources its forms of them use, -Wmaybe-uninitialized, wherever they inline)
+        detail::i32xN lo = b0, hi = b0;  // folded four times: lane 0 holds the least and the largest
+        const auto fold = [&](auto rotated) {
+          const detail::i32xN l = rotated(lo), h = rotated(hi);
+          lo = l < lo ? l : lo, hi = h > hi ? h : hi;
+        };
+        fold([](detail::i32xN v) { return __builtin_shufflevector(v, v, 8, 9, 10, 11, 12, 13, 14, 15, 0, 1, 2, 3, 4, 5, 6, 7); });
+        fold([](detail::i32xN v) { return __builtin_shufflevector(v, v, 4, 5, 6, 7, 0, 1, 2, 3, 12, 13, 14, 15, 8, 9, 10, 11); });
+        fold([](detail::i32xN v) { return __builtin_shufflevector(v, v, 2, 3, 0, 1, 6, 7, 4, 5, 10, 11, 8, 9, 14, 15, 12, 13); });
+        fold([](detail::i32xN v) { return __builtin_shufflevector(v, v, 1, 0, 3, 2, 5, 4, 7, 6, 9, 8, 11, 10, 13, 12, 15, 14); });
+        b0_min = lo[0];
+        narrow = hi[0] - b0_min <= window_reach;
         // lane k's pair starts at index d = b0[k] - b0_min of the window: dword d / 2, and for
         // an odd d the high half of it with the low half of the next
         const detail::i32xN d = b0 - b0_min;
+        const detail::i32xN next = (d >> 1) + 1;
         j = reinterpret_cast<__m512i>(d >> 1);
-        j1 = _mm512_min_epi32(_mm512_add_epi32(j, _mm512_set1_epi32(1)), _mm512_set1_epi32(15));
+        j1 = reinterpret_cast<__m512i>(next < 15 ? next : detail::i32xN{} + 15);
         odd = reinterpret_cast<detail::u32xN>(d & 1);
       }
       detail::i32xN b0;         ///< each lane's dimension-0 block
@@ -312,8 +324,8 @@ struct Vq {
         const std::size_t start = static_cast<std::size_t>(r0) + static_cast<std::size_t>(w.b0_min);
         if (start + 32 > indices_.size()) return false;  // the window's 32 indices, the padding one included
         const __m512i words = _mm512_loadu_si512(indices_.data() + start);
-        const auto a = reinterpret_cast<detail::u32xN>(_mm512_permutexvar_epi32(w.j, words));
-        const auto b = reinterpret_cast<detail::u32xN>(_mm512_permutexvar_epi32(w.j1, words));
+        const auto a = reinterpret_cast<detail::u32xN>(_mm512_maskz_permutexvar_epi32(0xFFFF, w.j, words));
+        const auto b = reinterpret_cast<detail::u32xN>(_mm512_maskz_permutexvar_epi32(0xFFFF, w.j1, words));
         const detail::u32xN pair = (a >> (w.odd * 16u)) | ((b << 16u) & (0u - w.odd));
         lo = reinterpret_cast<detail::i32xN>(pair & 0xFFFFu);
         hi = reinterpret_cast<detail::i32xN>(pair >> 16u);
