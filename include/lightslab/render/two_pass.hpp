@@ -716,16 +716,23 @@ class TwoPassRenderer {
       for (std::size_t d = 0; d < 4; ++d) wk *= (corner >> d & 1u) ? fd[d] : gd[d];
       const __m512i at = reinterpret_cast<__m512i>(lane_off + static_cast<std::int32_t>(off * sizeof(C)));
       f32xN us, vs, c;
+      // (the zero-masked and merge-masked forms throughout: GCC 12's unmasked forms read an
+      // undefined source and warn, -Wmaybe-uninitialized, wherever they inline)
+      constexpr __mmask16 all = 0xFFFF;
       if constexpr (std::same_as<C, Covered<TexCoord2<Half>>>) {
-        const __m512i uv = _mm512_i32gather_epi32(at, bytes, 1);
-        const __m512i cw = _mm512_i32gather_epi32(_mm512_add_epi32(at, _mm512_set1_epi32(4)), bytes, 1);
-        us = reinterpret_cast<f32xN>(_mm512_cvtph_ps(_mm512_cvtepi32_epi16(uv)));
-        vs = reinterpret_cast<f32xN>(_mm512_cvtph_ps(_mm512_cvtepi32_epi16(_mm512_srli_epi32(uv, 16))));
-        c = reinterpret_cast<f32xN>(_mm512_cvtph_ps(_mm512_cvtepi32_epi16(cw)));
+        const __m512i uv = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), all, at, bytes, 1);
+        const __m512i cw = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), all, _mm512_add_epi32(at, _mm512_set1_epi32(4)), bytes, 1);
+        const auto half = [](__m512i x) {  // the low 16 bits of each lane, a half, to float
+          return reinterpret_cast<f32xN>(_mm512_maskz_cvtph_ps(all, _mm512_maskz_cvtepi32_epi16(all, x)));
+        };
+        us = half(uv);
+        vs = half(reinterpret_cast<__m512i>(reinterpret_cast<detail::u32xN>(uv) >> 16u));
+        c = half(cw);
       } else {
-        us = reinterpret_cast<f32xN>(_mm512_i32gather_ps(at, bytes, 1));
-        vs = reinterpret_cast<f32xN>(_mm512_i32gather_ps(_mm512_add_epi32(at, _mm512_set1_epi32(4)), bytes, 1));
-        c = reinterpret_cast<f32xN>(_mm512_i32gather_ps(_mm512_add_epi32(at, _mm512_set1_epi32(8)), bytes, 1));
+        const __m512 zero = _mm512_setzero_ps();
+        us = reinterpret_cast<f32xN>(_mm512_mask_i32gather_ps(zero, all, at, bytes, 1));
+        vs = reinterpret_cast<f32xN>(_mm512_mask_i32gather_ps(zero, all, _mm512_add_epi32(at, _mm512_set1_epi32(4)), bytes, 1));
+        c = reinterpret_cast<f32xN>(_mm512_mask_i32gather_ps(zero, all, _mm512_add_epi32(at, _mm512_set1_epi32(8)), bytes, 1));
       }
       const f32xN a0 = us * c, a1 = vs * c;  // sample_traits<Covered>::load: premultiplied
       const f32xN cw = c * wk;
