@@ -229,6 +229,39 @@ if(LIGHTSLAB_CHECK_HEADERS)
   endforeach()
 endif()
 
+# ---------------------------------------------------------------------------------------------
+# Optimized builds free of warnings: tests/warnings/optimized.cpp instantiates the CPU hot paths
+# (renders in every map with every code and VQ, batch lookups) and must compile at -O2 with
+# -Wall -Wextra -Wpedantic -Wshadow -Werror for x86-64-v3 (AVX2, FMA, F16C) and x86-64-v4
+# (AVX-512): warnings that only inlining shows (GCC 12's -Wmaybe-uninitialized of an intrinsic's
+# undefined source) never reach the Debug suites. With the header check, so only in the main
+# configuration; built at test time (about 30 s each), in the build tree's lock.
+if(LIGHTSLAB_CHECK_HEADERS AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang"
+   AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+  include(CheckCXXCompilerFlag)
+  foreach(_isa IN ITEMS x86-64-v3 x86-64-v4)
+    string(MAKE_C_IDENTIFIER "${_isa}" _isa_id)
+    check_cxx_compiler_flag("-march=${_isa}" LIGHTSLAB_CXX_HAS_MARCH_${_isa_id})
+    if(NOT LIGHTSLAB_CXX_HAS_MARCH_${_isa_id})
+      message(STATUS "lightslab: skipping warnings.optimized_${_isa_id} (no -march=${_isa})")
+      continue()
+    endif()
+    set(_tgt lightslab_warnings_optimized_${_isa_id})
+    add_library(${_tgt} OBJECT EXCLUDE_FROM_ALL "${CMAKE_CURRENT_SOURCE_DIR}/warnings/optimized.cpp")
+    # not lightslab_own_target: its sanitizer flags would change the warnings, and -Werror is
+    # the point here, whatever LIGHTSLAB_WERROR says
+    target_link_libraries(${_tgt} PRIVATE lightslab::lightslab)
+    target_compile_options(${_tgt} PRIVATE -O2 -g0 -march=${_isa} -Wall -Wextra -Wpedantic -Wshadow -Werror)
+    set_target_properties(${_tgt} PROPERTIES CXX_EXTENSIONS OFF)
+    add_test(NAME warnings.optimized_${_isa_id}
+      COMMAND "${CMAKE_COMMAND}" "-DBUILD_DIR=${CMAKE_BINARY_DIR}" "-DTARGET=${_tgt}" "-DCONFIG=$<CONFIG>"
+              "-DEXPECT=pass" "-DSOURCE=tests/warnings/optimized.cpp (-O2 -march=${_isa} -Werror)"
+              "-DPASS_WHAT=must compile free of warnings" -P "${PROJECT_SOURCE_DIR}/cmake/scripts/compile_check.cmake")
+    set_tests_properties(warnings.optimized_${_isa_id} PROPERTIES
+      LABELS warnings RESOURCE_LOCK lightslab_build_tree TIMEOUT 600)
+  endforeach()
+endif()
+
 add_test(NAME header_check.core_dependencies
   COMMAND "${CMAKE_COMMAND}" "-DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/include"
           -P "${PROJECT_SOURCE_DIR}/cmake/scripts/check_core_headers.cmake")

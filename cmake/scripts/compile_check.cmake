@@ -2,6 +2,7 @@
 # ctest driver for tests/compile_fail: builds one target of the build tree and checks the outcome.
 #   cmake -DBUILD_DIR=<dir> -DTARGET=<target> [-DCONFIG=<cfg>] -DEXPECT=fail|pass
 #         [-DREGEX_FILE=<file holding the regex the compiler output must match>] -DSOURCE=<file>
+#         [-DPASS_WHAT=<what EXPECT=pass checks, for its messages>]
 #         -P compile_check.cmake
 cmake_minimum_required(VERSION 3.25)
 
@@ -30,11 +31,13 @@ if(EXPECT STREQUAL "fail")
   endif()
   message(STATUS "${SOURCE}: fails to compile, with a diagnostic matching '${_regex}'")
 elseif(EXPECT STREQUAL "pass")
-  if(NOT _rc EQUAL 0)
-    message(FATAL_ERROR "${SOURCE}: the positive twin (-DLIGHTSLAB_POSITIVE_TWIN) must compile, "
-                        "but failed (${_rc}):\n${_out}")
+  if(NOT DEFINED PASS_WHAT OR "${PASS_WHAT}" STREQUAL "")
+    set(PASS_WHAT "the positive twin (-DLIGHTSLAB_POSITIVE_TWIN) must compile")
   endif()
-  message(STATUS "${SOURCE}: positive twin compiles")
+  if(NOT _rc EQUAL 0)
+    message(FATAL_ERROR "${SOURCE}: ${PASS_WHAT}, but failed (${_rc}):\n${_out}")
+  endif()
+  message(STATUS "${SOURCE}: compiles (${PASS_WHAT})")
 else()
   message(FATAL_ERROR "compile_check.cmake: EXPECT must be fail or pass, not '${EXPECT}'")
 endif()
