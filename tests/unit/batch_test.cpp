@@ -68,7 +68,8 @@ bool same_bits_all(const std::vector<V>& a, const std::vector<V>& b) {
 template <class S>
 class BatchLookup : public ::testing::Test {};
 using BatchSamples = ::testing::Types<ls::Rgb<ls::Half>, ls::Covered<ls::TexCoord2<ls::Half>>,
-                                      ls::Direction3<ls::Unorm8>, ls::Ray4<float>>;
+                                      ls::Direction3<ls::Unorm8>, ls::Ray4<float>, ls::Covered<ls::Direction3<ls::Half>>,
+                                      ls::Covered<ls::Direction3<float>>>;
 
 }  // namespace
 

@@ -206,13 +206,7 @@ class LightField {
       if constexpr (requires { sampler.taps(gb, std::declval<typename decltype(sampler)::TapBlock&>()); }) {
         typename decltype(sampler)::TapBlock taps;
         sampler.taps(gb, taps);
-        if constexpr (requires(const accum_type (&acc)[W], value_type* o) { traits_type::decode_lanes(acc, m, o); }) {
-          accum_type acc[W]{};
-          for (std::size_t k = 0; k < m; ++k) acc[k] = sampler(taps, k);
-          traits_type::decode_lanes(acc, m, out + i);
-        } else {
-          for (std::size_t k = 0; k < m; ++k) out[i + k] = traits_type::decode(sampler(taps, k));
-        }
+        interpolate_block(sampler, taps, nullptr, m, out + i);
       } else {
         for (std::size_t k = 0; k < m; ++k) {
           coord_type p;
@@ -284,28 +278,42 @@ class LightField {
   }
 
   /// out[k] = the decoded value at lane k of taps t, for k < m (value_type{} where st[k] has no
-  /// coordinates): lane by lane through the sampler; where the sampler offers interior_lanes
-  /// and the values are its channels as they are (Rgb), its lanes inside the grid straight into
-  /// out, then the rest. The same bits either way.
+  /// coordinates; st null: every lane has them), the same bits whichever way: where the sampler
+  /// offers interior_lanes and the values are its channels as they are (Rgb), its lanes inside
+  /// the grid straight into out, then the rest lane by lane; where the sample type decodes a
+  /// block of accumulators at once (decode_lanes: Covered<Direction3>), the lanes' accumulators
+  /// through it; else lane by lane through the sampler.
   template <class Sampler>
   [[gnu::always_inline]] static void interpolate_block(const Sampler& sampler, const typename Sampler::TapBlock& t,
                                                        const QueryStatus* st, std::size_t m, value_type* out) noexcept {
+    constexpr std::size_t W = detail::block_lanes;
+    const auto has = [st](std::size_t k) { return st == nullptr || has_coordinates(st[k]); };
 #if defined(LIGHTSLAB_VECTOR_EXT) && defined(LIGHTSLAB_QUAD_AVX)
     if constexpr (requires { requires Sampler::block_interior; requires traits_type::decodes_as_is; } &&
                   sizeof(value_type) == 3 * sizeof(float) && std::is_trivially_copyable_v<value_type>) {
       const std::uint32_t done = sampler.interior_lanes(t, m, reinterpret_cast<float*>(out));
       bool all_ok = true;
-      for (std::size_t k = 0; k < m; ++k) all_ok &= st[k] == QueryStatus::ok;
+      if (st)
+        for (std::size_t k = 0; k < m; ++k) all_ok &= st[k] == QueryStatus::ok;
       if (done == (1u << m) - 1u && all_ok) return;
       for (std::size_t k = 0; k < m; ++k) {
-        if (!has_coordinates(st[k])) out[k] = value_type{};
+        if (!has(k)) out[k] = value_type{};
         else if (!(done >> k & 1u)) out[k] = traits_type::decode(sampler(t, k));
       }
       return;
     }
 #endif
-    for (std::size_t k = 0; k < m; ++k)
-      out[k] = has_coordinates(st[k]) ? traits_type::decode(sampler(t, k)) : value_type{};
+    if constexpr (requires(const accum_type (&acc)[W], value_type* o) { traits_type::decode_lanes(acc, m, o); }) {
+      accum_type acc[W]{};
+      for (std::size_t k = 0; k < m; ++k)
+        if (has(k)) acc[k] = sampler(t, k);
+      traits_type::decode_lanes(acc, m, out);
+      if (st)
+        for (std::size_t k = 0; k < m; ++k)
+          if (!has(k)) out[k] = value_type{};
+    } else {
+      for (std::size_t k = 0; k < m; ++k) out[k] = has(k) ? traits_type::decode(sampler(t, k)) : value_type{};
+    }
   }
 
   /// g and st of the block of queries q[i, i + W) of n (a short last block padded with copies of
