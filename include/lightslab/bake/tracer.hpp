@@ -710,9 +710,7 @@ class Tracer {
     const I inter = V::ld(P.interactions + k);
     const auto first = inter == 0;
     const auto touch = detail::abs_of(dn) < grazing_cos || V::ld(S.on_edge + k) != 0;
-    const F ax = detail::abs_of(px), ay = detail::abs_of(py), az = detail::abs_of(pz);
-    const F mxy = ax < ay ? ay : ax;
-    const F eps = ((mxy < az ? az : mxy) + offset_floor_) * 0x1p-20f;
+    const F eps = offset_at(px, py, pz);
     const U gid = V::ld(f.geom + k), ins = V::ld(P.inside + k);
     const auto wrong_side = ent ? ins != V::u(RTC_INVALID_GEOMETRY_ID) : ins != gid;
     const auto mir = V::ld(S.mirror + k) != 0;
@@ -777,7 +775,7 @@ class Tracer {
     const glm::vec3 ngf = entering ? ng : -ng;
     const glm::vec3 nsf(op.fx, op.fy, op.fz);
     const bool first = P.interactions[k] == 1;
-    const float eps = offset(p);
+    const float eps = offset_at(p.x, p.y, p.z);
     glm::vec3 o{0.0f}, nd{0.0f};
     float F = 1.0f;
     glm::vec3 r(op.rx, op.ry, op.rz);
@@ -826,9 +824,13 @@ class Tracer {
     P.dx[k] = nd.x, P.dy[k] = nd.y, P.dz[k] = nd.z;
   }
 
-  float offset(const glm::vec3& p) const noexcept {
-    const float m = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
-    return (m + offset_floor_) * 0x1p-20f;
+  /// How far a new ray starts off the surface point (px, py, pz), in lanes (F a float vector)
+  /// or for one point (F float): 2^-20 of its largest coordinate's magnitude plus the scene's floor.
+  template <class F>
+  F offset_at(F px, F py, F pz) const noexcept {
+    const F ax = detail::abs_of(px), ay = detail::abs_of(py), az = detail::abs_of(pz);
+    const F mxy = ax < ay ? ay : ax;
+    return ((mxy < az ? az : mxy) + offset_floor_) * 0x1p-20f;
   }
 
   /// Undoes lane k's last interaction, a tangent entry (grazing): the ray goes on as it came.
