@@ -389,40 +389,6 @@ inline void store_bytes(void* dst, i32xN v) noexcept {
 }
 #endif
 
-/// Blocks of split_by_unit: its output arrays need this many entries past n (the vector path
-/// stores whole blocks).
-inline constexpr std::size_t split_slack = 16;
-
-/// Splits the positions of v[0, n) by where v lies against [0, 1]: first + i goes to below[]
-/// where v[i] < 1 and to above[] where v[i] > 0 (both for a v in (0, 1); neither for NaN), in
-/// increasing order; n_below, n_above are the counts. below and above need n + split_slack
-/// entries (the AVX-512 path compresses 16 positions at a time and stores whole blocks).
-inline void split_by_unit(const float* v, std::size_t n, std::uint32_t first, std::uint32_t* below,
-                          std::size_t& n_below, std::uint32_t* above, std::size_t& n_above) noexcept {
-  std::size_t i = 0, nb = 0, na = 0;
-#if defined(__AVX512F__)
-  const __m512i step = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
-  const __m512 one = _mm512_set1_ps(1.0f), zero = _mm512_setzero_ps();
-  for (; i + 16 <= n; i += 16) {
-    const __m512 x = _mm512_loadu_ps(v + i);
-    const __mmask16 lo = _mm512_cmp_ps_mask(x, one, _CMP_LT_OQ), hi = _mm512_cmp_ps_mask(x, zero, _CMP_GT_OQ);
-    const __m512i at = _mm512_add_epi32(_mm512_set1_epi32(static_cast<int>(first + i)), step);
-    // compressed in a register, then stored whole (a compressing store to memory is slow on Zen 4)
-    _mm512_storeu_si512(below + nb, _mm512_maskz_compress_epi32(lo, at));
-    _mm512_storeu_si512(above + na, _mm512_maskz_compress_epi32(hi, at));
-    nb += static_cast<std::size_t>(__builtin_popcount(lo));
-    na += static_cast<std::size_t>(__builtin_popcount(hi));
-  }
-#endif
-  for (; i < n; ++i) {  // kept where it belongs, branch-free
-    below[nb] = above[na] = first + static_cast<std::uint32_t>(i);
-    nb += v[i] < 1.0f;
-    na += v[i] > 0.0f;
-  }
-  n_below = nb;
-  n_above = na;
-}
-
 /// Appends the lanes of one block selected by `keep` (bit k: lane k) to dst in lane order:
 /// dst[0, popcount(keep)) = src[k] for the set bits k. dst needs block_lanes entries (whole
 /// blocks are stored with AVX-512); returns the count.
@@ -440,7 +406,8 @@ inline std::size_t compress_block(const float* src, unsigned keep, float* dst) n
   return n;
 #endif
 }
-/// compress_block of the positions first + k: dst[0, popcount(keep)) = first + k for the set bits k.
+/// compress_block of the positions first + k: dst[0, popcount(keep)) = first + k for the set bits k
+/// (compressed in a register, then stored whole: a compressing store to memory is slow on Zen 4).
 inline std::size_t compress_positions(std::uint32_t first, unsigned keep, std::uint32_t* dst) noexcept {
 #if defined(__AVX512F__) && defined(__FMA__)
   const __m512i at = _mm512_add_epi32(_mm512_set1_epi32(static_cast<int>(first)),
@@ -455,6 +422,36 @@ inline std::size_t compress_positions(std::uint32_t first, unsigned keep, std::u
   }
   return n;
 #endif
+}
+
+/// Blocks of split_by_unit: its output arrays need this many entries past n (the vector path
+/// stores whole blocks).
+inline constexpr std::size_t split_slack = 16;
+
+/// Splits the positions of v[0, n) by where v lies against [0, 1]: first + i goes to below[]
+/// where v[i] < 1 and to above[] where v[i] > 0 (both for a v in (0, 1); neither for NaN), in
+/// increasing order; n_below, n_above are the counts. below and above need n + split_slack
+/// entries (the AVX-512 path compresses 16 positions at a time and stores whole blocks).
+inline void split_by_unit(const float* v, std::size_t n, std::uint32_t first, std::uint32_t* below,
+                          std::size_t& n_below, std::uint32_t* above, std::size_t& n_above) noexcept {
+  std::size_t i = 0, nb = 0, na = 0;
+#if defined(__AVX512F__) && defined(__FMA__)
+  static_assert(split_slack >= block_lanes);
+  const __m512 one = _mm512_set1_ps(1.0f), zero = _mm512_setzero_ps();
+  for (; i + block_lanes <= n; i += block_lanes) {
+    const __m512 x = _mm512_loadu_ps(v + i);
+    const auto at = first + static_cast<std::uint32_t>(i);
+    nb += compress_positions(at, _mm512_cmp_ps_mask(x, one, _CMP_LT_OQ), below + nb);
+    na += compress_positions(at, _mm512_cmp_ps_mask(x, zero, _CMP_GT_OQ), above + na);
+  }
+#endif
+  for (; i < n; ++i) {  // kept where it belongs, branch-free
+    below[nb] = above[na] = first + static_cast<std::uint32_t>(i);
+    nb += v[i] < 1.0f;
+    na += v[i] > 0.0f;
+  }
+  n_below = nb;
+  n_above = na;
 }
 
 }  // namespace lightslab::detail
