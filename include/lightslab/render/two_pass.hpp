@@ -671,6 +671,24 @@ class TwoPassRenderer {
       !std::same_as<EnvParam, SlabAtlas> && tileable<refr_field> &&
       requires(const refr_field& f) { f.storage().data(); f.storage().strides(); };
 
+  /// blend_pixel's running sums over covered taps, for lanes (F f32xN, M i32xN) or for one
+  /// pixel (F float, M bool): the weighted direction and the heaviest covered tap, the first
+  /// of the largest weights. blend_lanes' two loops (gathered in vectors, lane by lane) share it.
+  template <class F, class M>
+  struct TapSums {
+    F dx{}, dy{}, dz{}, bw{}, bu{}, bv{};
+    M any{};
+    /// One tap of weight cw at coordinates (u, v), direction (x, y, z); counted where covered.
+    void add(M covered, F cw, F u, F v, F x, F y, F z) noexcept {
+      const M better = covered && (!any || cw > bw);
+      bw = better ? cw : bw, bu = better ? u : bu, bv = better ? v : bv;
+      any = any || covered;
+      dx = covered ? detail::madd(cw, x, dx) : dx;
+      dy = covered ? detail::madd(cw, y, dy) : dy;
+      dz = covered ? detail::madd(cw, z, dz) : dz;
+    }
+  };
+
 #if defined(LIGHTSLAB_VECTOR_EXT) && defined(__AVX512F__)
   /// Codes whose 16 lanes of taps blend_corners_gathered reads with AVX-512 gathers: coordinate
   /// pairs with coverage in Half or float, in a storage that keeps a readable sample after its
@@ -707,8 +725,8 @@ class TwoPassRenderer {
     }
     const char* const bytes = reinterpret_cast<const char*>(st.data());
     const f32xN one = detail::splat(1.0f);
-    f32xN cov{}, dx{}, dy{}, dz{}, bw{}, bu{}, bv{};
-    i32xN any{};
+    f32xN cov{};
+    TapSums<f32xN, i32xN> sums;
     for (std::uint32_t corner = 0; corner < 16; ++corner) {
       std::size_t off = 0;
       for (std::size_t d = 0; d < 4; ++d) off += (corner >> d & 1u) ? step[d] : 0;
@@ -747,16 +765,10 @@ class TwoPassRenderer {
       } else {
         detail::decode_lanes(env_param, u, v, x, y, z);
       }
-      // blend_pixel's heaviest covered tap: the first of the largest weights
-      const i32xN better = covered && (!any || cw > bw);
-      bw = better ? cw : bw, bu = better ? uu : bu, bv = better ? vv : bv;
-      any = any || covered;
-      dx = covered ? detail::madd(cw, detail::load(x), dx) : dx;
-      dy = covered ? detail::madd(cw, detail::load(y), dy) : dy;
-      dz = covered ? detail::madd(cw, detail::load(z), dz) : dz;
+      sums.add(covered, cw, uu, vv, detail::load(x), detail::load(y), detail::load(z));
     }
-    detail::store(cov_out, cov), detail::store(dx_out, dx), detail::store(dy_out, dy), detail::store(dz_out, dz);
-    detail::store(bu_out, bu), detail::store(bv_out, bv);
+    detail::store(cov_out, cov), detail::store(dx_out, sums.dx), detail::store(dy_out, sums.dy);
+    detail::store(dz_out, sums.dz), detail::store(bu_out, sums.bu), detail::store(bv_out, sums.bv);
     return true;
   }
 #endif
@@ -787,13 +799,13 @@ class TwoPassRenderer {
     }
     std::size_t step[4];
     for (std::size_t d = 0; d < 4; ++d) step[d] = detail::make_axis(ext[d]).has_next ? st.strides()[d] : 0;
-    alignas(64) float cov[W] = {}, dx[W] = {}, dy[W] = {}, dz[W] = {}, best_w[W] = {}, best_u[W] = {}, best_v[W] = {};
-    bool any[W] = {};
+    alignas(64) float cov[W] = {}, dx[W] = {}, dy[W] = {}, dz[W] = {}, best_u[W] = {}, best_v[W] = {};
     bool gathered = false;
 #if defined(LIGHTSLAB_VECTOR_EXT) && defined(__AVX512F__)
     if constexpr (gathers_coord_taps<code, St>)
       gathered = blend_corners_gathered<code>(st, env_param, base, step, t.f, cov, dx, dy, dz, best_u, best_v);
 #endif
+    TapSums<float, bool> sums[W];
     for (std::uint32_t corner = 0; corner < (gathered ? 0u : 16u); ++corner) {
       std::size_t off = 0;
       for (std::size_t d = 0; d < 4; ++d) off += (corner >> d & 1u) ? step[d] : 0;
@@ -816,18 +828,11 @@ class TwoPassRenderer {
       } else {
         detail::decode_lanes(env_param, u, v, x, y, z);
       }
-      for (std::size_t k = 0; k < W; ++k) {
-        // blend_pixel's heaviest covered tap: the first of the largest weights
-        const bool better = covered[k] && (!any[k] || cw[k] > best_w[k]);
-        best_w[k] = better ? cw[k] : best_w[k];
-        best_u[k] = better ? u[k] : best_u[k];
-        best_v[k] = better ? v[k] : best_v[k];
-        any[k] = any[k] || covered[k];
-        dx[k] = covered[k] ? detail::madd(cw[k], x[k], dx[k]) : dx[k];
-        dy[k] = covered[k] ? detail::madd(cw[k], y[k], dy[k]) : dy[k];
-        dz[k] = covered[k] ? detail::madd(cw[k], z[k], dz[k]) : dz[k];
-      }
+      for (std::size_t k = 0; k < W; ++k) sums[k].add(covered[k], cw[k], u[k], v[k], x[k], y[k], z[k]);
     }
+    if (!gathered)
+      for (std::size_t k = 0; k < W; ++k)
+        dx[k] = sums[k].dx, dy[k] = sums[k].dy, dz[k] = sums[k].dz, best_u[k] = sums[k].bu, best_v[k] = sums[k].bv;
     std::size_t blended = 0;
     for (std::size_t k = 0; k < m; ++k) {
       refr_value& o = out[pix[k]];
