@@ -258,7 +258,7 @@ if(LIGHTSLAB_CHECK_HEADERS AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang"
               "-DEXPECT=pass" "-DSOURCE=tests/warnings/optimized.cpp (-O2 -march=${_isa} -Werror)"
               "-DPASS_WHAT=must compile free of warnings" -P "${PROJECT_SOURCE_DIR}/cmake/scripts/compile_check.cmake")
     set_tests_properties(warnings.optimized_${_isa_id} PROPERTIES
-      LABELS warnings RESOURCE_LOCK lightslab_build_tree TIMEOUT 600)
+      LABELS warnings RESOURCE_LOCK lightslab_build_tree TIMEOUT 600 COST 1000)  # started first: the longest
   endforeach()
 endif()
 

@@ -646,17 +646,28 @@ TEST(LatLong, RemapTexel) {
 }
 
 TEST(LatLong, ConstructorChecksResolution) {
-  EXPECT_THROW(ls::LatLong(0, 4), ls::Error);
-  EXPECT_THROW(ls::LatLong(4, 0), ls::Error);
-  EXPECT_THROW(ls::LatLong((1u << 24) + 1, 4), ls::Error);
-  EXPECT_NO_THROW(ls::LatLong(1, 1));
-  EXPECT_NO_THROW(ls::LatLong(5, 7));  // any ratio
-  try {
-    ls::LatLong(0, 4);
-  } catch (const ls::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("LatLong"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("0 x 4"), std::string::npos) << e.what();
-  }
+  // the four maps whose sides are free share the check; each names itself and the extents
+  const auto check = [](auto make, const char* name) {
+    SCOPED_TRACE(name);
+    EXPECT_THROW(make(0, 4), ls::Error);
+    EXPECT_THROW(make(4, 0), ls::Error);
+    EXPECT_THROW(make((1u << 24) + 1, 4), ls::Error);
+    EXPECT_THROW(make(4, (1u << 24) + 1), ls::Error);
+    EXPECT_NO_THROW(make(1, 1));
+    EXPECT_NO_THROW(make(5, 7));  // any ratio
+    EXPECT_NO_THROW(make(1u << 24, 1));
+    try {
+      make(0, 4);
+      ADD_FAILURE() << "no exception";
+    } catch (const ls::Error& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("lightslab::") + name + ":"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("0 x 4"), std::string::npos) << e.what();
+    }
+  };
+  check([](std::uint32_t w, std::uint32_t h) { return ls::LatLong(w, h); }, "LatLong");
+  check([](std::uint32_t w, std::uint32_t h) { return ls::Octahedral(w, h); }, "Octahedral");
+  check([](std::uint32_t w, std::uint32_t h) { return ls::Parabolic(w, h); }, "Parabolic");
+  check([](std::uint32_t w, std::uint32_t h) { return ls::SphereMap(w, h); }, "SphereMap");
 }
 
 // ============================================================================= SphereMap

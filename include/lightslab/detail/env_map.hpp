@@ -7,15 +7,30 @@
 
 #include <cmath>
 #include <cstdint>
+#include <string>
 #include <type_traits>
 
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
 #include "../concepts/parameterization.hpp"
+#include "../core/error.hpp"
 #include "simd.hpp"
 
 namespace lightslab::detail {
+
+/// Largest width or height of the maps whose sides are free (lat-long, octahedral, parabolic,
+/// sphere map): beyond 2^24 texels float coordinates cannot address a texel.
+inline constexpr std::uint32_t free_map_max_resolution = 1u << 24;
+
+/// Those maps' resolution check. @throws Error naming the map when width or height is 0 or
+/// above free_map_max_resolution.
+inline void check_free_map_resolution(const char* map, std::uint32_t width, std::uint32_t height) {
+  constexpr std::uint32_t max = free_map_max_resolution;
+  if (width < 1 || height < 1 || width > max || height > max)
+    throw Error(std::string("lightslab::") + map + ": resolution must be between 1 and 2^24 texels in each dimension, got " +
+                std::to_string(width) + " x " + std::to_string(height));
+}
 
 /// Clamps to [0, 1]; NaN becomes 0.
 inline float clamp01(float x) noexcept { return x > 0.0f ? (x < 1.0f ? x : 1.0f) : 0.0f; }

@@ -34,14 +34,12 @@
 #include <cstdint>
 #include <cstring>
 #include <numbers>
-#include <string>
 #include <type_traits>
 
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
 #include "../concepts/parameterization.hpp"
-#include "../core/error.hpp"
 #include "../detail/atan2.hpp"
 #include "../detail/env_map.hpp"
 #include "../detail/sincos.hpp"
@@ -57,13 +55,11 @@ class LatLong {
   /// remap_texel continues the texture across its seams (the u seam and the poles).
   static constexpr bool wraps = true;
   /// Largest width or height accepted: beyond 2^24 texels float coordinates cannot address a texel.
-  static constexpr std::uint32_t max_resolution = 1u << 24;
+  static constexpr std::uint32_t max_resolution = detail::free_map_max_resolution;
 
   /// @throws Error when width or height is 0 or above max_resolution.
   LatLong(std::uint32_t width, std::uint32_t height) : w_(width), h_(height) {
-    if (width < 1 || height < 1 || width > max_resolution || height > max_resolution)
-      throw Error("lightslab::LatLong: resolution must be between 1 and 2^24 texels in each dimension, got " +
-                  std::to_string(width) + " x " + std::to_string(height));
+    detail::check_free_map_resolution("LatLong", width, height);
   }
 
   std::uint32_t width() const noexcept { return w_; }
