@@ -129,20 +129,12 @@ struct VectorLanes {
   using F = f32xN;
   using I = i32xN;
   using U = u32xN;
-  template <class T>
-  static T load_as(const void* p) noexcept {
-    T v;
-    std::memcpy(&v, p, sizeof v);
-    return v;
-  }
-  static F ld(const float* p) noexcept { return load_as<F>(p); }
-  static I ld(const std::int32_t* p) noexcept { return load_as<I>(p); }
-  static U ld(const std::uint32_t* p) noexcept { return load_as<U>(p); }
-  template <class T, class V>
-  static void st(T* p, V v) noexcept {
-    static_assert(sizeof(V) == width * sizeof(T));
-    std::memcpy(p, &v, sizeof v);
-  }
+  static F ld(const float* p) noexcept { return load(p); }
+  static I ld(const std::int32_t* p) noexcept { return load(p); }
+  static U ld(const std::uint32_t* p) noexcept { return load(p); }
+  static void st(float* p, F v) noexcept { store(p, v); }
+  static void st(std::int32_t* p, I v) noexcept { store(p, v); }
+  static void st(std::uint32_t* p, U v) noexcept { store(p, v); }
   static F f(float x) noexcept { return F{} + x; }
   static I i(std::int32_t x) noexcept { return I{} + x; }
   static U u(std::uint32_t x) noexcept { return U{} + x; }

@@ -101,8 +101,14 @@ inline i32xN load(const std::int32_t* p) noexcept {
   std::memcpy(&v, p, sizeof v);
   return v;
 }
+inline u32xN load(const std::uint32_t* p) noexcept {
+  u32xN v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
 inline void store(float* p, f32xN v) noexcept { std::memcpy(p, &v, sizeof v); }
 inline void store(std::int32_t* p, i32xN v) noexcept { std::memcpy(p, &v, sizeof v); }
+inline void store(std::uint32_t* p, u32xN v) noexcept { std::memcpy(p, &v, sizeof v); }
 inline f32xN madd(f32xN a, f32xN b, f32xN c) noexcept {
 #if defined(__AVX512F__)
   static_assert(sizeof(f32xN) == sizeof(__m512));
