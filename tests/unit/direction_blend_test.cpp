@@ -9,10 +9,13 @@
 #include <gtest/gtest.h>
 
 #include <span>
+#include <vector>
 
+#include <lightslab/field/illumination.hpp>
 #include <lightslab/field/light_field.hpp>
 #include <lightslab/field/taps.hpp>
 #include <lightslab/param/octahedral.hpp>
+#include <lightslab/param/slab_atlas.hpp>
 #include <lightslab/render/two_pass.hpp>
 
 namespace ls = lightslab;
@@ -95,4 +98,48 @@ TEST(DirectionBlend, CancellingDirectionsTakeTheFirstOfTheHeaviestTaps) {
   EXPECT_EQ(b.pixels[0], want);
   // Blending the codes instead reads the map at (0.25, 0.25), a direction on the equator.
   EXPECT_EQ(c.pixels[0], at({0.25f, 0.25f}));
+}
+
+TEST(DirectionBlend, CancellingRaysOfAnAtlasTakeTheFirstOfTheHeaviestTaps) {
+  // The same for Ray4 codes in a SlabAtlas, whose blend is in ray space: codes in the fallback
+  // band (K = 1 slab: s' = 0.75, t = 0.5) hold octahedral directions, +Z at u index 1 and -Z at
+  // u index 2; the four tied taps' directions sum to zero, so the pixel takes the first
+  // heaviest tap's code, and pass 2 reads the fallback map along +Z.
+  using RayField = ls::LightField<ls::Covered<ls::Ray4<float>>, ls::TwoPlane, ls::Cpu<>>;
+  using Slab = ls::LightField<ls::Rgb<float>, ls::TwoPlane>;
+  using Map = ls::LightField<ls::Rgb<float>, ls::Octahedral>;
+  using Illum = ls::Illumination<ls::Rgb<float>, Map>;
+  const Field coords = make_field();
+  RayField field(coords.param());
+  const glm::vec4 up(0.5f, 0.5f, 0.75f, 0.5f), down(0.0f, 0.0f, 0.75f, 0.5f);
+  for (std::uint32_t l = 0; l < 3; ++l)
+    for (std::uint32_t k = 0; k < 3; ++k)
+      for (std::uint32_t j = 0; j < 3; ++j)
+        for (std::uint32_t i = 0; i < 3; ++i) {
+          const glm::vec4 c = i == 2 ? down : up;
+          ls::Covered<ls::Ray4<float>> s;
+          s.value = {c.x, c.y, c.z, c.w};
+          s.coverage = 1.0f;
+          field.set({i, j, k, l}, s);
+        }
+  std::vector<Slab> slabs;
+  slabs.emplace_back(ls::TwoPlane(ls::PlaneRect{.z = 3.0f}, ls::PlaneRect{.z = 4.0f}));
+  slabs.back().fill([](const ls::Ray&) { return glm::vec3(0.0f, 0.0f, 1.0f); });
+  Map map(ls::Octahedral(32, 32));
+  map.fill([](const glm::vec3& d) { return glm::vec3(0.5f + 0.5f * d.z, 0.5f - 0.5f * d.z, 0.25f); });
+  const Illum illum(std::move(slabs), map);
+  const ls::SlabAtlas& atlas = illum.atlas();
+  ASSERT_EQ(atlas.decode(up).direction, glm::vec3(0.0f, 0.0f, 1.0f));
+  ASSERT_EQ(atlas.decode(down).direction, glm::vec3(0.0f, 0.0f, -1.0f));
+  const glm::vec3 want = illum.at_coord(up);  // the map along +Z
+  ASSERT_GT(want.x, 0.9f);
+  ASSERT_LT(want.y, 0.1f);
+
+  const ls::PinholeCamera cam({0.5f, 0.0f, 5.0f}, {0.5f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f}, 30.0f, 1, 1);
+  ASSERT_EQ(field.param().to_grid(field.param().encode(cam.ray(0, 0)).coord), glm::vec4(1.5f, 1.0f, 1.5f, 1.0f));
+  ls::TwoPassRenderer<RayField, Refl, Illum, ls::blend::Directions> blended(field, nullptr, illum);
+  const ls::RenderedFrame a = blended.render(cam);
+  EXPECT_EQ(a.direction_blended, 1u);
+  EXPECT_EQ(a.coverage[0], 1.0f);
+  EXPECT_EQ(a.pixels[0], want);
 }
