@@ -37,6 +37,7 @@
 #include "gl_support.hpp"
 #include "near_field.hpp"
 #include "ray4_scene.hpp"
+#include "tied_taps.hpp"
 
 namespace ls = lightslab;
 using ls::test::compare_frames;
@@ -543,6 +544,54 @@ TEST(GlRenderer, ADispersiveObjectRendersEachChannelThroughItsOwnFieldAsTheCpuDo
     }
   }
   EXPECT_THROW((ls::gl::TwoPassRenderer<PD, Refl, Env>(*ctx, PD{}, nullptr, env)), ls::Error);
+}
+
+TEST(GlRenderer, CancellingDirectionsTakeTheFirstOfTheHeaviestTapsAsOnTheCpu) {
+  // The CPU's tie-break (tests/unit/direction_blend_test.cpp) in the shaders: a hand-built field
+  // whose tied heaviest taps point to +Z and -Z; their blend has no direction, and the pixel
+  // takes the first heaviest tap, +Z. Coordinate codes (Directions and Detect) and atlas Ray4
+  // codes. The test needs the rasterized pixel to meet the grid where the taps tie, as the
+  // CPU's ray does; a GPU whose pass 1 rounds that position differently would break the tie
+  // and fail it.
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  const ls::PinholeCamera cam = ls::test::tied_camera();
+  using CF = ls::test::TiedCoordField;
+  using CRefl = ls::LightField<ls::Covered<ls::Reflection<float>>, ls::TwoPlane>;
+  const CF coords = ls::test::tied_coordinate_field();
+  ls::EnvironmentMap<ls::Octahedral> env(ls::Octahedral(32, 32));
+  env.fill([](const glm::vec3& d) { return glm::vec3(0.5f + 0.5f * d.z, 0.5f - 0.5f * d.z, 0.25f); });
+  ls::TwoPassRenderer<CF, CRefl, ls::EnvironmentMap<ls::Octahedral>, ls::blend::Directions> cpu(coords, nullptr, env);
+  const ls::RenderedFrame want = cpu.render(cam);
+  ASSERT_GT(want.pixels[0].x, 0.9f);  // +Z's colour
+  const auto run = [&](auto blend, const char* name) {
+    SCOPED_TRACE(name);
+    ls::gl::TwoPassRenderer<CF, CRefl, ls::EnvironmentMap<ls::Octahedral>, decltype(blend)> gpu(*ctx, coords, nullptr, env, blend);
+    const ls::RenderedFrame got = gpu.render(cam);
+    EXPECT_NEAR(got.coverage[0], 1.0f, 1e-6f);
+    EXPECT_LT(glm::length(got.pixels[0] - want.pixels[0]), 1e-5f)
+        << got.pixels[0].x << " " << got.pixels[0].y << " " << got.pixels[0].z << " (+Z: " << want.pixels[0].x << " "
+        << want.pixels[0].y << " " << want.pixels[0].z << ")";
+  };
+  run(ls::blend::Directions{}, "coordinate codes, blend::Directions");
+  run(ls::blend::Detect{.max_spread = 1e-30f}, "coordinate codes, blend::Detect");
+
+  using RF = ls::test::TiedRayField;
+  using Slab = ls::LightField<ls::Rgb<float>, ls::TwoPlane>;
+  using Map = ls::LightField<ls::Rgb<float>, ls::Octahedral>;
+  using Illum = ls::Illumination<ls::Rgb<float>, Map>;
+  const RF rays = ls::test::tied_ray_field();
+  std::vector<Slab> slabs;
+  slabs.emplace_back(ls::TwoPlane(ls::PlaneRect{.z = 3.0f}, ls::PlaneRect{.z = 4.0f}));
+  slabs.back().fill([](const ls::Ray&) { return glm::vec3(0.0f, 0.0f, 1.0f); });
+  Map map(ls::Octahedral(32, 32));
+  map.fill([](const glm::vec3& d) { return glm::vec3(0.5f + 0.5f * d.z, 0.5f - 0.5f * d.z, 0.25f); });
+  const Illum illum(std::move(slabs), map);
+  ls::TwoPassRenderer<RF, CRefl, Illum, ls::blend::Directions> cpu4(rays, nullptr, illum);
+  ls::gl::TwoPassRenderer<RF, CRefl, Illum, ls::blend::Directions> gpu4(*ctx, rays, nullptr, illum);
+  const ls::RenderedFrame w4 = cpu4.render(cam), g4 = gpu4.render(cam);
+  ASSERT_GT(w4.pixels[0].x, 0.9f);
+  EXPECT_LT(glm::length(g4.pixels[0] - w4.pixels[0]), 1e-5f)
+      << "atlas Ray4 codes: " << g4.pixels[0].x << " " << g4.pixels[0].y << " " << g4.pixels[0].z;
 }
 
 TEST(GlRenderer, Ray4CodesLookUpAnIlluminationLightFieldAsTheCpuDoes) {

@@ -18,36 +18,21 @@
 #include <lightslab/param/slab_atlas.hpp>
 #include <lightslab/render/two_pass.hpp>
 
+#include "support/tied_taps.hpp"
+
 namespace ls = lightslab;
 
 namespace {
 
 using Code = ls::Covered<ls::TexCoord2<float>>;
-using Field = ls::LightField<Code, ls::TwoPlane, ls::Cpu<>>;
+using Field = ls::test::TiedCoordField;
 using Refl = ls::LightField<ls::Covered<ls::Reflection<float>>, ls::TwoPlane, ls::Cpu<>>;
 using Env = ls::EnvironmentMap<ls::Octahedral>;
-
-/// Three samples a dimension over [-1, 1]^2 on both planes: positions -1, 0, 1.
-Field make_field() {
-  const ls::PlaneRect st{.z = 1.0f, .min = glm::vec2(-1.0f), .max = glm::vec2(1.0f), .resolution = glm::uvec2(3u)};
-  const ls::PlaneRect uv{.z = -1.0f, .min = glm::vec2(-1.0f), .max = glm::vec2(1.0f), .resolution = glm::uvec2(3u)};
-  Field f(ls::TwoPlane(st, uv));
-  for (std::uint32_t l = 0; l < 3; ++l)
-    for (std::uint32_t k = 0; k < 3; ++k)
-      for (std::uint32_t j = 0; j < 3; ++j)
-        for (std::uint32_t i = 0; i < 3; ++i) {
-          Code c;
-          c.value = i == 2 ? ls::TexCoord2<float>{0.0f, 0.0f} : ls::TexCoord2<float>{0.5f, 0.5f};
-          c.coverage = 1.0f;
-          f.set({i, j, k, l}, c);
-        }
-  return f;
-}
 
 }  // namespace
 
 TEST(DirectionBlend, CancellingDirectionsTakeTheFirstOfTheHeaviestTaps) {
-  const Field field = make_field();
+  const Field field = ls::test::tied_coordinate_field();
   const ls::Octahedral param(32, 32);
   ASSERT_EQ(param.decode({0.5f, 0.5f}), glm::vec3(0.0f, 0.0f, 1.0f));
   ASSERT_EQ(param.decode({0.0f, 0.0f}), glm::vec3(0.0f, 0.0f, -1.0f));
@@ -55,7 +40,7 @@ TEST(DirectionBlend, CancellingDirectionsTakeTheFirstOfTheHeaviestTaps) {
   env.fill([](const glm::vec3& d) { return glm::vec3(0.5f + 0.5f * d.z, 0.5f - 0.5f * d.z, 0.25f); });
 
   // One pixel: its ray is the camera's forward direction, (0, 0, -1), from x = 0.5.
-  const ls::PinholeCamera cam({0.5f, 0.0f, 5.0f}, {0.5f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f}, 30.0f, 1, 1);
+  const ls::PinholeCamera cam = ls::test::tied_camera();
   const ls::Ray ray = cam.ray(0, 0);
   ASSERT_EQ(ray.direction, glm::vec3(0.0f, 0.0f, -1.0f));
   const ls::Encoded<4> e = field.param().encode(ray);
@@ -105,23 +90,12 @@ TEST(DirectionBlend, CancellingRaysOfAnAtlasTakeTheFirstOfTheHeaviestTaps) {
   // band (K = 1 slab: s' = 0.75, t = 0.5) hold octahedral directions, +Z at u index 1 and -Z at
   // u index 2; the four tied taps' directions sum to zero, so the pixel takes the first
   // heaviest tap's code, and pass 2 reads the fallback map along +Z.
-  using RayField = ls::LightField<ls::Covered<ls::Ray4<float>>, ls::TwoPlane, ls::Cpu<>>;
+  using RayField = ls::test::TiedRayField;
   using Slab = ls::LightField<ls::Rgb<float>, ls::TwoPlane>;
   using Map = ls::LightField<ls::Rgb<float>, ls::Octahedral>;
   using Illum = ls::Illumination<ls::Rgb<float>, Map>;
-  const Field coords = make_field();
-  RayField field(coords.param());
-  const glm::vec4 up(0.5f, 0.5f, 0.75f, 0.5f), down(0.0f, 0.0f, 0.75f, 0.5f);
-  for (std::uint32_t l = 0; l < 3; ++l)
-    for (std::uint32_t k = 0; k < 3; ++k)
-      for (std::uint32_t j = 0; j < 3; ++j)
-        for (std::uint32_t i = 0; i < 3; ++i) {
-          const glm::vec4 c = i == 2 ? down : up;
-          ls::Covered<ls::Ray4<float>> s;
-          s.value = {c.x, c.y, c.z, c.w};
-          s.coverage = 1.0f;
-          field.set({i, j, k, l}, s);
-        }
+  const RayField field = ls::test::tied_ray_field();
+  const glm::vec4 up = ls::test::tied_up, down = ls::test::tied_down;
   std::vector<Slab> slabs;
   slabs.emplace_back(ls::TwoPlane(ls::PlaneRect{.z = 3.0f}, ls::PlaneRect{.z = 4.0f}));
   slabs.back().fill([](const ls::Ray&) { return glm::vec3(0.0f, 0.0f, 1.0f); });
@@ -135,7 +109,7 @@ TEST(DirectionBlend, CancellingRaysOfAnAtlasTakeTheFirstOfTheHeaviestTaps) {
   ASSERT_GT(want.x, 0.9f);
   ASSERT_LT(want.y, 0.1f);
 
-  const ls::PinholeCamera cam({0.5f, 0.0f, 5.0f}, {0.5f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f}, 30.0f, 1, 1);
+  const ls::PinholeCamera cam = ls::test::tied_camera();
   ASSERT_EQ(field.param().to_grid(field.param().encode(cam.ray(0, 0)).coord), glm::vec4(1.5f, 1.0f, 1.5f, 1.0f));
   ls::TwoPassRenderer<RayField, Refl, Illum, ls::blend::Directions> blended(field, nullptr, illum);
   const ls::RenderedFrame a = blended.render(cam);
