@@ -558,8 +558,7 @@ TEST(GlRenderer, CancellingDirectionsTakeTheFirstOfTheHeaviestTapsAsOnTheCpu) {
   using CF = ls::test::TiedCoordField;
   using CRefl = ls::LightField<ls::Covered<ls::Reflection<float>>, ls::TwoPlane>;
   const CF coords = ls::test::tied_coordinate_field();
-  ls::EnvironmentMap<ls::Octahedral> env(ls::Octahedral(32, 32));
-  env.fill([](const glm::vec3& d) { return glm::vec3(0.5f + 0.5f * d.z, 0.5f - 0.5f * d.z, 0.25f); });
+  const ls::EnvironmentMap<ls::Octahedral> env = ls::test::tied_environment();
   ls::TwoPassRenderer<CF, CRefl, ls::EnvironmentMap<ls::Octahedral>, ls::blend::Directions> cpu(coords, nullptr, env);
   const ls::RenderedFrame want = cpu.render(cam);
   ASSERT_GT(want.pixels[0].x, 0.9f);  // +Z's colour
@@ -576,16 +575,9 @@ TEST(GlRenderer, CancellingDirectionsTakeTheFirstOfTheHeaviestTapsAsOnTheCpu) {
   run(ls::blend::Detect{.max_spread = 1e-30f}, "coordinate codes, blend::Detect");
 
   using RF = ls::test::TiedRayField;
-  using Slab = ls::LightField<ls::Rgb<float>, ls::TwoPlane>;
-  using Map = ls::LightField<ls::Rgb<float>, ls::Octahedral>;
-  using Illum = ls::Illumination<ls::Rgb<float>, Map>;
+  using Illum = ls::test::TiedIllumination;
   const RF rays = ls::test::tied_ray_field();
-  std::vector<Slab> slabs;
-  slabs.emplace_back(ls::TwoPlane(ls::PlaneRect{.z = 3.0f}, ls::PlaneRect{.z = 4.0f}));
-  slabs.back().fill([](const ls::Ray&) { return glm::vec3(0.0f, 0.0f, 1.0f); });
-  Map map(ls::Octahedral(32, 32));
-  map.fill([](const glm::vec3& d) { return glm::vec3(0.5f + 0.5f * d.z, 0.5f - 0.5f * d.z, 0.25f); });
-  const Illum illum(std::move(slabs), map);
+  const Illum illum = ls::test::tied_illumination();
   ls::TwoPassRenderer<RF, CRefl, Illum, ls::blend::Directions> cpu4(rays, nullptr, illum);
   ls::gl::TwoPassRenderer<RF, CRefl, Illum, ls::blend::Directions> gpu4(*ctx, rays, nullptr, illum);
   const ls::RenderedFrame w4 = cpu4.render(cam), g4 = gpu4.render(cam);

@@ -36,8 +36,8 @@ TEST(DirectionBlend, CancellingDirectionsTakeTheFirstOfTheHeaviestTaps) {
   const ls::Octahedral param(32, 32);
   ASSERT_EQ(param.decode({0.5f, 0.5f}), glm::vec3(0.0f, 0.0f, 1.0f));
   ASSERT_EQ(param.decode({0.0f, 0.0f}), glm::vec3(0.0f, 0.0f, -1.0f));
-  Env env(param);
-  env.fill([](const glm::vec3& d) { return glm::vec3(0.5f + 0.5f * d.z, 0.5f - 0.5f * d.z, 0.25f); });
+  const Env env = ls::test::tied_environment();
+  ASSERT_EQ(env.param(), param);
 
   // One pixel: its ray is the camera's forward direction, (0, 0, -1), from x = 0.5.
   const ls::PinholeCamera cam = ls::test::tied_camera();
@@ -91,17 +91,10 @@ TEST(DirectionBlend, CancellingRaysOfAnAtlasTakeTheFirstOfTheHeaviestTaps) {
   // u index 2; the four tied taps' directions sum to zero, so the pixel takes the first
   // heaviest tap's code, and pass 2 reads the fallback map along +Z.
   using RayField = ls::test::TiedRayField;
-  using Slab = ls::LightField<ls::Rgb<float>, ls::TwoPlane>;
-  using Map = ls::LightField<ls::Rgb<float>, ls::Octahedral>;
-  using Illum = ls::Illumination<ls::Rgb<float>, Map>;
+  using Illum = ls::test::TiedIllumination;
   const RayField field = ls::test::tied_ray_field();
   const glm::vec4 up = ls::test::tied_up, down = ls::test::tied_down;
-  std::vector<Slab> slabs;
-  slabs.emplace_back(ls::TwoPlane(ls::PlaneRect{.z = 3.0f}, ls::PlaneRect{.z = 4.0f}));
-  slabs.back().fill([](const ls::Ray&) { return glm::vec3(0.0f, 0.0f, 1.0f); });
-  Map map(ls::Octahedral(32, 32));
-  map.fill([](const glm::vec3& d) { return glm::vec3(0.5f + 0.5f * d.z, 0.5f - 0.5f * d.z, 0.25f); });
-  const Illum illum(std::move(slabs), map);
+  const Illum illum = ls::test::tied_illumination();
   const ls::SlabAtlas& atlas = illum.atlas();
   ASSERT_EQ(atlas.decode(up).direction, glm::vec3(0.0f, 0.0f, 1.0f));
   ASSERT_EQ(atlas.decode(down).direction, glm::vec3(0.0f, 0.0f, -1.0f));
