@@ -20,6 +20,7 @@
 #include <lightslab/backend/seam.hpp>
 #include <lightslab/backend/vq.hpp>
 #include <lightslab/core/camera.hpp>
+#include <lightslab/detail/env_map.hpp>
 #include <lightslab/detail/simd.hpp>
 #include <lightslab/param/cube_map.hpp>
 #include <lightslab/param/dual_paraboloid.hpp>
@@ -94,8 +95,9 @@ inline std::vector<glm::vec3> edge_directions(Rng& rng, std::size_t count) {
   return d;
 }
 
-/// P::encode_grid_block against to_grid(encode(d)) per direction, for each map in `maps`:
-/// coordinates and status, bit for bit, in blocks of lightslab::detail::block_lanes.
+/// P::encode_grid_block against to_grid(encode(d)) and detail::encode_block against encode(d)
+/// per direction, for each map in `maps`: coordinates and status, bit for bit, in blocks of
+/// lightslab::detail::block_lanes.
 template <class P>
 inline void expect_env_block_matches_encode(std::initializer_list<P> maps, std::size_t random_count, const char* seed) {
   Rng rng(seed);
@@ -110,6 +112,11 @@ inline void expect_env_block_matches_encode(std::initializer_list<P> maps, std::
       float g[2][W];
       QueryStatus st[W];
       p.encode_grid_block(dirs.data() + i, g, st);
+      // and detail::encode_block, the same lanes without to_grid (the direction blend's encode)
+      float x[W], y[W], z[W], u[W], v[W];
+      QueryStatus cst[W];
+      for (std::size_t k = 0; k < W; ++k) x[k] = dirs[i + k].x, y[k] = dirs[i + k].y, z[k] = dirs[i + k].z;
+      lightslab::detail::encode_block(p, x, y, z, u, v, cst);
       for (std::size_t k = 0; k < W; ++k) {
         const glm::vec3& d = dirs[i + k];
         const Encoded<2> e = p.encode(d);
@@ -118,6 +125,10 @@ inline void expect_env_block_matches_encode(std::initializer_list<P> maps, std::
         ASSERT_TRUE(same_bits(g[0][k], want.x) && same_bits(g[1][k], want.y))
             << "direction " << d.x << ", " << d.y << ", " << d.z << ": block " << g[0][k] << ", " << g[1][k]
             << ", encode " << want.x << ", " << want.y;
+        ASSERT_EQ(cst[k], e.status) << "encode_block, direction " << d.x << ", " << d.y << ", " << d.z;
+        ASSERT_TRUE(same_bits(u[k], e.coord.x) && same_bits(v[k], e.coord.y))
+            << "direction " << d.x << ", " << d.y << ", " << d.z << ": encode_block " << u[k] << ", " << v[k]
+            << ", encode " << e.coord.x << ", " << e.coord.y;
         ++compared;
       }
     }

@@ -6,6 +6,8 @@
 #pragma once
 
 #include <cmath>
+#include <concepts>
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <type_traits>
@@ -73,12 +75,11 @@ inline void store_texel_grid(f32xN u, f32xN v, std::uint32_t w, std::uint32_t h,
   store(g[1], madd(v, splat(static_cast<float>(h)), splat(-0.5f)));
 }
 
-/// Query statuses of block_lanes lanes, one byte each: `if_ok` (QueryStatus::ok unless given)
-/// where ok, QueryStatus::invalid elsewhere.
+/// Query statuses of block_lanes lanes (QueryStatus values in int32 lanes): `if_ok`
+/// (QueryStatus::ok unless given) where ok, QueryStatus::invalid elsewhere.
 inline i32xN status_lanes(QueryStatus s) noexcept { return i32xN{} + static_cast<std::int32_t>(s); }
-inline void store_status(QueryStatus* status, i32xN ok, i32xN if_ok = status_lanes(QueryStatus::ok)) noexcept {
-  static_assert(sizeof(QueryStatus) == 1);
-  store_bytes(status, ok ? if_ok : status_lanes(QueryStatus::invalid));
+inline i32xN status_where(i32xN ok, i32xN if_ok = status_lanes(QueryStatus::ok)) noexcept {
+  return ok ? if_ok : status_lanes(QueryStatus::invalid);
 }
 
 /// The paraboloid maps' decode, lane-wise: the point p (px, py) pulled onto the unit disk where
@@ -95,14 +96,6 @@ inline void paraboloid_disk(f32xN& px, f32xN& py, f32xN& s, f32xN& k) noexcept {
   k = one / (one + s);
 }
 
-/// The directions q[0 .. block_lanes) in structure-of-arrays form, made unit by unit_direction:
-/// returns its lanes that are valid.
-inline i32xN load_unit_directions(const glm::vec3* q, f32xN& nx, f32xN& ny, f32xN& nz) noexcept {
-  static_assert(sizeof(glm::vec3) == 3 * sizeof(float) && std::is_trivially_copyable_v<glm::vec3>);
-  f32xN in[3];
-  load_soa<3>(q, in);
-  return unit_direction(in[0], in[1], in[2], nx, ny, nz);
-}
 #endif
 
 /// What an environment map's decode_block gives, one lane at a time (its form without vector
@@ -126,6 +119,57 @@ inline void encode_grid_lanes(const P& p, const glm::vec3* q, float (&g)[2][bloc
     const glm::vec2 gi = p.to_grid(e.coord);
     g[0][i] = gi.x;
     g[1][i] = gi.y;
+    status[i] = e.status;
+  }
+}
+
+#if defined(LIGHTSLAB_VECTOR_EXT)
+/// A map with the lanes form of its encode: p.encode_lanes(x, y, z, u, v) gives encode's
+/// coordinates and (as its result) statuses of block_lanes directions at once, bit for bit.
+template <class P>
+concept EncodesLanes = requires(const P& p, f32xN x, f32xN& u) {
+  { p.encode_lanes(x, x, x, u, u) } -> std::same_as<i32xN>;
+};
+#endif
+
+/// An environment map's encode_grid_block: encode and to_grid of the block_lanes directions q,
+/// through p.encode_lanes where the build has vector lanes: g[k][i] =
+/// p.to_grid(p.encode(q[i]).coord)[k], status[i] = p.encode(q[i]).status, bit for bit.
+template <class P>
+inline void encode_grid_block(const P& p, const glm::vec3* q, float (&g)[2][block_lanes], QueryStatus* status) noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+  static_assert(EncodesLanes<P>);
+  static_assert(sizeof(glm::vec3) == 3 * sizeof(float) && std::is_trivially_copyable_v<glm::vec3>);
+  f32xN in[3], u, v;
+  load_soa<3>(q, in);
+  const i32xN st = p.encode_lanes(in[0], in[1], in[2], u, v);
+  store_texel_grid(u, v, p.extents()[0], p.extents()[1], g);
+  static_assert(sizeof(QueryStatus) == 1);
+  store_bytes(status, st);
+#else
+  encode_grid_lanes(p, q, g, status);
+#endif
+}
+
+/// encode of the block_lanes directions (x, y, z)[i] in structure-of-arrays form: (u, v)[i] =
+/// p.encode(d).coord, status[i] its status, bit for bit; in vector lanes where p has them.
+template <class P>
+inline void encode_block(const P& p, const float* x, const float* y, const float* z, float* u, float* v,
+                         QueryStatus* status) noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+  if constexpr (EncodesLanes<P>) {
+    f32xN uu, vv;
+    const i32xN st = p.encode_lanes(load(x), load(y), load(z), uu, vv);
+    store(u, uu);
+    store(v, vv);
+    store_bytes(status, st);
+    return;
+  }
+#endif
+  for (std::size_t i = 0; i < block_lanes; ++i) {
+    const Encoded<2> e = p.encode(glm::vec3(x[i], y[i], z[i]));
+    u[i] = e.coord.x;
+    v[i] = e.coord.y;
     status[i] = e.status;
   }
 }

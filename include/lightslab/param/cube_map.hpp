@@ -179,17 +179,17 @@ class CubeMap {
     return e;
   }
 
-  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
-  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
-  /// encode(q[i]).status, bit for bit (the same operations lane by lane; the rare lane whose u
-  /// must be stepped back onto its face goes through encode itself).
-  /// @pre q points at detail::block_lanes directions
-  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
 #if defined(LIGHTSLAB_VECTOR_EXT)
+  /// encode of detail::block_lanes directions (dx, dy, dz) at once, lane for lane the same bits
+  /// (the same operations; the rare lane whose u must be stepped back onto its face goes
+  /// through encode itself): (u, v) = encode(d).coord (0 where invalid); returns the lanes'
+  /// statuses. The kernel of encode_grid_block and detail::encode_block.
+  detail::i32xN encode_lanes(detail::f32xN dx, detail::f32xN dy, detail::f32xN dz, detail::f32xN& u,
+                             detail::f32xN& v) const noexcept {
     using detail::f32xN;
     using detail::i32xN;
     f32xN x, y, z;
-    const i32xN ok = detail::load_unit_directions(q, x, y, z);
+    const i32xN ok = detail::unit_direction(dx, dy, dz, x, y, z);
     const f32xN ax = detail::abs_of(x), ay = detail::abs_of(y), az = detail::abs_of(z);
     // the major axis as encode picks it (ties to X, then Y), and the table's (sc, tc) on its face
     const i32xN on_x = (ax >= ay) & (ax >= az), on_y = ~on_x & (ay >= az);
@@ -204,23 +204,29 @@ class CubeMap {
     const f32xN mm = ok ? ma : one;
     const f32xN s = detail::clamp0(detail::madd(half, sc_num / mm, half), one);
     const f32xN t = detail::clamp0(detail::madd(half, tc_num / mm, half), one);
-    const f32xN u = (detail::to_float(face) + s) / 6.0f;
+    const f32xN cu = (detail::to_float(face) + s) / 6.0f;
     // face_of(u) (u >= 0 here, so truncation is floor)
-    const i32xN fu = detail::min(detail::to_int(detail::clamp0(u, one) * 6.0f), i32xN{} + 5);
-    const f32xN cu = ok ? u : zero, cv = ok ? t : zero;
-    detail::store_texel_grid(cu, cv, w_, n_, g);
-    detail::store_status(status, ok);
+    const i32xN fu = detail::min(detail::to_int(detail::clamp0(cu, one) * 6.0f), i32xN{} + 5);
+    u = ok ? cu : zero;
+    v = ok ? t : zero;
     if (const unsigned off = detail::mask_bits(ok & (fu != face))) {
       for (std::size_t k = 0; k < detail::block_lanes; ++k) {
         if (!(off >> k & 1u)) continue;
-        const glm::vec2 gk = to_grid(encode(q[k]).coord);
-        g[0][k] = gk.x;
-        g[1][k] = gk.y;
+        const glm::vec2 ck = encode(glm::vec3(dx[k], dy[k], dz[k])).coord;
+        u[k] = ck.x;
+        v[k] = ck.y;
       }
     }
-#else
-    detail::encode_grid_lanes(*this, q, g, status);
+    return detail::status_where(ok);
+  }
 #endif
+
+  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
+  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
+  /// encode(q[i]).status, bit for bit.
+  /// @pre q points at detail::block_lanes directions
+  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
+    detail::encode_grid_block(*this, q, g, status);
   }
 
   /// The unit direction at c: the point (sc, tc) of face floor(6 u) (see the file comment).

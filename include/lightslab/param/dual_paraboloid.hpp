@@ -89,30 +89,37 @@ class DualParaboloid {
     return e;
   }
 
-  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
-  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
-  /// encode(q[i]).status, bit for bit (the same operations, lane by lane).
-  /// @pre q points at detail::block_lanes directions
-  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
 #if defined(LIGHTSLAB_VECTOR_EXT)
+  /// encode of detail::block_lanes directions (dx, dy, dz) at once, lane for lane the same bits
+  /// (the same operations): (u, v) = encode(d).coord (0 where invalid); returns the lanes'
+  /// statuses. The kernel of encode_grid_block and detail::encode_block.
+  detail::i32xN encode_lanes(detail::f32xN dx, detail::f32xN dy, detail::f32xN dz, detail::f32xN& u,
+                             detail::f32xN& v) const noexcept {
     using detail::f32xN;
     using detail::i32xN;
     f32xN x, y, z;
-    const i32xN ok = detail::load_unit_directions(q, x, y, z);
+    const i32xN ok = detail::unit_direction(dx, dy, dz, x, y, z);
     const f32xN one = detail::splat(1.0f), zero{};
     const i32xN front = z >= 0.0f;
     const f32xN den = front ? one + z : one - z;
     const f32xN px = (front ? x : -x) / den, py = y / den;
-    // clamp(x, lo, hi) = x > lo ? (x < hi ? x : hi) : lo, lane-wise
-    const auto clamp = [](f32xN v, f32xN lo, f32xN hi) { return v > lo ? (v < hi ? v : hi) : lo; };
+    // clamp(c, lo, hi) = c > lo ? (c < hi ? c : hi) : lo, lane-wise
+    const auto clamp = [](f32xN c, f32xN lo, f32xN hi) { return c > lo ? (c < hi ? c : hi) : lo; };
     const f32xN uf = clamp(detail::madd(detail::splat(0.25f), px, detail::splat(0.25f)), zero, detail::splat(front_max_u));
     const f32xN ub = clamp(detail::madd(detail::splat(0.25f), px, detail::splat(0.75f)), detail::splat(0.5f), one);
-    const f32xN v = clamp(detail::madd(detail::splat(-0.5f), py, detail::splat(0.5f)), zero, one);
-    detail::store_texel_grid(ok ? (front ? uf : ub) : zero, ok ? v : zero, w_, h_, g);
-    detail::store_status(status, ok);
-#else
-    detail::encode_grid_lanes(*this, q, g, status);
+    const f32xN cv = clamp(detail::madd(detail::splat(-0.5f), py, detail::splat(0.5f)), zero, one);
+    u = ok ? (front ? uf : ub) : zero;
+    v = ok ? cv : zero;
+    return detail::status_where(ok);
+  }
 #endif
+
+  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
+  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
+  /// encode(q[i]).status, bit for bit.
+  /// @pre q points at detail::block_lanes directions
+  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
+    detail::encode_grid_block(*this, q, g, status);
   }
 
   /// The unit direction at c (see the file comment); a point outside its half's disk is first

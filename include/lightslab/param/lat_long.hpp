@@ -98,18 +98,14 @@ class LatLong {
     return e;
   }
 
-  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
-  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
-  /// encode(q[i]).status, bit for bit (the same operations lane by lane, detail/atan2.hpp).
-  /// @pre q points at detail::block_lanes directions
-  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
 #if defined(LIGHTSLAB_VECTOR_EXT)
+  /// encode of detail::block_lanes directions (dx, dy, dz) at once, lane for lane the same bits
+  /// (the same operations, detail/atan2.hpp): (u, v) = encode(d).coord (0 where invalid); returns
+  /// the lanes' statuses. The kernel of encode_grid_block and detail::encode_block.
+  detail::i32xN encode_lanes(detail::f32xN dx, detail::f32xN dy, detail::f32xN dz, detail::f32xN& u,
+                             detail::f32xN& v) const noexcept {
     constexpr std::size_t W = detail::block_lanes;
     using detail::f32xN;
-    static_assert(sizeof(glm::vec3) == 3 * sizeof(float) && std::is_trivially_copyable_v<glm::vec3>);
-    f32xN in[3];
-    detail::load_soa<3>(q, in);
-    const f32xN dx = in[0], dy = in[1], dz = in[2];
     const f32xN ax = detail::abs_of(dx), ay = detail::abs_of(dy), az = detail::abs_of(dz);
     const auto finite = (ax <= 3.402823466e+38f) & (ay <= 3.402823466e+38f) & (az <= 3.402823466e+38f);
     const f32xN mxy = ax > ay ? ax : ay;
@@ -128,14 +124,20 @@ class LatLong {
     const f32xN phi = detail::atan2_poly(x, -z);
     const f32xN theta = detail::atan2_poly(detail::sqrt_of(detail::madd(x, x, z * z)), y);
     const f32xN one = detail::splat(1.0f);
-    const f32xN u = detail::clamp0(detail::madd(phi, detail::splat(inv_two_pi), detail::splat(0.5f)), one);
-    const f32xN v = detail::clamp0(theta * inv_pi, one);
-    const f32xN cu = ok ? u : f32xN{}, cv = ok ? v : f32xN{};
-    detail::store_texel_grid(cu, cv, w_, h_, g);
-    detail::store_status(status, ok);
-#else
-    detail::encode_grid_lanes(*this, q, g, status);
+    const f32xN cu = detail::clamp0(detail::madd(phi, detail::splat(inv_two_pi), detail::splat(0.5f)), one);
+    const f32xN cv = detail::clamp0(theta * inv_pi, one);
+    u = ok ? cu : f32xN{};
+    v = ok ? cv : f32xN{};
+    return detail::status_where(ok);
+  }
 #endif
+
+  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
+  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
+  /// encode(q[i]).status, bit for bit.
+  /// @pre q points at detail::block_lanes directions
+  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
+    detail::encode_grid_block(*this, q, g, status);
   }
 
   /// The power of two 2^-(e + 1) that brings a normal m = 1.x 2^e into [1/2, 1) (exactly 1 for

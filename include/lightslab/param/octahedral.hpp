@@ -82,15 +82,15 @@ class Octahedral {
     return e;
   }
 
-  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
-  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
-  /// encode(q[i]).status, bit for bit (the same operations, lane by lane).
-  /// @pre q points at detail::block_lanes directions
-  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
 #if defined(LIGHTSLAB_VECTOR_EXT)
+  /// encode of detail::block_lanes directions (dx, dy, dz) at once, lane for lane the same bits
+  /// (the same operations): (u, v) = encode(d).coord (0 where invalid); returns the lanes'
+  /// statuses. The kernel of encode_grid_block and detail::encode_block.
+  detail::i32xN encode_lanes(detail::f32xN dx, detail::f32xN dy, detail::f32xN dz, detail::f32xN& u,
+                             detail::f32xN& v) const noexcept {
     using detail::f32xN;
     f32xN nx, ny, nz;
-    const detail::i32xN ok = detail::load_unit_directions(q, nx, ny, nz);
+    const detail::i32xN ok = detail::unit_direction(dx, dy, dz, nx, ny, nz);
     const f32xN l1 = detail::abs_of(nx) + detail::abs_of(ny) + detail::abs_of(nz);
     const f32xN one = detail::splat(1.0f), zero{};
     const f32xN px = nx / (ok ? l1 : one), py = ny / (ok ? l1 : one);
@@ -99,13 +99,20 @@ class Octahedral {
     const f32xN fy = (one - detail::abs_of(px)) * (py >= 0.0f ? one : -one);
     const auto lower = nz < 0.0f;
     const f32xN x = lower ? fx : px, y = lower ? fy : py;
-    const f32xN u = detail::clamp0(detail::madd(detail::splat(0.5f), x, detail::splat(0.5f)), one);
-    const f32xN v = detail::clamp0(detail::madd(detail::splat(-0.5f), y, detail::splat(0.5f)), one);
-    detail::store_texel_grid(ok ? u : zero, ok ? v : zero, w_, h_, g);
-    detail::store_status(status, ok);
-#else
-    detail::encode_grid_lanes(*this, q, g, status);
+    const f32xN cu = detail::clamp0(detail::madd(detail::splat(0.5f), x, detail::splat(0.5f)), one);
+    const f32xN cv = detail::clamp0(detail::madd(detail::splat(-0.5f), y, detail::splat(0.5f)), one);
+    u = ok ? cu : zero;
+    v = ok ? cv : zero;
+    return detail::status_where(ok);
+  }
 #endif
+
+  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
+  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
+  /// encode(q[i]).status, bit for bit.
+  /// @pre q points at detail::block_lanes directions
+  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
+    detail::encode_grid_block(*this, q, g, status);
   }
 
   glm::vec3 decode(const glm::vec2& c) const noexcept {

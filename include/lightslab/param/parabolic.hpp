@@ -75,16 +75,16 @@ class Parabolic {
     return e;
   }
 
-  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
-  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
-  /// encode(q[i]).status, bit for bit (the same operations, lane by lane).
-  /// @pre q points at detail::block_lanes directions
-  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
 #if defined(LIGHTSLAB_VECTOR_EXT)
+  /// encode of detail::block_lanes directions (dx, dy, dz) at once, lane for lane the same bits
+  /// (the same operations): (u, v) = encode(d).coord (0 where invalid); returns the lanes'
+  /// statuses. The kernel of encode_grid_block and detail::encode_block.
+  detail::i32xN encode_lanes(detail::f32xN dx, detail::f32xN dy, detail::f32xN dz, detail::f32xN& u,
+                             detail::f32xN& v) const noexcept {
     using detail::f32xN;
     using detail::i32xN;
     f32xN x, y, z;
-    const i32xN ok = detail::load_unit_directions(q, x, y, z);
+    const i32xN ok = detail::unit_direction(dx, dy, dz, x, y, z);
     const f32xN one = detail::splat(1.0f), zero{};
     const i32xN upper = z >= 0.0f;
     // the upper hemisphere's paraboloid point; below, rim(x, y): the unit (x, y) (1, 0 for none)
@@ -95,13 +95,20 @@ class Parabolic {
     const f32xN a = round ? x / mm : one, b = round ? y / mm : zero;
     const f32xN l = detail::sqrt_of(detail::madd(b, b, a * a));
     const f32xN px = upper ? x / pu : a / l, py = upper ? y / pu : b / l;
-    const f32xN u = detail::clamp0(detail::madd(detail::splat(0.5f), px, detail::splat(0.5f)), one);
-    const f32xN v = detail::clamp0(detail::madd(detail::splat(-0.5f), py, detail::splat(0.5f)), one);
-    detail::store_texel_grid(ok ? u : zero, ok ? v : zero, w_, h_, g);
-    detail::store_status(status, ok, upper ? detail::status_lanes(QueryStatus::ok) : detail::status_lanes(QueryStatus::outside));
-#else
-    detail::encode_grid_lanes(*this, q, g, status);
+    const f32xN cu = detail::clamp0(detail::madd(detail::splat(0.5f), px, detail::splat(0.5f)), one);
+    const f32xN cv = detail::clamp0(detail::madd(detail::splat(-0.5f), py, detail::splat(0.5f)), one);
+    u = ok ? cu : zero;
+    v = ok ? cv : zero;
+    return detail::status_where(ok, upper ? detail::status_lanes(QueryStatus::ok) : detail::status_lanes(QueryStatus::outside));
+  }
 #endif
+
+  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
+  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
+  /// encode(q[i]).status, bit for bit.
+  /// @pre q points at detail::block_lanes directions
+  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
+    detail::encode_grid_block(*this, q, g, status);
   }
 
   /// The unit direction (2p, 1 - |p|^2) / (1 + |p|^2) at c, p = (2u - 1, 1 - 2v); a point outside

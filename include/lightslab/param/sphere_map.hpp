@@ -96,18 +96,18 @@ class SphereMap {
     return e;
   }
 
-  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
-  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
-  /// encode(q[i]).status, bit for bit: the same double operations lane by lane, in loops that
-  /// vectorize (every product encode adds to is exact in double, so fusing cannot change a bit).
-  /// @pre q points at detail::block_lanes directions
-  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
 #if defined(LIGHTSLAB_VECTOR_EXT)
+  /// encode of detail::block_lanes directions (dx, dy, dz) at once, lane for lane the same bits:
+  /// the same double operations, in loops that vectorize (every product encode adds to is exact
+  /// in double, so fusing cannot change a bit). (u, v) = encode(d).coord (0 where invalid);
+  /// returns the lanes' statuses. The kernel of encode_grid_block and detail::encode_block.
+  detail::i32xN encode_lanes(detail::f32xN dx, detail::f32xN dy, detail::f32xN dz, detail::f32xN& u,
+                             detail::f32xN& v) const noexcept {
     using detail::f32xN;
     using detail::i32xN;
     constexpr std::size_t W = detail::block_lanes;
     f32xN x, y, z;
-    const i32xN ok = detail::load_unit_directions(q, x, y, z);
+    const i32xN ok = detail::unit_direction(dx, dy, dz, x, y, z);
     // both halves are h.xy = (x, y) / sqrt(R): R = 2 + 2 z above, r^2 (1 + r^2 / (1 - z)^2) below
     alignas(64) double root[W], hx[W], hy[W];
     for (std::size_t k = 0; k < W; ++k) {
@@ -122,17 +122,24 @@ class SphereMap {
       hx[k] = rim ? 1.0 : xk * inv;
       hy[k] = rim ? 0.0 : yk * inv;
     }
-    f32xN u, v;
+    f32xN cu, cv;
     for (std::size_t k = 0; k < W; ++k) {
-      u[k] = static_cast<float>(0.5 + 0.5 * hx[k]);
-      v[k] = static_cast<float>(0.5 - 0.5 * hy[k]);
+      cu[k] = static_cast<float>(0.5 + 0.5 * hx[k]);
+      cv[k] = static_cast<float>(0.5 - 0.5 * hy[k]);
     }
     const f32xN one = detail::splat(1.0f), zero{};
-    detail::store_texel_grid(ok ? detail::clamp0(u, one) : zero, ok ? detail::clamp0(v, one) : zero, w_, h_, g);
-    detail::store_status(status, ok);
-#else
-    detail::encode_grid_lanes(*this, q, g, status);
+    u = ok ? detail::clamp0(cu, one) : zero;
+    v = ok ? detail::clamp0(cv, one) : zero;
+    return detail::status_where(ok);
+  }
 #endif
+
+  /// encode and to_grid of detail::block_lanes directions at once (the batch lookup's setup), in
+  /// structure-of-arrays form: g[k][i] = to_grid(encode(q[i]).coord)[k], status[i] =
+  /// encode(q[i]).status, bit for bit.
+  /// @pre q points at detail::block_lanes directions
+  void encode_grid_block(const glm::vec3* q, float (&g)[2][detail::block_lanes], QueryStatus* status) const noexcept {
+    detail::encode_grid_block(*this, q, g, status);
   }
 
   /// The unit direction at c: the reflection of Z about h = (2u - 1, 1 - 2v, sqrt(1 - |h.xy|^2)).

@@ -88,6 +88,7 @@
 #include "../core/camera.hpp"
 #include "../core/error.hpp"
 #include "../core/parallel.hpp"
+#include "../detail/env_map.hpp"
 #include "../detail/simd.hpp"
 #include "../param/slab_atlas.hpp"
 #include "../sample/covered.hpp"
@@ -833,6 +834,10 @@ class TwoPassRenderer {
     if (!gathered)
       for (std::size_t k = 0; k < W; ++k)
         dx[k] = sums[k].dx, dy[k] = sums[k].dy, dz[k] = sums[k].dz, best_u[k] = sums[k].bu, best_v[k] = sums[k].bv;
+    // the blended directions encoded back, a block at once (encode's bits, detail::encode_block)
+    alignas(64) float eu[W], ev[W];
+    QueryStatus est[W];
+    detail::encode_block(env_param, dx, dy, dz, eu, ev, est);
     std::size_t blended = 0;
     for (std::size_t k = 0; k < m; ++k) {
       refr_value& o = out[pix[k]];
@@ -840,9 +845,8 @@ class TwoPassRenderer {
         o = {glm::vec2(0.0f), cov[k]};
         continue;
       }
-      const Encoded<2> e = env_param.encode(glm::vec3(dx[k], dy[k], dz[k]));
-      o = e.status != QueryStatus::ok ? refr_value{glm::vec2(best_u[k], best_v[k]), cov[k]}
-                                      : refr_value{e.coord, cov[k]};
+      o = est[k] != QueryStatus::ok ? refr_value{glm::vec2(best_u[k], best_v[k]), cov[k]}
+                                    : refr_value{glm::vec2(eu[k], ev[k]), cov[k]};
       ++blended;
     }
     return blended;
