@@ -1,10 +1,14 @@
 // SPDX-License-Identifier: MIT
 // SeamMask: a cell is flagged exactly when its covered taps' coordinates spread over more than
 // max_spread in u or v, checked against visit_taps for random rays, including clamped edges,
-// uncovered samples (ignored) and a grid of one sample in a dimension.
+// uncovered samples (ignored) and a grid of one sample in a dimension; flagged_lanes (the mask
+// read a block of lanes at once) against flagged_at.
 #include <gtest/gtest.h>
 
+#include <iterator>
+#include <limits>
 #include <random>
+#include <vector>
 
 #include <lightslab/field/taps.hpp>
 #include <lightslab/render/seam_mask.hpp>
@@ -16,10 +20,42 @@ namespace {
 using Code = ls::Covered<ls::TexCoord2<float>>;
 using Field = ls::LightField<Code, ls::TwoPlane, ls::Cpu<>>;
 
+/// SeamMask::flagged_lanes (the taps in vector lanes) against flagged_at lane by lane, for the
+/// grid positions `grids` and positions off the grid (negative, past the end, NaN, infinite, on
+/// integers), in blocks of block_lanes with random subsets of lanes asked for.
+void expect_lanes_match(const ls::SeamMask& mask, std::vector<glm::vec4> grids, std::mt19937& rng) {
+  constexpr std::size_t W = ls::detail::block_lanes;
+  const float odd[] = {-0.5f, -7.0f, 0.0f, 1.0f, 2.0f, 2.5f, 5.0f, 8.0f, 9.0f, 1e9f, -1e9f,
+                       std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(),
+                       -std::numeric_limits<float>::infinity()};
+  std::uniform_int_distribution<std::size_t> pick(0, std::size(odd) - 1), dim(0, 3);
+  for (std::size_t k = 0; k < 400; ++k) {
+    glm::vec4 g = grids[k];
+    g[static_cast<int>(dim(rng))] = odd[pick(rng)];
+    grids.push_back(g);
+  }
+  while (grids.size() % W) grids.push_back(grids[grids.size() % 5]);
+  std::size_t set = 0;
+  for (std::size_t i = 0; i < grids.size(); i += W) {
+    float g[4][W];
+    for (std::size_t d = 0; d < 4; ++d)
+      for (std::size_t k = 0; k < W; ++k) g[d][k] = grids[i + k][static_cast<int>(d)];
+    const unsigned lanes = static_cast<unsigned>(rng()) & ((1u << W) - 1u);
+    const unsigned bits = mask.flagged_lanes(g, lanes);
+    for (std::size_t k = 0; k < W; ++k) {
+      const bool want = (lanes >> k & 1u) && mask.flagged_at(grids[i + k]);
+      ASSERT_EQ((bits >> k & 1u) != 0, want) << "position " << i + k;
+      set += want;
+    }
+  }
+  EXPECT_GT(set, 0u);
+}
+
 void expect_mask_matches_taps(const Field& f, float spread) {
   const ls::SeamMask mask(f, spread);
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> U(-1.3f, 1.3f);
+  std::vector<glm::vec4> grids;
   int flagged = 0;
   for (int k = 0; k < 2000; ++k) {
     const glm::vec3 o(U(rng), U(rng), 1.0f), t(U(rng), U(rng), 0.0f);
@@ -33,13 +69,16 @@ void expect_mask_matches_taps(const Field& f, float spread) {
     ASSERT_TRUE(ls::has_coordinates(st));
     const bool want = hi.x - lo.x > spread || hi.y - lo.y > spread;
     const auto e = f.param().encode(ray);
-    ASSERT_EQ(mask.flagged_at(f.param().to_grid(e.coord)), want) << k;
+    const glm::vec4 g = f.param().to_grid(e.coord);
+    ASSERT_EQ(mask.flagged_at(g), want) << k;
+    grids.push_back(g);
     flagged += want;
   }
   EXPECT_GT(flagged, 0);
   EXPECT_LT(flagged, 2000);
   EXPECT_GT(mask.count(), 0u);
   EXPECT_LT(mask.count(), mask.cells());
+  expect_lanes_match(mask, grids, rng);
 }
 
 }  // namespace

@@ -68,6 +68,17 @@ inline Tap axis_tap(float x, const Axis& a) noexcept {
   return {i, x - static_cast<float>(static_cast<std::int32_t>(i))};
 }
 
+#if defined(LIGHTSLAB_VECTOR_EXT)
+/// axis_tap of block_lanes positions x at once, lane for lane the same: the lower indices, and
+/// in f the upper weights.
+inline i32xN axis_tap_lanes(f32xN x, const Axis& a, f32xN& f) noexcept {
+  x = clamp0(x, splat(a.top));
+  const i32xN i = min(to_int(x), i32xN{} + static_cast<std::int32_t>(a.last_cell));
+  f = x - to_float(i);
+  return i;
+}
+#endif
+
 inline std::uint32_t nearest_index(float x, const Axis& a) noexcept {
   x = x > 0.0f ? x : 0.0f;
   x = x < a.top ? x : a.top;
@@ -565,11 +576,10 @@ class LinearSampler {
 #endif
     for (std::size_t d = 0; d < rank; ++d) {
 #if defined(LIGHTSLAB_VECTOR_EXT)
-      const detail::f32xN x = detail::clamp0(detail::load(g[d]), detail::splat(axes_[d].top));
-      const detail::i32xN i =
-          detail::min(detail::to_int(x), detail::i32xN{} + static_cast<std::int32_t>(axes_[d].last_cell));
+      detail::f32xN f;
+      const detail::i32xN i = detail::axis_tap_lanes(detail::load(g[d]), axes_[d], f);
       detail::store(t.i0[d], i);
-      detail::store(t.f[d], x - detail::to_float(i));
+      detail::store(t.f[d], f);
       if constexpr (detail::DenseStorage<St>) base += i * static_cast<std::int32_t>(small_offsets_ ? stride_[d] : 0);
 #else
       for (std::size_t k = 0; k < detail::block_lanes; ++k) {

@@ -90,11 +90,32 @@ class SeamMask {
   /// Whether the cell that linear reconstruction of grid position g reads is flagged.
   bool flagged_at(const glm::vec4& g) const noexcept {
     Extents<4> i0;
-    for (std::size_t d = 0; d < 4; ++d) {
-      const detail::Axis a = detail::make_axis(cells_[d] + next_[d]);
-      i0[d] = detail::axis_tap(g[static_cast<int>(d)], a).i0;
-    }
+    for (std::size_t d = 0; d < 4; ++d) i0[d] = detail::axis_tap(g[static_cast<int>(d)], axes_[d]).i0;
     return flagged(i0);
+  }
+
+  /// flagged_at of the detail::block_lanes grid positions g[.][k], as bits (bit k: lane k's
+  /// cell is flagged), for the lanes set in `lanes` (the others' bits are 0): the same cells,
+  /// the taps taken in vector lanes where the build has them.
+  unsigned flagged_lanes(const float (&g)[4][detail::block_lanes], unsigned lanes) const noexcept {
+    constexpr std::size_t W = detail::block_lanes;
+    alignas(64) std::int32_t i0[4][W];
+    for (std::size_t d = 0; d < 4; ++d) {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+      detail::f32xN f;
+      detail::store(i0[d], detail::axis_tap_lanes(detail::load(g[d]), axes_[d], f));
+#else
+      for (std::size_t k = 0; k < W; ++k) i0[d][k] = static_cast<std::int32_t>(detail::axis_tap(g[d][k], axes_[d]).i0);
+#endif
+    }
+    unsigned bits = 0;
+    for (unsigned rest = lanes; rest; rest &= rest - 1) {
+      const auto k = static_cast<std::size_t>(std::countr_zero(rest));
+      const Extents<4> c{static_cast<std::uint32_t>(i0[0][k]), static_cast<std::uint32_t>(i0[1][k]),
+                         static_cast<std::uint32_t>(i0[2][k]), static_cast<std::uint32_t>(i0[3][k])};
+      bits |= static_cast<unsigned>(flagged(c)) << k;
+    }
+    return bits;
   }
 
   /// Number of flagged cells, and of cells.
@@ -115,6 +136,7 @@ class SeamMask {
     for (std::size_t d = 0; d < 4; ++d) {
       cells_[d] = n[d] > 1 ? n[d] - 1 : 1;
       next_[d] = n[d] > 1 ? 1 : 0;
+      axes_[d] = detail::make_axis(n[d]);
     }
     const std::size_t plane = std::size_t{cells_[0]} * cells_[1];
     words_per_plane_ = (plane + 63) / 64;
@@ -160,6 +182,7 @@ class SeamMask {
   }
 
   Extents<4> cells_{}, next_{};
+  detail::Axis axes_[4]{};  // of the field's samples (cells_ + next_): flagged_at's taps
   std::size_t words_per_plane_ = 0;
   std::vector<std::uint64_t> bits_;
 };

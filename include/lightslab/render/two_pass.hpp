@@ -68,6 +68,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <bit>
 #include <chrono>
 #include <concepts>
 #include <cstdint>
@@ -537,6 +538,31 @@ class TwoPassRenderer {
       std::size_t blended = 0;
       const auto& env_param = blend_space();
       const auto& masks = masks_[c];
+      if constexpr (blends_in_lanes<std::decay_t<decltype(env_param)>>) {
+        if (have_grid) {
+          // The flagged pixels, a block of lanes at a time from the grid positions the lookup
+          // encoded (the mask read in lanes), then blended a block at a time.
+          constexpr std::size_t W = detail::block_lanes;
+          for (std::size_t i = 0; i < n; i += W) {
+            const std::size_t m = std::min(W, n - i);
+            unsigned lanes = 0;
+            for (std::size_t k = 0; k < m; ++k)
+              lanes |= static_cast<unsigned>(has_coordinates(status[i + k]) && out[i + k].coverage > 0.0f) << k;
+            if (!lanes) continue;
+            float g[4][W];
+            for (std::size_t d = 0; d < 4; ++d)
+              for (std::size_t k = 0; k < W; ++k) g[d][k] = grid[d][i + std::min(k, m - 1)];
+            for (unsigned f = masks[0].flagged_lanes(g, lanes); f; f &= f - 1)
+              ch.flagged.push_back(static_cast<std::uint32_t>(i + static_cast<std::size_t>(std::countr_zero(f))));
+          }
+          for (std::size_t j = 0; j < ch.flagged.size(); j += W) {
+            const std::size_t m = std::min(W, ch.flagged.size() - j);
+            blended += blend_lanes(field, env_param, ch.flagged.data() + j, m, grid, out.data());
+          }
+          ch.flagged.clear();
+          return blended;
+        }
+      }
       for (std::size_t i = 0; i < n; ++i) {
         if (!has_coordinates(status[i]) || !(out[i].coverage > 0.0f)) continue;
         const Ray& ray = rays[i];
@@ -553,13 +579,6 @@ class TwoPassRenderer {
           return masks[k].flagged_at(param->to_grid(param->encode(ray).coord));
         };
         if (!flagged()) continue;
-        if constexpr (blends_in_lanes<std::decay_t<decltype(env_param)>>) {
-          // the grid position the lookup encoded: blended below, a block of pixels at a time
-          if (have_grid) {
-            ch.flagged.push_back(static_cast<std::uint32_t>(i));
-            continue;
-          }
-        }
         Blended r;
         if constexpr (!std::same_as<std::decay_t<decltype(env_param)>, SlabAtlas>) {
           r = have_grid ? blend_pixel(field, env_param, ray, glm::vec4(grid[0][i], grid[1][i], grid[2][i], grid[3][i]))
@@ -569,13 +588,6 @@ class TwoPassRenderer {
         }
         out[i] = r.value;
         blended += r.by_direction;
-      }
-      if constexpr (blends_in_lanes<std::decay_t<decltype(env_param)>>) {
-        for (std::size_t j = 0; j < ch.flagged.size(); j += detail::block_lanes) {
-          const std::size_t m = std::min(detail::block_lanes, ch.flagged.size() - j);
-          blended += blend_lanes(field, env_param, ch.flagged.data() + j, m, grid, out.data());
-        }
-        ch.flagged.clear();
       }
       return blended;
     } else {
