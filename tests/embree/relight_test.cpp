@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numbers>
 #include <cstdio>
+#include <cstring>
 #include <vector>
 
 #include <glm/geometric.hpp>
@@ -188,4 +189,43 @@ TEST(Relight, LobesAreZeroBelowTheHorizonAndFollowTheMirrorDirection) {
   // IOR 1: no reflection at all (F0 = 0, and Schlick's term at normal incidence).
   const std::vector<ls::LocalLight> head_on{ls::LocalLight::directional(n, glm::vec3(1.0f))};
   EXPECT_LT(ls::local_highlight(ls::lobe::Ggx{0.2f}, {}, n, n, head_on, 1.0f).x, 1e-6f);
+}
+
+TEST(Relight, IsTheFormulaAtEachPixelsLookupBitForBit) {
+  // relight looks its camera rays up in batches (rows generated a few at a time, a block of
+  // lanes per lookup); the highlight of each pixel is still local_highlight at the point and
+  // normal of that pixel's own lookup, the same bits, serial or parallel. A frame whose rows
+  // are not a whole number of blocks and whose height is not a whole number of batches.
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  const SurfaceField surf = bake_surface(scene, 8, 64);
+  const ls::PinholeCamera cam(kEye + glm::vec3(0.03f, -0.02f, 0.0f), {0, 0, 0}, {0, 1, 0}, 40.0f, 83, 61);
+  ls::RenderedFrame base;
+  base.width = cam.width();
+  base.height = cam.height();
+  base.pixels.assign(cam.pixel_count(), glm::vec3(0.25f));
+  base.coverage.assign(cam.pixel_count(), 1.0f);
+  const std::vector<ls::LocalLight> lights{ls::LocalLight::point({2.0f, 2.5f, 3.0f}, glm::vec3(40.0f)),
+                                           ls::LocalLight::directional({-0.6f, 0.3f, 1.0f}, glm::vec3(3.0f, 2.5f, 2.0f))};
+  const ls::lobe::Ggx lobe{0.15f};
+  ls::RenderedFrame parallel = base, serial = base;
+  ls::relight(parallel, cam, surf, lights, lobe, 1.5f);
+  ls::relight(serial, cam, surf, lights, lobe, 1.5f, ls::Serial{});
+  std::size_t lit = 0;
+  for (std::uint32_t y = 0; y < cam.height(); ++y)
+    for (std::uint32_t x = 0; x < cam.width(); ++x) {
+      const std::size_t i = std::size_t{y} * cam.width() + x;
+      const ls::Ray r = cam.ray(x, y);
+      glm::vec3 want = base.pixels[i];
+      const auto s = surf.lookup(r);
+      if (s.status == ls::QueryStatus::ok && s.value.coverage > 0.0f && s.value.value.normal != glm::vec3(0.0f)) {
+        const ls::Ray line = surf.param().decode(surf.param().encode(r).coord);
+        const glm::vec3 p = line.origin + s.value.value.distance * line.direction;
+        want += s.value.coverage * ls::local_highlight(lobe, p, s.value.value.normal, -glm::normalize(r.direction), lights, 1.5f);
+      }
+      lit += want != base.pixels[i];
+      ASSERT_EQ(std::memcmp(&parallel.pixels[i], &want, sizeof want), 0) << "pixel " << x << ", " << y;
+      ASSERT_EQ(std::memcmp(&serial.pixels[i], &want, sizeof want), 0) << "pixel " << x << ", " << y;
+    }
+  EXPECT_GT(lit, 500u);
 }

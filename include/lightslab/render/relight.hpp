@@ -36,6 +36,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
@@ -173,19 +174,34 @@ void relight(RenderedFrame& frame, const PinholeCamera& camera, const SurfaceFie
                 ", the camera " + std::to_string(camera.width()) + " x " + std::to_string(camera.height()));
   detail::check_highlight_inputs("relight", lights, lobe_, ior);
   const auto& param = surface.param();
+  using Value = typename SurfaceField::value_type;
+  const std::uint32_t w = camera.width();
+  // Each thread's rows a few at a time: their camera rays generated, looked up as a batch (the
+  // per-ray lookup's bits, a block of lanes at a time), then the covered pixels shaded.
+  constexpr std::size_t rows_per_batch = 4;
   parallel_for(exec, camera.height(), 8, [&](std::size_t b, std::size_t e) {
-    for (std::size_t y = b; y < e; ++y)
-      for (std::uint32_t x = 0; x < camera.width(); ++x) {
-        const Ray ray = camera.ray(x, static_cast<std::uint32_t>(y));
-        const auto s = surface.lookup(ray);
-        if (s.status != QueryStatus::ok || !(s.value.coverage > 0.0f)) continue;
-        const SurfaceValue& sv = s.value.value;
+    std::vector<Ray> rays;
+    std::vector<Value> values;
+    std::vector<QueryStatus> status;
+    for (std::size_t y0 = b; y0 < e; y0 += rows_per_batch) {
+      const std::size_t y1 = std::min(e, y0 + rows_per_batch), n = (y1 - y0) * w;
+      rays.resize(n);
+      values.resize(n);
+      status.resize(n);
+      camera.generate_rows(static_cast<std::uint32_t>(y0), static_cast<std::uint32_t>(y1), std::span<Ray>(rays));
+      surface.lookup(std::span<const Ray>(rays), std::span<Value>(values), std::span<QueryStatus>(status), Linear{},
+                     Serial{});
+      for (std::size_t i = 0; i < n; ++i) {
+        if (status[i] != QueryStatus::ok || !(values[i].coverage > 0.0f)) continue;
+        const SurfaceValue& sv = values[i].value;
         if (sv.normal == glm::vec3(0.0f)) continue;
+        const Ray& ray = rays[i];
         const Ray line = param.decode(param.encode(ray).coord);
         const glm::vec3 p = line.origin + sv.distance * line.direction;
         const glm::vec3 h = local_highlight(lobe_, p, sv.normal, -glm::normalize(ray.direction), lights, ior);
-        frame.pixels[y * camera.width() + x] += s.value.coverage * h;
+        frame.pixels[y0 * w + i] += values[i].coverage * h;
       }
+    }
   });
 }
 
