@@ -161,7 +161,8 @@ using Samples = ::testing::Types<
     ls::TexCoord2<float>, ls::TexCoord2<ls::Unorm16>, ls::Covered<ls::TexCoord2<ls::Unorm8>>, ls::Direction3<ls::Half>,
     ls::Direction3<ls::Unorm8>, ls::Covered<ls::Direction3<ls::Unorm16>>, ls::Covered<ls::Direction3<float>>,
     ls::Ray4<ls::Unorm8>, ls::Ray4<float>, ls::Covered<ls::Ray4<ls::Half>>, ls::Covered<ls::Ray4<ls::Unorm16>>,
-    ls::Reflection<ls::Half>, ls::Covered<ls::Reflection<ls::Unorm8>>, ls::Covered<ls::Reflection<float>>>;
+    ls::Reflection<ls::Half>, ls::Covered<ls::Reflection<ls::Unorm8>>, ls::Covered<ls::Reflection<float>>,
+    ls::Surface<float>, ls::Covered<ls::Surface<ls::Half>>>;
 TYPED_TEST_SUITE(FieldFileTyped, Samples);
 
 // ---- round trips ------------------------------------------------------------------------------
@@ -605,6 +606,15 @@ TEST_F(FieldCorrupt, VersionCodeAndPartsMustBeKnownAndConsistent) {
                 for (auto& p : parts) p.spec.attribute("lightslab:code", "normal3");
               }),
               AllOf(HasSubstr(bad_.string()), HasSubstr("lightslab:code: unknown code 'normal3'")));
+  // Surface samples hold a distance, which no normalized code can: a file that says so is refused.
+  EXPECT_THAT(load_error([](auto& parts) {
+                for (auto& p : parts) {
+                  p.spec.attribute("lightslab:code", "covered_surface");
+                  p.spec.attribute("lightslab:precision", "unorm8");
+                }
+              }),
+              AllOf(HasSubstr(bad_.string()),
+                    HasSubstr("lightslab:precision: 'unorm8' for covered_surface samples (a surface's distance has no fixed range")));
   EXPECT_THAT(load_error([](auto& parts) {
                 for (auto& p : parts) p.spec.attribute("lightslab:part", 3);
               }),

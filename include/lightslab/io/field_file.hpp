@@ -27,7 +27,9 @@
 /// **Channels** (in memory order of S), named for the code:
 ///   Rgb: R, G, B;  TexCoord2: tex.u, tex.v;  Direction3: dir.x, dir.y, dir.z;
 ///   Ray4: ray.u, ray.v, ray.s, ray.t;  Reflection: refl.x, refl.y, refl.z, refl.f (mirror
-///   direction and Fresnel reflectance);  Covered<...>: the inner channels, then A (coverage).
+///   direction and Fresnel reflectance);  Surface: surf.x, surf.y, surf.z, surf.d (the first
+///   surface's normal and distance, for relighting; f32 or f16 only);  Covered<...>: the inner
+///   channels, then A (coverage).
 /// Values are the raw stored scalars (premultiplication as stored; unorm Direction3 as
 /// (d+1)/2 codes): float -> FLOAT, Half -> HALF (its bits), Unorm8/Unorm16 -> UINT holding the
 /// integer code. Round trips are bit-exact. Only finite float/half values are written or read.
@@ -108,6 +110,7 @@
 #include "../sample/ray4.hpp"
 #include "../sample/reflection.hpp"
 #include "../sample/rgb.hpp"
+#include "../sample/surface.hpp"
 #include "../sample/texcoord2.hpp"
 #include "checked_file.hpp"
 #include "exr_check.hpp"
@@ -115,7 +118,7 @@
 namespace lightslab {
 
 /// What a sample codes, without its precision or coverage.
-enum class SampleCode : std::uint8_t { rgb, texcoord2, direction3, ray4, reflection };
+enum class SampleCode : std::uint8_t { rgb, texcoord2, direction3, ray4, reflection, surface };
 /// The storage scalar: float, Half, Unorm16, Unorm8.
 enum class Precision : std::uint8_t { f32, f16, unorm16, unorm8 };
 
@@ -218,13 +221,16 @@ inline glm::ivec2 vq_stream_extent(std::uint64_t bytes) noexcept {
   return {static_cast<int>(w), static_cast<int>((words + w - 1) / w)};
 }
 
-/// "rgb", "texcoord2", "direction3", "ray4", or "covered_" followed by one of them.
+/// Number of SampleCode values.
+inline constexpr int sample_code_count = 6;
+/// "rgb", "texcoord2", "direction3", "ray4", "reflection", "surface", or "covered_" followed by
+/// one of them.
 constexpr std::string_view code_name(SampleCode c, bool covered) noexcept {
-  constexpr std::string_view plain[] = {"rgb", "texcoord2", "direction3", "ray4", "reflection"};
-  constexpr std::string_view with[] = {"covered_rgb", "covered_texcoord2", "covered_direction3", "covered_ray4",
-                                       "covered_reflection"};
+  constexpr std::string_view plain[] = {"rgb", "texcoord2", "direction3", "ray4", "reflection", "surface"};
+  constexpr std::string_view with[] = {"covered_rgb",  "covered_texcoord2",  "covered_direction3",
+                                       "covered_ray4", "covered_reflection", "covered_surface"};
   const auto i = static_cast<std::size_t>(c);
-  return i < 5 ? (covered ? with[i] : plain[i]) : std::string_view("?");
+  return i < sample_code_count ? (covered ? with[i] : plain[i]) : std::string_view("?");
 }
 /// "f32", "f16", "unorm16", "unorm8".
 constexpr std::string_view precision_name(Precision p) noexcept {
@@ -241,6 +247,7 @@ inline std::vector<std::string> field_channel_names(SampleCode c, bool covered) 
     case SampleCode::direction3: n = {"dir.x", "dir.y", "dir.z"}; break;
     case SampleCode::ray4: n = {"ray.u", "ray.v", "ray.s", "ray.t"}; break;
     case SampleCode::reflection: n = {"refl.x", "refl.y", "refl.z", "refl.f"}; break;
+    case SampleCode::surface: n = {"surf.x", "surf.y", "surf.z", "surf.d"}; break;
   }
   if (covered) n.emplace_back("A");
   return n;
@@ -356,6 +363,11 @@ struct file_sample<Reflection<T>> : file_scalar<T> {
   static constexpr SampleCode code = SampleCode::reflection;
   static constexpr bool covered = false;
 };
+template <class T>
+struct file_sample<Surface<T>> : file_scalar<T> {
+  static constexpr SampleCode code = SampleCode::surface;
+  static constexpr bool covered = false;
+};
 template <class S>
 struct file_sample<Covered<S>> : file_sample<S> {
   static constexpr bool covered = true;
@@ -364,7 +376,7 @@ struct file_sample<Covered<S>> : file_sample<S> {
 }  // namespace detail
 
 /// A sample type a field file can hold: Rgb, TexCoord2, Direction3, Ray4, Reflection and Covered of each,
-/// over float, Half, Unorm16 and Unorm8.
+/// over float, Half, Unorm16 and Unorm8; Surface and Covered<Surface> over float and Half.
 template <class S>
 concept FileSample = SampleType<S> && requires {
   { detail::file_sample<S>::code } -> std::convertible_to<SampleCode>;
@@ -395,7 +407,7 @@ namespace detail {
 }
 
 inline std::optional<std::pair<SampleCode, bool>> parse_code(std::string_view s) noexcept {
-  for (int c = 0; c < 5; ++c)
+  for (int c = 0; c < sample_code_count; ++c)
     for (bool cov : {false, true})
       if (s == code_name(static_cast<SampleCode>(c), cov)) return std::pair{static_cast<SampleCode>(c), cov};
   return std::nullopt;
@@ -692,6 +704,8 @@ inline CommonHeader read_common(const AttrReader& a) {
   const auto p = parse_precision(prec);
   if (!p) a.fail(field_key::precision, "unknown precision '" + prec + "' (expected f32, f16, unorm16 or unorm8)");
   h.precision = *p;
+  if (h.code == SampleCode::surface && (h.precision == Precision::unorm16 || h.precision == Precision::unorm8))
+    a.fail(field_key::precision, "'" + prec + "' for " + code + " samples (a surface's distance has no fixed range: f32 or f16)");
   const std::string param = a.get_string(field_key::parameterization);
   if (param != "two_plane") a.fail(field_key::parameterization, "unknown parameterization '" + param + "'");
   const int slabs = a.get_int(field_key::slabs);
@@ -1473,6 +1487,14 @@ decltype(auto) visit_field_type(const FieldHeader& h, F&& f) {
       case SampleCode::reflection:
         if (h.covered) return f(std::type_identity<Covered<Reflection<T>>>{});
         return f(std::type_identity<Reflection<T>>{});
+      case SampleCode::surface:
+        if constexpr (!scalar_traits<T>::normalized) {
+          if (h.covered) return f(std::type_identity<Covered<Surface<T>>>{});
+          return f(std::type_identity<Surface<T>>{});
+        } else {  // read_field_header refuses these
+          throw Error("lightslab::visit_field_type: surface samples are f32 or f16, not " +
+                      std::string(precision_name(h.precision)));
+        }
       case SampleCode::rgb:
       default:
         if (h.covered) return f(std::type_identity<Covered<Rgb<T>>>{});
