@@ -374,6 +374,11 @@ if(TARGET lightslab_tool)
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tool/choose_test.sh" "$<TARGET_FILE:lightslab_tool>"
             "${PROJECT_SOURCE_DIR}/examples/data" "${CMAKE_CURRENT_BINARY_DIR}/tool-choose-work")
   set_tests_properties(tool.choose PROPERTIES LABELS tool TIMEOUT 300 COST 20)
+  # Relighting: bake --code surface, render --surface --highlight, reference --highlight (tests/tool/relight_test.sh).
+  add_test(NAME tool.relight
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/tool/relight_test.sh" "$<TARGET_FILE:lightslab_tool>"
+            "${PROJECT_SOURCE_DIR}/examples/data" "${CMAKE_CURRENT_BINARY_DIR}/tool-relight-work")
+  set_tests_properties(tool.relight PROPERTIES LABELS tool TIMEOUT 300 COST 50)
   # render --backend gl against the CPU, and GL missing (tests/tool/gl_test.sh).
   if(TARGET lightslab::gl)
     add_test(NAME tool.gl

@@ -39,6 +39,7 @@
 #include <lightslab/param/env_params.hpp>
 #include <lightslab/param/slab_fit.hpp>
 #include <lightslab/render/choose.hpp>
+#include <lightslab/render/relight.hpp>
 #include <lightslab/vq/train.hpp>
 
 namespace lightslab_tool {
@@ -109,6 +110,72 @@ inline void check_material(const std::string& m) {
     throw UsageError("--material: '" + m + "' is not refract, mirror or fresnel");
 }
 
+/// Relighting (render/relight.hpp), for render (with --surface) and reference: the lights of the
+/// highlights and their lobe.
+struct HighlightArgs {
+  std::vector<std::string> lights;  ///< --highlight point:X,Y,Z,I or dir:DX,DY,DZ,E (I, E: one value or r,g,b)
+  std::string lobe = "ggx:0.1";
+
+  void add_to(CLI::App* app, const std::string& where) {
+    app->add_option("--highlight", lights,
+                    "relight: the specular highlight of a point light point:X,Y,Z,I (intensity I, irradiance I / r^2) "
+                    "or a directional light dir:DX,DY,DZ,E (towards the light, irradiance E); I and E one value or "
+                    "r,g,b; repeatable; " + where)
+        ->allow_extra_args(false);
+    app->add_option("--lobe", lobe,
+                    "the highlights' lobe: ggx:ALPHA (GGX, roughness alpha >= 0.001; default ggx:0.1) or phong:K "
+                    "(normalized Phong, exponent K >= 0)");
+  }
+  bool given() const { return !lights.empty(); }
+
+  /// The lights, every value checked. @throws UsageError
+  std::vector<ls::LocalLight> light_list() const {
+    std::vector<ls::LocalLight> out;
+    for (const std::string& l : lights) {
+      const auto colon = l.find(':');
+      const std::string kind = l.substr(0, colon == std::string::npos ? 0 : colon);
+      if (kind != "point" && kind != "dir")
+        throw UsageError("--highlight: '" + l + "' is not point:X,Y,Z,I or dir:DX,DY,DZ,E");
+      const auto v = parse_floats(l.substr(colon + 1), "--highlight", 4, 6);
+      if (v.size() == 5) throw UsageError("--highlight: '" + l + "': give one power or three (r,g,b)");
+      const glm::vec3 x(v[0], v[1], v[2]), power = v.size() == 4 ? glm::vec3(v[3]) : glm::vec3(v[3], v[4], v[5]);
+      for (float f : v)
+        if (!std::isfinite(f)) throw UsageError("--highlight: '" + l + "': every value must be finite");
+      if (!(power.x >= 0.0f && power.y >= 0.0f && power.z >= 0.0f))
+        throw UsageError("--highlight: '" + l + "': the power must be >= 0");
+      if (kind == "point") {
+        out.push_back(ls::LocalLight::point(x, power));
+      } else {
+        if (x == glm::vec3(0.0f)) throw UsageError("--highlight: '" + l + "': the direction is zero");
+        out.push_back(ls::LocalLight::directional(x, power));
+      }
+    }
+    return out;
+  }
+
+  /// fn(ls::lobe::Ggx{...}) or fn(ls::lobe::Phong{...}), as --lobe says. @throws UsageError
+  template <class Fn>
+  decltype(auto) visit_lobe(Fn&& fn) const {
+    const auto colon = lobe.find(':');
+    const std::string kind = lobe.substr(0, colon == std::string::npos ? lobe.size() : colon);
+    if ((kind != "ggx" && kind != "phong") || colon == std::string::npos)
+      throw UsageError("--lobe: '" + lobe + "' is not ggx:ALPHA or phong:K");
+    const float x = parse_floats(lobe.substr(colon + 1), "--lobe", 1, 1)[0];
+    if (kind == "ggx") {
+      if (!(x >= ls::lobe::Ggx::min_alpha) || !std::isfinite(x))
+        throw UsageError("--lobe: '" + lobe + "': alpha must be finite and at least 0.001");
+      return fn(ls::lobe::Ggx{x});
+    }
+    if (!(x >= 0.0f) || !std::isfinite(x)) throw UsageError("--lobe: '" + lobe + "': the exponent must be finite and >= 0");
+    return fn(ls::lobe::Phong{x});
+  }
+
+  void check() const {
+    (void)light_list();
+    visit_lobe([](auto) {});
+  }
+};
+
 /// The scene options shared by bake and trace.
 struct SceneArgs {
   std::string mesh, sphere, ior = "1.5", translate, scale;
@@ -136,6 +203,14 @@ struct SceneArgs {
     for (float f : v)
       if (!(f > 0.0f)) throw UsageError("--ior: " + std::to_string(f) + " must be positive");
     return v.size() == 1 ? ls::Material::glass(v[0]) : ls::Material::dispersive({v[0], v[1], v[2]});
+  }
+
+  /// The index that relighting's Schlick term takes: --ior's, the green one of r,g,b (1.5 for a
+  /// mirror, whose --ior is not used).
+  float highlight_ior() const {
+    if (mirror) return 1.5f;
+    const auto v = parse_floats(ior, "--ior", 1, 3);
+    return v.size() == 3 ? v[1] : v[0];
   }
 
   glm::mat4 transform() const {
@@ -451,8 +526,11 @@ struct BakeArgs {
   void check() const {
     choice.check("bake", chosen_options, "--st-res, --uv-res, --precision and --code from the curves");
     if (out.empty() && !choice.dry_run) throw UsageError("bake: -o F.exr is required");
-    if (code != "dir3" && code != "reflection" && code != "ray4" && !coords())
-      throw UsageError("--code: '" + code + "' is not dir3, reflection, texcoord:MAP or ray4");
+    if (code != "dir3" && code != "reflection" && code != "surface" && code != "ray4" && !coords())
+      throw UsageError("--code: '" + code + "' is not dir3, reflection, surface, texcoord:MAP or ray4");
+    if (code == "surface" && precision != "f32" && precision != "f16")
+      throw UsageError("--code surface: --precision f32 or f16 (a surface's distance has no fixed range for " +
+                       precision + ")");
     if (code == "ray4" && illumination.empty())
       throw UsageError("--code ray4: needs --illumination I.exr (lightslab capture): the codes are rays in its slabs");
     if (code != "ray4" && !illumination.empty())
@@ -502,12 +580,19 @@ struct RenderArgs {
   std::vector<std::string> fields;
   std::string reflect, env, material = "refract", out, backend = "cpu";
   std::string illumination;  ///< covered_ray4 fields: the captured illumination they were baked against
+  std::string surface;       ///< relighting: a surface field (bake --code surface), with highlight
+  HighlightArgs highlight;
   CameraArgs cam;
   unsigned repeat = 0;
   float roughness = 0.0f;
 
   void check() const {
     check_roughness(roughness);
+    if (!surface.empty() && !highlight.given())
+      throw UsageError("render: --surface S.exr relights with the lights of --highlight (give at least one)");
+    if (surface.empty() && highlight.given())
+      throw UsageError("render: --highlight needs --surface S.exr (bake --code surface): the first surface it lights");
+    if (highlight.given()) highlight.check();
     if (out.empty()) throw UsageError("render: -o OUT is required");
     if (env.empty() && illumination.empty())
       throw UsageError("render: --env MAP is required (or --illumination I.exr for a field baked with --code ray4)");
@@ -574,9 +659,11 @@ struct ReferenceArgs {
   CameraArgs cam;
   unsigned repeat = 0, spp = 1;
   float roughness = 0.0f;
+  HighlightArgs highlight;
 
   void check() const {
     if (out.empty()) throw UsageError("reference: -o OUT is required");
+    if (highlight.given()) highlight.check();
     if (env.empty() && !room.given())
       throw UsageError("reference: --env MAP is required (or --room x0,y0,z0,x1,y1,z1: the object in a room)");
     room.check_unused("reference");
@@ -657,7 +744,8 @@ struct CommandLine {
     bake.chosen_options[1] = cb->add_option("--uv-res", bake.uv_res, "(u,v) resolution, N or NxM (default 64)");
     bake.chosen_options[2] = cb->add_option("--code", bake.code,
                    "stored code: dir3 (outgoing direction + coverage, default), reflection (first-surface mirror "
-                   "direction + Fresnel reflectance + coverage), or texcoord:MAP (the outgoing direction's coordinates "
+                   "direction + Fresnel reflectance + coverage), surface (the first surface's normal and distance + "
+                   "coverage: what render --surface relights with), or texcoord:MAP (the outgoing direction's coordinates "
                    "in environment map MAP: lat_long, sphere_map, parabolic, dual_paraboloid, cube_map, octahedral; "
                    "pass 2 is then a plain texture read), or ray4 (the outgoing ray in the slabs of --illumination: "
                    "near-field surroundings, the paper's section 4.1)");
@@ -756,6 +844,10 @@ struct CommandLine {
                    "for a covered_ray4 field (bake --code ray4): the illumination light field it was baked against "
                    "(lightslab capture); --material refract only");
     cr->add_option("--material", render.material, "refract (default), mirror or fresnel");
+    cr->add_option("--surface", render.surface,
+                   "relight: the surface field (bake --code surface, the same slab) whose first surfaces the lights of "
+                   "--highlight light (on the CPU, after either backend's frame)");
+    render.highlight.add_to(cr, "needs --surface");
     cr->add_option("--roughness", render.roughness,
                    "glossy reflection: the reflection part (mirror, fresnel) reads the environment prefiltered with a "
                    "GGX lobe of this roughness in [0, 1] (default 0: a sharp mirror)");
@@ -773,6 +865,7 @@ struct CommandLine {
                    "lat-long environment map; with --room: optional, the background seen through the open sides "
                    "(default: a constant 0.5 sky, as capture's)");
     cf->add_option("--material", reference.material, "refract (default), mirror or fresnel");
+    reference.highlight.add_to(cf, "traced at the first hits (compare with render --surface ... --highlight)");
     cf->add_option("--roughness", reference.roughness,
                    "glossy reflection, as render --roughness (the same prefiltered map)");
     reference.cam.add_to(cf);

@@ -7,7 +7,7 @@
 //   lightslab capture --bound ... --room ... [...] [--target-psnr DB] [--max-mib M] [--max-frame-ms T]
 //                   [--cheapest memory|time] [--curves report.csv] [--curves-scene NAME] [--dry-run] [-o I.exr]
 //   lightslab bake  (--mesh FILE | --sphere cx,cy,cz,r) --ior N[,N,N] [--mirror] [--slab auto|box|...]
-//                   --st-res S[xT] --uv-res U[xV] [--code dir3|reflection|texcoord:MAP|ray4 [--illumination I.exr]]
+//                   --st-res S[xT] --uv-res U[xV] [--code dir3|reflection|surface|texcoord:MAP|ray4 [--illumination I.exr]]
 //                   [--precision f32|f16|unorm16|unorm8]
 //                   [--max-bounces K] [--part i/n] [--threads T] [--checkpoint SECONDS] [--resume] -o F.exr
 //   lightslab bake  (--mesh FILE | --sphere ...) --ior N [...] [--target-psnr DB] [--max-mib M] [--max-frame-ms T]
@@ -20,7 +20,9 @@
 //                   [--search auto|exhaustive|pruned] [--probes P] [--verify B] [--threads T] [--quiet] -o F.vq.exr
 //   lightslab render F.exr [--reflect R.exr] --env MAP.exr [--material refract|mirror|fresnel] CAMERA -o OUT [--repeat N]
 //   lightslab render F.exr --illumination I.exr [--env MAP.exr] CAMERA -o OUT [--repeat N]        (F: bake --code ray4)
+//   lightslab render ... [--surface S.exr --highlight point:X,Y,Z,I|dir:DX,DY,DZ,E ... [--lobe ggx:A|phong:K]]  (relit)
 //   lightslab reference (--mesh FILE | --sphere ...) --ior N [--material ...] --env MAP.exr CAMERA -o OUT [--spp N] [--repeat N]
+//                   [--highlight ... [--lobe ...]]
 //   lightslab reference (--mesh FILE | --sphere ...) --ior N [--material ...] --room ... (capture's room options)
 //                   [--env MAP.exr] CAMERA -o OUT [--spp N] [--repeat N]
 //   lightslab compare A B [--peak P]
@@ -56,6 +58,14 @@
 // planes: a capture at another resolution around the same bound fits the same codes); render
 // refuses an illumination of other slabs. reference --room traces the object inside the same
 // room (give it capture's room options and --env), so compare measures a near-field render.
+//
+// Relighting (render/relight.hpp, the paper's closing idea): bake --code surface stores the first
+// surface's normal and distance (covered_surface, f32 or f16); render --surface S.exr adds the
+// specular highlights of the --highlight lights (point:X,Y,Z,I, intensity I; dir:DX,DY,DZ,E,
+// towards the light, irradiance E; I and E one value or r,g,b) with the --lobe (ggx:ALPHA, default
+// ggx:0.1, or phong:K), Schlick's F0 from S's recorded index (green), on the CPU after either
+// backend's frame (relight_ms with --repeat); reference --highlight adds the same highlights at
+// the traced first hits (F0 from --ior), so compare measures a relit render.
 //
 // Choosing a field (issue 8): bake --target-psnr DB, --max-mib M and --max-frame-ms T (any of them)
 // choose --st-res, --uv-res, --precision and --code (dir3, or texcoord:lat_long, :octahedral or
@@ -806,6 +816,14 @@ using CoveredDir = ls::Covered<ls::Direction3<T>>;
 template <class T>
 using CoveredReflection = ls::Covered<ls::Reflection<T>>;
 
+/// The first surface's normal and distance (relighting's field), in f32 or f16.
+int bake_surface(const BakeArgs& a, ls::Tracer& t, const std::vector<ls::TwoPlane>& s, const std::string& obj,
+                 const CheckpointPlan& plan) {
+  if (a.precision == "f32") return bake_as<ls::Covered<ls::Surface<float>>>(a, t, s, obj, plan);
+  if (a.precision == "f16") return bake_as<ls::Covered<ls::Surface<ls::Half>>>(a, t, s, obj, plan);
+  throw UsageError("--code surface: --precision f32 or f16, not " + a.precision);
+}
+
 // ---- choosing from measured curves (bake --target-psnr ..., capture --target-psnr ...) ---------
 
 #ifndef LIGHTSLAB_TOOL_DEFAULT_CURVES  // tools/CMakeLists.txt: the source tree's bench/results/report.csv
@@ -1196,8 +1214,9 @@ int run_bake(const BakeArgs& in) {
   ls::Scene scene;
   const auto [object, bound] = build_scene(a.scene, scene);
   const auto slabs = make_slabs(a.slab, bound, st, uv);
-  if (a.code == "reflection") {  // the first-surface reflection needs only the first hit
+  if (a.code == "reflection" || a.code == "surface") {  // the first surface's codes need only the first hit
     ls::Tracer first(scene, {.max_interactions = 1, .channel = channel});
+    if (a.code == "surface") return bake_surface(a, first, slabs, object, plan);
     return bake_precision<CoveredReflection>(a, first, slabs, object, plan);
   }
   ls::Tracer tracer(scene, {.max_interactions = a.scene.max_bounces, .channel = channel});
@@ -1498,6 +1517,37 @@ double median_frame_ms(unsigned repeat, Fn&& fn) {
   return t[t.size() / 2];
 }
 
+/// render's last step: relights the frame where --surface and --highlight ask for it (on the
+/// CPU, after either backend; relight_ms printed with --repeat), then writes it.
+void finish_frame(const RenderArgs& a, const ls::PinholeCamera& camera, ls::RenderedFrame frame) {
+  if (!a.surface.empty()) {
+    const ls::FieldHeader hs = ls::read_field_header(a.surface);
+    if (!(hs.covered && hs.code == ls::SampleCode::surface) || is_vq(hs))
+      throw ls::Error(a.surface + ": --surface needs a dense covered_surface field (bake --code surface), this one holds " +
+                      std::string(ls::code_name(hs.code, hs.covered)) + (is_vq(hs) ? " (VQ)" : ""));
+    if (!hs.info.part.whole())
+      throw ls::Error(a.surface + ": holds part " + std::to_string(hs.info.part.index) + " of " +
+                      std::to_string(hs.info.part.count) + " of a bake; merge the parts first (lightslab merge)");
+    const std::vector<ls::LocalLight> lights = a.highlight.light_list();
+    // Schlick's F0 from the green channel's index (1.5 for a mirror), as reference --highlight
+    const float ior = hs.info.mirror ? 1.5f : hs.info.ior.y;
+    ls::visit_field_type(hs, [&]<class S>(std::type_identity<S>) {
+      if constexpr (std::is_same_v<S, ls::Covered<ls::Surface<float>>> || std::is_same_v<S, ls::Covered<ls::Surface<ls::Half>>>) {
+        const ls::SlabSet<S> surface(std::move(ls::load_field<S>(a.surface).slabs));
+        const ls::RenderedFrame base = frame;
+        a.highlight.visit_lobe([&](auto lobe) {
+          const double ms = median_frame_ms(a.repeat, [&] {
+            frame.pixels = base.pixels;
+            ls::relight(frame, camera, surface, lights, lobe, ior);
+          });
+          if (a.repeat) std::printf("relight_ms %.3f\n", ms);
+        });
+      }
+    });
+  }
+  write_radiance(a.out, frame.pixels, frame.width, frame.height);
+}
+
 
 template <class S>
 constexpr bool is_covered_direction = false;
@@ -1635,16 +1685,15 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
   if (a.backend == "gl") {
     const GlResult res = render_gl(refr, static_cast<const Refl*>(nullptr), illum, static_cast<const Illum*>(nullptr),
                                    camera, ls::shading::Refract{}, a.repeat);
-    write_radiance(a.out, res.frame.pixels, res.frame.width, res.frame.height);
     std::fprintf(stderr, "lightslab render: backend gl on %s\n", res.renderer.c_str());
     if (a.repeat) std::printf("frame_ms %.3f\n", res.frame_ms);
+    finish_frame(a, camera, res.frame);
     return 0;
   }
   ls::TwoPassRenderer<ls::SlabSet<S>, Refl, Illum> renderer(refr, nullptr, illum);
   const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, ls::shading::Refract{}); });
-  const auto& f = renderer.frame();
-  write_radiance(a.out, f.pixels, f.width, f.height);
   if (a.repeat) std::printf("frame_ms %.3f\n", ms);
+  finish_frame(a, camera, renderer.frame());
   return 0;
 }
 
@@ -1708,16 +1757,15 @@ int run_render(const RenderArgs& a) {
       if (a.roughness > 0.0f && M::needs_reflection) glossy.emplace(glossy_map(env, a.roughness));
       auto run_gl = [&](const auto& refr, const auto* refl_field, const Env& e, const Env* g) {
         const GlResult res = render_gl(refr, refl_field, e, g, camera, model, a.repeat);
-        write_radiance(a.out, res.frame.pixels, res.frame.width, res.frame.height);
         std::fprintf(stderr, "lightslab render: backend gl on %s\n", res.renderer.c_str());
         if (a.repeat) std::printf("frame_ms %.3f\n", res.frame_ms);
+        finish_frame(a, camera, res.frame);
       };
       auto run = [&](auto& renderer) {
         if (glossy) renderer.set_reflection_environment(&*glossy);
         const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, model); });
-        const auto& f = renderer.frame();
-        write_radiance(a.out, f.pixels, f.width, f.height);
         if (a.repeat) std::printf("frame_ms %.3f\n", ms);
+        finish_frame(a, camera, renderer.frame());
       };
       if (vq) {
         const auto refr = load_vq_slabs<S>(first);
@@ -1885,6 +1933,15 @@ int run_compress(const CompressArgs& a) {
 }
 
 
+/// reference --highlight: the highlights traced at the first hits (add_highlights), with
+/// Schlick's F0 from the green channel's index (--ior), as render --surface takes the field's.
+void add_reference_highlights(const ReferenceArgs& a, ls::Scene& scene, const ls::PinholeCamera& camera,
+                              ls::ReferenceImage& img) {
+  if (!a.highlight.given()) return;
+  const std::vector<ls::LocalLight> lights = a.highlight.light_list();
+  a.highlight.visit_lobe([&](auto lobe) { ls::add_highlights(img, scene, camera, lights, lobe, a.scene.highlight_ior()); });
+}
+
 int run_reference(const ReferenceArgs& a) {
   a.check();
   const ls::PinholeCamera camera = a.cam.camera();
@@ -1900,6 +1957,7 @@ int run_reference(const ReferenceArgs& a) {
         ls::render_reference_into(img, scene, camera, radiance, radiance, model,
                                   {.max_interactions = a.scene.max_bounces}, {}, a.spp);
       });
+      add_reference_highlights(a, scene, camera, img);
       write_radiance(a.out, img.pixels, img.width, img.height);
       if (a.repeat) std::printf("frame_ms %.3f\n", ms);
     });
@@ -1916,6 +1974,7 @@ int run_reference(const ReferenceArgs& a) {
       ls::render_reference_into(img, scene, camera, env_fn, refl_fn, model, {.max_interactions = a.scene.max_bounces},
                                 {}, a.spp);
     });
+    add_reference_highlights(a, scene, camera, img);
     write_radiance(a.out, img.pixels, img.width, img.height);
     if (a.repeat) std::printf("frame_ms %.3f\n", ms);
   });

@@ -16,6 +16,7 @@
 #include <lightslab/bake/reference.hpp>
 #include <lightslab/bake/tracer.hpp>
 #include <lightslab/field/aliases.hpp>
+#include <lightslab/field/slab_set.hpp>
 #include <lightslab/param/lat_long.hpp>
 #include <lightslab/param/slab_fit.hpp>
 #include <lightslab/render/relight.hpp>
@@ -195,7 +196,8 @@ TEST(Relight, IsTheFormulaAtEachPixelsLookupBitForBit) {
   // relight looks its camera rays up in batches (rows generated a few at a time, a block of
   // lanes per lookup); the highlight of each pixel is still local_highlight at the point and
   // normal of that pixel's own lookup, the same bits, serial or parallel. A frame whose rows
-  // are not a whole number of blocks and whose height is not a whole number of batches.
+  // are not a whole number of blocks and whose height is not a whole number of batches; the
+  // same field as a SlabSet of one slab gives the same bits.
   ls::Scene scene;
   scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
   const SurfaceField surf = bake_surface(scene, 8, 64);
@@ -208,9 +210,11 @@ TEST(Relight, IsTheFormulaAtEachPixelsLookupBitForBit) {
   const std::vector<ls::LocalLight> lights{ls::LocalLight::point({2.0f, 2.5f, 3.0f}, glm::vec3(40.0f)),
                                            ls::LocalLight::directional({-0.6f, 0.3f, 1.0f}, glm::vec3(3.0f, 2.5f, 2.0f))};
   const ls::lobe::Ggx lobe{0.15f};
-  ls::RenderedFrame parallel = base, serial = base;
+  ls::RenderedFrame parallel = base, serial = base, set = base;
   ls::relight(parallel, cam, surf, lights, lobe, 1.5f);
   ls::relight(serial, cam, surf, lights, lobe, 1.5f, ls::Serial{});
+  const ls::SlabSet<ls::Covered<ls::Surface<float>>> one_slab(std::vector<SurfaceField>{surf});  // as the tool loads files
+  ls::relight(set, cam, one_slab, lights, lobe, 1.5f);
   std::size_t lit = 0;
   for (std::uint32_t y = 0; y < cam.height(); ++y)
     for (std::uint32_t x = 0; x < cam.width(); ++x) {
@@ -226,6 +230,7 @@ TEST(Relight, IsTheFormulaAtEachPixelsLookupBitForBit) {
       lit += want != base.pixels[i];
       ASSERT_EQ(std::memcmp(&parallel.pixels[i], &want, sizeof want), 0) << "pixel " << x << ", " << y;
       ASSERT_EQ(std::memcmp(&serial.pixels[i], &want, sizeof want), 0) << "pixel " << x << ", " << y;
+      ASSERT_EQ(std::memcmp(&set.pixels[i], &want, sizeof want), 0) << "pixel " << x << ", " << y;
     }
   EXPECT_GT(lit, 500u);
 }

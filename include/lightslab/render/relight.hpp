@@ -46,6 +46,7 @@
 #include "../core/parallel.hpp"
 #include "../sample/covered.hpp"
 #include "../detail/env_map.hpp"
+#include "../param/two_plane.hpp"
 #include "../sample/surface.hpp"
 #include "two_pass.hpp"
 
@@ -161,9 +162,23 @@ void check_highlight_inputs(const char* who, std::span<const LocalLight> lights,
 }
 }  // namespace detail
 
+namespace detail {
+/// The slab whose line a surface lookup of ray r measured its distance along: the field's own,
+/// or in a SlabSet the one that serves r (its select).
+template <class SurfaceField>
+const TwoPlane& surface_slab(const SurfaceField& surface, const Ray& r) noexcept {
+  if constexpr (requires { surface.select(r); }) {
+    return surface[surface.select(r)].param();
+  } else {
+    return surface.param();
+  }
+}
+}  // namespace detail
+
 /// Adds the highlight of `lights` at the first surface the field gives for each pixel's camera
 /// ray to `frame` (rendered by a TwoPassRenderer with the same camera), weighted by the
-/// surface field's coverage. `surface` is a `LightField<Covered<Surface<T>>, TwoPlane, B>`.
+/// surface field's coverage. `surface` is a `LightField<Covered<Surface<T>>, TwoPlane, B>`, or a
+/// SlabSet of them (each ray measured in the slab that serves it).
 /// @throws Error when the frame's size is not the camera's, or for bad lights, IOR or lobe (see the
 ///         file comment).
 template <class SurfaceField, HighlightLobe Lobe, ExecutionPolicy E = Parallel>
@@ -173,7 +188,6 @@ void relight(RenderedFrame& frame, const PinholeCamera& camera, const SurfaceFie
     throw Error("relight: the frame is " + std::to_string(frame.width) + " x " + std::to_string(frame.height) +
                 ", the camera " + std::to_string(camera.width()) + " x " + std::to_string(camera.height()));
   detail::check_highlight_inputs("relight", lights, lobe_, ior);
-  const auto& param = surface.param();
   using Value = typename SurfaceField::value_type;
   const std::uint32_t w = camera.width();
   // Each thread's rows a few at a time: their camera rays generated, looked up as a batch (the
@@ -196,6 +210,7 @@ void relight(RenderedFrame& frame, const PinholeCamera& camera, const SurfaceFie
         const SurfaceValue& sv = values[i].value;
         if (sv.normal == glm::vec3(0.0f)) continue;
         const Ray& ray = rays[i];
+        const TwoPlane& param = detail::surface_slab(surface, ray);
         const Ray line = param.decode(param.encode(ray).coord);
         const glm::vec3 p = line.origin + sv.distance * line.direction;
         const glm::vec3 h = local_highlight(lobe_, p, sv.normal, -glm::normalize(ray.direction), lights, ior);
