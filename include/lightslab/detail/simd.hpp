@@ -361,7 +361,9 @@ inline void store_aos(void* p, const f32xN (&in)[C]) noexcept {
 template <std::size_t C>
 inline void pad_records(const void* q, std::size_t m, void* pad) noexcept {
   const unsigned char* const src = static_cast<const unsigned char*>(q);
-  f32xN v[C];
+  // zeroed first: the lanes are then set one by one, in registers, which GCC 12 otherwise takes
+  // for reads of an uninitialized vector (-Wmaybe-uninitialized in the tool's -O3 build)
+  f32xN v[C]{};
   for (std::size_t j = 0; j < C; ++j) {
     if (m == 1) {
       float x;
