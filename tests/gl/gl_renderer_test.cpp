@@ -31,6 +31,7 @@
 #include <lightslab/render/env_resample.hpp>
 #include <lightslab/render/metrics.hpp>
 #include <lightslab/render/prefilter.hpp>
+#include <lightslab/render/relight.hpp>
 #include <lightslab/render/two_pass.hpp>
 #include <lightslab/vq/train.hpp>
 
@@ -788,4 +789,46 @@ TEST(GlRenderer, LeavesTheStateOfTheContextAsItFoundIt) {
   glDeleteVertexArrays(1, &vao);
   glDeleteFramebuffers(1, &fbo);
   glDeleteTextures(1, &tex);
+}
+
+TEST(GlRenderer, HighlightsInTheShadersMatchTheCpusRelight) {
+  // set_highlights: a third pass adds relight's highlights on the GPU. Against the CPU frame
+  // relit by relight with the same surface field, lights and lobe (GGX and Phong; a point and a
+  // directional light; a one-slab field and a SlabSet of it), and back to no highlights.
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  const Scene& s = Scene::get();
+  using Surf = ls::LightField<ls::Covered<ls::Surface<ls::Half>>, ls::TwoPlane>;
+  ls::Tracer first(s.scene, {.max_interactions = 1});
+  const Surf surf = std::move(ls::bake<ls::Covered<ls::Surface<ls::Half>>>(first, s.slab).slabs[0]);
+  const ls::SlabSet<ls::Covered<ls::Surface<ls::Half>>> surf_set(std::vector<Surf>{surf});
+  const auto env = make_env(ls::LatLong(128, 64));
+  const std::vector<ls::LocalLight> lights{ls::LocalLight::point({2.0f, 2.5f, 3.0f}, glm::vec3(40.0f)),
+                                           ls::LocalLight::directional({-0.6f, 0.3f, 1.0f}, glm::vec3(3.0f, 2.5f, 2.0f))};
+  ls::TwoPassRenderer<Refr, Refl, ls::EnvironmentMap<ls::LatLong>> cpu(s.refr, &s.refl, env);
+  ls::gl::TwoPassRenderer<Refr, Refl, ls::EnvironmentMap<ls::LatLong>> gpu(*ctx, s.refr, &s.refl, env);
+  const ls::RenderedFrame plain = gpu.render(camera, ls::shading::Fresnel{});
+  auto check = [&](const auto& field, auto lobe, const char* what) {
+    SCOPED_TRACE(what);
+    ls::RenderedFrame a = cpu.render(camera, ls::shading::Fresnel{});
+    ls::relight(a, camera, surf, lights, lobe, 1.5f);
+    gpu.set_highlights(&field, lights, lobe, 1.5f);
+    const ls::RenderedFrame b = gpu.render(camera, ls::shading::Fresnel{});
+    const auto d = compare_frames(a, b);
+    EXPECT_EQ(d.coverage_mismatch, 0u) << d;
+    // measured on llvmpipe: mean 1.0e-6 (GGX and Phong), max 1.1e-5 and 9.1e-6 (the unlit frames alike)
+    EXPECT_LT(d.mean, 1e-5) << d;
+    EXPECT_LT(d.max, 1e-3) << d;
+    double lit = 0.0;  // the highlights are there: the frame moved from the unlit one
+    for (std::size_t i = 0; i < b.pixels.size(); ++i) lit = std::max(lit, double(glm::length(b.pixels[i] - plain.pixels[i])));
+    EXPECT_GT(lit, 0.2);
+    std::cout << "[ measure  ] highlights, " << what << ": GL against CPU " << d << "; largest highlight " << lit << "\n";
+  };
+  check(surf, ls::lobe::Ggx{0.15f}, "GGX, one slab");
+  check(surf_set, ls::lobe::Phong{40.0f}, "Phong, a SlabSet");
+  gpu.set_highlights(static_cast<const Surf*>(nullptr));
+  const auto d = compare_frames(plain, gpu.render(camera, ls::shading::Fresnel{}));
+  EXPECT_EQ(d.max, 0.0) << "no highlights after set_highlights(nullptr): " << d;
+  // bad input is refused as relight refuses it, and too many lights
+  EXPECT_THROW(gpu.set_highlights(&surf, lights, ls::lobe::Ggx{0.0f}, 1.5f), ls::Error);
+  EXPECT_THROW(gpu.set_highlights(&surf, std::vector<ls::LocalLight>(17, lights[1]), ls::lobe::Ggx{}, 1.5f), ls::Error);
 }

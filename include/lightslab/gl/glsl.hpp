@@ -34,6 +34,7 @@
 #include "../sample/ray4.hpp"
 #include "../sample/reflection.hpp"
 #include "../sample/rgb.hpp"
+#include "../sample/surface.hpp"
 #include "../sample/texcoord2.hpp"
 
 namespace lightslab::gl {
@@ -52,6 +53,9 @@ template <StorageScalar T>
 struct sample_kind<Direction3<T>> : std::integral_constant<int, 1> {};
 template <StorageScalar T>
 struct sample_kind<Reflection<T>> : std::integral_constant<int, 2> {};
+template <StorageScalar T>
+  requires(!scalar_traits<T>::normalized)
+struct sample_kind<Surface<T>> : std::integral_constant<int, 2> {};  // a unit normal and a distance
 
 template <class S>
 struct covered_inner {
@@ -73,7 +77,8 @@ inline std::string glsl_float(float x) {
 
 }  // namespace detail
 
-/// A sample type the GLSL sources know: Rgb, TexCoord2, Ray4, Direction3, Reflection, optionally Covered.
+/// A sample type the GLSL sources know: Rgb, TexCoord2, Ray4, Direction3, Reflection, Surface,
+/// optionally Covered.
 template <class S>
 concept GlslSample = requires { detail::sample_kind<typename detail::covered_inner<S>::type>::value; } &&
                      sample_traits<S>::channels <= 8;
@@ -659,6 +664,62 @@ inline std::string quad_glsl(const std::string& name) {
 }
 )";
   return s.str();
+}
+
+/// local_highlight (render/relight.hpp) in GLSL, over the uniforms `int hl_count`, `int
+/// hl_kind[MAX_LIGHTS]` (0 directional, 1 point), `vec3 hl_vector[MAX_LIGHTS]`, `vec3
+/// hl_power[MAX_LIGHTS]`, `int hl_lobe` (0 Phong, 1 GGX), `float hl_param` (exponent or alpha)
+/// and `float hl_f0` (Schlick's F0): `vec3 highlight(vec3 p, vec3 n, vec3 v)`, the same formulas
+/// (pow of a non-positive base as std::pow gives it: 1 for exponent 0, else 0).
+inline std::string highlight_glsl() {
+  return R"(
+uniform int hl_count, hl_lobe;
+uniform int hl_kind[MAX_LIGHTS];
+uniform vec3 hl_vector[MAX_LIGHTS], hl_power[MAX_LIGHTS];
+uniform float hl_param, hl_f0;
+float hl_pow(float x, float y) { return x > 0.0 ? pow(x, y) : (y == 0.0 ? 1.0 : 0.0); }
+vec3 highlight(vec3 p, vec3 n, vec3 v) {
+  const float pi = 3.14159265358979;
+  float nv = dot(n, v);
+  if (!(nv > 0.0)) return vec3(0.0);
+  vec3 sum = vec3(0.0);
+  for (int i = 0; i < hl_count; ++i) {
+    vec3 l, E;
+    if (hl_kind[i] == 0) {
+      l = hl_vector[i];
+      E = hl_power[i];
+    } else {
+      vec3 to = hl_vector[i] - p;
+      float r2 = dot(to, to);
+      if (!(r2 > 0.0)) continue;
+      l = to / sqrt(r2);
+      E = hl_power[i] / r2;
+    }
+    float nl = dot(n, l);
+    if (!(nl > 0.0)) continue;
+    vec3 hv = v + l;
+    float hlen = length(hv);
+    if (!(hlen > 0.0)) continue;
+    vec3 h = hv / hlen;
+    float vh = clamp(dot(v, h), 0.0, 1.0);
+    float F = hl_f0 + (1.0 - hl_f0) * hl_pow(1.0 - vh, 5.0);
+    float f_nl;
+    if (hl_lobe == 0) {
+      vec3 r = 2.0 * nl * n - l;
+      float rv = max(0.0, dot(r, v));
+      f_nl = F * (hl_param + 2.0) / (2.0 * pi) * hl_pow(rv, hl_param) * nl;
+    } else {
+      float a2 = hl_param * hl_param, nh = max(0.0, dot(n, h));
+      float dd = nh * nh * (a2 - 1.0) + 1.0;
+      float D = a2 / (pi * dd * dd);
+      float gv = 1.0 / (nv + sqrt(a2 + (1.0 - a2) * nv * nv)), gl = 1.0 / (nl + sqrt(a2 + (1.0 - a2) * nl * nl));
+      f_nl = D * F * gv * gl * nl;
+    }
+    sum += f_nl * E;
+  }
+  return sum;
+}
+)";
 }
 
 }  // namespace lightslab::gl

@@ -58,6 +58,7 @@
 #include "../core/camera.hpp"
 #include "../field/illumination.hpp"
 #include "../field/slab_set.hpp"
+#include "../render/relight.hpp"
 #include "../render/shading.hpp"
 #include "../render/two_pass.hpp"
 #include "context.hpp"
@@ -69,6 +70,8 @@ namespace lightslab::gl {
 
 /// Slabs a SlabSet may have on the GPU.
 inline constexpr std::size_t max_slabs = 8;
+/// The most lights TwoPassRenderer::set_highlights takes.
+inline constexpr std::size_t max_highlight_lights = 16;
 
 /// How pass 1 reconstructs the geometry field (the issue's two ways).
 namespace pass1 {
@@ -436,10 +439,86 @@ class TwoPassRenderer {
     }
   }
 
+  /// Relighting in the shaders (render/relight.hpp on the GPU): from the next frame on, a third
+  /// pass adds the highlights of `lights` (at most max_highlight_lights) with `lobe` and
+  /// Schlick's F0 from `ior` at the first surfaces of `surface` (a dense one-slab
+  /// `Covered<Surface<T>>` field or a SlabSet of them, uploaded here) to each pixel, weighted by
+  /// the surface field's coverage, as relight does on the CPU. Its GPU time counts in pass 2's.
+  /// Null: no highlights.
+  /// @throws Error for bad lights, lobe or IOR (as relight), too many lights, or a field that
+  ///         does not fit the context; ContextError when the context is not current or lost.
+  template <class SurfaceField, HighlightLobe Lobe = lobe::Ggx>
+  void set_highlights(const SurfaceField* surface, std::span<const LocalLight> lights = {}, Lobe lobe_ = {},
+                      float ior = 1.5f) {
+    ctx_->check("lightslab::gl::TwoPassRenderer::set_highlights");
+    if (!surface) {
+      relight_ = Program();
+      surf_ = {};
+      return;
+    }
+    using view = detail::slab_view<SurfaceField>;
+    using S = typename view::field_type::sample_type;
+    static_assert(std::same_as<typename view::field_type::value_type, CoveredValue<SurfaceValue>>,
+                  "gl::TwoPassRenderer::set_highlights: the surface field holds Covered<Surface<T>> samples");
+    static_assert(!detail::VqStorage<typename view::field_type::storage_type>,
+                  "gl::TwoPassRenderer::set_highlights: a dense surface field");
+    lightslab::detail::check_highlight_inputs("gl::TwoPassRenderer::set_highlights", lights, lobe_, ior);
+    if (lights.size() > max_highlight_lights)
+      throw Error("gl::TwoPassRenderer::set_highlights: " + std::to_string(lights.size()) + " lights, at most " +
+                  std::to_string(max_highlight_lights));
+    const StateGuard guard;
+    detail::SlabTexture surf = detail::upload_slabs(*ctx_, *surface, "the surface field");
+    std::string fs = "#version 450 core\n#define MAX_SLABS " + std::to_string(max_slabs) + "\n#define MAX_LIGHTS " +
+                     std::to_string(max_highlight_lights) + "\n" + common_glsl() + detail::camera_glsl() + slab_glsl() +
+                     sample_glsl<S>("surf") + fetch_glsl<S>("surf") + quad_glsl("surf") + highlight_glsl();
+    fs += R"(
+layout(binding = 0) uniform sampler2DArray surf_tex;
+layout(binding = 4) uniform sampler2DArray surf_tex2;
+uniform Slab surf_slabs[MAX_SLABS];
+uniform vec3 surf_slabs_axis[MAX_SLABS];
+uniform int surf_slabs_count;
+layout(location = 0) out vec4 o;
+void main() {
+  vec3 d = camera_dir(ivec2(gl_FragCoord.xy));
+  int k = 0; float best = -2.0;
+  for (int i = 0; i < surf_slabs_count; ++i) { float x = dot(surf_slabs_axis[i], d); if (x > best) { best = x; k = i; } }
+  vec4 c;
+  if (slab_encode_c(surf_slabs[k], cam_eye, d, c) != 1) discard;
+  vec4 value; float cov;
+  surf_decode(surf_quad(surf_tex, surf_tex2, surf_slabs[k], c * surf_slabs[k].grid_scale), value, cov);
+  if (!(cov > 0.0) || value.xyz == vec3(0.0)) discard;
+  vec3 lo, ld;
+  slab_decode(surf_slabs[k], c, lo, ld);
+  o = vec4(cov * highlight(lo + value.w * ld, value.xyz, -d), 0.0);  // added: the coverage kept
+}
+)";
+    Program p = link_program(*ctx_, "relight", fullscreen_vertex_glsl(), fs);
+    detail::set_slab_uniforms(p.get(), "surf_slabs", surf);
+    uniform(p.get(), "hl_count", static_cast<int>(lights.size()));
+    for (std::size_t i = 0; i < lights.size(); ++i) {
+      const std::string k = "[" + std::to_string(i) + "]";
+      uniform(p.get(), "hl_kind" + k, lights[i].kind == LocalLight::Kind::point ? 1 : 0);
+      uniform(p.get(), "hl_vector" + k, lights[i].vector);
+      uniform(p.get(), "hl_power" + k, lights[i].power);
+    }
+    if constexpr (std::same_as<Lobe, lobe::Phong>) {
+      uniform(p.get(), "hl_lobe", 0);
+      uniform(p.get(), "hl_param", lobe_.exponent);
+    } else {
+      uniform(p.get(), "hl_lobe", 1);
+      uniform(p.get(), "hl_param", lobe_.alpha);
+    }
+    const float r = (ior - 1.0f) / (ior + 1.0f);
+    uniform(p.get(), "hl_f0", r * r);  // relight's f0
+    ctx_->check_errors("setting up the highlights");
+    surf_ = std::move(surf);
+    relight_ = std::move(p);
+  }
+
   /// Bytes the fields and maps take on the GPU.
   std::size_t gpu_bytes() const noexcept {
     auto b = [](const std::shared_ptr<const FieldTexture>& t) { return t ? t->bytes : std::size_t{0}; };
-    std::size_t n = b(refl_.tex) + refl_.index_bytes + b(env_) + b(refl_env_) + b(fallback_);
+    std::size_t n = b(refl_.tex) + refl_.index_bytes + b(env_) + b(refl_env_) + b(fallback_) + b(surf_.tex);
     for (std::size_t c = 0; c < nch; ++c) n += b(refr_[c].tex) + refr_[c].index_bytes;
     return n;
   }
@@ -564,6 +643,17 @@ class TwoPassRenderer {
     uniform(p2.get(), "env_size", env_size_);
     uniform(p2.get(), "refl_env_size", refl_env_ ? refl_env_size_ : env_size_);
     glDrawArrays(GL_TRIANGLES, 0, 3);
+    if (relight_) {  // set_highlights: the highlights added to the frame (its alpha, the coverage, kept)
+      glUseProgram(relight_.get());
+      set_camera(relight_.get(), camera);
+      glBindTextureUnit(0, surf_.tex->texture.get());
+      glBindTextureUnit(4, second(surf_));
+      glEnable(GL_BLEND);
+      glBlendEquation(GL_FUNC_ADD);
+      glBlendFunc(GL_ONE, GL_ONE);
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+      glDisable(GL_BLEND);
+    }
     glQueryCounter(queries_[2], GL_TIMESTAMP);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
     glUseProgram(0);
@@ -1116,6 +1206,8 @@ void main() {
   std::array<Framebuffer, 2> acc_fbo_;
   Texture basis_;                     // VQ triangle fans: the 2 x 2 basis texture
   std::array<Program, 3> pass2_;
+  detail::SlabTexture surf_;  // set_highlights: the surface field
+  Program relight_;           // set_highlights: the highlights' pass (none: not set)
   std::array<GLuint, 3> queries_{};
   std::vector<glm::vec4> readback_;
   RenderedFrame frame_;
