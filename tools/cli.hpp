@@ -846,7 +846,7 @@ struct CommandLine {
     cr->add_option("--material", render.material, "refract (default), mirror or fresnel");
     cr->add_option("--surface", render.surface,
                    "relight: the surface field (bake --code surface, the same slab) whose first surfaces the lights of "
-                   "--highlight light (on the CPU, after either backend's frame)");
+                   "--highlight light (with --backend gl in its shaders, else on the CPU)");
     render.highlight.add_to(cr, "needs --surface");
     cr->add_option("--roughness", render.roughness,
                    "glossy reflection: the reflection part (mirror, fresnel) reads the environment prefiltered with a "

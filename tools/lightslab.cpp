@@ -63,8 +63,8 @@
 // surface's normal and distance (covered_surface, f32 or f16); render --surface S.exr adds the
 // specular highlights of the --highlight lights (point:X,Y,Z,I, intensity I; dir:DX,DY,DZ,E,
 // towards the light, irradiance E; I and E one value or r,g,b) with the --lobe (ggx:ALPHA, default
-// ggx:0.1, or phong:K), Schlick's F0 from S's recorded index (green), on the CPU after either
-// backend's frame (relight_ms with --repeat); reference --highlight adds the same highlights at
+// ggx:0.1, or phong:K), Schlick's F0 from S's recorded index (green): on the CPU after the frame
+// (relight_ms with --repeat), with --backend gl in its shaders (in frame_ms); reference --highlight adds the same highlights at
 // the traced first hits (F0 from --ior), so compare measures a relit render.
 //
 // Choosing a field (issue 8): bake --target-psnr DB, --max-mib M and --max-frame-ms T (any of them)
@@ -1517,37 +1517,48 @@ double median_frame_ms(unsigned repeat, Fn&& fn) {
   return t[t.size() / 2];
 }
 
-/// render's last step: relights the frame where --surface and --highlight ask for it (on the
-/// CPU, after either backend; relight_ms printed with --repeat), then writes it.
-void finish_frame(const RenderArgs& a, const ls::PinholeCamera& camera, ls::RenderedFrame frame) {
-  if (!a.surface.empty()) {
-    const ls::FieldHeader hs = ls::read_field_header(a.surface);
-    if (!(hs.covered && hs.code == ls::SampleCode::surface) || is_vq(hs))
-      throw ls::Error(a.surface + ": --surface needs a dense covered_surface field (bake --code surface), this one holds " +
-                      std::string(ls::code_name(hs.code, hs.covered)) + (is_vq(hs) ? " (VQ)" : ""));
-    if (!hs.info.part.whole())
-      throw ls::Error(a.surface + ": holds part " + std::to_string(hs.info.part.index) + " of " +
-                      std::to_string(hs.info.part.count) + " of a bake; merge the parts first (lightslab merge)");
-    const std::vector<ls::LocalLight> lights = a.highlight.light_list();
-    // Schlick's F0 from the green channel's index (1.5 for a mirror), as reference --highlight
-    const float ior = hs.info.mirror ? 1.5f : hs.info.ior.y;
-    ls::visit_field_type(hs, [&]<class S>(std::type_identity<S>) {
-      if constexpr (std::is_same_v<S, ls::Covered<ls::Surface<float>>> || std::is_same_v<S, ls::Covered<ls::Surface<ls::Half>>>) {
-        const ls::SlabSet<S> surface(std::move(ls::load_field<S>(a.surface).slabs));
-        const ls::RenderedFrame base = frame;
-        a.highlight.visit_lobe([&](auto lobe) {
-          const double ms = median_frame_ms(a.repeat, [&] {
-            frame.pixels = base.pixels;
-            ls::relight(frame, camera, surface, lights, lobe, ior);
-          });
-          if (a.repeat) std::printf("relight_ms %.3f\n", ms);
-        });
-      }
+/// render --surface: the surface field (checked: a dense, whole covered_surface file), the
+/// lights and the lobe; none without --surface. Schlick's F0 from the field's green index (1.5
+/// for a mirror), as reference --highlight takes --ior's.
+std::optional<Highlights> load_highlights(const RenderArgs& a) {
+  if (a.surface.empty()) return std::nullopt;
+  const ls::FieldHeader hs = ls::read_field_header(a.surface);
+  if (!(hs.covered && hs.code == ls::SampleCode::surface) || is_vq(hs))
+    throw ls::Error(a.surface + ": --surface needs a dense covered_surface field (bake --code surface), this one holds " +
+                    std::string(ls::code_name(hs.code, hs.covered)) + (is_vq(hs) ? " (VQ)" : ""));
+  if (!hs.info.part.whole())
+    throw ls::Error(a.surface + ": holds part " + std::to_string(hs.info.part.index) + " of " +
+                    std::to_string(hs.info.part.count) + " of a bake; merge the parts first (lightslab merge)");
+  Highlights h;
+  h.lights = a.highlight.light_list();
+  a.highlight.visit_lobe([&]<class L>(L lobe) {
+    h.phong = std::is_same_v<L, ls::lobe::Phong>;
+    if constexpr (std::is_same_v<L, ls::lobe::Phong>) h.lobe_param = lobe.exponent;
+    else h.lobe_param = lobe.alpha;
+  });
+  h.ior = hs.info.mirror ? 1.5f : hs.info.ior.y;
+  if (hs.precision == ls::Precision::f16)
+    h.half.emplace(std::move(ls::load_field<ls::Covered<ls::Surface<ls::Half>>>(a.surface).slabs));
+  else
+    h.full.emplace(std::move(ls::load_field<ls::Covered<ls::Surface<float>>>(a.surface).slabs));
+  return h;
+}
+
+/// render's last step: relights the frame on the CPU with `cpu` (the CPU backend's frames; GL
+/// relights in its shaders; relight_ms printed with --repeat), then writes it.
+void finish_frame(const RenderArgs& a, const ls::PinholeCamera& camera, ls::RenderedFrame frame, const Highlights* cpu) {
+  if (cpu) {
+    const ls::RenderedFrame base = frame;
+    cpu->visit([&](const auto& surface, auto lobe) {
+      const double ms = median_frame_ms(a.repeat, [&] {
+        frame.pixels = base.pixels;
+        ls::relight(frame, camera, surface, cpu->lights, lobe, cpu->ior);
+      });
+      if (a.repeat) std::printf("relight_ms %.3f\n", ms);
     });
   }
   write_radiance(a.out, frame.pixels, frame.width, frame.height);
 }
-
 
 template <class S>
 constexpr bool is_covered_direction = false;
@@ -1679,21 +1690,22 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
     throw ls::Error(path + ": was baked against another illumination's slabs (their planes differ from " +
                     a.illumination + "'s): bake it again with --illumination " + a.illumination);
   using S = ls::Covered<ls::Ray4<ls::Half>>;
+  const std::optional<Highlights> highlights = load_highlights(a);
   const auto refr = load_as<S, covered_ray4_kind>(path, "covered_ray4");
   const Illum illum(load_illumination(a.illumination), optional_environment(a.env));
   using Refl = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>;
   if (a.backend == "gl") {
     const GlResult res = render_gl(refr, static_cast<const Refl*>(nullptr), illum, static_cast<const Illum*>(nullptr),
-                                   camera, ls::shading::Refract{}, a.repeat);
+                                   camera, ls::shading::Refract{}, a.repeat, highlights ? &*highlights : nullptr);
     std::fprintf(stderr, "lightslab render: backend gl on %s\n", res.renderer.c_str());
     if (a.repeat) std::printf("frame_ms %.3f\n", res.frame_ms);
-    finish_frame(a, camera, res.frame);
+    finish_frame(a, camera, res.frame, nullptr);
     return 0;
   }
   ls::TwoPassRenderer<ls::SlabSet<S>, Refl, Illum> renderer(refr, nullptr, illum);
   const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, ls::shading::Refract{}); });
   if (a.repeat) std::printf("frame_ms %.3f\n", ms);
-  finish_frame(a, camera, renderer.frame());
+  finish_frame(a, camera, renderer.frame(), highlights ? &*highlights : nullptr);
   return 0;
 }
 
@@ -1738,6 +1750,8 @@ int run_render(const RenderArgs& a) {
   }
   using Refl = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>;
   using VqRefl = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>, ToolVq>;
+  const std::optional<Highlights> highlights = load_highlights(a);
+  const Highlights* hl = highlights ? &*highlights : nullptr;
   visit_material(a.material, [&]<class M>(M model) {
     if (M::needs_reflection && a.reflect.empty())
       throw UsageError("--material " + std::string(M::name) + " needs --reflect R.exr (bake it with --code reflection)");
@@ -1756,16 +1770,16 @@ int run_render(const RenderArgs& a) {
       std::optional<Env> glossy;
       if (a.roughness > 0.0f && M::needs_reflection) glossy.emplace(glossy_map(env, a.roughness));
       auto run_gl = [&](const auto& refr, const auto* refl_field, const Env& e, const Env* g) {
-        const GlResult res = render_gl(refr, refl_field, e, g, camera, model, a.repeat);
+        const GlResult res = render_gl(refr, refl_field, e, g, camera, model, a.repeat, hl);
         std::fprintf(stderr, "lightslab render: backend gl on %s\n", res.renderer.c_str());
         if (a.repeat) std::printf("frame_ms %.3f\n", res.frame_ms);
-        finish_frame(a, camera, res.frame);
+        finish_frame(a, camera, res.frame, nullptr);  // relit in the shaders
       };
       auto run = [&](auto& renderer) {
         if (glossy) renderer.set_reflection_environment(&*glossy);
         const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, model); });
         if (a.repeat) std::printf("frame_ms %.3f\n", ms);
-        finish_frame(a, camera, renderer.frame());
+        finish_frame(a, camera, renderer.frame(), hl);
       };
       if (vq) {
         const auto refr = load_vq_slabs<S>(first);

@@ -18,11 +18,15 @@ bool have_gl() { return true; }
 
 template <class Refr, class Refl, class Env, class Model>
 GlResult render_gl(const Refr& refr, const Refl* refl, const Env& env, const Env* glossy,
-                   const ls::PinholeCamera& camera, Model model, unsigned repeat) {
+                   const ls::PinholeCamera& camera, Model model, unsigned repeat, const Highlights* highlights) {
   const ls::gl::Context ctx = ls::gl::Context::headless();
   ls::gl::TwoPassRenderer<Refr, Refl, Env> renderer(ctx, refr, refl, env);
   if constexpr (Env::rank == 2)
     if (glossy) renderer.set_reflection_environment(glossy);
+  if (highlights)
+    highlights->visit([&](const auto& surface, auto lobe) {
+      renderer.set_highlights(&surface, highlights->lights, lobe, highlights->ior);
+    });
   GlResult r;
   r.renderer = ctx.renderer();
   std::vector<double> t;
@@ -40,7 +44,8 @@ GlResult render_gl(const Refr& refr, const Refl* refl, const Env& env, const Env
 bool have_gl() { return false; }
 
 template <class Refr, class Refl, class Env, class Model>
-GlResult render_gl(const Refr&, const Refl*, const Env&, const Env*, const ls::PinholeCamera&, Model, unsigned) {
+GlResult render_gl(const Refr&, const Refl*, const Env&, const Env*, const ls::PinholeCamera&, Model, unsigned,
+                   const Highlights*) {
   require_gl();
   return {};
 }
@@ -55,11 +60,11 @@ void require_gl() {
 // The instantiations lightslab.cpp uses.
 #define LIGHTSLAB_TOOL_GL_MODELS(Refr, Refl, Env)                                                                \
   template GlResult render_gl(const Refr&, const Refl*, const Env&, const Env*, const ls::PinholeCamera&,        \
-                              ls::shading::Refract, unsigned);                                                   \
+                              ls::shading::Refract, unsigned, const Highlights*);                                \
   template GlResult render_gl(const Refr&, const Refl*, const Env&, const Env*, const ls::PinholeCamera&,        \
-                              ls::shading::Mirror, unsigned);                                                    \
+                              ls::shading::Mirror, unsigned, const Highlights*);                                 \
   template GlResult render_gl(const Refr&, const Refl*, const Env&, const Env*, const ls::PinholeCamera&,        \
-                              ls::shading::Fresnel, unsigned);
+                              ls::shading::Fresnel, unsigned, const Highlights*);
 #define LIGHTSLAB_TOOL_GL_STORAGES(Refr, Env)                 \
   LIGHTSLAB_TOOL_GL_MODELS(Refr, GlReflSet, Env)              \
   LIGHTSLAB_TOOL_GL_MODELS(Vq##Refr, GlVqReflSet, Env)        \
@@ -77,6 +82,6 @@ LIGHTSLAB_TOOL_GL_STORAGES(CoordSet, ls::EnvironmentMap<ls::DualParaboloid>)
 LIGHTSLAB_TOOL_GL_STORAGES(CoordSet, ls::EnvironmentMap<ls::CubeMap>)
 LIGHTSLAB_TOOL_GL_STORAGES(CoordSet, ls::EnvironmentMap<ls::Octahedral>)
 template GlResult render_gl(const GlRay4Set&, const GlReflSet*, const GlIllum&, const GlIllum*,
-                            const ls::PinholeCamera&, ls::shading::Refract, unsigned);
+                            const ls::PinholeCamera&, ls::shading::Refract, unsigned, const Highlights*);
 
 }  // namespace lightslab_tool

@@ -4,11 +4,14 @@
 // the fields and the environment as for the CPU and calls render_gl with them.
 #pragma once
 
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <lightslab/core/camera.hpp>
 #include <lightslab/field/aliases.hpp>
 #include <lightslab/field/illumination.hpp>
+#include <lightslab/sample/surface.hpp>
 #include <lightslab/field/slab_set.hpp>
 #include <lightslab/param/cube_map.hpp>
 #include <lightslab/param/dual_paraboloid.hpp>
@@ -16,6 +19,7 @@
 #include <lightslab/param/octahedral.hpp>
 #include <lightslab/param/parabolic.hpp>
 #include <lightslab/param/sphere_map.hpp>
+#include <lightslab/render/relight.hpp>
 #include <lightslab/render/shading.hpp>
 #include <lightslab/backend/vq.hpp>
 #include <lightslab/render/two_pass.hpp>
@@ -41,14 +45,34 @@ using GlIllum = ls::Illumination<ls::Rgb<ls::Half>, ls::EnvironmentMap<ls::LatLo
 using GlRay4Set = ls::SlabSet<ls::Covered<ls::Ray4<ls::Half>>>;
 using GlVqReflSet = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>, ls::PaperVq>;
 
+/// render --surface: the loaded surface field (f16 or f32, one of the two set), the lights and the
+/// lobe (GGX alpha, or Phong exponent where phong), and the IOR of Schlick's F0.
+struct Highlights {
+  std::optional<ls::SlabSet<ls::Covered<ls::Surface<ls::Half>>>> half;
+  std::optional<ls::SlabSet<ls::Covered<ls::Surface<float>>>> full;
+  std::vector<ls::LocalLight> lights;
+  bool phong = false;
+  float lobe_param = 0.1f, ior = 1.5f;
+  /// fn(surface field, lobe): the set field and lobe::Phong or lobe::Ggx.
+  template <class Fn>
+  void visit(Fn&& fn) const {
+    auto with_lobe = [&](const auto& field) {
+      if (phong) fn(field, ls::lobe::Phong{lobe_param});
+      else fn(field, ls::lobe::Ggx{lobe_param});
+    };
+    if (half) with_lobe(*half);
+    else if (full) with_lobe(*full);
+  }
+};
+
 /// Renders with gl::TwoPassRenderer on a headless context. Refr is a SlabSet of
 /// Covered<Direction3<Half>> (Env: lat-long) or Covered<TexCoord2<Half>> (Env: any map), dense
 /// (Refl: GlReflSet) or VQ (PaperVq, Refl: GlVqReflSet; rendered from the compressed form), or
 /// a dense PerChannel of them (dispersion; Refl: GlReflSet); or GlRay4Set in a GlIllum (refract
-/// only, no glossy map).
+/// only, no glossy map). With highlights, the frames are relit in the shaders (set_highlights).
 /// @throws lightslab::gl::ContextError (no context), lightslab::Error (a field does not fit)
 template <class Refr, class Refl, class Env, class Model>
 GlResult render_gl(const Refr& refr, const Refl* refl, const Env& env, const Env* glossy,
-                   const ls::PinholeCamera& camera, Model model, unsigned repeat);
+                   const ls::PinholeCamera& camera, Model model, unsigned repeat, const Highlights* highlights);
 
 }  // namespace lightslab_tool

@@ -4,7 +4,7 @@
 # covered_surface samples), render --surface --highlight --lobe (the highlights of point and
 # directional lights added to the frame, relight_ms with --repeat), reference --highlight (the
 # same highlights at traced first hits), and the refusals. With a GL context (LIGHTSLAB_REQUIRE_GL
-# or one found), render --backend gl relights its frame alike.
+# or one found), render --backend gl relights in its shaders (set_highlights), as the CPU does.
 # Usage: relight_test.sh <lightslab executable> <data dir> <scratch dir>
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -62,7 +62,7 @@ expect_error 2 "the power must be >= 0" "$tool" reference --sphere 0,0,0,1 --ior
   --highlight point:1,2,3,-1 -o x.exr
 [[ ! -e x.exr ]] || fail "a refused command wrote its output"
 
-# The GL backend's frame, relit alike (within the GL conformance of gl_test.sh).
+# The GL backend relights in its shaders: within the GL conformance of gl_test.sh of the CPU's.
 if [[ "${LIGHTSLAB_REQUIRE_GL:-0}" == 1 ]]; then
   "$tool" render dir.exr "${env[@]}" "${cam[@]}" --surface surf.exr "${lights[@]}" -o gl_lit.exr --backend gl 2> /dev/null
   at_least "$(metric gl_lit.exr lit.exr psnr_linear)" 50 || fail "render --backend gl --surface: not the CPU's relit frame"
