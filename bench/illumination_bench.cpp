@@ -18,8 +18,9 @@
 // all renders see as the object; "x map" is the map frame's ms over the row's (same run).
 // Relighting (render/relight.hpp): the map's frame and the finest light field's relit by a point
 // and a directional light (GGX, alpha 0.05; a Covered<Surface<Half>> field on the same view
-// slab), the highlights' ms (median of 9 after an untimed run) beside that frame's, and PSNR
-// against the reference relit alike at its traced first hits (add_highlights).
+// slab, its CoverageTiles built once), the highlights' ms (median of 9 after an untimed run)
+// beside that frame's, and PSNR against the reference relit alike at its traced first hits
+// (add_highlights).
 //   illumination_bench [--quick] [--threads N]
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/bake/capture.hpp>
@@ -155,27 +156,33 @@ int main(int argc, char** argv) try {
 
   const ls::Tracer first(scene, {.max_interactions = 1});
   const auto surface = ls::bake<ls::Covered<ls::Surface<ls::Half>>>(first, view, bo);
+  const ls::CoverageTiles surface_tiles(surface.slabs[0], exec);  // built once, as the renderer's
   const std::vector<ls::LocalLight> lights{ls::LocalLight::point({1.6f, 2.2f, 2.4f}, glm::vec3(14.0f)),
                                            ls::LocalLight::directional({-0.8f, 0.5f, 0.6f}, glm::vec3(0.8f, 0.9f, 1.0f))};
   const ls::lobe::Ggx lobe{0.05f};
   ls::ReferenceImage ref_relit = ref;
   ls::add_highlights(ref_relit, scene, cam, lights, lobe, 1.5f, exec);
   struct Relit {
-    double ms, psnr;
+    double ms, untiled_ms, psnr;
   };
   auto relit = [&](const std::vector<glm::vec3>& px, const std::vector<float>& cov) {
     ls::RenderedFrame f;
     f.width = f.height = size;
     f.coverage = cov;
-    std::vector<double> t;
+    std::vector<double> t, u;  // alternated: with the tiles, and every ray looked up
     for (int i = 0; i < 10; ++i) {
       f.pixels = px;
-      const auto a = Clock::now();
+      auto a = Clock::now();
       ls::relight(f, cam, surface.slabs[0], lights, lobe, 1.5f, exec);
+      if (i > 0) u.push_back(std::chrono::duration<double, std::milli>(Clock::now() - a).count());
+      f.pixels = px;
+      a = Clock::now();
+      ls::relight(f, cam, surface.slabs[0], surface_tiles, lights, lobe, 1.5f, exec);
       if (i > 0) t.push_back(std::chrono::duration<double, std::milli>(Clock::now() - a).count());
     }
     std::sort(t.begin(), t.end());
-    return Relit{t[t.size() / 2], ls::psnr_8bit_masked(f.pixels, ref_relit.pixels, mask)};
+    std::sort(u.begin(), u.end());
+    return Relit{t[t.size() / 2], u[u.size() / 2], ls::psnr_8bit_masked(f.pixels, ref_relit.pixels, mask)};
   };
   const Relit map_relit = relit(map_px, map_cov), lf_relit = relit(frames.back(), covs.back());
 
@@ -196,14 +203,17 @@ int main(int argc, char** argv) try {
                 ref_ms / r.t.frame_ms, r.blended, r.psnr);
   std::printf("\nx map: the map frame's ms over the row's; x reference: the reference's ms over the row's (same run). "
               "MiB: the illumination field alone (the light field's fallback map adds the map's).\n");
-  std::printf("\n| relit by a point and a directional light, GGX 0.05 (surface field %.1f MiB) | highlights ms | frame ms | "
-              "x frame | PSNR object dB relit | PSNR object dB unrelit |\n|---|---|---|---|---|---|\n",
+  std::printf("\n| relit by a point and a directional light, GGX 0.05 (surface field %.1f MiB) | highlights ms | "
+              "without tiles ms | frame ms | x frame | PSNR object dB relit | PSNR object dB unrelit |\n"
+              "|---|---|---|---|---|---|---|\n",
               surface.slabs[0].size_bytes() / 1048576.0);
-  std::printf("| lat-long map frame | %.2f | %.2f | %.2f | %.2f | %.2f |\n", map_relit.ms, map_t.frame_ms,
-              map_relit.ms / map_t.frame_ms, map_relit.psnr, map_psnr);
-  std::printf("| light field 6 x %u^2 x %u^2 frame | %.2f | %.2f | %.2f | %.2f | %.2f |\n", rows.back().st, rows.back().uv,
-              lf_relit.ms, rows.back().t.frame_ms, lf_relit.ms / rows.back().t.frame_ms, lf_relit.psnr, rows.back().psnr);
-  std::printf("\nx frame: the highlights' ms over the frame's (same run): what relighting adds to a frame. PSNR relit: "
+  std::printf("| lat-long map frame | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n", map_relit.ms, map_relit.untiled_ms,
+              map_t.frame_ms, map_relit.ms / map_t.frame_ms, map_relit.psnr, map_psnr);
+  std::printf("| light field 6 x %u^2 x %u^2 frame | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n", rows.back().st,
+              rows.back().uv, lf_relit.ms, lf_relit.untiled_ms, rows.back().t.frame_ms, lf_relit.ms / rows.back().t.frame_ms,
+              lf_relit.psnr, rows.back().psnr);
+  std::printf("\nx frame: the highlights' ms (with the surface's CoverageTiles) over the frame's (same run): what "
+              "relighting adds to a frame; without tiles: every camera ray looked up (alternated with it). PSNR relit: "
               "against the reference relit alike (its highlights at traced first hits).\n");
   return 0;
 } catch (const std::exception& e) {

@@ -284,9 +284,10 @@ int main(int argc, char** argv) try {
                                            ls::LocalLight::directional({-0.8f, 0.5f, 0.6f}, glm::vec3(0.8f, 0.9f, 1.0f))};
   ls::RenderedFrame relit = lf;
   relit.pixels = lf_pixels;
+  const ls::CoverageTiles surface_tiles(surface.slabs[0], exec);  // once: the rays in its empty tiles are not looked up
   const double relight_ms = median_ms(repeats, [&] {
     relit.pixels = lf_pixels;
-    ls::relight(relit, camera, surface.slabs[0], lights, ls::lobe::Ggx{0.05f}, 1.5f, exec);
+    ls::relight(relit, camera, surface.slabs[0], surface_tiles, lights, ls::lobe::Ggx{0.05f}, 1.5f, exec);
   });
   ls::ReferenceImage reference_relit = reference;
   ls::add_highlights(reference_relit, scene, camera, lights, ls::lobe::Ggx{0.05f}, 1.5f, exec);

@@ -197,7 +197,7 @@ TEST(Relight, IsTheFormulaAtEachPixelsLookupBitForBit) {
   // lanes per lookup); the highlight of each pixel is still local_highlight at the point and
   // normal of that pixel's own lookup, the same bits, serial or parallel. A frame whose rows
   // are not a whole number of blocks and whose height is not a whole number of batches; the
-  // same field as a SlabSet of one slab gives the same bits.
+  // same field as a SlabSet of one slab, and with its CoverageTiles, give the same bits.
   ls::Scene scene;
   scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
   const SurfaceField surf = bake_surface(scene, 8, 64);
@@ -210,11 +210,14 @@ TEST(Relight, IsTheFormulaAtEachPixelsLookupBitForBit) {
   const std::vector<ls::LocalLight> lights{ls::LocalLight::point({2.0f, 2.5f, 3.0f}, glm::vec3(40.0f)),
                                            ls::LocalLight::directional({-0.6f, 0.3f, 1.0f}, glm::vec3(3.0f, 2.5f, 2.0f))};
   const ls::lobe::Ggx lobe{0.15f};
-  ls::RenderedFrame parallel = base, serial = base, set = base;
+  ls::RenderedFrame parallel = base, serial = base, set = base, tiled = base;
   ls::relight(parallel, cam, surf, lights, lobe, 1.5f);
   ls::relight(serial, cam, surf, lights, lobe, 1.5f, ls::Serial{});
   const ls::SlabSet<ls::Covered<ls::Surface<float>>> one_slab(std::vector<SurfaceField>{surf});  // as the tool loads files
   ls::relight(set, cam, one_slab, lights, lobe, 1.5f);
+  const ls::CoverageTiles tiles(surf);  // the rays in empty tiles not looked up
+  ASSERT_TRUE(tiles.enabled());
+  ls::relight(tiled, cam, surf, tiles, lights, lobe, 1.5f);
   std::size_t lit = 0;
   for (std::uint32_t y = 0; y < cam.height(); ++y)
     for (std::uint32_t x = 0; x < cam.width(); ++x) {
@@ -231,6 +234,7 @@ TEST(Relight, IsTheFormulaAtEachPixelsLookupBitForBit) {
       ASSERT_EQ(std::memcmp(&parallel.pixels[i], &want, sizeof want), 0) << "pixel " << x << ", " << y;
       ASSERT_EQ(std::memcmp(&serial.pixels[i], &want, sizeof want), 0) << "pixel " << x << ", " << y;
       ASSERT_EQ(std::memcmp(&set.pixels[i], &want, sizeof want), 0) << "pixel " << x << ", " << y;
+      ASSERT_EQ(std::memcmp(&tiled.pixels[i], &want, sizeof want), 0) << "pixel " << x << ", " << y;
     }
   EXPECT_GT(lit, 500u);
 }

@@ -25,12 +25,16 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <span>
+#include <type_traits>
 #include <vector>
 
+#include "../backend/filter.hpp"
 #include "../backend/reconstruct.hpp"
 #include "../core/parallel.hpp"
 #include "../core/scalar.hpp"
 #include "../detail/simd.hpp"
+#include "../core/ray.hpp"
 #include "../param/two_plane.hpp"
 
 namespace lightslab {
@@ -156,5 +160,83 @@ class CoverageTiles {
   std::size_t words_ = 0;
   std::vector<std::uint64_t> cells_;
 };
+
+/// Fields whose empty tiles a culled lookup skips: one two-plane slab of covered samples.
+template <class F>
+concept culls_tiles = requires(const F& f) { CoverageTiles(f); };
+
+/// culled_lookup with enabled tiles of a culls_tiles field; grid: null, or four arrays of
+/// rays.size() that receive every ray's grid position (its encode_grid_block, whatever its
+/// status: what to_grid(encode(ray).coord) gives, bit for bit).
+template <class F>
+void culled_lookup_tiled(const F& field, const CoverageTiles& tiles, std::span<const Ray> rays,
+                         std::span<typename F::value_type> out, std::span<QueryStatus> status,
+                         float* const* grid = nullptr) {
+  constexpr std::size_t W = detail::block_lanes, chunk = 512;  // rays kept per lookup_grid call
+  using value = typename F::value_type;
+  const auto& param = field.param();
+  for (std::size_t b = 0; b < rays.size(); b += chunk) {
+    const std::size_t m = rays.size() - b < chunk ? rays.size() - b : chunk;
+    // the kept rays' grid positions (looked up as they are: encoded once) and pixels
+    float kept[4][chunk + W];
+    std::uint32_t where[chunk + W];
+    std::size_t nk = 0;
+    for (std::size_t i = 0; i < m; i += W) {
+      float g[4][W];
+      QueryStatus st[W];
+      const std::size_t lanes = m - i < W ? m - i : W;
+      if (lanes == W) {
+        param.encode_grid_block(rays.data() + b + i, g, st);
+      } else {
+        Ray pad[W];
+#if defined(LIGHTSLAB_VECTOR_EXT)
+        static_assert(std::is_trivially_copyable_v<Ray> && sizeof(Ray) == 6 * sizeof(float));
+        detail::pad_records<6>(rays.data() + b + i, lanes, pad);  // whole-register stores (see there)
+#else
+        for (std::size_t k = 0; k < W; ++k) pad[k] = rays[b + i + (k < lanes ? k : lanes - 1)];
+#endif
+        param.encode_grid_block(pad, g, st);
+      }
+      if (grid)
+        for (std::size_t d = 0; d < 4; ++d)
+          for (std::size_t k = 0; k < lanes; ++k) grid[d][b + i + k] = g[d][k];
+      // every lane's status and the default value (the kept ones get theirs below); the
+      // kept lanes (ok and not in an empty tile) appended in order, a block at a time
+      unsigned keep = 0;
+      for (std::size_t k = 0; k < lanes; ++k) {
+        status[b + i + k] = st[k];
+        out[b + i + k] = value{};
+        keep |= static_cast<unsigned>(st[k] == QueryStatus::ok) << k;
+      }
+      if (keep != 0) keep &= ~tiles.empty_block(g);
+      if (keep == 0) continue;  // most blocks: outside the slab, or in empty tiles
+      for (std::size_t d = 0; d < 4; ++d) detail::compress_block(g[d], keep, kept[d] + nk);
+      nk += detail::compress_positions(static_cast<std::uint32_t>(b + i), keep, where + nk);
+    }
+    value v[chunk];
+    field.lookup_grid({kept[0], kept[1], kept[2], kept[3]}, nk, v, Linear{});
+    for (std::size_t k = 0; k < nk; ++k) out[where[k]] = v[k];
+  }
+}
+
+/// field.lookup(rays, out, status) on the calling thread, except that a ray whose encoding is
+/// not `ok` or whose footprint's samples all missed the object (`tiles`: the lookup would give
+/// the default value with coverage 0) gets the default value with coverage 0 and its status,
+/// without the 16-tap interpolation (the renderer's pass 1, relight). A field that is not
+/// culls_tiles, or tiles not enabled: the plain batch lookup.
+template <class F>
+void culled_lookup(const F& field, const CoverageTiles& tiles, std::span<const Ray> rays,
+                   std::span<typename F::value_type> out, std::span<QueryStatus> status) {
+  if constexpr (!culls_tiles<F>) {
+    (void)tiles;
+    field.lookup(rays, out, status, Linear{}, Serial{});
+  } else {
+    if (!tiles.enabled()) {
+      field.lookup(rays, out, status, Linear{}, Serial{});
+      return;
+    }
+    culled_lookup_tiled(field, tiles, rays, out, status);
+  }
+}
 
 }  // namespace lightslab

@@ -47,6 +47,7 @@
 #include "../sample/covered.hpp"
 #include "../detail/env_map.hpp"
 #include "../param/two_plane.hpp"
+#include "coverage_tiles.hpp"
 #include "../sample/surface.hpp"
 #include "two_pass.hpp"
 
@@ -184,6 +185,15 @@ const TwoPlane& surface_slab(const SurfaceField& surface, const Ray& r) noexcept
 template <class SurfaceField, HighlightLobe Lobe, ExecutionPolicy E = Parallel>
 void relight(RenderedFrame& frame, const PinholeCamera& camera, const SurfaceField& surface,
              std::span<const LocalLight> lights, Lobe lobe_, float ior, const E& exec = {}) {
+  relight(frame, camera, surface, CoverageTiles{}, lights, lobe_, ior, exec);
+}
+
+/// relight, the same bits, skipping the lookups of the rays that miss the surface field's slab
+/// or fall in its empty tiles: `tiles` is CoverageTiles(surface), built once for many frames
+/// (a one-slab field; for a SlabSet, or CoverageTiles{}, every ray is looked up).
+template <class SurfaceField, HighlightLobe Lobe, ExecutionPolicy E = Parallel>
+void relight(RenderedFrame& frame, const PinholeCamera& camera, const SurfaceField& surface, const CoverageTiles& tiles,
+             std::span<const LocalLight> lights, Lobe lobe_, float ior, const E& exec = {}) {
   if (frame.width != camera.width() || frame.height != camera.height() || frame.pixels.size() != camera.pixel_count())
     throw Error("relight: the frame is " + std::to_string(frame.width) + " x " + std::to_string(frame.height) +
                 ", the camera " + std::to_string(camera.width()) + " x " + std::to_string(camera.height()));
@@ -191,7 +201,8 @@ void relight(RenderedFrame& frame, const PinholeCamera& camera, const SurfaceFie
   using Value = typename SurfaceField::value_type;
   const std::uint32_t w = camera.width();
   // Each thread's rows a few at a time: their camera rays generated, looked up as a batch (the
-  // per-ray lookup's bits, a block of lanes at a time), then the covered pixels shaded.
+  // per-ray lookup's bits, a block of lanes at a time; the empty tiles skipped), then the covered
+  // pixels shaded.
   constexpr std::size_t rows_per_batch = 4;
   parallel_for(exec, camera.height(), 8, [&](std::size_t b, std::size_t e) {
     std::vector<Ray> rays;
@@ -203,8 +214,8 @@ void relight(RenderedFrame& frame, const PinholeCamera& camera, const SurfaceFie
       values.resize(n);
       status.resize(n);
       camera.generate_rows(static_cast<std::uint32_t>(y0), static_cast<std::uint32_t>(y1), std::span<Ray>(rays));
-      surface.lookup(std::span<const Ray>(rays), std::span<Value>(values), std::span<QueryStatus>(status), Linear{},
-                     Serial{});
+      culled_lookup(surface, tiles, std::span<const Ray>(rays), std::span<Value>(values),
+                    std::span<QueryStatus>(status));
       for (std::size_t i = 0; i < n; ++i) {
         if (status[i] != QueryStatus::ok || !(values[i].coverage > 0.0f)) continue;
         const SurfaceValue& sv = values[i].value;

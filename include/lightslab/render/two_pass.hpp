@@ -433,80 +433,9 @@ class TwoPassRenderer {
     return lo;
   }
 
-  /// Fields whose empty tiles pass 1 skips: one two-plane slab of covered samples.
+  /// Fields whose empty tiles pass 1 skips (culled_lookup, render/coverage_tiles.hpp).
   template <class F>
-  static constexpr bool tileable = requires(const F& f) { CoverageTiles(f); };
-
-  /// field.lookup(rays, out, status) on the calling thread, except that a ray whose encoding is
-  /// not `ok` (pass 2 shows the background there, whatever the code) or whose footprint's samples
-  /// all missed the object (`tiles`: the lookup would give the default value with coverage 0)
-  /// gets the default value with coverage 0 and its status without the 16-tap interpolation.
-  template <class F>
-  static void culled_lookup(const F& field, const CoverageTiles& tiles, std::span<const Ray> rays,
-                            std::span<typename F::value_type> out, std::span<QueryStatus> status) {
-    if constexpr (!tileable<F>) {
-      (void)tiles;
-      field.lookup(rays, out, status, Linear{}, Serial{});
-    } else {
-      if (!tiles.enabled()) {
-        field.lookup(rays, out, status, Linear{}, Serial{});
-        return;
-      }
-      culled_lookup_tiled(field, tiles, rays, out, status);
-    }
-  }
-  /// grid: null, or four arrays of rays.size() that receive every ray's grid position (its
-  /// encode_grid_block, whatever its status: what to_grid(encode(ray).coord) gives, bit for bit).
-  template <class F>
-  static void culled_lookup_tiled(const F& field, const CoverageTiles& tiles, std::span<const Ray> rays,
-                                  std::span<typename F::value_type> out, std::span<QueryStatus> status,
-                                  float* const* grid = nullptr) {
-    constexpr std::size_t W = detail::block_lanes;
-    using value = typename F::value_type;
-    const auto& param = field.param();
-    for (std::size_t b = 0; b < rays.size(); b += pass2_chunk) {
-      const std::size_t m = rays.size() - b < pass2_chunk ? rays.size() - b : pass2_chunk;
-      // the kept rays' grid positions (looked up as they are: encoded once) and pixels
-      float kept[4][pass2_chunk + W];
-      std::uint32_t where[pass2_chunk + W];
-      std::size_t nk = 0;
-      for (std::size_t i = 0; i < m; i += W) {
-        float g[4][W];
-        QueryStatus st[W];
-        const std::size_t lanes = m - i < W ? m - i : W;
-        if (lanes == W) {
-          param.encode_grid_block(rays.data() + b + i, g, st);
-        } else {
-          Ray pad[W];
-#if defined(LIGHTSLAB_VECTOR_EXT)
-          static_assert(std::is_trivially_copyable_v<Ray> && sizeof(Ray) == 6 * sizeof(float));
-          detail::pad_records<6>(rays.data() + b + i, lanes, pad);  // whole-register stores (see there)
-#else
-          for (std::size_t k = 0; k < W; ++k) pad[k] = rays[b + i + (k < lanes ? k : lanes - 1)];
-#endif
-          param.encode_grid_block(pad, g, st);
-        }
-        if (grid)
-          for (std::size_t d = 0; d < 4; ++d)
-            for (std::size_t k = 0; k < lanes; ++k) grid[d][b + i + k] = g[d][k];
-        // every lane's status and the default value (the kept ones get theirs below); the
-        // kept lanes (ok and not in an empty tile) appended in order, a block at a time
-        unsigned keep = 0;
-        for (std::size_t k = 0; k < lanes; ++k) {
-          status[b + i + k] = st[k];
-          out[b + i + k] = value{};
-          keep |= static_cast<unsigned>(st[k] == QueryStatus::ok) << k;
-        }
-        if (keep != 0) keep &= ~tiles.empty_block(g);
-        if (keep == 0) continue;  // most blocks: outside the slab, or in empty tiles
-        for (std::size_t d = 0; d < 4; ++d) detail::compress_block(g[d], keep, kept[d] + nk);
-        nk += detail::compress_positions(static_cast<std::uint32_t>(b + i), keep, where + nk);
-      }
-      value v[pass2_chunk];
-      field.lookup_grid({kept[0], kept[1], kept[2], kept[3]}, nk, v, Linear{});
-      for (std::size_t k = 0; k < nk; ++k) out[where[k]] = v[k];
-    }
-  }
+  static constexpr bool tileable = culls_tiles<F>;
 
   /// Pass 1 of one refraction field (channel c) for the chunk's rays into its codes and
   /// statuses, on the calling thread. Returns how many pixels were blended in direction space.
