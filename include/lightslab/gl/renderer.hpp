@@ -17,6 +17,9 @@
 ///    map's padded tiles (gl/texture.hpp). Then the shading model (refract, mirror, Fresnel:
 ///    F * reflection + (1 - F) * refraction), glossy reflection from a second (prefiltered) map,
 ///    and the silhouette policy, as on the CPU.
+///  - Relighting (set_highlights, render/relight.hpp): a third full-screen pass looks each
+///    pixel's ray up in a surface field, and adds the highlights of point and directional lights
+///    at its first surface, weighted by that field's coverage, by additive blending.
 ///  - Coordinate codes are blended as `CodeBlend` says: `blend::Codes` (interpolate the
 ///    coordinates), `blend::Directions` (decode each covered tap to its direction in the
 ///    environment's parameterization, blend, encode) or `blend::Detect` (the default: blend
