@@ -66,5 +66,14 @@ expect_error 2 "the power must be >= 0" "$tool" reference --sphere 0,0,0,1 --ior
 if [[ "${LIGHTSLAB_REQUIRE_GL:-0}" == 1 ]]; then
   "$tool" render dir.exr "${env[@]}" "${cam[@]}" --surface surf.exr "${lights[@]}" -o gl_lit.exr --backend gl 2> /dev/null
   at_least "$(metric gl_lit.exr lit.exr psnr_linear)" 50 || fail "render --backend gl --surface: not the CPU's relit frame"
+  # f32 surface samples and Phong, and Phong's exponent 0 (pow(0, 0) = 1 where r . v = 0, as std::pow)
+  # (measured 82.5 and 88.0 dB)
+  for k in 40 0; do
+    "$tool" render dir.exr "${env[@]}" "${cam[@]}" --surface surf32.exr --highlight dir:0,0.3,1,2 --lobe phong:$k \
+      -o cpu_phong$k.exr
+    "$tool" render dir.exr "${env[@]}" "${cam[@]}" --surface surf32.exr --highlight dir:0,0.3,1,2 --lobe phong:$k \
+      -o gl_phong$k.exr --backend gl 2> /dev/null
+    at_least "$(metric gl_phong$k.exr cpu_phong$k.exr psnr_linear)" 50 || fail "render --backend gl --lobe phong:$k (f32 surface)"
+  done
 fi
 echo "relight_test: ok"
