@@ -511,8 +511,7 @@ void main() {
       uniform(p.get(), "hl_lobe", 1);
       uniform(p.get(), "hl_param", lobe_.alpha);
     }
-    const float r = (ior - 1.0f) / (ior + 1.0f);
-    uniform(p.get(), "hl_f0", r * r);  // relight's f0
+    uniform(p.get(), "hl_f0", schlick_f0(ior));
     ctx_->check_errors("setting up the highlights");
     surf_ = std::move(surf);
     relight_ = std::move(p);

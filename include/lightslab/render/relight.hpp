@@ -89,6 +89,13 @@ struct Ggx {
 template <class L>
 concept HighlightLobe = std::same_as<L, lobe::Phong> || std::same_as<L, lobe::Ggx>;
 
+/// Schlick's F0 = ((ior - 1) / (ior + 1))^2, the reflectance at normal incidence (local_highlight's,
+/// and the GL backend's highlights').
+inline float schlick_f0(float ior) noexcept {
+  const float r = (ior - 1.0f) / (ior + 1.0f);
+  return r * r;
+}
+
 /// The highlight at point p with unit normal n seen from direction v (unit, towards the viewer).
 template <HighlightLobe Lobe>
 glm::vec3 local_highlight(const Lobe& lobe_, const glm::vec3& p, const glm::vec3& n, const glm::vec3& v,
@@ -96,7 +103,7 @@ glm::vec3 local_highlight(const Lobe& lobe_, const glm::vec3& p, const glm::vec3
   constexpr float pi = 3.14159265358979f;
   const float nv = glm::dot(n, v);
   if (!(nv > 0.0f) || !all_finite(n) || !all_finite(v)) return glm::vec3(0.0f);
-  const float f0 = ((ior - 1.0f) / (ior + 1.0f)) * ((ior - 1.0f) / (ior + 1.0f));
+  const float f0 = schlick_f0(ior);
   glm::vec3 sum(0.0f);
   for (const LocalLight& light : lights) {
     glm::vec3 l, E;
