@@ -17,8 +17,7 @@ source "$here/common.sh"
 cam=(--size 64x64 --eye 0.1,0.05,4 --fov 35)
 
 # psnr <a> <b>: the linear PSNR of a against b (peak 1)
-psnr() { "$tool" compare "$1" "$2" | awk '$1 == "psnr_linear" { print $2 }'; }
-at_least() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a >= b) }'; }
+psnr() { metric "$1" "$2" psnr_linear; }
 
 for material in refract mirror fresnel; do
   "$tool" render sphere.exr --reflect refl.exr --material $material --env "$data/studio.exr" "${cam[@]}" -o cpu.exr

@@ -28,8 +28,6 @@ grep -qE '^frame_ms [0-9.]+$' lit.txt && grep -qE '^relight_ms [0-9.]+$' lit.txt
 "$tool" reference --sphere 0,0,0,1 --ior 1.5 "${env[@]}" "${cam[@]}" -o ref.exr
 "$tool" reference --sphere 0,0,0,1 --ior 1.5 "${env[@]}" "${cam[@]}" "${lights[@]}" -o ref_lit.exr
 
-metric() { "$tool" compare "$1" "$2" | awk -v m="$3" '$1 == m { print $2 }'; }
-at_least() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a >= b) }'; }
 # The highlights show (on the 8-bit image, up to 0.5 of white in this view) ...
 at_least "$(metric lit.exr plain.exr max_error)" 0.2 || fail "render --highlight: no visible highlight"
 at_least "$(metric ref_lit.exr ref.exr max_error)" 0.2 || fail "reference --highlight: no visible highlight"
