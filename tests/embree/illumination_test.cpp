@@ -209,3 +209,96 @@ TEST(NearField, FarAwaySurroundingsGiveBothTheSameAnswer) {
   EXPECT_NEAR(r.psnr_between, r.psnr_light_field, 1.0);
   EXPECT_GT(r.psnr_between, 22.0);  // at 1x the two differ by parallax: 16.7 dB
 }
+
+namespace {
+
+using SurfField = ls::LightField<ls::Covered<ls::Surface<ls::Half>>, ls::TwoPlane, ls::Cpu<>>;
+using ReflField = ls::LightField<ls::Covered<ls::Reflection<ls::Half>>, ls::TwoPlane, ls::Cpu<>>;
+
+struct ReflectionResult {
+  double lf_fresnel = 0.0, env_fresnel = 0.0, lf_mirror = 0.0, env_mirror = 0.0, lf_refract = 0.0;
+  double env_by_surface = 0.0;  ///< the map's Fresnel frame, a SurfaceReflection's against a Reflection field's
+  bool ior_one_is_refraction = false;  ///< IOR 1's Fresnel frame is the refraction frame, bit for bit
+  std::size_t pixels = 0;
+};
+
+/// The glass sphere in the near-field room with its first-surface reflection: through a
+/// SurfaceReflection along rays in the illumination light field, and by direction in the map
+/// seen from the centre (a Reflection field), for the Fresnel and mirror models, against the
+/// direct reference of each model; PSNR over the pixels all see as object.
+ReflectionResult near_field_reflections(float scale) {
+  ls::Surroundings sur;
+  ls::test::add_near_field_room(sur, scale);
+  ls::Scene scene;
+  ls::test::add_near_field_object(scene);
+  const ls::Tracer tracer(scene);
+  const ls::Tracer first_surface(scene, {.max_interactions = 1});
+  const ls::PinholeCamera cam(ls::test::near_field_eye, {0, 0, 0}, {0, 1, 0}, 26.0f, 72, 72);
+  const ls::TwoPlane view = ls::test::near_field_view(6, 64);
+  const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {16, 16}, {24, 24});
+  const std::vector<ls::TwoPlane> slabs(box.begin(), box.end());
+  Env env = ls::capture_environment(sur, glm::vec3(0.0f), ls::LatLong(128, 64), ls::test::Sky{});
+  Illum illum(ls::capture<ls::Rgb<ls::Half>>(sur, slabs, ls::test::near_field_volume, ls::test::Sky{}), env);
+
+  const auto ray4 = ls::bake(tracer, view, ls::BakeOptions{}, ls::AtlasRay4Code<ls::Half>{illum.atlas()});
+  const auto dirs = ls::bake<ls::Covered<ls::Direction3<ls::Half>>>(tracer, view);
+  const auto surf = ls::bake<ls::Covered<ls::Surface<ls::Half>>>(first_surface, view);
+  const auto refl = ls::bake<ls::Covered<ls::Reflection<ls::Half>>>(tracer, view);
+  const ls::SurfaceReflection<SurfField> by_surface(surf.slabs[0], 1.5f), ior_one(surf.slabs[0], 1.0f);
+
+  ls::TwoPassRenderer<Ray4Field, ls::SurfaceReflection<SurfField>, Illum> lf(ray4.slabs[0], &by_surface, illum);
+  ls::TwoPassRenderer<Ray4Field, ls::SurfaceReflection<SurfField>, Illum> lf_one(ray4.slabs[0], &ior_one, illum);
+  ls::TwoPassRenderer<DirField, ReflField, Env> em(dirs.slabs[0], &refl.slabs[0], env);
+  ls::TwoPassRenderer<DirField, ls::SurfaceReflection<SurfField>, Env> em_surface(dirs.slabs[0], &by_surface, env);
+  const ls::RenderedFrame lf_f = lf.render(cam, ls::shading::Fresnel{});
+  const ls::RenderedFrame lf_m = lf.render(cam, ls::shading::Mirror{});
+  const ls::RenderedFrame lf_r = lf.render(cam, ls::shading::Refract{});
+  const ls::RenderedFrame lf_one_f = lf_one.render(cam, ls::shading::Fresnel{});
+  const ls::RenderedFrame em_f = em.render(cam, ls::shading::Fresnel{});
+  const ls::RenderedFrame em_m = em.render(cam, ls::shading::Mirror{});
+  const ls::RenderedFrame em_sf = em_surface.render(cam, ls::shading::Fresnel{});
+  const ls::SurroundingsRadiance radiance{&sur, ls::test::Sky{}};
+  const auto ref_f = ls::render_reference(scene, cam, radiance, ls::shading::Fresnel{});
+  const auto ref_m = ls::render_reference(scene, cam, radiance, ls::shading::Mirror{});
+  const auto ref_r = ls::render_reference(scene, cam, radiance, ls::shading::Refract{});
+
+  ReflectionResult r;
+  std::vector<char> mask(cam.pixel_count(), 0);
+  for (std::size_t i = 0; i < mask.size(); ++i) {
+    mask[i] = ref_f.coverage[i] >= 1.0f && lf_f.coverage[i] >= 1.0f && em_f.coverage[i] >= 1.0f;
+    r.pixels += mask[i];
+  }
+  r.lf_fresnel = masked_psnr(lf_f.pixels, ref_f.pixels, mask);
+  r.env_fresnel = masked_psnr(em_f.pixels, ref_f.pixels, mask);
+  r.lf_mirror = masked_psnr(lf_m.pixels, ref_m.pixels, mask);
+  r.env_mirror = masked_psnr(em_m.pixels, ref_m.pixels, mask);
+  r.lf_refract = masked_psnr(lf_r.pixels, ref_r.pixels, mask);
+  r.env_by_surface = masked_psnr(em_sf.pixels, em_f.pixels, mask);
+  r.ior_one_is_refraction = lf_one_f.pixels == lf_r.pixels;
+  std::printf("[ measure  ] surroundings at %gx, %zu object pixels: Fresnel light field %.2f dB, map %.2f dB; mirror "
+              "light field %.2f dB, map %.2f dB; refraction alone %.2f dB; the map's Fresnel frame by surface against by "
+              "Reflection field %.2f dB\n",
+              scale, r.pixels, r.lf_fresnel, r.env_fresnel, r.lf_mirror, r.env_mirror, r.lf_refract, r.env_by_surface);
+  return r;
+}
+
+}  // namespace
+
+TEST(NearField, ReflectionsAlongRaysInTheLightFieldAreCloserToTheReferenceThanByDirectionInAMap) {
+  const ReflectionResult r = near_field_reflections(1.0f);
+  ASSERT_GT(r.pixels, 1000u);
+  // measured: Fresnel 31.6 against 16.9 dB, the refraction alone 31.0 dB (the reflection adds no
+  // error of its own); mirror 21.7 against 15.9 dB (the light field's resolution limits it: 18.8,
+  // 21.7, 23.8 and 25.4 dB at 8, 16, 24 and 32 (s,t) samples, 1.5 times as many (u,v); a finer
+  // surface field changes nothing)
+  EXPECT_GT(r.lf_fresnel, r.env_fresnel + 10.0);
+  EXPECT_GT(r.lf_fresnel, 29.0);
+  EXPECT_GT(r.lf_fresnel, r.lf_refract - 1.0);
+  EXPECT_GT(r.lf_mirror, r.env_mirror + 4.0);
+  EXPECT_GT(r.lf_mirror, 20.0);
+  // by direction in a map, the reflection computed from the surface field is the Reflection
+  // field's (measured 59.1 dB between the two frames)
+  EXPECT_GT(r.env_by_surface, 50.0);
+  EXPECT_TRUE(r.ior_one_is_refraction) << "IOR 1 reflects nothing: F = 0 exactly";
+}
+

@@ -49,6 +49,7 @@
 #include "../param/two_plane.hpp"
 #include "coverage_tiles.hpp"
 #include "../sample/surface.hpp"
+#include "surface_reflection.hpp"
 #include "two_pass.hpp"
 
 namespace lightslab {
@@ -170,19 +171,6 @@ void check_highlight_inputs(const char* who, std::span<const LocalLight> lights,
 }
 }  // namespace detail
 
-namespace detail {
-/// The slab whose line a surface lookup of ray r measured its distance along: the field's own,
-/// or in a SlabSet the one that serves r (its select).
-template <class SurfaceField>
-const TwoPlane& surface_slab(const SurfaceField& surface, const Ray& r) noexcept {
-  if constexpr (requires { surface.select(r); }) {
-    return surface[surface.select(r)].param();
-  } else {
-    return surface.param();
-  }
-}
-}  // namespace detail
-
 /// Adds the highlight of `lights` at the first surface the field gives for each pixel's camera
 /// ray to `frame` (rendered by a TwoPassRenderer with the same camera), weighted by the
 /// surface field's coverage. `surface` is a `LightField<Covered<Surface<T>>, TwoPlane, B>`, or a
@@ -228,9 +216,7 @@ void relight(RenderedFrame& frame, const PinholeCamera& camera, const SurfaceFie
         const SurfaceValue& sv = values[i].value;
         if (sv.normal == glm::vec3(0.0f)) continue;
         const Ray& ray = rays[i];
-        const TwoPlane& param = detail::surface_slab(surface, ray);
-        const Ray line = param.decode(param.encode(ray).coord);
-        const glm::vec3 p = line.origin + sv.distance * line.direction;
+        const glm::vec3 p = detail::surface_point(surface, ray, sv.distance);
         const glm::vec3 h = local_highlight(lobe_, p, sv.normal, -glm::normalize(ray.direction), lights, ior);
         frame.pixels[y0 * w + i] += values[i].coverage * h;
       }

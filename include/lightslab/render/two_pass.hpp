@@ -14,8 +14,8 @@
 ///
 /// Geometry fields are anything with a batch `lookup(span<const Ray>, span<value>, span<QueryStatus>)`
 /// whose value is `CoveredValue<glm::vec3>` (refraction: `Covered<Direction3<T>>`) or
-/// `CoveredValue<ReflectionValue>` (reflection: `Covered<Reflection<T>>`): a LightField over a
-/// TwoPlane or a SlabSet.
+/// `CoveredValue<ReflectionValue>` (reflection: `Covered<Reflection<T>>`; or a SurfaceReflection
+/// of a `Covered<Surface<T>>` field, below): a LightField over a TwoPlane or a SlabSet.
 ///
 /// Coordinate codes: a refraction field of `Covered<TexCoord2<T>>` (baked with
 /// `EnvCoordCode<T, P>`, bake/bake.hpp) holds coordinates in the environment's own
@@ -46,6 +46,15 @@
 /// blend anew, where codes interpolated across two slabs would address neither (measured in
 /// tests/embree/illumination_test.cpp: 31.0 dB against 21.9 dB with `blend::Codes`). The
 /// background is the illumination along the camera ray.
+///
+/// Reflection: the Fresnel and mirror models read the first-surface reflection from a
+/// `ReflectionField`, either a field of `Covered<Reflection<T>>` (the mirror direction and F,
+/// looked up by direction in an environment map) or a `SurfaceReflection`
+/// (render/surface_reflection.hpp: a surface field's normal and distance and the IOR give each
+/// pixel's reflected ray from its first hit, and F at the camera ray's angle). With an
+/// illumination light field only the latter can be looked up (a ray, not a direction): the near
+/// field's reflections (tests/embree/illumination_test.cpp: Fresnel 31.6 dB against 16.9 dB by
+/// direction in the map seen from the centre; mirror 21.7 against 15.9 dB).
 ///
 /// Silhouettes: the `Silhouette` policy blends the object over the background by coverage
 /// (`silhouette::Blend`, the default) or cuts at a coverage threshold (`silhouette::Hard`).
@@ -95,9 +104,11 @@
 #include "../sample/covered.hpp"
 #include "../field/taps.hpp"
 #include "../sample/reflection.hpp"
+#include "../sample/surface.hpp"
 #include "coverage_tiles.hpp"
 #include "seam_mask.hpp"
 #include "shading.hpp"
+#include "surface_reflection.hpp"
 
 namespace lightslab {
 
@@ -194,6 +205,10 @@ class TwoPassRenderer {
                 "TwoPassRenderer: the refraction field's value must be CoveredValue<vec3> (a direction code), "
                 "CoveredValue<vec2> (environment-map coordinates) or CoveredValue<vec4> (Ray4: coordinates in an "
                 "illumination light field)");
+  /// Whether the first-surface reflection is computed from a surface field and the IOR
+  /// (SurfaceReflection, render/surface_reflection.hpp) rather than read from a Reflection
+  /// field: the only reflection of an illumination light field, which is looked up along rays.
+  static constexpr bool surface_reflection = detail::is_surface_reflection<ReflectionField>::value;
   static_assert(ray_codes == (Environment::rank == 4),
                 "TwoPassRenderer: Ray4 codes are looked up in an illumination light field (a rank-4 LightField over "
                 "TwoPlane), direction and coordinate codes in an environment map (rank 2)");
@@ -211,8 +226,8 @@ class TwoPassRenderer {
     }
     for (std::size_t c = 0; c < nch; ++c)
       if constexpr (tileable<refr_field>) refr_tiles_[c] = CoverageTiles(*fields_[c]);
-    if constexpr (tileable<ReflectionField>)
-      if (reflection_) refl_tiles_ = CoverageTiles(*reflection_);
+    if constexpr (tileable<refl_field>)
+      if (reflection_) refl_tiles_ = CoverageTiles(reflected_field());
     if constexpr ((coordinate_codes || atlas_codes) && std::same_as<Blend, blend::Detect>)
       for (std::size_t c = 0; c < nch; ++c) {
         const refr_field& f = *fields_[c];
@@ -237,9 +252,18 @@ class TwoPassRenderer {
 
   template <shading::Model M = shading::Refract, ExecutionPolicy E = Parallel>
   const RenderedFrame& render(const PinholeCamera& camera, M model = {}, const E& exec = {}) {
-    static_assert(!(M::needs_reflection && ray_codes),
-                  "TwoPassRenderer: with an illumination light field only shading::Refract is rendered so far (the "
-                  "reflection codes are directions, and a light field needs rays)");
+    static_assert(!(M::needs_reflection && ray_codes) || surface_reflection,
+                  "TwoPassRenderer: with an illumination light field the reflection must be a SurfaceReflection (a "
+                  "Reflection field's codes are directions, and a light field is looked up along rays)");
+    if constexpr (M::needs_reflection) {
+      if constexpr (surface_reflection)
+        static_assert(std::same_as<refl_value, CoveredValue<SurfaceValue>>,
+                      "TwoPassRenderer: a SurfaceReflection's field must hold Covered<Surface<T>> samples");
+      else
+        static_assert(std::same_as<refl_value, CoveredValue<ReflectionValue>>,
+                      "TwoPassRenderer: the reflection field must hold Covered<Reflection<T>> samples (or use a "
+                      "SurfaceReflection)");
+    }
     if constexpr (M::needs_reflection)
       if (!reflection_) throw Error("TwoPassRenderer: the " + std::string(M::name) + " model needs a reflection field");
     const std::size_t n = camera.pixel_count();
@@ -273,7 +297,7 @@ class TwoPassRenderer {
         for (std::size_t c = 0; c < nch; ++c)
           if (M::needs_refraction || c == cc) local_blended += pass1_refraction(ch, c);
         if constexpr (M::needs_reflection)
-          culled_lookup(*reflection_, refl_tiles_, std::span<const Ray>(ch.rays), std::span(ch.refl),
+          culled_lookup(reflected_field(), refl_tiles_, std::span<const Ray>(ch.rays), std::span(ch.refl),
                         std::span(ch.refl_status));
         const auto c1 = std::chrono::steady_clock::now();
         for (std::size_t q0 = p0; q0 < p1; q0 += pass2_chunk)
@@ -299,7 +323,8 @@ class TwoPassRenderer {
   const RenderedFrame& frame() const noexcept { return frame_; }
 
  private:
-  using refl_value = typename ReflectionField::value_type;
+  using refl_field = typename detail::reflection_field<ReflectionField>::type;
+  using refl_value = typename refl_field::value_type;
   using env_value = typename Environment::value_type;
   struct Chunk;
 
@@ -380,13 +405,41 @@ class TwoPassRenderer {
         else  // a zero direction (a path that never got out) looks up nothing: black
           listed(obj_idx, nobj, code, by_query(env_), refr_rgb[c]);
       }
-    if constexpr (M::needs_reflection)
-      listed(
-          obj_idx, nobj,
-          [&](std::size_t i) {
-            return ch.refl_status[i - b] == QueryStatus::ok ? ch.refl[i - b].value.direction : glm::vec3(0.0f);
-          },
-          by_query(refl_env_ ? refl_env_ : env_), refl_rgb);
+    float refl_F[M::needs_reflection && surface_reflection ? pass2_chunk : 1];
+    if constexpr (M::needs_reflection) {
+      if constexpr (surface_reflection) {
+        // The reflected ray (or direction) and its Fresnel reflectance from the surface's normal
+        // and distance (render/surface_reflection.hpp); none where no surface tap was covered.
+        using Q = std::conditional_t<ray_codes, Ray, glm::vec3>;
+        Q q[pass2_chunk];
+        const float ior = reflection_->ior();
+        for (std::size_t k = 0; k < nobj; ++k) {
+          const std::size_t j = obj_idx[k] - b;
+          const SurfaceValue& sv = ch.refl[j].value;
+          glm::vec3 r(0.0f);
+          glm::vec3 p = ch.rays[j].origin;
+          refl_F[k] = 0.0f;
+          if (ch.refl_status[j] == QueryStatus::ok && ch.refl[j].coverage > 0.0f && sv.normal != glm::vec3(0.0f)) {
+            const glm::vec3 d = glm::normalize(ch.rays[j].direction);
+            r = reflect_direction(d, sv.normal);
+            refl_F[k] = fresnel_dielectric(-glm::dot(d, sv.normal), 1.0f, ior);
+            if constexpr (ray_codes) p = detail::surface_point(reflected_field(), ch.rays[j], sv.distance);
+          }
+          if constexpr (ray_codes)
+            q[k] = Ray{p, r};
+          else
+            q[k] = r;
+        }
+        by_query(refl_env_ ? refl_env_ : env_)(std::span<const Q>(q, nobj), std::span<env_value>(refl_rgb, nobj));
+      } else {
+        listed(
+            obj_idx, nobj,
+            [&](std::size_t i) {
+              return ch.refl_status[i - b] == QueryStatus::ok ? ch.refl[i - b].value.direction : glm::vec3(0.0f);
+            },
+            by_query(refl_env_ ? refl_env_ : env_), refl_rgb);
+      }
+    }
     for (std::size_t k = 0; k < nobj; ++k) {
       const std::size_t i = obj_idx[k];
       const float c = cov[i];
@@ -403,11 +456,19 @@ class TwoPassRenderer {
       }
       if constexpr (M::needs_reflection) {
         refl = refl_rgb[k];
-        F = ch.refl[i - b].value.fresnel;
+        if constexpr (surface_reflection)
+          F = refl_F[k];
+        else
+          F = ch.refl[i - b].value.fresnel;
       }
       const glm::vec3 L = shading::combine(model, F, refl, refr);
       pixels[i] = c < 1.0f ? c * L + (1.0f - c) * pixels[i] : L;
     }
+  }
+
+  /// The field the reflection is looked up in (a SurfaceReflection's surface field).
+  const refl_field& reflected_field() const noexcept {
+    return detail::reflection_field<ReflectionField>::of(*reflection_);
   }
 
   /// The length of the run idx[0, r) = first, first + 1, ... (idx: increasing, n entries).
