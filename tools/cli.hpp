@@ -588,8 +588,11 @@ struct RenderArgs {
 
   void check() const {
     check_roughness(roughness);
-    if (!surface.empty() && !highlight.given())
-      throw UsageError("render: --surface S.exr relights with the lights of --highlight (give at least one)");
+    // with --illumination, mirror and fresnel reflect the rays that leave --surface's first surfaces
+    const bool reflects = material != "refract", surface_reflects = !illumination.empty() && reflects;
+    if (!surface.empty() && !highlight.given() && !surface_reflects)
+      throw UsageError("render: --surface S.exr relights with the lights of --highlight (give at least one), or, with "
+                       "--illumination, reflects for --material mirror or fresnel");
     if (surface.empty() && highlight.given())
       throw UsageError("render: --highlight needs --surface S.exr (bake --code surface): the first surface it lights");
     if (highlight.given()) highlight.check();
@@ -601,11 +604,18 @@ struct RenderArgs {
     check_material(material);
     if (backend != "cpu" && backend != "gl") throw UsageError("--backend: '" + backend + "' is not cpu or gl");
     if (!illumination.empty()) {
-      if (material != "refract")
-        throw UsageError("--illumination: renders --material refract only so far (mirror and fresnel reflect "
-                         "directions, which a light field of the surroundings cannot look up), not " + material);
+      if (reflects && surface.empty())
+        throw UsageError("--illumination: --material " + material + " needs --surface S.exr (bake --code surface, "
+                         "the same slab): the first surface the reflected rays leave from");
+      if (reflects && backend == "gl")
+        throw UsageError("--illumination: --material " + material + " renders on the CPU only so far (--backend cpu)");
+      if (reflects && roughness > 0.0f)
+        throw UsageError("--illumination: --roughness is not supported (glossy reflection reads a prefiltered map, "
+                         "and the illumination is a light field)");
       if (fields.size() != 1) throw UsageError("--illumination: renders one geometry field (no dispersion so far)");
-      if (!reflect.empty()) throw UsageError("--illumination: --reflect is not used (--material refract only)");
+      if (!reflect.empty())
+        throw UsageError("--illumination: --reflect is not used (a reflection field holds directions; mirror and "
+                         "fresnel reflect the rays of --surface)");
     }
     (void)cam.camera();
   }
@@ -842,11 +852,12 @@ struct CommandLine {
                    "that leave through none of its slabs (black without)");
     cr->add_option("--illumination", render.illumination,
                    "for a covered_ray4 field (bake --code ray4): the illumination light field it was baked against "
-                   "(lightslab capture); --material refract only");
+                   "(lightslab capture); mirror and fresnel reflect the rays leaving the first surfaces of --surface");
     cr->add_option("--material", render.material, "refract (default), mirror or fresnel");
     cr->add_option("--surface", render.surface,
                    "relight: the surface field (bake --code surface, the same slab) whose first surfaces the lights of "
-                   "--highlight light (with --backend gl in its shaders, else on the CPU)");
+                   "--highlight light (with --backend gl in its shaders, else on the CPU); with --illumination and "
+                   "--material mirror or fresnel also where the reflected rays leave from (its IOR gives F)");
     render.highlight.add_to(cr, "needs --surface");
     cr->add_option("--roughness", render.roughness,
                    "glossy reflection: the reflection part (mirror, fresnel) reads the environment prefiltered with a "

@@ -20,6 +20,7 @@
 //                   [--search auto|exhaustive|pruned] [--probes P] [--verify B] [--threads T] [--quiet] -o F.vq.exr
 //   lightslab render F.exr [--reflect R.exr] --env MAP.exr [--material refract|mirror|fresnel] CAMERA -o OUT [--repeat N]
 //   lightslab render F.exr --illumination I.exr [--env MAP.exr] CAMERA -o OUT [--repeat N]        (F: bake --code ray4)
+//                   [--material mirror|fresnel --surface S.exr]
 //   lightslab render ... [--surface S.exr --highlight point:X,Y,Z,I|dir:DX,DY,DZ,E ... [--lobe ggx:A|phong:K]]  (relit)
 //   lightslab reference (--mesh FILE | --sphere ...) --ior N [--material ...] --env MAP.exr CAMERA -o OUT [--spp N] [--repeat N]
 //                   [--highlight ... [--lobe ...]]
@@ -56,7 +57,10 @@
 // that leaves through none: render looks it up in its --env map, black without), and records
 // illumination (the file), illumination.slabs and illumination.atlas (a hash of the slabs'
 // planes: a capture at another resolution around the same bound fits the same codes); render
-// refuses an illumination of other slabs. reference --room traces the object inside the same
+// refuses an illumination of other slabs. With --material mirror or fresnel it also needs --surface
+// S.exr (bake --code surface): each pixel's reflected ray leaves the first surface S gives (its
+// normal and hit point; F from S's recorded index) and is looked up in the same light field
+// (render/surface_reflection.hpp; CPU only). reference --room traces the object inside the same
 // room (give it capture's room options and --env), so compare measures a near-field render.
 //
 // Relighting (render/relight.hpp, the paper's closing idea): bake --code surface stores the first
@@ -1520,8 +1524,8 @@ double median_frame_ms(unsigned repeat, Fn&& fn) {
 /// render --surface: the surface field (checked: a dense, whole covered_surface file), the
 /// lights and the lobe; none without --surface. Schlick's F0 from the field's green index (1.5
 /// for a mirror), as reference --highlight takes --ior's.
-std::optional<Highlights> load_highlights(const RenderArgs& a) {
-  if (a.surface.empty()) return std::nullopt;
+/// --surface's header, checked: a dense, whole covered_surface field.
+ls::FieldHeader surface_header(const RenderArgs& a) {
   const ls::FieldHeader hs = ls::read_field_header(a.surface);
   if (!(hs.covered && hs.code == ls::SampleCode::surface) || is_vq(hs))
     throw ls::Error(a.surface + ": --surface needs a dense covered_surface field (bake --code surface), this one holds " +
@@ -1529,6 +1533,12 @@ std::optional<Highlights> load_highlights(const RenderArgs& a) {
   if (!hs.info.part.whole())
     throw ls::Error(a.surface + ": holds part " + std::to_string(hs.info.part.index) + " of " +
                     std::to_string(hs.info.part.count) + " of a bake; merge the parts first (lightslab merge)");
+  return hs;
+}
+
+std::optional<Highlights> load_highlights(const RenderArgs& a) {
+  if (a.surface.empty() || !a.highlight.given()) return std::nullopt;
+  const ls::FieldHeader hs = surface_header(a);
   Highlights h;
   h.lights = a.highlight.light_list();
   a.highlight.visit_lobe([&]<class L>(L lobe) {
@@ -1667,9 +1677,17 @@ template <class T>
 constexpr bool is_covered_ray4<ls::Covered<ls::Ray4<T>>> = true;
 template <class S>
 struct covered_ray4_kind : std::bool_constant<is_covered_ray4<S>> {};
+template <class S>
+constexpr bool is_covered_surface = false;
+template <class T>
+constexpr bool is_covered_surface<ls::Covered<ls::Surface<T>>> = true;
+template <class S>
+struct covered_surface_kind : std::bool_constant<is_covered_surface<S>> {};
 
 /// A field of Ray4 codes (bake --code ray4) in its illumination light field (capture), with
-/// --env as the fallback map: refraction only (RenderArgs::check), on the CPU or the GPU.
+/// --env as the fallback map: refraction on the CPU or the GPU; mirror and fresnel on the CPU,
+/// reflecting the rays that leave --surface's first surfaces (a SurfaceReflection, the IOR the
+/// surface file records) in the same light field.
 int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::FieldHeader& h) {
   const std::string& path = a.fields[0];
   const auto& x = h.info.extra;
@@ -1702,10 +1720,31 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
     finish_frame(a, camera, res.frame, nullptr);
     return 0;
   }
-  ls::TwoPassRenderer<ls::SlabSet<S>, Refl, Illum> renderer(refr, nullptr, illum);
-  const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, ls::shading::Refract{}); });
-  if (a.repeat) std::printf("frame_ms %.3f\n", ms);
-  finish_frame(a, camera, renderer.frame(), highlights ? &*highlights : nullptr);
+  visit_material(a.material, [&]<class M>(M model) {
+    auto run = [&](auto& renderer) {
+      const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, model); });
+      if (a.repeat) std::printf("frame_ms %.3f\n", ms);
+      finish_frame(a, camera, renderer.frame(), highlights ? &*highlights : nullptr);
+    };
+    if constexpr (!M::needs_reflection) {
+      ls::TwoPassRenderer<ls::SlabSet<S>, Refl, Illum> renderer(refr, nullptr, illum);
+      run(renderer);
+    } else {
+      const ls::FieldHeader hs = surface_header(a);
+      if (hs.info.mirror && std::is_same_v<M, ls::shading::Fresnel>)
+        throw ls::Error(a.surface + ": the surface field of a mirror: render it with --material mirror (a mirror "
+                        "reflects everything)");
+      using Surf = ls::SlabSet<ls::Covered<ls::Surface<ls::Half>>>;
+      std::optional<Surf> loaded;  // the highlights' field where it is the same (half) one
+      const Surf* surface = highlights && highlights->half ? &*highlights->half : nullptr;
+      if (!surface)
+        surface = &loaded.emplace(load_as<ls::Covered<ls::Surface<ls::Half>>, covered_surface_kind>(a.surface,
+                                                                                                      "covered_surface"));
+      const ls::SurfaceReflection<Surf> reflection(*surface, hs.info.mirror ? 1.5f : hs.info.ior.y);
+      ls::TwoPassRenderer<ls::SlabSet<S>, ls::SurfaceReflection<Surf>, Illum> renderer(refr, &reflection, illum);
+      run(renderer);
+    }
+  });
   return 0;
 }
 

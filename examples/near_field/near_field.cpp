@@ -207,16 +207,23 @@ int main(int argc, char** argv) try {
   // (the light fields are for the object): each frame's own background (the map, or the light
   // field and the map) is exchanged for it, at silhouettes in proportion to 1 - coverage. So the
   // three images differ only in the object's pixels.
-  std::vector<glm::vec3> env_pixels = ef.pixels, lf_pixels = lf.pixels;
   const ls::SurroundingsRadiance traced{&room, sky};
+  std::vector<glm::vec3> traced_bg(camera.pixel_count()), env_bg(camera.pixel_count()), lf_bg(camera.pixel_count());
   for (std::uint32_t y = 0; y < image; ++y)
     for (std::uint32_t x = 0; x < image; ++x) {
       const std::size_t i = std::size_t{y} * image + x;
       const ls::Ray r = camera.ray(x, y);
-      const glm::vec3 bg = traced(r);
-      env_pixels[i] += (1.0f - ef.coverage[i]) * (bg - near_env.lookup(r.direction).value);
-      lf_pixels[i] += (1.0f - lf.coverage[i]) * (bg - illum.lookup(r).value);
+      traced_bg[i] = traced(r);
+      env_bg[i] = near_env.lookup(r.direction).value;
+      lf_bg[i] = illum.lookup(r).value;
     }
+  // A frame's pixels with its own background (`own`) exchanged for the traced room.
+  auto with_traced_background = [&](const ls::RenderedFrame& f, const std::vector<glm::vec3>& own) {
+    std::vector<glm::vec3> p = f.pixels;
+    for (std::size_t i = 0; i < p.size(); ++i) p[i] += (1.0f - f.coverage[i]) * (traced_bg[i] - own[i]);
+    return p;
+  };
+  std::vector<glm::vec3> env_pixels = with_traced_background(ef, env_bg), lf_pixels = with_traced_background(lf, lf_bg);
 
   std::vector<char> object_mask(camera.pixel_count());
   std::size_t object_pixels = 0;
@@ -237,17 +244,22 @@ int main(int argc, char** argv) try {
   ls::write_radiance(env_png, env_pixels, image, image);
   ls::write_radiance(lf_png, lf_pixels, image, image);
   ls::write_radiance(ref_png, reference.pixels, image, image);
-  ls::Image three(3 * image, image, 3);
-  for (std::uint32_t y = 0; y < image; ++y)
-    for (std::uint32_t x = 0; x < image; ++x) {
-      const std::size_t i = std::size_t{y} * image + x;
-      for (int c = 0; c < 3; ++c) {
-        three.pixel(x, y)[c] = static_cast<float>(ls::detail::srgb_encode(env_pixels[i][c]));
-        three.pixel(image + x, y)[c] = static_cast<float>(ls::detail::srgb_encode(lf_pixels[i][c]));
-        three.pixel(2 * image + x, y)[c] = static_cast<float>(ls::detail::srgb_encode(reference.pixels[i][c]));
+  // environment map | light field | reference, side by side in sRGB
+  auto write_three = [&](const std::filesystem::path& path, const std::vector<glm::vec3>& a,
+                         const std::vector<glm::vec3>& b, const std::vector<glm::vec3>& c) {
+    ls::Image three(3 * image, image, 3);
+    for (std::uint32_t y = 0; y < image; ++y)
+      for (std::uint32_t x = 0; x < image; ++x) {
+        const std::size_t i = std::size_t{y} * image + x;
+        for (int ch = 0; ch < 3; ++ch) {
+          three.pixel(x, y)[ch] = static_cast<float>(ls::detail::srgb_encode(a[i][ch]));
+          three.pixel(image + x, y)[ch] = static_cast<float>(ls::detail::srgb_encode(b[i][ch]));
+          three.pixel(2 * image + x, y)[ch] = static_cast<float>(ls::detail::srgb_encode(c[i][ch]));
+        }
       }
-    }
-  ls::write_image(three_png, three);
+    ls::write_image(path, three);
+  };
+  write_three(three_png, env_pixels, lf_pixels, reference.pixels);
 
   const double mib = 1.0 / 1048576.0;
   std::printf("lightslab near_field: solid glass %s (IOR 1.5) before a brick wall on a tiled floor, %s through the "
@@ -297,6 +309,39 @@ int main(int argc, char** argv) try {
   std::printf("  relit (a point and a directional light, GGX alpha 0.05, surface field %.1f MiB): highlights %.2f ms,\n"
               "  PSNR object %.2f dB against the reference relit alike; wrote %s (light field | reference | 4x difference)\n",
               surface.slabs[0].size_bytes() * mib, relight_ms, relit_obj, relit_png.string().c_str());
+
+  // Fresnel glass: the first-surface reflection as well. The map's frame reads it by direction
+  // from a Reflection field; the light field's computes each pixel's reflected ray from the
+  // surface field (its normal and hit point) and looks it up in the illumination light field, as
+  // the refracted rays are: the reflections of the near walls and floor get their parallax too.
+  const auto reflections = ls::bake<ls::Covered<ls::Reflection<ls::Half>>>(tracer, view, bake_options);
+  using SurfaceField = std::decay_t<decltype(surface.slabs[0])>;
+  const ls::SurfaceReflection<SurfaceField> by_surface(surface.slabs[0], 1.5f);
+  ls::TwoPassRenderer<DirField, Refl, Env> env_fresnel(dir_field, &reflections.slabs[0], near_env);
+  ls::TwoPassRenderer<Ray4Field, ls::SurfaceReflection<SurfaceField>, ls::Illumination<ls::Rgb<ls::Half>, Env>> lf_fresnel(
+      ray4_field, &by_surface, illum);
+  const double env_f_ms = median_ms(repeats, [&] { env_fresnel.render(camera, ls::shading::Fresnel{}, exec); });
+  const double lf_f_ms = median_ms(repeats, [&] { lf_fresnel.render(camera, ls::shading::Fresnel{}, exec); });
+  ls::ReferenceImage reference_fresnel;
+  const double ref_f_ms = median_ms(1, [&] {
+    reference_fresnel = ls::render_reference(scene, camera, traced, ls::shading::Fresnel{}, trace_options, exec);
+  });
+  const std::vector<glm::vec3> env_f_pixels = with_traced_background(env_fresnel.frame(), env_bg),
+                               lf_f_pixels = with_traced_background(lf_fresnel.frame(), lf_bg);
+  const double env_f_obj = ls::psnr_8bit_masked(env_f_pixels, reference_fresnel.pixels, object_mask),
+               lf_f_obj = ls::psnr_8bit_masked(lf_f_pixels, reference_fresnel.pixels, object_mask);
+  const auto fresnel_png = out_dir / "near-field-fresnel.png";
+  write_three(fresnel_png, env_f_pixels, lf_f_pixels, reference_fresnel.pixels);
+  std::printf("  Fresnel (the first-surface reflection too: the map's from a Reflection field, %.1f MiB; the light field's\n"
+              "  from the surface field and the IOR):\n",
+              reflections.slabs[0].size_bytes() * mib);
+  std::printf("  %-34s %10s %10s %10s %14s\n", "illumination", "frame ms", "pass 2 ms", "speed-up", "PSNR object dB");
+  std::printf("  %-34s %10.2f %10s %10s %14s\n", "direct Embree reference", ref_f_ms, "-", "1", "-");
+  std::printf("  %-34s %10.2f %10.2f %9.1fx %14.2f\n", "map (reflection by direction)", env_f_ms,
+              env_fresnel.frame().pass2_ms, ref_f_ms / env_f_ms, env_f_obj);
+  std::printf("  %-34s %10.2f %10.2f %9.1fx %14.2f\n", "light field (reflection along rays)", lf_f_ms,
+              lf_fresnel.frame().pass2_ms, ref_f_ms / lf_f_ms, lf_f_obj);
+  std::printf("  wrote %s (environment map | light field | reference)\n", fresnel_png.string().c_str());
 
   if (lf_obj < min_psnr || lf_obj - env_obj < min_gap) {
     std::fprintf(stderr, "near_field: light field %.2f dB (needed %.2f), %.2f dB above the map (needed %.2f)\n", lf_obj,

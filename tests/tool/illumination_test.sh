@@ -55,6 +55,30 @@ awk -v p="$p" -v q="$q" 'BEGIN { exit !(p > q + 3) }' || fail "the render is not
 "$tool" render ray4.exr --illumination illum32.exr "${cam[@]}" -o lf32.exr
 [[ -s lf32.exr ]] || fail "render with an f32 illumination wrote nothing"
 
+# Mirror and fresnel: the reflected rays leave the first surfaces of a surface field and are
+# looked up in the same light field. Measured (Debug build): mirror 19.2 dB against the mirror
+# reference of this room, 14.9 against the other room's, 15.3 for the refraction render;
+# fresnel 20.9 dB against the fresnel reference (the refraction render 20.7: F is small here).
+"$tool" bake --sphere 0,0,0,0.5 --ior 1.5 --slab view:0.15,0.25,2.6,0.2 --st-res 6 --uv-res 48 --code surface \
+  -o surf.exr --quiet
+"$tool" render ray4.exr --illumination illum.exr --material mirror --surface surf.exr "${cam[@]}" -o lf_m.exr
+"$tool" reference --sphere 0,0,0,0.5 --ior 1.5 --material mirror "${room[@]}" "${cam[@]}" -o ref_m.exr
+"$tool" reference --sphere 0,0,0,0.5 --ior 1.5 --material mirror --room -1.5,-0.6,-1.2,1.5,2,3.2 \
+  --wall-texture "$data/tiles.png" --floor-texture "$data/bricks.png" "${cam[@]}" -o other_m.exr
+m=$(psnr lf_m.exr ref_m.exr) mo=$(psnr lf_m.exr other_m.exr) mr=$(psnr lf.exr ref_m.exr)
+echo "mirror render vs reference: $m dB (vs the other room's: $mo dB; the refraction render: $mr dB)"
+at_least "$m" 17.5 || fail "mirror render vs reference: $m dB, want >= 17.5"
+awk -v a="$m" -v b="$mo" -v c="$mr" 'BEGIN { exit !(a > b + 2.5 && a > c + 2.5) }' ||
+  fail "the mirror render is not closer to the mirror reference of its room ($m dB; $mo, $mr)"
+"$tool" render ray4.exr --illumination illum.exr --material fresnel --surface surf.exr "${cam[@]}" -o lf_f.exr \
+  --repeat 2 > render_f.txt
+grep -qE '^frame_ms [0-9.]+$' render_f.txt || fail "render --material fresnel --repeat prints frame_ms"
+"$tool" reference --sphere 0,0,0,0.5 --ior 1.5 --material fresnel "${room[@]}" "${cam[@]}" -o ref_f.exr
+f=$(psnr lf_f.exr ref_f.exr) fr=$(psnr lf.exr ref_f.exr)
+echo "fresnel render vs reference: $f dB (the refraction render: $fr dB)"
+at_least "$f" 19.0 || fail "fresnel render vs reference: $f dB, want >= 19"
+awk -v a="$f" -v b="$fr" 'BEGIN { exit !(a > b + 0.1) }' || fail "fresnel render $f dB, not above the refraction's $fr"
+
 # Refusals: one line on standard error, non-zero exit.
 "$tool" bake --sphere 0,0,0,0.5 --ior 1.5 --st-res 4 --uv-res 16 -o dir3.exr --quiet
 "$tool" capture --bound 0,0,0,0.58 "${room[@]}" --st-res 4 --uv-res 4 -o other.exr > /dev/null
@@ -68,6 +92,17 @@ expect_error 1 "not an illumination light field" "$tool" bake --sphere 0,0,0,0.5
 expect_error 1 "render it with --illumination" "$tool" render ray4.exr --env "$data/studio.exr" -o x.png
 expect_error 1 "renders covered_ray4 fields" "$tool" render dir3.exr --illumination illum.exr -o x.png
 expect_error 1 "another illumination" "$tool" render ray4.exr --illumination other.exr -o x.png
-expect_error 2 "refract only" "$tool" render ray4.exr --illumination illum.exr --material fresnel -o x.png
+expect_error 2 "needs --surface" "$tool" render ray4.exr --illumination illum.exr --material fresnel -o x.png
+expect_error 2 "--reflect is not used" "$tool" render ray4.exr --illumination illum.exr --material mirror --surface surf.exr \
+  --reflect surf.exr -o x.png
+expect_error 2 "CPU only so far" "$tool" render ray4.exr --illumination illum.exr --material fresnel --surface surf.exr \
+  --backend gl -o x.png
+expect_error 2 "roughness is not supported" "$tool" render ray4.exr --illumination illum.exr --material fresnel \
+  --surface surf.exr --roughness 0.2 -o x.png
+expect_error 1 "needs a dense covered_surface" "$tool" render ray4.exr --illumination illum.exr --material mirror \
+  --surface dir3.exr -o x.png
+"$tool" bake --sphere 0,0,0,0.5 --mirror --slab view:0.15,0.25,2.6,0.2 --st-res 2 --uv-res 8 --code surface -o msurf.exr --quiet
+expect_error 1 "render it with --material mirror" "$tool" render ray4.exr --illumination illum.exr --material fresnel \
+  --surface msurf.exr -o x.png
 [[ ! -e x.exr && ! -e x.png ]] || fail "a refused command wrote a file"
 echo "illumination tests passed"
