@@ -103,6 +103,54 @@ TEST(SlabAtlas, SixBoxSlabsHoldEveryRayThroughTheBound) {
   EXPECT_LT(worst, 1e-5);
 }
 
+TEST(SlabAtlas, SelectIsTheSlabOfTheClosestAxisAmongThoseThatHoldTheRay) {
+  // select's definition, trying every slab: the largest axis . direction (above -2, the first of
+  // equal ones) among the slabs whose encode is ok. select tries them in that order instead.
+  // Slabs of a box and of a second, offset box (overlapping, with equal axes: ties), rays from
+  // inside and outside, axis-aligned and diagonal directions (equal dots), NaN directions.
+  const auto box = ls::fit_box_slabs(ls::Sphere{{0, 0, 0}, 1.0f}, {4, 4}, {6, 6});
+  const auto box2 = ls::fit_box_slabs(ls::Sphere{{0.4f, 0.1f, -0.2f}, 0.8f}, {4, 4}, {6, 6});
+  std::vector<ls::TwoPlane> slabs(box.begin(), box.end());
+  slabs.insert(slabs.end(), box2.begin(), box2.end());
+  const ls::SlabAtlas atlas(slabs);
+  auto brute = [&](const ls::Ray& r, ls::Encoded<4>& local) {
+    std::size_t best = atlas.fallback_band();
+    float best_dot = -2.0f;
+    local = {};
+    for (std::size_t k = 0; k < slabs.size(); ++k) {
+      const ls::TwoPlane& p = slabs[k];  // its axis: from the (s,t) plane towards the (u,v) plane
+      const glm::vec3 axis = p.uv_plane().z > p.st_plane().z ? p.frame().z : -p.frame().z;
+      const float d = glm::dot(axis, r.direction);
+      if (!(d > best_dot)) continue;
+      const ls::Encoded<4> e = slabs[k].encode(r);
+      if (e.status != ls::QueryStatus::ok) continue;
+      best = k;
+      best_dot = d;
+      local = e;
+    }
+    return best;
+  };
+  std::mt19937 g(5);
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+  const float h = std::sqrt(0.5f), t = 1.0f / std::sqrt(3.0f), nan = std::nanf("");
+  const glm::vec3 special[] = {{1, 0, 0}, {0, -1, 0}, {0, 0, 1}, {h, h, 0}, {-h, 0, h}, {t, -t, t}, {nan, 0, 0}};
+  std::size_t fallback = 0, n = 0;
+  for (int k = 0; k < 6000; ++k) {
+    const glm::vec3 o(u(g), u(g), u(g));
+    const glm::vec3 d = k % 3 == 0 ? special[static_cast<std::size_t>(k / 3) % std::size(special)] : random_unit(g);
+    const ls::Ray ray{o, d};
+    ls::Encoded<4> want, got;
+    const std::size_t b = brute(ray, want), a = atlas.select(ray, &got);
+    ASSERT_EQ(a, b) << "ray " << k;
+    ASSERT_EQ(got.status, want.status);
+    ASSERT_EQ(got.coord, want.coord) << "ray " << k;
+    fallback += a == atlas.fallback_band();
+    ++n;
+  }
+  EXPECT_GT(fallback, 100u);  // the outside rays that miss both boxes' slabs
+  EXPECT_LT(fallback, n - 1000u);
+}
+
 TEST(SlabAtlas, RaysNoSlabHoldsGoToTheFallbackBandWithTheirDirection) {
   const ls::TwoPlane slab(ls::PlaneRect{1.0f, {-1.0f, -1.0f}, {1.0f, 1.0f}, {4, 4}},
                           ls::PlaneRect{-1.0f, {-1.0f, -1.0f}, {1.0f, 1.0f}, {4, 4}});

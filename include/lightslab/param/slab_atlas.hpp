@@ -28,6 +28,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
@@ -80,20 +81,30 @@ class SlabAtlas {
   /// The slab that holds a ray (see the file comment), or band_count() - 1 (the fallback band)
   /// when none does; `local` receives the ray's coordinates in that slab.
   std::size_t select(const Ray& ray, Encoded<4>* local = nullptr) const noexcept {
-    std::size_t best = fallback_band();
-    float best_dot = -2.0f;
-    Encoded<4> best_e;
-    for (std::size_t k = 0; k < slabs_.size(); ++k) {
-      const float d = glm::dot(axes_[k], ray.direction);
-      if (!(d > best_dot)) continue;
+    // The slab of the largest axis . direction (above -2; the first of equal ones) among those
+    // that hold the ray. The slabs are tried in that order, so the first that holds it is the
+    // one: usually the first tried (the slab the ray points through), one encode instead of one
+    // per slab whose axis is closer than the best found so far.
+    float dots[max_slabs];
+    for (std::size_t k = 0; k < slabs_.size(); ++k) dots[k] = glm::dot(axes_[k], ray.direction);
+    std::uint64_t tried = 0;
+    for (;;) {
+      std::size_t k = slabs_.size();
+      float best_dot = -2.0f;
+      for (std::size_t j = 0; j < slabs_.size(); ++j)
+        if (!((tried >> j) & 1u) && dots[j] > best_dot) {
+          best_dot = dots[j];
+          k = j;
+        }
+      if (k == slabs_.size()) break;  // none left (or NaN directions)
+      tried |= std::uint64_t{1} << k;
       const Encoded<4> e = slabs_[k].encode(ray);
       if (e.status != QueryStatus::ok) continue;
-      best = k;
-      best_dot = d;
-      best_e = e;
+      if (local) *local = e;
+      return k;
     }
-    if (local) *local = best_e;
-    return best;
+    if (local) *local = Encoded<4>{};
+    return fallback_band();
   }
 
   /// Atlas coordinates of a ray. Status: `invalid` for a ray with NaN, infinity or a zero
