@@ -607,8 +607,6 @@ struct RenderArgs {
       if (reflects && surface.empty())
         throw UsageError("--illumination: --material " + material + " needs --surface S.exr (bake --code surface, "
                          "the same slab): the first surface the reflected rays leave from");
-      if (reflects && backend == "gl")
-        throw UsageError("--illumination: --material " + material + " renders on the CPU only so far (--backend cpu)");
       if (reflects && roughness > 0.0f)
         throw UsageError("--illumination: --roughness is not supported (glossy reflection reads a prefiltered map, "
                          "and the illumination is a light field)");

@@ -60,7 +60,7 @@
 // refuses an illumination of other slabs. With --material mirror or fresnel it also needs --surface
 // S.exr (bake --code surface): each pixel's reflected ray leaves the first surface S gives (its
 // normal and hit point; F from S's recorded index) and is looked up in the same light field
-// (render/surface_reflection.hpp; CPU only). reference --room traces the object inside the same
+// (render/surface_reflection.hpp), on the CPU or the GPU. reference --room traces the object inside the same
 // room (give it capture's room options and --env), so compare measures a near-field render.
 //
 // Relighting (render/relight.hpp, the paper's closing idea): bake --code surface stores the first
@@ -1685,9 +1685,9 @@ template <class S>
 struct covered_surface_kind : std::bool_constant<is_covered_surface<S>> {};
 
 /// A field of Ray4 codes (bake --code ray4) in its illumination light field (capture), with
-/// --env as the fallback map: refraction on the CPU or the GPU; mirror and fresnel on the CPU,
-/// reflecting the rays that leave --surface's first surfaces (a SurfaceReflection, the IOR the
-/// surface file records) in the same light field.
+/// --env as the fallback map, on the CPU or the GPU: refraction; mirror and fresnel reflecting
+/// the rays that leave --surface's first surfaces (a SurfaceReflection, the IOR the surface file
+/// records) in the same light field.
 int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::FieldHeader& h) {
   const std::string& path = a.fields[0];
   const auto& x = h.info.extra;
@@ -1712,21 +1712,21 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
   const auto refr = load_as<S, covered_ray4_kind>(path, "covered_ray4");
   const Illum illum(load_illumination(a.illumination), optional_environment(a.env));
   using Refl = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>;
-  if (a.backend == "gl") {
-    const GlResult res = render_gl(refr, static_cast<const Refl*>(nullptr), illum, static_cast<const Illum*>(nullptr),
-                                   camera, ls::shading::Refract{}, a.repeat, highlights ? &*highlights : nullptr);
-    std::fprintf(stderr, "lightslab render: backend gl on %s\n", res.renderer.c_str());
-    if (a.repeat) std::printf("frame_ms %.3f\n", res.frame_ms);
-    finish_frame(a, camera, res.frame, nullptr);
-    return 0;
-  }
+  const Highlights* hl = highlights ? &*highlights : nullptr;
   visit_material(a.material, [&]<class M>(M model) {
+    auto run_gl = [&](const auto* refl) {
+      const GlResult res = render_gl(refr, refl, illum, static_cast<const Illum*>(nullptr), camera, model, a.repeat, hl);
+      std::fprintf(stderr, "lightslab render: backend gl on %s\n", res.renderer.c_str());
+      if (a.repeat) std::printf("frame_ms %.3f\n", res.frame_ms);
+      finish_frame(a, camera, res.frame, nullptr);  // relit in the shaders
+    };
     auto run = [&](auto& renderer) {
       const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, model); });
       if (a.repeat) std::printf("frame_ms %.3f\n", ms);
-      finish_frame(a, camera, renderer.frame(), highlights ? &*highlights : nullptr);
+      finish_frame(a, camera, renderer.frame(), hl);
     };
     if constexpr (!M::needs_reflection) {
+      if (a.backend == "gl") return run_gl(static_cast<const Refl*>(nullptr));
       ls::TwoPassRenderer<ls::SlabSet<S>, Refl, Illum> renderer(refr, nullptr, illum);
       run(renderer);
     } else {
@@ -1741,6 +1741,7 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
         surface = &loaded.emplace(load_as<ls::Covered<ls::Surface<ls::Half>>, covered_surface_kind>(a.surface,
                                                                                                       "covered_surface"));
       const ls::SurfaceReflection<Surf> reflection(*surface, hs.info.mirror ? 1.5f : hs.info.ior.y);
+      if (a.backend == "gl") return run_gl(&reflection);
       ls::TwoPassRenderer<ls::SlabSet<S>, ls::SurfaceReflection<Surf>, Illum> renderer(refr, &reflection, illum);
       run(renderer);
     }

@@ -83,5 +83,9 @@ LIGHTSLAB_TOOL_GL_STORAGES(CoordSet, ls::EnvironmentMap<ls::CubeMap>)
 LIGHTSLAB_TOOL_GL_STORAGES(CoordSet, ls::EnvironmentMap<ls::Octahedral>)
 template GlResult render_gl(const GlRay4Set&, const GlReflSet*, const GlIllum&, const GlIllum*,
                             const ls::PinholeCamera&, ls::shading::Refract, unsigned, const Highlights*);
+template GlResult render_gl(const GlRay4Set&, const GlSurfaceReflection*, const GlIllum&, const GlIllum*,
+                            const ls::PinholeCamera&, ls::shading::Mirror, unsigned, const Highlights*);
+template GlResult render_gl(const GlRay4Set&, const GlSurfaceReflection*, const GlIllum&, const GlIllum*,
+                            const ls::PinholeCamera&, ls::shading::Fresnel, unsigned, const Highlights*);
 
 }  // namespace lightslab_tool

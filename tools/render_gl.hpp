@@ -44,6 +44,8 @@ using GlReflSet = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>;
 using GlIllum = ls::Illumination<ls::Rgb<ls::Half>, ls::EnvironmentMap<ls::LatLong>>;
 using GlRay4Set = ls::SlabSet<ls::Covered<ls::Ray4<ls::Half>>>;
 using GlVqReflSet = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>, ls::PaperVq>;
+/// render --illumination --material mirror|fresnel: the reflection from a surface field.
+using GlSurfaceReflection = ls::SurfaceReflection<ls::SlabSet<ls::Covered<ls::Surface<ls::Half>>>>;
 
 /// render --surface: the loaded surface field (f16 or f32, one of the two set), the lights and the
 /// lobe (GGX alpha, or Phong exponent where phong), and the IOR of Schlick's F0.
@@ -68,8 +70,8 @@ struct Highlights {
 /// Renders with gl::TwoPassRenderer on a headless context. Refr is a SlabSet of
 /// Covered<Direction3<Half>> (Env: lat-long) or Covered<TexCoord2<Half>> (Env: any map), dense
 /// (Refl: GlReflSet) or VQ (PaperVq, Refl: GlVqReflSet; rendered from the compressed form), or
-/// a dense PerChannel of them (dispersion; Refl: GlReflSet); or GlRay4Set in a GlIllum (refract
-/// only, no glossy map). With highlights, the frames are relit in the shaders (set_highlights).
+/// a dense PerChannel of them (dispersion; Refl: GlReflSet); or GlRay4Set in a GlIllum (no glossy
+/// map; Refl: GlSurfaceReflection for mirror and fresnel). With highlights, the frames are relit in the shaders (set_highlights).
 /// @throws lightslab::gl::ContextError (no context), lightslab::Error (a field does not fit)
 template <class Refr, class Refl, class Env, class Model>
 GlResult render_gl(const Refr& refr, const Refl* refl, const Env& env, const Env* glossy,

@@ -832,3 +832,70 @@ TEST(GlRenderer, HighlightsInTheShadersMatchTheCpusRelight) {
   EXPECT_THROW(gpu.set_highlights(&surf, lights, ls::lobe::Ggx{0.0f}, 1.5f), ls::Error);
   EXPECT_THROW(gpu.set_highlights(&surf, std::vector<ls::LocalLight>(17, lights[1]), ls::lobe::Ggx{}, 1.5f), ls::Error);
 }
+
+TEST(GlRenderer, SurfaceReflectionsInALightFieldAndAMapMatchTheCpu) {
+  // A SurfaceReflection (render/surface_reflection.hpp): pass 2 reads the surface field, reflects
+  // each camera ray at its first surface and looks the reflected ray up in the illumination light
+  // field (the glass sphere in the near-field room, Ray4 codes in the atlas of six slabs), or its
+  // direction in an environment map; F from the IOR at the ray's angle. Against the CPU
+  // renderer: the Fresnel and mirror models, a one-slab surface field and a SlabSet of it.
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  ls::Surroundings sur;
+  ls::test::add_near_field_room(sur, 1.0f);
+  ls::Scene scene;
+  ls::test::add_near_field_object(scene);
+  const ls::Tracer tracer(scene), first(scene, {.max_interactions = 1});
+  const ls::PinholeCamera cam(ls::test::near_field_eye, {0, 0, 0}, {0, 1, 0}, 30.0f, 64, 64);
+  const ls::TwoPlane view = ls::test::near_field_view(6, 48);
+  const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {8, 8}, {16, 16});
+  using Env = ls::EnvironmentMap<ls::LatLong>;
+  using Illum = ls::Illumination<ls::Rgb<ls::Half>, Env>;
+  using R4 = ls::LightField<ls::Covered<ls::Ray4<ls::Half>>, ls::TwoPlane>;
+  using Surf = ls::LightField<ls::Covered<ls::Surface<ls::Half>>, ls::TwoPlane>;
+  using SurfSet = ls::SlabSet<ls::Covered<ls::Surface<ls::Half>>>;
+  Env fallback = ls::capture_environment(sur, glm::vec3(0.0f), ls::LatLong(128, 64), ls::test::Sky{});
+  Illum illum(ls::capture<ls::Rgb<ls::Half>>(sur, std::vector<ls::TwoPlane>(box.begin(), box.end()),
+                                             ls::test::near_field_volume, ls::test::Sky{}),
+              fallback);
+  illum.set_free_volume(ls::test::near_field_volume);
+  const R4 codes = std::move(ls::bake(tracer, view, ls::BakeOptions{}, ls::AtlasRay4Code<ls::Half>{illum.atlas()}).slabs[0]);
+  const Surf surf = std::move(ls::bake<ls::Covered<ls::Surface<ls::Half>>>(first, view).slabs[0]);
+  const SurfSet surf_set(std::vector<Surf>{surf});
+  auto check = [&](const ls::RenderedFrame& a, const ls::RenderedFrame& b, const ls::RenderedFrame& refract,
+                   const std::string& what) {
+    SCOPED_TRACE(what);
+    const auto d = compare_frames(a, b);
+    double reflected = 0.0;  // the reflection is there: the frame moved from the refraction alone
+    for (std::size_t i = 0; i < a.pixels.size(); ++i)
+      reflected = std::max(reflected, double(glm::length(a.pixels[i] - refract.pixels[i])));
+    std::cout << "[ measure  ] surface reflection, " << what << ": GL against CPU " << d << "; largest change from the "
+              << "refraction " << reflected << "\n";
+    EXPECT_EQ(d.coverage_mismatch, 0u) << d;
+    EXPECT_GT(d.pixels, 1000u) << d;
+    // measured on llvmpipe: mean <= 5.9e-7, max <= 8.7e-6
+    EXPECT_LT(d.mean, 1e-5) << d;
+    EXPECT_LT(d.max, 1e-3) << d;
+    EXPECT_GT(reflected, 0.05);
+  };
+  auto run = [&]<class SF>(const SF& field, const char* what) {
+    const ls::SurfaceReflection<SF> refl(field, 1.5f);
+    ls::TwoPassRenderer<R4, ls::SurfaceReflection<SF>, Illum> cpu(codes, &refl, illum);
+    ls::gl::TwoPassRenderer<R4, ls::SurfaceReflection<SF>, Illum> gpu(*ctx, codes, &refl, illum);
+    const ls::RenderedFrame refract = cpu.render(cam, ls::shading::Refract{});
+    check(cpu.render(cam, ls::shading::Fresnel{}), gpu.render(cam, ls::shading::Fresnel{}), refract,
+          std::string("light field, Fresnel, ") + what);
+    check(cpu.render(cam, ls::shading::Mirror{}), gpu.render(cam, ls::shading::Mirror{}), refract,
+          std::string("light field, mirror, ") + what);
+  };
+  run(surf, "one slab");
+  run(surf_set, "a SlabSet");
+  // by direction in an environment map: the direction codes of the same view, the map of the
+  // room seen from the centre
+  using Dir = ls::LightField<ls::Covered<ls::Direction3<ls::Half>>, ls::TwoPlane>;
+  const Dir dirs = std::move(ls::bake<ls::Covered<ls::Direction3<ls::Half>>>(tracer, view).slabs[0]);
+  const ls::SurfaceReflection<Surf> refl(surf, 1.5f);
+  ls::TwoPassRenderer<Dir, ls::SurfaceReflection<Surf>, Env> cpu(dirs, &refl, fallback);
+  ls::gl::TwoPassRenderer<Dir, ls::SurfaceReflection<Surf>, Env> gpu(*ctx, dirs, &refl, fallback);
+  const ls::RenderedFrame refract = cpu.render(cam, ls::shading::Refract{});  // a copy: render reuses its frame
+  check(cpu.render(cam, ls::shading::Fresnel{}), gpu.render(cam, ls::shading::Fresnel{}), refract, "map, Fresnel");
+}

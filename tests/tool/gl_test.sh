@@ -73,4 +73,14 @@ ncam=(--eye 0.15,0.25,2.6 --target 0,0,0 --fov 26 --size 64x64)
 "$tool" render ray4.exr --illumination illum.exr --env "$data/studio.exr" "${ncam[@]}" -o gl.exr --backend gl 2> /dev/null
 p=$(psnr gl.exr cpu.exr)
 at_least "$p" 50 || fail "illumination: GL image is $p dB from the CPU's, want >= 50"
+# and with the first surface's reflection, its rays looked up in the same light field
+"$tool" bake --sphere 0,0,0,0.5 --ior 1.5 --slab view:0.15,0.25,2.6,0.2 --st-res 4 --uv-res 32 --code surface \
+  -o surf.exr --quiet
+for material in mirror fresnel; do
+  "$tool" render ray4.exr --illumination illum.exr --material $material --surface surf.exr "${ncam[@]}" -o cpu.exr
+  "$tool" render ray4.exr --illumination illum.exr --material $material --surface surf.exr "${ncam[@]}" -o gl.exr \
+    --backend gl 2> /dev/null
+  p=$(psnr gl.exr cpu.exr)
+  at_least "$p" 50 || fail "illumination, $material: GL image is $p dB from the CPU's, want >= 50"
+done
 echo "tool.gl: all checks passed"

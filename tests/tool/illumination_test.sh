@@ -95,8 +95,6 @@ expect_error 1 "another illumination" "$tool" render ray4.exr --illumination oth
 expect_error 2 "needs --surface" "$tool" render ray4.exr --illumination illum.exr --material fresnel -o x.png
 expect_error 2 "--reflect is not used" "$tool" render ray4.exr --illumination illum.exr --material mirror --surface surf.exr \
   --reflect surf.exr -o x.png
-expect_error 2 "CPU only so far" "$tool" render ray4.exr --illumination illum.exr --material fresnel --surface surf.exr \
-  --backend gl -o x.png
 expect_error 2 "roughness is not supported" "$tool" render ray4.exr --illumination illum.exr --material fresnel \
   --surface surf.exr --roughness 0.2 -o x.png
 expect_error 1 "needs a dense covered_surface" "$tool" render ray4.exr --illumination illum.exr --material mirror \

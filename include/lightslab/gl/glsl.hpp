@@ -722,4 +722,54 @@ vec3 highlight(vec3 p, vec3 n, vec3 v) {
 )";
 }
 
+/// A surface field's first surface along the camera ray (relight's lookup; after slab_glsl and
+/// the "surf" sample's sample_glsl, fetch_glsl and quad_glsl), its textures at units `unit` and
+/// `unit2`, its slabs in the uniforms `Slab surf_slabs[MAX_SLABS]`, `vec3
+/// surf_slabs_axis[MAX_SLABS]`, `int surf_slabs_count`: `bool surface_at(vec3 d, out vec3 p, out
+/// vec3 n, out float cov)`, the slab SlabSet::select picks for the ray from cam_eye along d, the
+/// interpolated normal and coverage, and the point at the interpolated distance along the ray's
+/// line (detail::surface_point); false where the ray misses the slab or no tap was covered.
+inline std::string surface_glsl(int unit, int unit2) {
+  return "layout(binding = " + std::to_string(unit) + ") uniform sampler2DArray surf_tex;\nlayout(binding = " +
+         std::to_string(unit2) + ") uniform sampler2DArray surf_tex2;\n" + R"(
+uniform Slab surf_slabs[MAX_SLABS];
+uniform vec3 surf_slabs_axis[MAX_SLABS];
+uniform int surf_slabs_count;
+bool surface_at(vec3 d, out vec3 p, out vec3 n, out float cov) {
+  p = vec3(0.0);
+  n = vec3(0.0);
+  cov = 0.0;
+  int k = 0; float best = -2.0;
+  for (int i = 0; i < surf_slabs_count; ++i) { float x = dot(surf_slabs_axis[i], d); if (x > best) { best = x; k = i; } }
+  vec4 c;
+  if (slab_encode_c(surf_slabs[k], cam_eye, d, c) != 1) return false;
+  vec4 value;
+  surf_decode(surf_quad(surf_tex, surf_tex2, surf_slabs[k], c * surf_slabs[k].grid_scale), value, cov);
+  if (!(cov > 0.0) || value.xyz == vec3(0.0)) return false;
+  vec3 lo, ld;
+  slab_decode(surf_slabs[k], c, lo, ld);
+  p = lo + value.w * ld;
+  n = value.xyz;
+  return true;
+}
+)";
+}
+
+/// fresnel_dielectric (render/shading.hpp) in GLSL: `float fresnel_dielectric(float cos_i, float
+/// n1, float n2)`, the unpolarized reflectance from index n1 into n2; 1 past the critical angle.
+inline std::string fresnel_glsl() {
+  return R"(
+float fresnel_dielectric(float cos_i, float n1, float n2) {
+  cos_i = clamp(cos_i, 0.0, 1.0);
+  float eta = n1 / n2, k = 1.0 - cos_i * cos_i;
+  float sin2_t = eta * eta * (k > 0.0 ? k : 0.0);
+  if (sin2_t >= 1.0) return 1.0;
+  float cos_t = sqrt(1.0 - sin2_t);
+  float rs = (n1 * cos_i - n2 * cos_t) / (n1 * cos_i + n2 * cos_t);
+  float rp = (n2 * cos_i - n1 * cos_t) / (n2 * cos_i + n1 * cos_t);
+  return 0.5 * (rs * rs + rp * rp);
+}
+)";
+}
+
 }  // namespace lightslab::gl

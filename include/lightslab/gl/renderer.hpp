@@ -17,6 +17,10 @@
 ///    map's padded tiles (gl/texture.hpp). Then the shading model (refract, mirror, Fresnel:
 ///    F * reflection + (1 - F) * refraction), glossy reflection from a second (prefiltered) map,
 ///    and the silhouette policy, as on the CPU.
+///  - A SurfaceReflection (render/surface_reflection.hpp) as the reflection: pass 2 reads its
+///    surface field per pixel (the relighting's lookup), reflects the camera ray at that first
+///    surface, and looks the reflected ray up in the illumination light field (Ray4 codes) or its
+///    direction in the map, with the exact Fresnel reflectance from the IOR, as on the CPU.
 ///  - Relighting (set_highlights, render/relight.hpp): a third full-screen pass looks each
 ///    pixel's ray up in a surface field, and adds the highlights of point and directional lights
 ///    at its first surface, weighted by that field's coverage, by additive blending.
@@ -30,7 +34,7 @@
 /// (a `Gl` field keeps its upload, other fields are uploaded when the renderer is made; a `Vq`
 /// field is uploaded compressed and decoded per tap, or by the paper's parity passes with
 /// pass1::TriangleFan); the environment any SeamAware map, or for Covered<Ray4> codes an
-/// illumination light field (the refract model only): one TwoPlane slab (pass 2 a quadrilinear
+/// illumination light field (mirror and Fresnel with a SurfaceReflection): one TwoPlane slab (pass 2 a quadrilinear
 /// 4D lookup in it), or an `Illumination` of up to `max_slabs` slabs and a fallback map, its
 /// codes in the SlabAtlas (pass 2 finds each code's band: a quadrilinear lookup in that slab, or
 /// the map along the fallback band's direction; the background is encoded in the atlas, with the
@@ -345,7 +349,11 @@ class TwoPassRenderer {
   /// The channel whose coverage counts (and whose pass 1 also looks up the reflection): green.
   static constexpr std::size_t cc = nch == 3 ? 1 : 0;
   using refr_view = detail::slab_view<refr_set>;
-  using refl_view = detail::slab_view<ReflectionField>;
+  /// Whether the reflection is a SurfaceReflection (render/surface_reflection.hpp): computed in
+  /// pass 2 from its surface field and IOR, not read from a Reflection field in pass 1.
+  static constexpr bool surface_reflection = lightslab::detail::is_surface_reflection<ReflectionField>::value;
+  using refl_field = typename lightslab::detail::reflection_field<ReflectionField>::type;
+  using refl_view = detail::slab_view<refl_field>;
   using refr_sample = typename refr_view::field_type::sample_type;
   using refl_sample = typename refl_view::field_type::sample_type;
   using refr_value = typename refr_view::field_type::value_type;
@@ -369,6 +377,9 @@ class TwoPassRenderer {
   static constexpr bool fan = std::same_as<Pass1, pass1::TriangleFan>;
   static constexpr bool refr_vq = detail::VqStorage<typename refr_view::field_type::storage_type>;
   static constexpr bool refl_vq = detail::VqStorage<typename refl_view::field_type::storage_type>;
+  static_assert(!surface_reflection || (!refl_vq && std::same_as<typename refl_view::field_type::value_type,
+                                                                    CoveredValue<SurfaceValue>>),
+                "gl::TwoPassRenderer: a SurfaceReflection's field is a dense Covered<Surface<T>> field");
   static_assert(!fan || !(coordinate_codes || atlas_codes) || std::same_as<Blend, blend::Codes>,
                 "gl::TwoPassRenderer: pass1::TriangleFan interpolates coordinate (and atlas Ray4) codes as codes: use "
                 "blend::Codes");
@@ -391,7 +402,11 @@ class TwoPassRenderer {
     } else {
       refr_[0] = detail::upload_slabs(ctx, refraction, "the refraction field");
     }
-    if (reflection) refl_ = detail::upload_slabs(ctx, *reflection, "the reflection field");
+    if (reflection) {
+      refl_ = detail::upload_slabs(ctx, lightslab::detail::reflection_field<ReflectionField>::of(*reflection),
+                                   surface_reflection ? "the reflection's surface field" : "the reflection field");
+      if constexpr (surface_reflection) refl_ior_ = reflection->ior();
+    }
     has_reflection_ = reflection != nullptr;
     set_environment(env);
     GLuint vao = 0;
@@ -473,26 +488,16 @@ class TwoPassRenderer {
     detail::SlabTexture surf = detail::upload_slabs(*ctx_, *surface, "the surface field");
     std::string fs = "#version 450 core\n#define MAX_SLABS " + std::to_string(max_slabs) + "\n#define MAX_LIGHTS " +
                      std::to_string(max_highlight_lights) + "\n" + common_glsl() + detail::camera_glsl() + slab_glsl() +
-                     sample_glsl<S>("surf") + fetch_glsl<S>("surf") + quad_glsl("surf") + highlight_glsl();
+                     sample_glsl<S>("surf") + fetch_glsl<S>("surf") + quad_glsl("surf") + surface_glsl(0, 4) +
+                     highlight_glsl();
     fs += R"(
-layout(binding = 0) uniform sampler2DArray surf_tex;
-layout(binding = 4) uniform sampler2DArray surf_tex2;
-uniform Slab surf_slabs[MAX_SLABS];
-uniform vec3 surf_slabs_axis[MAX_SLABS];
-uniform int surf_slabs_count;
 layout(location = 0) out vec4 o;
 void main() {
   vec3 d = camera_dir(ivec2(gl_FragCoord.xy));
-  int k = 0; float best = -2.0;
-  for (int i = 0; i < surf_slabs_count; ++i) { float x = dot(surf_slabs_axis[i], d); if (x > best) { best = x; k = i; } }
-  vec4 c;
-  if (slab_encode_c(surf_slabs[k], cam_eye, d, c) != 1) discard;
-  vec4 value; float cov;
-  surf_decode(surf_quad(surf_tex, surf_tex2, surf_slabs[k], c * surf_slabs[k].grid_scale), value, cov);
-  if (!(cov > 0.0) || value.xyz == vec3(0.0)) discard;
-  vec3 lo, ld;
-  slab_decode(surf_slabs[k], c, lo, ld);
-  o = vec4(cov * highlight(lo + value.w * ld, value.xyz, -d), 0.0);  // added: the coverage kept
+  vec3 p, n;
+  float cov;
+  if (!surface_at(d, p, n, cov)) discard;
+  o = vec4(cov * highlight(p, n, -d), 0.0);  // added: the coverage kept
 }
 )";
     Program p = link_program(*ctx_, "relight", fullscreen_vertex_glsl(), fs);
@@ -567,8 +572,9 @@ void main() {
   /// Both passes into image() (draw and render check the context and guard its state).
   template <class M>
   void draw_passes(const PinholeCamera& camera, M) {
-    static_assert(!(M::needs_reflection && ray_codes),
-                  "gl::TwoPassRenderer: with an illumination light field only shading::Refract is rendered so far");
+    static_assert(!(M::needs_reflection && ray_codes) || surface_reflection,
+                  "gl::TwoPassRenderer: with an illumination light field the reflection must be a SurfaceReflection "
+                  "(a Reflection field's codes are directions, and a light field is looked up along rays)");
     if constexpr (M::needs_reflection)
       if (!has_reflection_) throw Error("gl::TwoPassRenderer: the " + std::string(M::name) + " model needs a reflection field");
     const Limits& lim = ctx_->limits();
@@ -595,7 +601,7 @@ void main() {
     // still looks up the channel whose coverage counts), the reflection with that channel.
     for (std::size_t ch = 0; ch < nch; ++ch) {
       if (!(M::needs_refraction || ch == cc)) continue;
-      const bool with_refl = M::needs_reflection && ch == cc;
+      const bool with_refl = M::needs_reflection && !surface_reflection && ch == cc;  // a SurfaceReflection: pass 2
       Program& p1 = pass1_program(with_refl, ch);
       set_camera(p1.get(), camera);
       const detail::SlabTexture& rt = refr_[ch];
@@ -642,6 +648,10 @@ void main() {
     else
       glBindTextureUnit(3, refl_env_ ? refl_env_->texture.get() : env_->texture.get());
     glBindTextureUnit(9, env_->texture2 ? env_->texture2.get() : env_->texture.get());
+    if constexpr (surface_reflection && M::needs_reflection) {  // the surface field, read in pass 2
+      glBindTextureUnit(4, refl_.tex->texture.get());
+      glBindTextureUnit(5, second(refl_));
+    }
     uniform(p2.get(), "env_size", env_size_);
     uniform(p2.get(), "refl_env_size", refl_env_ ? refl_env_size_ : env_size_);
     glDrawArrays(GL_TRIANGLES, 0, 3);
@@ -1075,6 +1085,13 @@ vec3 illum_ray(vec3 o, vec3 d) {
     } else {
       fs += env_encode_glsl<env_param>("env") + env_lookup_glsl<env_param>("env");
     }
+    if constexpr (surface_reflection && M::needs_reflection) {
+      fs += "#define SURFACE_REFLECTION 1\n";
+      if constexpr (!atlas_codes) fs += "#define MAX_SLABS " + std::to_string(max_slabs) + "\n";
+      if constexpr (!ray_codes) fs += slab_glsl();
+      fs += sample_glsl<refl_sample>("surf") + fetch_glsl<refl_sample>("surf") + quad_glsl("surf") + surface_glsl(4, 5) +
+            fresnel_glsl();
+    }
     fs += R"(
 layout(location = 0) out vec4 o_color;
 layout(binding = 0) uniform sampler2D code_img;
@@ -1088,6 +1105,25 @@ vec3 env_dir(sampler2DArray tex, ivec2 size, vec3 d) {
   vec2 c;
   if (env_encode(d, c) == 0) return vec3(0.0);   // a zero direction looks up nothing: black
   return env_at(tex, size, c);
+}
+#endif
+#ifdef SURFACE_REFLECTION
+uniform float surf_ior;
+// SurfaceReflection (render/surface_reflection.hpp): the camera ray d reflected at its first
+// surface, what it sees (along the ray in the illumination light field; by direction in the map)
+// and its Fresnel reflectance F at the ray's angle; nothing (F = 0) where no surface tap was covered
+vec3 surface_reflection(vec3 d, out float F) {
+  F = 0.0;
+  vec3 p, n;
+  float cov;
+  if (!surface_at(d, p, n, cov)) return vec3(0.0);
+  vec3 r = d - 2.0 * dot(d, n) * n;
+  F = fresnel_dielectric(-dot(d, n), 1.0, surf_ior);
+#ifdef RAY_CODES
+  return illum_ray(p, r);
+#else
+  return env_dir(refl_env_tex, refl_env_size, r);
+#endif
 }
 #endif
 // the radiance a pixel's refraction code points at
@@ -1142,9 +1178,13 @@ void main() {
 #endif
 #endif
 #if MODEL != 0
+#ifdef SURFACE_REFLECTION
+  refl = surface_reflection(camera_dir(px), F);
+#else
   vec4 r = texelFetch(refl_img, px, 0);
   refl = env_dir(refl_env_tex, refl_env_size, r.xyz);
   F = r.w;
+#endif
 #endif
 #if MODEL == 0
   vec3 L = refr;
@@ -1158,6 +1198,10 @@ void main() {
 )";
     p = link_program(*ctx_, "pass 2", fullscreen_vertex_glsl(), fs);
     if constexpr (std::same_as<Silhouette, silhouette::Hard>) uniform(p.get(), "hard_threshold", silhouette_.threshold);
+    if constexpr (surface_reflection && M::needs_reflection) {
+      detail::set_slab_uniforms(p.get(), "surf_slabs", refl_);
+      uniform(p.get(), "surf_ior", refl_ior_);
+    }
     if constexpr (atlas_codes)
       set_atlas_uniforms(p.get());
     else if constexpr (ray_codes)
@@ -1185,7 +1229,8 @@ void main() {
   Blend blend_;
   Silhouette silhouette_;
   std::array<detail::SlabTexture, nch> refr_;  // per channel (dispersion) or one
-  detail::SlabTexture refl_;
+  detail::SlabTexture refl_;  // the reflection field (a SurfaceReflection's surface field)
+  float refl_ior_ = 1.5f;      // a SurfaceReflection's index of refraction
   bool has_reflection_ = false;
   std::shared_ptr<const FieldTexture> env_, refl_env_;
   detail::SlabTexture illum_;  // Ray4 codes: the illumination light field (an Illumination's slabs)
