@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -132,23 +133,34 @@ double masked_psnr(const std::vector<glm::vec3>& a, const std::vector<glm::vec3>
   return 10.0 * std::log10(1.0 / std::max(se / double(std::max<std::size_t>(n, 1)), 1e-20));
 }
 
+/// The glass sphere in the near-field room at `scale`: the room, the object, the camera and view
+/// slab, the map seen from the centre and the light field of the box slabs around the volume.
+struct NearFieldScene {
+  ls::Surroundings sur;
+  ls::Scene scene;
+  ls::PinholeCamera cam{ls::test::near_field_eye, {0, 0, 0}, {0, 1, 0}, 26.0f, 72, 72};
+  ls::TwoPlane view = ls::test::near_field_view(6, 64);
+  std::optional<Env> env;
+  std::optional<Illum> illum;
+  NearFieldScene(float scale, unsigned st, unsigned uv) {
+    ls::test::add_near_field_room(sur, scale);
+    ls::test::add_near_field_object(scene);
+    const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {st, st}, {uv, uv});
+    const std::vector<ls::TwoPlane> slabs(box.begin(), box.end());
+    env.emplace(ls::capture_environment(sur, glm::vec3(0.0f), ls::LatLong(128, 64), ls::test::Sky{}));
+    illum.emplace(ls::capture<ls::Rgb<ls::Half>>(sur, slabs, ls::test::near_field_volume, ls::test::Sky{}), *env);
+  }
+};
+
 /// The glass sphere in the near-field room at `scale`, three ways: Ray4 codes into an
 /// illumination light field, direction codes into an environment map captured at the sphere's
 /// centre, and the direct reference; PSNR over the pixels all three see as object.
 NearFieldResult near_field(float scale, unsigned st = 16, unsigned uv = 24) {
-  ls::Surroundings sur;
-  ls::test::add_near_field_room(sur, scale);
-  ls::Scene scene;
-  ls::test::add_near_field_object(scene);
+  NearFieldScene nf(scale, st, uv);
+  auto& [sur, scene, cam, view, env_, illum_] = nf;
+  const Env& env = *env_;
+  const Illum& illum = *illum_;
   const ls::Tracer tracer(scene);
-  const glm::vec3 eye = ls::test::near_field_eye;
-  const ls::PinholeCamera cam(eye, {0, 0, 0}, {0, 1, 0}, 26.0f, 72, 72);
-  const ls::TwoPlane view = ls::test::near_field_view(6, 64);
-
-  const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {st, st}, {uv, uv});
-  const std::vector<ls::TwoPlane> slabs(box.begin(), box.end());
-  Env env = ls::capture_environment(sur, glm::vec3(0.0f), ls::LatLong(128, 64), ls::test::Sky{});
-  Illum illum(ls::capture<ls::Rgb<ls::Half>>(sur, slabs, ls::test::near_field_volume, ls::test::Sky{}), env);
 
   auto ray4 = ls::bake(tracer, view, ls::BakeOptions{}, ls::AtlasRay4Code<ls::Half>{illum.atlas()});
   auto dirs = ls::bake<ls::Covered<ls::Direction3<ls::Half>>>(tracer, view);
@@ -227,18 +239,12 @@ struct ReflectionResult {
 /// seen from the centre (a Reflection field), for the Fresnel and mirror models, against the
 /// direct reference of each model; PSNR over the pixels all see as object.
 ReflectionResult near_field_reflections(float scale) {
-  ls::Surroundings sur;
-  ls::test::add_near_field_room(sur, scale);
-  ls::Scene scene;
-  ls::test::add_near_field_object(scene);
+  NearFieldScene nf(scale, 16, 24);
+  auto& [sur, scene, cam, view, env_, illum_] = nf;
+  const Env& env = *env_;
+  const Illum& illum = *illum_;
   const ls::Tracer tracer(scene);
   const ls::Tracer first_surface(scene, {.max_interactions = 1});
-  const ls::PinholeCamera cam(ls::test::near_field_eye, {0, 0, 0}, {0, 1, 0}, 26.0f, 72, 72);
-  const ls::TwoPlane view = ls::test::near_field_view(6, 64);
-  const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {16, 16}, {24, 24});
-  const std::vector<ls::TwoPlane> slabs(box.begin(), box.end());
-  Env env = ls::capture_environment(sur, glm::vec3(0.0f), ls::LatLong(128, 64), ls::test::Sky{});
-  Illum illum(ls::capture<ls::Rgb<ls::Half>>(sur, slabs, ls::test::near_field_volume, ls::test::Sky{}), env);
 
   const auto ray4 = ls::bake(tracer, view, ls::BakeOptions{}, ls::AtlasRay4Code<ls::Half>{illum.atlas()});
   const auto dirs = ls::bake<ls::Covered<ls::Direction3<ls::Half>>>(tracer, view);
