@@ -21,7 +21,9 @@
 // light field of one slab (pass 2 as a 4D lookup), on a synthetic scene, CPU and GL; and Ray4 codes
 // in the SlabAtlas of a multi-slab Illumination (tests/support/near_field.hpp: a glass sphere in a
 // room, six box slabs of 16^2 x 24^2 and a fallback map; geometry on a view slab 16 x 16 x 192 x 192,
-// --quick 8 x 8 x 96 x 96; blend::Detect), CPU and GL, against the reference of the same room.
+// --quick 8 x 8 x 96 x 96; blend::Detect), CPU and GL, against the reference of the same room;
+// there also Fresnel glass, its reflection along rays in the same light field (a SurfaceReflection
+// of a Covered<Surface<Half>> field on the view slab), against the reference's Fresnel model.
 //
 //   gl_bench [--quick] [--threads N] [--env-raw FILE] [--write-env-raw FILE]
 //
@@ -414,6 +416,24 @@ int main(int argc, char** argv) try {
     rowa("gl", time_frames(g, camn, ls::shading::Refract{}));
     std::printf("\nPSNR vs reference: the whole frame (the background is the illumination along the camera ray). "
                 "Pass times: the CPU's wall time, the GPU's timer queries.\n");
+    // Fresnel: the first-surface reflection along rays in the same light field
+    using SurfS = ls::Covered<ls::Surface<ls::Half>>;
+    const ls::Tracer first_surface(sphere, {.max_interactions = 1});
+    const Field<SurfS> surf = std::move(ls::bake<SurfS>(first_surface, view, bo).slabs[0]);
+    const ls::SurfaceReflection<Field<SurfS>> by_surface(surf, 1.5f);
+    const auto ref_f = ls::render_reference(sphere, camn, ls::SurroundingsRadiance{&room, ls::test::Sky{}},
+                                            ls::shading::Fresnel{}, {}, exec);
+    ls::TwoPassRenderer<Field<R4>, ls::SurfaceReflection<Field<SurfS>>, Illum> cpu_f(codes, &by_surface, illum);
+    const Timed cf = time_frames(cpu_f, camn, ls::shading::Fresnel{}, exec);
+    std::printf("\nFresnel glass in the same room, the reflection along rays in the same light field (a "
+                "SurfaceReflection of a %.1f MiB surface field; PSNR against the reference's Fresnel model):\n\n",
+                surf.size_bytes() / 1048576.0);
+    std::printf("| backend | frame ms | pass 1 ms | pass 2 ms | x CPU | PSNR vs reference dB | PSNR vs CPU dB |\n"
+                "|---|---|---|---|---|---|---|\n");
+    auto rowf = [&](const char* backend, const Timed& t) { backend_row(backend, t, cf, ref_f.pixels, size); };
+    rowf("cpu", cf);
+    ls::gl::TwoPassRenderer<Field<R4>, ls::SurfaceReflection<Field<SurfS>>, Illum> gf(ctx, codes, &by_surface, illum);
+    rowf("gl", time_frames(gf, camn, ls::shading::Fresnel{}));
   }
   return 0;
 } catch (const std::exception& e) {

@@ -21,6 +21,10 @@
 // slab, its CoverageTiles built once), the highlights' ms (median of 9 after an untimed run)
 // beside that frame's, and PSNR against the reference relit alike at its traced first hits
 // (add_highlights).
+// Fresnel glass (the first-surface reflection too): the map's frame with a Reflection field (its
+// direction looked up in the map) and the finest light field's with a SurfaceReflection of the
+// surface field (the reflected ray looked up in the light field), frame ms beside the same
+// renderer's refraction frame, and PSNR against the reference's Fresnel model.
 //   illumination_bench [--quick] [--threads N]
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/bake/capture.hpp>
@@ -37,6 +41,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -56,12 +61,12 @@ struct Timed {
   double frame_ms, pass1_ms, pass2_ms;
 };
 
-template <class R>
-Timed time_frames(R& renderer, const ls::PinholeCamera& cam, const ls::Parallel& exec) {
+template <class R, class M = ls::shading::Refract>
+Timed time_frames(R& renderer, const ls::PinholeCamera& cam, const ls::Parallel& exec, M model = {}) {
   std::vector<Timed> t;
   for (int i = 0; i < 9; ++i) {
     const auto a = Clock::now();
-    const auto& f = renderer.render(cam, ls::shading::Refract{}, exec);
+    const auto& f = renderer.render(cam, model, exec);
     t.push_back({std::chrono::duration<double, std::milli>(Clock::now() - a).count(), f.pass1_ms, f.pass2_ms});
   }
   std::sort(t.begin(), t.end(), [](const Timed& x, const Timed& y) { return x.frame_ms < y.frame_ms; });
@@ -128,6 +133,9 @@ int main(int argc, char** argv) try {
       quick ? std::vector<std::pair<unsigned, unsigned>>{{8, 16}, {16, 24}}
             : std::vector<std::pair<unsigned, unsigned>>{{8, 16}, {12, 24}, {16, 24}, {24, 32}, {32, 48}, {48, 64}};
   std::size_t ray4_bytes = 0;
+  using R4Field = ls::LightField<ls::Covered<ls::Ray4<ls::Half>>, ls::TwoPlane>;
+  std::optional<Illum> finest;  // the last row's light field and codes, for the Fresnel table
+  std::optional<R4Field> finest_codes;
   for (const auto& [st, uv] : sweep) {
     const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {st, st}, {uv, uv});
     t0 = Clock::now();
@@ -135,13 +143,17 @@ int main(int argc, char** argv) try {
                                                ls::test::near_field_volume, ls::test::Sky{}, ls::CaptureOptions{exec, 1}),
                 env);
     const double cap_s = std::chrono::duration<double>(Clock::now() - t0).count();
-    const auto r4 = ls::bake(tracer, view, bo, ls::AtlasRay4Code<ls::Half>{illum.atlas()});
+    auto r4 = ls::bake(tracer, view, bo, ls::AtlasRay4Code<ls::Half>{illum.atlas()});
     ray4_bytes = r4.slabs[0].size_bytes();
-    ls::TwoPassRenderer<std::decay_t<decltype(r4.slabs[0])>, Refl, Illum> r(r4.slabs[0], nullptr, illum);
-    const Timed t = time_frames(r, cam, exec);
-    frames.push_back(r.frame().pixels);
-    covs.push_back(r.frame().coverage);
-    rows.push_back({st, uv, cap_s, (illum.size_bytes() - env.size_bytes()) / 1048576.0, 0.0, t, r.frame().direction_blended});
+    {
+      ls::TwoPassRenderer<R4Field, Refl, Illum> r(r4.slabs[0], nullptr, illum);
+      const Timed t = time_frames(r, cam, exec);
+      frames.push_back(r.frame().pixels);
+      covs.push_back(r.frame().coverage);
+      rows.push_back({st, uv, cap_s, (illum.size_bytes() - env.size_bytes()) / 1048576.0, 0.0, t, r.frame().direction_blended});
+    }
+    finest.emplace(std::move(illum));
+    finest_codes.emplace(std::move(r4.slabs[0]));
   }
   std::vector<char> mask(cam.pixel_count());
   std::size_t obj = 0;
@@ -186,6 +198,22 @@ int main(int argc, char** argv) try {
   };
   const Relit map_relit = relit(map_px, map_cov), lf_relit = relit(frames.back(), covs.back());
 
+  // Fresnel: the map's reflection by direction from a Reflection field, the light field's along
+  // rays from the surface field (SurfaceReflection); each beside its refraction frame
+  const auto reflection = ls::bake<ls::Covered<ls::Reflection<ls::Half>>>(first, view, bo);
+  ls::ReferenceImage ref_f;
+  ls::render_reference_into(ref_f, scene, cam, ls::SurroundingsRadiance{&room, ls::test::Sky{}}, ls::shading::Fresnel{},
+                            {}, exec);
+  using SurfaceField = std::decay_t<decltype(surface.slabs[0])>;
+  const ls::SurfaceReflection<SurfaceField> by_surface(surface.slabs[0], 1.5f);
+  ls::TwoPassRenderer<std::decay_t<decltype(dirs.slabs[0])>, Refl, Env> map_f(dirs.slabs[0], &reflection.slabs[0], env);
+  ls::TwoPassRenderer<R4Field, ls::SurfaceReflection<SurfaceField>, Illum> lf_f(*finest_codes, &by_surface, *finest);
+  const Timed map_ft = time_frames(map_f, cam, exec, ls::shading::Fresnel{});
+  const double map_f_psnr = ls::psnr_8bit_masked(map_f.frame().pixels, ref_f.pixels, mask);
+  const Timed lf_ft = time_frames(lf_f, cam, exec, ls::shading::Fresnel{});
+  const double lf_f_psnr = ls::psnr_8bit_masked(lf_f.frame().pixels, ref_f.pixels, mask);
+  const Timed lf_rt = time_frames(lf_f, cam, exec, ls::shading::Refract{});  // the same renderer, refraction only
+
   std::printf("# illumination_bench\n\n");
   std::printf("Near-field scene (tests/support/near_field.hpp, walls at scale 1), glass sphere IOR 1.5; %u x %u frames, "
               "%u threads; geometry view slab %u x %u x %u x %u (direction codes %.1f MiB, Ray4 codes %.1f MiB); "
@@ -215,6 +243,17 @@ int main(int argc, char** argv) try {
   std::printf("\nx frame: the highlights' ms (with the surface's CoverageTiles) over the frame's (same run): what "
               "relighting adds to a frame; without tiles: every camera ray looked up (alternated with it). PSNR relit: "
               "against the reference relit alike (its highlights at traced first hits).\n");
+  std::printf("\n| Fresnel (reflection %.1f MiB Reflection field / the surface field) | frame ms | pass 1 ms | pass 2 ms | "
+              "refraction frame ms | x refraction | PSNR object dB |\n|---|---|---|---|---|---|---|\n",
+              reflection.slabs[0].size_bytes() / 1048576.0);
+  std::printf("| lat-long map, reflection by direction | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n", map_ft.frame_ms,
+              map_ft.pass1_ms, map_ft.pass2_ms, map_t.frame_ms, map_ft.frame_ms / map_t.frame_ms, map_f_psnr);
+  std::printf("| light field 6 x %u^2 x %u^2, reflection along rays (SurfaceReflection) | %.2f | %.2f | %.2f | %.2f | %.2f "
+              "| %.2f |\n",
+              rows.back().st, rows.back().uv, lf_ft.frame_ms, lf_ft.pass1_ms, lf_ft.pass2_ms, lf_rt.frame_ms,
+              lf_ft.frame_ms / lf_rt.frame_ms, lf_f_psnr);
+  std::printf("\nx refraction: the Fresnel frame's ms over the same illumination's refraction frame (same run). PSNR: "
+              "against the reference's Fresnel model (direct Embree, reflection from the first hit in the room).\n");
   return 0;
 } catch (const std::exception& e) {
   std::fprintf(stderr, "illumination_bench: %s\n", e.what());
