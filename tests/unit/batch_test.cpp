@@ -399,6 +399,45 @@ void expect_map_single_lookups_are_the_batch(const P& param, const char* name) {
 }
 }  // namespace
 
+namespace {
+template <class P, class S = ls::Rgb<ls::Half>>
+void expect_map_lookup_coords_is_at_coord(const P& param, const char* name) {
+  SCOPED_TRACE(name);
+  using Map = ls::LightField<S, P>;
+  using V = typename Map::value_type;
+  Rng rng(std::string("BatchLookup.MapCoords.") + name);
+  Map map(param);
+  map.fill_index([&](const auto&) { return lightslab::test::random_sample<S>(rng); }, ls::Serial{});
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  std::vector<glm::vec2> coords(5000);
+  for (std::size_t i = 0; i < coords.size(); ++i) {
+    coords[i] = {rng.uniformf(-0.3f, 1.3f), rng.uniformf(-0.3f, 1.3f)};
+    if (i % 13 == 0) coords[i][static_cast<int>(i % 2)] = nan;
+    if (i % 29 == 0) coords[i][static_cast<int>((i / 29) % 2)] = (i / 29) % 4 < 2 ? inf : -inf;
+    if (i % 7 == 0) coords[i] = glm::vec2(std::round(coords[i].x * 8.0f) / 8.0f, coords[i].y);  // on texel lines
+  }
+  std::vector<V> want(coords.size()), got(coords.size());
+  for (std::size_t i = 0; i < coords.size(); ++i) want[i] = map.at_coord(coords[i]);
+  map.lookup_coords(std::span<const glm::vec2>(coords), std::span<V>(got), ls::Linear{}, ls::Serial{});
+  EXPECT_TRUE(same_bits_all(got, want));
+  std::vector<V> some(37);  // a short batch: the last block padded
+  map.lookup_coords(std::span<const glm::vec2>(coords.data() + 3, 37), std::span<V>(some), ls::Linear{}, ls::Parallel{});
+  EXPECT_EQ(std::memcmp(some.data(), want.data() + 3, sizeof(V) * some.size()), 0);
+}
+}  // namespace
+
+TEST(BatchLookup, AMapsLookupCoordsIsAtCoordBitForBit) {
+  // lookup_coords runs blocks of lanes (lookup_grid's taps and kernel), at_coord one position:
+  // the same bits, off the map, on its seams and at NaN and infinite coordinates too
+  expect_map_lookup_coords_is_at_coord(ls::LatLong(64, 32), "LatLong");
+  expect_map_lookup_coords_is_at_coord(ls::CubeMap(96, 16), "CubeMap");
+  expect_map_lookup_coords_is_at_coord(ls::Octahedral(33, 33), "Octahedral");
+  expect_map_lookup_coords_is_at_coord(ls::DualParaboloid(64, 32), "DualParaboloid");
+  expect_map_lookup_coords_is_at_coord(ls::Parabolic(32, 32), "Parabolic");
+  expect_map_lookup_coords_is_at_coord(ls::SphereMap(32, 32), "SphereMap");
+  expect_map_lookup_coords_is_at_coord<ls::LatLong, ls::Rgb<float>>(ls::LatLong(64, 32), "LatLong, float");
+}
+
 TEST(BatchLookup, AMapsSingleLookupIsItsBatchLookupBitForBit) {
   // a single lookup runs the per-query path (encode, to_grid, the sampler at one position);
   // the batch runs the block setup: the same bits

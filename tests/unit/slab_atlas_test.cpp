@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <vector>
 
@@ -12,6 +13,7 @@
 
 #include <lightslab/field/illumination.hpp>
 #include <lightslab/field/light_field.hpp>
+#include <lightslab/param/lat_long.hpp>
 #include <lightslab/param/octahedral.hpp>
 #include <lightslab/param/slab_atlas.hpp>
 #include <lightslab/param/slab_fit.hpp>
@@ -241,4 +243,80 @@ TEST(Illumination, LookupsAreTheSlabsOwnAndTheFallbackMapsOutsideThem) {
   const ls::Illumination<ls::Rgb<float>, Map> bare(slabs);
   EXPECT_EQ(bare.lookup(ls::Ray{{0, 0, 0}, {0, 0, 1}}).value, glm::vec3(0.0f));
   EXPECT_EQ(bare.size_bytes(), slabs[0].size_bytes() + slabs[1].size_bytes());
+}
+
+TEST(Illumination, BatchLookupsAreThePerRayAndPerCoordinateLookupsBitForBit) {
+  // The batch lookups group the codes by band, look each slab's group up in blocks of lanes and
+  // the fallback band's directions in the map as one batch; the per-ray lookup and at_coord take
+  // one at a time. With and without a free volume (a line that misses it reads the map, tested
+  // before the slabs are), rays from inside and outside the box, invalid rays, and coordinates
+  // in every band, off the bands and NaN.
+  using F = ls::LightField<ls::Rgb<ls::Half>, ls::TwoPlane>;
+  using Map = ls::LightField<ls::Rgb<ls::Half>, ls::LatLong>;
+  const auto box = ls::fit_box_slabs(ls::Sphere{{0, 0, 0}, 1.0f}, {5, 5}, {7, 7});
+  std::vector<F> slabs;
+  for (std::size_t k = 0; k < 6; ++k) {
+    F f(box[k]);
+    f.fill([k](const ls::Ray& r) {
+      return glm::vec3(0.5f + 0.3f * std::sin(3.0f * r.origin.y + r.direction.x), 0.4f + 0.2f * r.direction.z,
+                       0.1f * float(k));
+    });
+    slabs.push_back(std::move(f));
+  }
+  Map map(ls::LatLong(32, 16));
+  map.fill([](const glm::vec3& d) { return glm::vec3(0.2f + 0.1f * d.x, 0.5f + 0.4f * d.y * d.y, 2.0f + d.z); });
+  std::mt19937 g(9);
+  std::uniform_real_distribution<float> u(-1.5f, 1.5f);
+  std::vector<ls::Ray> rays;
+  for (int k = 0; k < 3000; ++k) {
+    ls::Ray r{{u(g), u(g), u(g)}, random_unit(g)};
+    if (k % 5 == 0) r.origin *= 0.3f;                        // deep inside
+    if (k % 97 == 0) r.direction = glm::vec3(0.0f);          // invalid
+    if (k % 89 == 0) r.origin.x = std::nanf("");             // invalid
+    if (k % 83 == 0) r.direction *= 1e-30f;                  // tiny but valid
+    rays.push_back(r);
+  }
+  for (const bool bounded : {false, true}) {
+    SCOPED_TRACE(bounded ? "free volume" : "no free volume");
+    ls::Illumination<ls::Rgb<ls::Half>, Map> illum(slabs, map);
+    if (bounded) illum.set_free_volume(ls::Sphere{{0.1f, 0.0f, -0.1f}, 0.9f});  // `volume` below
+    std::vector<glm::vec3> batch(rays.size());
+    std::vector<ls::QueryStatus> st(rays.size());
+    illum.lookup(rays, batch, st, ls::Linear{}, ls::Parallel{.threads = 2, .grain = 64});
+    std::size_t in_map = 0;
+    const ls::Sphere volume{{0.1f, 0.0f, -0.1f}, 0.9f};
+    for (std::size_t i = 0; i < rays.size(); ++i) {
+      const auto one = illum.lookup(rays[i]);
+      ASSERT_EQ(st[i], one.status) << i;
+      ASSERT_EQ(std::memcmp(&batch[i], &one.value, sizeof(glm::vec3)), 0) << "ray " << i;
+      // the definition: the atlas's coordinates, the fallback band's where a slab's ray's line
+      // misses the free volume
+      ls::Encoded<4> e = illum.atlas().encode(rays[i]);
+      ASSERT_EQ(e.status, one.status);
+      if (e.status != ls::QueryStatus::ok) continue;
+      if (bounded && illum.atlas().band_of(e.coord) < 6) {
+        glm::vec3 d;  // the unit direction, also of a tiny one (whose squares underflow)
+        ASSERT_TRUE(ls::detail::unit_direction(rays[i].direction, d));
+        const glm::vec3 f = rays[i].origin - volume.center;
+        const glm::vec3 closest = f - glm::dot(f, d) * d;
+        if (glm::dot(closest, closest) > volume.radius * volume.radius + 1e-4f) e = illum.atlas().encode_fallback(d);
+        else if (glm::dot(closest, closest) > volume.radius * volume.radius - 1e-4f) continue;  // too close to call
+      }
+      const glm::vec3 want = illum.at_coord(e.coord);
+      ASSERT_LT(glm::length(want - one.value), 1e-5f) << "ray " << i;
+      in_map += one.status == ls::QueryStatus::ok && one.value.z >= 1.0f;
+    }
+    EXPECT_GT(in_map, 100u);  // the map is read (its blue is above 1, the slabs' below)
+    EXPECT_LT(in_map, rays.size() - 1000u);
+    std::vector<glm::vec4> coords;
+    for (int k = 0; k < 2000; ++k) coords.push_back({u(g), u(g), 0.5f + 0.4f * u(g), u(g)});
+    coords.push_back({std::nanf(""), 0.5f, 0.5f, 0.5f});
+    coords.push_back({0.5f, 0.5f, std::nanf(""), 0.5f});
+    std::vector<glm::vec3> at(coords.size());
+    illum.lookup_coords(coords, at, ls::Linear{}, ls::Serial{});
+    for (std::size_t i = 0; i < coords.size(); ++i) {
+      const glm::vec3 one = illum.at_coord(coords[i]);
+      ASSERT_EQ(std::memcmp(&at[i], &one, sizeof(glm::vec3)), 0) << "coordinate " << i;
+    }
+  }
 }

@@ -93,20 +93,32 @@ class Illumination {
   void lookup_coords(std::span<const glm::vec4> coords, std::span<value_type> out, F = {}, const E& exec = {}) const {
     if (out.size() != coords.size()) throw Error("Illumination::lookup_coords: output size differs from input size");
     parallel_for(exec, coords.size(), 4096, [&](std::size_t b, std::size_t e) {
-      std::vector<std::vector<std::uint32_t>> idx(atlas_.band_count());
-      for (std::size_t i = b; i < e; ++i) idx[atlas_.band_of(coords[i])].push_back(static_cast<std::uint32_t>(i));
-      std::vector<glm::vec4> q;
-      std::vector<value_type> v;
+      Scratch& s = scratch();  // the calling thread's buffers, kept from call to call
+      s.idx.resize(atlas_.band_count());
+      for (auto& list : s.idx) list.clear();
+      for (std::size_t i = b; i < e; ++i) s.idx[atlas_.band_of(coords[i])].push_back(static_cast<std::uint32_t>(i));
       for (std::size_t k = 0; k < slabs_.size(); ++k) {
-        if (idx[k].empty()) continue;
-        q.resize(idx[k].size());
-        v.resize(idx[k].size());
-        for (std::size_t j = 0; j < q.size(); ++j) q[j] = atlas_.local(coords[idx[k][j]], k);
-        slabs_[k].lookup_coords(std::span<const glm::vec4>(q), std::span(v), Linear{}, Serial{});
-        for (std::size_t j = 0; j < q.size(); ++j) out[idx[k][j]] = v[j];
+        const std::vector<std::uint32_t>& idx = s.idx[k];
+        if (idx.empty()) continue;
+        s.q.resize(idx.size());
+        s.v.resize(idx.size());
+        for (std::size_t j = 0; j < idx.size(); ++j) s.q[j] = atlas_.local(coords[idx[j]], k);
+        slabs_[k].lookup_coords(std::span<const glm::vec4>(s.q), std::span(s.v), Linear{}, Serial{});
+        for (std::size_t j = 0; j < idx.size(); ++j) out[idx[j]] = s.v[j];
       }
-      for (const std::uint32_t i : idx.back())
-        out[i] = fallback_ ? fallback_->lookup(atlas_.fallback_direction(coords[i]), Linear{}).value : value_type{};
+      // the fallback band's directions, looked up in the map as one batch (its per-direction
+      // lookup's bits)
+      const std::vector<std::uint32_t>& fb = s.idx.back();
+      if (fb.empty()) return;
+      if (!fallback_) {
+        for (const std::uint32_t i : fb) out[i] = value_type{};
+        return;
+      }
+      s.dirs.resize(fb.size());
+      s.v.resize(fb.size());
+      for (std::size_t j = 0; j < fb.size(); ++j) s.dirs[j] = atlas_.fallback_direction(coords[fb[j]]);
+      fallback_->lookup(std::span<const glm::vec3>(s.dirs), std::span(s.v), {}, Linear{}, Serial{});
+      for (std::size_t j = 0; j < fb.size(); ++j) out[fb[j]] = s.v[j];
     });
   }
 
@@ -116,8 +128,10 @@ class Illumination {
               const E& exec = {}) const {
     if (out.size() != rays.size() || (!status.empty() && status.size() != rays.size()))
       throw Error("Illumination::lookup: output size differs from input size");
-    std::vector<glm::vec4> c(rays.size());
-    std::vector<QueryStatus> st(rays.size());
+    std::vector<glm::vec4>& c = scratch().coords;  // lookup_coords uses the thread's other buffers
+    std::vector<QueryStatus>& st = scratch().status;
+    c.resize(rays.size());
+    st.resize(rays.size());
     parallel_for(exec, rays.size(), 4096, [&](std::size_t b, std::size_t e) {
       for (std::size_t i = b; i < e; ++i) {
         const Encoded<4> en = encode(rays[i]);
@@ -135,18 +149,32 @@ class Illumination {
  private:
   /// The atlas's coordinates of a ray, in the fallback band when its line misses the free volume.
   Encoded<4> encode(const Ray& r) const noexcept {
-    Encoded<4> e = atlas_.encode(r);
-    if (e.status == QueryStatus::ok && volume_ && atlas_.band_of(e.coord) < slabs_.size()) {
-      glm::vec3 d(0.0f);  // finite and non-zero (the atlas said ok), of any length: denormal to FLT_MAX
-      detail::unit_direction(r.direction, d);
-      const glm::vec3 f = r.origin - volume_->center;
-      const glm::vec3 closest = f - glm::dot(f, d) * d;
-      if (glm::dot(closest, closest) > volume_->radius * volume_->radius) {
-        const Encoded<4> dir = atlas_.encode_fallback(d);
-        e.coord = dir.coord;
+    if (volume_) {
+      // A valid ray whose line misses the volume gets its direction's fallback coordinates
+      // whatever slab would hold it (atlas_.encode gives those for one no slab holds): tested
+      // first, it saves the slabs' encodes of most background rays.
+      glm::vec3 d(0.0f);  // of any finite non-zero length: denormal to FLT_MAX
+      if (all_finite(r.origin) && detail::unit_direction(r.direction, d)) {
+        const glm::vec3 f = r.origin - volume_->center;
+        const glm::vec3 closest = f - glm::dot(f, d) * d;
+        if (glm::dot(closest, closest) > volume_->radius * volume_->radius) return atlas_.encode_fallback(d);
       }
     }
-    return e;
+    return atlas_.encode(r);
+  }
+
+  /// A thread's buffers for the batch lookups (kept, so that a frame's chunks allocate nothing).
+  struct Scratch {
+    std::vector<std::vector<std::uint32_t>> idx;  ///< lookup_coords: each band's coordinates
+    std::vector<glm::vec4> q;
+    std::vector<value_type> v;
+    std::vector<glm::vec3> dirs;
+    std::vector<glm::vec4> coords;  ///< lookup: the rays' atlas coordinates
+    std::vector<QueryStatus> status;
+  };
+  static Scratch& scratch() {
+    static thread_local Scratch s;
+    return s;
   }
 
   static std::vector<TwoPlane> params_of(const std::vector<slab_field>& slabs) {

@@ -223,8 +223,20 @@ class LightField {
                      const E& exec = {}) const {
     LIGHTSLAB_ASSERT(out.size() == coords.size(), "output span size differs from the coordinate count");
     parallel_for(exec, coords.size(), default_grain, [&](std::size_t begin, std::size_t end) {
-      const auto sampler = sampler_for(filter);
-      for (std::size_t i = begin; i < end; ++i) out[i] = traits_type::decode(sampler(param_.to_grid(coords[i])));
+      // A block of grid positions at a time through lookup_grid (the block taps and kernel, the
+      // same bits as at_coord: the sampler at to_grid(c)).
+      constexpr std::size_t W = detail::block_lanes;
+      float g[rank][W];
+      std::array<const float*, rank> rows{};
+      for (std::size_t d = 0; d < rank; ++d) rows[d] = g[d];
+      for (std::size_t i = begin; i < end; i += W) {
+        const std::size_t m = end - i < W ? end - i : W;
+        for (std::size_t k = 0; k < m; ++k) {
+          const coord_type p = param_.to_grid(coords[i + k]);
+          for (std::size_t d = 0; d < rank; ++d) g[d][k] = p[static_cast<int>(d)];
+        }
+        lookup_grid(rows, m, out.data() + i, filter);
+      }
     });
   }
 
