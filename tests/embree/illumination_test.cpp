@@ -231,6 +231,8 @@ struct ReflectionResult {
   double lf_fresnel = 0.0, env_fresnel = 0.0, lf_mirror = 0.0, env_mirror = 0.0, lf_refract = 0.0;
   double env_by_surface = 0.0;  ///< the map's Fresnel frame, a SurfaceReflection's against a Reflection field's
   bool ior_one_is_refraction = false;  ///< IOR 1's Fresnel frame is the refraction frame, bit for bit
+  bool finite = false;                 ///< every pixel of the Fresnel and mirror frames (silhouettes too) is finite
+  std::size_t silhouette = 0;          ///< pixels of fractional coverage in the Fresnel frame
   std::size_t pixels = 0;
 };
 
@@ -281,6 +283,10 @@ ReflectionResult near_field_reflections(float scale) {
   r.lf_refract = masked_psnr(lf_r.pixels, ref_r.pixels, mask);
   r.env_by_surface = masked_psnr(em_sf.pixels, em_f.pixels, mask);
   r.ior_one_is_refraction = lf_one_f.pixels == lf_r.pixels;
+  r.finite = true;  // grazing taps at the silhouette: interpolated normals facing away give F = 1, not NaN
+  for (const auto* f : {&lf_f, &lf_m})
+    for (const glm::vec3& p : f->pixels) r.finite = r.finite && std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+  for (float c : lf_f.coverage) r.silhouette += c > 0.0f && c < 1.0f;
   std::printf("[ measure  ] surroundings at %gx, %zu object pixels: Fresnel light field %.2f dB, map %.2f dB; mirror "
               "light field %.2f dB, map %.2f dB; refraction alone %.2f dB; the map's Fresnel frame by surface against by "
               "Reflection field %.2f dB\n",
@@ -306,5 +312,14 @@ TEST(NearField, ReflectionsAlongRaysInTheLightFieldAreCloserToTheReferenceThanBy
   // field's (measured 59.1 dB between the two frames)
   EXPECT_GT(r.env_by_surface, 50.0);
   EXPECT_TRUE(r.ior_one_is_refraction) << "IOR 1 reflects nothing: F = 0 exactly";
+  EXPECT_TRUE(r.finite);
+  EXPECT_GT(r.silhouette, 50u);
+}
+
+TEST(NearField, ASurfaceReflectionRefusesAnIndexOfRefractionThatIsNotFiniteAndPositive) {
+  const ls::LightField<ls::Covered<ls::Surface<ls::Half>>, ls::TwoPlane> surface(ls::test::near_field_view(2, 4));
+  using R = ls::SurfaceReflection<std::decay_t<decltype(surface)>>;
+  for (const float bad : {0.0f, -1.5f, std::nanf(""), INFINITY}) EXPECT_THROW(R(surface, bad), ls::Error) << bad;
+  EXPECT_EQ(R(surface, 1.33f).ior(), 1.33f);
 }
 
