@@ -5,6 +5,8 @@
 // and extents that are not multiples of the block.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <algorithm>
 #include <array>
 #include <cstring>
@@ -97,6 +99,16 @@ void expect_lookups_equal_decompressed(const ls::TwoPlane& param, std::size_t k,
   vq.lookup(std::span<const ls::Ray>(rays), std::span(outv), {}, ls::Linear{}, ls::Parallel{.threads = 2, .grain = 97});
   dense.lookup(std::span<const ls::Ray>(rays), std::span(outd), {}, ls::Linear{}, ls::Serial{});
   for (std::size_t i = 0; i < rays.size(); ++i) ASSERT_TRUE(same_bits(outv[i], outd[i])) << "ray " << i;
+  // the batch lookup at coordinates (blocks of lanes) is at_coord, and the decompressed copy's
+  std::vector<glm::vec4> coords(997);
+  for (auto& c : coords) c = {rng.uniformf(-0.2f, 1.2f), rng.uniformf(-0.2f, 1.2f), rng.uniformf(-0.2f, 1.2f), rng.uniformf(0.0f, 1.0f)};
+  coords[5].x = std::numeric_limits<float>::quiet_NaN();
+  std::vector<V> cv(coords.size());
+  vq.lookup_coords(std::span<const glm::vec4>(coords), std::span(cv), ls::Linear{}, ls::Parallel{.threads = 2, .grain = 61});
+  for (std::size_t i = 0; i < coords.size(); ++i) {
+    ASSERT_TRUE(same_bits(cv[i], vq.at_coord(coords[i]))) << "coordinate " << i;
+    ASSERT_TRUE(same_bits(cv[i], dense.at_coord(coords[i]))) << "coordinate " << i;
+  }
 }
 
 }  // namespace
