@@ -5,12 +5,11 @@
 // and extents that are not multiples of the block.
 #include <gtest/gtest.h>
 
-#include <limits>
-
 #include <algorithm>
 #include <array>
 #include <cstring>
 #include <iterator>
+#include <limits>
 #include <utility>
 #include <vector>
 
