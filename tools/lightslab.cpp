@@ -1521,9 +1521,6 @@ double median_frame_ms(unsigned repeat, Fn&& fn) {
   return t[t.size() / 2];
 }
 
-/// render --surface: the surface field (checked: a dense, whole covered_surface file), the
-/// lights and the lobe; none without --surface. Schlick's F0 from the field's green index (1.5
-/// for a mirror), as reference --highlight takes --ior's.
 /// --surface's header, checked: a dense, whole covered_surface field.
 ls::FieldHeader surface_header(const RenderArgs& a) {
   const ls::FieldHeader hs = ls::read_field_header(a.surface);
@@ -1536,6 +1533,9 @@ ls::FieldHeader surface_header(const RenderArgs& a) {
   return hs;
 }
 
+/// render --surface --highlight: the surface field (checked: a dense, whole covered_surface
+/// file), the lights and the lobe; none without both. Schlick's F0 from the field's green index
+/// (1.5 for a mirror), as reference --highlight takes --ior's.
 std::optional<Highlights> load_highlights(const RenderArgs& a) {
   if (a.surface.empty() || !a.highlight.given()) return std::nullopt;
   const ls::FieldHeader hs = surface_header(a);
@@ -1568,6 +1568,23 @@ void finish_frame(const RenderArgs& a, const ls::PinholeCamera& camera, ls::Rend
     });
   }
   write_radiance(a.out, frame.pixels, frame.width, frame.height);
+}
+
+/// A GL render's output: the renderer's name on standard error, frame_ms with --repeat, the frame
+/// (relit in the shaders).
+void finish_gl(const RenderArgs& a, const ls::PinholeCamera& camera, const GlResult& res) {
+  std::fprintf(stderr, "lightslab render: backend gl on %s\n", res.renderer.c_str());
+  if (a.repeat) std::printf("frame_ms %.3f\n", res.frame_ms);
+  finish_frame(a, camera, res.frame, nullptr);
+}
+
+/// A CPU renderer's frames: frame_ms (their median) with --repeat, then finish_frame, relit with `hl`.
+template <class Renderer, class Model>
+void render_cpu(const RenderArgs& a, const ls::PinholeCamera& camera, Renderer& renderer, Model model,
+                const Highlights* hl) {
+  const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, model); });
+  if (a.repeat) std::printf("frame_ms %.3f\n", ms);
+  finish_frame(a, camera, renderer.frame(), hl);
 }
 
 template <class S>
@@ -1715,16 +1732,9 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
   const Highlights* hl = highlights ? &*highlights : nullptr;
   visit_material(a.material, [&]<class M>(M model) {
     auto run_gl = [&](const auto* refl) {
-      const GlResult res = render_gl(refr, refl, illum, static_cast<const Illum*>(nullptr), camera, model, a.repeat, hl);
-      std::fprintf(stderr, "lightslab render: backend gl on %s\n", res.renderer.c_str());
-      if (a.repeat) std::printf("frame_ms %.3f\n", res.frame_ms);
-      finish_frame(a, camera, res.frame, nullptr);  // relit in the shaders
+      finish_gl(a, camera, render_gl(refr, refl, illum, static_cast<const Illum*>(nullptr), camera, model, a.repeat, hl));
     };
-    auto run = [&](auto& renderer) {
-      const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, model); });
-      if (a.repeat) std::printf("frame_ms %.3f\n", ms);
-      finish_frame(a, camera, renderer.frame(), hl);
-    };
+    auto run = [&](auto& renderer) { render_cpu(a, camera, renderer, model, hl); };
     if constexpr (!M::needs_reflection) {
       if (a.backend == "gl") return run_gl(static_cast<const Refl*>(nullptr));
       ls::TwoPassRenderer<ls::SlabSet<S>, Refl, Illum> renderer(refr, nullptr, illum);
@@ -1810,16 +1820,11 @@ int run_render(const RenderArgs& a) {
       std::optional<Env> glossy;
       if (a.roughness > 0.0f && M::needs_reflection) glossy.emplace(glossy_map(env, a.roughness));
       auto run_gl = [&](const auto& refr, const auto* refl_field, const Env& e, const Env* g) {
-        const GlResult res = render_gl(refr, refl_field, e, g, camera, model, a.repeat, hl);
-        std::fprintf(stderr, "lightslab render: backend gl on %s\n", res.renderer.c_str());
-        if (a.repeat) std::printf("frame_ms %.3f\n", res.frame_ms);
-        finish_frame(a, camera, res.frame, nullptr);  // relit in the shaders
+        finish_gl(a, camera, render_gl(refr, refl_field, e, g, camera, model, a.repeat, hl));
       };
       auto run = [&](auto& renderer) {
         if (glossy) renderer.set_reflection_environment(&*glossy);
-        const double ms = median_frame_ms(a.repeat, [&] { renderer.render(camera, model); });
-        if (a.repeat) std::printf("frame_ms %.3f\n", ms);
-        finish_frame(a, camera, renderer.frame(), hl);
+        render_cpu(a, camera, renderer, model, hl);
       };
       if (vq) {
         const auto refr = load_vq_slabs<S>(first);

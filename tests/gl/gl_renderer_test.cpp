@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 #include <string>
 #include <typeinfo>
 
@@ -618,6 +619,38 @@ TEST(GlRenderer, Ray4CodesLookUpAnIlluminationLightFieldAsTheCpuDoes) {
   EXPECT_LT(f.mean, 0.05) << f;
 }
 
+namespace {
+/// The glass sphere in the near-field room (scale 1): its tracer, a 64 x 64 camera, the view slab
+/// (6 x 6 x 48 x 48), the room seen from the centre (the fallback map), the light field of the
+/// six box slabs (8^2 x 16^2) with that map, and the sphere's Ray4 codes in their atlas.
+struct NearFieldAtlas {
+  using Env = ls::EnvironmentMap<ls::LatLong>;
+  using Illum = ls::Illumination<ls::Rgb<ls::Half>, Env>;
+  using R4 = ls::LightField<ls::Covered<ls::Ray4<ls::Half>>, ls::TwoPlane>;
+  ls::Surroundings sur;
+  ls::Scene scene;
+  ls::PinholeCamera cam{ls::test::near_field_eye, {0, 0, 0}, {0, 1, 0}, 30.0f, 64, 64};
+  ls::TwoPlane view = ls::test::near_field_view(6, 48);
+  std::optional<ls::Tracer> tracer;
+  std::optional<Env> fallback;
+  std::optional<Illum> illum;
+  R4 codes{view};
+  NearFieldAtlas() {
+    ls::test::add_near_field_room(sur, 1.0f);
+    ls::test::add_near_field_object(scene);
+    tracer.emplace(scene);
+    const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {8, 8}, {16, 16});
+    fallback.emplace(ls::capture_environment(sur, glm::vec3(0.0f), ls::LatLong(128, 64), ls::test::Sky{}));
+    illum.emplace(ls::capture<ls::Rgb<ls::Half>>(sur, std::vector<ls::TwoPlane>(box.begin(), box.end()),
+                                                 ls::test::near_field_volume, ls::test::Sky{}),
+                  *fallback);
+    codes = std::move(ls::bake(*tracer, view, ls::BakeOptions{}, ls::AtlasRay4Code<ls::Half>{illum->atlas()}).slabs[0]);
+  }
+  NearFieldAtlas(const NearFieldAtlas&) = delete;  // the tracer points at the scene
+  NearFieldAtlas& operator=(const NearFieldAtlas&) = delete;
+};
+}  // namespace
+
 TEST(GlRenderer, AtlasRay4CodesLookUpAMultiSlabIlluminationAsTheCpuDoes) {
   // The paper's section 4.1 with several slabs: a glass sphere in a near-field room, its
   // surroundings captured over the six box slabs around it plus a fallback map, the sphere's
@@ -626,22 +659,15 @@ TEST(GlRenderer, AtlasRay4CodesLookUpAMultiSlabIlluminationAsTheCpuDoes) {
   // (blend::Detect, Directions) or not (Codes). Against the CPU renderer, with and without a
   // free volume (background lines that miss it read the fallback map) and without a map.
   LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
-  ls::Surroundings sur;
-  ls::test::add_near_field_room(sur, 1.0f);
-  ls::Scene scene;
-  ls::test::add_near_field_object(scene);
-  const ls::Tracer tracer(scene);
-  const glm::vec3 eye = ls::test::near_field_eye;
-  const ls::PinholeCamera cam(eye, {0, 0, 0}, {0, 1, 0}, 30.0f, 64, 64);
-  const ls::TwoPlane view = ls::test::near_field_view(6, 48);
-  const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {8, 8}, {16, 16});
-  const std::vector<ls::TwoPlane> slabs(box.begin(), box.end());
-  using Env = ls::EnvironmentMap<ls::LatLong>;
-  using Illum = ls::Illumination<ls::Rgb<ls::Half>, Env>;
-  using R4 = ls::LightField<ls::Covered<ls::Ray4<ls::Half>>, ls::TwoPlane>;
-  Env fallback = ls::capture_environment(sur, glm::vec3(0.0f), ls::LatLong(128, 64), ls::test::Sky{});
-  Illum illum(ls::capture<ls::Rgb<ls::Half>>(sur, slabs, ls::test::near_field_volume, ls::test::Sky{}), fallback);
-  R4 codes = std::move(ls::bake(tracer, view, ls::BakeOptions{}, ls::AtlasRay4Code<ls::Half>{illum.atlas()}).slabs[0]);
+  NearFieldAtlas nf;
+  using Illum = NearFieldAtlas::Illum;
+  using R4 = NearFieldAtlas::R4;
+  const ls::Tracer& tracer = *nf.tracer;
+  const ls::PinholeCamera& cam = nf.cam;
+  const ls::TwoPlane& view = nf.view;
+  const NearFieldAtlas::Env& fallback = *nf.fallback;
+  const Illum& illum = *nf.illum;
+  R4& codes = nf.codes;
   auto run = [&]<class B>(B, const Illum& il, const char* what) {
     ls::TwoPassRenderer<R4, Refl, Illum, B> cpu(codes, nullptr, il);
     ls::gl::TwoPassRenderer<R4, Refl, Illum, B> gpu(*ctx, codes, nullptr, il);
@@ -840,25 +866,20 @@ TEST(GlRenderer, SurfaceReflectionsInALightFieldAndAMapMatchTheCpu) {
   // direction in an environment map; F from the IOR at the ray's angle. Against the CPU
   // renderer: the Fresnel and mirror models, a one-slab surface field and a SlabSet of it.
   LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
-  ls::Surroundings sur;
-  ls::test::add_near_field_room(sur, 1.0f);
-  ls::Scene scene;
-  ls::test::add_near_field_object(scene);
-  const ls::Tracer tracer(scene), first(scene, {.max_interactions = 1});
-  const ls::PinholeCamera cam(ls::test::near_field_eye, {0, 0, 0}, {0, 1, 0}, 30.0f, 64, 64);
-  const ls::TwoPlane view = ls::test::near_field_view(6, 48);
-  const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {8, 8}, {16, 16});
-  using Env = ls::EnvironmentMap<ls::LatLong>;
-  using Illum = ls::Illumination<ls::Rgb<ls::Half>, Env>;
-  using R4 = ls::LightField<ls::Covered<ls::Ray4<ls::Half>>, ls::TwoPlane>;
+  NearFieldAtlas nf;
+  using Env = NearFieldAtlas::Env;
+  using Illum = NearFieldAtlas::Illum;
+  using R4 = NearFieldAtlas::R4;
   using Surf = ls::LightField<ls::Covered<ls::Surface<ls::Half>>, ls::TwoPlane>;
   using SurfSet = ls::SlabSet<ls::Covered<ls::Surface<ls::Half>>>;
-  Env fallback = ls::capture_environment(sur, glm::vec3(0.0f), ls::LatLong(128, 64), ls::test::Sky{});
-  Illum illum(ls::capture<ls::Rgb<ls::Half>>(sur, std::vector<ls::TwoPlane>(box.begin(), box.end()),
-                                             ls::test::near_field_volume, ls::test::Sky{}),
-              fallback);
+  const ls::Tracer& tracer = *nf.tracer;
+  const ls::Tracer first(nf.scene, {.max_interactions = 1});
+  const ls::PinholeCamera& cam = nf.cam;
+  const ls::TwoPlane& view = nf.view;
+  const Env& fallback = *nf.fallback;
+  Illum& illum = *nf.illum;
   illum.set_free_volume(ls::test::near_field_volume);
-  const R4 codes = std::move(ls::bake(tracer, view, ls::BakeOptions{}, ls::AtlasRay4Code<ls::Half>{illum.atlas()}).slabs[0]);
+  const R4& codes = nf.codes;
   const Surf surf = std::move(ls::bake<ls::Covered<ls::Surface<ls::Half>>>(first, view).slabs[0]);
   const SurfSet surf_set(std::vector<Surf>{surf});
   auto check = [&](const ls::RenderedFrame& a, const ls::RenderedFrame& b, const ls::RenderedFrame& refract,

@@ -351,7 +351,7 @@ class TwoPassRenderer {
   using refr_view = detail::slab_view<refr_set>;
   /// Whether the reflection is a SurfaceReflection (render/surface_reflection.hpp): computed in
   /// pass 2 from its surface field and IOR, not read from a Reflection field in pass 1.
-  static constexpr bool surface_reflection = lightslab::detail::is_surface_reflection<ReflectionField>::value;
+  static constexpr bool surface_reflection = lightslab::detail::reflection_field<ReflectionField>::from_surface;
   using refl_field = typename lightslab::detail::reflection_field<ReflectionField>::type;
   using refl_view = detail::slab_view<refl_field>;
   using refr_sample = typename refr_view::field_type::sample_type;

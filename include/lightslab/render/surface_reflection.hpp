@@ -49,20 +49,18 @@ class SurfaceReflection {
 };
 
 namespace detail {
-template <class R>
-struct is_surface_reflection : std::false_type {};
-template <class F>
-struct is_surface_reflection<SurfaceReflection<F>> : std::true_type {};
 /// The field a renderer's reflection looks up: a Reflection field itself, a SurfaceReflection's
-/// surface field.
+/// surface field (`from_surface`).
 template <class R>
 struct reflection_field {
   using type = R;
+  static constexpr bool from_surface = false;
   static const R& of(const R& r) noexcept { return r; }
 };
 template <class F>
 struct reflection_field<SurfaceReflection<F>> {
   using type = F;
+  static constexpr bool from_surface = true;
   static const F& of(const SurfaceReflection<F>& r) noexcept { return r.field(); }
 };
 

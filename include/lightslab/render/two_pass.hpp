@@ -208,7 +208,7 @@ class TwoPassRenderer {
   /// Whether the first-surface reflection is computed from a surface field and the IOR
   /// (SurfaceReflection, render/surface_reflection.hpp) rather than read from a Reflection
   /// field: the only reflection of an illumination light field, which is looked up along rays.
-  static constexpr bool surface_reflection = detail::is_surface_reflection<ReflectionField>::value;
+  static constexpr bool surface_reflection = detail::reflection_field<ReflectionField>::from_surface;
   static_assert(ray_codes == (Environment::rank == 4),
                 "TwoPassRenderer: Ray4 codes are looked up in an illumination light field (a rank-4 LightField over "
                 "TwoPlane), direction and coordinate codes in an environment map (rank 2)");
