@@ -1750,7 +1750,7 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
       if (!surface)
         surface = &loaded.emplace(load_as<ls::Covered<ls::Surface<ls::Half>>, covered_surface_kind>(a.surface,
                                                                                                       "covered_surface"));
-      const ls::SurfaceReflection<Surf> reflection(*surface, hs.info.mirror ? 1.5f : hs.info.ior.y);
+      const ls::SurfaceReflection<Surf> reflection(*surface, hs.info.mirror ? glm::vec3(1.5f) : hs.info.ior);
       if (a.backend == "gl") return run_gl(&reflection);
       ls::TwoPassRenderer<ls::SlabSet<S>, ls::SurfaceReflection<Surf>, Illum> renderer(refr, &reflection, illum);
       run(renderer);

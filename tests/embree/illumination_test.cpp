@@ -319,7 +319,18 @@ TEST(NearField, ReflectionsAlongRaysInTheLightFieldAreCloserToTheReferenceThanBy
 TEST(NearField, ASurfaceReflectionRefusesAnIndexOfRefractionThatIsNotFiniteAndPositive) {
   const ls::LightField<ls::Covered<ls::Surface<ls::Half>>, ls::TwoPlane> surface(ls::test::near_field_view(2, 4));
   using R = ls::SurfaceReflection<std::decay_t<decltype(surface)>>;
-  for (const float bad : {0.0f, -1.5f, std::nanf(""), INFINITY}) EXPECT_THROW(R(surface, bad), ls::Error) << bad;
-  EXPECT_EQ(R(surface, 1.33f).ior(), 1.33f);
+  for (const float bad : {0.0f, -1.5f, std::nanf(""), INFINITY}) {
+    EXPECT_THROW(R(surface, bad), ls::Error) << bad;
+    EXPECT_THROW(R(surface, glm::vec3(1.5f, 1.5f, bad)), ls::Error) << bad;  // one channel's
+  }
+  try {
+    R(surface, glm::vec3(1.5f, -1.0f, 1.5f));
+    ADD_FAILURE() << "a negative green IOR was taken";
+  } catch (const ls::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("of channel G"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(R(surface, 1.33f).ior(), glm::vec3(1.33f));
+  EXPECT_FALSE(R(surface, 1.33f).dispersive());
+  EXPECT_TRUE(R(surface, glm::vec3(1.33f, 1.33f, 1.34f)).dispersive());
 }
 

@@ -24,6 +24,7 @@
 #include <lightslab/param/sphere_map.hpp>
 #include <lightslab/param/slab_fit.hpp>
 #include <lightslab/render/metrics.hpp>
+#include <lightslab/render/surface_reflection.hpp>
 #include <lightslab/render/two_pass.hpp>
 #include <lightslab/vq/train.hpp>
 
@@ -320,6 +321,92 @@ TEST(TwoPass, ADispersiveObjectRendersEachChannelThroughItsOwnField) {
   }
   EXPECT_GT(spread, 0.01);  // the channels really differ: the object disperses
   EXPECT_THROW((ls::TwoPassRenderer<ls::PerChannel<Refr>, Refl, Env>(ls::PerChannel<Refr>{}, nullptr, env)), ls::Error);
+}
+
+TEST(TwoPass, ADispersiveSurfaceReflectionReflectsEachChannelWithItsOwnIndex) {
+  // A dispersive sphere (IOR 1.45 / 1.5 / 1.6): three refraction fields and one SurfaceReflection
+  // with the three indices. Each pixel's F, channel by channel, is recovered from the Fresnel,
+  // mirror and refraction frames, F = (fresnel - refract) / (mirror - refract), and held against
+  // the closed form at the sphere's exact hit (fresnel_dielectric at the analytic normal, that
+  // channel's index). With one index the channels' F are equal, which the closed form says they
+  // are not. And against the direct reference, which traces each channel with its own index.
+  ls::Scene scene;
+  const glm::vec3 ior(1.45f, 1.5f, 1.6f);
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::dispersive(ior));
+  ls::Tracer first(scene, {.max_interactions = 1});
+  const auto slab = ls::fit_slab({{0, 0, 0}, 1.0f}, {0, 0, 1}, 35.0f, {8, 8}, {32, 32});
+  std::vector<Refr> fields;
+  for (unsigned c = 0; c < 3; ++c) {
+    ls::Tracer t(scene, {.channel = c});
+    fields.push_back(std::move(ls::bake<ls::Covered<ls::Direction3<float>>>(t, slab).slabs[0]));
+  }
+  using Surf = ls::LightField<ls::Covered<ls::Surface<float>>, ls::TwoPlane, ls::Cpu<>>;
+  const Surf surf = std::move(ls::bake<ls::Covered<ls::Surface<float>>>(first, slab).slabs[0]);
+  const Env env = make_env(1);
+  const std::uint32_t w = 64;
+  const ls::PinholeCamera cam({0.1f, 0.2f, 4.0f}, {0, 0, 0}, {0, 1, 0}, 35.0f, w, w);
+  const ls::PerChannel<Refr> refr{{&fields[0], &fields[1], &fields[2]}};
+  const ls::SurfaceReflection<Surf> per_channel(surf, ior), one(surf, ior.y);
+  EXPECT_TRUE(per_channel.dispersive());
+  using R = ls::TwoPassRenderer<ls::PerChannel<Refr>, ls::SurfaceReflection<Surf>, Env>;
+  R disp(refr, &per_channel, env), single(refr, &one, env);
+  const auto refract = disp.render(cam, ls::shading::Refract{}).pixels;
+  const auto mirror = disp.render(cam, ls::shading::Mirror{}).pixels;
+  const ls::RenderedFrame fresnel = disp.render(cam, ls::shading::Fresnel{});
+  const ls::RenderedFrame fresnel_one = single.render(cam, ls::shading::Fresnel{});
+  double err = 0.0, err_one = 0.0, mean = 0.0, mean_one = 0.0, spread = 0.0, spread_want = 0.0, spread_one = 0.0;
+  std::size_t n = 0;
+  for (std::uint32_t i = 0; i < cam.pixel_count(); ++i) {
+    if (fresnel.coverage[i] < 1.0f) continue;
+    const ls::Ray ray = cam.ray(i % w, i / w);
+    const glm::vec3 d = glm::normalize(ray.direction);
+    const float b = glm::dot(ray.origin, d), disc = b * b - (glm::dot(ray.origin, ray.origin) - 1.0f);
+    ASSERT_GT(disc, 0.0f) << "a covered pixel whose ray misses the sphere: " << i;
+    const glm::vec3 normal = glm::normalize(ray.origin + (-b - std::sqrt(disc)) * d);
+    const float cos_i = -glm::dot(d, normal);
+    if (cos_i < 0.3f) continue;  // the silhouette's interpolated normals
+    const glm::vec3 delta = mirror[i] - refract[i];
+    if (glm::any(glm::lessThan(glm::abs(delta), glm::vec3(0.05f)))) continue;  // F well conditioned
+    glm::vec3 want, got, got_one;
+    for (int c = 0; c < 3; ++c) {
+      want[c] = ls::fresnel_dielectric(cos_i, 1.0f, ior[c]);
+      got[c] = (fresnel.pixels[i][c] - refract[i][c]) / delta[c];
+      got_one[c] = (fresnel_one.pixels[i][c] - refract[i][c]) / delta[c];
+      err = std::max<double>(err, std::abs(got[c] - want[c]));
+      err_one = std::max<double>(err_one, std::abs(got_one[c] - want[c]));
+      mean += std::abs(got[c] - want[c]) / 3.0;
+      mean_one += std::abs(got_one[c] - want[c]) / 3.0;
+    }
+    spread += got.b - got.r;
+    spread_want += want.b - want.r;
+    spread_one += got_one.b - got_one.r;
+    ++n;
+  }
+  ASSERT_GT(n, 400u);
+  mean /= static_cast<double>(n);
+  mean_one /= static_cast<double>(n);
+  spread /= static_cast<double>(n);
+  spread_want /= static_cast<double>(n);
+  spread_one /= static_cast<double>(n);
+  // against the direct reference of the dispersive scene (its F per channel at the traced hit)
+  const auto ref = ls::render_reference(scene, cam, [&](const glm::vec3& v) { return env.lookup(v).value; },
+                                        ls::shading::Fresnel{});
+  const double e = rmse(fresnel.pixels, ref.pixels, &fresnel.coverage),
+               e_one = rmse(fresnel_one.pixels, ref.pixels, &fresnel.coverage);
+  std::printf("[ measure  ] dispersive SurfaceReflection, %zu pixels: F per channel %.2g from the closed form on "
+              "average, %.2g at most (one index: %.2g, %.2g); mean F(B) - F(R) %.4g, closed form %.4g, one index %.2g; RMSE against the reference %.4g "
+              "(one index %.4g)\n",
+              n, mean, err, mean_one, err_one, spread, spread_want, spread_one, e, e_one);
+  // measured: 0.00082 on average, 0.0069 at most (the interpolated normal, where F moves
+  // fastest); one index 0.0074 and 0.023; mean F(B) - F(R) 0.02146, the closed form's 0.0215
+  // (one index: 0); RMSE against the reference 0.0033, with one index 0.0057
+  EXPECT_LT(mean, 1.5e-3);
+  EXPECT_LT(err, 0.012);
+  EXPECT_GT(mean_one, 3.0 * mean);
+  EXPECT_NEAR(spread, spread_want, 0.1 * spread_want);
+  EXPECT_GT(spread_want, 0.005);
+  EXPECT_LT(std::abs(spread_one), 1e-6);
+  EXPECT_LT(e, e_one);
 }
 
 TEST(TwoPass, TheReflectionReadsItsOwnEnvironmentWhenGiven) {

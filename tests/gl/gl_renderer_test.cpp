@@ -919,4 +919,16 @@ TEST(GlRenderer, SurfaceReflectionsInALightFieldAndAMapMatchTheCpu) {
   ls::gl::TwoPassRenderer<Dir, ls::SurfaceReflection<Surf>, Env> gpu(*ctx, dirs, &refl, fallback);
   const ls::RenderedFrame refract = cpu.render(cam, ls::shading::Refract{});  // a copy: render reuses its frame
   check(cpu.render(cam, ls::shading::Fresnel{}), gpu.render(cam, ls::shading::Fresnel{}), refract, "map, Fresnel");
+  // an IOR per channel (a dispersive object's reflectances): the shader's F per channel
+  const ls::SurfaceReflection<Surf> disp(surf, glm::vec3(1.3f, 1.5f, 1.9f));
+  ls::TwoPassRenderer<Dir, ls::SurfaceReflection<Surf>, Env> cpu_d(dirs, &disp, fallback);
+  ls::gl::TwoPassRenderer<Dir, ls::SurfaceReflection<Surf>, Env> gpu_d(*ctx, dirs, &disp, fallback);
+  const ls::RenderedFrame one = cpu.render(cam, ls::shading::Fresnel{});
+  const ls::RenderedFrame per_channel = cpu_d.render(cam, ls::shading::Fresnel{});
+  check(per_channel, gpu_d.render(cam, ls::shading::Fresnel{}), refract, "map, Fresnel, an IOR per channel");
+  double moved = 0.0;  // the red and blue channels' F differ from the green one's
+  for (std::size_t i = 0; i < one.pixels.size(); ++i)
+    moved = std::max({moved, double(std::abs(per_channel.pixels[i].r - one.pixels[i].r)),
+                      double(std::abs(per_channel.pixels[i].b - one.pixels[i].b))});
+  EXPECT_GT(moved, 0.01);
 }

@@ -1108,17 +1108,21 @@ vec3 env_dir(sampler2DArray tex, ivec2 size, vec3 d) {
 }
 #endif
 #ifdef SURFACE_REFLECTION
-uniform float surf_ior;
+uniform vec3 surf_ior;
 // SurfaceReflection (render/surface_reflection.hpp): the camera ray d reflected at its first
 // surface, what it sees (along the ray in the illumination light field; by direction in the map)
-// and its Fresnel reflectance F at the ray's angle; nothing (F = 0) where no surface tap was covered
-vec3 surface_reflection(vec3 d, out float F) {
-  F = 0.0;
+// and its Fresnel reflectance F at the ray's angle, per channel (one IOR each); nothing (F = 0)
+// where no surface tap was covered
+vec3 surface_reflection(vec3 d, out vec3 F) {
+  F = vec3(0.0);
   vec3 p, n;
   float cov;
   if (!surface_at(d, p, n, cov)) return vec3(0.0);
   vec3 r = d - 2.0 * dot(d, n) * n;
-  F = fresnel_dielectric(-dot(d, n), 1.0, surf_ior);
+  float c = -dot(d, n);
+  F.g = fresnel_dielectric(c, 1.0, surf_ior.g);
+  F.r = surf_ior.r == surf_ior.g ? F.g : fresnel_dielectric(c, 1.0, surf_ior.r);
+  F.b = surf_ior.b == surf_ior.g ? F.g : fresnel_dielectric(c, 1.0, surf_ior.b);
 #ifdef RAY_CODES
   return illum_ray(p, r);
 #else
@@ -1165,7 +1169,7 @@ void main() {
 #endif
   if (!(c > 0.0)) { o_color = vec4(bg, 0.0); return; }
   vec3 refr = vec3(0.0), refl = vec3(0.0);
-  float F = 0.0;
+  vec3 F = vec3(0.0);
 #if MODEL != 1
 #ifdef DISPERSION
   // each channel from its own field; a channel whose taps covered nothing looks up nothing
@@ -1183,7 +1187,7 @@ void main() {
 #else
   vec4 r = texelFetch(refl_img, px, 0);
   refl = env_dir(refl_env_tex, refl_env_size, r.xyz);
-  F = r.w;
+  F = vec3(r.w);
 #endif
 #endif
 #if MODEL == 0
@@ -1230,7 +1234,7 @@ void main() {
   Silhouette silhouette_;
   std::array<detail::SlabTexture, nch> refr_;  // per channel (dispersion) or one
   detail::SlabTexture refl_;  // the reflection field (a SurfaceReflection's surface field)
-  float refl_ior_ = 1.5f;      // a SurfaceReflection's index of refraction
+  glm::vec3 refl_ior_{1.5f};   // a SurfaceReflection's indices of refraction (R, G, B)
   bool has_reflection_ = false;
   std::shared_ptr<const FieldTexture> env_, refl_env_;
   detail::SlabTexture illum_;  // Ray4 codes: the illumination light field (an Illumination's slabs)

@@ -72,8 +72,10 @@ struct Fresnel {
 template <class M>
 concept Model = std::same_as<M, Refract> || std::same_as<M, Mirror> || std::same_as<M, Fresnel>;
 
+/// A covered pixel's radiance from its reflectance per colour channel (a dispersive object's: one
+/// per channel), what it reflects and what it refracts.
 template <Model M>
-constexpr glm::vec3 combine(M, float fresnel, const glm::vec3& reflected, const glm::vec3& refracted) noexcept {
+constexpr glm::vec3 combine(M, const glm::vec3& fresnel, const glm::vec3& reflected, const glm::vec3& refracted) noexcept {
   if constexpr (std::same_as<M, Refract>) {
     return refracted;
   } else if constexpr (std::same_as<M, Mirror>) {
@@ -81,6 +83,11 @@ constexpr glm::vec3 combine(M, float fresnel, const glm::vec3& reflected, const 
   } else {
     return fresnel * reflected + (1.0f - fresnel) * refracted;
   }
+}
+/// One reflectance for all channels (the same bits as the vector's).
+template <Model M>
+constexpr glm::vec3 combine(M m, float fresnel, const glm::vec3& reflected, const glm::vec3& refracted) noexcept {
+  return combine(m, glm::vec3(fresnel), reflected, refracted);
 }
 
 }  // namespace shading

@@ -9,14 +9,15 @@
 ///    (`detail::surface_point`, relight's point),
 ///  - the mirror direction r = reflect_direction(ray, n),
 ///  - the exact unpolarized Fresnel reflectance F = fresnel_dielectric(n . v, 1, ior) at the
-///    ray's own angle (v towards the viewer; 1 past grazing, where the interpolated n . v <= 0).
+///    ray's own angle (v towards the viewer; 1 past grazing, where the interpolated n . v <= 0),
+///    per colour channel for a dispersive object (an IOR per channel, as `Material::dispersive`
+///    and the direct reference: one reflected ray, three reflectances).
 /// What the reflection sees is then looked up along the ray (p, r) in an illumination light field
 /// (Ray4 codes: the near field's reflections, which a direction cannot address), or along r in
 /// an environment map. A pixel whose surface taps were all uncovered reflects nothing (F = 0).
 ///
 /// The renderer holds a pointer to the SurfaceReflection, which holds one to the field: both must
-/// outlive it. For a mirror object render `shading::Mirror` (F is not used); one IOR serves all
-/// three channels (a dispersive object's reflection is the same in each, as at its first surface).
+/// outlive it. For a mirror object render `shading::Mirror` (F is not used).
 #pragma once
 
 #include <cmath>
@@ -28,6 +29,7 @@
 #include "../core/error.hpp"
 #include "../core/ray.hpp"
 #include "../param/two_plane.hpp"
+#include "shading.hpp"
 
 namespace lightslab {
 
@@ -35,17 +37,34 @@ template <class SurfaceField>
 class SurfaceReflection {
  public:
   using field_type = SurfaceField;
+  /// One index of refraction for all three channels.
   /// @throws Error when `ior` is not finite and positive.
-  SurfaceReflection(const SurfaceField& surface, float ior) : field_(&surface), ior_(ior) {
-    if (!(ior > 0.0f) || !std::isfinite(ior))
-      throw Error("SurfaceReflection: the index of refraction " + std::to_string(ior) + " must be finite and positive");
+  SurfaceReflection(const SurfaceField& surface, float ior) : SurfaceReflection(surface, glm::vec3(ior)) {}
+  /// An index of refraction per colour channel (R, G, B): a dispersive object.
+  /// @throws Error when one is not finite and positive (naming the channel).
+  SurfaceReflection(const SurfaceField& surface, const glm::vec3& ior) : field_(&surface), ior_(ior) {
+    for (int c = 0; c < 3; ++c)
+      if (!(ior[c] > 0.0f) || !std::isfinite(ior[c]))
+        throw Error("SurfaceReflection: the index of refraction " + std::to_string(ior[c]) + " of channel " +
+                    "RGB"[c] + " must be finite and positive");
   }
   const SurfaceField& field() const noexcept { return *field_; }
-  float ior() const noexcept { return ior_; }
+  /// The indices of refraction of the R, G and B channels.
+  const glm::vec3& ior() const noexcept { return ior_; }
+  /// Whether the channels' indices differ (and so their reflectances).
+  bool dispersive() const noexcept { return ior_.x != ior_.y || ior_.y != ior_.z; }
+
+  /// The Fresnel reflectance of each channel for a ray arriving at cos_i (fresnel_dielectric
+  /// from air; one evaluation when the indices are equal).
+  glm::vec3 fresnel(float cos_i) const noexcept {
+    const float g = fresnel_dielectric(cos_i, 1.0f, ior_.y);
+    if (!dispersive()) return glm::vec3(g);
+    return {fresnel_dielectric(cos_i, 1.0f, ior_.x), g, fresnel_dielectric(cos_i, 1.0f, ior_.z)};
+  }
 
  private:
   const SurfaceField* field_;
-  float ior_;
+  glm::vec3 ior_;
 };
 
 namespace detail {

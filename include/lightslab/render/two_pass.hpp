@@ -405,24 +405,23 @@ class TwoPassRenderer {
         else  // a zero direction (a path that never got out) looks up nothing: black
           listed(obj_idx, nobj, code, by_query(env_), refr_rgb[c]);
       }
-    float refl_F[M::needs_reflection && surface_reflection ? pass2_chunk : 1];
+    glm::vec3 refl_F[M::needs_reflection && surface_reflection ? pass2_chunk : 1];  // per channel
     if constexpr (M::needs_reflection) {
       if constexpr (surface_reflection) {
         // The reflected ray (or direction) and its Fresnel reflectance from the surface's normal
         // and distance (render/surface_reflection.hpp); none where no surface tap was covered.
         using Q = std::conditional_t<ray_codes, Ray, glm::vec3>;
         Q q[pass2_chunk];
-        const float ior = reflection_->ior();
         for (std::size_t k = 0; k < nobj; ++k) {
           const std::size_t j = obj_idx[k] - b;
           const SurfaceValue& sv = ch.refl[j].value;
           glm::vec3 r(0.0f);
           glm::vec3 p = ch.rays[j].origin;
-          refl_F[k] = 0.0f;
+          refl_F[k] = glm::vec3(0.0f);
           if (ch.refl_status[j] == QueryStatus::ok && ch.refl[j].coverage > 0.0f && sv.normal != glm::vec3(0.0f)) {
             const glm::vec3 d = glm::normalize(ch.rays[j].direction);
             r = reflect_direction(d, sv.normal);
-            refl_F[k] = fresnel_dielectric(-glm::dot(d, sv.normal), 1.0f, ior);
+            refl_F[k] = reflection_->fresnel(-glm::dot(d, sv.normal));
             if constexpr (ray_codes) p = detail::surface_point(reflected_field(), ch.rays[j], sv.distance);
           }
           if constexpr (ray_codes)
@@ -444,7 +443,7 @@ class TwoPassRenderer {
       const std::size_t i = obj_idx[k];
       const float c = cov[i];
       glm::vec3 refl(0.0f), refr(0.0f);
-      float F = 0.0f;
+      glm::vec3 F(0.0f);
       if constexpr (M::needs_refraction) {
         if constexpr (nch == 3)
           refr = glm::vec3(refr_rgb[0][k].r, refr_rgb[1][k].g, refr_rgb[2][k].b);
@@ -459,7 +458,7 @@ class TwoPassRenderer {
         if constexpr (surface_reflection)
           F = refl_F[k];
         else
-          F = ch.refl[i - b].value.fresnel;
+          F = glm::vec3(ch.refl[i - b].value.fresnel);
       }
       const glm::vec3 L = shading::combine(model, F, refl, refr);
       pixels[i] = c < 1.0f ? c * L + (1.0f - c) * pixels[i] : L;
