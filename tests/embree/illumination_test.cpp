@@ -5,6 +5,7 @@
 // scene.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -21,6 +22,8 @@
 #include <lightslab/field/illumination.hpp>
 #include <lightslab/param/lat_long.hpp>
 #include <lightslab/param/slab_fit.hpp>
+#include <lightslab/render/prefilter.hpp>
+#include <lightslab/render/prefilter_illumination.hpp>
 #include <lightslab/render/two_pass.hpp>
 
 #include "near_field.hpp"
@@ -334,3 +337,166 @@ TEST(NearField, ASurfaceReflectionRefusesAnIndexOfRefractionThatIsNotFiniteAndPo
   EXPECT_TRUE(R(surface, glm::vec3(1.33f, 1.33f, 1.34f)).dispersive());
 }
 
+
+TEST(GlossyIllumination, EachSampleIsTheLobesIntegralOfTheSourceAlongRaysFromItsPivot) {
+  // The definition of the prefilter (render/prefilter_illumination.hpp): a slab sample's value is
+  // the GGX lobe's integral about its line's direction of the source illumination along rays
+  // from the pivot (the line's point closest to the free volume's centre). GlossyRadiance
+  // computes that integral by quadrature, a different estimator from the prefilter's importance
+  // sampling; and a pivot elsewhere on the line (its (s,t) point) gives other values.
+  const ls::Sphere volume{{0.1f, 0.0f, 0.0f}, 1.0f};
+  const auto box = ls::fit_box_slabs(volume, {6, 6}, {12, 12});
+  std::vector<Illum::slab_field> slabs;
+  // a field that depends on the line's position as well as its direction (near surroundings)
+  auto radiance = [](const ls::Ray& r) {
+    const glm::vec3 d = glm::normalize(r.direction);
+    return glm::vec3(0.6f + 0.4f * d.x * d.y + 0.1f * r.origin.y, 0.5f + 0.45f * std::sin(4.0f * d.z),
+                     0.4f + 0.3f * d.y + 0.05f * r.origin.x);
+  };
+  for (const ls::TwoPlane& p : box) {
+    auto& f = slabs.emplace_back(p);
+    f.fill([&](const ls::Ray& r) {
+      // the line's point closest to the volume's centre: a value of the line, not of its (s,t) point
+      const glm::vec3 c = r.origin + glm::dot(volume.center - r.origin, r.direction) * r.direction;
+      return radiance(ls::Ray{c, r.direction});
+    });
+  }
+  Env map(ls::LatLong(64, 32));
+  map.fill([&](const glm::vec3& d) { return radiance(ls::Ray{volume.center, d}); });
+  Illum illum(std::move(slabs), map);
+  illum.set_free_volume(volume);
+  ls::PrefilterOptions opt;
+  opt.samples = 64;
+  const float roughness = 0.5f;
+  const Illum glossy = ls::prefilter_ggx(illum, roughness, opt);
+  ASSERT_TRUE(glossy.free_volume());
+  EXPECT_EQ(glossy.free_volume()->radius, 1.0f);
+  const ls::GlossyRadiance lobe{[&](const ls::Ray& r) { return illum.lookup(r).value; }, roughness};
+  std::mt19937 g(5);
+  double se = 0.0, se_st = 0.0, spread = 0.0;
+  int n = 0;
+  for (std::size_t k = 0; k < glossy.slabs().size(); ++k) {
+    const auto& f = glossy[k];
+    const auto e = f.extents();
+    for (int j = 0; j < 40; ++j) {
+      const ls::Extents<4> idx{static_cast<std::uint32_t>(g() % e[0]), static_cast<std::uint32_t>(g() % e[1]),
+                               static_cast<std::uint32_t>(g() % e[2]), static_cast<std::uint32_t>(g() % e[3])};
+      const ls::Ray line = f.sample_query(idx);
+      const glm::vec3 pivot = line.origin + glm::dot(volume.center - line.origin, line.direction) * line.direction;
+      if (glm::distance(pivot, volume.center) > volume.radius) continue;  // kept as they were: never read
+      const glm::vec3 got = ls::sample_traits<ls::Rgb<ls::Half>>::decode(ls::sample_traits<ls::Rgb<ls::Half>>::load(f.at(idx)));
+      const glm::vec3 want = lobe(ls::Ray{pivot, line.direction}), at_st = lobe(line);
+      const glm::vec3 d = got - want, d_st = got - at_st, sharp = got - illum.lookup(ls::Ray{pivot, line.direction}).value;
+      se += glm::dot(d, d) / 3.0;
+      se_st += glm::dot(d_st, d_st) / 3.0;
+      spread += glm::dot(sharp, sharp) / 3.0;
+      ++n;
+    }
+  }
+  ASSERT_GT(n, 100);
+  const double rmse = std::sqrt(se / n), rmse_st = std::sqrt(se_st / n), blur = std::sqrt(spread / n);
+  std::printf("[ measure  ] GGX %.1f, %u samples, %d slab samples: RMSE %.4f against the lobe's quadrature from the pivot, "
+              "%.4f from the (s,t) point; the prefilter moved the samples by %.4f (RMS)\n",
+              roughness, opt.samples, n, rmse, rmse_st, blur);
+  // measured: 0.0015 from the pivot, 0.0519 from the (s,t) point; moved by 0.0570
+  EXPECT_LT(rmse, 0.01);
+  EXPECT_LT(rmse, 0.5 * rmse_st);
+  EXPECT_GT(blur, 5.0 * rmse);
+}
+
+TEST(GlossyIllumination, ConstantsStayConstantRoughnessZeroIsACopyAndBadInputIsRefused) {
+  const ls::Sphere volume{{0, 0, 0}, 1.0f};
+  const auto box = ls::fit_box_slabs(volume, {4, 4}, {6, 6});
+  std::vector<Illum::slab_field> slabs;
+  for (const ls::TwoPlane& p : box) {
+    auto& f = slabs.emplace_back(p);
+    f.fill([](const ls::Ray& r) { return glm::vec3(0.5f, 0.25f, 2.0f) + 0.0f * r.direction; });
+  }
+  Env map(ls::LatLong(32, 16));
+  map.fill([](const glm::vec3&) { return glm::vec3(0.5f, 0.25f, 2.0f); });
+  Illum illum(std::move(slabs), map);
+  illum.set_free_volume(volume);
+  ls::PrefilterOptions opt;
+  opt.samples = 16;
+  const Illum glossy = ls::prefilter_ggx(illum, 0.7f, opt);
+  // every stored sample of every slab, decoded, in the order of its grid indices
+  auto samples = [](const Illum& il) {
+    std::vector<glm::vec3> out;
+    for (const auto& f : il.slabs()) {
+      const auto e = f.extents();
+      for (std::uint32_t t = 0; t < e[3]; ++t)
+        for (std::uint32_t s = 0; s < e[2]; ++s)
+          for (std::uint32_t v = 0; v < e[1]; ++v)
+            for (std::uint32_t u = 0; u < e[0]; ++u)
+              out.push_back(ls::sample_traits<ls::Rgb<ls::Half>>::decode(ls::sample_traits<ls::Rgb<ls::Half>>::load(f.at({u, v, s, t}))));
+    }
+    return out;
+  };
+  const std::vector<glm::vec3> prefiltered = samples(glossy);
+  ASSERT_FALSE(prefiltered.empty());
+  for (std::size_t i = 0; i < prefiltered.size(); ++i) ASSERT_EQ(prefiltered[i], glm::vec3(0.5f, 0.25f, 2.0f)) << i;
+  EXPECT_EQ(ls::sample_traits<ls::Rgb<ls::Half>>::decode(ls::sample_traits<ls::Rgb<ls::Half>>::load(glossy.fallback()->at({3, 5}))), glm::vec3(0.5f, 0.25f, 2.0f));
+  EXPECT_EQ(samples(ls::prefilter_ggx(illum, 0.0f, opt)), samples(illum));
+  for (const float bad : {-0.1f, 1.5f, std::nanf("")}) EXPECT_THROW(ls::prefilter_ggx(illum, bad, opt), ls::Error) << bad;
+  opt.samples = 0;
+  EXPECT_THROW(ls::prefilter_ggx(illum, 0.5f, opt), ls::Error);
+}
+
+TEST(NearField, GlossyReflectionsAlongRaysReadAPrefilteredLightField) {
+  // The glass sphere in the near-field room as a glossy mirror (GGX roughness 0.5): its
+  // reflected rays (SurfaceReflection) read the illumination light field prefiltered with the
+  // lobe, against the same renderer reading the unfiltered field, and against the reflection
+  // by direction in the map seen from the centre, prefiltered alike. The reference reflects at
+  // the traced first hit and integrates the lobe there (GlossyRadiance over the room).
+  NearFieldScene nf(1.0f, 12, 16);
+  nf.illum->set_free_volume(ls::test::near_field_volume);
+  auto& [sur, scene, cam, view, env_, illum_] = nf;
+  const Env& env = *env_;
+  const Illum& illum = *illum_;
+  const ls::Tracer tracer(scene);
+  const ls::Tracer first_surface(scene, {.max_interactions = 1});
+  const float roughness = 0.5f;
+  ls::PrefilterOptions opt;
+  opt.samples = 24;
+  const auto t0 = std::chrono::steady_clock::now();
+  const Illum glossy = ls::prefilter_ggx(illum, roughness, opt);
+  const double prefilter_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const Env glossy_map = ls::prefilter_ggx(env, env.param(), roughness);
+
+  const auto ray4 = ls::bake(tracer, view, ls::BakeOptions{}, ls::AtlasRay4Code<ls::Half>{illum.atlas()});
+  const auto dirs = ls::bake<ls::Covered<ls::Direction3<ls::Half>>>(tracer, view);
+  const auto surf = ls::bake<ls::Covered<ls::Surface<ls::Half>>>(first_surface, view);
+  const auto refl = ls::bake<ls::Covered<ls::Reflection<ls::Half>>>(tracer, view);
+  const ls::SurfaceReflection<SurfField> by_surface(surf.slabs[0], 1.5f);
+  ls::TwoPassRenderer<Ray4Field, ls::SurfaceReflection<SurfField>, Illum> lf(ray4.slabs[0], &by_surface, illum);
+  const ls::RenderedFrame sharp = lf.render(cam, ls::shading::Mirror{});
+  lf.set_reflection_environment(&glossy);
+  const ls::RenderedFrame lf_m = lf.render(cam, ls::shading::Mirror{});
+  const ls::RenderedFrame lf_f = lf.render(cam, ls::shading::Fresnel{});
+  ls::TwoPassRenderer<DirField, ReflField, Env> em(dirs.slabs[0], &refl.slabs[0], env);
+  em.set_reflection_environment(&glossy_map);
+  const ls::RenderedFrame em_m = em.render(cam, ls::shading::Mirror{});
+  const ls::RenderedFrame em_f = em.render(cam, ls::shading::Fresnel{});
+  const ls::SurroundingsRadiance radiance{&sur, ls::test::Sky{}};
+  const ls::GlossyRadiance lobe{radiance, roughness};
+  const auto ref_m = ls::render_reference(scene, cam, radiance, lobe, ls::shading::Mirror{});
+  const auto ref_f = ls::render_reference(scene, cam, radiance, lobe, ls::shading::Fresnel{});
+  std::vector<char> mask(cam.pixel_count(), 0);
+  std::size_t pixels = 0;
+  for (std::size_t i = 0; i < mask.size(); ++i) {
+    mask[i] = ref_m.coverage[i] >= 1.0f && lf_m.coverage[i] >= 1.0f && em_m.coverage[i] >= 1.0f;
+    pixels += mask[i];
+  }
+  const double p_lf = masked_psnr(lf_m.pixels, ref_m.pixels, mask), p_em = masked_psnr(em_m.pixels, ref_m.pixels, mask),
+               p_sharp = masked_psnr(sharp.pixels, ref_m.pixels, mask),
+               p_lf_f = masked_psnr(lf_f.pixels, ref_f.pixels, mask), p_em_f = masked_psnr(em_f.pixels, ref_f.pixels, mask);
+  std::printf("[ measure  ] glossy (GGX %.1f) reflections, %zu object pixels: prefiltered light field %.2f dB, unfiltered "
+              "%.2f dB, prefiltered map %.2f dB; Fresnel %.2f against %.2f dB; prefilter %.2f s (%u samples)\n",
+              roughness, pixels, p_lf, p_sharp, p_em, p_lf_f, p_em_f, prefilter_s, opt.samples);
+  ASSERT_GT(pixels, 1000u);
+  // measured (12 x 16 slabs): 27.89 dB, unfiltered 24.54, map 25.65; with 6 x 16^2 x 24^2 slabs
+  // 30.0, 23.6 and 25.7 (examples and bench: a finer field for a narrower lobe)
+  EXPECT_GT(p_lf, p_em + 1.5);
+  EXPECT_GT(p_lf, p_sharp + 2.0);
+  EXPECT_GT(p_lf_f, p_em_f);
+}

@@ -22,10 +22,12 @@
 #include <mutex>
 #include <vector>
 
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 #include "../core/camera.hpp"
 #include "../core/parallel.hpp"
+#include "../detail/env_map.hpp"
 #include "../render/relight.hpp"
 #include "../render/shading.hpp"
 #include "bake.hpp"
@@ -58,6 +60,49 @@ inline bool scene_is_dispersive(const Scene& s) {
   return false;
 }
 }  // namespace detail
+
+/// The reference for glossy reflection along rays: the radiance of `radiance` (a callable of a
+/// ray, e.g. SurroundingsRadiance) averaged over the GGX lobe of `roughness` about a ray, with
+/// the kernel of render/prefilter.hpp (split sum n = v = r, alpha = roughness^2):
+///     P(o, r) = integral L(o, l) D(h) (r . l)+ dl / integral D(h) (r . l)+ dl,  h = normalize(r + l),
+/// every lobe ray from the ray's own origin o (the reflection point: no pivot). Integrated by a
+/// product quadrature over the hemisphere about r, not by sampling the lobe (so it shares no
+/// estimator with the prefilters): polar angle theta = (pi / 2) x^2 at `polar` midpoints x (dense
+/// where the lobe is), `azimuth` angles per ring, each ring turned by the golden angle. Roughness
+/// 0 is `radiance` itself. The cost is polar x azimuth rays per call.
+template <class Radiance>
+struct GlossyRadiance {
+  Radiance radiance;
+  float roughness = 0.3f;
+  unsigned polar = 32, azimuth = 24;
+  glm::vec3 operator()(const Ray& ray) const {
+    glm::vec3 r(0.0f);
+    if (roughness == 0.0f || !detail::unit_direction(ray.direction, r)) return glm::vec3(radiance(ray));
+    const double a2 = std::pow(double(roughness), 4.0), pi = 3.14159265358979323846;
+    // an orthonormal basis about r
+    const glm::vec3 helper = std::abs(r.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
+    const glm::vec3 tx = glm::normalize(glm::cross(helper, r)), ty = glm::cross(r, tx);
+    glm::dvec3 acc(0.0);
+    double wsum = 0.0;
+    for (unsigned i = 0; i < polar; ++i) {
+      const double x = (i + 0.5) / polar, theta = 0.5 * pi * x * x;
+      const double ch = std::cos(0.5 * theta), dd = ch * ch * (a2 - 1.0) + 1.0;
+      const double D = a2 / (pi * dd * dd);
+      const double w = D * std::cos(theta) * std::sin(theta) * pi * x;  // dtheta/dx = pi x; dphi constant
+      if (!(w > 0.0)) continue;
+      for (unsigned j = 0; j < azimuth; ++j) {
+        const double phi = 2.0 * pi * (j + 0.5) / azimuth + 2.399963229728653 * i;
+        const glm::vec3 l = glm::vec3(std::sin(theta) * std::cos(phi)) * tx +
+                            glm::vec3(std::sin(theta) * std::sin(phi)) * ty + glm::vec3(std::cos(theta)) * r;
+        acc += w * glm::dvec3(glm::vec3(radiance(Ray{ray.origin, l})));
+        wsum += w;
+      }
+    }
+    return glm::vec3(acc / wsum);
+  }
+};
+template <class Radiance>
+GlossyRadiance(Radiance, float) -> GlossyRadiance<Radiance>;
 
 /// The reference with the first-surface reflection looked up in its own environment
 /// `reflection_env` (a map prefiltered for glossy reflection, render/prefilter.hpp), and

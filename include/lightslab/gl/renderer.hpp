@@ -447,6 +447,9 @@ class TwoPassRenderer {
   /// The map the first-surface reflection is looked up in (mirror and Fresnel models), e.g. a
   /// prefiltered one for glossy reflection; null: the environment itself.
   void set_reflection_environment(const Environment* env) {
+    static_assert(!ray_codes,
+                  "gl::TwoPassRenderer: a reflection light field of its own (glossy reflection along rays, "
+                  "render/prefilter_illumination.hpp) is not in the shaders yet: render it with the CPU renderer");
     ctx_->check("lightslab::gl::TwoPassRenderer::set_reflection_environment");
     const StateGuard guard;
     if (env) {

@@ -1,0 +1,124 @@
+// SPDX-License-Identifier: MIT
+/// @file
+/// Glossy reflection along rays: `prefilter_ggx(illumination, roughness)` prefilters an
+/// illumination light field (field/illumination.hpp) with the GGX lobe, as render/prefilter.hpp
+/// prefilters a map, so that a glossy object's reflected rays read it as a mirror's read the
+/// original: `renderer.set_reflection_environment(&glossy)` with a SurfaceReflection
+/// (render/surface_reflection.hpp).
+///
+/// The kernel is the map's (render/prefilter.hpp, split sum n = v = r, alpha = roughness^2):
+///     P(x, r) = integral L(x, l) D(h) (r . l)+ dl / integral D(h) (r . l)+ dl,
+/// now over rays (x, l) from a point x, not directions: each slab sample's line (the sample's
+/// (s,t) point and its unit direction r) is pivoted at x, the line's point closest to the free
+/// volume's centre (the (s,t) point when the illumination has no free volume), and the lobe's
+/// rays from x are looked up in the whole source illumination (`Illumination::lookup` along
+/// rays: any slab, or the fallback map where a ray leaves through none or its line misses the
+/// volume). Rendering then looks the prefiltered field up at the reflected ray's line: the
+/// lobe's rays fan out from the pivot rather than from the reflection point, which lies on the
+/// same line (a parallax error that grows with the lobe's width and the point's distance from
+/// the pivot; a map prefiltered at one point has it for every ray).
+///
+/// The estimator: PrefilterOptions::samples rays per slab sample (GGX importance sampling, a
+/// Hammersley set rotated per sample by a hash of the seed, the slab and the sample: the result
+/// is deterministic and independent of threads), each weighted by (r . l), normalized by the sum
+/// of the weights. A slab's lines that miss the free volume (which lookups along rays never
+/// read: they go to the map) keep their samples. The fallback map is prefiltered with the map's
+/// own prefilter_ggx in its own parameterization. Cost: samples x (slab samples) lookups along
+/// rays: a 6 x 16^2 x 24^2 field at 32 samples took about 1 s on 2 threads here.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+
+#include "../core/error.hpp"
+#include "../core/parallel.hpp"
+#include "../field/illumination.hpp"
+#include "prefilter.hpp"
+
+namespace lightslab {
+
+/// The illumination prefiltered with the GGX lobe of `roughness` (alpha = roughness^2) about
+/// each slab sample's line (see the file comment), its fallback map with prefilter_ggx, its free
+/// volume kept. Roughness 0 gives a copy. Parallel over each slab's rows by default;
+/// deterministic for a given opt.seed.
+/// @throws Error when roughness is not in [0, 1], or on bad options
+template <SampleType S, class EnvMap, ExecutionPolicy E = Parallel>
+Illumination<S, EnvMap> prefilter_ggx(const Illumination<S, EnvMap>& src, float roughness,
+                                      const PrefilterOptions& opt = {}, const E& exec = {}) {
+  if (!(roughness >= 0.0f && roughness <= 1.0f))
+    throw Error("lightslab::prefilter_ggx: the roughness of an illumination must be in [0, 1], got " +
+                std::to_string(roughness));
+  detail::check(opt, "lightslab::prefilter_ggx");
+  using Field = typename Illumination<S, EnvMap>::slab_field;
+  using value_type = typename Illumination<S, EnvMap>::value_type;
+  using tr = sample_traits<S>;
+  if (roughness == 0.0f) return src;
+  const float alpha = roughness * roughness;
+  const detail::GgxLobe lobe{alpha * alpha};
+  const unsigned n = opt.samples;
+  const float inv_n = 1.0f / static_cast<float>(n);
+  std::vector<glm::vec2> base(n);  // the unrotated lobe set (Hammersley)
+  for (unsigned k = 0; k < n; ++k) base[k] = {(static_cast<float>(k) + 0.5f) * inv_n, detail::radical_inverse(k, 2)};
+  const std::optional<Sphere>& volume = src.free_volume();
+  std::vector<Field> slabs;
+  slabs.reserve(src.slabs().size());
+  for (std::size_t k = 0; k < src.slabs().size(); ++k) {
+    const Field& f = src[k];
+    Field& g = slabs.emplace_back(f.param());
+    const std::uint64_t seed = detail::hash64(opt.seed ^ 0x696c6c756d696e61u, k, 0);
+    g.fill_index(
+        [&](const Extents<4>& idx) -> S {
+          const Ray line = f.sample_query(idx);  // the (s,t) point, a unit direction
+          glm::vec3 pivot = line.origin;
+          if (volume) {
+            pivot = line.origin + glm::dot(volume->center - line.origin, line.direction) * line.direction;
+            const glm::vec3 off = pivot - volume->center;
+            if (!(glm::dot(off, off) <= volume->radius * volume->radius)) return f.at(idx);  // never read
+          }
+          const std::uint64_t h = detail::hash64(seed, std::uint64_t{idx[0]} | (std::uint64_t{idx[1]} << 32),
+                                                 std::uint64_t{idx[2]} | (std::uint64_t{idx[3]} << 32));
+          const float s0 = detail::unit_float(h), s1 = detail::unit_float(detail::hash64(h ^ 1u));
+          thread_local std::vector<Ray> rays;
+          thread_local std::vector<float> weight;
+          thread_local std::vector<value_type> v;
+          thread_local std::vector<QueryStatus> status;
+          rays.clear();
+          weight.clear();
+          for (unsigned j = 0; j < n; ++j) {
+            glm::vec3 local;
+            float w, pdf;
+            if (!lobe.sample(detail::rotate01(base[j].x, s0), detail::rotate01(base[j].y, s1), local, w, pdf)) continue;
+            rays.push_back(Ray{pivot, detail::to_world(line.direction, local)});
+            weight.push_back(w);
+          }
+          v.resize(rays.size());
+          status.resize(rays.size());
+          src.lookup(std::span<const Ray>(rays), std::span<value_type>(v), std::span<QueryStatus>(status), Linear{},
+                     Serial{});
+          glm::dvec3 acc(0.0);
+          double wsum = 0.0;
+          for (std::size_t j = 0; j < rays.size(); ++j) {
+            if (status[j] != QueryStatus::ok) continue;
+            acc += static_cast<double>(weight[j]) * glm::dvec3(v[j]);
+            wsum += weight[j];
+          }
+          if (!(wsum > 0.0)) return f.at(idx);
+          return tr::encode(glm::vec3(acc / wsum));
+        },
+        exec);
+  }
+  std::optional<EnvMap> fallback;
+  if (src.fallback()) fallback.emplace(prefilter_ggx(*src.fallback(), src.fallback()->param(), roughness, opt, exec));
+  Illumination<S, EnvMap> out(std::move(slabs), std::move(fallback));
+  out.set_free_volume(volume);
+  return out;
+}
+
+}  // namespace lightslab
