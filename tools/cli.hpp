@@ -607,9 +607,9 @@ struct RenderArgs {
       if (reflects && surface.empty())
         throw UsageError("--illumination: --material " + material + " needs --surface S.exr (bake --code surface, "
                          "the same slab): the first surface the reflected rays leave from");
-      if (reflects && roughness > 0.0f)
-        throw UsageError("--illumination: --roughness is not supported (glossy reflection reads a prefiltered map, "
-                         "and the illumination is a light field)");
+      if (reflects && roughness > 0.0f && backend == "gl")
+        throw UsageError("--illumination: --roughness is not in the GL shaders yet (glossy reflection along rays reads "
+                         "the illumination prefiltered with the lobe): render it with --backend cpu");
       if (fields.size() != 1) throw UsageError("--illumination: renders one geometry field (no dispersion so far)");
       if (!reflect.empty())
         throw UsageError("--illumination: --reflect is not used (a reflection field holds directions; mirror and "
@@ -677,8 +677,6 @@ struct ReferenceArgs {
     room.check_unused("reference");
     if (room.given()) {
       room.check();
-      if (roughness > 0.0f)
-        throw UsageError("--roughness: not with --room (the surroundings are traced, not a prefiltered map)");
     }
     if (spp < 1 || spp > 4096) throw UsageError("--spp: " + std::to_string(spp) + " is not in [1, 4096]");
     check_roughness(roughness);
@@ -859,7 +857,8 @@ struct CommandLine {
     render.highlight.add_to(cr, "needs --surface");
     cr->add_option("--roughness", render.roughness,
                    "glossy reflection: the reflection part (mirror, fresnel) reads the environment prefiltered with a "
-                   "GGX lobe of this roughness in [0, 1] (default 0: a sharp mirror)");
+                   "GGX lobe of this roughness in [0, 1] (default 0: a sharp mirror); with --illumination the light "
+                   "field prefiltered alike (CPU only; seconds for a large field)");
     render.cam.add_to(cr);
     cr->add_option("--repeat", render.repeat, "render N frames and print frame_ms, their median");
     cr->add_option("--backend", render.backend,
@@ -876,7 +875,8 @@ struct CommandLine {
     cf->add_option("--material", reference.material, "refract (default), mirror or fresnel");
     reference.highlight.add_to(cf, "traced at the first hits (compare with render --surface ... --highlight)");
     cf->add_option("--roughness", reference.roughness,
-                   "glossy reflection, as render --roughness (the same prefiltered map)");
+                   "glossy reflection, as render --roughness (the same prefiltered map; with --room the lobe integrated "
+                   "over the room at each first hit, 768 rays)");
     reference.cam.add_to(cf);
     cf->add_option("--spp", reference.spp,
                    "rays per pixel (default 1: through the pixel centre, as render looks up; N > 1: N points of a "

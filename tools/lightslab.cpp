@@ -149,6 +149,7 @@
 #include <lightslab/render/env_resample.hpp>
 #include <lightslab/render/metrics.hpp>
 #include <lightslab/render/prefilter.hpp>
+#include <lightslab/render/prefilter_illumination.hpp>
 #include <lightslab/render/two_pass.hpp>
 #include <lightslab/vq/train.hpp>
 
@@ -1753,6 +1754,24 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
       const ls::SurfaceReflection<Surf> reflection(*surface, hs.info.mirror ? glm::vec3(1.5f) : hs.info.ior);
       if (a.backend == "gl") return run_gl(&reflection);
       ls::TwoPassRenderer<ls::SlabSet<S>, ls::SurfaceReflection<Surf>, Illum> renderer(refr, &reflection, illum);
+      std::optional<Illum> glossy;  // glossy reflection: the illumination prefiltered with the lobe
+      if (a.roughness > 0.0f) {
+        const auto t0 = std::chrono::steady_clock::now();
+        ls::PrefilterOptions opt;
+        opt.samples = 32;
+        // the lobe's rays fan out from each line's point closest to the capture's bound (the free
+        // volume, which the frame's own lookups do not use: its background stays as it was)
+        Illum source = illum;
+        if (const auto b = hi.info.extra.find("bound"); b != hi.info.extra.end()) {
+          const std::vector<float> v = parse_floats(b->second, "the illumination's bound", 4, 4);
+          source.set_free_volume(ls::Sphere{{v[0], v[1], v[2]}, v[3]});
+        }
+        glossy.emplace(ls::prefilter_ggx(source, a.roughness, opt));
+        std::fprintf(stderr, "prefiltered the illumination with GGX %g (%u lobe rays per sample) in %.2f s\n",
+                     double(a.roughness), opt.samples,
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        renderer.set_reflection_environment(&*glossy);
+      }
       run(renderer);
     }
   });
@@ -2013,8 +2032,12 @@ int run_reference(const ReferenceArgs& a) {
     visit_material(a.material, [&]<class M>(M model) {
       ls::ReferenceImage img;
       const double ms = median_frame_ms(a.repeat, [&] {
-        ls::render_reference_into(img, scene, camera, radiance, radiance, model,
-                                  {.max_interactions = a.scene.max_bounces}, {}, a.spp);
+        if (a.roughness > 0.0f && M::needs_reflection)  // the lobe integrated over the room at each first hit
+          ls::render_reference_into(img, scene, camera, radiance, ls::GlossyRadiance{radiance, a.roughness}, model,
+                                    {.max_interactions = a.scene.max_bounces}, {}, a.spp);
+        else
+          ls::render_reference_into(img, scene, camera, radiance, radiance, model,
+                                    {.max_interactions = a.scene.max_bounces}, {}, a.spp);
       });
       add_reference_highlights(a, scene, camera, img);
       write_radiance(a.out, img.pixels, img.width, img.height);

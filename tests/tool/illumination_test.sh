@@ -79,6 +79,23 @@ echo "fresnel render vs reference: $f dB (the refraction render: $fr dB)"
 at_least "$f" 19.0 || fail "fresnel render vs reference: $f dB, want >= 19"
 awk -v a="$f" -v b="$fr" 'BEGIN { exit !(a > b + 0.1) }' || fail "fresnel render $f dB, not above the refraction's $fr"
 
+# Glossy mirror (GGX 0.6): the illumination prefiltered with the lobe about each line (a finer
+# capture of the same slabs: the 8 x 12 one blurs as much as the lobe), against the reference that
+# integrates the lobe over the room at each first hit. Measured (Debug): 21.6 dB against the glossy
+# reference, 17.8 against the sharp one; the sharp render 21.3 against the glossy reference.
+"$tool" capture --bound 0,0,0,0.55 "${room[@]}" --st-res 12 --uv-res 16 -o illum_fine.exr > /dev/null
+"$tool" render ray4.exr --illumination illum_fine.exr --material mirror --surface surf.exr --roughness 0.6 "${cam[@]}" \
+  -o lf_g.exr 2> glossy.txt
+grep -qE '^prefiltered the illumination with GGX 0.6 \(32 lobe rays per sample\) in [0-9.]+ s$' glossy.txt ||
+  { cat glossy.txt >&2; fail "render --roughness with --illumination: the prefilter line"; }
+"$tool" reference --sphere 0,0,0,0.5 --ior 1.5 --material mirror --roughness 0.6 "${room[@]}" "${cam[@]}" -o ref_g.exr
+g=$(psnr lf_g.exr ref_g.exr) gs=$(psnr lf_g.exr ref_m.exr)
+echo "glossy render vs glossy reference: $g dB (vs the sharp reference: $gs dB)"
+at_least "$g" 20.5 || fail "glossy render vs glossy reference: $g dB, want >= 20.5"
+awk -v a="$g" -v b="$gs" 'BEGIN { exit !(a > b + 2) }' || fail "the glossy render is not closer to the glossy reference ($g, $gs dB)"
+expect_error 2 "not in the GL shaders" "$tool" render ray4.exr --illumination illum.exr --material mirror \
+  --surface surf.exr --roughness 0.2 --backend gl -o x.png
+
 # Refusals: one line on standard error, non-zero exit.
 "$tool" bake --sphere 0,0,0,0.5 --ior 1.5 --st-res 4 --uv-res 16 -o dir3.exr --quiet
 "$tool" capture --bound 0,0,0,0.58 "${room[@]}" --st-res 4 --uv-res 4 -o other.exr > /dev/null
@@ -95,8 +112,6 @@ expect_error 1 "another illumination" "$tool" render ray4.exr --illumination oth
 expect_error 2 "needs --surface" "$tool" render ray4.exr --illumination illum.exr --material fresnel -o x.png
 expect_error 2 "--reflect is not used" "$tool" render ray4.exr --illumination illum.exr --material mirror --surface surf.exr \
   --reflect surf.exr -o x.png
-expect_error 2 "roughness is not supported" "$tool" render ray4.exr --illumination illum.exr --material fresnel \
-  --surface surf.exr --roughness 0.2 -o x.png
 expect_error 1 "needs a dense covered_surface" "$tool" render ray4.exr --illumination illum.exr --material mirror \
   --surface dir3.exr -o x.png
 "$tool" bake --sphere 0,0,0,0.5 --mirror --slab view:0.15,0.25,2.6,0.2 --st-res 2 --uv-res 8 --code surface -o msurf.exr --quiet
