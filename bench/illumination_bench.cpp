@@ -35,6 +35,8 @@
 #include <lightslab/param/slab_fit.hpp>
 #include <lightslab/render/metrics.hpp>
 #include <lightslab/render/relight.hpp>
+#include <lightslab/render/prefilter.hpp>
+#include <lightslab/render/prefilter_illumination.hpp>
 #include <lightslab/render/two_pass.hpp>
 
 #include <algorithm>
@@ -136,6 +138,8 @@ int main(int argc, char** argv) try {
   using R4Field = ls::LightField<ls::Covered<ls::Ray4<ls::Half>>, ls::TwoPlane>;
   std::optional<Illum> finest;  // the last row's light field and codes, for the Fresnel table
   std::optional<R4Field> finest_codes;
+  std::optional<Illum> glossy_src;  // the 16^2 x 24^2 row's, for the glossy table
+  std::optional<R4Field> glossy_codes;
   for (const auto& [st, uv] : sweep) {
     const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {st, st}, {uv, uv});
     t0 = Clock::now();
@@ -151,6 +155,10 @@ int main(int argc, char** argv) try {
       frames.push_back(r.frame().pixels);
       covs.push_back(r.frame().coverage);
       rows.push_back({st, uv, cap_s, (illum.size_bytes() - env.size_bytes()) / 1048576.0, 0.0, t, r.frame().direction_blended});
+    }
+    if (st == 16 && uv == 24) {  // the glossy table's light field
+      glossy_src.emplace(illum);
+      glossy_codes.emplace(r4.slabs[0]);
     }
     finest.emplace(std::move(illum));
     finest_codes.emplace(std::move(r4.slabs[0]));
@@ -214,6 +222,47 @@ int main(int argc, char** argv) try {
   const double lf_f_psnr = ls::psnr_8bit_masked(lf_f.frame().pixels, ref_f.pixels, mask);
   const Timed lf_rt = time_frames(lf_f, cam, exec, ls::shading::Refract{});  // the same renderer, refraction only
 
+  // Glossy mirror: reflection along rays in the 16^2 x 24^2 light field prefiltered with the GGX
+  // lobe (render/prefilter_illumination.hpp), against the same field unfiltered and by direction
+  // in the map prefiltered alike; the reference integrates the lobe over the room at the traced
+  // first hit (GlossyRadiance, 32 x 24 rays a pixel)
+  struct GlossyRow {
+    float roughness;
+    double prefilter_s, map_prefilter_s, psnr_lf, psnr_sharp, psnr_map;
+    Timed lf, map;
+  };
+  std::vector<GlossyRow> glossy_rows;
+  {
+    glossy_src->set_free_volume(ls::test::near_field_volume);
+    ls::TwoPassRenderer<R4Field, ls::SurfaceReflection<SurfaceField>, Illum> lf_g(*glossy_codes, &by_surface, *glossy_src);
+    ls::TwoPassRenderer<std::decay_t<decltype(dirs.slabs[0])>, Refl, Env> map_g(dirs.slabs[0], &reflection.slabs[0], env);
+    const std::vector<glm::vec3> sharp = lf_g.render(cam, ls::shading::Mirror{}, exec).pixels;
+    const ls::SurroundingsRadiance radiance{&room, ls::test::Sky{}};
+    for (const float r : {0.3f, 0.5f, 0.7f}) {
+      GlossyRow g{r, 0, 0, 0, 0, 0, {}, {}};
+      ls::PrefilterOptions opt;
+      opt.samples = 32;
+      t0 = Clock::now();
+      const Illum glossy = ls::prefilter_ggx(*glossy_src, r, opt, exec);
+      g.prefilter_s = std::chrono::duration<double>(Clock::now() - t0).count();
+      t0 = Clock::now();
+      const Env glossy_map = ls::prefilter_ggx(env, ls::LatLong(256, 128), r, {}, exec);
+      g.map_prefilter_s = std::chrono::duration<double>(Clock::now() - t0).count();
+      lf_g.set_reflection_environment(&glossy);
+      map_g.set_reflection_environment(&glossy_map);
+      g.lf = time_frames(lf_g, cam, exec, ls::shading::Mirror{});
+      const std::vector<glm::vec3> lf_px = lf_g.frame().pixels;
+      g.map = time_frames(map_g, cam, exec, ls::shading::Mirror{});
+      ls::ReferenceImage ref_g;
+      ls::render_reference_into(ref_g, scene, cam, radiance, ls::GlossyRadiance{radiance, r}, ls::shading::Mirror{}, {},
+                                exec);
+      g.psnr_lf = ls::psnr_8bit_masked(lf_px, ref_g.pixels, mask);
+      g.psnr_sharp = ls::psnr_8bit_masked(sharp, ref_g.pixels, mask);
+      g.psnr_map = ls::psnr_8bit_masked(map_g.frame().pixels, ref_g.pixels, mask);
+      glossy_rows.push_back(g);
+    }
+  }
+
   std::printf("# illumination_bench\n\n");
   std::printf("Near-field scene (tests/support/near_field.hpp, walls at scale 1), glass sphere IOR 1.5; %u x %u frames, "
               "%u threads; geometry view slab %u x %u x %u x %u (direction codes %.1f MiB, Ray4 codes %.1f MiB); "
@@ -254,6 +303,16 @@ int main(int argc, char** argv) try {
               lf_ft.frame_ms / lf_rt.frame_ms, lf_f_psnr);
   std::printf("\nx refraction: the Fresnel frame's ms over the same illumination's refraction frame (same run). PSNR: "
               "against the reference's Fresnel model (direct Embree, reflection from the first hit in the room).\n");
+  std::printf("\n| glossy mirror, GGX roughness | light field 6 x 16^2 x 24^2 prefiltered, s | its frame ms | map 256 x 128 "
+              "prefiltered, s | its frame ms | PSNR object dB, prefiltered light field | the same field unfiltered | "
+              "prefiltered map |\n|---|---|---|---|---|---|---|---|\n");
+  for (const GlossyRow& g : glossy_rows)
+    std::printf("| %.1f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n", g.roughness, g.prefilter_s, g.lf.frame_ms,
+                g.map_prefilter_s, g.map.frame_ms, g.psnr_lf, g.psnr_sharp, g.psnr_map);
+  std::printf("\nGlossy: the mirror model, its reflection through a SurfaceReflection along rays in the light field "
+              "prefiltered with the lobe (32 lobe rays a sample, pivoted at the free volume's centre), or by direction "
+              "from a Reflection field in the map prefiltered alike; PSNR against the reference that integrates the "
+              "lobe over the room at the traced first hit (GlossyRadiance, 768 rays a pixel).\n");
   return 0;
 } catch (const std::exception& e) {
   std::fprintf(stderr, "illumination_bench: %s\n", e.what());
