@@ -226,8 +226,14 @@ TEST(Relight, IsTheFormulaAtEachPixelsLookupBitForBit) {
       glm::vec3 want = base.pixels[i];
       const auto s = surf.lookup(r);
       if (s.status == ls::QueryStatus::ok && s.value.coverage > 0.0f && s.value.value.normal != glm::vec3(0.0f)) {
+        // the point at the distance along the ray's line: from its crossing of the (s,t) plane
+        // along the unit direction (render/surface_reflection.hpp), the decoded line's point to rounding
+        const ls::Frame& f = surf.param().frame();
+        const float t = (surf.param().st_plane().z - glm::dot(r.origin - f.origin, f.z)) / glm::dot(r.direction, f.z);
+        const float d = s.value.value.distance;
+        const glm::vec3 p = r.origin + t * r.direction + (d / std::sqrt(glm::dot(r.direction, r.direction))) * r.direction;
         const ls::Ray line = surf.param().decode(surf.param().encode(r).coord);
-        const glm::vec3 p = line.origin + s.value.value.distance * line.direction;
+        ASSERT_LT(glm::distance(p, line.origin + d * line.direction), 1e-5f) << "pixel " << x << ", " << y;
         want += s.value.coverage * ls::local_highlight(lobe, p, s.value.value.normal, -glm::normalize(r.direction), lights, 1.5f);
       }
       lit += want != base.pixels[i];

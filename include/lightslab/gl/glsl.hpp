@@ -728,7 +728,8 @@ vec3 highlight(vec3 p, vec3 n, vec3 v) {
 /// surf_slabs_axis[MAX_SLABS]`, `int surf_slabs_count`: `bool surface_at(vec3 d, out vec3 p, out
 /// vec3 n, out float cov)`, the slab SlabSet::select picks for the ray from cam_eye along d, the
 /// interpolated normal and coverage, and the point at the interpolated distance along the ray's
-/// line (detail::surface_point); false where the ray misses the slab or no tap was covered.
+/// line (detail::surface_point's point to rounding: here through the encoded coordinates); false
+/// where the ray misses the slab or no tap was covered.
 inline std::string surface_glsl(int unit, int unit2) {
   return "layout(binding = " + std::to_string(unit) + ") uniform sampler2DArray surf_tex;\nlayout(binding = " +
          std::to_string(unit2) + ") uniform sampler2DArray surf_tex2;\n" + R"(

@@ -94,10 +94,21 @@ const TwoPlane& surface_slab(const SurfaceField& surface, const Ray& r) noexcept
   }
 }
 
-/// The point at distance d along ray r's line in its slab of `surface` (a lookup's distance).
+/// The point at distance d along ray r's line in its slab of `surface` (a lookup's distance: from
+/// the line's (s,t) point along its unit direction, decode(encode(r))), computed from the ray
+/// directly: its crossing of the (s,t) plane plus d times its unit direction (a ray the slab holds
+/// runs from the (s,t) plane to the (u,v) plane). The same point to rounding, without the encode
+/// and decode; a ray parallel to the planes (no crossing) goes through them.
 template <class SurfaceField>
 glm::vec3 surface_point(const SurfaceField& surface, const Ray& r, float d) noexcept {
   const TwoPlane& param = surface_slab(surface, r);
+  const Frame& f = param.frame();
+  const float dz = glm::dot(r.direction, f.z), len2 = glm::dot(r.direction, r.direction);
+  if (dz != 0.0f && len2 > 0x1p-100f && len2 < 0x1p100f) {
+    const float t = (param.st_plane().z - glm::dot(r.origin - f.origin, f.z)) / dz;
+    const glm::vec3 p = r.origin + t * r.direction + (d / std::sqrt(len2)) * r.direction;
+    if (all_finite(p)) return p;
+  }
   const Ray line = param.decode(param.encode(r).coord);
   return line.origin + d * line.direction;
 }
