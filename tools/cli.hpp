@@ -607,9 +607,6 @@ struct RenderArgs {
       if (reflects && surface.empty())
         throw UsageError("--illumination: --material " + material + " needs --surface S.exr (bake --code surface, "
                          "the same slab): the first surface the reflected rays leave from");
-      if (reflects && roughness > 0.0f && backend == "gl")
-        throw UsageError("--illumination: --roughness is not in the GL shaders yet (glossy reflection along rays reads "
-                         "the illumination prefiltered with the lobe): render it with --backend cpu");
       if (fields.size() != 1) throw UsageError("--illumination: renders one geometry field (no dispersion so far)");
       if (!reflect.empty())
         throw UsageError("--illumination: --reflect is not used (a reflection field holds directions; mirror and "
@@ -858,7 +855,7 @@ struct CommandLine {
     cr->add_option("--roughness", render.roughness,
                    "glossy reflection: the reflection part (mirror, fresnel) reads the environment prefiltered with a "
                    "GGX lobe of this roughness in [0, 1] (default 0: a sharp mirror); with --illumination the light "
-                   "field prefiltered alike (CPU only; seconds for a large field)");
+                   "field prefiltered alike (seconds for a large field)");
     render.cam.add_to(cr);
     cr->add_option("--repeat", render.repeat, "render N frames and print frame_ms, their median");
     cr->add_option("--backend", render.backend,

@@ -1732,8 +1732,8 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
   using Refl = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>;
   const Highlights* hl = highlights ? &*highlights : nullptr;
   visit_material(a.material, [&]<class M>(M model) {
-    auto run_gl = [&](const auto* refl) {
-      finish_gl(a, camera, render_gl(refr, refl, illum, static_cast<const Illum*>(nullptr), camera, model, a.repeat, hl));
+    auto run_gl = [&](const auto* refl, const Illum* glossy = nullptr) {
+      finish_gl(a, camera, render_gl(refr, refl, illum, glossy, camera, model, a.repeat, hl));
     };
     auto run = [&](auto& renderer) { render_cpu(a, camera, renderer, model, hl); };
     if constexpr (!M::needs_reflection) {
@@ -1752,8 +1752,6 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
         surface = &loaded.emplace(load_as<ls::Covered<ls::Surface<ls::Half>>, covered_surface_kind>(a.surface,
                                                                                                       "covered_surface"));
       const ls::SurfaceReflection<Surf> reflection(*surface, hs.info.mirror ? glm::vec3(1.5f) : hs.info.ior);
-      if (a.backend == "gl") return run_gl(&reflection);
-      ls::TwoPassRenderer<ls::SlabSet<S>, ls::SurfaceReflection<Surf>, Illum> renderer(refr, &reflection, illum);
       std::optional<Illum> glossy;  // glossy reflection: the illumination prefiltered with the lobe
       if (a.roughness > 0.0f) {
         const auto t0 = std::chrono::steady_clock::now();
@@ -1770,8 +1768,10 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
         std::fprintf(stderr, "prefiltered the illumination with GGX %g (%u lobe rays per sample) in %.2f s\n",
                      double(a.roughness), opt.samples,
                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-        renderer.set_reflection_environment(&*glossy);
       }
+      if (a.backend == "gl") return run_gl(&reflection, glossy ? &*glossy : nullptr);
+      ls::TwoPassRenderer<ls::SlabSet<S>, ls::SurfaceReflection<Surf>, Illum> renderer(refr, &reflection, illum);
+      if (glossy) renderer.set_reflection_environment(&*glossy);
       run(renderer);
     }
   });

@@ -21,7 +21,7 @@ GlResult render_gl(const Refr& refr, const Refl* refl, const Env& env, const Env
                    const ls::PinholeCamera& camera, Model model, unsigned repeat, const Highlights* highlights) {
   const ls::gl::Context ctx = ls::gl::Context::headless();
   ls::gl::TwoPassRenderer<Refr, Refl, Env> renderer(ctx, refr, refl, env);
-  if constexpr (Env::rank == 2)
+  if constexpr (Env::rank == 2 || requires { env.atlas(); })  // a map, or an Illumination's (its own slabs)
     if (glossy) renderer.set_reflection_environment(glossy);
   if (highlights)
     highlights->visit([&](const auto& surface, auto lobe) {

@@ -32,6 +32,7 @@
 #include <lightslab/render/env_resample.hpp>
 #include <lightslab/render/metrics.hpp>
 #include <lightslab/render/prefilter.hpp>
+#include <lightslab/render/prefilter_illumination.hpp>
 #include <lightslab/render/relight.hpp>
 #include <lightslab/render/two_pass.hpp>
 #include <lightslab/vq/train.hpp>
@@ -931,4 +932,61 @@ TEST(GlRenderer, SurfaceReflectionsInALightFieldAndAMapMatchTheCpu) {
     moved = std::max({moved, double(std::abs(per_channel.pixels[i].r - one.pixels[i].r)),
                       double(std::abs(per_channel.pixels[i].b - one.pixels[i].b))});
   EXPECT_GT(moved, 0.01);
+}
+
+TEST(GlRenderer, GlossyReflectionsAlongRaysReadTheReflectionsIlluminationAsOnTheCpu) {
+  // set_reflection_environment with an Illumination: a SurfaceReflection's reflected rays read the
+  // illumination prefiltered with the GGX lobe (render/prefilter_illumination.hpp), the refracted
+  // rays the original, in the shader as on the CPU; an illumination of other slabs is refused.
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  NearFieldAtlas nf;
+  using Illum = NearFieldAtlas::Illum;
+  using R4 = NearFieldAtlas::R4;
+  using Surf = ls::LightField<ls::Covered<ls::Surface<ls::Half>>, ls::TwoPlane>;
+  Illum& illum = *nf.illum;
+  illum.set_free_volume(ls::test::near_field_volume);
+  ls::PrefilterOptions opt;
+  opt.samples = 8;
+  const Illum glossy = ls::prefilter_ggx(illum, 0.5f, opt);
+  const ls::Tracer first(nf.scene, {.max_interactions = 1});
+  const Surf surf = std::move(ls::bake<ls::Covered<ls::Surface<ls::Half>>>(first, nf.view).slabs[0]);
+  const ls::SurfaceReflection<Surf> refl(surf, 1.5f);
+  ls::TwoPassRenderer<R4, ls::SurfaceReflection<Surf>, Illum> cpu(nf.codes, &refl, illum);
+  ls::gl::TwoPassRenderer<R4, ls::SurfaceReflection<Surf>, Illum> gpu(*ctx, nf.codes, &refl, illum);
+  const ls::RenderedFrame sharp = cpu.render(nf.cam, ls::shading::Mirror{});
+  cpu.set_reflection_environment(&glossy);
+  gpu.set_reflection_environment(&glossy);
+  for (const bool mirror : {true, false}) {
+    SCOPED_TRACE(mirror ? "mirror" : "Fresnel");
+    const ls::RenderedFrame a = mirror ? cpu.render(nf.cam, ls::shading::Mirror{}) : cpu.render(nf.cam, ls::shading::Fresnel{});
+    const ls::RenderedFrame b = mirror ? gpu.render(nf.cam, ls::shading::Mirror{}) : gpu.render(nf.cam, ls::shading::Fresnel{});
+    const auto d = compare_frames(a, b);
+    std::cout << "[ measure  ] glossy reflection along rays, " << (mirror ? "mirror" : "Fresnel") << ": GL against CPU " << d
+              << "\n";
+    EXPECT_EQ(d.coverage_mismatch, 0u) << d;
+    EXPECT_GT(d.pixels, 1000u) << d;
+    EXPECT_LT(d.mean, 1e-5) << d;
+    EXPECT_LT(d.max, 1e-3) << d;
+    if (mirror) {
+      double moved = 0.0;  // the glossy frame is not the sharp one
+      for (std::size_t i = 0; i < a.pixels.size(); ++i) moved = std::max(moved, double(glm::length(a.pixels[i] - sharp.pixels[i])));
+      EXPECT_GT(moved, 0.05);
+    }
+  }
+  // back to the illumination itself: the sharp frame again
+  gpu.set_reflection_environment(nullptr);
+  EXPECT_LT(compare_frames(sharp, gpu.render(nf.cam, ls::shading::Mirror{})).mean, 1e-5);
+  // its own free volume: without one, the reflected rays whose lines miss the volume read the
+  // slabs, not the map, on the GPU as on the CPU
+  Illum no_volume = glossy;
+  no_volume.set_free_volume(std::nullopt);
+  cpu.set_reflection_environment(&no_volume);
+  gpu.set_reflection_environment(&no_volume);
+  EXPECT_LT(compare_frames(cpu.render(nf.cam, ls::shading::Mirror{}), gpu.render(nf.cam, ls::shading::Mirror{})).mean, 1e-5);
+  // an illumination of other slabs is refused
+  const auto other_box = ls::fit_box_slabs(ls::Sphere{{0, 0, 0}, 0.7f}, {2, 2}, {2, 2});
+  std::vector<Illum::slab_field> other_slabs;
+  for (const ls::TwoPlane& p : other_box) other_slabs.emplace_back(p);
+  const Illum other(std::move(other_slabs));
+  EXPECT_THROW(gpu.set_reflection_environment(&other), ls::Error);
 }

@@ -83,4 +83,14 @@ for material in mirror fresnel; do
   p=$(psnr gl.exr cpu.exr)
   at_least "$p" 50 || fail "illumination, $material: GL image is $p dB from the CPU's, want >= 50"
 done
+# glossy: the reflected rays read the illumination prefiltered with the lobe, on the GPU as on the CPU
+"$tool" render ray4.exr --illumination illum.exr --material mirror --surface surf.exr --roughness 0.5 "${ncam[@]}" \
+  -o cpu.exr 2> /dev/null
+"$tool" render ray4.exr --illumination illum.exr --material mirror --surface surf.exr --roughness 0.5 "${ncam[@]}" \
+  -o gl.exr --backend gl 2> /dev/null
+p=$(psnr gl.exr cpu.exr)
+at_least "$p" 50 || fail "illumination, glossy mirror: GL image is $p dB from the CPU's, want >= 50"
+"$tool" render ray4.exr --illumination illum.exr --material mirror --surface surf.exr "${ncam[@]}" -o sharp.exr
+q=$(psnr gl.exr sharp.exr)
+awk -v q="$q" 'BEGIN { exit !(q < 45) }' || fail "illumination, glossy mirror: the GL image is the sharp one ($q dB)"
 echo "tool.gl: all checks passed"

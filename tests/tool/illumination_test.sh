@@ -93,8 +93,6 @@ g=$(psnr lf_g.exr ref_g.exr) gs=$(psnr lf_g.exr ref_m.exr)
 echo "glossy render vs glossy reference: $g dB (vs the sharp reference: $gs dB)"
 at_least "$g" 20.5 || fail "glossy render vs glossy reference: $g dB, want >= 20.5"
 awk -v a="$g" -v b="$gs" 'BEGIN { exit !(a > b + 2) }' || fail "the glossy render is not closer to the glossy reference ($g, $gs dB)"
-expect_error 2 "not in the GL shaders" "$tool" render ray4.exr --illumination illum.exr --material mirror \
-  --surface surf.exr --roughness 0.2 --backend gl -o x.png
 
 # Refusals: one line on standard error, non-zero exit.
 "$tool" bake --sphere 0,0,0,0.5 --ior 1.5 --st-res 4 --uv-res 16 -o dir3.exr --quiet

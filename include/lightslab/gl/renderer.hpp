@@ -446,13 +446,38 @@ class TwoPassRenderer {
   }
   /// The map the first-surface reflection is looked up in (mirror and Fresnel models), e.g. a
   /// prefiltered one for glossy reflection; null: the environment itself.
+  ///
+  /// With an Illumination (Ray4 codes in its atlas) it is the illumination a SurfaceReflection's
+  /// reflected rays read, e.g. one prefiltered for glossy reflection along rays
+  /// (render/prefilter_illumination.hpp): it must have the same slabs (its own free volume and
+  /// fallback map).
+  /// @throws Error when an Illumination's slabs differ from the environment's
   void set_reflection_environment(const Environment* env) {
-    static_assert(!ray_codes,
-                  "gl::TwoPassRenderer: a reflection light field of its own (glossy reflection along rays, "
-                  "render/prefilter_illumination.hpp) is not in the shaders yet: render it with the CPU renderer");
+    static_assert(!ray_codes || atlas_codes,
+                  "gl::TwoPassRenderer: a reflection light field of its own needs an Illumination (one slab of Ray4 "
+                  "codes reads its own field only)");
     ctx_->check("lightslab::gl::TwoPassRenderer::set_reflection_environment");
     const StateGuard guard;
-    if (env) {
+    if constexpr (atlas_codes) {
+      refl_illum_ = {};
+      refl_fallback_.reset();
+      refl_fallback_size_ = glm::ivec2(0);
+      if (!env) return;  // the reflected rays read the environment
+      bool same = env->slabs().size() == illum_.params.size();
+      for (std::size_t k = 0; same && k < illum_.params.size(); ++k)
+        same = env->slabs()[k].param() == illum_.params[k] && env->slabs()[k].extents() == illum_.params[k].extents();
+      if (!same)
+        throw Error("lightslab::gl::TwoPassRenderer::set_reflection_environment: the reflection's illumination must "
+                    "have the environment's slabs (prefilter_ggx keeps them): they differ");
+      refl_free_volume_ = env->free_volume() ? glm::vec4(env->free_volume()->center, env->free_volume()->radius)
+                                             : glm::vec4(0, 0, 0, -1);
+      refl_illum_ = detail::upload_slabs(*ctx_, *env, "the reflection's illumination light field");
+      if (env->fallback()) {
+        refl_fallback_ = detail::environment_texture(*ctx_, *env->fallback());
+        refl_fallback_size_ = {static_cast<int>(env->fallback()->extents()[0]),
+                               static_cast<int>(env->fallback()->extents()[1])};
+      }
+    } else if (env) {
       refl_env_ = detail::environment_texture(*ctx_, *env);
       refl_env_size_ = {static_cast<int>(env->extents()[0]), static_cast<int>(env->extents()[1])};
     } else {
@@ -654,6 +679,16 @@ void main() {
     if constexpr (surface_reflection && M::needs_reflection) {  // the surface field, read in pass 2
       glBindTextureUnit(4, refl_.tex->texture.get());
       glBindTextureUnit(5, second(refl_));
+    }
+    if constexpr (atlas_codes && surface_reflection && M::needs_reflection) {  // the reflection's illumination
+      const detail::SlabTexture& ri = refl_illum_.tex ? refl_illum_ : illum_;
+      glBindTextureUnit(6, ri.tex->texture.get());
+      glBindTextureUnit(7, second(ri));
+      const auto& rfb = refl_illum_.tex ? refl_fallback_ : fallback_;
+      glBindTextureUnit(14, rfb ? rfb->texture.get() : ri.tex->texture.get());
+      uniform(p2.get(), "rfb_size", refl_illum_.tex ? refl_fallback_size_ : fallback_size_);
+      uniform(p2.get(), "rhas_fallback", rfb ? 1 : 0);
+      uniform(p2.get(), "rfree_volume", refl_illum_.tex ? refl_free_volume_ : free_volume_);
     }
     uniform(p2.get(), "env_size", env_size_);
     uniform(p2.get(), "refl_env_size", refl_env_ ? refl_env_size_ : env_size_);
@@ -1026,6 +1061,7 @@ void main() {
     if constexpr (atlas_codes) {
       using illum_sample = typename detail::slab_view<Environment>::field_type::sample_type;
       using fallback_param = typename Environment::fallback_type::parameterization_type;
+      if constexpr (surface_reflection && M::needs_reflection) fs += "#define REFLECTION_ILLUMINATION 1\n";
       fs += "#define RAY_CODES 1\n#define MAX_SLABS " + std::to_string(max_slabs) + "\n" + slab_glsl() + atlas_glsl() +
             sample_glsl<illum_sample>("illum") + fetch_glsl<illum_sample>("illum") + quad_glsl("illum") +
             env_encode_glsl<fallback_param>("fb") + env_lookup_glsl<fallback_param>("fb") + R"(
@@ -1035,33 +1071,54 @@ layout(binding = 3) uniform sampler2DArray fb_tex;
 uniform ivec2 fb_size;
 uniform int has_fallback;
 uniform vec4 free_volume;   // centre, radius; radius < 0: none
-// Illumination::at_coord: the band's slab, or the fallback map along the band's direction
-vec3 illum_at(vec4 c) {
+// Illumination::at_coord: the band's slab (textures t, t2), or the fallback map fb along the
+// band's direction
+vec3 illum_at_in(sampler2DArray t, sampler2DArray t2, sampler2DArray fb, ivec2 fbs, int has_fb, vec4 c) {
   int b = atlas_band(c);
   if (b < atlas_slabs_count) {
     vec4 v; float cov;
-    illum_decode(illum_quad(illum_tex, illum_tex2, atlas_slabs[b], atlas_local(c, b) * atlas_slabs[b].grid_scale), v, cov);
+    illum_decode(illum_quad(t, t2, atlas_slabs[b], atlas_local(c, b) * atlas_slabs[b].grid_scale), v, cov);
     return v.xyz;
   }
-  if (has_fallback == 0) return vec3(0.0);
+  if (has_fb == 0) return vec3(0.0);
   vec2 fc;
   if (fb_encode(oct_decode(c.xy), fc) == 0) return vec3(0.0);
-  return fb_at(fb_tex, fb_size, fc);
+  return fb_at(fb, fbs, fc);
 }
+vec3 illum_at(vec4 c) { return illum_at_in(illum_tex, illum_tex2, fb_tex, fb_size, has_fallback, c); }
 // Illumination::lookup along a ray: encoded in the atlas; a line that misses the free volume
-// reads the fallback band
-vec3 illum_ray(vec3 o, vec3 d) {
-  vec4 c;
-  if (!atlas_encode(o, d, c)) return vec3(0.0);
-  if (free_volume.w >= 0.0 && atlas_band(c) < atlas_slabs_count) {
+// reads the fallback band; false where the atlas has no coordinates for it
+bool illum_ray_coords(vec4 volume, vec3 o, vec3 d, out vec4 c) {
+  if (!atlas_encode(o, d, c)) return false;
+  if (volume.w >= 0.0 && atlas_band(c) < atlas_slabs_count) {
     vec3 n;
     unit_direction(d, n);
-    vec3 f = o - free_volume.xyz;
+    vec3 f = o - volume.xyz;
     vec3 closest = f - dot(f, n) * n;
-    if (dot(closest, closest) > free_volume.w * free_volume.w) atlas_fallback(n, c);
+    if (dot(closest, closest) > volume.w * volume.w) atlas_fallback(n, c);
   }
+  return true;
+}
+vec3 illum_ray(vec3 o, vec3 d) {
+  vec4 c;
+  if (!illum_ray_coords(free_volume, o, d, c)) return vec3(0.0);
   return illum_at(c);
 }
+#ifdef REFLECTION_ILLUMINATION
+// the reflection's own illumination (set_reflection_environment: the same slabs, e.g. prefiltered
+// for glossy reflection; else the illumination's textures again)
+layout(binding = 6) uniform sampler2DArray rillum_tex;
+layout(binding = 7) uniform sampler2DArray rillum_tex2;
+layout(binding = 14) uniform sampler2DArray rfb_tex;
+uniform ivec2 rfb_size;
+uniform int rhas_fallback;
+uniform vec4 rfree_volume;
+vec3 refl_illum_ray(vec3 o, vec3 d) {
+  vec4 c;
+  if (!illum_ray_coords(rfree_volume, o, d, c)) return vec3(0.0);
+  return illum_at_in(rillum_tex, rillum_tex2, rfb_tex, rfb_size, rhas_fallback, c);
+}
+#endif
 )";
     } else if constexpr (ray_codes) {
       using illum_sample = typename Environment::sample_type;
@@ -1126,7 +1183,9 @@ vec3 surface_reflection(vec3 d, out vec3 F) {
   F.g = fresnel_dielectric(c, 1.0, surf_ior.g);
   F.r = surf_ior.r == surf_ior.g ? F.g : fresnel_dielectric(c, 1.0, surf_ior.r);
   F.b = surf_ior.b == surf_ior.g ? F.g : fresnel_dielectric(c, 1.0, surf_ior.b);
-#ifdef RAY_CODES
+#if defined(REFLECTION_ILLUMINATION)
+  return refl_illum_ray(p, r);
+#elif defined(RAY_CODES)
   return illum_ray(p, r);
 #else
   return env_dir(refl_env_tex, refl_env_size, r);
@@ -1242,6 +1301,10 @@ void main() {
   std::shared_ptr<const FieldTexture> env_, refl_env_;
   detail::SlabTexture illum_;  // Ray4 codes: the illumination light field (an Illumination's slabs)
   std::shared_ptr<const FieldTexture> fallback_;  // an Illumination's fallback map
+  detail::SlabTexture refl_illum_;  // set_reflection_environment with an Illumination (none: illum_)
+  std::shared_ptr<const FieldTexture> refl_fallback_;
+  glm::ivec2 refl_fallback_size_{0};
+  glm::vec4 refl_free_volume_{0, 0, 0, -1};
   glm::ivec2 fallback_size_{0};
   glm::vec3 atlas_center_{0.0f};
   glm::vec4 free_volume_{0, 0, 0, -1};
