@@ -23,7 +23,8 @@
 // room, six box slabs of 16^2 x 24^2 and a fallback map; geometry on a view slab 16 x 16 x 192 x 192,
 // --quick 8 x 8 x 96 x 96; blend::Detect), CPU and GL, against the reference of the same room;
 // there also Fresnel glass, its reflection along rays in the same light field (a SurfaceReflection
-// of a Covered<Surface<Half>> field on the view slab), against the reference's Fresnel model.
+// of a Covered<Surface<Half>> field on the view slab), against the reference's Fresnel model, and
+// a glossy mirror, its reflected rays in the light field prefiltered with the GGX lobe.
 //
 //   gl_bench [--quick] [--threads N] [--env-raw FILE] [--write-env-raw FILE]
 //
@@ -45,6 +46,7 @@
 #include <lightslab/lightslab.hpp>
 #include <lightslab/param/slab_fit.hpp>
 #include <lightslab/render/metrics.hpp>
+#include <lightslab/render/prefilter_illumination.hpp>
 #include <lightslab/render/two_pass.hpp>
 #include <lightslab/vq/train.hpp>
 
@@ -434,6 +436,30 @@ int main(int argc, char** argv) try {
     rowf("cpu", cf);
     ls::gl::TwoPassRenderer<Field<R4>, ls::SurfaceReflection<Field<SurfS>>, Illum> gf(ctx, codes, &by_surface, illum);
     rowf("gl", time_frames(gf, camn, ls::shading::Fresnel{}));
+    // glossy mirror (GGX 0.5): the reflected rays read the illumination prefiltered with the lobe
+    // (render/prefilter_illumination.hpp), pivoted at the free volume's centre
+    Illum pivoted = illum;
+    pivoted.set_free_volume(ls::test::near_field_volume);
+    ls::PrefilterOptions po;
+    po.samples = 32;
+    const auto tp = std::chrono::steady_clock::now();
+    const Illum glossy = ls::prefilter_ggx(pivoted, 0.5f, po, exec);
+    const double prefilter_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count();
+    const ls::SurroundingsRadiance radiance{&room, ls::test::Sky{}};
+    const auto ref_g = ls::render_reference(sphere, camn, radiance, ls::GlossyRadiance{radiance, 0.5f, 16u, 12u},
+                                            ls::shading::Mirror{}, {}, exec);
+    cpu_f.set_reflection_environment(&glossy);
+    const Timed cg = time_frames(cpu_f, camn, ls::shading::Mirror{}, exec);
+    std::printf("\nA glossy mirror (GGX 0.5) in the same room, its reflected rays in the light field prefiltered with "
+                "the lobe (32 lobe rays a sample, %.2f s on the CPU); PSNR against the reference that integrates the "
+                "lobe at the traced first hit (GlossyRadiance, 16 x 12 rays a pixel):\n\n",
+                prefilter_s);
+    std::printf("| backend | frame ms | pass 1 ms | pass 2 ms | x CPU | PSNR vs reference dB | PSNR vs CPU dB |\n"
+                "|---|---|---|---|---|---|---|\n");
+    auto rowg = [&](const char* backend, const Timed& t) { backend_row(backend, t, cg, ref_g.pixels, size); };
+    rowg("cpu", cg);
+    gf.set_reflection_environment(&glossy);
+    rowg("gl", time_frames(gf, camn, ls::shading::Mirror{}));
   }
   return 0;
 } catch (const std::exception& e) {

@@ -103,6 +103,8 @@ struct GlossyRadiance {
 };
 template <class Radiance>
 GlossyRadiance(Radiance, float) -> GlossyRadiance<Radiance>;
+template <class Radiance>
+GlossyRadiance(Radiance, float, unsigned, unsigned) -> GlossyRadiance<Radiance>;
 
 /// The reference with the first-surface reflection looked up in its own environment
 /// `reflection_env` (a map prefiltered for glossy reflection, render/prefilter.hpp), and
