@@ -17,7 +17,7 @@ namespace lightslab::gl {
 /// across a render: the draw and read framebuffers, the program, the vertex array, the viewport,
 /// blending (enable, equation, factors), depth test, GL_FRAMEBUFFER_SRGB, and the pixel-store
 /// alignments and row lengths. Not restored: the texture bindings of the units the renderer uses
-/// (0 to 13) and the active texture unit's bindings, which the user must rebind if needed (the
+/// (0 to 14) and the active texture unit's bindings, which the user must rebind if needed (the
 /// renderer binds by unit, with glBindTextureUnit, every draw).
 class StateGuard {
  public:
