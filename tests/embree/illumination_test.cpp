@@ -500,3 +500,53 @@ TEST(NearField, GlossyReflectionsAlongRaysReadAPrefilteredLightField) {
   EXPECT_GT(p_lf, p_sharp + 2.0);
   EXPECT_GT(p_lf_f, p_em_f);
 }
+
+TEST(GlossyIllumination, TheReferencesLobeIsNormalizedAndIsotropic) {
+  // GlossyRadiance's quadrature: a constant radiance stays that constant; a radiance linear in
+  // the direction, L(l) = a . l, gives (a . r) times the lobe's mean cosine, the same for every
+  // direction r (the kernel depends on the angle to r only), falling with the roughness; and
+  // roughness 0 is the radiance itself. Rays from anywhere: the lobe's rays start at the origin.
+  const ls::GlossyRadiance constant{[](const ls::Ray&) { return glm::vec3(0.25f, 1.5f, 3.0f); }, 0.6f};
+  const glm::vec3 a(0.3f, -0.5f, 0.8f);
+  auto linear = [&](const ls::Ray& r) { return glm::vec3(glm::dot(a, glm::normalize(r.direction))); };
+  std::mt19937 g(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  double previous = 1.0;
+  for (const float roughness : {0.2f, 0.5f, 0.8f}) {
+    const ls::GlossyRadiance lobe{linear, roughness};
+    double lo = 1e9, hi = -1e9;
+    for (int k = 0; k < 40; ++k) {
+      const glm::vec3 r = glm::normalize(glm::vec3(u(g), u(g), u(g)));
+      const ls::Ray ray{glm::vec3(u(g), u(g), u(g)), 3.0f * r};  // any length
+      const glm::vec3 c = constant(ray);
+      EXPECT_NEAR(c.x, 0.25f, 1e-6f);
+      EXPECT_NEAR(c.y, 1.5f, 1e-6f);
+      EXPECT_NEAR(c.z, 3.0f, 1e-6f);
+      const float ar = glm::dot(a, r);
+      if (std::abs(ar) < 0.3f) continue;  // the ratio is ill-conditioned near a . r = 0
+      const double factor = lobe(ray).x / ar;
+      lo = std::min(lo, factor);
+      hi = std::max(hi, factor);
+    }
+    // the mean cosine by a fine 1D rule over the polar angle (the kernel D(h) (r . l), h at half
+    // the angle, times sin theta)
+    double num = 0.0, den = 0.0;
+    const double a2 = std::pow(double(roughness), 4.0), half_pi = 1.5707963267948966;
+    for (int i = 0; i < 200000; ++i) {
+      const double th = (i + 0.5) / 200000.0 * half_pi, ch = std::cos(0.5 * th), dd = ch * ch * (a2 - 1.0) + 1.0;
+      const double w = a2 / (dd * dd) * std::cos(th) * std::sin(th);
+      num += w * std::cos(th);
+      den += w;
+    }
+    const double want = num / den;
+    std::printf("[ measure  ] GlossyRadiance GGX %.1f: mean cosine %.5f to %.5f over directions, %.5f by the 1D rule\n",
+                roughness, lo, hi, want);
+    EXPECT_LT(hi - lo, 2e-3) << "the lobe is not the same about every direction";
+    EXPECT_NEAR(lo, want, 2e-3);
+    EXPECT_GT(lo, 0.0);
+    EXPECT_LT(hi, previous);
+    previous = lo;
+  }
+  const ls::GlossyRadiance sharp{linear, 0.0f};
+  EXPECT_EQ(sharp(ls::Ray{{0, 0, 0}, {0, 0, 2}}).x, linear(ls::Ray{{0, 0, 0}, {0, 0, 2}}).x);
+}
