@@ -457,7 +457,7 @@ TEST(NearField, GlossyReflectionsAlongRaysReadAPrefilteredLightField) {
   const ls::Tracer first_surface(scene, {.max_interactions = 1});
   const float roughness = 0.5f;
   ls::PrefilterOptions opt;
-  opt.samples = 24;
+  opt.samples = 16;  // CI's sanitizer builds run this test too
   const auto t0 = std::chrono::steady_clock::now();
   const Illum glossy = ls::prefilter_ggx(illum, roughness, opt);
   const double prefilter_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -478,7 +478,7 @@ TEST(NearField, GlossyReflectionsAlongRaysReadAPrefilteredLightField) {
   const ls::RenderedFrame em_m = em.render(cam, ls::shading::Mirror{});
   const ls::RenderedFrame em_f = em.render(cam, ls::shading::Fresnel{});
   const ls::SurroundingsRadiance radiance{&sur, ls::test::Sky{}};
-  const ls::GlossyRadiance lobe{radiance, roughness};
+  const ls::GlossyRadiance lobe{radiance, roughness, 24u, 16u};
   const auto ref_m = ls::render_reference(scene, cam, radiance, lobe, ls::shading::Mirror{});
   const auto ref_f = ls::render_reference(scene, cam, radiance, lobe, ls::shading::Fresnel{});
   std::vector<char> mask(cam.pixel_count(), 0);
@@ -494,7 +494,8 @@ TEST(NearField, GlossyReflectionsAlongRaysReadAPrefilteredLightField) {
               "%.2f dB, prefiltered map %.2f dB; Fresnel %.2f against %.2f dB; prefilter %.2f s (%u samples)\n",
               roughness, pixels, p_lf, p_sharp, p_em, p_lf_f, p_em_f, prefilter_s, opt.samples);
   ASSERT_GT(pixels, 1000u);
-  // measured (12 x 16 slabs): 27.89 dB, unfiltered 24.54, map 25.65; with 6 x 16^2 x 24^2 slabs
+  // measured (12 x 16 slabs, 16 samples): 27.60 dB, unfiltered 24.52, map 25.62 (24 samples and
+  // 768 reference rays: 27.89, 24.54, 25.65); with 6 x 16^2 x 24^2 slabs
   // 30.0, 23.6 and 25.7 (examples and bench: a finer field for a narrower lobe)
   EXPECT_GT(p_lf, p_em + 1.5);
   EXPECT_GT(p_lf, p_sharp + 2.0);
