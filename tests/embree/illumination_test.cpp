@@ -366,7 +366,7 @@ TEST(GlossyIllumination, EachSampleIsTheLobesIntegralOfTheSourceAlongRaysFromIts
   Illum illum(std::move(slabs), map);
   illum.set_free_volume(volume);
   ls::PrefilterOptions opt;
-  opt.samples = 64;
+  opt.samples = 32;
   const float roughness = 0.5f;
   const Illum glossy = ls::prefilter_ggx(illum, roughness, opt);
   ASSERT_TRUE(glossy.free_volume());
@@ -398,7 +398,8 @@ TEST(GlossyIllumination, EachSampleIsTheLobesIntegralOfTheSourceAlongRaysFromIts
   std::printf("[ measure  ] GGX %.1f, %u samples, %d slab samples: RMSE %.4f against the lobe's quadrature from the pivot, "
               "%.4f from the (s,t) point; the prefilter moved the samples by %.4f (RMS)\n",
               roughness, opt.samples, n, rmse, rmse_st, blur);
-  // measured: 0.0015 from the pivot, 0.0519 from the (s,t) point; moved by 0.0570
+  // measured (32 samples): 0.0031 from the pivot, 0.0520 from the (s,t) point; moved by 0.0575
+  // (64 samples: 0.0015)
   EXPECT_LT(rmse, 0.01);
   EXPECT_LT(rmse, 0.5 * rmse_st);
   EXPECT_GT(blur, 5.0 * rmse);
