@@ -73,24 +73,37 @@ Illumination<S, EnvMap> prefilter_ggx(const Illumination<S, EnvMap>& src, float 
     const Field& f = src[k];
     Field& g = slabs.emplace_back(f.param());
     const std::uint64_t seed = detail::hash64(opt.seed ^ 0x696c6c756d696e61u, k, 0);
-    g.fill_index(
-        [&](const Extents<4>& idx) -> S {
+    const Extents<4> e = f.extents();
+    // a line of samples along u at a time: its lobe rays looked up as one batch
+    parallel_for(exec, std::size_t{e[1]} * e[2] * e[3], 1, [&](std::size_t r0, std::size_t r1) {
+      std::vector<Ray> rays;
+      std::vector<float> weight;
+      std::vector<value_type> v;
+      std::vector<QueryStatus> status;
+      std::vector<std::size_t> first(e[0] + 1);  // sample u's rays: [first[u], first[u + 1])
+      std::vector<char> kept(e[0]);              // the sample keeps its value (a line that misses the volume)
+      for (std::size_t row = r0; row < r1; ++row) {
+        Extents<4> idx{0, static_cast<std::uint32_t>(row % e[1]), static_cast<std::uint32_t>(row / e[1] % e[2]),
+                       static_cast<std::uint32_t>(row / (std::size_t{e[1]} * e[2]))};
+        rays.clear();
+        weight.clear();
+        for (std::uint32_t u = 0; u < e[0]; ++u) {
+          idx[0] = u;
+          first[u] = rays.size();
           const Ray line = f.sample_query(idx);  // the (s,t) point, a unit direction
           glm::vec3 pivot = line.origin;
+          kept[u] = 0;
           if (volume) {
             pivot = line.origin + glm::dot(volume->center - line.origin, line.direction) * line.direction;
             const glm::vec3 off = pivot - volume->center;
-            if (!(glm::dot(off, off) <= volume->radius * volume->radius)) return f.at(idx);  // never read
+            if (!(glm::dot(off, off) <= volume->radius * volume->radius)) {
+              kept[u] = 1;  // never read
+              continue;
+            }
           }
           const std::uint64_t h = detail::hash64(seed, std::uint64_t{idx[0]} | (std::uint64_t{idx[1]} << 32),
                                                  std::uint64_t{idx[2]} | (std::uint64_t{idx[3]} << 32));
           const float s0 = detail::unit_float(h), s1 = detail::unit_float(detail::hash64(h ^ 1u));
-          thread_local std::vector<Ray> rays;
-          thread_local std::vector<float> weight;
-          thread_local std::vector<value_type> v;
-          thread_local std::vector<QueryStatus> status;
-          rays.clear();
-          weight.clear();
           for (unsigned j = 0; j < n; ++j) {
             glm::vec3 local;
             float w, pdf;
@@ -98,21 +111,25 @@ Illumination<S, EnvMap> prefilter_ggx(const Illumination<S, EnvMap>& src, float 
             rays.push_back(Ray{pivot, detail::to_world(line.direction, local)});
             weight.push_back(w);
           }
-          v.resize(rays.size());
-          status.resize(rays.size());
-          src.lookup(std::span<const Ray>(rays), std::span<value_type>(v), std::span<QueryStatus>(status), Linear{},
-                     Serial{});
+        }
+        first[e[0]] = rays.size();
+        v.resize(rays.size());
+        status.resize(rays.size());
+        src.lookup(std::span<const Ray>(rays), std::span<value_type>(v), std::span<QueryStatus>(status), Linear{},
+                   Serial{});
+        for (std::uint32_t u = 0; u < e[0]; ++u) {
+          idx[0] = u;
           glm::dvec3 acc(0.0);
           double wsum = 0.0;
-          for (std::size_t j = 0; j < rays.size(); ++j) {
+          for (std::size_t j = first[u]; j < first[u + 1]; ++j) {
             if (status[j] != QueryStatus::ok) continue;
             acc += static_cast<double>(weight[j]) * glm::dvec3(v[j]);
             wsum += weight[j];
           }
-          if (!(wsum > 0.0)) return f.at(idx);
-          return tr::encode(glm::vec3(acc / wsum));
-        },
-        exec);
+          g.set(idx, kept[u] || !(wsum > 0.0) ? f.at(idx) : tr::encode(glm::vec3(acc / wsum)));
+        }
+      }
+    });
   }
   std::optional<EnvMap> fallback;
   if (src.fallback()) fallback.emplace(prefilter_ggx(*src.fallback(), src.fallback()->param(), roughness, opt, exec));
