@@ -97,15 +97,20 @@ if(_lightslab_unit_suites)
         "${CMAKE_CURRENT_SOURCE_DIR}/unit/batch_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/block_paths_test.cpp"
         "${CMAKE_CURRENT_SOURCE_DIR}/unit/two_plane_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/lanes_test.cpp"
         "${CMAKE_CURRENT_SOURCE_DIR}/unit/coverage_tiles_test.cpp"
-        "${CMAKE_CURRENT_SOURCE_DIR}/unit/direction_blend_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/seam_mask_test.cpp")
-      target_compile_options(lightslab_simd512_tests PRIVATE -mavx512f -mavx2 -mfma -mf16c)
+        "${CMAKE_CURRENT_SOURCE_DIR}/unit/direction_blend_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/seam_mask_test.cpp"
+        "${CMAKE_CURRENT_SOURCE_DIR}/unit/slab_atlas_test.cpp")
+      # -O2: a compiler contracts a * b + c into a fused multiply-add only when it optimizes, so
+      # only an optimized build with FMA sees a site that contracts in one caller and not in
+      # another (SlabAtlas::local did, and broke the Illumination's batch bit identity)
+      target_compile_options(lightslab_simd512_tests PRIVATE -O2 -mavx512f -mavx2 -mfma -mf16c)
       # -mavx512f alone (no -mfma, no -mf16c: GCC still fuses with AVX-512F's own FMA, which
       # LIGHTSLAB_FMA counts): the same bit-identity tests, without the FMA3/F16C kernel suites.
       _lightslab_add_suite(lightslab_simd512_nofma_tests simd simd512_nofma SOURCES
         "${CMAKE_CURRENT_SOURCE_DIR}/unit/batch_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/block_paths_test.cpp"
         "${CMAKE_CURRENT_SOURCE_DIR}/unit/two_plane_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/lanes_test.cpp"
         "${CMAKE_CURRENT_SOURCE_DIR}/unit/coverage_tiles_test.cpp"
-        "${CMAKE_CURRENT_SOURCE_DIR}/unit/direction_blend_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/seam_mask_test.cpp")
+        "${CMAKE_CURRENT_SOURCE_DIR}/unit/direction_blend_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/seam_mask_test.cpp"
+        "${CMAKE_CURRENT_SOURCE_DIR}/unit/slab_atlas_test.cpp")
       target_compile_options(lightslab_simd512_nofma_tests PRIVATE -mavx512f)
     else()
       message(STATUS "lightslab: skipping the AVX-512 batch tests (no -mavx512f, or this machine has no AVX-512)")

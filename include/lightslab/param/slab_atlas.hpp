@@ -145,14 +145,17 @@ class SlabAtlas {
   /// Slab-local coordinates (u, v, s, t) of atlas coordinates in a slab band (s clamped to [0, 1],
   /// NaN to 0).
   glm::vec4 local(const glm::vec4& c, std::size_t band) const noexcept {
-    const float s = (c.z * bands_ - static_cast<float>(band) - band_margin) / (1.0f - 2.0f * band_margin);
+    // through detail::madd: one rounding or two, the same in every caller (a compiler contracting
+    // c.z * bands_ - band into a fused multiply-add in one and not another broke the batch
+    // lookups' bit identity with at_coord)
+    const float s = (detail::madd(c.z, bands_, -static_cast<float>(band)) - band_margin) / (1.0f - 2.0f * band_margin);
     return {c.x, c.y, detail::clamp01(s), c.w};
   }
 
   /// The atlas coordinates of slab-local coordinates in slab k (s clamped to [0, 1], NaN to 0).
   glm::vec4 to_atlas(std::size_t k, const glm::vec4& c) const noexcept {
     const float s = detail::clamp01(c.z);
-    return {c.x, c.y, (static_cast<float>(k) + band_margin + s * (1.0f - 2.0f * band_margin)) / bands_, c.w};
+    return {c.x, c.y, detail::madd(s, 1.0f - 2.0f * band_margin, static_cast<float>(k) + band_margin) / bands_, c.w};
   }
 
   /// The direction stored in the fallback band's (u, v).
