@@ -99,10 +99,14 @@ if(_lightslab_unit_suites)
         "${CMAKE_CURRENT_SOURCE_DIR}/unit/coverage_tiles_test.cpp"
         "${CMAKE_CURRENT_SOURCE_DIR}/unit/direction_blend_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/seam_mask_test.cpp"
         "${CMAKE_CURRENT_SOURCE_DIR}/unit/slab_atlas_test.cpp")
+      target_compile_options(lightslab_simd512_tests PRIVATE -mavx512f -mavx2 -mfma -mf16c)
       # -O2: a compiler contracts a * b + c into a fused multiply-add only when it optimizes, so
       # only an optimized build with FMA sees a site that contracts in one caller and not in
-      # another (SlabAtlas::local did, and broke the Illumination's batch bit identity)
-      target_compile_options(lightslab_simd512_tests PRIVATE -O2 -mavx512f -mavx2 -mfma -mf16c)
+      # another (SlabAtlas::local did, and broke the Illumination's batch bit identity). Not in
+      # the sanitizer builds, where it only costs compile time (the Debug run covers it).
+      if(NOT LIGHTSLAB_SANITIZE)
+        target_compile_options(lightslab_simd512_tests PRIVATE -O2)
+      endif()
       # -mavx512f alone (no -mfma, no -mf16c: GCC still fuses with AVX-512F's own FMA, which
       # LIGHTSLAB_FMA counts): the same bit-identity tests, without the FMA3/F16C kernel suites.
       _lightslab_add_suite(lightslab_simd512_nofma_tests simd simd512_nofma SOURCES
