@@ -1728,7 +1728,7 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
   using S = ls::Covered<ls::Ray4<ls::Half>>;
   const std::optional<Highlights> highlights = load_highlights(a);
   const auto refr = load_as<S, covered_ray4_kind>(path, "covered_ray4");
-  const Illum illum(load_illumination(a.illumination), optional_environment(a.env));
+  Illum illum(load_illumination(a.illumination), optional_environment(a.env));
   using Refl = ls::SlabSet<ls::Covered<ls::Reflection<ls::Half>>>;
   const Highlights* hl = highlights ? &*highlights : nullptr;
   visit_material(a.material, [&]<class M>(M model) {
@@ -1757,14 +1757,15 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
         const auto t0 = std::chrono::steady_clock::now();
         ls::PrefilterOptions opt;
         opt.samples = 32;
-        // the lobe's rays fan out from each line's point closest to the capture's bound (the free
-        // volume, which the frame's own lookups do not use: its background stays as it was)
-        Illum source = illum;
+        // the lobe's rays fan out from each line's point closest to the capture's bound: the free
+        // volume for the prefilter only (the frame's own lookups do not use it, so its background
+        // stays as it was), set on the loaded illumination and taken off again, not on a copy
         if (const auto b = hi.info.extra.find("bound"); b != hi.info.extra.end()) {
           const std::vector<float> v = parse_floats(b->second, "the illumination's bound", 4, 4);
-          source.set_free_volume(ls::Sphere{{v[0], v[1], v[2]}, v[3]});
+          illum.set_free_volume(ls::Sphere{{v[0], v[1], v[2]}, v[3]});
         }
-        glossy.emplace(ls::prefilter_ggx(source, a.roughness, opt));
+        glossy.emplace(ls::prefilter_ggx(illum, a.roughness, opt));
+        illum.set_free_volume(std::nullopt);
         std::fprintf(stderr, "prefiltered the illumination with GGX %g (%u lobe rays per sample) in %.2f s\n",
                      double(a.roughness), opt.samples,
                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

@@ -464,8 +464,7 @@ class TwoPassRenderer {
       refl_fallback_size_ = glm::ivec2(0);
       if (!env) return;  // the reflected rays read the environment
       bool same = env->slabs().size() == illum_.params.size();
-      for (std::size_t k = 0; same && k < illum_.params.size(); ++k)
-        same = env->slabs()[k].param() == illum_.params[k] && env->slabs()[k].extents() == illum_.params[k].extents();
+      for (std::size_t k = 0; same && k < illum_.params.size(); ++k) same = env->slabs()[k].param() == illum_.params[k];
       if (!same)
         throw Error("lightslab::gl::TwoPassRenderer::set_reflection_environment: the reflection's illumination must "
                     "have the environment's slabs (prefilter_ggx keeps them): they differ");
