@@ -4,7 +4,8 @@
 // every suite and lists what each measured against its bound): indices of refraction 1.0001 and
 // 4.0 against the sphere's closed form, chains of total internal reflection in a Porro prism and
 // a cube against their closed forms, the paper's 8-bit direction codes against half and float,
-// baked lines exactly through mesh edges and vertices, and fields far from the origin.
+// baked lines exactly through mesh edges and vertices, rays totally reflected exactly at a cube's
+// inner edges, and fields far from the origin.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -248,6 +249,64 @@ TEST(HardCases, BakedLinesExactlyThroughMeshEdgesAndVertices) {
                                worst_identity, 1e-6));
     }
   }
+}
+
+TEST(HardCases, RaysReflectedExactlyAtABoxsInnerEdgesNeitherLeakNorStray) {
+  // Glass cubes, rays in the diagonal planes x = +-y through their four vertical edges: each
+  // refracted ray meets the inside of an edge exactly (x = y = a face's coordinate), where it is
+  // totally reflected by one face into the other. The rounded hit point may lie just beyond the
+  // neighbouring face (outside the corner); the reflected ray then missed that face and leaked
+  // (up to 4% of these rays did, in every build, before the tracer started reflections at an
+  // edge back along the incoming ray). Each answer must also be one of its neighbours' on either
+  // side of the edge (the same ray nudged by 1e-5 across the diagonal plane), as for lines through
+  // edges on entry above. Cubes with corners off the origin's symmetry: their vertices' sums round.
+  long rays = 0, edge_hits = 0;
+  double worst = 0.0;
+  for (const glm::vec2 box : {glm::vec2{-1.0f, 1.3f}, glm::vec2{-0.7f, 2.9f}, glm::vec2{-3.1f, 1.0f}, glm::vec2{0.3f, 1.3f}}) {
+    const float lo = box.x, hi = box.y, w = hi - lo;
+    ls::Scene scene;
+    scene.add(ls::make_box({lo, lo, lo}, {hi, hi, hi}), ls::Material::glass(1.5f));
+    const ls::Tracer tracer(scene);
+    long leaks = 0;
+    for (int i = 0; i < 48; ++i)
+      for (int j = 0; j < 12; ++j) {
+        const float a = lo + w * (0.05f + 0.9f * (float(i) + 0.5f) / 48.0f);
+        const float s = 0.3f + 0.6f * (float(j) + 0.5f) / 12.0f;  // sine of the incidence on the top face
+        const float h = s / std::sqrt(2.0f), z = -std::sqrt(1.0f - s * s);
+        for (const float sx : {1.0f, -1.0f})
+          for (const float sy : {1.0f, -1.0f}) {
+            const glm::vec3 d(sx * h, sy * h, z);
+            const glm::vec3 at(sx > 0.0f ? a : lo + hi - a, sy > 0.0f ? a : lo + hi - a, hi);
+            const ls::Ray in{at - 3.0f * d, d};
+            const auto r = tracer.trace(in);
+            ++rays;
+            if (r.end == ls::PathEnd::leak) {
+              ++leaks;
+              continue;
+            }
+            ASSERT_EQ(r.end, ls::PathEnd::exit);
+            // Did the refracted ray reach the edge (above the bottom face)? Its drop to the edge.
+            const float sin_t = s / 1.5f, tan_t = sin_t / std::sqrt(1.0f - sin_t * sin_t);
+            const float run = (sx > 0.0f ? hi - at.x : at.x - lo) * std::sqrt(2.0f);
+            if (run / tan_t >= w * 0.999f) continue;  // the bottom face first
+            ++edge_hits;
+            const glm::vec3 across = glm::vec3(sx, -sy, 0.0f) * (1e-5f / std::sqrt(2.0f));
+            double nearest = 1e9;
+            for (const float side : {1.0f, -1.0f}) {
+              const auto nr = tracer.trace(ls::Ray{in.origin + side * across, in.direction});
+              ASSERT_EQ(nr.end, ls::PathEnd::exit);
+              nearest = std::min(nearest, angle_between(r.out.direction, nr.out.direction));
+            }
+            worst = std::max(worst, nearest);
+          }
+      }
+    EXPECT_EQ(leaks, 0) << "box [" << lo << ", " << hi << "]^3";
+  }
+  std::printf("[ measure  ] rays reflected exactly at glass cubes' inner edges: %ld rays, %ld through an edge\n", rays,
+              edge_hits);
+  EXPECT_GT(edge_hits, rays / 4);
+  EXPECT_TRUE(within_bound("rays reflected exactly at cubes' inner edges: distance to a nudged neighbour's answer (rad)",
+                           worst, 1e-4));
 }
 
 TEST(HardCases, FieldsFarFromTheOrigin) {

@@ -711,11 +711,17 @@ class Tracer {
     V::st(P.fnz + k, rec ? o.fz : V::ld(P.fnz + k));
     V::st(P.first_set + k, rec ? V::i(1) : V::ld(P.first_set + k));
     // The new segment: reflected (mirror, total internal reflection) from the side it came
-    // from, refracted from the other side; a pass goes on along the ray.
+    // from, refracted from the other side; a pass goes on along the ray. A reflection at an edge
+    // or vertex also starts back along the incoming ray (by eps): the rounded hit point may lie
+    // just beyond the neighbouring face (outside a box's corner, for a ray through its edge), and
+    // the reflected ray would then miss that face, which it must meet (the incoming ray's points
+    // before the hit are on the side it came from, of both faces).
     const F side = refract ? -eps : eps;
-    V::st(P.ox + k, pass ? madd(eps, dx, px) : (go ? madd(side, gx, px) : V::ld(P.ox + k)));
-    V::st(P.oy + k, pass ? madd(eps, dy, py) : (go ? madd(side, gy, py) : V::ld(P.oy + k)));
-    V::st(P.oz + k, pass ? madd(eps, dz, pz) : (go ? madd(side, gz, pz) : V::ld(P.oz + k)));
+    const auto back = go && !refract && V::ld(S.on_edge + k) != 0;
+    auto start = [&](F pc, F gc, F dc) { const F off = madd(side, gc, pc); return back ? madd(-eps, dc, off) : off; };
+    V::st(P.ox + k, pass ? madd(eps, dx, px) : (go ? start(px, gx, dx) : V::ld(P.ox + k)));
+    V::st(P.oy + k, pass ? madd(eps, dy, py) : (go ? start(py, gy, dy) : V::ld(P.oy + k)));
+    V::st(P.oz + k, pass ? madd(eps, dz, pz) : (go ? start(pz, gz, dz) : V::ld(P.oz + k)));
     V::st(P.dx + k, go ? (refract ? o.tx : o.rx) : dx);
     V::st(P.dy + k, go ? (refract ? o.ty : o.ry) : dy);
     V::st(P.dz + k, go ? (refract ? o.tz : o.rz) : dz);
@@ -744,7 +750,7 @@ class Tracer {
       r = glm::vec3(op.ux, op.uy, op.uz);
       if (glm::dot(r, ngf) <= 0.0f) r = reflect_direction(d, ngf);
       nd = glm::normalize(r);
-      o = p + eps * ngf;
+      o = reflected_start(p, ngf, d, eps, S.on_edge[k] != 0);
     } else {
       const float ior = S.ior[k];
       const float n1 = entering ? 1.0f : ior, n2 = entering ? ior : 1.0f;
@@ -766,7 +772,7 @@ class Tracer {
       if (tir) {
         nd = r;
         if (glm::dot(nd, ngf) <= 0.0f) nd = glm::normalize(reflect_direction(d, ngf));
-        o = p + eps * ngf;
+        o = reflected_start(p, ngf, d, eps, S.on_edge[k] != 0);
       } else {
         P.trans[k] *= 1.0f - F;
         nd = tdir;
@@ -783,6 +789,19 @@ class Tracer {
     }
     P.ox[k] = o.x, P.oy[k] = o.y, P.oz[k] = o.z;
     P.dx[k] = nd.x, P.dy[k] = nd.y, P.dz[k] = nd.z;
+  }
+
+  /// Where a reflected segment starts (interact_slow): eps off the surface point p along the
+  /// normal facing the incoming ray d, and at an edge or vertex also eps back along d (interact's
+  /// arithmetic, lane by lane).
+  static glm::vec3 reflected_start(const glm::vec3& p, const glm::vec3& n, const glm::vec3& d, float eps,
+                                   bool on_edge) noexcept {
+    glm::vec3 o;
+    for (int i = 0; i < 3; ++i) {
+      o[i] = detail::madd(eps, n[i], p[i]);
+      if (on_edge) o[i] = detail::madd(-eps, d[i], o[i]);
+    }
+    return o;
   }
 
   /// How far a new ray starts off the surface point (px, py, pz), in lanes (F a float vector)
