@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -173,6 +174,68 @@ TEST(SlabAtlas, RaysNoSlabHoldsGoToTheFallbackBandWithTheirDirection) {
   EXPECT_EQ(atlas.encode(ls::Ray{{0, 0, 0}, {0, 0, 0}}).status, ls::QueryStatus::invalid);
   EXPECT_EQ(atlas.encode(ls::Ray{{NAN, 0, 0}, {0, 0, -1}}).status, ls::QueryStatus::invalid);
   EXPECT_EQ(atlas.encode(ls::Ray{{0, 0, 0}, {0, INFINITY, -1}}).status, ls::QueryStatus::invalid);
+}
+
+TEST(SlabAtlas, EncodeBlockIsEncodeBitForBit) {
+  // encode_block normalizes the directions and picks each ray's first slab in lanes, encodes the
+  // rays that share a first slab as one block and sends the rest (first slab does not hold it,
+  // invalid) down encode's own path: every lane must be encode's answer, bits and status. Blocks
+  // of rays from inside and outside the box (several first slabs in a block, first slabs that
+  // fail, rays no slab holds), on the slabs' edges, invalid and tiny.
+  const auto box = ls::fit_box_slabs(ls::Sphere{{0.2f, -0.1f, 0.3f}, 1.0f}, {5, 5}, {7, 7});
+  const ls::SlabAtlas atlas(std::vector<ls::TwoPlane>(box.begin(), box.end()));
+  std::mt19937 g(17);
+  std::uniform_real_distribution<float> u(-2.5f, 2.5f);
+  constexpr std::size_t W = ls::detail::block_lanes;
+  std::size_t first_fails = 0, fallback = 0, invalid = 0, mixed_blocks = 0;
+  for (int b = 0; b < 400; ++b) {
+    ls::Ray q[W];
+    for (std::size_t i = 0; i < W; ++i) {
+      ls::Ray r{{u(g), u(g), u(g)}, random_unit(g)};
+      if (b % 3 == 0) r.origin = 0.2f * r.origin + glm::vec3(0.2f, -0.1f, 0.3f);  // inside: one slab each
+      if ((b * W + i) % 61 == 0) r.direction = glm::vec3(0.0f);
+      if ((b * W + i) % 67 == 0) r.origin.y = INFINITY;
+      if ((b * W + i) % 71 == 0) r.direction *= 1e-35f;  // denormal but valid
+      if ((b * W + i) % 73 == 0) r.direction = glm::vec3(0.0f, 0.0f, 1.0f);  // along an axis: equal dots
+      q[i] = r;
+    }
+    ls::Encoded<4> out[W];
+    atlas.encode_block(q, out);
+    std::size_t slabs_in_block = 0;
+    std::uint64_t seen = 0;
+    for (std::size_t i = 0; i < W; ++i) {
+      const ls::Encoded<4> one = atlas.encode(q[i]);
+      ASSERT_EQ(out[i].status, one.status) << b << " " << i;
+      ASSERT_EQ(std::memcmp(&out[i].coord, &one.coord, sizeof(glm::vec4)), 0) << b << " " << i;
+      if (one.status != ls::QueryStatus::ok) {
+        ++invalid;
+        continue;
+      }
+      const std::size_t band = atlas.band_of(one.coord);
+      fallback += band == atlas.fallback_band();
+      glm::vec3 d;
+      ASSERT_TRUE(ls::detail::unit_direction(q[i].direction, d));
+      // the slab select tries first: the largest axis . direction
+      std::size_t first = 0;
+      float best = -2.0f;
+      for (std::size_t k = 0; k < atlas.slab_count(); ++k) {
+        const ls::TwoPlane& p = atlas.slab(k);
+        const glm::vec3 axis = p.uv_plane().z > p.st_plane().z ? p.frame().z : -p.frame().z;
+        const float dot = ls::detail::madd(d.z, axis.z, ls::detail::madd(d.y, axis.y, d.x * axis.x));
+        if (dot > best) best = dot, first = k;
+      }
+      first_fails += band != first;
+      if (!((seen >> first) & 1u)) ++slabs_in_block, seen |= std::uint64_t{1} << first;
+    }
+    mixed_blocks += slabs_in_block > 1;
+  }
+  std::printf("[ measure  ] encode_block: %zu rays, %zu not in their first slab (%zu of them in the fallback band), "
+              "%zu invalid, %zu of 400 blocks with several first slabs\n",
+              400 * W, first_fails, fallback, invalid, mixed_blocks);
+  EXPECT_GE(first_fails - fallback, 10u);  // held by a later slab
+  EXPECT_GT(fallback, 20u);
+  EXPECT_GT(invalid, 10u);
+  EXPECT_GT(mixed_blocks, 100u);
 }
 
 TEST(SlabAtlas, BandEdgesSurviveEightBitCodes) {

@@ -28,6 +28,8 @@
 #include "../core/error.hpp"
 #include "../core/mesh.hpp"
 #include "../core/parallel.hpp"
+#include "../detail/env_map.hpp"
+#include "../detail/simd.hpp"
 #include "../param/slab_atlas.hpp"
 #include "light_field.hpp"
 
@@ -133,10 +135,17 @@ class Illumination {
     c.resize(rays.size());
     st.resize(rays.size());
     parallel_for(exec, rays.size(), 4096, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) {
-        const Encoded<4> en = encode(rays[i]);
-        c[i] = en.coord;
-        st[i] = en.status;
+      constexpr std::size_t W = detail::block_lanes;
+      std::size_t i = b;
+      Encoded<4> en[W];
+      for (; i + W <= e; i += W) {  // whole blocks, then the chunk's tail ray by ray
+        encode_block(rays.data() + i, en);
+        for (std::size_t j = 0; j < W; ++j) c[i + j] = en[j].coord, st[i + j] = en[j].status;
+      }
+      for (; i < e; ++i) {
+        const Encoded<4> one = encode(rays[i]);
+        c[i] = one.coord;
+        st[i] = one.status;
       }
     });
     lookup_coords(std::span<const glm::vec4>(c), out, Linear{}, exec);
@@ -156,11 +165,39 @@ class Illumination {
       glm::vec3 d(0.0f);  // of any finite non-zero length: denormal to FLT_MAX
       if (all_finite(r.origin) && detail::unit_direction(r.direction, d)) {
         const glm::vec3 f = r.origin - volume_->center;
-        const glm::vec3 closest = f - glm::dot(f, d) * d;
-        if (glm::dot(closest, closest) > volume_->radius * volume_->radius) return atlas_.encode_fallback(d);
+        // through detail::madd: as encode_block's lanes
+        using detail::madd;
+        const float t = madd(f.z, d.z, madd(f.y, d.y, f.x * d.x));
+        const float cx = madd(-t, d.x, f.x), cy = madd(-t, d.y, f.y), cz = madd(-t, d.z, f.z);
+        if (madd(cz, cz, madd(cy, cy, cx * cx)) > volume_->radius * volume_->radius) return atlas_.encode_fallback(d);
       }
     }
     return atlas_.encode(r);
+  }
+
+  /// encode of detail::block_lanes rays at once, bit for bit (the volume's test in lanes, then
+  /// SlabAtlas::encode_block and encode_fallback_lanes). @pre q points at detail::block_lanes rays
+  void encode_block(const Ray* q, Encoded<4>* out) const noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    if (!volume_) return atlas_.encode_block(q, out);
+    using detail::f32xN;
+    using detail::madd;
+    f32xN in[6];
+    detail::load_soa<6>(q, in);
+    f32xN dx, dy, dz;
+    const detail::i32xN unit = detail::unit_direction(in[3], in[4], in[5], dx, dy, dz);
+    auto finite = [](f32xN x) { return (x <= 3.402823466e+38f) & (x >= -3.402823466e+38f); };
+    const f32xN fx = in[0] - volume_->center.x, fy = in[1] - volume_->center.y, fz = in[2] - volume_->center.z;
+    const f32xN t = madd(fz, dz, madd(fy, dy, fx * dx));
+    const f32xN cx = madd(-t, dx, fx), cy = madd(-t, dy, fy), cz = madd(-t, dz, fz);
+    const auto miss = unit & finite(in[0]) & finite(in[1]) & finite(in[2]) &
+                      (madd(cz, cz, madd(cy, cy, cx * cx)) > volume_->radius * volume_->radius);
+    const unsigned fallback = detail::mask_bits(miss);
+    if (fallback != (1u << detail::block_lanes) - 1u) atlas_.encode_block(q, out);  // (some lanes' work is discarded)
+    if (fallback) atlas_.encode_fallback_lanes(dx, dy, dz, out, fallback);
+#else
+    for (std::size_t i = 0; i < detail::block_lanes; ++i) out[i] = encode(q[i]);
+#endif
   }
 
   /// A thread's buffers for the batch lookups (kept, so that a frame's chunks allocate nothing).

@@ -26,10 +26,12 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -39,6 +41,8 @@
 #include "../concepts/parameterization.hpp"
 #include "../core/error.hpp"
 #include "../core/ray.hpp"
+#include "../detail/env_map.hpp"
+#include "../detail/simd.hpp"
 #include "octahedral.hpp"
 #include "two_plane.hpp"
 
@@ -86,7 +90,7 @@ class SlabAtlas {
     // one: usually the first tried (the slab the ray points through), one encode instead of one
     // per slab whose axis is closer than the best found so far.
     float dots[max_slabs];
-    for (std::size_t k = 0; k < slabs_.size(); ++k) dots[k] = glm::dot(axes_[k], ray.direction);
+    for (std::size_t k = 0; k < slabs_.size(); ++k) dots[k] = axis_dot(k, ray.direction);
     std::uint64_t tried = 0;
     for (;;) {
       std::size_t k = slabs_.size();
@@ -123,6 +127,76 @@ class SlabAtlas {
     return encode_fallback(d);
   }
 
+  /// encode of detail::block_lanes rays at once, bit for bit: out[i] = encode(q[i]). The lanes
+  /// normalize the directions and find each ray's first slab to try together; the rays that share
+  /// a first slab are encoded in it as one block (TwoPlane::encode_block), and the few that it
+  /// does not hold (or that are not valid) take encode's own path. @pre q points at
+  /// detail::block_lanes rays
+  void encode_block(const Ray* q, Encoded<4>* out) const noexcept {
+    constexpr std::size_t W = detail::block_lanes;
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    using detail::f32xN;
+    static_assert(sizeof(Ray) == 6 * sizeof(float) && std::is_trivially_copyable_v<Ray>);
+    f32xN in[6];
+    detail::load_soa<6>(q, in);
+    f32xN dx, dy, dz;
+    const detail::i32xN unit = detail::unit_direction(in[3], in[4], in[5], dx, dy, dz);
+    auto finite = [](f32xN x) { return (x <= 3.402823466e+38f) & (x >= -3.402823466e+38f); };
+    const auto valid = unit & finite(in[0]) & finite(in[1]) & finite(in[2]);
+    // each lane's first slab: the largest axis . direction, the first of equal ones (as select)
+    f32xN best = detail::splat(-2.0f);
+    detail::i32xN first = detail::i32xN{} + static_cast<std::int32_t>(slabs_.size());
+    for (std::size_t k = 0; k < slabs_.size(); ++k) {
+      const glm::vec3& a = axes_[k];
+      const f32xN d = detail::madd(dz, detail::splat(a.z), detail::madd(dy, detail::splat(a.y), dx * a.x));
+      const auto better = d > best;
+      best = better ? d : best;
+      first = better ? detail::i32xN{} + static_cast<std::int32_t>(k) : first;
+    }
+    Ray unit_rays[W];
+    int slab_of[W];
+    for (std::size_t i = 0; i < W; ++i) {
+      unit_rays[i] = Ray{q[i].origin, {dx[i], dy[i], dz[i]}};
+      slab_of[i] = valid[i] ? first[i] : -1;
+    }
+    unsigned todo = detail::mask_bits(valid);
+    for (std::size_t i = 0; i < W; ++i)
+      if (!valid[i]) out[i] = encode(q[i]);  // invalid: encode's own answer
+    while (todo) {
+      const int k = slab_of[std::countr_zero(todo)];
+      // the lanes whose first slab is k, their rays in a block (the others' lanes hold the first's)
+      unsigned group = 0;
+      Ray block[W];
+      const Ray& lead = unit_rays[std::countr_zero(todo)];
+      for (std::size_t i = 0; i < W; ++i) {
+        const bool in_group = ((todo >> i) & 1u) && slab_of[i] == k;
+        group |= static_cast<unsigned>(in_group) << i;
+        block[i] = in_group ? unit_rays[i] : lead;
+      }
+      todo &= ~group;
+      if (k >= static_cast<int>(slabs_.size())) {  // no slab to try (NaN dots): encode's path
+        for (std::size_t i = 0; i < W; ++i)
+          if ((group >> i) & 1u) out[i] = encode(q[i]);
+        continue;
+      }
+      float c[4][W];
+      QueryStatus st[W];
+      slabs_[static_cast<std::size_t>(k)].encode_block(block, c, st);
+      for (std::size_t i = 0; i < W; ++i) {
+        if (!((group >> i) & 1u)) continue;
+        if (st[i] != QueryStatus::ok) {
+          out[i] = encode(q[i]);  // its first slab does not hold it: the others in order, or the fallback
+          continue;
+        }
+        out[i].status = QueryStatus::ok;
+        out[i].coord = to_atlas(static_cast<std::size_t>(k), {c[0][i], c[1][i], c[2][i], c[3][i]});
+      }
+    }
+#else
+    for (std::size_t i = 0; i < W; ++i) out[i] = encode(q[i]);
+#endif
+  }
+
   /// The fallback band's coordinates of a direction (status `invalid` for a zero or non-finite one).
   Encoded<4> encode_fallback(const glm::vec3& direction) const noexcept {
     Encoded<4> out;
@@ -132,6 +206,24 @@ class SlabAtlas {
     out.coord = {o.coord.x, o.coord.y, (static_cast<float>(fallback_band()) + 0.5f) / bands_, 0.5f};
     return out;
   }
+
+#if defined(LIGHTSLAB_VECTOR_EXT)
+  /// encode_fallback of detail::block_lanes directions (dx, dy, dz) at once, lane for lane the
+  /// same bits, written to out[i] for the lanes i set in `lanes` (the others are left alone).
+  void encode_fallback_lanes(detail::f32xN dx, detail::f32xN dy, detail::f32xN dz, Encoded<4>* out,
+                             unsigned lanes) const noexcept {
+    detail::f32xN u, v;
+    const detail::i32xN st = oct_.encode_lanes(dx, dy, dz, u, v);
+    const float s = (static_cast<float>(fallback_band()) + 0.5f) / bands_;
+    for (std::size_t i = 0; i < detail::block_lanes; ++i) {
+      if (!((lanes >> i) & 1u)) continue;
+      out[i] = Encoded<4>{};
+      if (static_cast<QueryStatus>(st[i]) != QueryStatus::ok) continue;
+      out[i].status = QueryStatus::ok;
+      out[i].coord = {u[i], v[i], s, 0.5f};
+    }
+  }
+#endif
 
   /// The band that atlas coordinates address (clamped to the valid bands; NaN to band 0).
   std::size_t band_of(const glm::vec4& c) const noexcept {
@@ -169,6 +261,12 @@ class SlabAtlas {
   }
 
  private:
+  /// axes_[k] . d through detail::madd (select and encode_block round it alike).
+  float axis_dot(std::size_t k, const glm::vec3& d) const noexcept {
+    const glm::vec3& a = axes_[k];
+    return detail::madd(d.z, a.z, detail::madd(d.y, a.y, d.x * a.x));
+  }
+
   static bool all_finite(const glm::vec3& v) noexcept {
     return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
   }

@@ -123,6 +123,15 @@ class TwoPlane {
   /// encode(q[i]).status, bit for bit (the lanes run the same arithmetic as encode, see
   /// detail/simd.hpp). @pre q points at detail::block_lanes rays
   void encode_grid_block(const Ray* q, float (&g)[4][detail::block_lanes], QueryStatus* status) const noexcept {
+    encode_block(q, g, status);
+    for (std::size_t k = 0; k < 4; ++k)
+      for (std::size_t i = 0; i < detail::block_lanes; ++i) g[k][i] *= grid_scale_[static_cast<int>(k)];
+  }
+
+  /// encode of detail::block_lanes rays at once, in structure-of-arrays form: g[k][i] =
+  /// encode(q[i]).coord[k], status[i] = encode(q[i]).status, bit for bit (the kernel of
+  /// encode_grid_block and of SlabAtlas::encode_block). @pre q points at detail::block_lanes rays
+  void encode_block(const Ray* q, float (&g)[4][detail::block_lanes], QueryStatus* status) const noexcept {
     constexpr std::size_t W = detail::block_lanes;
 #if defined(LIGHTSLAB_VECTOR_EXT)
     using detail::f32xN;
@@ -150,7 +159,7 @@ class TwoPlane {
               (c[2] <= 1.0f) & (c[3] >= 0.0f) & (c[3] <= 1.0f) & (sz > 0.0f) & (dz <= 3.402823466e+38f) &
               (dz >= -3.402823466e+38f);
     if (detail::mask_bits(ok) == (1u << W) - 1u) {
-      for (std::size_t k = 0; k < 4; ++k) detail::store(g[k], c[k] * grid_scale_[static_cast<int>(k)]);
+      for (std::size_t k = 0; k < 4; ++k) detail::store(g[k], c[k]);
       for (std::size_t i = 0; i < W; ++i) status[i] = QueryStatus::ok;
       return;
     }
@@ -170,7 +179,7 @@ class TwoPlane {
       x = (x < 0.0f) & (x >= -edge_tolerance) ? f32xN{} : x;
       x = (x > 1.0f) & (x <= 1.0f + edge_tolerance) ? detail::splat(1.0f) : x;
       inside &= (x >= 0.0f) & (x <= 1.0f);
-      detail::store(g[k], x * grid_scale_[static_cast<int>(k)]);
+      detail::store(g[k], x);
     }
     const auto backward = sz < 0.0f;
     // ok where ok, else backward, else ok inside (within the tolerance), else outside: lane-wise
@@ -187,15 +196,13 @@ class TwoPlane {
       Encoded<4> e;
       e.coord = {c[0][i], c[1][i], c[2][i], c[3][i]};
       classify(q[i], {dx[i], dy[i], dz[i]}, e);
-      const glm::vec4 gi = to_grid(e.coord);
-      for (int k = 0; k < 4; ++k) g[k][i] = gi[k];
+      for (int k = 0; k < 4; ++k) g[k][i] = e.coord[k];
       status[i] = e.status;
     }
 #else
     for (std::size_t i = 0; i < W; ++i) {
       const Encoded<4> e = encode(q[i]);
-      const glm::vec4 gi = to_grid(e.coord);
-      for (int k = 0; k < 4; ++k) g[k][i] = gi[k];
+      for (int k = 0; k < 4; ++k) g[k][i] = e.coord[k];
       status[i] = e.status;
     }
 #endif
