@@ -5,7 +5,8 @@
 // 4.0 against the sphere's closed form, chains of total internal reflection in a Porro prism and
 // a cube against their closed forms, the paper's 8-bit direction codes against half and float,
 // baked lines exactly through mesh edges and vertices, rays totally reflected exactly at a cube's
-// inner edges, and fields far from the origin.
+// inner edges, rays aimed at glass and mirror cubes' edges and vertices from every direction, and
+// fields far from the origin.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -307,6 +308,62 @@ TEST(HardCases, RaysReflectedExactlyAtABoxsInnerEdgesNeitherLeakNorStray) {
   EXPECT_GT(edge_hits, rays / 4);
   EXPECT_TRUE(within_bound("rays reflected exactly at cubes' inner edges: distance to a nudged neighbour's answer (rad)",
                            worst, 1e-4));
+}
+
+TEST(HardCases, RaysAimedAtCubesEdgesAndVerticesFromEveryDirection) {
+  // Glass and mirror cubes, rays from random directions aimed at random points of their twelve
+  // edges and at their vertices: rounding puts the hit point on either face or just beyond, and
+  // Embree may report the neighbouring face, from its back. None may leak, none may run to the
+  // interaction limit unless a neighbour does too (a path along a face, totally reflected again
+  // and again), and each answer must be one of its neighbours' (the ray nudged by 1e-5 twelve ways
+  // across its direction). Before the tracer moved a dielectric's edge points into their
+  // triangles, stepped passes through the face and passed a mirror's touches from behind, 0.02
+  // to 0.4% of these rays leaked, 1 to 3% ran to the limit bouncing at a corner, and up to 3.7%
+  // of the mirror's did.
+  std::mt19937 g(3);
+  std::uniform_real_distribution<float> U(0.0f, 1.0f);
+  for (const bool mirror : {false, true}) {
+    long rays = 0, leaks = 0, lone_limits = 0, limits = 0, agree = 0;
+    for (const glm::vec2 box : {glm::vec2{-1.0f, 1.3f}, glm::vec2{-0.7f, 1.0f}, glm::vec2{0.3f, 1.3f}}) {
+      const float lo = box.x, hi = box.y, w = hi - lo;
+      ls::Scene scene;
+      scene.add(ls::make_box({lo, lo, lo}, {hi, hi, hi}), mirror ? ls::Material::mirror() : ls::Material::glass(1.5f));
+      const ls::Tracer tracer(scene);
+      for (int i = 0; i < 800; ++i) {
+        const int e = i % 12, axis = e / 4, corner = e % 4;
+        const float t = lo + w * U(g), c1 = (corner & 1) ? hi : lo, c2 = (corner & 2) ? hi : lo;
+        glm::vec3 p = axis == 0 ? glm::vec3{t, c1, c2} : (axis == 1 ? glm::vec3{c1, t, c2} : glm::vec3{c1, c2, t});
+        if (i % 7 == 0) p = {c1, c2, (e & 1) ? hi : lo};  // a vertex
+        const glm::vec3 d = glm::normalize(glm::vec3(U(g) - 0.5f, U(g) - 0.5f, U(g) - 0.5f));
+        const ls::Ray in{p - 4.0f * d, d};
+        const auto r = tracer.trace(in);
+        ++rays;
+        leaks += r.end == ls::PathEnd::leak;
+        limits += r.end == ls::PathEnd::bounce_limit;
+        // two axes across the direction
+        const glm::vec3 a = glm::normalize(glm::cross(d, std::abs(d.x) < 0.6f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0)));
+        const glm::vec3 b = glm::cross(d, a);
+        bool agrees = false;
+        for (int k = 0; k < 12; ++k) {  // every 30 degrees: a vertex's faces may hold a narrow wedge each
+          const float phi = float(k) * (std::numbers::pi_v<float> / 6.0f);
+          const auto nr = tracer.trace(ls::Ray{in.origin + 1e-5f * (std::cos(phi) * a + std::sin(phi) * b), d});
+          if (nr.end == ls::PathEnd::bounce_limit) agrees |= r.end == ls::PathEnd::bounce_limit;
+          else if (r.hit() == nr.hit() && r.valid() && nr.valid())
+            agrees |= angle_between(r.out.direction, nr.out.direction) < 1e-3;
+        }
+        agree += agrees;
+        lone_limits += r.end == ls::PathEnd::bounce_limit && !agrees;
+      }
+    }
+    const std::string what = mirror ? "mirror cubes" : "glass cubes";
+    std::printf("[ measure  ] rays aimed at %s' edges and vertices: %ld rays, %ld leaked, %ld at the limit (%ld with no "
+                "neighbour there), %ld equal to a nudged neighbour's answer (within 1e-3 rad)\n",
+                what.c_str(), rays, leaks, limits, lone_limits, agree);
+    EXPECT_EQ(leaks, 0) << what;
+    EXPECT_EQ(lone_limits, 0) << what;
+    EXPECT_TRUE(within_bound("rays aimed at " + what + "' edges and vertices: answers no nudged neighbour gives",
+                             double(rays - agree), 0.002 * double(rays)));
+  }
 }
 
 TEST(HardCases, FieldsFarFromTheOrigin) {

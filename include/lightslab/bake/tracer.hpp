@@ -15,6 +15,10 @@
 ///  - Each new segment starts at the hit point offset along the geometric normal to the side the
 ///    ray continues on, by an amount proportional to the hit point's magnitude (in the scene's local
 ///    coordinates, see scene.hpp) with a floor proportional to the scene's size: no fixed epsilon.
+///  - A hit on a triangle's edge or vertex (within edge_barycentric) may round to a point just
+///    beyond the neighbouring face: on a dielectric it is moved into its own triangle by the
+///    offset; a reflection there also starts the offset back along the incoming ray; a touch
+///    that passes (below) steps the offset through the face as well as along the ray.
 ///  - Shading normals (interpolated vertex normals) are used for the refraction direction, but a
 ///    direction they would send to the wrong side of the true surface falls back to the geometric
 ///    normal.
@@ -24,7 +28,9 @@
 ///    at a tangent or exactly on an edge or vertex and then finds no way out only touched the
 ///    surface (its refracted ray left at once through the neighbouring face): the touch is undone
 ///    and the ray goes on as it came, so a line exactly through an edge gets the answer of one of
-///    its neighbours on either side (tests/embree/hard_cases_test.cpp). A path still inside after the
+///    its neighbours on either side (tests/embree/hard_cases_test.cpp). A touch (a tangent, an
+///    edge or a vertex) seen from the side the ray is already on, and any touch of a mirror's back
+///    face, passes: the ray goes on unchanged. A path still inside after the
 ///    allowed number of interactions ends `bounce_limit`. Both are counted by the bakers and never
 ///    stored as if they were valid.
 ///
@@ -642,10 +648,20 @@ class Tracer {
       ns = ls > 0.0f ? ns / ls : ng;
       if (glm::dot(ns, ng) <= 0.0f) ns = ng;
     }
+    const bool on_edge = std::min({u, v, 1.0f - u - v}) < edge_barycentric;
+    if (on_edge && !g.material.is_mirror()) {
+      // On an edge or vertex the rounded point may lie just beyond the neighbouring face (outside
+      // a convex corner): moved into its own triangle by the offset (at most half the way to
+      // the centroid), the segments that start there are on the inner side of both faces.
+      const auto& tri = g.triangles[prim];
+      const glm::vec3 to = (g.positions[tri[0]] + g.positions[tri[1]] + g.positions[tri[2]]) / 3.0f - p;
+      const float l = glm::length(to);
+      if (l > 0.0f) p += std::min(offset_at(p.x, p.y, p.z), 0.5f * l) / l * to;
+    }
     S.px[k] = p.x, S.py[k] = p.y, S.pz[k] = p.z;
     S.gx[k] = ng.x, S.gy[k] = ng.y, S.gz[k] = ng.z;
     S.sx[k] = ns.x, S.sy[k] = ns.y, S.sz[k] = ns.z;
-    S.on_edge[k] = std::min({u, v, 1.0f - u - v}) < edge_barycentric;
+    S.on_edge[k] = on_edge;
   }
 
   /// The interactions of lanes [k, k + V::width) that hit a surface: their optics and their
@@ -676,8 +692,10 @@ class Tracer {
     const auto wrong_side = ent ? ins != V::u(RTC_INVALID_GEOMETRY_ID) : ins != gid;
     const auto mir = V::ld(S.mirror + k) != 0;
     // A tangent touch at a silhouette edge or vertex, seen from the side the ray is already on
-    // (e.g. the back face below a rim vertex): the ray passes the point unchanged.
-    const auto pass = h && !mir && touch && wrong_side;
+    // (e.g. the back face below a rim vertex; for a mirror, whose inside rays never reach, any
+    // back face): the ray passes the point unchanged. (A mirror's back face hit elsewhere, where
+    // a mesh is open, reflects.)
+    const auto pass = h && touch && (mir ? !ent : wrong_side);
     const auto act = h && !pass;  // an interaction
     const auto graze = ent && touch;
     const auto save = act && graze;
@@ -719,9 +737,11 @@ class Tracer {
     const F side = refract ? -eps : eps;
     const auto back = go && !refract && V::ld(S.on_edge + k) != 0;
     auto start = [&](F pc, F gc, F dc) { const F off = madd(side, gc, pc); return back ? madd(-eps, dc, off) : off; };
-    V::st(P.ox + k, pass ? madd(eps, dx, px) : (go ? start(px, gx, dx) : V::ld(P.ox + k)));
-    V::st(P.oy + k, pass ? madd(eps, dy, py) : (go ? start(py, gy, dy) : V::ld(P.oy + k)));
-    V::st(P.oz + k, pass ? madd(eps, dz, pz) : (go ? start(pz, gz, dz) : V::ld(P.oz + k)));
+    // A pass also steps eps through the face (a ray almost in its plane would find it again).
+    auto beyond = [&](F pc, F gc, F dc) { return madd(eps, dc, madd(-eps, gc, pc)); };
+    V::st(P.ox + k, pass ? beyond(px, gx, dx) : (go ? start(px, gx, dx) : V::ld(P.ox + k)));
+    V::st(P.oy + k, pass ? beyond(py, gy, dy) : (go ? start(py, gy, dy) : V::ld(P.oy + k)));
+    V::st(P.oz + k, pass ? beyond(pz, gz, dz) : (go ? start(pz, gz, dz) : V::ld(P.oz + k)));
     V::st(P.dx + k, go ? (refract ? o.tx : o.rx) : dx);
     V::st(P.dy + k, go ? (refract ? o.ty : o.ry) : dy);
     V::st(P.dz + k, go ? (refract ? o.tz : o.rz) : dz);
