@@ -5,8 +5,8 @@
 // 4.0 against the sphere's closed form, chains of total internal reflection in a Porro prism and
 // a cube against their closed forms, the paper's 8-bit direction codes against half and float,
 // baked lines exactly through mesh edges and vertices, rays totally reflected exactly at a cube's
-// inner edges, rays aimed at glass and mirror cubes' edges and vertices from every direction, and
-// fields far from the origin.
+// inner edges, rays aimed at glass and mirror cubes' and glass icospheres' edges and vertices from
+// every direction, and fields far from the origin.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -364,6 +364,39 @@ TEST(HardCases, RaysAimedAtCubesEdgesAndVerticesFromEveryDirection) {
     EXPECT_TRUE(within_bound("rays aimed at " + what + "' edges and vertices: answers no nudged neighbour gives",
                              double(rays - agree), 0.002 * double(rays)));
   }
+}
+
+TEST(HardCases, RaysAimedAtIcospheresEdgesAndVerticesDoNotLeak) {
+  // Flat and smooth glass icospheres (320 faces), rays from random directions aimed at random
+  // points of their triangles' edges and at their vertices: a ray exactly through a shared edge
+  // can slip between the two faces (Embree's float intersection is not watertight there) and
+  // then meets the inside of another face while outside: the tracer traces it again with its
+  // line moved by a few offsets. Before that retry, 25 of these 40000 rays leaked. An open mesh
+  // still leaks (Tracer.OpenMeshesAndBounceLimitsAreFlagged).
+  std::mt19937 g(5);
+  std::uniform_real_distribution<float> U(0.0f, 1.0f);
+  for (const bool smooth : {false, true})
+    for (const float ior : {1.5f, 2.4f}) {
+      const auto mesh = ls::make_icosphere({{0.1f, -0.2f, 0.3f}, 1.0f}, 2, smooth);
+      ls::Scene scene;
+      scene.add(mesh, ls::Material::glass(ior));
+      const ls::Tracer tracer(scene);
+      long leaks = 0, hits = 0;
+      for (int i = 0; i < 10000; ++i) {
+        const auto& t = mesh.triangles[static_cast<std::size_t>(i) % mesh.triangles.size()];
+        const std::size_t e = static_cast<std::size_t>(i / 7) % 3;
+        const float s = U(g);
+        const glm::vec3 p = i % 5 == 0 ? mesh.positions[t[e]] : mesh.positions[t[e]] * (1.0f - s) + mesh.positions[t[(e + 1) % 3]] * s;
+        const glm::vec3 d = glm::normalize(glm::vec3(U(g) - 0.5f, U(g) - 0.5f, U(g) - 0.5f));
+        const auto r = tracer.trace(ls::Ray{p - 4.0f * d, d});
+        leaks += r.end == ls::PathEnd::leak;
+        hits += r.hit();
+      }
+      std::printf("[ measure  ] rays aimed at a %s glass icosphere's (IOR %g) edges and vertices: 10000 rays, %ld hits, "
+                  "%ld leaks\n", smooth ? "smooth" : "flat", double(ior), hits, leaks);
+      EXPECT_EQ(leaks, 0) << (smooth ? "smooth" : "flat") << " " << ior;
+      EXPECT_GT(hits, 9000);
+    }
 }
 
 TEST(HardCases, FieldsFarFromTheOrigin) {

@@ -32,7 +32,10 @@
 ///    edge or a vertex) seen from the side the ray is already on, and any touch of a mirror's back
 ///    face, passes: the ray goes on unchanged. A path still inside after the
 ///    allowed number of interactions ends `bounce_limit`. Both are counted by the bakers and never
-///    stored as if they were valid.
+///    stored as if they were valid. A path that leaks is first traced again with its line moved by
+///    a few offsets across its direction (twice at most, `retry_leak`): a ray exactly through a
+///    closed mesh's shared edge can slip between its faces, and its neighbour's answer is the
+///    answer; an open mesh leaks again.
 ///
 /// Rays that hit nothing pass unchanged (end `miss`, outgoing = incoming).
 #pragma once
@@ -178,12 +181,8 @@ class Tracer {
   /// miss. An origin more than 65536 scene radii away (up to FLT_MAX) is first moved along the ray
   /// to the scene's bounding sphere (a ray that passes it by is a miss with no segment traced).
   TraceResult trace(const Ray& ray) const {
-    Paths P;
-    Found f;
-    start(ray, P, 0);
-    continue_single(P, f, 0);
-    TraceResult r;
-    result(P, 0, ray, r);
+    TraceResult r = trace_one(ray, 0);
+    if (r.end == PathEnd::leak) retry_leak(ray, r);
     return r;
   }
 
@@ -197,8 +196,13 @@ class Tracer {
     for (std::size_t b = 0; b < rays.size(); b += packet_size) {
       const std::size_t n = std::min(packet_size, rays.size() - b);
       trace_packet(rays.subspan(b, n), out.subspan(b, n), whole);
+      for (std::size_t i = b; i < b + n; ++i)
+        if (out[i].end == PathEnd::leak) retry_leak(rays[i], out[i]);
     }
   }
+
+  /// How many times a path that leaks is traced again with its line moved (see retry_leak).
+  static constexpr int leak_retries = 2;
 
  private:
   static constexpr std::size_t W = packet_size;
@@ -310,6 +314,40 @@ class Tracer {
     start_at<detail::OneLane>(P, k, ray.origin.x, ray.origin.y, ray.origin.z, ray.direction.x, ray.direction.y,
                               ray.direction.z, special);
     if (special[k]) start_special(ray, P, k);
+  }
+
+  /// One ray's path, ray by ray; nudge k > 0 first moves the started line across its direction by
+  /// 4 offsets (offset_at of its start) along one of two axes (retry_leak).
+  TraceResult trace_one(const Ray& ray, int nudge) const {
+    Paths P;
+    Found f;
+    start(ray, P, 0);
+    if (nudge > 0 && P.active[0]) {
+      const glm::vec3 d(P.dx[0], P.dy[0], P.dz[0]);
+      const glm::vec3 a = glm::normalize(glm::cross(d, std::fabs(d.x) < 0.6f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0)));
+      const glm::vec3 axis = nudge == 1 ? a : glm::cross(d, a);
+      const float shift = 4.0f * offset_at(P.ox[0], P.oy[0], P.oz[0]);
+      P.ox[0] += shift * axis.x, P.oy[0] += shift * axis.y, P.oz[0] += shift * axis.z;
+    }
+    continue_single(P, f, 0);
+    TraceResult r;
+    result(P, 0, ray, r);
+    return r;
+  }
+
+  /// A path that leaks through a closed mesh has most likely slipped through a shared edge
+  /// (Embree's float intersection is not watertight for a ray exactly through one: the ray
+  /// meets neither face and then the inside of another) or met a rounding at a vertex. It is
+  /// traced again with its line moved by a few offsets across its direction, leak_retries times
+  /// at most; the first path that does not leak is the answer, the answer of a neighbour (a miss
+  /// keeps the ray as given). A mesh that is open leaks again and stays `leak`.
+  void retry_leak(const Ray& ray, TraceResult& r) const {
+    for (int k = 1; k <= leak_retries; ++k) {
+      const TraceResult t = trace_one(ray, k);
+      if (t.end == PathEnd::leak) continue;
+      r = t;
+      return;
+    }
   }
 
   /// Starts the lanes of a packet of n rays (the rest idle).
