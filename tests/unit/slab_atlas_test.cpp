@@ -238,6 +238,47 @@ TEST(SlabAtlas, EncodeBlockIsEncodeBitForBit) {
   EXPECT_GT(mixed_blocks, 100u);
 }
 
+TEST(SlabAtlas, DecodeBlockIsDecodeBitForBit) {
+  // decode_block decodes the coordinates of each slab band present as one block
+  // (TwoPlane::decode_block) and the fallback band's one by one: every ray must be decode's, bit
+  // for bit. Coordinates in every band, on and off the bands' edges, extrapolated far beyond a
+  // slab (decode's double-precision path), NaN and infinite, in blocks of every length.
+  const auto box = ls::fit_box_slabs(ls::Sphere{{0.2f, -0.1f, 0.3f}, 1.0f}, {5, 5}, {7, 7});
+  const ls::SlabAtlas atlas(std::vector<ls::TwoPlane>(box.begin(), box.end()));
+  std::mt19937 g(23);
+  std::uniform_real_distribution<float> u(-0.05f, 1.05f);
+  constexpr std::size_t W = ls::detail::block_lanes;
+  std::size_t bands_seen = 0, precise = 0, rays = 0;
+  std::uint64_t seen = 0;
+  for (int b = 0; b < 600; ++b) {
+    glm::vec4 c[W];
+    const std::size_t n = 1 + static_cast<std::size_t>(b) % W;
+    for (std::size_t i = 0; i < n; ++i) {
+      c[i] = {u(g), u(g), u(g), u(g)};
+      const std::size_t j = static_cast<std::size_t>(b) * W + i;
+      if (j % 37 == 0) c[i].x = std::nanf("");
+      if (j % 41 == 0) c[i].w = INFINITY;
+      if (j % 43 == 0) c[i].y = -INFINITY;
+      if (j % 47 == 0) c[i].x = 3e30f;  // far beyond the slab: decode's precise path
+      if (j % 53 == 0) c[i].z = (float(j % 7) + 1.0f) / 7.0f;  // on a band's edge
+    }
+    ls::Ray out[W];
+    atlas.decode_block(c, n, out);
+    for (std::size_t i = 0; i < n; ++i) {
+      const ls::Ray one = atlas.decode(c[i]);
+      ASSERT_EQ(std::memcmp(&out[i], &one, sizeof(ls::Ray)), 0) << b << " " << i;
+      ++rays;
+      const std::size_t band = atlas.band_of(c[i]);
+      if (!((seen >> band) & 1u)) ++bands_seen, seen |= std::uint64_t{1} << band;
+      precise += c[i].x == 3e30f && band < atlas.slab_count();
+    }
+  }
+  std::printf("[ measure  ] decode_block: %zu coordinates in %zu of %zu bands, %zu far beyond a slab\n", rays, bands_seen,
+              atlas.band_count(), precise);
+  EXPECT_EQ(bands_seen, atlas.band_count());
+  EXPECT_GT(precise, 5u);
+}
+
 TEST(SlabAtlas, BandEdgesSurviveEightBitCodes) {
   const auto box = ls::fit_box_slabs(ls::Sphere{{0, 0, 0}, 1.0f}, {4, 4}, {4, 4});
   for (std::size_t K : {1u, 2u, 6u}) {

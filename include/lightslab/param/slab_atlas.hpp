@@ -260,6 +260,37 @@ class SlabAtlas {
     return Ray{center_, fallback_direction(c)};
   }
 
+  /// decode of n <= detail::block_lanes coordinates, bit for bit: out[i] = decode(c[i]). The
+  /// coordinates of each slab band present are decoded as one block (TwoPlane::decode_block),
+  /// the fallback band's one by one.
+  void decode_block(const glm::vec4* c, std::size_t n, Ray* out) const noexcept {
+    constexpr std::size_t W = detail::block_lanes;
+    std::size_t band[W];
+    unsigned todo = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      band[i] = band_of(c[i]);
+      if (band[i] < slabs_.size()) todo |= 1u << i;
+      else out[i] = Ray{center_, fallback_direction(c[i])};
+    }
+    while (todo) {
+      const std::size_t k = band[std::countr_zero(todo)];
+      float l[4][W];
+      unsigned group = 0;
+      const glm::vec4 lead = local(c[std::countr_zero(todo)], k);
+      for (std::size_t i = 0; i < W; ++i) {
+        const bool in_group = ((todo >> i) & 1u) && band[i] == k;
+        group |= static_cast<unsigned>(in_group) << i;
+        const glm::vec4 q = in_group ? local(c[i], k) : lead;
+        for (int j = 0; j < 4; ++j) l[j][i] = q[j];
+      }
+      todo &= ~group;
+      Ray r[W];
+      slabs_[k].decode_block(l, r);
+      for (std::size_t i = 0; i < n; ++i)
+        if ((group >> i) & 1u) out[i] = r[i];
+    }
+  }
+
  private:
   /// axes_[k] . d through detail::madd (select and encode_block round it alike).
   float axis_dot(std::size_t k, const glm::vec3& d) const noexcept {

@@ -225,6 +225,43 @@ class TwoPlane {
     return decode_precise(c);  // a slab far below or above unit size, or extrapolated far out
   }
 
+  /// decode of detail::block_lanes coordinates at once, in structure-of-arrays form: out[i] =
+  /// decode((c[0][i], c[1][i], c[2][i], c[3][i])), bit for bit (the same operations, lane by lane;
+  /// the lanes decode_precise takes go through decode).
+  void decode_block(const float (&c)[4][detail::block_lanes], Ray* out) const noexcept {
+    constexpr std::size_t W = detail::block_lanes;
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    using detail::f32xN;
+    using detail::splat;
+    f32xN x[4];
+    for (std::size_t k = 0; k < 4; ++k) {  // readable: NaN as 0, +-infinity as the edges 1 and 0
+      const f32xN v = detail::load(c[k]);
+      const f32xN edges = v > 3.402823466e+38f ? splat(1.0f) : (v < -3.402823466e+38f ? f32xN{} : v);
+      x[k] = v == v ? edges : f32xN{};
+    }
+    auto world = [&](f32xN a, f32xN b, float z, int k) {
+      return detail::madd(splat(z), splat(frame_.z[k]),
+                          detail::madd(b, splat(frame_.y[k]), detail::madd(a, splat(frame_.x[k]), splat(frame_.origin[k]))));
+    };
+    const f32xN sx = detail::madd(x[2], splat(st_size_.x), splat(st_.min.x));
+    const f32xN sy = detail::madd(x[3], splat(st_size_.y), splat(st_.min.y));
+    const f32xN ux = detail::madd(x[0], splat(uv_size_.x), splat(uv_.min.x));
+    const f32xN uy = detail::madd(x[1], splat(uv_size_.y), splat(uv_.min.y));
+    const f32xN px = world(sx, sy, st_.z, 0), py = world(sx, sy, st_.z, 1), pz = world(sx, sy, st_.z, 2);
+    const f32xN vx = world(ux, uy, uv_.z, 0) - px, vy = world(ux, uy, uv_.z, 1) - py, vz = world(ux, uy, uv_.z, 2) - pz;
+    const f32xN l2 = detail::madd(vz, vz, detail::madd(vy, vy, vx * vx));
+    auto finite = [](f32xN a) { return (a <= 3.402823466e+38f) & (a >= -3.402823466e+38f); };
+    const auto ok = (l2 >= 0x1p-100f) & (l2 <= 0x1p100f) & finite(px) & finite(py) & finite(pz);
+    const f32xN inv = splat(1.0f) / detail::sqrt_of(ok ? l2 : splat(1.0f));
+    const f32xN dx = vx * inv, dy = vy * inv, dz = vz * inv;
+    for (std::size_t i = 0; i < W; ++i)
+      out[i] = ok[i] ? Ray{{px[i], py[i], pz[i]}, {dx[i], dy[i], dz[i]}}
+                     : decode(glm::vec4(c[0][i], c[1][i], c[2][i], c[3][i]));
+#else
+    for (std::size_t i = 0; i < W; ++i) out[i] = decode(glm::vec4(c[0][i], c[1][i], c[2][i], c[3][i]));
+#endif
+  }
+
   /// decode(from_grid(g_i)) of the n grid points g_i = (u[i], v[i], s, t), which share one (s,t)
   /// point (the rays of one eye point: a baker's lines), bit for bit, several lanes at a time
   /// (detail/simd.hpp).

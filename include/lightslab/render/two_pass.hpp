@@ -865,20 +865,32 @@ class TwoPassRenderer {
     float best_w = -1.0f, cov = 0.0f;
     Blended r;
     const glm::vec3 centre = atlas.center();
+    // the covered taps' codes (16 at most), decoded to rays block_lanes at a time, then blended
+    // in the taps' order
+    std::array<glm::vec4, 16> cs;
+    std::array<float, 16> ws;
+    std::size_t n = 0;
     r.status = visit_taps(field, ray, [&](const code& s, float w) {
       const auto a = tr::load(s);  // premultiplied: (u c, v c, s c, t c, c)
       const float cw = a[4] * w;
       cov += cw;
-      if (!(a[4] > 0.0f)) return;
-      const glm::vec4 c(a[0] / a[4], a[1] / a[4], a[2] / a[4], a[3] / a[4]);
-      const Ray q = atlas.decode(c);
+      if (!(a[4] > 0.0f) || n == cs.size()) return;
+      cs[n] = glm::vec4(a[0] / a[4], a[1] / a[4], a[2] / a[4], a[3] / a[4]);
+      ws[n++] = cw;
+    });
+    std::array<Ray, 16> qs;
+    for (std::size_t j = 0; j < n; j += detail::block_lanes)
+      atlas.decode_block(cs.data() + j, std::min(detail::block_lanes, n - j), qs.data() + j);
+    for (std::size_t j = 0; j < n; ++j) {
+      const Ray& q = qs[j];
+      const float cw = ws[j];
       P += cw * (q.origin + glm::dot(centre - q.origin, q.direction) * q.direction);
       D += cw * q.direction;
       if (cw > best_w) {
         best_w = cw;
-        heaviest = c;
+        heaviest = cs[j];
       }
-    });
+    }
     if (!has_coordinates(r.status) || !(cov > 0.0f)) {
       r.value = {glm::vec4(0.0f), has_coordinates(r.status) ? cov : 0.0f};
       return r;
