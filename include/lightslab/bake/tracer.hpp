@@ -731,8 +731,8 @@ class Tracer {
     const auto mir = V::ld(S.mirror + k) != 0;
     // A tangent touch at a silhouette edge or vertex, seen from the side the ray is already on
     // (e.g. the back face below a rim vertex; for a mirror, whose inside rays never reach, any
-    // back face): the ray passes the point unchanged. (A mirror's back face hit elsewhere, where
-    // a mesh is open, reflects.)
+    // touch of a back face): the ray passes the point unchanged. (A mirror's back face hit away
+    // from its edges and not at a tangent, where a mesh is open, reflects.)
     const auto pass = h && touch && (mir ? !ent : wrong_side);
     const auto act = h && !pass;  // an interaction
     const auto graze = ent && touch;
