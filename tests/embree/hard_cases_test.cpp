@@ -257,8 +257,8 @@ TEST(HardCases, RaysReflectedExactlyAtABoxsInnerEdgesNeitherLeakNorStray) {
   // refracted ray meets the inside of an edge exactly (x = y = a face's coordinate), where it is
   // totally reflected by one face into the other. The rounded hit point may lie just beyond the
   // neighbouring face (outside the corner); the reflected ray then missed that face and leaked
-  // (up to 4% of these rays did, in every build, before the tracer started reflections at an
-  // edge back along the incoming ray). Each answer must also be one of its neighbours' on either
+  // (up to 4% of these rays did, in every build, before the tracer moved a hit point on an edge
+  // or vertex into its own triangle). Each answer must also be one of its neighbours' on either
   // side of the edge (the same ray nudged by 1e-5 across the diagonal plane), as for lines through
   // edges on entry above. Cubes with corners off the origin's symmetry: their vertices' sums round.
   long rays = 0, edge_hits = 0;
@@ -316,7 +316,7 @@ TEST(HardCases, RaysAimedAtCubesEdgesAndVerticesFromEveryDirection) {
   // Embree may report the neighbouring face, from its back. None may leak, none may run to the
   // interaction limit unless a neighbour does too (a path along a face, totally reflected again
   // and again), and each answer must be one of its neighbours' (the ray nudged by 1e-5 twelve ways
-  // across its direction). Before the tracer moved a dielectric's edge points into their
+  // across its direction). Before the tracer moved edge points into their
   // triangles, stepped passes through the face and passed a mirror's touches from behind, 0.02
   // to 0.4% of these rays leaked, 1 to 3% ran to the limit bouncing at a corner, and up to 3.7%
   // of the mirror's did.

@@ -16,9 +16,8 @@
 ///    ray continues on, by an amount proportional to the hit point's magnitude (in the scene's local
 ///    coordinates, see scene.hpp) with a floor proportional to the scene's size: no fixed epsilon.
 ///  - A hit on a triangle's edge or vertex (within edge_barycentric) may round to a point just
-///    beyond the neighbouring face: on a dielectric it is moved into its own triangle by the
-///    offset; a reflection there also starts the offset back along the incoming ray; a touch
-///    that passes (below) steps the offset through the face as well as along the ray.
+///    beyond the neighbouring face: it is moved into its own triangle by the offset; a touch that
+///    passes (below) steps the offset through the face as well as along the ray.
 ///  - Shading normals (interpolated vertex normals) are used for the refraction direction, but a
 ///    direction they would send to the wrong side of the true surface falls back to the geometric
 ///    normal.
@@ -687,10 +686,11 @@ class Tracer {
       if (glm::dot(ns, ng) <= 0.0f) ns = ng;
     }
     const bool on_edge = std::min({u, v, 1.0f - u - v}) < edge_barycentric;
-    if (on_edge && !g.material.is_mirror()) {
+    if (on_edge) {
       // On an edge or vertex the rounded point may lie just beyond the neighbouring face (outside
       // a convex corner): moved into its own triangle by the offset (at most half the way to
-      // the centroid), the segments that start there are on the inner side of both faces.
+      // the centroid), the segments that start there, refracted or reflected, are on the right
+      // side of both faces.
       const auto& tri = g.triangles[prim];
       const glm::vec3 to = (g.positions[tri[0]] + g.positions[tri[1]] + g.positions[tri[2]]) / 3.0f - p;
       const float l = glm::length(to);
@@ -767,19 +767,15 @@ class Tracer {
     V::st(P.fnz + k, rec ? o.fz : V::ld(P.fnz + k));
     V::st(P.first_set + k, rec ? V::i(1) : V::ld(P.first_set + k));
     // The new segment: reflected (mirror, total internal reflection) from the side it came
-    // from, refracted from the other side; a pass goes on along the ray. A reflection at an edge
-    // or vertex also starts back along the incoming ray (by eps): the rounded hit point may lie
-    // just beyond the neighbouring face (outside a box's corner, for a ray through its edge), and
-    // the reflected ray would then miss that face, which it must meet (the incoming ray's points
-    // before the hit are on the side it came from, of both faces).
+    // from, refracted from the other side; a pass goes on along the ray. (At an edge or vertex
+    // the point is already inside its own triangle: mesh_surface.)
     const F side = refract ? -eps : eps;
-    const auto back = go && !refract && V::ld(S.on_edge + k) != 0;
-    auto start = [&](F pc, F gc, F dc) { const F off = madd(side, gc, pc); return back ? madd(-eps, dc, off) : off; };
+    auto start = [&](F pc, F gc) { return madd(side, gc, pc); };
     // A pass also steps eps through the face (a ray almost in its plane would find it again).
     auto beyond = [&](F pc, F gc, F dc) { return madd(eps, dc, madd(-eps, gc, pc)); };
-    V::st(P.ox + k, pass ? beyond(px, gx, dx) : (go ? start(px, gx, dx) : V::ld(P.ox + k)));
-    V::st(P.oy + k, pass ? beyond(py, gy, dy) : (go ? start(py, gy, dy) : V::ld(P.oy + k)));
-    V::st(P.oz + k, pass ? beyond(pz, gz, dz) : (go ? start(pz, gz, dz) : V::ld(P.oz + k)));
+    V::st(P.ox + k, pass ? beyond(px, gx, dx) : (go ? start(px, gx) : V::ld(P.ox + k)));
+    V::st(P.oy + k, pass ? beyond(py, gy, dy) : (go ? start(py, gy) : V::ld(P.oy + k)));
+    V::st(P.oz + k, pass ? beyond(pz, gz, dz) : (go ? start(pz, gz) : V::ld(P.oz + k)));
     V::st(P.dx + k, go ? (refract ? o.tx : o.rx) : dx);
     V::st(P.dy + k, go ? (refract ? o.ty : o.ry) : dy);
     V::st(P.dz + k, go ? (refract ? o.tz : o.rz) : dz);
@@ -808,7 +804,7 @@ class Tracer {
       r = glm::vec3(op.ux, op.uy, op.uz);
       if (glm::dot(r, ngf) <= 0.0f) r = reflect_direction(d, ngf);
       nd = glm::normalize(r);
-      o = reflected_start(p, ngf, d, eps, S.on_edge[k] != 0);
+      o = p + eps * ngf;
     } else {
       const float ior = S.ior[k];
       const float n1 = entering ? 1.0f : ior, n2 = entering ? ior : 1.0f;
@@ -830,7 +826,7 @@ class Tracer {
       if (tir) {
         nd = r;
         if (glm::dot(nd, ngf) <= 0.0f) nd = glm::normalize(reflect_direction(d, ngf));
-        o = reflected_start(p, ngf, d, eps, S.on_edge[k] != 0);
+        o = p + eps * ngf;
       } else {
         P.trans[k] *= 1.0f - F;
         nd = tdir;
@@ -847,19 +843,6 @@ class Tracer {
     }
     P.ox[k] = o.x, P.oy[k] = o.y, P.oz[k] = o.z;
     P.dx[k] = nd.x, P.dy[k] = nd.y, P.dz[k] = nd.z;
-  }
-
-  /// Where a reflected segment starts (interact_slow): eps off the surface point p along the
-  /// normal facing the incoming ray d, and at an edge or vertex also eps back along d (interact's
-  /// arithmetic, lane by lane).
-  static glm::vec3 reflected_start(const glm::vec3& p, const glm::vec3& n, const glm::vec3& d, float eps,
-                                   bool on_edge) noexcept {
-    glm::vec3 o;
-    for (int i = 0; i < 3; ++i) {
-      o[i] = detail::madd(eps, n[i], p[i]);
-      if (on_edge) o[i] = detail::madd(-eps, d[i], o[i]);
-    }
-    return o;
   }
 
   /// How far a new ray starts off the surface point (px, py, pz), in lanes (F a float vector)
