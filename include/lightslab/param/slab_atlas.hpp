@@ -162,23 +162,12 @@ class SlabAtlas {
     unsigned todo = detail::mask_bits(valid);
     for (std::size_t i = 0; i < W; ++i)
       if (!valid[i]) out[i] = encode(q[i]);  // invalid: encode's own answer
-    while (todo) {
-      const int k = slab_of[std::countr_zero(todo)];
-      // the lanes whose first slab is k, their rays in a block (the others' lanes hold the first's)
-      unsigned group = 0;
+    // the rays that share a first slab k as a block (the other lanes hold the first one's ray);
+    // a valid ray's dots are finite, so every one has a first slab
+    for_each_group(slab_of, todo, [&](int k, unsigned group) {
       Ray block[W];
-      const Ray& lead = unit_rays[std::countr_zero(todo)];
-      for (std::size_t i = 0; i < W; ++i) {
-        const bool in_group = ((todo >> i) & 1u) && slab_of[i] == k;
-        group |= static_cast<unsigned>(in_group) << i;
-        block[i] = in_group ? unit_rays[i] : lead;
-      }
-      todo &= ~group;
-      if (k >= static_cast<int>(slabs_.size())) {  // no slab to try (NaN dots): encode's path
-        for (std::size_t i = 0; i < W; ++i)
-          if ((group >> i) & 1u) out[i] = encode(q[i]);
-        continue;
-      }
+      const Ray& lead = unit_rays[std::countr_zero(group)];
+      for (std::size_t i = 0; i < W; ++i) block[i] = ((group >> i) & 1u) ? unit_rays[i] : lead;
       float c[4][W];
       QueryStatus st[W];
       slabs_[static_cast<std::size_t>(k)].encode_block(block, c, st);
@@ -191,7 +180,7 @@ class SlabAtlas {
         out[i].status = QueryStatus::ok;
         out[i].coord = to_atlas(static_cast<std::size_t>(k), {c[0][i], c[1][i], c[2][i], c[3][i]});
       }
-    }
+    });
 #else
     for (std::size_t i = 0; i < W; ++i) out[i] = encode(q[i]);
 #endif
@@ -272,26 +261,36 @@ class SlabAtlas {
       if (band[i] < slabs_.size()) todo |= 1u << i;
       else out[i] = Ray{center_, fallback_direction(c[i])};
     }
-    while (todo) {
-      const std::size_t k = band[std::countr_zero(todo)];
+    for_each_group(band, todo, [&](std::size_t k, unsigned group) {
       float l[4][W];
-      unsigned group = 0;
-      const glm::vec4 lead = local(c[std::countr_zero(todo)], k);
+      const glm::vec4 lead = local(c[std::countr_zero(group)], k);
       for (std::size_t i = 0; i < W; ++i) {
-        const bool in_group = ((todo >> i) & 1u) && band[i] == k;
-        group |= static_cast<unsigned>(in_group) << i;
-        const glm::vec4 q = in_group ? local(c[i], k) : lead;
+        const glm::vec4 q = ((group >> i) & 1u) ? local(c[i], k) : lead;
         for (int j = 0; j < 4; ++j) l[j][i] = q[j];
       }
-      todo &= ~group;
       Ray r[W];
       slabs_[k].decode_block(l, r);
       for (std::size_t i = 0; i < n; ++i)
         if ((group >> i) & 1u) out[i] = r[i];
-    }
+    });
   }
 
  private:
+  /// Calls fn(key, group) once for each distinct key[i] among the lanes i set in `lanes`, group
+  /// the mask of those lanes with that key (the lowest lane's key first). Lanes not set in
+  /// `lanes` are not read.
+  template <class Key, class Fn>
+  static void for_each_group(const Key* key, unsigned lanes, Fn&& fn) {
+    while (lanes) {
+      const Key k = key[std::countr_zero(lanes)];
+      unsigned group = 0;
+      for (std::size_t i = 0; i < detail::block_lanes; ++i)
+        group |= static_cast<unsigned>(((lanes >> i) & 1u) && key[i] == k) << i;
+      lanes &= ~group;
+      fn(k, group);
+    }
+  }
+
   /// axes_[k] . d through detail::madd (select and encode_block round it alike).
   float axis_dot(std::size_t k, const glm::vec3& d) const noexcept {
     const glm::vec3& a = axes_[k];
