@@ -2,7 +2,8 @@
 // Block paths against their per-element twins, bit for bit, with the lanes this build has
 // (detail::block_lanes: 4 without AVX, 8 with it, 16 with AVX-512, where tests/simd runs the
 // same checks again): the lat-long block encoder, the camera's row generator, the seam-aware
-// bilinear sampler's interior and block paths, the Vq storage's block corner addressing.
+// bilinear sampler's interior and block paths, the Vq storage's block corner addressing, the
+// prefilter's lobe samples and mip-chain lookups.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,6 +15,8 @@
 #include <lightslab/param/cube_map.hpp>
 #include <lightslab/param/lat_long.hpp>
 #include <lightslab/param/octahedral.hpp>
+#include <lightslab/render/env_resample.hpp>
+#include <lightslab/render/prefilter.hpp>
 #include <lightslab/sample/rgb.hpp>
 #include <lightslab/sample/texcoord2.hpp>
 
@@ -107,4 +110,119 @@ TEST(BlockPaths, VqCornerBlockIsCornersBitForBit) {
     ls::test::expect_vq_corner_block_matches_corners<ls::Rgb<ls::Half>, std::uint8_t>(e, 200, "vq_block_rgb8");
     ls::test::expect_vq_corner_block_matches_corners<ls::TexCoord2<ls::Half>, std::uint32_t>(e, 70000, "vq_block_tc32");
   }
+}
+
+// The prefilter's lanes (render/prefilter.hpp): GgxLobe::sample_block against sample, lobe by
+// lobe (alpha^2 from 1 down to 1e-16, where c2 and s2 differ by 16 orders), to_world_v's lanes
+// against to_world and rotate01's against rotate01, over points that include 0, the largest
+// float below 1 and the lobe's horizon; bit for bit, so a prefiltered map does not depend on
+// the lanes a build has.
+TEST(BlockPaths, PrefilterLobeLanesAreTheScalarSampleBitForBit) {
+  ls::test::Rng rng("BlockPaths.lobe");
+  SCOPED_TRACE(ls::test::seed_trace());
+  constexpr std::size_t W = ls::detail::block_lanes;
+  const float below1 = std::nextafter(1.0f, 0.0f);
+  std::size_t above = 0, total = 0;
+  for (const float a2 : {1.0f, 0.5f, 0.0625f, 1e-4f, 1e-8f, 1e-16f}) {
+    const ls::detail::GgxLobe lobe{a2};
+    for (int b = 0; b < 2000; ++b) {
+      float u1[W], u2[W], x[W], y[W], z[W], w[W], pdf[W];
+      for (std::size_t k = 0; k < W; ++k) {
+        u1[k] = rng.coin(0.05) ? (rng.coin(0.5) ? 0.0f : below1) : rng.uniformf(0.0f, 1.0f);
+        u2[k] = rng.coin(0.05) ? (rng.coin(0.5) ? 0.0f : below1) : rng.uniformf(0.0f, 1.0f);
+      }
+      const unsigned ok = lobe.sample_block(u1, u2, x, y, z, w, pdf);
+      for (std::size_t k = 0; k < W; ++k) {
+        glm::vec3 l;
+        float w1, pdf1;
+        const bool one = lobe.sample(u1[k], u2[k], l, w1, pdf1);
+        ++total;
+        ASSERT_EQ(one, ((ok >> k) & 1u) != 0) << "a2 " << a2 << ", u " << u1[k] << ", " << u2[k];
+        if (!one) continue;
+        ++above;
+        ASSERT_TRUE(ls::test::same_bits(l.x, x[k]) && ls::test::same_bits(l.y, y[k]) && ls::test::same_bits(l.z, z[k]) &&
+                    ls::test::same_bits(w1, w[k]) && ls::test::same_bits(pdf1, pdf[k]))
+            << "a2 " << a2 << ", u " << u1[k] << ", " << u2[k];
+        ASSERT_NEAR(glm::length(l), 1.0f, 1e-6f);  // a unit direction
+        ASSERT_TRUE(pdf1 > 0.0f && std::isfinite(pdf1));
+      }
+    }
+  }
+  EXPECT_GT(above, total / 2);  // most samples lie above the horizon
+#if defined(LIGHTSLAB_VECTOR_EXT)
+  for (int b = 0; b < 4000; ++b) {
+    float nx[W], ny[W], nz[W], lx[W], ly[W], lz[W], rx[W], rs[W];
+    for (std::size_t k = 0; k < W; ++k) {
+      glm::vec3 n = glm::normalize(glm::vec3(rng.uniformf(-1, 1), rng.uniformf(-1, 1), rng.uniformf(-1, 1)));
+      if (rng.coin(0.1)) n = glm::vec3(0.0f, 0.0f, rng.coin(0.5) ? 1.0f : -1.0f);  // the poles of the frame
+      if (rng.coin(0.05)) n = glm::vec3(1.0f, 0.0f, -0.0f);  // sign(-0) is -1: the frame flips
+      const glm::vec3 l = glm::normalize(glm::vec3(rng.uniformf(-1, 1), rng.uniformf(-1, 1), rng.uniformf(0, 1)));
+      nx[k] = n.x, ny[k] = n.y, nz[k] = n.z, lx[k] = l.x, ly[k] = l.y, lz[k] = l.z;
+      rx[k] = rng.coin(0.1) ? below1 : rng.uniformf(0.0f, 1.0f);
+      rs[k] = rng.coin(0.1) ? below1 : rng.uniformf(0.0f, 1.0f);
+    }
+    namespace d = ls::detail;
+    d::f32xN wx, wy, wz;
+    d::to_world_v(d::load(nx), d::load(ny), d::load(nz), d::load(lx), d::load(ly), d::load(lz), wx, wy, wz);
+    const d::f32xN rot = d::rotate01(d::load(rx), d::load(rs));
+    for (std::size_t k = 0; k < W; ++k) {
+      const glm::vec3 w1 = d::to_world({nx[k], ny[k], nz[k]}, {lx[k], ly[k], lz[k]});
+      ASSERT_TRUE(ls::test::same_bits(w1.x, wx[k]) && ls::test::same_bits(w1.y, wy[k]) && ls::test::same_bits(w1.z, wz[k]))
+          << "lane " << k;
+      ASSERT_NEAR(glm::length(w1), 1.0f, 1e-5f);
+      const float r1 = d::rotate01(rx[k], rs[k]);
+      ASSERT_TRUE(ls::test::same_bits(r1, rot[k]) && r1 >= 0.0f && r1 < 1.0f) << rx[k] << " + " << rs[k];
+    }
+  }
+#endif
+}
+
+// EnvMipChain::lookup_solid_angle_block against lookup_solid_angle, lane by lane, over hard
+// directions (zero, NaN, infinities, seams, poles), footprints from none to the whole sphere and
+// lane masks, in a lat-long chain (lanes encode) and a dual-paraboloid one; lanes outside the
+// mask stay as they were.
+template <class P>
+static void expect_mip_block_lookup_matches(const P& param, const char* name) {
+  ls::test::Rng rng(std::string("BlockPaths.mip_block.") + name);
+  SCOPED_TRACE(ls::test::seed_trace());
+  constexpr std::size_t W = ls::detail::block_lanes;
+  ls::LightField<ls::Rgb<ls::Half>, P> map(param);
+  const auto e = param.extents();
+  for (std::uint32_t y = 0; y < e[1]; ++y)
+    for (std::uint32_t x = 0; x < e[0]; ++x)
+      map.set({x, y}, ls::sample_traits<ls::Rgb<ls::Half>>::encode(
+                          glm::vec3(rng.uniformf(0.0f, 4.0f), rng.uniformf(0.0f, 1.0f), static_cast<float>(x % 7))));
+  const ls::EnvMipChain<ls::Rgb<ls::Half>, P> chain(map, {}, ls::Serial{});
+  ASSERT_GT(chain.levels(), 3u);
+  std::vector<glm::vec3> dirs = ls::test::hard_directions(rng, 4000);
+  while (dirs.size() % W != 0) dirs.push_back({0.3f, -0.2f, 0.9f});
+  const float inf = std::numeric_limits<float>::infinity();
+  for (std::size_t i = 0; i < dirs.size(); i += W) {
+    float x[W], y[W], z[W], om[W];
+    for (std::size_t k = 0; k < W; ++k) {
+      x[k] = dirs[i + k].x, y[k] = dirs[i + k].y, z[k] = dirs[i + k].z;
+      om[k] = rng.coin(0.05) ? (rng.coin(0.5) ? 0.0f : inf) : std::ldexp(1.0f, rng.integer(-30, 4));
+    }
+    const unsigned lanes = rng.coin(0.2) ? static_cast<unsigned>(rng.integer(0, (1 << W) - 1)) : (1u << W) - 1u;
+    const float bias = rng.coin(0.5) ? 0.5f : -1.0f;
+    glm::vec3 v[W];
+    ls::QueryStatus st[W];
+    for (std::size_t k = 0; k < W; ++k) v[k] = glm::vec3(-7.0f), st[k] = ls::QueryStatus::outside;
+    chain.lookup_solid_angle_block(x, y, z, om, bias, lanes, v, st);
+    for (std::size_t k = 0; k < W; ++k) {
+      if (((lanes >> k) & 1u) == 0) {
+        ASSERT_TRUE(v[k] == glm::vec3(-7.0f) && st[k] == ls::QueryStatus::outside) << "lane " << k << " written";
+        continue;
+      }
+      const ls::Lookup<glm::vec3> one = chain.lookup_solid_angle(dirs[i + k], om[k], bias);
+      ASSERT_EQ(one.status, st[k]) << name << ", direction " << x[k] << ", " << y[k] << ", " << z[k];
+      ASSERT_TRUE(ls::test::same_bits(one.value, v[k]))
+          << name << ", direction " << x[k] << ", " << y[k] << ", " << z[k] << ", solid angle " << om[k];
+    }
+  }
+}
+
+TEST(BlockPaths, MipChainBlockLookupIsLookupSolidAngleBitForBit) {
+  expect_mip_block_lookup_matches(ls::LatLong(64, 32), "lat_long");
+  expect_mip_block_lookup_matches(ls::DualParaboloid(64, 32), "dual_paraboloid");
 }

@@ -57,6 +57,7 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <concepts>
 #include <cstddef>
@@ -78,6 +79,7 @@
 #include "../concepts/sample.hpp"
 #include "../core/error.hpp"
 #include "../core/parallel.hpp"
+#include "../detail/env_map.hpp"
 #include "../field/light_field.hpp"
 #include "../param/cube_map.hpp"
 #include "../param/dual_paraboloid.hpp"
@@ -255,6 +257,26 @@ class EnvMipChain {
     r.status = e.status;
     if (has_coordinates(e.status)) r.value = at_coord(e.coord, lod_at(e.coord, solid_angle * std::exp2(2.0f * lod_bias)));
     return r;
+  }
+
+  /// lookup_solid_angle of detail::block_lanes directions at once, in structure-of-arrays form:
+  /// out[i] and status[i] are lookup_solid_angle((x, y, z)[i], solid_angle[i], lod_bias)'s value
+  /// and status, bit for bit (the directions encoded in lanes where the map has them), for the
+  /// lanes i whose bit is set in `lanes`; the others are left as they are.
+  /// @pre the five arrays hold detail::block_lanes elements
+  void lookup_solid_angle_block(const float* x, const float* y, const float* z, const float* solid_angle,
+                                float lod_bias, unsigned lanes, glm::vec3* out, QueryStatus* status) const noexcept {
+    constexpr std::size_t W = detail::block_lanes;
+    float u[W], v[W];
+    QueryStatus st[W];
+    detail::encode_block(param(), x, y, z, u, v, st);
+    const float scale = std::exp2(2.0f * lod_bias);
+    for (; lanes != 0; lanes &= lanes - 1) {
+      const unsigned i = static_cast<unsigned>(std::countr_zero(lanes));
+      status[i] = st[i];
+      const glm::vec2 c(u[i], v[i]);
+      out[i] = has_coordinates(st[i]) ? at_coord(c, lod_at(c, solid_angle[i] * scale)) : glm::vec3(0.0f);
+    }
   }
 
   /// Trilinear value at normalized coordinates c (coordinates do not depend on the resolution,

@@ -23,7 +23,10 @@
 /// 4^PrefilterOptions::lod_bias (default 0.5; Colbert and Krivanek use 1): a wide lobe reads
 /// coarse levels, so few samples give a smooth result, and a lobe narrower than a texel
 /// integrates the texel's area instead. Roughness 0 (Phong exponent +infinity) is the map itself:
-/// resample with PrefilterOptions::resample.
+/// resample with PrefilterOptions::resample. A texel's samples run detail::block_lanes at a time
+/// (the GGX lobe, the texel's directions, the source's encode in lanes, each lane the same bits
+/// as its scalar twin), summed in the samples' order: the result does not depend on the lanes
+/// or threads a build has.
 ///
 /// Accuracy. The mean radiance is preserved to 0.5%. Against a quadrature of the convolution the
 /// error falls about as samples^-0.8: on a smooth map with bright lobes (tests/unit/
@@ -41,6 +44,7 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <concepts>
 #include <cstddef>
@@ -58,6 +62,9 @@
 #include "../backend/cpu.hpp"
 #include "../core/error.hpp"
 #include "../core/parallel.hpp"
+#include "../detail/env_map.hpp"
+#include "../detail/simd.hpp"
+#include "../detail/sincos.hpp"
 #include "../field/light_field.hpp"
 #include "env_resample.hpp"
 
@@ -84,19 +91,53 @@ namespace detail {
 /// The GGX lobe about +Z with n = v = +Z: l = reflect(-z, h), h drawn from D(h) (n . h).
 struct GgxLobe {
   float a2;  ///< alpha^2 = roughness^4
-  bool sample(float u1, float u2, glm::vec3& l, float& weight, float& pdf) const noexcept {
-    const float den = 1.0f + (a2 - 1.0f) * u1;
-    const float c2 = (1.0f - u1) / den;  // cos^2 of h's polar angle
-    const float s2 = a2 * u1 / den;      // its sin^2, without cancellation for small alpha
-    const float nol = c2 - s2;           // cos of l's polar angle: 2 cos^2 - 1
-    if (!(nol > 0.0f)) return false;
-    const float c = std::sqrt(c2), s = std::sqrt(s2);
-    const float phi = 2.0f * std::numbers::pi_v<float> * u2;
-    l = {2.0f * c * s * std::cos(phi), 2.0f * c * s * std::sin(phi), nol};
-    const float d = s2 + c2 * a2;  // c2 (a2 - 1) + 1
-    pdf = a2 / (4.0f * std::numbers::pi_v<float> * d * d);  // D(h) / 4
+  /// The sample at (u1, u2) for a float or for lanes of floats (detail::f32xN), the same
+  /// operations either way (multiply-adds through madd, sines by sincos_poly), so that
+  /// sample_block's lanes give sample's bits: the direction l, its weight (n . l) and pdf(l) =
+  /// D(h) / 4; the result is where l lies above the horizon (elsewhere the outputs are unspecified).
+  template <class V>
+  auto sample_v(V u1, V u2, V& lx, V& ly, V& lz, V& weight, V& pdf) const noexcept {
+    const V one = V{} + 1.0f;
+    const V t = one - u1;
+    // 1 + (a2 - 1) u1, without the rounding of a2 - 1 (which breaks c2 + s2 = 1 where a2 is
+    // tiny and u1 near 1)
+    const V den = madd(V{} + a2, u1, t);
+    const V c2 = t / den;           // cos^2 of h's polar angle
+    const V s2 = a2 * u1 / den;     // its sin^2, without cancellation for small alpha
+    const V nol = c2 - s2;          // cos of l's polar angle: 2 cos^2 - 1
+    const V cs = 2.0f * sqrt_of(c2) * sqrt_of(s2);
+    V sp, cp;
+    sincos_poly(u2 * (2.0f * std::numbers::pi_v<float>), sp, cp);
+    lx = cs * cp;
+    ly = cs * sp;
+    lz = nol;
+    const V d = madd(c2, V{} + a2, s2);  // c2 (a2 - 1) + 1
+    pdf = a2 / ((4.0f * std::numbers::pi_v<float>) * d * d);
     weight = nol;
-    return true;
+    return nol > 0.0f;
+  }
+  bool sample(float u1, float u2, glm::vec3& l, float& weight, float& pdf) const noexcept {
+    return sample_v(u1, u2, l.x, l.y, l.z, weight, pdf);
+  }
+  /// sample of block_lanes points (u1, u2)[i] at once, lane for lane the same bits; returns the
+  /// bit mask of the lanes where sample returns true.
+  unsigned sample_block(const float* u1, const float* u2, float* lx, float* ly, float* lz, float* weight,
+                        float* pdf) const noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    f32xN x, y, z, w, p;
+    const i32xN ok = sample_v(load(u1), load(u2), x, y, z, w, p);
+    store(lx, x);
+    store(ly, y);
+    store(lz, z);
+    store(weight, w);
+    store(pdf, p);
+    return mask_bits(ok);
+#else
+    unsigned ok = 0;
+    for (std::size_t i = 0; i < block_lanes; ++i)
+      ok |= (sample_v(u1[i], u2[i], lx[i], ly[i], lz[i], weight[i], pdf[i]) ? 1u : 0u) << i;
+    return ok;
+#endif
   }
 };
 
@@ -113,16 +154,55 @@ struct PhongLobe {
     weight = 1.0f;
     return c > 0.0f;
   }
+  /// sample of block_lanes points at once, one lane at a time (std::pow has no lanes here).
+  unsigned sample_block(const float* u1, const float* u2, float* lx, float* ly, float* lz, float* weight,
+                        float* pdf) const noexcept {
+    unsigned ok = 0;
+    for (std::size_t i = 0; i < block_lanes; ++i) {
+      glm::vec3 l;
+      ok |= (sample(u1[i], u2[i], l, weight[i], pdf[i]) ? 1u : 0u) << i;
+      lx[i] = l.x;
+      ly[i] = l.y;
+      lz[i] = l.z;
+    }
+    return ok;
+  }
 };
 
-/// local (about +Z) to world about the unit vector n (Duff et al., JCGT 2017).
+/// local (about +Z) to world about the unit vector n (Duff et al., JCGT 2017), for a float or
+/// for lanes of floats, the same operations either way (multiply-adds through madd).
+template <class V>
+inline void to_world_v(V nx, V ny, V nz, V lx, V ly, V lz, V& wx, V& wy, V& wz) noexcept {
+  const V one = V{} + 1.0f;
+  const V sign = with_sign(one, nz);
+  const V a = (V{} - 1.0f) / (sign + nz);
+  const V b = nx * ny * a;
+  const V tx = madd(sign * nx, nx * a, one), ty = sign * b, tz = V{} - sign * nx;
+  const V uy = madd(ny, ny * a, sign);
+  wx = madd(lz, nx, madd(ly, b, lx * tx));
+  wy = madd(lz, ny, madd(ly, uy, lx * ty));
+  wz = madd(lz, nz, madd(ly, V{} - ny, lx * tz));
+}
 inline glm::vec3 to_world(const glm::vec3& n, const glm::vec3& local) noexcept {
-  const float sign = std::copysign(1.0f, n.z);
-  const float a = -1.0f / (sign + n.z);
-  const float b = n.x * n.y * a;
-  const glm::vec3 t{1.0f + sign * n.x * n.x * a, sign * b, -sign * n.x};
-  const glm::vec3 u{b, sign + n.y * n.y * a, -n.y};
-  return local.x * t + local.y * u + local.z * n;
+  glm::vec3 w;
+  to_world_v(n.x, n.y, n.z, local.x, local.y, local.z, w.x, w.y, w.z);
+  return w;
+}
+
+#if defined(LIGHTSLAB_VECTOR_EXT)
+/// rotate01, lane-wise (the same bits).
+inline f32xN rotate01(f32xN x, f32xN s) noexcept {
+  f32xN r = x + s;
+  r = r >= 1.0f ? r - 1.0f : r;
+  return r < 1.0f ? r : splat(0x1.fffffep-1f);
+}
+#endif
+
+/// An environment map's decode of block_lanes coordinates (decode_block where it has one).
+template <class P>
+inline void decode_any_block(const P& p, const float* u, const float* v, float* x, float* y, float* z) noexcept {
+  if constexpr (requires { p.decode_block(u, v, x, y, z); }) p.decode_block(u, v, x, y, z);
+  else decode_lanes(p, u, v, x, y, z);
 }
 
 inline void check(const PrefilterOptions& opt, const char* who) {
@@ -144,11 +224,18 @@ LightField<Out, PDst, Cpu<>> prefilter_lobe(const EnvMipChain<S, PSrc>& src, con
   const float fw = static_cast<float>(e[0]), fh = static_cast<float>(e[1]);
   const float inv_n = 1.0f / static_cast<float>(n);
   const float texel_share = 1.0f / (fw * fh * static_cast<float>(n));  // times jacobian: texel solid angle / N
-  // the unrotated 4D point set: lobe (Hammersley), position in the texel (Halton 3, 5)
-  std::vector<glm::vec4> base(n);
-  for (unsigned k = 0; k < n; ++k)
-    base[k] = {(static_cast<float>(k) + 0.5f) * inv_n, radical_inverse(k, 2), radical_inverse(k, 3),
-               radical_inverse(k, 5)};
+  // the unrotated 4D point set, structure of arrays padded to whole blocks: lobe (Hammersley),
+  // position in the texel (Halton 3, 5)
+  constexpr std::size_t W = block_lanes;
+  const std::size_t padded = (n + W - 1) / W * W;
+  std::vector<float> base[4];
+  for (auto& b : base) b.assign(padded, 0.0f);
+  for (unsigned k = 0; k < n; ++k) {
+    base[0][k] = (static_cast<float>(k) + 0.5f) * inv_n;
+    base[1][k] = radical_inverse(k, 2);
+    base[2][k] = radical_inverse(k, 3);
+    base[3][k] = radical_inverse(k, 5);
+  }
   const std::uint64_t seed = hash64(opt.seed ^ salt);
   parallel_for(exec, e[1], std::max<std::size_t>(1, 4096 / (std::size_t{e[0]} * n)), [&](std::size_t y0, std::size_t y1) {
     for (std::size_t y = y0; y < y1; ++y)
@@ -156,35 +243,83 @@ LightField<Out, PDst, Cpu<>> prefilter_lobe(const EnvMipChain<S, PSrc>& src, con
         const std::uint64_t h = hash64(seed, x, y);
         const float s[4] = {unit_float(h), unit_float(hash64(h ^ 1u)), unit_float(hash64(h ^ 2u)),
                             unit_float(hash64(h ^ 3u))};
-        const glm::vec2 centre = dst.from_grid({static_cast<float>(x), static_cast<float>(y)});
-        // at_centre: every sample at the texel's centre direction, weight 1 (texels off a disk)
-        auto integrate = [&](bool at_centre, double& wsum) {
+        // every sample at the texel's centre direction, weight 1 (texels off a disk)
+        auto integrate_at_centre = [&](double& wsum) {
+          const glm::vec2 c = dst.from_grid({static_cast<float>(x), static_cast<float>(y)});
+          const glm::vec3 r = dst.decode(c);
           glm::dvec3 acc(0.0);
           wsum = 0.0;
           for (unsigned k = 0; k < n; ++k) {
-            glm::vec2 c = centre;
-            float jac = 1.0f;
-            if (!at_centre) {
-              c = {(static_cast<float>(x) + rotate01(base[k].z, s[2])) / fw,
-                   (static_cast<float>(y) + rotate01(base[k].w, s[3])) / fh};
-              jac = static_cast<float>(dst.jacobian(c));
-              if (!(jac > 0.0f)) continue;
-            }
             glm::vec3 local;
             float w, pdf;
-            if (!lobe.sample(rotate01(base[k].x, s[0]), rotate01(base[k].y, s[1]), local, w, pdf)) continue;
-            const glm::vec3 l = to_world(dst.decode(c), local);
-            const float om = std::max(inv_n / pdf, (at_centre ? 4.0f * std::numbers::pi_v<float> : jac) * texel_share);
-            const glm::vec3 v = src.lookup_solid_angle(l, om, opt.lod_bias).value;
-            const double wt = static_cast<double>(jac) * w;
-            acc += wt * glm::dvec3(v);
-            wsum += wt;
+            if (!lobe.sample(rotate01(base[0][k], s[0]), rotate01(base[1][k], s[1]), local, w, pdf)) continue;
+            const float om = std::max(inv_n / pdf, 4.0f * std::numbers::pi_v<float> * texel_share);
+            const glm::vec3 v = src.lookup_solid_angle(to_world(r, local), om, opt.lod_bias).value;
+            acc += static_cast<double>(w) * glm::dvec3(v);
+            wsum += w;
+          }
+          return acc;
+        };
+        // sample k at a point c of the texel, weight jacobian(c) (n . l); block_lanes samples at
+        // a time, summed in k's order
+        auto integrate = [&](double& wsum) {
+          glm::dvec3 acc(0.0);
+          wsum = 0.0;
+          alignas(64) float b[4][W], r[3][W], l[3][W], w[W], pdf[W], jac[W], om[W];
+          glm::vec3 v[W];
+          QueryStatus st[W];
+          for (std::size_t k0 = 0; k0 < n; k0 += W) {
+            const std::size_t m = std::min<std::size_t>(W, n - k0);
+#if defined(LIGHTSLAB_VECTOR_EXT)
+            store(b[0], rotate01(load(base[0].data() + k0), splat(s[0])));
+            store(b[1], rotate01(load(base[1].data() + k0), splat(s[1])));
+            store(b[2], (rotate01(load(base[2].data() + k0), splat(s[2])) + static_cast<float>(x)) / fw);
+            store(b[3], (rotate01(load(base[3].data() + k0), splat(s[3])) + static_cast<float>(y)) / fh);
+#else
+            for (std::size_t i = 0; i < W; ++i) {
+              b[0][i] = rotate01(base[0][k0 + i], s[0]);
+              b[1][i] = rotate01(base[1][k0 + i], s[1]);
+              b[2][i] = (static_cast<float>(x) + rotate01(base[2][k0 + i], s[2])) / fw;
+              b[3][i] = (static_cast<float>(y) + rotate01(base[3][k0 + i], s[3])) / fh;
+            }
+#endif
+            unsigned lanes = lobe.sample_block(b[0], b[1], l[0], l[1], l[2], w, pdf);
+            lanes &= m == W ? ~0u : (1u << m) - 1u;
+            for (std::size_t i = 0; i < W; ++i) {
+              jac[i] = static_cast<float>(dst.jacobian({b[2][i], b[3][i]}));
+              if (!(jac[i] > 0.0f)) lanes &= ~(1u << i);
+            }
+            if (lanes == 0) continue;
+            decode_any_block(dst, b[2], b[3], r[0], r[1], r[2]);
+#if defined(LIGHTSLAB_VECTOR_EXT)
+            {
+              f32xN wx, wy, wz;
+              to_world_v(load(r[0]), load(r[1]), load(r[2]), load(l[0]), load(l[1]), load(l[2]), wx, wy, wz);
+              store(l[0], wx);
+              store(l[1], wy);
+              store(l[2], wz);
+              const f32xN o1 = splat(inv_n) / load(pdf), o2 = load(jac) * texel_share;
+              store(om, o1 < o2 ? o2 : o1);  // std::max(o1, o2)
+            }
+#else
+            for (std::size_t i = 0; i < W; ++i) {
+              to_world_v(r[0][i], r[1][i], r[2][i], l[0][i], l[1][i], l[2][i], l[0][i], l[1][i], l[2][i]);
+              om[i] = std::max(inv_n / pdf[i], jac[i] * texel_share);
+            }
+#endif
+            src.lookup_solid_angle_block(l[0], l[1], l[2], om, opt.lod_bias, lanes, v, st);
+            for (; lanes != 0; lanes &= lanes - 1) {
+              const unsigned i = static_cast<unsigned>(std::countr_zero(lanes));
+              const double wt = static_cast<double>(jac[i]) * w[i];
+              acc += wt * glm::dvec3(v[i]);
+              wsum += wt;
+            }
           }
           return acc;
         };
         double wsum;
-        glm::dvec3 acc = integrate(false, wsum);
-        if (!(wsum > 0.0)) acc = integrate(true, wsum);
+        glm::dvec3 acc = integrate(wsum);
+        if (!(wsum > 0.0)) acc = integrate_at_centre(wsum);
         const glm::vec3 v = wsum > 0.0 ? glm::vec3(acc / wsum) : glm::vec3(0.0f);
         out.set({x, static_cast<std::uint32_t>(y)}, OT::encode(v));
       }
