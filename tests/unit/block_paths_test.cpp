@@ -7,9 +7,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 
+#include <lightslab/detail/log2.hpp>
 #include <lightslab/detail/sincos.hpp>
 
 #include <lightslab/param/cube_map.hpp>
@@ -68,6 +70,78 @@ TEST(BlockPaths, SincosPolyIsAccurateAndTheSameInLanes) {
   EXPECT_TRUE(ls::test::same_bits(s0, 0.0f) && c0 == 1.0f);
   ls::detail::sincos_poly(-0.0f, s0, c0);  // (the sign of -0 is not kept: the lat-long decode never has it)
   EXPECT_TRUE(s0 == 0.0f && c0 == 1.0f);
+}
+
+// log2_poly (the mip chains' level selection) against log2 in double over every binade of the
+// positive floats, denormals and +infinity included; exact at powers of two; lane-wise and for a
+// float the same bits.
+TEST(BlockPaths, Log2PolyIsAccurateAndTheSameInLanes) {
+  ls::test::Rng rng("BlockPaths.log2");
+  SCOPED_TRACE(ls::test::seed_trace());
+  constexpr std::size_t W = ls::detail::block_lanes;
+  double worst = 0.0;
+  float xs[W];
+  for (int i = 0; i < 2000000 / static_cast<int>(W); ++i) {
+    for (std::size_t k = 0; k < W; ++k) {
+      xs[k] = std::ldexp(rng.uniformf(1.0f, 2.0f), rng.integer(-149, 127));
+      if (rng.coin(0.02)) xs[k] = std::ldexp(1.0f, rng.integer(-149, 127));
+      if (rng.coin(0.01)) xs[k] = std::nextafter(std::ldexp(1.0f, rng.integer(-126, 127)), 0.0f);
+      if (!(xs[k] > 0.0f) || !std::isfinite(xs[k])) xs[k] = 1.0f;
+    }
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    const ls::detail::f32xN lanes = ls::detail::log2_poly(ls::detail::load(xs));
+#endif
+    for (std::size_t k = 0; k < W; ++k) {
+      const float one = ls::detail::log2_poly(xs[k]);
+#if defined(LIGHTSLAB_VECTOR_EXT)
+      ASSERT_TRUE(ls::test::same_bits(one, lanes[k])) << "lane " << k << ": x = " << xs[k];
+#endif
+      const double exact = std::log2(static_cast<double>(xs[k]));
+      // absolute below 1, relative above (a float result near 127 is 7.6e-6 apart)
+      const double err = std::abs(one - exact) / std::max(1.0, std::abs(exact));
+      worst = std::max(worst, err);
+      ASSERT_LE(err, 3e-7) << "log2(" << xs[k] << ") = " << one;
+      if (xs[k] == std::ldexp(1.0f, static_cast<int>(exact))) {
+        ASSERT_EQ(one, static_cast<float>(exact)) << xs[k];
+      }
+    }
+  }
+  EXPECT_TRUE(ls::test::within_bound("log2_poly (the mip level selection), 2e6 arguments of magnitudes 2^-149 to "
+                                      "2^127: max error against double (absolute below 1, relative above)",
+                                      worst, 3e-7));
+  EXPECT_EQ(ls::detail::log2_poly(std::numeric_limits<float>::infinity()), 128.0f);
+}
+
+// The lat-long jacobian in lanes (the prefilter's texel weights, the mip level's local density)
+// against the scalar one, over [0, 1] with its poles, its equator and out-of-range and NaN rows;
+// and against 2 pi^2 sin(pi v) in double.
+TEST(BlockPaths, LatLongJacobianLanesAreTheJacobianBitForBit) {
+  ls::test::Rng rng("BlockPaths.jacobian");
+  SCOPED_TRACE(ls::test::seed_trace());
+  constexpr std::size_t W = ls::detail::block_lanes;
+  const ls::LatLong p(64, 32);
+  double worst = 0.0;
+  for (int i = 0; i < 20000; ++i) {
+    float u[W], v[W], j[W];
+    for (std::size_t k = 0; k < W; ++k) {
+      u[k] = rng.uniformf(0.0f, 1.0f);
+      v[k] = rng.coin(0.9) ? rng.uniformf(0.0f, 1.0f)
+                           : std::array<float, 7>{0.0f, 1.0f, 0.5f, -0.25f, 1.5f, std::nanf(""), 1e-30f}[rng.integer(0, 6)];
+    }
+    ls::detail::jacobian_block(p, u, v, j);
+    for (std::size_t k = 0; k < W; ++k) {
+      const float one = p.jacobian({u[k], v[k]});
+      ASSERT_TRUE(ls::test::same_bits(one, j[k])) << "v = " << v[k];
+      ASSERT_GE(one, 0.0f);
+      if (!(v[k] >= 0.0f && v[k] <= 1.0f)) continue;
+      const double pi = std::numbers::pi;
+      const double exact = 2.0 * pi * pi * std::sin(pi * std::min<double>(v[k], 1.0 - v[k]));
+      worst = std::max(worst, std::abs(one - exact) / (2.0 * pi * pi));
+    }
+  }
+  EXPECT_TRUE(ls::test::within_bound("lat-long jacobian: max error against 2 pi^2 sin(pi v) in double, relative to "
+                                      "its maximum 2 pi^2",
+                                      worst, 3e-7));
 }
 
 #if defined(LIGHTSLAB_VECTOR_EXT)
@@ -225,4 +299,5 @@ static void expect_mip_block_lookup_matches(const P& param, const char* name) {
 TEST(BlockPaths, MipChainBlockLookupIsLookupSolidAngleBitForBit) {
   expect_mip_block_lookup_matches(ls::LatLong(64, 32), "lat_long");
   expect_mip_block_lookup_matches(ls::DualParaboloid(64, 32), "dual_paraboloid");
+  expect_mip_block_lookup_matches(ls::CubeMap(6 * 16, 16), "cube_map");
 }

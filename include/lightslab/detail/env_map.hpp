@@ -174,6 +174,21 @@ inline void encode_block(const P& p, const float* x, const float* y, const float
   }
 }
 
+/// The jacobian of block_lanes coordinates (u, v)[i]: j[i] = p.jacobian((u[i], v[i])), bit for
+/// bit; in vector lanes where p has them (jacobian_lanes).
+template <class P>
+inline void jacobian_block(const P& p, const float* u, const float* v, float* j) noexcept {
+#if defined(LIGHTSLAB_VECTOR_EXT)
+  if constexpr (requires(f32xN x) {
+                  { p.jacobian_lanes(x, x) } -> std::same_as<f32xN>;
+                }) {
+    store(j, p.jacobian_lanes(load(u), load(v)));
+    return;
+  }
+#endif
+  for (std::size_t i = 0; i < block_lanes; ++i) j[i] = static_cast<float>(p.jacobian(glm::vec2(u[i], v[i])));
+}
+
 /// Texel-centred grid position of normalized coordinates c on a w x h grid, and its inverse.
 inline glm::vec2 texel_to_grid(const glm::vec2& c, std::uint32_t w, std::uint32_t h) noexcept {
   // fused where the target has FMA, as the lat-long block encoder's lanes (detail/simd.hpp)

@@ -215,9 +215,21 @@ class LatLong {
   float jacobian(const glm::vec2& c) const noexcept {
     // sin(pi v) = sin(pi (1 - v)): the argument kept in [0, pi / 2], where the float pi (above
     // the true one) cannot make sin negative at v = 1.
+    // Its sine by detail::sincos_poly, so that jacobian_lanes gives the same bits.
     const float v = detail::clamp01(c.y);
-    return 2.0f * pi * pi * std::sin(pi * std::fmin(v, 1.0f - v));
+    float s, co;
+    detail::sincos_poly(pi * std::fmin(v, 1.0f - v), s, co);
+    return 2.0f * pi * pi * s;
   }
+#if defined(LIGHTSLAB_VECTOR_EXT)
+  /// jacobian of detail::block_lanes coordinates at once, lane for lane the same bits.
+  detail::f32xN jacobian_lanes(detail::f32xN, detail::f32xN cv) const noexcept {
+    const detail::f32xN v = detail::clamp0(cv, detail::splat(1.0f)), w = 1.0f - v;
+    detail::f32xN s, co;
+    detail::sincos_poly(pi * (v < w ? v : w), s, co);
+    return (2.0f * pi * pi) * s;
+  }
+#endif
 
   /// The in-grid texel that neighbours `texel` across a seam. @pre texel is at most one texel
   /// outside the grid in x and in y (further out, y is clamped into the grid after the pole

@@ -80,6 +80,7 @@
 #include "../core/error.hpp"
 #include "../core/parallel.hpp"
 #include "../detail/env_map.hpp"
+#include "../detail/log2.hpp"
 #include "../field/light_field.hpp"
 #include "../param/cube_map.hpp"
 #include "../param/dual_paraboloid.hpp"
@@ -270,13 +271,53 @@ class EnvMipChain {
     float u[W], v[W];
     QueryStatus st[W];
     detail::encode_block(param(), x, y, z, u, v, st);
+    float om[W], lod[W];
     const float scale = std::exp2(2.0f * lod_bias);
+    for (std::size_t i = 0; i < W; ++i) om[i] = solid_angle[i] * scale;
+    lod_block(u, v, om, lod);
     for (; lanes != 0; lanes &= lanes - 1) {
       const unsigned i = static_cast<unsigned>(std::countr_zero(lanes));
       status[i] = st[i];
-      const glm::vec2 c(u[i], v[i]);
-      out[i] = has_coordinates(st[i]) ? at_coord(c, lod_at(c, solid_angle[i] * scale)) : glm::vec3(0.0f);
+      out[i] = has_coordinates(st[i]) ? at_coord(glm::vec2(u[i], v[i]), lod[i]) : glm::vec3(0.0f);
     }
+  }
+
+  /// lod_at of detail::block_lanes coordinates (u, v)[i] and solid angles at once: lod[i] =
+  /// lod_at((u[i], v[i]), solid_angle[i]), bit for bit (in vector lanes where the build has them).
+  void lod_block(const float* u, const float* v, const float* solid_angle, float* lod) const noexcept {
+    constexpr std::size_t W = detail::block_lanes;
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    using detail::f32xN;
+    using detail::i32xN;
+    const f32xN sa = detail::load(solid_angle);
+    const i32xN some = sa > 0.0f;
+    if (levels_.size() < 2 || detail::mask_bits(some) == 0) {
+      detail::store(lod, f32xN{});
+      return;
+    }
+    const f32xN one = detail::splat(1.0f);
+    const f32xN target = detail::log2_poly(some ? sa : one);
+    float jac[W];
+    detail::jacobian_block(param(), u, v, jac);
+    const f32xN j = detail::load(jac);
+    const f32xN lj = j > 0.0f ? detail::log2_poly(j > 0.0f ? j : one) : detail::splat(-std::numeric_limits<float>::infinity());
+    const f32xN cu = detail::load(u), cv = detail::load(v);
+    f32xN prev = log2_texel_omega_lanes(0, cu, cv, lj);
+    f32xN out{};  // lanes without a solid angle, and those at level 0
+    i32xN active = some & !(target <= prev);
+    for (std::size_t l = 1; l < levels_.size() && detail::mask_bits(active) != 0; ++l) {
+      const f32xN cur = log2_texel_omega_lanes(l, cu, cv, lj);
+      const i32xN hit = active & (cur >= target);
+      const f32xN between = static_cast<float>(l - 1) + (target - prev) / (cur - prev);
+      out = hit ? (cur > prev ? between : detail::splat(static_cast<float>(l))) : out;
+      active &= !hit;
+      prev = prev < cur ? cur : prev;  // std::max(prev, cur)
+    }
+    out = active ? detail::splat(static_cast<float>(levels_.size() - 1)) : out;
+    detail::store(lod, out);
+#else
+    for (std::size_t i = 0; i < W; ++i) lod[i] = lod_at(glm::vec2(u[i], v[i]), solid_angle[i]);
+#endif
   }
 
   /// Trilinear value at normalized coordinates c (coordinates do not depend on the resolution,
@@ -296,9 +337,9 @@ class EnvMipChain {
   /// lod for normalized coordinates c (see lod()).
   float lod_at(const glm::vec2& c, float solid_angle) const noexcept {
     if (!(solid_angle > 0.0f) || levels_.size() < 2) return 0.0f;
-    const float target = std::log2(solid_angle);
+    const float target = detail::log2_poly(solid_angle);
     const float j = param().jacobian(c);
-    const float lj = j > 0.0f ? std::log2(j) : -std::numeric_limits<float>::infinity();
+    const float lj = j > 0.0f ? detail::log2_poly(j) : -std::numeric_limits<float>::infinity();
     float prev = log2_texel_omega(0, c, lj);
     if (target <= prev) return 0.0f;
     for (std::size_t l = 1; l < levels_.size(); ++l) {
@@ -326,6 +367,29 @@ class EnvMipChain {
     const float om = std::max(tab, log2_jacobian - log2_count_[l]);
     return om > -200.0f ? om : -200.0f;  // no solid angle at all (-inf): below any footprint
   }
+
+#if defined(LIGHTSLAB_VECTOR_EXT)
+  /// log2_texel_omega of detail::block_lanes coordinates at once, lane for lane the same bits.
+  detail::f32xN log2_texel_omega_lanes(std::size_t l, detail::f32xN u, detail::f32xN v,
+                                       detail::f32xN log2_jacobian) const noexcept {
+    using detail::f32xN;
+    using detail::i32xN;
+    const auto e = levels_[l].extents();
+    auto index = [](f32xN x, std::uint32_t n) {
+      // floor of a non-negative product is its truncation; x is in [0, 1], NaN -> 0
+      const i32xN g = detail::to_int((x > 0.0f ? x : f32xN{}) * static_cast<float>(n));
+      return detail::min(g, i32xN{} + static_cast<std::int32_t>(n - 1));
+    };
+    const i32xN iy = index(v, e[1]), ix = index(u, e[0]);
+    const float* table = omega_[l].data();
+    f32xN tab;
+    for (std::size_t i = 0; i < detail::block_lanes; ++i)
+      tab[i] = table[static_cast<std::size_t>(iy[i]) * e[0] + static_cast<std::size_t>(ix[i])];
+    const f32xN d = log2_jacobian - log2_count_[l];
+    const f32xN om = tab < d ? d : tab;  // std::max(tab, d)
+    return om > -200.0f ? om : detail::splat(-200.0f);
+  }
+#endif
 
   /// Level 0's texel solid angles: q x q Gauss-Legendre points of the jacobian per texel, exact
   /// for a jacobian polynomial of degree 2q - 1 in each coordinate; a texel where some points

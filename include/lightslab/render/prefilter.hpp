@@ -285,10 +285,9 @@ LightField<Out, PDst, Cpu<>> prefilter_lobe(const EnvMipChain<S, PSrc>& src, con
 #endif
             unsigned lanes = lobe.sample_block(b[0], b[1], l[0], l[1], l[2], w, pdf);
             lanes &= m == W ? ~0u : (1u << m) - 1u;
-            for (std::size_t i = 0; i < W; ++i) {
-              jac[i] = static_cast<float>(dst.jacobian({b[2][i], b[3][i]}));
+            jacobian_block(dst, b[2], b[3], jac);
+            for (std::size_t i = 0; i < W; ++i)
               if (!(jac[i] > 0.0f)) lanes &= ~(1u << i);
-            }
             if (lanes == 0) continue;
             decode_any_block(dst, b[2], b[3], r[0], r[1], r[2]);
 #if defined(LIGHTSLAB_VECTOR_EXT)
