@@ -24,7 +24,8 @@
 /// of the weights. A slab's lines that miss the free volume (which lookups along rays never
 /// read: they go to the map) keep their samples. The fallback map is prefiltered with the map's
 /// own prefilter_ggx in its own parameterization. Cost: samples x (slab samples) lookups along
-/// rays: a 6 x 16^2 x 24^2 field at 32 samples took about 1 s on 2 threads here.
+/// rays, and the map's prefilter: a 6 x 16^2 x 24^2 field with a 1024 x 512 lat-long map at 32
+/// samples took about 1 s on 2 threads here, half of it the map's.
 #pragma once
 
 #include <cmath>
