@@ -29,7 +29,7 @@ inline V log2_poly(V x) noexcept {
   I b;
   std::memcpy(&b, &xs, sizeof b);
   const I e = (b - 0x3f3504f3) >> 23;  // floor(log2(x / sqrt(1/2))): the arithmetic shift floors
-  const I mb = b - (e << 23);           // m = x 2^-e, in [sqrt(1/2), sqrt(2))
+  const I mb = b - e * 8388608;         // m = x 2^-e, in [sqrt(1/2), sqrt(2)) (e 2^23: no shift of a negative)
   V m;
   std::memcpy(&m, &mb, sizeof m);
   const V s = (m - 1.0f) / (m + 1.0f);

@@ -376,8 +376,9 @@ class EnvMipChain {
     using detail::i32xN;
     const auto e = levels_[l].extents();
     auto index = [](f32xN x, std::uint32_t n) {
-      // floor of a non-negative product is its truncation; x is in [0, 1], NaN -> 0
-      const i32xN g = detail::to_int((x > 0.0f ? x : f32xN{}) * static_cast<float>(n));
+      // floor of a non-negative product is its truncation; x clamped to [0, 1] (NaN -> 0) so
+      // that it stays in int range: beyond 1 the scalar index is n - 1 too
+      const i32xN g = detail::to_int(detail::clamp0(x, detail::splat(1.0f)) * static_cast<float>(n));
       return detail::min(g, i32xN{} + static_cast<std::int32_t>(n - 1));
     };
     const i32xN iy = index(v, e[1]), ix = index(u, e[0]);
