@@ -110,6 +110,14 @@ inline void decode_lanes(const P& p, const float* u, const float* v, float* x, f
   }
 }
 
+/// An environment map's decode of block_lanes coordinates (its decode_block where it has
+/// one), bit for bit.
+template <class P>
+inline void decode_any_block(const P& p, const float* u, const float* v, float* x, float* y, float* z) noexcept {
+  if constexpr (requires { p.decode_block(u, v, x, y, z); }) p.decode_block(u, v, x, y, z);
+  else decode_lanes(p, u, v, x, y, z);
+}
+
 /// What an environment map's encode_grid_block gives, one lane at a time (its form without
 /// vector extensions): g[k][i] = p.to_grid(p.encode(q[i]).coord)[k], status[i] its status.
 template <class P>

@@ -579,23 +579,46 @@ LightField<detail::resample_out_t<SOut, S>, PDst, Cpu<>> resample(const EnvMipCh
         glm::vec3 acc;
         double wsum = 0.0;
         glm::dvec3 dacc(0.0);
-        for (unsigned j = 0; j < n; ++j)
-          for (unsigned i = 0; i < n; ++i) {
+        // the n x n sub-samples (row j, column i: k = j n + i) block_lanes at a time, summed in
+        // k's order
+        constexpr std::size_t W = detail::block_lanes;
+        alignas(64) float cu[W], cv[W], jac[W], dx[W], dy[W], dz[W], om[W];
+        glm::vec3 v[W];
+        QueryStatus st[W];
+        for (unsigned k0 = 0; k0 < n * n; k0 += static_cast<unsigned>(W)) {
+          unsigned lanes = 0;
+          for (unsigned l = 0; l < W; ++l) {
+            const unsigned k = k0 + l < n * n ? k0 + l : k0, i = k % n, j = k / n;
             float jx = 0.5f, jy = 0.5f;
             if (opt.jitter) {
               const std::uint64_t h = detail::hash64(opt.seed, std::uint64_t{x} | (std::uint64_t{y} << 32), i, j);
               jx = detail::unit_float(h);
               jy = detail::unit_float(detail::hash64(h));
             }
-            const glm::vec2 c{(static_cast<float>(x) + (static_cast<float>(i) + jx) / static_cast<float>(n)) / fw,
-                              (static_cast<float>(y) + (static_cast<float>(j) + jy) / static_cast<float>(n)) / fh};
-            const float jac = static_cast<float>(dst.jacobian(c));
-            if (!(jac > 0.0f)) continue;
-            const glm::vec3 d = dst.decode(c);
-            const glm::vec3 v = (opt.mips ? src.lookup_solid_angle(d, jac * per_sample, opt.lod_bias) : src.lookup(d, 0.0f)).value;
-            dacc += static_cast<double>(jac) * glm::dvec3(v);
-            wsum += jac;
+            cu[l] = (static_cast<float>(x) + (static_cast<float>(i) + jx) / static_cast<float>(n)) / fw;
+            cv[l] = (static_cast<float>(y) + (static_cast<float>(j) + jy) / static_cast<float>(n)) / fh;
+            lanes |= (k0 + l < n * n ? 1u : 0u) << l;
           }
+          detail::jacobian_block(dst, cu, cv, jac);
+          for (unsigned l = 0; l < W; ++l)
+            if (!(jac[l] > 0.0f)) lanes &= ~(1u << l);
+          if (lanes == 0) continue;
+          detail::decode_any_block(dst, cu, cv, dx, dy, dz);
+          if (opt.mips) {
+            for (unsigned l = 0; l < W; ++l) om[l] = jac[l] * per_sample;
+            src.lookup_solid_angle_block(dx, dy, dz, om, opt.lod_bias, lanes, v, st);
+          } else {
+            for (unsigned m = lanes; m != 0; m &= m - 1) {
+              const unsigned l = static_cast<unsigned>(std::countr_zero(m));
+              v[l] = src.lookup(glm::vec3(dx[l], dy[l], dz[l]), 0.0f).value;
+            }
+          }
+          for (; lanes != 0; lanes &= lanes - 1) {
+            const unsigned l = static_cast<unsigned>(std::countr_zero(lanes));
+            dacc += static_cast<double>(jac[l]) * glm::dvec3(v[l]);
+            wsum += jac[l];
+          }
+        }
         if (wsum > 0.0) {
           acc = glm::vec3(dacc / wsum);
         } else {  // no solid angle (off a disk): the value along the centre's direction

@@ -198,13 +198,6 @@ inline f32xN rotate01(f32xN x, f32xN s) noexcept {
 }
 #endif
 
-/// An environment map's decode of block_lanes coordinates (decode_block where it has one).
-template <class P>
-inline void decode_any_block(const P& p, const float* u, const float* v, float* x, float* y, float* z) noexcept {
-  if constexpr (requires { p.decode_block(u, v, x, y, z); }) p.decode_block(u, v, x, y, z);
-  else decode_lanes(p, u, v, x, y, z);
-}
-
 inline void check(const PrefilterOptions& opt, const char* who) {
   if (opt.samples < 1 || opt.samples > 65536)
     throw Error(std::string(who) + ": PrefilterOptions::samples must be between 1 and 65536, got " +
