@@ -28,6 +28,7 @@
 /// samples took about 1 s on 2 threads here, half of it the map's.
 #pragma once
 
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -65,8 +66,14 @@ Illumination<S, EnvMap> prefilter_ggx(const Illumination<S, EnvMap>& src, float 
   const detail::GgxLobe lobe{alpha * alpha};
   const unsigned n = opt.samples;
   const float inv_n = 1.0f / static_cast<float>(n);
-  std::vector<glm::vec2> base(n);  // the unrotated lobe set (Hammersley)
-  for (unsigned k = 0; k < n; ++k) base[k] = {(static_cast<float>(k) + 0.5f) * inv_n, detail::radical_inverse(k, 2)};
+  // the unrotated lobe set (Hammersley), structure of arrays padded to whole blocks
+  constexpr std::size_t W = detail::block_lanes;
+  const std::size_t padded = (n + W - 1) / W * W;
+  std::vector<float> base_u(padded, 0.0f), base_v(padded, 0.0f);
+  for (unsigned k = 0; k < n; ++k) {
+    base_u[k] = (static_cast<float>(k) + 0.5f) * inv_n;
+    base_v[k] = detail::radical_inverse(k, 2);
+  }
   const std::optional<Sphere>& volume = src.free_volume();
   std::vector<Field> slabs;
   slabs.reserve(src.slabs().size());
@@ -105,12 +112,23 @@ Illumination<S, EnvMap> prefilter_ggx(const Illumination<S, EnvMap>& src, float 
           const std::uint64_t h = detail::hash64(seed, std::uint64_t{idx[0]} | (std::uint64_t{idx[1]} << 32),
                                                  std::uint64_t{idx[2]} | (std::uint64_t{idx[3]} << 32));
           const float s0 = detail::unit_float(h), s1 = detail::unit_float(detail::hash64(h ^ 1u));
-          for (unsigned j = 0; j < n; ++j) {
-            glm::vec3 local;
-            float w, pdf;
-            if (!lobe.sample(detail::rotate01(base[j].x, s0), detail::rotate01(base[j].y, s1), local, w, pdf)) continue;
-            rays.push_back(Ray{pivot, detail::to_world(line.direction, local)});
-            weight.push_back(w);
+          // the lobe's rays block_lanes at a time (the same bits as one at a time), in j's order
+          for (std::size_t j0 = 0; j0 < n; j0 += W) {
+            alignas(64) float a[W], b[W], lx[W], ly[W], lz[W], w[W], pdf[W];
+            for (std::size_t i = 0; i < W; ++i) {
+              a[i] = detail::rotate01(base_u[j0 + i], s0);
+              b[i] = detail::rotate01(base_v[j0 + i], s1);
+            }
+            unsigned ok = lobe.sample_block(a, b, lx, ly, lz, w, pdf);
+            if (n - j0 < W) ok &= (1u << (n - j0)) - 1u;
+            for (std::size_t i = 0; i < W; ++i)
+              detail::to_world_v(line.direction.x, line.direction.y, line.direction.z, lx[i], ly[i], lz[i], lx[i], ly[i],
+                                 lz[i]);
+            for (; ok != 0; ok &= ok - 1) {
+              const unsigned i = static_cast<unsigned>(std::countr_zero(ok));
+              rays.push_back(Ray{pivot, glm::vec3(lx[i], ly[i], lz[i])});
+              weight.push_back(w[i]);
+            }
           }
         }
         first[e[0]] = rays.size();
