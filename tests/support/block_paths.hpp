@@ -205,6 +205,10 @@ inline void expect_env_maps_decode_block_match_decode(std::size_t random_count) 
     SCOPED_TRACE("Parabolic");
     expect_env_decode_block_matches_decode({Parabolic(256, 256)}, random_count, "block_paths.parabolic_decode");
   }
+  {
+    SCOPED_TRACE("SphereMap");
+    expect_env_decode_block_matches_decode({SphereMap(256, 256), SphereMap(5, 3)}, random_count, "block_paths.sphere_decode");
+  }
 }
 
 /// The other maps' block encoders against their encode (see above): octahedral, cube, dual

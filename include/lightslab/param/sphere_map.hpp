@@ -155,6 +155,28 @@ class SphereMap {
     return {static_cast<float>(2.0 * hz * hx), static_cast<float>(2.0 * hz * hy), static_cast<float>(2.0 * hz2 - 1.0)};
   }
 
+  /// decode of detail::block_lanes coordinates at once, structure of arrays: (x, y, z)[i] =
+  /// decode((u[i], v[i])), bit for bit: the same float and double operations, in loops that
+  /// vectorize (every product and doubling there is exact, so fusing cannot change a bit).
+  void decode_block(const float* uu, const float* vv, float* x, float* y, float* z) const noexcept {
+    constexpr std::size_t W = detail::block_lanes;
+    alignas(64) double hz2[W], root[W];
+    alignas(64) float hx[W], hy[W];
+    for (std::size_t k = 0; k < W; ++k) {
+      hx[k] = 2.0f * detail::clamp01(uu[k]) - 1.0f;
+      hy[k] = 1.0f - 2.0f * detail::clamp01(vv[k]);
+      hz2[k] = 1.0 - static_cast<double>(hx[k]) * hx[k] - static_cast<double>(hy[k]) * hy[k];
+      root[k] = hz2[k] > 0.0 ? hz2[k] : 0.0;
+    }
+    detail::sqrt_lanes(root, W);
+    for (std::size_t k = 0; k < W; ++k) {
+      const bool in = hz2[k] > 0.0;
+      x[k] = in ? static_cast<float>(2.0 * root[k] * hx[k]) : 0.0f;
+      y[k] = in ? static_cast<float>(2.0 * root[k] * hy[k]) : 0.0f;
+      z[k] = in ? static_cast<float>(2.0 * hz2[k] - 1.0) : -1.0f;
+    }
+  }
+
   glm::vec2 to_grid(const glm::vec2& c) const noexcept {
     return detail::texel_to_grid(c, w_, h_);
   }
