@@ -772,6 +772,38 @@ TEST(Prefilter, IsDeterministic) {
   EXPECT_GT(diff_d, 0);  // another seed, other samples
 }
 
+// Sample counts that leave a partial block of lanes (1, 3, 5, 17, 33: every count below and
+// above a block of 4, 8 and 16 lanes) and sub-sample grids of 3 x 3 and 5 x 5: a constant map
+// stays exactly constant in GGX and Phong prefilters and resamples, into a cube map and a sphere
+// map (whose corners, off the disk, take every sample at the texel's centre). The lanes a lobe
+// sample fills past the last one would pull the mean off the constant.
+TEST(Prefilter, PartialBlocksOfSamplesKeepAConstantMapConstant) {
+  const auto mips = ls::build_mips(filled(ls::LatLong(32, 16), [](const glm::vec3&) { return glm::vec3(0.75f, 2.0f, 0.125f); }));
+  auto expect_constant = [](const auto& out, const char* what, unsigned samples) {
+    const auto e = out.param().extents();
+    int off = 0;
+    const auto want = ls::sample_traits<ls::Rgb<ls::Half>>::encode(glm::vec3(0.75f, 2.0f, 0.125f));
+    for (std::uint32_t y = 0; y < e[1]; ++y)
+      for (std::uint32_t x = 0; x < e[0]; ++x) off += !(out.at({x, y}) == want);
+    EXPECT_EQ(off, 0) << what << ", " << samples << " samples";
+  };
+  for (const unsigned n : {1u, 3u, 5u, 17u, 33u}) {
+    ls::PrefilterOptions opt;
+    opt.samples = n;
+    expect_constant(ls::prefilter_ggx(mips, ls::CubeMap(6 * 6, 6), 0.5f, opt), "GGX 0.5 into a cube map", n);
+    expect_constant(ls::prefilter_ggx(mips, ls::SphereMap(10, 10), 0.2f, opt), "GGX 0.2 into a sphere map", n);
+    expect_constant(ls::prefilter_phong(mips, ls::CubeMap(6 * 6, 6), 40.0f, opt), "Phong 40 into a cube map", n);
+  }
+  for (const unsigned n : {3u, 5u}) {
+    ls::ResampleOptions opt;
+    opt.samples = n;
+    expect_constant(ls::resample(mips, ls::CubeMap(6 * 6, 6), opt), "resampled into a cube map", n * n);
+    expect_constant(ls::resample(mips, ls::SphereMap(10, 10), opt), "resampled into a sphere map", n * n);
+    opt.mips = false;
+    expect_constant(ls::resample(mips, ls::SphereMap(10, 10), opt), "resampled into a sphere map, no mips", n * n);
+  }
+}
+
 TEST(Prefilter, GlossyLookupsInterpolateRoughness) {
   const auto mips = ls::build_mips(filled(ls::LatLong(32, 16), lobes));
   ls::PrefilterOptions opt;

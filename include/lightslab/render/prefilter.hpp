@@ -22,7 +22,9 @@
 /// footprint, max(1 / (N pdf(l)), texel solid angle / N) steradians, scaled by
 /// 4^PrefilterOptions::lod_bias (default 0.5; Colbert and Krivanek use 1): a wide lobe reads
 /// coarse levels, so few samples give a smooth result, and a lobe narrower than a texel
-/// integrates the texel's area instead. Roughness 0 (Phong exponent +infinity) is the map itself:
+/// integrates the texel's area instead. A texel whose samples all fall below the horizon (one or
+/// two samples of a wide lobe) reads the lobe's peak, l = r, over one sample's footprint there,
+/// rather than nothing. Roughness 0 (Phong exponent +infinity) is the map itself:
 /// resample with PrefilterOptions::resample. A texel's samples run detail::block_lanes at a time
 /// (the GGX lobe, the texel's directions, the source's encode in lanes, each lane the same bits
 /// as its scalar twin), summed in the samples' order: the result does not depend on the lanes
@@ -237,15 +239,19 @@ LightField<Out, PDst, Cpu<>> prefilter_lobe(const EnvMipChain<S, PSrc>& src, con
         const float s[4] = {unit_float(h), unit_float(hash64(h ^ 1u)), unit_float(hash64(h ^ 2u)),
                             unit_float(hash64(h ^ 3u))};
         // every sample at the texel's centre direction, weight 1 (texels off a disk)
+        // (also where every sample lies below the horizon: then the lobe's peak, l = r, read over
+        // one sample's footprint there, so that a few samples of a wide lobe give no black texel)
         auto integrate_at_centre = [&](double& wsum) {
           const glm::vec2 c = dst.from_grid({static_cast<float>(x), static_cast<float>(y)});
           const glm::vec3 r = dst.decode(c);
           glm::dvec3 acc(0.0);
           wsum = 0.0;
-          for (unsigned k = 0; k < n; ++k) {
+          for (unsigned k = 0; k <= n; ++k) {
+            if (k == n && wsum > 0.0) break;
             glm::vec3 local;
             float w, pdf;
-            if (!lobe.sample(rotate01(base[0][k], s[0]), rotate01(base[1][k], s[1]), local, w, pdf)) continue;
+            const float u1 = k < n ? rotate01(base[0][k], s[0]) : 0.0f, u2 = k < n ? rotate01(base[1][k], s[1]) : 0.0f;
+            if (!lobe.sample(u1, u2, local, w, pdf)) continue;
             const float om = std::max(inv_n / pdf, 4.0f * std::numbers::pi_v<float> * texel_share);
             const glm::vec3 v = src.lookup_solid_angle(to_world(r, local), om, opt.lod_bias).value;
             acc += static_cast<double>(w) * glm::dvec3(v);
