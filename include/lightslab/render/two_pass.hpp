@@ -225,8 +225,8 @@ class TwoPassRenderer {
       fields_[0] = &refraction;
     }
     for (std::size_t c = 0; c < nch; ++c)
-      if constexpr (tileable<refr_field>) refr_tiles_[c] = CoverageTiles(*fields_[c]);
-    if constexpr (tileable<refl_field>)
+      if constexpr (culls_tiles<refr_field>) refr_tiles_[c] = CoverageTiles(*fields_[c]);
+    if constexpr (culls_tiles<refl_field>)
       if (reflection_) refl_tiles_ = CoverageTiles(reflected_field());
     if constexpr ((coordinate_codes || atlas_codes) && std::same_as<Blend, blend::Detect>)
       for (std::size_t c = 0; c < nch; ++c) {
@@ -493,10 +493,6 @@ class TwoPassRenderer {
     return lo;
   }
 
-  /// Fields whose empty tiles pass 1 skips (culled_lookup, render/coverage_tiles.hpp).
-  template <class F>
-  static constexpr bool tileable = culls_tiles<F>;
-
   /// Pass 1 of one refraction field (channel c) for the chunk's rays into its codes and
   /// statuses, on the calling thread. Returns how many pixels were blended in direction space.
   std::size_t pass1_refraction(Chunk& ch, std::size_t c) {
@@ -513,7 +509,7 @@ class TwoPassRenderer {
       // lookup of a one-slab field also hands back each ray's grid position, where the mask is read.
       bool have_grid = false;
       float* grid[4] = {};
-      if constexpr (tileable<refr_field>) {
+      if constexpr (culls_tiles<refr_field>) {
         if (refr_tiles_[c].enabled()) {
           for (std::size_t d = 0; d < 4; ++d) {
             ch.grid[d].resize(n);
@@ -670,7 +666,7 @@ class TwoPassRenderer {
   /// Whether flagged pixels blend in blend_lanes (a one-slab dense field, a map's directions).
   template <class EnvParam>
   static constexpr bool blends_in_lanes =
-      !std::same_as<EnvParam, SlabAtlas> && tileable<refr_field> &&
+      !std::same_as<EnvParam, SlabAtlas> && culls_tiles<refr_field> &&
       requires(const refr_field& f) { f.storage().data(); f.storage().strides(); };
 
   /// blend_pixel's running sums over covered taps, for lanes (F f32xN, M i32xN) or for one
@@ -943,7 +939,7 @@ class TwoPassRenderer {
 
   std::array<const refr_field*, nch> fields_{};
   std::array<std::vector<SeamMask>, nch> masks_;  // blend::Detect: per field (per slab of a SlabSet)
-  std::array<CoverageTiles, nch> refr_tiles_;  // pass 1's empty tiles, per refraction field (where tileable)
+  std::array<CoverageTiles, nch> refr_tiles_;  // pass 1's empty tiles, per refraction field (where culls_tiles: culled_lookup, render/coverage_tiles.hpp)
   CoverageTiles refl_tiles_;  // the reflection field's empty tiles
   const ReflectionField* reflection_;
   const Environment* env_;
