@@ -246,17 +246,17 @@ LightField<Out, PDst, Cpu<>> prefilter_lobe(const EnvMipChain<S, PSrc>& src, con
           const glm::vec3 r = dst.decode(c);
           glm::dvec3 acc(0.0);
           wsum = 0.0;
-          for (unsigned k = 0; k <= n; ++k) {
-            if (k == n && wsum > 0.0) break;
+          const auto add = [&](float u1, float u2) {
             glm::vec3 local;
             float w, pdf;
-            const float u1 = k < n ? rotate01(base[0][k], s[0]) : 0.0f, u2 = k < n ? rotate01(base[1][k], s[1]) : 0.0f;
-            if (!lobe.sample(u1, u2, local, w, pdf)) continue;
+            if (!lobe.sample(u1, u2, local, w, pdf)) return;
             const float om = std::max(inv_n / pdf, 4.0f * std::numbers::pi_v<float> * texel_share);
             const glm::vec3 v = src.lookup_solid_angle(to_world(r, local), om, opt.lod_bias).value;
             acc += static_cast<double>(w) * glm::dvec3(v);
             wsum += w;
-          }
+          };
+          for (unsigned k = 0; k < n; ++k) add(rotate01(base[0][k], s[0]), rotate01(base[1][k], s[1]));
+          if (!(wsum > 0.0)) add(0.0f, 0.0f);  // every sample below the horizon: the lobe's peak, l = r
           return acc;
         };
         // sample k at a point c of the texel, weight jacobian(c) (n . l); block_lanes samples at

@@ -758,11 +758,7 @@ class TwoPassRenderer {
       alignas(64) float u[W], v[W], x[W], y[W], z[W];
       const f32xN uu = a0 / cc, vv = a1 / cc;
       detail::store(u, uu), detail::store(v, vv);
-      if constexpr (requires(float* q) { env_param.decode_block(q, q, q, q, q); }) {
-        env_param.decode_block(u, v, x, y, z);
-      } else {
-        detail::decode_lanes(env_param, u, v, x, y, z);
-      }
+      detail::decode_any_block(env_param, u, v, x, y, z);
       sums.add(covered, cw, uu, vv, detail::load(x), detail::load(y), detail::load(z));
     }
     detail::store(cov_out, cov), detail::store(dx_out, sums.dx), detail::store(dy_out, sums.dy);
@@ -821,11 +817,7 @@ class TwoPassRenderer {
         u[k] = a[0] / c;
         v[k] = a[1] / c;
       }
-      if constexpr (requires(float* q) { env_param.decode_block(q, q, q, q, q); }) {
-        env_param.decode_block(u, v, x, y, z);
-      } else {
-        detail::decode_lanes(env_param, u, v, x, y, z);
-      }
+      detail::decode_any_block(env_param, u, v, x, y, z);
       for (std::size_t k = 0; k < W; ++k) sums[k].add(covered[k], cw[k], u[k], v[k], x[k], y[k], z[k]);
     }
     if (!gathered)
