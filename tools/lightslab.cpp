@@ -1657,6 +1657,20 @@ ls::EnvironmentMap<P> glossy_map(const ls::EnvironmentMap<P>& env, float r) {
 /// in: the renderer is instantiated for half-float codes only (one per code and map instead of
 /// one per precision as well, which multiplied the command line's compile time and memory).
 /// Half holds every unorm8 and unorm16 code to within a twentieth of its step.
+/// A dense SlabSet of S as one of Dst: each sample decoded and encoded again.
+template <class Dst, class S>
+ls::SlabSet<Dst> convert_slabs(const ls::SlabSet<S>& src) {
+  std::vector<ls::LightField<Dst, ls::TwoPlane, ls::Cpu<>>> slabs;
+  for (const auto& f : src.slabs()) {
+    auto& d = slabs.emplace_back(f.param());
+    d.fill_index([&](const ls::Extents<4>& i) {
+      using ts = ls::sample_traits<S>;
+      return ls::sample_traits<Dst>::encode(ts::decode(ts::load(f.at(i))));
+    });
+  }
+  return ls::SlabSet<Dst>(std::move(slabs));
+}
+
 template <class Dst, template <class> class Kind>
 ls::SlabSet<Dst> load_as(const std::string& path, const char* want) {
   const ls::FieldHeader h = ls::read_field_header(path);
@@ -1668,16 +1682,7 @@ ls::SlabSet<Dst> load_as(const std::string& path, const char* want) {
     } else if constexpr (std::is_same_v<S, Dst>) {
       out.emplace(load_slabs<S>(path));
     } else {
-      const auto src = load_slabs<S>(path);
-      std::vector<ls::LightField<Dst, ls::TwoPlane, ls::Cpu<>>> slabs;
-      for (const auto& f : src.slabs()) {
-        auto& d = slabs.emplace_back(f.param());
-        d.fill_index([&](const ls::Extents<4>& i) {
-          using ts = ls::sample_traits<S>;
-          return ls::sample_traits<Dst>::encode(ts::decode(ts::load(f.at(i))));
-        });
-      }
-      out.emplace(std::move(slabs));
+      out.emplace(convert_slabs<Dst>(load_slabs<S>(path)));
     }
   });
   return std::move(*out);
@@ -1746,8 +1751,12 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
         throw ls::Error(a.surface + ": the surface field of a mirror: render it with --material mirror (a mirror "
                         "reflects everything)");
       using Surf = ls::SlabSet<ls::Covered<ls::Surface<ls::Half>>>;
-      std::optional<Surf> loaded;  // the highlights' field where it is the same (half) one
+      // the highlights' field where it is the same (half) one, converted from it where it is a
+      // float one (not read from the file again), else loaded
+      std::optional<Surf> loaded;
       const Surf* surface = highlights && highlights->half ? &*highlights->half : nullptr;
+      if (!surface && highlights && highlights->full)
+        surface = &loaded.emplace(convert_slabs<ls::Covered<ls::Surface<ls::Half>>>(*highlights->full));
       if (!surface)
         surface = &loaded.emplace(load_as<ls::Covered<ls::Surface<ls::Half>>, covered_surface_kind>(a.surface,
                                                                                                       "covered_surface"));

@@ -79,6 +79,18 @@ echo "fresnel render vs reference: $f dB (the refraction render: $fr dB)"
 at_least "$f" 19.0 || fail "fresnel render vs reference: $f dB, want >= 19"
 awk -v a="$f" -v b="$fr" 'BEGIN { exit !(a > b + 0.1) }' || fail "fresnel render $f dB, not above the refraction's $fr"
 
+# Highlights on the mirror, from an f16 and an f32 surface field (the f32 one is read once and
+# converted to half for the reflected rays): the highlight shows, and both frames agree.
+"$tool" bake --sphere 0,0,0,0.5 --ior 1.5 --slab view:0.15,0.25,2.6,0.2 --st-res 6 --uv-res 48 --code surface \
+  --precision f32 -o surf32.exr --quiet
+hl=(--highlight point:1,1.5,2.5,20 --lobe ggx:0.2)
+"$tool" render ray4.exr --illumination illum.exr --material mirror --surface surf.exr "${hl[@]}" "${cam[@]}" -o lf_h16.exr
+"$tool" render ray4.exr --illumination illum.exr --material mirror --surface surf32.exr "${hl[@]}" "${cam[@]}" -o lf_h32.exr
+at_least "$(metric lf_h16.exr lf_m.exr max_error)" 0.2 || fail "render --illumination --highlight: no visible highlight"
+h=$(metric lf_h32.exr lf_h16.exr psnr_8bit)
+echo "mirror with highlights, f32 surface vs f16 surface: $h dB"
+at_least "$h" 45 || fail "render --illumination --highlight: f32 and f16 surface fields differ ($h dB)"
+
 # Glossy mirror (GGX 0.6): the illumination prefiltered with the lobe about each line (a finer
 # capture of the same slabs: the 8 x 12 one blurs as much as the lobe), against the reference that
 # integrates the lobe over the room at each first hit. Measured (Debug): 21.6 dB against the glossy
