@@ -422,5 +422,21 @@ TEST(Illumination, BatchLookupsAreThePerRayAndPerCoordinateLookupsBitForBit) {
       const glm::vec3 one = illum.at_coord(coords[i]);
       ASSERT_EQ(std::memcmp(&at[i], &one, sizeof(glm::vec3)), 0) << "coordinate " << i;
     }
+    // Batches of several of the lookups' chunks (4096 rays): serial, parallel in the default
+    // grain and in a grain above a chunk; the same bits as one ray at a time.
+    std::vector<ls::Ray> many;
+    for (int r = 0; r < 4; ++r) many.insert(many.end(), rays.begin(), rays.end());
+    for (const bool serial : {true, false})
+      for (const std::size_t grain : {std::size_t{0}, std::size_t{10000}}) {
+        std::vector<glm::vec3> big(many.size());
+        std::vector<ls::QueryStatus> big_st(many.size());
+        if (serial) illum.lookup(many, big, big_st, ls::Linear{}, ls::Serial{});
+        else illum.lookup(many, big, big_st, ls::Linear{}, ls::Parallel{.threads = 2, .grain = grain});
+        for (std::size_t i = 0; i < many.size(); ++i) {
+          ASSERT_EQ(big_st[i], st[i % rays.size()]) << i;
+          ASSERT_EQ(std::memcmp(&big[i], &batch[i % rays.size()], sizeof(glm::vec3)), 0) << "ray " << i;
+        }
+        if (serial) break;
+      }
   }
 }

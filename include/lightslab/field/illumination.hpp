@@ -94,65 +94,45 @@ class Illumination {
   template <class F = Linear, ExecutionPolicy E = Parallel>
   void lookup_coords(std::span<const glm::vec4> coords, std::span<value_type> out, F = {}, const E& exec = {}) const {
     if (out.size() != coords.size()) throw Error("Illumination::lookup_coords: output size differs from input size");
-    parallel_for(exec, coords.size(), 4096, [&](std::size_t b, std::size_t e) {
-      Scratch& s = scratch();  // the calling thread's buffers, kept from call to call
-      s.idx.resize(atlas_.band_count());
-      for (auto& list : s.idx) list.clear();
-      for (std::size_t i = b; i < e; ++i) s.idx[atlas_.band_of(coords[i])].push_back(static_cast<std::uint32_t>(i));
-      for (std::size_t k = 0; k < slabs_.size(); ++k) {
-        const std::vector<std::uint32_t>& idx = s.idx[k];
-        if (idx.empty()) continue;
-        s.q.resize(idx.size());
-        s.v.resize(idx.size());
-        for (std::size_t j = 0; j < idx.size(); ++j) s.q[j] = atlas_.local(coords[idx[j]], k);
-        slabs_[k].lookup_coords(std::span<const glm::vec4>(s.q), std::span(s.v), Linear{}, Serial{});
-        for (std::size_t j = 0; j < idx.size(); ++j) out[idx[j]] = s.v[j];
-      }
-      // the fallback band's directions, looked up in the map as one batch (its per-direction
-      // lookup's bits)
-      const std::vector<std::uint32_t>& fb = s.idx.back();
-      if (fb.empty()) return;
-      if (!fallback_) {
-        for (const std::uint32_t i : fb) out[i] = value_type{};
-        return;
-      }
-      s.dirs.resize(fb.size());
-      s.v.resize(fb.size());
-      for (std::size_t j = 0; j < fb.size(); ++j) s.dirs[j] = atlas_.fallback_direction(coords[fb[j]]);
-      fallback_->lookup(std::span<const glm::vec3>(s.dirs), std::span(s.v), {}, Linear{}, Serial{});
-      for (std::size_t j = 0; j < fb.size(); ++j) out[fb[j]] = s.v[j];
+    for_chunks(exec, coords.size(), [&](std::size_t b, std::size_t n) {
+      lookup_chunk(coords.subspan(b, n), out.subspan(b, n), scratch());
     });
   }
 
-  /// Batch lookup along rays (the background of a frame); status may be empty.
+  /// Batch lookup along rays (the background of a frame); status may be empty. Each chunk of
+  /// rays is encoded and looked up in the calling thread's buffers, which hold one chunk (not
+  /// the whole batch: they are kept from call to call).
   template <class F = Linear, ExecutionPolicy E = Parallel>
   void lookup(std::span<const Ray> rays, std::span<value_type> out, std::span<QueryStatus> status = {}, F = {},
               const E& exec = {}) const {
     if (out.size() != rays.size() || (!status.empty() && status.size() != rays.size()))
       throw Error("Illumination::lookup: output size differs from input size");
-    std::vector<glm::vec4>& c = scratch().coords;  // lookup_coords uses the thread's other buffers
-    std::vector<QueryStatus>& st = scratch().status;
-    c.resize(rays.size());
-    st.resize(rays.size());
-    parallel_for(exec, rays.size(), 4096, [&](std::size_t b, std::size_t e) {
+    for_chunks(exec, rays.size(), [&](std::size_t b, std::size_t n) {
+      Scratch& s = scratch();
+      std::vector<glm::vec4>& c = s.coords;
+      std::vector<QueryStatus>& st = s.status;
+      c.resize(n);
+      st.resize(n);
       constexpr std::size_t W = detail::block_lanes;
-      std::size_t i = b;
+      const Ray* q = rays.data() + b;
+      std::size_t i = 0;
       Encoded<4> en[W];
-      for (; i + W <= e; i += W) {  // whole blocks, then the chunk's tail ray by ray
-        encode_block(rays.data() + i, en);
+      for (; i + W <= n; i += W) {  // whole blocks, then the chunk's tail ray by ray
+        encode_block(q + i, en);
         for (std::size_t j = 0; j < W; ++j) c[i + j] = en[j].coord, st[i + j] = en[j].status;
       }
-      for (; i < e; ++i) {
-        const Encoded<4> one = encode(rays[i]);
+      for (; i < n; ++i) {
+        const Encoded<4> one = encode(q[i]);
         c[i] = one.coord;
         st[i] = one.status;
       }
+      const std::span<value_type> o = out.subspan(b, n);
+      lookup_chunk(std::span<const glm::vec4>(c), o, s);
+      for (i = 0; i < n; ++i) {
+        if (st[i] != QueryStatus::ok) o[i] = value_type{};
+        if (!status.empty()) status[b + i] = st[i];
+      }
     });
-    lookup_coords(std::span<const glm::vec4>(c), out, Linear{}, exec);
-    for (std::size_t i = 0; i < rays.size(); ++i) {
-      if (st[i] != QueryStatus::ok) out[i] = value_type{};
-      if (!status.empty()) status[i] = st[i];
-    }
   }
 
  private:
@@ -200,7 +180,11 @@ class Illumination {
 #endif
   }
 
-  /// A thread's buffers for the batch lookups (kept, so that a frame's chunks allocate nothing).
+  /// The rays of one chunk of the batch lookups: the most a thread's buffers hold.
+  static constexpr std::size_t chunk_rays = 4096;
+
+  /// A thread's buffers for the batch lookups (kept, so that a frame's chunks allocate nothing;
+  /// each holds one chunk).
   struct Scratch {
     std::vector<std::vector<std::uint32_t>> idx;  ///< lookup_coords: each band's coordinates
     std::vector<glm::vec4> q;
@@ -209,6 +193,44 @@ class Illumination {
     std::vector<glm::vec4> coords;  ///< lookup: the rays' atlas coordinates
     std::vector<QueryStatus> status;
   };
+  /// fn(begin, count) over [0, n) in chunks of at most chunk_rays, on exec's threads (a Serial
+  /// call, or one pool chunk of a grain above chunk_rays, is cut into such chunks too).
+  template <ExecutionPolicy E, class Fn>
+  static void for_chunks(const E& exec, std::size_t n, Fn&& fn) {
+    parallel_for(exec, n, chunk_rays, [&](std::size_t b, std::size_t e) {
+      for (std::size_t c = b; c < e; c += chunk_rays) fn(c, std::min(chunk_rays, e - c));
+    });
+  }
+
+  /// One chunk of lookup_coords, in `s` (its coords and status are the caller's: not used here).
+  void lookup_chunk(std::span<const glm::vec4> coords, std::span<value_type> out, Scratch& s) const {
+    s.idx.resize(atlas_.band_count());
+    for (auto& list : s.idx) list.clear();
+    for (std::size_t i = 0; i < coords.size(); ++i) s.idx[atlas_.band_of(coords[i])].push_back(static_cast<std::uint32_t>(i));
+    for (std::size_t k = 0; k < slabs_.size(); ++k) {
+      const std::vector<std::uint32_t>& idx = s.idx[k];
+      if (idx.empty()) continue;
+      s.q.resize(idx.size());
+      s.v.resize(idx.size());
+      for (std::size_t j = 0; j < idx.size(); ++j) s.q[j] = atlas_.local(coords[idx[j]], k);
+      slabs_[k].lookup_coords(std::span<const glm::vec4>(s.q), std::span(s.v), Linear{}, Serial{});
+      for (std::size_t j = 0; j < idx.size(); ++j) out[idx[j]] = s.v[j];
+    }
+    // the fallback band's directions, looked up in the map as one batch (its per-direction
+    // lookup's bits)
+    const std::vector<std::uint32_t>& fb = s.idx.back();
+    if (fb.empty()) return;
+    if (!fallback_) {
+      for (const std::uint32_t i : fb) out[i] = value_type{};
+      return;
+    }
+    s.dirs.resize(fb.size());
+    s.v.resize(fb.size());
+    for (std::size_t j = 0; j < fb.size(); ++j) s.dirs[j] = atlas_.fallback_direction(coords[fb[j]]);
+    fallback_->lookup(std::span<const glm::vec3>(s.dirs), std::span(s.v), {}, Linear{}, Serial{});
+    for (std::size_t j = 0; j < fb.size(); ++j) out[fb[j]] = s.v[j];
+  }
+
   static Scratch& scratch() {
     static thread_local Scratch s;
     return s;
