@@ -228,7 +228,7 @@ int main(int argc, char** argv) try {
   // first hit (GlossyRadiance, 32 x 24 rays a pixel)
   struct GlossyRow {
     float roughness;
-    double prefilter_s, map_prefilter_s, psnr_lf, psnr_sharp, psnr_map;
+    double prefilter_s, small_prefilter_s, map_prefilter_s, psnr_lf, psnr_small, psnr_sharp, psnr_map;
     Timed lf, map;
   };
   std::vector<GlossyRow> glossy_rows;
@@ -239,12 +239,19 @@ int main(int argc, char** argv) try {
     const std::vector<glm::vec3> sharp = lf_g.render(cam, ls::shading::Mirror{}, exec).pixels;
     const ls::SurroundingsRadiance radiance{&room, ls::test::Sky{}};
     for (const float r : {0.3f, 0.5f, 0.7f}) {
-      GlossyRow g{r, 0, 0, 0, 0, 0, {}, {}};
+      GlossyRow g{r, 0, 0, 0, 0, 0, 0, 0, {}, {}};
       ls::PrefilterOptions opt;
       opt.samples = 32;
       t0 = Clock::now();
       const Illum glossy = ls::prefilter_ggx(*glossy_src, r, opt, exec);
       g.prefilter_s = std::chrono::duration<double>(Clock::now() - t0).count();
+      // the same, its fallback map prefiltered into one sized to the lobe (the same slabs)
+      t0 = Clock::now();
+      const Illum glossy_small =
+          ls::prefilter_ggx(*glossy_src, r, ls::glossy_param(glossy_src->fallback()->param(), r), opt, exec);
+      g.small_prefilter_s = std::chrono::duration<double>(Clock::now() - t0).count();
+      lf_g.set_reflection_environment(&glossy_small);
+      const std::vector<glm::vec3> small_px = lf_g.render(cam, ls::shading::Mirror{}, exec).pixels;
       t0 = Clock::now();
       const Env glossy_map = ls::prefilter_ggx(env, ls::LatLong(256, 128), r, {}, exec);
       g.map_prefilter_s = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -257,6 +264,7 @@ int main(int argc, char** argv) try {
       ls::render_reference_into(ref_g, scene, cam, radiance, ls::GlossyRadiance{radiance, r}, ls::shading::Mirror{}, {},
                                 exec);
       g.psnr_lf = ls::psnr_8bit_masked(lf_px, ref_g.pixels, mask);
+      g.psnr_small = ls::psnr_8bit_masked(small_px, ref_g.pixels, mask);
       g.psnr_sharp = ls::psnr_8bit_masked(sharp, ref_g.pixels, mask);
       g.psnr_map = ls::psnr_8bit_masked(map_g.frame().pixels, ref_g.pixels, mask);
       glossy_rows.push_back(g);
@@ -303,14 +311,19 @@ int main(int argc, char** argv) try {
               lf_ft.frame_ms / lf_rt.frame_ms, lf_f_psnr);
   std::printf("\nx refraction: the Fresnel frame's ms over the same illumination's refraction frame (same run). PSNR: "
               "against the reference's Fresnel model (direct Embree, reflection from the first hit in the room).\n");
-  std::printf("\n| glossy mirror, GGX roughness | light field 6 x 16^2 x 24^2 prefiltered, s | its frame ms | map 256 x 128 "
-              "prefiltered, s | its frame ms | PSNR object dB, prefiltered light field | the same field unfiltered | "
-              "prefiltered map |\n|---|---|---|---|---|---|---|---|\n");
-  for (const GlossyRow& g : glossy_rows)
-    std::printf("| %.1f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n", g.roughness, g.prefilter_s, g.lf.frame_ms,
-                g.map_prefilter_s, g.map.frame_ms, g.psnr_lf, g.psnr_sharp, g.psnr_map);
+  std::printf("\n| glossy mirror, GGX roughness | light field 6 x 16^2 x 24^2 prefiltered, s | its frame ms | with a "
+              "lobe-sized fallback, s (fallback size) | map 256 x 128 prefiltered, s | its frame ms | PSNR object dB, "
+              "prefiltered light field | with the lobe-sized fallback | the same field unfiltered | prefiltered map |\n"
+              "|---|---|---|---|---|---|---|---|---|---|\n");
+  for (const GlossyRow& g : glossy_rows) {
+    const ls::LatLong small = ls::glossy_param(glossy_src->fallback()->param(), g.roughness);
+    std::printf("| %.1f | %.2f | %.2f | %.2f (%u x %u) | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n", g.roughness,
+                g.prefilter_s, g.lf.frame_ms, g.small_prefilter_s, small.width(), small.height(), g.map_prefilter_s,
+                g.map.frame_ms, g.psnr_lf, g.psnr_small, g.psnr_sharp, g.psnr_map);
+  }
   std::printf("\nGlossy: the mirror model, its reflection through a SurfaceReflection along rays in the light field "
-              "prefiltered with the lobe (32 lobe rays a sample, pivoted at the free volume's centre), or by direction "
+              "prefiltered with the lobe (32 lobe rays a sample, pivoted at the free volume's centre; its 1024 x 512 "
+              "fallback map prefiltered at that size, or at the size glossy_param gives the lobe), or by direction "
               "from a Reflection field in the map prefiltered alike; PSNR against the reference that integrates the "
               "lobe over the room at the traced first hit (GlossyRadiance, 768 rays a pixel).\n");
   return 0;

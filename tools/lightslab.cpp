@@ -1639,24 +1639,14 @@ ls::EnvironmentMap<P> environment_in(const ls::EnvironmentMap<ls::LatLong>& env,
 
 
 /// The environment prefiltered with a GGX lobe of roughness r, for glossy reflection, in the
-/// same parameterization. Its size follows the lobe: about four texels across the lobe's width
-/// alpha = r^2 radians (n = 4 pi / alpha texels over pi radians), between 16 and 256 texels per
-/// disk, face side or lat-long row count, and never more than the source's.
+/// same parameterization, sized to the lobe (lightslab::glossy_param: about four texels across
+/// the lobe's width, between 16 and 256 texels per disk, face side or lat-long row count, and
+/// never more than the source's).
 template <class P>
 ls::EnvironmentMap<P> glossy_map(const ls::EnvironmentMap<P>& env, float r) {
-  const auto e = env.param().extents();
-  const double alpha = std::max(1e-4, double(r) * double(r));
-  const std::uint32_t src_n =
-      std::is_same_v<P, ls::Octahedral> || std::is_same_v<P, ls::SphereMap> || std::is_same_v<P, ls::Parabolic> ? e[0] : e[1];
-  const double want = std::clamp(std::ceil(4.0 * 3.14159265358979 / alpha), 16.0, 256.0);
-  const std::uint32_t n = std::min<std::uint32_t>(src_n, static_cast<std::uint32_t>(want));
-  return ls::prefilter_ggx(env, ls::make_env_param<P>(n), r);
+  return ls::prefilter_ggx(env, ls::glossy_param(env.param(), r), r);
 }
 
-/// The field file `path` as a SlabSet of Dst, converting from whatever precision it was stored
-/// in: the renderer is instantiated for half-float codes only (one per code and map instead of
-/// one per precision as well, which multiplied the command line's compile time and memory).
-/// Half holds every unorm8 and unorm16 code to within a twentieth of its step.
 /// A dense SlabSet of S as one of Dst: each sample decoded and encoded again.
 template <class Dst, class S>
 ls::SlabSet<Dst> convert_slabs(const ls::SlabSet<S>& src) {
@@ -1773,7 +1763,11 @@ int render_ray4(const RenderArgs& a, const ls::PinholeCamera& camera, const ls::
           const std::vector<float> v = parse_floats(b->second, "the illumination's bound", 4, 4);
           illum.set_free_volume(ls::Sphere{{v[0], v[1], v[2]}, v[3]});
         }
-        glossy.emplace(ls::prefilter_ggx(illum, a.roughness, opt));
+        // its fallback map sized to the lobe, as a map's glossy_map (the slabs are the same)
+        if (illum.fallback())
+          glossy.emplace(ls::prefilter_ggx(illum, a.roughness, ls::glossy_param(illum.fallback()->param(), a.roughness), opt));
+        else
+          glossy.emplace(ls::prefilter_ggx(illum, a.roughness, opt));
         illum.set_free_volume(std::nullopt);
         std::fprintf(stderr, "prefiltered the illumination with GGX %g (%u lobe rays per sample) in %.2f s\n",
                      double(a.roughness), opt.samples,

@@ -443,6 +443,90 @@ TEST(GlossyIllumination, ConstantsStayConstantRoughnessZeroIsACopyAndBadInputIsR
   EXPECT_THROW(ls::prefilter_ggx(illum, 0.5f, opt), ls::Error);
 }
 
+TEST(GlossyIllumination, ALobeSizedFallbackChangesTheFallbackOnly) {
+  // prefilter_ggx with a fallback parameterization: the slabs are the same bits as with the
+  // source's (their lobe rays read the source's own fallback), the fallback is the map's
+  // prefilter_ggx into it, and the coarse glossy map glossy_param sizes is as close as the full
+  // size one to a less noisy prefilter at lookups (bilinear between texels a quarter of the
+  // lobe's width apart; measured relative RMS 0.0379 and 0.0384 at 16 samples).
+  const ls::Sphere volume{{0, 0, 0}, 1.0f};
+  const auto box = ls::fit_box_slabs(volume, {4, 4}, {6, 6});
+  std::vector<Illum::slab_field> slabs;
+  for (const ls::TwoPlane& p : box) {
+    auto& f = slabs.emplace_back(p);
+    f.fill([](const ls::Ray& r) {
+      return glm::vec3(0.5f + 0.4f * r.direction.x, 0.6f + 0.3f * std::sin(2.0f * r.origin.y), 1.0f + r.direction.z);
+    });
+  }
+  Env map(ls::LatLong(128, 64));
+  map.fill([](const glm::vec3& d) {
+    return glm::vec3(0.3f + 0.2f * d.x, 0.5f + 0.5f * std::max(0.0f, d.y) * d.y, 1.0f + 0.5f * std::sin(3.0f * d.z));
+  });
+  Illum illum(std::move(slabs), map);
+  illum.set_free_volume(volume);
+  ls::PrefilterOptions opt;
+  opt.samples = 16;
+  auto slab_values = [](const Illum& il) {
+    std::vector<glm::vec3> out;
+    for (const auto& f : il.slabs())
+      for (std::size_t i = 0; i < f.size(); ++i) {
+        const auto e = f.extents();
+        const ls::Extents<4> idx{static_cast<std::uint32_t>(i % e[0]), static_cast<std::uint32_t>(i / e[0] % e[1]),
+                                 static_cast<std::uint32_t>(i / (e[0] * e[1]) % e[2]),
+                                 static_cast<std::uint32_t>(i / (e[0] * e[1] * e[2]))};
+        out.push_back(ls::sample_traits<ls::Rgb<ls::Half>>::decode(ls::sample_traits<ls::Rgb<ls::Half>>::load(f.at(idx))));
+      }
+    return out;
+  };
+  auto map_values = [](const Env& m) {
+    std::vector<glm::vec3> out;
+    const auto e = m.extents();
+    for (std::uint32_t y = 0; y < e[1]; ++y)
+      for (std::uint32_t x = 0; x < e[0]; ++x)
+        out.push_back(ls::sample_traits<ls::Rgb<ls::Half>>::decode(ls::sample_traits<ls::Rgb<ls::Half>>::load(m.at({x, y}))));
+    return out;
+  };
+  for (const float r : {0.0f, 0.7f}) {
+    SCOPED_TRACE(r);
+    const ls::LatLong small = ls::glossy_param(map.param(), r);
+    EXPECT_EQ(small.width(), r == 0.0f ? 128u : 52u);  // 4 pi / 0.49 -> 26 texels over pi
+    const Illum full = ls::prefilter_ggx(illum, r, opt);
+    const Illum coarse = ls::prefilter_ggx(illum, r, small, opt);
+    EXPECT_EQ(slab_values(coarse), slab_values(full));
+    ASSERT_TRUE(coarse.fallback().has_value());
+    EXPECT_EQ(coarse.fallback()->extents(), small.extents());
+    EXPECT_EQ(map_values(*coarse.fallback()), map_values(ls::prefilter_ggx(map, small, r, opt)));
+    ASSERT_TRUE(coarse.free_volume().has_value());
+    EXPECT_EQ(coarse.free_volume()->radius, 1.0f);
+    if (r == 0.0f) continue;
+    // Both against the full size map at 256 samples (16 times less noise variance), at lookups in random
+    // directions: the coarse map's error is its noise and its bilinear reconstruction.
+    ls::PrefilterOptions fine = opt;
+    fine.samples = 256;
+    const Env truth = ls::prefilter_ggx(map, map.param(), r, fine);
+    std::mt19937 g(4);
+    std::normal_distribution<float> n01;
+    double err_full = 0.0, err_coarse = 0.0, worst_coarse = 0.0;
+    const int count = 4000;
+    for (int k = 0; k < count; ++k) {
+      const glm::vec3 d = glm::normalize(glm::vec3(n01(g), n01(g), n01(g)));
+      const glm::vec3 t = truth.lookup(d, ls::Linear{}).value;
+      const glm::vec3 a = full.fallback()->lookup(d, ls::Linear{}).value, b = coarse.fallback()->lookup(d, ls::Linear{}).value;
+      for (int c = 0; c < 3; ++c) {
+        const double ea = (double(a[c]) - t[c]) / t[c], eb = (double(b[c]) - t[c]) / t[c];
+        err_full += ea * ea;
+        err_coarse += eb * eb;
+        worst_coarse = std::max(worst_coarse, std::abs(eb));
+      }
+    }
+    err_full = std::sqrt(err_full / (3.0 * count));
+    err_coarse = std::sqrt(err_coarse / (3.0 * count));
+    std::printf("[ measure  ] GGX %.1f fallback at 16 samples against 256, relative RMS at lookups: 128 x 64 %.4f, "
+                "52 x 26 %.4f (worst %.4f)\n", double(r), err_full, err_coarse, worst_coarse);
+    EXPECT_LT(err_coarse, 1.5 * err_full);
+  }
+}
+
 TEST(NearField, GlossyReflectionsAlongRaysReadAPrefilteredLightField) {
   // The glass sphere in the near-field room as a glossy mirror (GGX roughness 0.5): its
   // reflected rays (SurfaceReflection) read the illumination light field prefiltered with the

@@ -853,3 +853,26 @@ TEST(Prefilter, ChecksItsInput) {
     EXPECT_NE(std::string(e.what()).find("roughness must be in [0, 1], got 1.5"), std::string::npos) << e.what();
   }
 }
+
+TEST(Prefilter, GlossyParamSizesTheMapToTheLobe) {
+  // n = ceil(4 pi / roughness^2) texels over pi radians, in [16, 256], never above the source's
+  // size; each map in its natural layout.
+  auto want = [](float r, std::uint32_t src) {
+    const double alpha = std::max(1e-4, double(r) * double(r));
+    return std::min<std::uint32_t>(src, std::uint32_t(std::clamp(std::ceil(4.0 * std::numbers::pi / alpha), 16.0, 256.0)));
+  };
+  for (const float r : {0.0f, 0.1f, 0.25f, 0.3f, 0.5f, 0.7f, 1.0f})
+    for (const std::uint32_t src : {12u, 40u, 512u}) {
+      SCOPED_TRACE(std::to_string(r) + " " + std::to_string(src));
+      const std::uint32_t n = want(r, src);
+      EXPECT_EQ(ls::glossy_param(ls::LatLong(2 * src, src), r), ls::LatLong(2 * n, n));
+      EXPECT_EQ(ls::glossy_param(ls::CubeMap(6 * src, src), r).extents(), ls::CubeMap(6 * n, n).extents());
+      EXPECT_EQ(ls::glossy_param(ls::DualParaboloid(2 * src, src), r).extents(), ls::DualParaboloid(2 * n, n).extents());
+      EXPECT_EQ(ls::glossy_param(ls::Octahedral(src, src), r).extents(), ls::Octahedral(n, n).extents());
+      EXPECT_EQ(ls::glossy_param(ls::SphereMap(src, src), r).extents(), ls::SphereMap(n, n).extents());
+      EXPECT_EQ(ls::glossy_param(ls::Parabolic(src, src), r).extents(), ls::Parabolic(n, n).extents());
+    }
+  EXPECT_EQ(ls::glossy_param(ls::LatLong(1024, 512), 0.5f), ls::LatLong(102, 51));
+  EXPECT_EQ(ls::glossy_param(ls::LatLong(1024, 512), 1.0f), ls::LatLong(32, 16));
+  for (const float bad : {-0.1f, 1.5f, std::nanf("")}) EXPECT_THROW(ls::glossy_param(ls::LatLong(64, 32), bad), ls::Error);
+}

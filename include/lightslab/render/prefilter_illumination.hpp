@@ -25,7 +25,8 @@
 /// read: they go to the map) keep their samples. The fallback map is prefiltered with the map's
 /// own prefilter_ggx in its own parameterization. Cost: samples x (slab samples) lookups along
 /// rays, and the map's prefilter: a 6 x 16^2 x 24^2 field with a 1024 x 512 lat-long map at 32
-/// samples took about 1 s on 2 threads here, half of it the map's.
+/// samples took about 1 s on 2 threads here, half of it the map's. The overload with a fallback
+/// parameterization prefilters the map into a smaller one: glossy_param sizes it to the lobe.
 #pragma once
 
 #include <bit>
@@ -46,14 +47,14 @@
 
 namespace lightslab {
 
-/// The illumination prefiltered with the GGX lobe of `roughness` (alpha = roughness^2) about
-/// each slab sample's line (see the file comment), its fallback map with prefilter_ggx, its free
-/// volume kept. Roughness 0 gives a copy. Parallel over each slab's rows by default;
-/// deterministic for a given opt.seed.
-/// @throws Error when roughness is not in [0, 1], or on bad options
-template <SampleType S, class EnvMap, ExecutionPolicy E = Parallel>
-Illumination<S, EnvMap> prefilter_ggx(const Illumination<S, EnvMap>& src, float roughness,
-                                      const PrefilterOptions& opt = {}, const E& exec = {}) {
+namespace detail {
+
+/// Both prefilter_ggx of an illumination: the fallback into *fallback_dst, or its own
+/// parameterization where that is null.
+template <SampleType S, class EnvMap, ExecutionPolicy E>
+Illumination<S, EnvMap> prefilter_illumination(const Illumination<S, EnvMap>& src, float roughness,
+                                               const typename EnvMap::parameterization_type* fallback_dst,
+                                               const PrefilterOptions& opt, const E& exec) {
   if (!(roughness >= 0.0f && roughness <= 1.0f))
     throw Error("lightslab::prefilter_ggx: the roughness of an illumination must be in [0, 1], got " +
                 std::to_string(roughness));
@@ -61,7 +62,15 @@ Illumination<S, EnvMap> prefilter_ggx(const Illumination<S, EnvMap>& src, float 
   using Field = typename Illumination<S, EnvMap>::slab_field;
   using value_type = typename Illumination<S, EnvMap>::value_type;
   using tr = sample_traits<S>;
-  if (roughness == 0.0f) return src;
+  if (roughness == 0.0f && !fallback_dst) return src;
+  const std::optional<Sphere>& volume = src.free_volume();
+  if (roughness == 0.0f) {
+    std::optional<EnvMap> fallback;
+    if (src.fallback()) fallback.emplace(prefilter_ggx(*src.fallback(), *fallback_dst, 0.0f, opt, exec));
+    Illumination<S, EnvMap> out(std::vector<Field>(src.slabs().begin(), src.slabs().end()), std::move(fallback));
+    out.set_free_volume(volume);
+    return out;
+  }
   const float alpha = roughness * roughness;
   const detail::GgxLobe lobe{alpha * alpha};
   const unsigned n = opt.samples;
@@ -74,7 +83,6 @@ Illumination<S, EnvMap> prefilter_ggx(const Illumination<S, EnvMap>& src, float 
     base_u[k] = (static_cast<float>(k) + 0.5f) * inv_n;
     base_v[k] = detail::radical_inverse(k, 2);
   }
-  const std::optional<Sphere>& volume = src.free_volume();
   std::vector<Field> slabs;
   slabs.reserve(src.slabs().size());
   for (std::size_t k = 0; k < src.slabs().size(); ++k) {
@@ -151,10 +159,38 @@ Illumination<S, EnvMap> prefilter_ggx(const Illumination<S, EnvMap>& src, float 
     });
   }
   std::optional<EnvMap> fallback;
-  if (src.fallback()) fallback.emplace(prefilter_ggx(*src.fallback(), src.fallback()->param(), roughness, opt, exec));
+  if (src.fallback())
+    fallback.emplace(prefilter_ggx(*src.fallback(), fallback_dst ? *fallback_dst : src.fallback()->param(), roughness,
+                                   opt, exec));
   Illumination<S, EnvMap> out(std::move(slabs), std::move(fallback));
   out.set_free_volume(volume);
   return out;
+}
+
+}  // namespace detail
+
+/// The illumination prefiltered with the GGX lobe of `roughness` (alpha = roughness^2) about
+/// each slab sample's line (see the file comment), its fallback map with prefilter_ggx, its free
+/// volume kept. Roughness 0 gives a copy. Parallel over each slab's rows by default;
+/// deterministic for a given opt.seed.
+/// @throws Error when roughness is not in [0, 1], or on bad options
+template <SampleType S, class EnvMap, ExecutionPolicy E = Parallel>
+Illumination<S, EnvMap> prefilter_ggx(const Illumination<S, EnvMap>& src, float roughness,
+                                      const PrefilterOptions& opt = {}, const E& exec = {}) {
+  return detail::prefilter_illumination(src, roughness, nullptr, opt, exec);
+}
+
+/// prefilter_ggx of the illumination above, its fallback map prefiltered into `fallback_dst`,
+/// which may be coarser than the source's (glossy_param(src.fallback()->param(), roughness)
+/// sizes one to the lobe). The slabs do not depend on it: their lobe rays read the source's
+/// own fallback. At roughness 0 the slabs are copied and the fallback is resampled into
+/// fallback_dst (prefilter_ggx of the map at 0).
+/// @throws Error as prefilter_ggx above
+template <SampleType S, class EnvMap, ExecutionPolicy E = Parallel>
+Illumination<S, EnvMap> prefilter_ggx(const Illumination<S, EnvMap>& src, float roughness,
+                                      const typename EnvMap::parameterization_type& fallback_dst,
+                                      const PrefilterOptions& opt = {}, const E& exec = {}) {
+  return detail::prefilter_illumination(src, roughness, &fallback_dst, opt, exec);
 }
 
 }  // namespace lightslab
