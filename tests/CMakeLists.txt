@@ -120,6 +120,19 @@ if(_lightslab_unit_suites)
       message(STATUS "lightslab: skipping the AVX-512 batch tests (no -mavx512f, or this machine has no AVX-512)")
     endif()
   endif()
+  # The portable path: detail/simd.hpp without GNU vector extensions (LIGHTSLAB_NO_VECTOR_EXT),
+  # where the block functions run their scalar twins lane by lane, as with a compiler that has
+  # none: the batch and block paths' bit-identity suites, resampling and prefiltering, VQ's
+  # distance, built that way so that the #else branches compile and give the same answers. Not
+  # in the sanitizer builds (compile time: the Debug run covers it).
+  if(NOT LIGHTSLAB_SANITIZE)
+    _lightslab_add_suite(lightslab_portable_tests unit portable SOURCES
+      "${CMAKE_CURRENT_SOURCE_DIR}/unit/batch_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/block_paths_test.cpp"
+      "${CMAKE_CURRENT_SOURCE_DIR}/unit/two_plane_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/lanes_test.cpp"
+      "${CMAKE_CURRENT_SOURCE_DIR}/unit/direction_blend_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/slab_atlas_test.cpp"
+      "${CMAKE_CURRENT_SOURCE_DIR}/unit/env_resample_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/vq_train_test.cpp")
+    target_compile_definitions(lightslab_portable_tests PRIVATE LIGHTSLAB_NO_VECTOR_EXT)
+  endif()
   if(_lightslab_component_suites)  # the components' suites (LIGHTSLAB_TEST_SUITES=ON)
     foreach(_comp IN ITEMS oiio embree gl mesh)
       file(GLOB _have CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${_comp}/*_test.cpp")

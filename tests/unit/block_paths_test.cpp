@@ -50,12 +50,16 @@ TEST(BlockPaths, SincosPolyIsAccurateAndTheSameInLanes) {
       xs[k] = rng.coin(0.2) ? std::ldexp(rng.uniformf(-1.0f, 1.0f), -rng.integer(0, 60)) : rng.uniformf(-pi4, pi4);
       if (rng.coin(0.05)) xs[k] = static_cast<float>(rng.integer(-16, 16)) * (std::numbers::pi_v<float> / 4.0f);
     }
+#if defined(LIGHTSLAB_VECTOR_EXT)
     ls::detail::f32xN s, c;
     ls::detail::sincos_poly(ls::detail::load(xs), s, c);
+#endif
     for (std::size_t k = 0; k < W; ++k) {
       float s1, c1;
       ls::detail::sincos_poly(xs[k], s1, c1);
+#if defined(LIGHTSLAB_VECTOR_EXT)
       ASSERT_TRUE(ls::test::same_bits(s1, s[k]) && ls::test::same_bits(c1, c[k])) << "lane " << k << ": x = " << xs[k];
+#endif
       const double x = xs[k];
       const double err = std::max(std::abs(s1 - std::sin(x)), std::abs(c1 - std::cos(x)));
       worst = std::max(worst, err);

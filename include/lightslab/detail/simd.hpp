@@ -6,7 +6,8 @@
 ///
 /// With GCC or Clang (LIGHTSLAB_VECTOR_EXT) the lanes are GNU vector extensions, one register
 /// of the target (AVX: 8 floats, else 4: SSE, NEON, or whatever the compiler lowers them to).
-/// Elsewhere the block functions run their scalar twins lane by lane. Every operation is element-wise IEEE
+/// Elsewhere, or where LIGHTSLAB_NO_VECTOR_EXT is defined (the portable path: the tests build
+/// it with GCC too), the block functions run their scalar twins lane by lane. Every operation is element-wise IEEE
 /// arithmetic, so lane k of a result is bit-identical to the same scalar expression on lane k
 /// of the inputs, provided that multiply-adds go through `madd` on both sides (see there).
 #pragma once
@@ -84,7 +85,7 @@ inline double copysign_of(double x, double s) noexcept { return std::copysign(x,
 inline std::int32_t to_int(float x) noexcept { return static_cast<std::int32_t>(x); }
 inline float to_float(std::int32_t i) noexcept { return static_cast<float>(i); }
 
-#if defined(__GNUC__)
+#if defined(__GNUC__) && !defined(LIGHTSLAB_NO_VECTOR_EXT)
 #define LIGHTSLAB_VECTOR_EXT 1
 typedef float f32xN __attribute__((vector_size(block_lanes * sizeof(float))));
 typedef std::int32_t i32xN __attribute__((vector_size(block_lanes * sizeof(float))));

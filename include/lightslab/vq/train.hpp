@@ -160,9 +160,9 @@ namespace detail::vq {
 /// first carry most of the distance): the result is then some value > bound.
 /// (Eight lanes, lane k summing the squares of elements k, k + 8, ...: GCC's and Clang's vector
 /// extensions make them one 8-float vector, which the early exit keeps compilers from finding
-/// in the scalar loop; the same arithmetic lane by lane elsewhere.)
+/// in the scalar loop; the same arithmetic lane by lane elsewhere, and with LIGHTSLAB_NO_VECTOR_EXT.)
 inline float dist2(const float* a, const float* b, std::size_t D, float bound) noexcept {
-#if defined(__GNUC__)
+#if defined(__GNUC__) && !defined(LIGHTSLAB_NO_VECTOR_EXT)
   typedef float v8 __attribute__((vector_size(32)));
   v8 acc = {0, 0, 0, 0, 0, 0, 0, 0};
   std::size_t i = 0;
