@@ -1542,11 +1542,7 @@ std::optional<Highlights> load_highlights(const RenderArgs& a) {
   const ls::FieldHeader hs = surface_header(a);
   Highlights h;
   h.lights = a.highlight.light_list();
-  a.highlight.visit_lobe([&]<class L>(L lobe) {
-    h.phong = std::is_same_v<L, ls::lobe::Phong>;
-    if constexpr (std::is_same_v<L, ls::lobe::Phong>) h.lobe_param = lobe.exponent;
-    else h.lobe_param = lobe.alpha;
-  });
+  a.highlight.visit_lobe([&](auto lobe) { h.lobe = lobe; });
   h.ior = hs.info.mirror ? 1.5f : hs.info.ior.y;
   if (hs.precision == ls::Precision::f16)
     h.half.emplace(std::move(ls::load_field<ls::Covered<ls::Surface<ls::Half>>>(a.surface).slabs));

@@ -6,6 +6,7 @@
 
 #include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <lightslab/core/camera.hpp>
@@ -53,15 +54,12 @@ struct Highlights {
   std::optional<ls::SlabSet<ls::Covered<ls::Surface<ls::Half>>>> half;
   std::optional<ls::SlabSet<ls::Covered<ls::Surface<float>>>> full;
   std::vector<ls::LocalLight> lights;
-  bool phong = false;
-  float lobe_param = 0.1f, ior = 1.5f;
-  /// fn(surface field, lobe): the set field and lobe::Phong or lobe::Ggx.
+  std::variant<ls::lobe::Ggx, ls::lobe::Phong> lobe{ls::lobe::Ggx{0.1f}};
+  float ior = 1.5f;
+  /// fn(surface field, lobe): the set field and the lobe (lobe::Ggx or lobe::Phong).
   template <class Fn>
   void visit(Fn&& fn) const {
-    auto with_lobe = [&](const auto& field) {
-      if (phong) fn(field, ls::lobe::Phong{lobe_param});
-      else fn(field, ls::lobe::Ggx{lobe_param});
-    };
+    auto with_lobe = [&](const auto& field) { std::visit([&](auto l) { fn(field, l); }, lobe); };
     if (half) with_lobe(*half);
     else if (full) with_lobe(*full);
   }

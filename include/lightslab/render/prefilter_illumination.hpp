@@ -184,7 +184,7 @@ Illumination<S, EnvMap> prefilter_ggx(const Illumination<S, EnvMap>& src, float 
 /// which may be coarser than the source's (glossy_param(src.fallback()->param(), roughness)
 /// sizes one to the lobe). The slabs do not depend on it: their lobe rays read the source's
 /// own fallback. At roughness 0 the slabs are copied and the fallback is resampled into
-/// fallback_dst (prefilter_ggx of the map at 0).
+/// fallback_dst (prefilter_ggx of the map at 0). Without a fallback map, fallback_dst is unused.
 /// @throws Error as prefilter_ggx above
 template <SampleType S, class EnvMap, ExecutionPolicy E = Parallel>
 Illumination<S, EnvMap> prefilter_ggx(const Illumination<S, EnvMap>& src, float roughness,
