@@ -5,9 +5,11 @@
 // scene.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <optional>
 #include <random>
 #include <vector>
@@ -202,6 +204,43 @@ NearFieldResult near_field(float scale, unsigned st = 16, unsigned uv = 24) {
 }
 
 }  // namespace
+
+TEST(NearField, AtlasRay4CodesMadeInBlocksAreThePerSampleCodesBitForBit) {
+  // AtlasRay4Code::make_block (the bakers use it: the hits' rays encoded in lanes) against the
+  // same maker one sample at a time (a maker without make_block), on a view slab whose lines hit
+  // and miss the sphere (blocks of hits with misses between them, short last blocks), whole and
+  // in a part of the bake.
+  NearFieldScene nf(1.0f, 4, 6);
+  const ls::Tracer tracer(nf.scene);
+  const ls::AtlasRay4Code<ls::Half> blocks{nf.illum->atlas()};
+  struct OneAtATime {
+    ls::AtlasRay4Code<ls::Half> m;
+    ls::Covered<ls::Ray4<ls::Half>> operator()(const ls::TraceResult& r, const ls::Ray& l) const noexcept { return m(r, l); }
+  };
+  static_assert(ls::BlockCodeMaker<ls::AtlasRay4Code<ls::Half>> && !ls::BlockCodeMaker<OneAtATime>);
+  for (const ls::BakePart part : {ls::BakePart{0, 1}, ls::BakePart{1, 3}}) {
+    ls::BakeOptions bo;
+    bo.part = part;
+    const auto a = ls::bake(tracer, std::span<const ls::TwoPlane>(&nf.view, 1), bo, blocks);
+    const auto b = ls::bake(tracer, std::span<const ls::TwoPlane>(&nf.view, 1), bo, OneAtATime{blocks});
+    const auto& fa = a.slabs[0];
+    const auto& fb = b.slabs[0];
+    ASSERT_EQ(fa.size(), fb.size());
+    ASSERT_EQ(std::memcmp(fa.storage().data(), fb.storage().data(), fa.size_bytes()), 0) << part.index;
+    std::size_t hits = 0;
+    std::uint64_t bands = 0;
+    for (std::uint32_t i = 0; i < fa.size(); ++i) {
+      const auto c = ls::sample_traits<ls::Covered<ls::Ray4<ls::Half>>>::decode(
+          ls::sample_traits<ls::Covered<ls::Ray4<ls::Half>>>::load(fa.storage().data()[i]));
+      if (!(c.coverage > 0.0f)) continue;
+      ++hits;
+      bands |= std::uint64_t{1} << nf.illum->atlas().band_of(c.value);
+    }
+    EXPECT_GT(hits, fa.size() / 20);
+    EXPECT_LT(hits, fa.size() * 9 / 10);  // and misses (measured: 74% of the whole bake hit)
+    if (part.count == 1) EXPECT_GE(std::popcount(bands), 4);  // rays through most slabs of the box
+  }
+}
 
 TEST(NearField, LightFieldIlluminationIsCloserToTheReferenceThanAnEnvironmentMap) {
   const NearFieldResult r = near_field(1.0f);

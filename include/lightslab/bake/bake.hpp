@@ -134,6 +134,13 @@ template <class M>
 using code_maker_result_t = std::remove_cvref_t<decltype(std::declval<const M&>()(std::declval<const TraceResult&>(),
                                                                                    std::declval<const Ray&>()))>;
 
+/// A code maker that also makes a batch at once: `m.make_block(r, l, n, out)` sets out[i] to
+/// m(r[i], l[i]) bit for bit for i < n (AtlasRay4Code: the rays encoded in lanes). The bakers
+/// use it where a maker has it.
+template <class M>
+concept BlockCodeMaker = CodeMaker<M> && requires(const M& m, const TraceResult* r, const Ray* l, std::size_t n,
+                                                  code_maker_result_t<M>* out) { m.make_block(r, l, n, out); };
+
 /// The maker of a BakeableCode: `bake_code<Code>::make`.
 template <BakeableCode Code>
 struct DefaultCode {
@@ -177,6 +184,32 @@ struct AtlasRay4Code {
     if (!r.hit()) return tr::encode({glm::vec4(0.0f), 0.0f});
     const Encoded<4> e = atlas.encode(r.out);
     return tr::encode({e.coord, 1.0f});
+  }
+  /// operator() of n traces at once, bit for bit: the hits' outgoing rays encoded
+  /// detail::block_lanes at a time (SlabAtlas::encode_block, encode's bits).
+  void make_block(const TraceResult* r, const Ray*, std::size_t n, code_type* out) const noexcept {
+    using tr = sample_traits<code_type>;
+    constexpr std::size_t W = detail::block_lanes;
+    Ray rays[W];
+    std::size_t at[W];
+    std::size_t m = 0;
+    const auto flush = [&] {
+      for (std::size_t j = m; j < W; ++j) rays[j] = rays[0];  // a short block padded with a hit's ray
+      Encoded<4> e[W];
+      atlas.encode_block(rays, e);
+      for (std::size_t j = 0; j < m; ++j) out[at[j]] = tr::encode({e[j].coord, 1.0f});
+      m = 0;
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!r[i].hit()) {
+        out[i] = tr::encode({glm::vec4(0.0f), 0.0f});
+        continue;
+      }
+      rays[m] = r[i].out;
+      at[m++] = i;
+      if (m == W) flush();
+    }
+    if (m > 0) flush();
   }
 };
 
@@ -423,7 +456,14 @@ BakeStats bake_into(const Tracer& tracer, std::span<LightField<Code, TwoPlane, C
         local.misses += !t.hit();
         local.bounce_limit += t.end == PathEnd::bounce_limit;
         local.leaks += t.end == PathEnd::leak;
-        field.set({us[i], vs[i], s_index, t_index}, make(t, queries[i]));
+      }
+      if constexpr (BlockCodeMaker<Maker>) {
+        thread_local std::vector<Code> codes;
+        codes.resize(n);
+        make.make_block(traced.data(), queries.data(), n, codes.data());
+        for (std::size_t i = 0; i < n; ++i) field.set({us[i], vs[i], s_index, t_index}, codes[i]);
+      } else {
+        for (std::size_t i = 0; i < n; ++i) field.set({us[i], vs[i], s_index, t_index}, make(traced[i], queries[i]));
       }
       local.lines += n;
     }
