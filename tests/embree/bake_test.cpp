@@ -16,7 +16,12 @@
 
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/field/slab_set.hpp>
+#include <lightslab/param/cube_map.hpp>
+#include <lightslab/param/dual_paraboloid.hpp>
 #include <lightslab/param/lat_long.hpp>
+#include <lightslab/param/octahedral.hpp>
+#include <lightslab/param/parabolic.hpp>
+#include <lightslab/param/sphere_map.hpp>
 #include <lightslab/param/slab_fit.hpp>
 
 namespace ls = lightslab;
@@ -260,6 +265,47 @@ TEST(Bake, IntoHeldFieldsWithACodeMaker) {
   }
   EXPECT_EQ(lines, whole.stats.lines);
   EXPECT_EQ(bytes_of(fields[0]), bytes_of(whole.slabs[0]));
+}
+
+namespace {
+/// A code maker's operator() alone (no make_block): the bakers call it one sample at a time.
+template <class M>
+struct OneAtATime {
+  M m;
+  auto operator()(const ls::TraceResult& r, const ls::Ray& l) const noexcept { return m(r, l); }
+};
+
+template <class P, class T>
+void expect_coord_blocks_match(const ls::Tracer& tracer, const ls::TwoPlane& slab, const P& param, const char* name) {
+  SCOPED_TRACE(name);
+  const ls::EnvCoordCode<T, P> maker{param};
+  static_assert(ls::BlockCodeMaker<ls::EnvCoordCode<T, P>> && !ls::BlockCodeMaker<OneAtATime<ls::EnvCoordCode<T, P>>>);
+  for (const ls::BakePart part : {ls::BakePart{0, 1}, ls::BakePart{2, 3}}) {
+    ls::BakeOptions o;
+    o.part = part;
+    const auto blocks = ls::bake(tracer, slab, o, maker);
+    EXPECT_EQ(bytes_of(blocks.slabs[0]), bytes_of(ls::bake(tracer, slab, o, OneAtATime<ls::EnvCoordCode<T, P>>{maker}).slabs[0]))
+        << "part " << part.index << " of " << part.count;
+    EXPECT_GT(blocks.stats.hits, blocks.stats.lines / 4);
+    EXPECT_GT(blocks.stats.misses, blocks.stats.lines / 20);
+  }
+}
+}  // namespace
+
+TEST(Bake, CoordinateCodesMadeInBlocksAreThePerSampleCodesBitForBit) {
+  // EnvCoordCode::make_block (the hits' directions encoded in lanes) against the same maker one
+  // sample at a time, in every map, on a slab whose lines hit and miss a glass sphere (blocks of
+  // hits with misses between them, short last blocks), whole and in a part.
+  ls::Scene scene;
+  scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::glass(1.5f));
+  const ls::Tracer tracer(scene);
+  const auto slab = ls::fit_slab({{0, 0, 0}, 1.2f}, {0.2f, 0.1f, 1}, 30.0f, {5, 5}, {23, 21});
+  expect_coord_blocks_match<ls::LatLong, float>(tracer, slab, ls::LatLong(64, 32), "lat-long");
+  expect_coord_blocks_match<ls::SphereMap, ls::Half>(tracer, slab, ls::SphereMap(32, 32), "sphere map");
+  expect_coord_blocks_match<ls::Parabolic, ls::Unorm8>(tracer, slab, ls::Parabolic(32, 32), "parabolic");
+  expect_coord_blocks_match<ls::DualParaboloid, float>(tracer, slab, ls::DualParaboloid(64, 32), "dual paraboloid");
+  expect_coord_blocks_match<ls::CubeMap, float>(tracer, slab, ls::CubeMap(6 * 16, 16), "cube map");
+  expect_coord_blocks_match<ls::Octahedral, ls::Half>(tracer, slab, ls::Octahedral(32, 32), "octahedral");
 }
 
 TEST(Bake, IntoHeldFieldsRefusesAndCancels) {

@@ -45,6 +45,7 @@
 
 #include "../core/error.hpp"
 #include "../core/parallel.hpp"
+#include "../detail/env_map.hpp"
 #include "../detail/simd.hpp"
 #include "../field/light_field.hpp"
 #include "../field/part.hpp"
@@ -165,6 +166,33 @@ struct EnvCoordCode {
     if (!r.hit()) return tr::encode({glm::vec2(0.0f), 0.0f});
     const Encoded<2> e = param.encode(r.out.direction);
     return tr::encode({e.coord, 1.0f});
+  }
+  /// operator() of n traces at once, bit for bit: the hits' directions encoded
+  /// detail::block_lanes at a time (detail::encode_block: in lanes where P has them).
+  void make_block(const TraceResult* r, const Ray*, std::size_t n, code_type* out) const noexcept {
+    using tr = sample_traits<code_type>;
+    constexpr std::size_t W = detail::block_lanes;
+    alignas(64) float x[W], y[W], z[W], u[W], v[W];
+    QueryStatus st[W];
+    std::size_t at[W];
+    std::size_t m = 0;
+    const auto flush = [&] {
+      for (std::size_t j = m; j < W; ++j) x[j] = x[0], y[j] = y[0], z[j] = z[0];  // padded with a hit's
+      detail::encode_block(param, x, y, z, u, v, st);
+      for (std::size_t j = 0; j < m; ++j) out[at[j]] = tr::encode({glm::vec2(u[j], v[j]), 1.0f});
+      m = 0;
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!r[i].hit()) {
+        out[i] = tr::encode({glm::vec2(0.0f), 0.0f});
+        continue;
+      }
+      const glm::vec3& d = r[i].out.direction;
+      x[m] = d.x, y[m] = d.y, z[m] = d.z;
+      at[m++] = i;
+      if (m == W) flush();
+    }
+    if (m > 0) flush();
   }
 };
 
