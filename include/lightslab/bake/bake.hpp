@@ -16,7 +16,9 @@
 ///  - `Covered<Ray4<T>>` in an illumination light field's SlabAtlas: `AtlasRay4Code<T>{atlas}`.
 ///  - `Covered<Surface<T>>`: the first surface's normal and distance, for relighting.
 /// A user adds a code by specializing `bake_code` (a static `Code make(const TraceResult&, const
-/// Ray& line)`), or with a code maker (any callable object of (TraceResult, Ray) -> code).
+/// Ray& line)`), or with a code maker (any callable object of (TraceResult, Ray) -> code). A
+/// maker may also make a batch at once (`make_block`, BlockCodeMaker: the map and atlas codes
+/// encode their rays in SIMD lanes that way, the same bits as one at a time).
 ///
 /// Each line is traced from outside the scene's bounding sphere (its origin moved back along the
 /// line), so the whole line is followed whatever the slab's placement. Baking runs in parallel
