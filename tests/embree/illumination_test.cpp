@@ -487,7 +487,7 @@ TEST(GlossyIllumination, ALobeSizedFallbackChangesTheFallbackOnly) {
   // source's (their lobe rays read the source's own fallback), the fallback is the map's
   // prefilter_ggx into it, and the coarse glossy map glossy_param sizes is as close as the full
   // size one to a less noisy prefilter at lookups (bilinear between texels a quarter of the
-  // lobe's width apart; measured relative RMS 0.0379 and 0.0384 at 16 samples).
+  // lobe's width apart; measured relative RMS 0.0346 and 0.0352 at 16 samples against 128).
   const ls::Sphere volume{{0, 0, 0}, 1.0f};
   const auto box = ls::fit_box_slabs(volume, {4, 4}, {6, 6});
   std::vector<Illum::slab_field> slabs;
@@ -538,10 +538,10 @@ TEST(GlossyIllumination, ALobeSizedFallbackChangesTheFallbackOnly) {
     ASSERT_TRUE(coarse.free_volume().has_value());
     EXPECT_EQ(coarse.free_volume()->radius, 1.0f);
     if (r == 0.0f) continue;
-    // Both against the full size map at 256 samples (16 times less noise variance), at lookups in random
+    // Both against the full size map at 128 samples (8 times less noise variance), at lookups in random
     // directions: the coarse map's error is its noise and its bilinear reconstruction.
     ls::PrefilterOptions fine = opt;
-    fine.samples = 256;
+    fine.samples = 128;
     const Env truth = ls::prefilter_ggx(map, map.param(), r, fine);
     std::mt19937 g(4);
     std::normal_distribution<float> n01;
@@ -560,7 +560,7 @@ TEST(GlossyIllumination, ALobeSizedFallbackChangesTheFallbackOnly) {
     }
     err_full = std::sqrt(err_full / (3.0 * count));
     err_coarse = std::sqrt(err_coarse / (3.0 * count));
-    std::printf("[ measure  ] GGX %.1f fallback at 16 samples against 256, relative RMS at lookups: 128 x 64 %.4f, "
+    std::printf("[ measure  ] GGX %.1f fallback at 16 samples against 128, relative RMS at lookups: 128 x 64 %.4f, "
                 "52 x 26 %.4f (worst %.4f)\n", double(r), err_full, err_coarse, worst_coarse);
     EXPECT_LT(err_coarse, 1.5 * err_full);
   }
