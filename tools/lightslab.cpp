@@ -1657,6 +1657,10 @@ ls::SlabSet<Dst> convert_slabs(const ls::SlabSet<S>& src) {
   return ls::SlabSet<Dst>(std::move(slabs));
 }
 
+/// The field file `path` as a SlabSet of Dst, converting from whatever precision it was stored
+/// in: the renderer is instantiated for half-float codes only (one per code and map instead of
+/// one per precision as well, which multiplied the command line's compile time and memory).
+/// Half holds every unorm8 and unorm16 code to within a twentieth of its step.
 template <class Dst, template <class> class Kind>
 ls::SlabSet<Dst> load_as(const std::string& path, const char* want) {
   const ls::FieldHeader h = ls::read_field_header(path);

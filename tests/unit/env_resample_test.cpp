@@ -872,6 +872,13 @@ TEST(Prefilter, GlossyParamSizesTheMapToTheLobe) {
       EXPECT_EQ(ls::glossy_param(ls::SphereMap(src, src), r).extents(), ls::SphereMap(n, n).extents());
       EXPECT_EQ(ls::glossy_param(ls::Parabolic(src, src), r).extents(), ls::Parabolic(n, n).extents());
     }
+  // env_param_size is make_env_param's n, for every map
+  EXPECT_EQ(ls::env_param_size(ls::make_env_param<ls::LatLong>(37)), 37u);
+  EXPECT_EQ(ls::env_param_size(ls::make_env_param<ls::CubeMap>(37)), 37u);
+  EXPECT_EQ(ls::env_param_size(ls::make_env_param<ls::DualParaboloid>(37)), 37u);
+  EXPECT_EQ(ls::env_param_size(ls::make_env_param<ls::Octahedral>(37)), 37u);
+  EXPECT_EQ(ls::env_param_size(ls::make_env_param<ls::SphereMap>(37)), 37u);
+  EXPECT_EQ(ls::env_param_size(ls::make_env_param<ls::Parabolic>(37)), 37u);
   EXPECT_EQ(ls::glossy_param(ls::LatLong(1024, 512), 0.5f), ls::LatLong(102, 51));
   EXPECT_EQ(ls::glossy_param(ls::LatLong(1024, 512), 1.0f), ls::LatLong(32, 16));
   for (const float bad : {-0.1f, 1.5f, std::nanf("")}) EXPECT_THROW(ls::glossy_param(ls::LatLong(64, 32), bad), ls::Error);

@@ -13,7 +13,8 @@
 ///   cube_map          CubeMap         6n x n
 ///   octahedral        Octahedral      n x n
 ///
-/// `make_env_param<P>(n)` builds a type directly; `env_param_like<P>(latlong)` sizes one to hold
+/// `make_env_param<P>(n)` builds a type directly (`env_param_size(p)` is its n);
+/// `env_param_like<P>(latlong)` sizes one to hold
 /// about a lat-long map's detail. `env_param_name<P>` is the name of a type. Coordinates do not depend on the resolution, so
 /// any n gives the same encode and decode.
 #pragma once
@@ -62,6 +63,17 @@ P make_env_param(std::uint32_t n) {
   if constexpr (std::is_same_v<P, LatLong> || std::is_same_v<P, DualParaboloid>) return P(2 * n, n);
   else if constexpr (std::is_same_v<P, CubeMap>) return P(6 * n, n);
   else return P(n, n);
+}
+
+/// The size n of p in make_env_param's terms (the texels across one disk, face or square; a
+/// lat-long map's height), whatever its layout: make_env_param<P>(env_param_size(p)) is p in
+/// its natural layout.
+template <class P>
+std::uint32_t env_param_size(const P& p) {
+  if constexpr (std::is_same_v<P, LatLong> || std::is_same_v<P, DualParaboloid> || std::is_same_v<P, CubeMap>)
+    return p.height();
+  else
+    return p.width();
 }
 
 /// Parameterization P with about as many texels per steradian as the lat-long map `src`

@@ -92,17 +92,15 @@ inline std::vector<float> default_glossy_roughness() { return {0.0f, 0.1f, 0.25f
 /// A parameterization of the map type of `src` sized for its GGX prefilter at `roughness`: a
 /// glossy map needs far fewer texels than its source. About four texels across the lobe's
 /// width alpha = roughness^2 radians: n = ceil(4 pi / alpha) texels over pi radians, clamped to
-/// [16, 256] and never above the source's own size n (param/env_params.hpp: the texels across
-/// one disk, face or square, the height of a lat-long map), in the natural layout of P
+/// [16, 256] and never above the source's own size n (env_param_size: the texels across one
+/// disk, face or square, the height of a lat-long map), in the natural layout of P
 /// (make_env_param). Roughness 0 gives the clamp's top, 256 (or the source's).
 /// @throws Error when roughness is not in [0, 1]
 template <class P>
 P glossy_param(const P& src, float roughness) {
   if (!(roughness >= 0.0f && roughness <= 1.0f))
     throw Error("lightslab::glossy_param: roughness must be in [0, 1], got " + std::to_string(roughness));
-  const std::uint32_t src_n = std::is_same_v<P, LatLong> || std::is_same_v<P, DualParaboloid> || std::is_same_v<P, CubeMap>
-                                  ? src.height()
-                                  : src.width();
+  const std::uint32_t src_n = env_param_size(src);
   const double alpha = std::max(1e-4, double(roughness) * double(roughness));
   const double want = std::clamp(std::ceil(4.0 * std::numbers::pi / alpha), 16.0, 256.0);
   return make_env_param<P>(std::max<std::uint32_t>(1, std::min(src_n, static_cast<std::uint32_t>(want))));
