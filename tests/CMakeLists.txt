@@ -15,20 +15,31 @@ set(_support_dirs "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/sup
 
 # ---------------------------------------------------------------------------------------------
 # GoogleTest suites
-# LIGHTSLAB_TEST_SUITES: ON (every suite), unit (the foundation's: tests/unit and tests/simd) or
-# OFF (none; the header, compile-fail, package, tool and example tests remain). scripts/test
-# builds and runs every suite in its sanitizer configuration and the foundation's in Debug too.
-set(LIGHTSLAB_TEST_SUITES ON CACHE STRING "With the tests, the GoogleTest suites to build and run: ON (all), unit, OFF")
-set_property(CACHE LIGHTSLAB_TEST_SUITES PROPERTY STRINGS ON unit OFF)
-if(NOT LIGHTSLAB_TEST_SUITES MATCHES "^(unit|ON|OFF|on|off|TRUE|FALSE|true|false|1|0)$")
-  message(FATAL_ERROR "LIGHTSLAB_TEST_SUITES is '${LIGHTSLAB_TEST_SUITES}': ON, unit or OFF")
+# LIGHTSLAB_TEST_SUITES: ON (every suite), unit (the foundation's: tests/unit and tests/simd),
+# plain (the suites that only a build without sanitizers has: the AVX-512 bit-identity suite at
+# -O2 and the portable suite, below) or OFF (none; the header, compile-fail, package, tool and
+# example tests remain). scripts/test builds and runs every suite in its sanitizer configuration
+# and the plain ones in Debug.
+set(LIGHTSLAB_TEST_SUITES ON CACHE STRING "With the tests, the GoogleTest suites to build and run: ON (all), unit, plain, OFF")
+set_property(CACHE LIGHTSLAB_TEST_SUITES PROPERTY STRINGS ON unit plain OFF)
+if(NOT LIGHTSLAB_TEST_SUITES MATCHES "^(unit|plain|ON|OFF|on|off|TRUE|FALSE|true|false|1|0)$")
+  message(FATAL_ERROR "LIGHTSLAB_TEST_SUITES is '${LIGHTSLAB_TEST_SUITES}': ON, unit, plain or OFF")
 endif()
-set(_lightslab_unit_suites OFF)
+set(_lightslab_unit_suites OFF)       # tests/unit, tests/simd and their AVX-512 builds
+set(_lightslab_plain_suites OFF)      # the suites built only without sanitizers
 set(_lightslab_component_suites OFF)
-if(LIGHTSLAB_TEST_SUITES STREQUAL "unit")
+if(LIGHTSLAB_TEST_SUITES STREQUAL "plain")
+  if(LIGHTSLAB_SANITIZE)
+    message(FATAL_ERROR "LIGHTSLAB_TEST_SUITES=plain builds the suites that only a build without sanitizers has, "
+                        "but LIGHTSLAB_SANITIZE is '${LIGHTSLAB_SANITIZE}': use unit or ON")
+  endif()
+  set(_lightslab_plain_suites ON)
+elseif(LIGHTSLAB_TEST_SUITES STREQUAL "unit")
   set(_lightslab_unit_suites ON)
+  set(_lightslab_plain_suites ON)
 elseif(LIGHTSLAB_TEST_SUITES)
   set(_lightslab_unit_suites ON)
+  set(_lightslab_plain_suites ON)
   set(_lightslab_component_suites ON)
 endif()
 option(LIGHTSLAB_TEST_PCH "Precompile the headers the GoogleTest suites share" ON)
@@ -71,15 +82,19 @@ include(\"${PROJECT_SOURCE_DIR}/cmake/scripts/gtest_suites.cmake\")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${_include}")
 endfunction()
 
-if(_lightslab_unit_suites)
-  _lightslab_add_suite(lightslab_unit_tests unit unit)
+if(_lightslab_unit_suites OR _lightslab_plain_suites)
+  if(_lightslab_unit_suites)
+    _lightslab_add_suite(lightslab_unit_tests unit unit)
+  endif()
   # tests/simd: the vector kernels, compiled with the instruction sets they need whatever the
   # build's flags (the kernels are chosen at compile time), skipped at run time on CPUs without them.
   include(CheckCXXCompilerFlag)
   check_cxx_compiler_flag("-mavx2 -mfma -mf16c" LIGHTSLAB_CXX_HAS_AVX2_FLAGS)
   if(LIGHTSLAB_CXX_HAS_AVX2_FLAGS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
-    _lightslab_add_suite(lightslab_simd_tests simd unit)
-    target_compile_options(lightslab_simd_tests PRIVATE -mavx2 -mfma -mf16c)
+    if(_lightslab_unit_suites)
+      _lightslab_add_suite(lightslab_simd_tests simd unit)
+      target_compile_options(lightslab_simd_tests PRIVATE -mavx2 -mfma -mf16c)
+    endif()
     # With AVX-512 the batch lookups' setup runs 16 lanes at once (detail/simd.hpp): the kernels'
     # and the batch lookups' bit-identity tests (and the fan decode's and sqrt_lanes') again, built with -mavx512f, where the building
     # machine can run them (the binary may use AVX-512 anywhere, so no run-time skip is possible).
@@ -109,13 +124,15 @@ if(_lightslab_unit_suites)
       endif()
       # -mavx512f alone (no -mfma, no -mf16c: GCC still fuses with AVX-512F's own FMA, which
       # LIGHTSLAB_FMA counts): the same bit-identity tests, without the FMA3/F16C kernel suites.
-      _lightslab_add_suite(lightslab_simd512_nofma_tests simd simd512_nofma SOURCES
-        "${CMAKE_CURRENT_SOURCE_DIR}/unit/batch_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/block_paths_test.cpp"
-        "${CMAKE_CURRENT_SOURCE_DIR}/unit/two_plane_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/lanes_test.cpp"
-        "${CMAKE_CURRENT_SOURCE_DIR}/unit/coverage_tiles_test.cpp"
-        "${CMAKE_CURRENT_SOURCE_DIR}/unit/direction_blend_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/seam_mask_test.cpp"
-        "${CMAKE_CURRENT_SOURCE_DIR}/unit/slab_atlas_test.cpp")
-      target_compile_options(lightslab_simd512_nofma_tests PRIVATE -mavx512f)
+      if(_lightslab_unit_suites)
+        _lightslab_add_suite(lightslab_simd512_nofma_tests simd simd512_nofma SOURCES
+          "${CMAKE_CURRENT_SOURCE_DIR}/unit/batch_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/block_paths_test.cpp"
+          "${CMAKE_CURRENT_SOURCE_DIR}/unit/two_plane_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/lanes_test.cpp"
+          "${CMAKE_CURRENT_SOURCE_DIR}/unit/coverage_tiles_test.cpp"
+          "${CMAKE_CURRENT_SOURCE_DIR}/unit/direction_blend_test.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/unit/seam_mask_test.cpp"
+          "${CMAKE_CURRENT_SOURCE_DIR}/unit/slab_atlas_test.cpp")
+        target_compile_options(lightslab_simd512_nofma_tests PRIVATE -mavx512f)
+      endif()
     else()
       message(STATUS "lightslab: skipping the AVX-512 batch tests (no -mavx512f, or this machine has no AVX-512)")
     endif()
