@@ -179,9 +179,11 @@ TEST(HardInputsTraced, SurroundingsWithNonFiniteTinyAndHugeRays) {
   sur.commit();
   const auto background = [](const glm::vec3& d) { return glm::vec3(0.5f) + 0.5f * d; };
   const ls::SurroundingsRadiance radiance(&sur, background);
+  std::vector<Ray> all;  // every ray below, traced again in packets at the end
   int bad = 0;
   for (const Ray& r : non_finite_rays()) {
     EXPECT_FALSE(sur.trace(r).hit) << str(r);
+    all.push_back(r);
     ++bad;
   }
   int scaled = 0;
@@ -192,6 +194,7 @@ TEST(HardInputsTraced, SurroundingsWithNonFiniteTinyAndHugeRays) {
       const ls::SurroundingsHit a = sur.trace(q), b = sur.trace(Ray{q.origin, rescaled(q.direction)});
       ASSERT_TRUE(a.hit == b.hit && same_bits(a.distance, b.distance) && same_bits(a.radiance, b.radiance)) << str(q);
       ASSERT_TRUE(same_bits(radiance(q), radiance(Ray{q.origin, rescaled(q.direction)}))) << str(q);
+      all.push_back(q);
       ++scaled;
     }
   // A miss with a huge direction sees the background along its unit direction.
@@ -207,12 +210,31 @@ TEST(HardInputsTraced, SurroundingsWithNonFiniteTinyAndHugeRays) {
     worst = std::max(worst, std::abs(double(h.distance) / double(z) - 1.0));
     EXPECT_FALSE(sur.trace(Ray{{0.2f, 0.3f, z}, {0, 0, 1}}).hit) << "pointing away from " << z;
     EXPECT_FALSE(sur.trace(Ray{{5.0f, 0.3f, z}, {0, 0, -1}}).hit) << "passing by from " << z;
+    for (const Ray& r : {Ray{{0.2f, 0.3f, z}, {0, 0, -1}}, Ray{{0.2f, 0.3f, z}, {0, 0, 1}}, Ray{{5.0f, 0.3f, z}, {0, 0, -1}}})
+      all.push_back(r);
   }
+  // The same rays in packets of 16 (the nonfinite ones beside finite ones in a packet): each the
+  // per-ray call's result, bit for bit (one quad: no edge is shared by two of its triangles that a
+  // ray here meets).
+  std::vector<ls::SurroundingsHit> batch(all.size());
+  sur.trace(all, batch);
+  int hits = 0;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const ls::SurroundingsHit one = sur.trace(all[i]);
+    ASSERT_TRUE(one.hit == batch[i].hit && same_bits(one.distance, batch[i].distance) &&
+                same_bits(one.radiance, batch[i].radiance))
+        << str(all[i]) << " (ray " << i << " of the batch)";
+    hits += one.hit;
+  }
+  EXPECT_GT(hits, 0);
+  EXPECT_LT(hits, int(all.size()));
+  std::vector<ls::SurroundingsHit> wrong(all.size() + 1);
+  EXPECT_THROW(sur.trace(all, wrong), ls::Error);
   std::printf("[ measure  ] Surroundings::trace / SurroundingsRadiance: %d rays with NaN or infinity: nothing seen; %d "
               "directions scaled by 2^-140 .. FLT_MAX: bit-identical to the rescaled direction's; origins 1e20 to "
               "FLT_MAX away on the line (0.2, 0.3, z) -> -z: the near origin's radiance bit for bit, distance relative "
-              "error %.3g (bound %.3g)\n",
-              bad, scaled, worst, 2 * eps);
+              "error %.3g (bound %.3g); all %zu traced again in packets of 16: the same bits\n",
+              bad, scaled, worst, 2 * eps, all.size());
   EXPECT_LE(worst, 2 * eps);
 }
 

@@ -117,6 +117,112 @@ TEST(Capture, SamplesAreTheLinesSeenFromInsideTheFreeVolume) {
   }, bad), ls::Error);
 }
 
+TEST(Capture, PacketsTraceWhatOneRayAtATimeTraces) {
+  // The near-field room with a point light, a directional one and an occluder (shadows of both),
+  // rays from inside and outside it in every direction, batches of every size around a packet's
+  // 16: Surroundings::trace of a batch against the per-ray call. Embree's packet and single-ray
+  // kernels may differ in a hit's last bits; here they never do.
+  ls::Surroundings sur;
+  ls::test::add_near_field_room(sur, 1.0f);
+  sur.add_quad({-0.4f, 1.4f, -0.4f}, {0.8f, 0.0f, 0.0f}, {0.0f, 0.0f, 0.8f}, ls::Diffuse{nullptr, {0.7f, 0.7f, 0.7f}},
+               "occluder");
+  sur.add_light(ls::Light::point({0.3f, 1.7f, 0.5f}, glm::vec3(2.0f)));
+  sur.commit();
+  std::mt19937 g(5);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  std::vector<ls::Ray> rays;
+  for (int k = 0; k < 4000; ++k) rays.push_back({glm::vec3(2.5f * u(g), 1.0f + 1.5f * u(g), 1.0f + 2.0f * u(g)),
+                                                 glm::vec3(u(g), u(g), u(g))});
+  rays[7].direction = glm::vec3(0.0f);  // sees nothing, beside rays that see something
+  rays[21].origin.x = std::numeric_limits<float>::quiet_NaN();
+  std::size_t differ = 0, compared = 0, hits = 0, shadowed = 0;
+  for (const bool shadows : {true, false}) {
+    sur.set_shadows(shadows);
+    for (const std::size_t n : {std::size_t{0}, std::size_t{1}, std::size_t{15}, std::size_t{16}, std::size_t{17},
+                                rays.size()}) {
+      const std::span<const ls::Ray> batch(rays.data(), n);
+      std::vector<ls::SurroundingsHit> out(n, ls::SurroundingsHit{true, -1.0f, glm::vec3(-1.0f)});
+      sur.trace(batch, out);
+      for (std::size_t i = 0; i < n; ++i) {
+        const ls::SurroundingsHit one = sur.trace(rays[i]);
+        ASSERT_EQ(one.hit, out[i].hit) << "ray " << i << " of " << n;
+        ++compared;
+        if (std::memcmp(&one.distance, &out[i].distance, sizeof(float)) ||
+            std::memcmp(&one.radiance, &out[i].radiance, sizeof(glm::vec3))) {
+          ++differ;
+          EXPECT_NEAR(one.distance, out[i].distance, 1e-5f * one.distance) << "ray " << i;
+        }
+      }
+    }
+  }
+  for (const ls::Ray& r : rays) {  // the rays that shadows darken (both lights cast some)
+    sur.set_shadows(true);
+    const ls::SurroundingsHit a = sur.trace(r);
+    sur.set_shadows(false);
+    hits += a.hit;
+    shadowed += a.hit && a.radiance != sur.trace(r).radiance;
+  }
+  EXPECT_FALSE(sur.trace(rays[7]).hit);
+  EXPECT_FALSE(sur.trace(rays[21]).hit);
+  std::printf("[ measure  ] Surroundings::trace in packets of 16, with shadows and without: %zu of %zu results differ "
+              "from the per-ray call's bits (%zu of %zu rays hit, %zu of them in a shadow)\n",
+              differ, compared, hits, rays.size(), shadowed);
+  EXPECT_EQ(differ, 0u);
+  EXPECT_GT(hits, rays.size() / 5);
+  EXPECT_GT(shadowed, hits / 20);
+}
+
+TEST(Capture, ARowOfLinesInPacketsIsEachLineTracedOnItsOwn) {
+  // capture traces each row of u's lines (every offset) as one batch: its samples are what each
+  // sample's lines traced one at a time give (the definition: their mean, in the offsets' order),
+  // on one thread or many.
+  ls::Surroundings sur;
+  ls::test::add_near_field_room(sur, 1.0f);
+  const auto box = ls::fit_box_slabs(ls::test::near_field_volume, {5, 5}, {7, 7});
+  const std::vector<ls::TwoPlane> slabs(box.begin(), box.begin() + 3);
+  for (const unsigned spp : {1u, 3u}) {
+    const auto par = ls::capture<ls::Rgb<float>>(sur, slabs, ls::test::near_field_volume, ls::test::Sky{},
+                                                 ls::CaptureOptions{ls::Parallel{0, 1}, spp});
+    const auto ser = ls::capture<ls::Rgb<float>>(sur, slabs, ls::test::near_field_volume, ls::test::Sky{},
+                                                 ls::CaptureOptions{ls::Parallel{1}, spp});
+    // the offsets, as capture's file comment defines them (the R4 sequence)
+    std::vector<glm::vec4> offsets(spp, glm::vec4(0.0f));
+    if (spp > 1) {
+      const double gr = 1.1673039782614187;
+      const glm::dvec4 a(1.0 / gr, 1.0 / (gr * gr), 1.0 / (gr * gr * gr), 1.0 / (gr * gr * gr * gr));
+      for (unsigned k = 0; k < spp; ++k) offsets[k] = glm::vec4(glm::fract(glm::dvec4(0.5) + a * double(k + 1))) - 0.5f;
+    }
+    std::size_t differ = 0, n = 0;
+    for (std::size_t k = 0; k < slabs.size(); ++k) {
+      ASSERT_EQ(0, std::memcmp(par[k].storage().data(), ser[k].storage().data(), par[k].size_bytes()))
+          << "slab " << k << ": one thread and many differ";
+      const auto e = par[k].extents();
+      for (std::uint32_t i = 0; i < par[k].size(); ++i) {
+        const ls::Extents<4> idx{i % e[0], i / e[0] % e[1], i / (e[0] * e[1]) % e[2], i / (e[0] * e[1] * e[2])};
+        const glm::vec4 gi{float(idx[0]), float(idx[1]), float(idx[2]), float(idx[3])};
+        glm::vec3 L(0.0f);
+        for (const glm::vec4& o : offsets) {
+          const glm::vec4 c = glm::clamp(slabs[k].from_grid(gi + o), glm::vec4(0.0f), glm::vec4(1.0f));
+          const ls::Ray line = ls::detail::entry_into(slabs[k].decode(c), ls::test::near_field_volume);
+          const ls::SurroundingsHit h = sur.trace(line);
+          L += h.hit ? h.radiance : ls::test::Sky{}(line.direction);
+        }
+        L /= float(offsets.size());
+        const auto s = par[k].at(idx);
+        const glm::vec3 got(s.r, s.g, s.b);
+        ++n;
+        if (std::memcmp(&got, &L, sizeof L)) {
+          ++differ;
+          EXPECT_LT(glm::length(got - L), 1e-3f) << "slab " << k << " sample " << i;
+        }
+      }
+    }
+    std::printf("[ measure  ] capture, %u line(s) per sample, rows in packets: %zu of %zu samples differ from the "
+                "lines traced one at a time\n", spp, differ, n);
+    EXPECT_EQ(differ, 0u);
+  }
+}
+
 namespace {
 
 struct NearFieldResult {
@@ -238,7 +344,9 @@ TEST(NearField, AtlasRay4CodesMadeInBlocksAreThePerSampleCodesBitForBit) {
     }
     EXPECT_GT(hits, fa.size() / 20);
     EXPECT_LT(hits, fa.size() * 9 / 10);  // and misses (measured: 74% of the whole bake hit)
-    if (part.count == 1) EXPECT_GE(std::popcount(bands), 4);  // rays through most slabs of the box
+    if (part.count == 1) {
+      EXPECT_GE(std::popcount(bands), 4);  // rays through most slabs of the box
+    }
   }
 }
 

@@ -82,19 +82,37 @@ std::vector<LightField<S, TwoPlane, Cpu<>>> capture(Surroundings& surroundings, 
   for (const TwoPlane& p : slabs) {
     auto& f = out.emplace_back(p);
     using tr = sample_traits<S>;
-    f.fill_index(
-        [&](const Extents<4>& idx) {
-          const glm::vec4 g{static_cast<float>(idx[0]), static_cast<float>(idx[1]), static_cast<float>(idx[2]), static_cast<float>(idx[3])};
-          glm::vec3 L(0.0f);
-          for (const glm::vec4& o : offsets) {
-            const glm::vec4 c = glm::clamp(p.from_grid(g + o), glm::vec4(0.0f), glm::vec4(1.0f));
-            const Ray line = detail::entry_into(p.decode(c), volume);
-            const SurroundingsHit h = surroundings.trace(line);
-            L += h.hit ? h.radiance : glm::vec3(background(line.direction));
+    // One row of u at a time (one (s,t) eye point through a row of the (u,v) plane: coherent
+    // lines), its lines for every offset traced as one batch in packets (Surroundings::trace),
+    // offset by offset (a packet's lines share their offset); each sample sums its lines in the
+    // offsets' order, as one sample at a time did.
+    const auto e = f.extents();
+    const std::size_t rows = f.size() / e[0], spp = offsets.size();
+    parallel_for(options.exec, rows, 16, [&](std::size_t begin, std::size_t end) {
+      std::vector<Ray> lines(std::size_t{e[0]} * spp);
+      std::vector<SurroundingsHit> hits(lines.size());
+      for (std::size_t r = begin; r < end; ++r) {
+        Extents<4> idx{0, static_cast<std::uint32_t>(r % e[1]), static_cast<std::uint32_t>(r / e[1] % e[2]),
+                       static_cast<std::uint32_t>(r / (std::size_t{e[1]} * e[2]))};
+        for (std::uint32_t u = 0; u < e[0]; ++u) {
+          const glm::vec4 g{static_cast<float>(u), static_cast<float>(idx[1]), static_cast<float>(idx[2]), static_cast<float>(idx[3])};
+          for (std::size_t k = 0; k < spp; ++k) {
+            const glm::vec4 c = glm::clamp(p.from_grid(g + offsets[k]), glm::vec4(0.0f), glm::vec4(1.0f));
+            lines[k * e[0] + u] = detail::entry_into(p.decode(c), volume);
           }
-          return tr::encode(L / float(offsets.size()));
-        },
-        options.exec);
+        }
+        surroundings.trace(lines, hits);
+        for (std::uint32_t u = 0; u < e[0]; ++u) {
+          glm::vec3 L(0.0f);
+          for (std::size_t k = 0; k < spp; ++k) {
+            const SurroundingsHit& h = hits[k * e[0] + u];
+            L += h.hit ? h.radiance : glm::vec3(background(lines[k * e[0] + u].direction));
+          }
+          idx[0] = u;
+          f.set(idx, tr::encode(L / float(spp)));
+        }
+      }
+    });
   }
   return out;
 }

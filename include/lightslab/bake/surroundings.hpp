@@ -198,33 +198,17 @@ class Surroundings {
   /// @pre committed()
   SurroundingsHit trace(const Ray& ray) const noexcept {
     SurroundingsHit out;
-    glm::vec3 dir = ray.direction;
-    const float dm = std::max({std::abs(dir.x), std::abs(dir.y), std::abs(dir.z)});
-    if (!(dm > 0.0f) || !finite(dir) || !finite(ray.origin)) return out;
-    if (!(dm >= 0x1p-60f && dm <= 0x1p60f)) dir = pow2_scaled(dir);
-    const glm::vec3 d = dir / glm::length(dir);
-    glm::vec3 org = ray.origin;
-    float skipped = 0.0f;
-    if (std::max({std::abs(org.x), std::abs(org.y), std::abs(org.z)}) > 0x1p56f) {
-      const glm::dvec3 c = 0.5 * (glm::dvec3(bounds_.min) + glm::dvec3(bounds_.max)), dd(d);
-      const double r = 0.5 * glm::length(glm::dvec3(bounds_.max) - glm::dvec3(bounds_.min)) * 1.01 + 1e-30;
-      const glm::dvec3 o = glm::dvec3(org) - c;
-      const double tc = -glm::dot(o, dd);
-      const glm::dvec3 pc = o + tc * dd;
-      if (!(tc > 0.0) || !(glm::dot(pc, pc) < r * r)) return out;
-      const double back = std::sqrt(r * r - glm::dot(pc, pc));
-      org = glm::vec3(c + pc - back * dd);
-      skipped = static_cast<float>(std::min(tc - back, 3.4028234663852886e+38));  // within float's range
-    }
+    Start s;
+    if (!start_of(ray, s)) return out;
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     RTCRayHit rh{};
-    rh.ray.org_x = org.x;
-    rh.ray.org_y = org.y;
-    rh.ray.org_z = org.z;
-    rh.ray.dir_x = d.x;
-    rh.ray.dir_y = d.y;
-    rh.ray.dir_z = d.z;
+    rh.ray.org_x = s.org.x;
+    rh.ray.org_y = s.org.y;
+    rh.ray.org_z = s.org.z;
+    rh.ray.dir_x = s.d.x;
+    rh.ray.dir_y = s.d.y;
+    rh.ray.dir_z = s.d.z;
     rh.ray.tnear = 0.0f;
     rh.ray.tfar = std::numeric_limits<float>::infinity();
     rh.ray.mask = ~0u;
@@ -232,43 +216,184 @@ class Surroundings {
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(scene_, &ctx, &rh);
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return out;
-    const Object& o = objects_[rh.hit.geomID];
-    const auto& t = o.triangles[rh.hit.primID];
-    const float u = rh.hit.u, v = rh.hit.v;
-    const glm::vec2 uv = (1.0f - u - v) * o.uvs[t[0]] + u * o.uvs[t[1]] + v * o.uvs[t[2]];
-    glm::vec3 n = o.planes[rh.hit.primID];
-    if (glm::dot(n, d) > 0.0f) n = -n;  // two-sided: the side the ray arrives from
-    const glm::vec3 p = org + rh.ray.tfar * d;
-    glm::vec3 albedo = o.material.tint;
-    if (o.material.texture) albedo *= o.material.texture->sample(uv);
+    const Surface f = surface(s, rh.hit.geomID, rh.hit.primID, rh.hit.u, rh.hit.v, rh.ray.tfar);
     glm::vec3 E = ambient_;
-    const float m = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
-    const glm::vec3 start = p + (m + offset_floor_) * 0x1p-18f * n;
     for (const Light& l : lights_) {
-      glm::vec3 towards;
-      float dist, fall = 1.0f;
-      if (l.kind == Light::Kind::directional) {
-        towards = l.vector;
-        dist = std::numeric_limits<float>::infinity();
-      } else {
-        const glm::vec3 to = l.vector - p;
-        dist = glm::length(to);
-        if (!(dist > 0.0f)) continue;
-        towards = to / dist;
-        fall = 1.0f / (dist * dist);
-      }
-      const float c = glm::dot(n, towards);
-      if (!(c > 0.0f)) continue;
-      if (shadows_ && occluded(start, towards, dist)) continue;
-      E += l.intensity * (c * fall);
+      const LightTerm t = light_term(l, f);
+      if (t.lit && !(shadows_ && occluded(f.start, t.towards, t.dist))) E += t.irradiance;
     }
     out.hit = true;
-    out.distance = skipped + rh.ray.tfar;
-    out.radiance = albedo * E;
+    out.distance = s.skipped + rh.ray.tfar;
+    out.radiance = f.albedo * E;
     return out;
   }
 
+  /// The rays traced in packets of 16 (rtcIntersect16 and, for each light's shadows,
+  /// rtcOccluded16), with the per-ray call's preparation and shading: out[i] is trace(rays[i])
+  /// wherever Embree's packet kernels find the hit the single-ray kernel finds, bit for bit (the
+  /// two may differ in the last bits of a hit's distance and barycentrics, or in which of two
+  /// triangles an edge's hit belongs to). Each result depends on its ray alone.
+  /// @pre committed(), out.size() == rays.size()
+  void trace(std::span<const Ray> rays, std::span<SurroundingsHit> out) const {
+    if (out.size() != rays.size()) throw Error("Surroundings::trace: output size differs from input size");
+    RTCIntersectContext ctx, coherent;
+    rtcInitIntersectContext(&ctx);
+    rtcInitIntersectContext(&coherent);
+    coherent.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    alignas(64) RTCRayHit16 rh;
+    alignas(64) RTCRay16 sh;
+    alignas(64) int valid[W], lit[W];
+    Start st[W];
+    Surface f[W];
+    glm::vec3 E[W];
+    for (std::size_t i = 0; i < W; ++i) {  // the fields Embree only reads
+      rh.ray.tnear[i] = sh.tnear[i] = 0.0f;
+      rh.ray.time[i] = sh.time[i] = 0.0f;
+      rh.ray.mask[i] = sh.mask[i] = ~0u;
+      rh.ray.id[i] = sh.id[i] = static_cast<unsigned>(i);
+      rh.ray.flags[i] = sh.flags[i] = 0;
+    }
+    for (std::size_t b = 0; b < rays.size(); b += W) {
+      const std::size_t n = std::min(W, rays.size() - b);
+      int any = 0;
+      for (std::size_t i = 0; i < W; ++i) {
+        if (i < n) out[b + i] = SurroundingsHit{};
+        const bool go = i < n && start_of(rays[b + i], st[i]);
+        if (!go) st[i] = Start{};
+        valid[i] = go ? -1 : 0;
+        any |= go;
+        rh.ray.org_x[i] = st[i].org.x;
+        rh.ray.org_y[i] = st[i].org.y;
+        rh.ray.org_z[i] = st[i].org.z;
+        rh.ray.dir_x[i] = st[i].d.x;
+        rh.ray.dir_y[i] = st[i].d.y;
+        rh.ray.dir_z[i] = st[i].d.z;
+        rh.ray.tfar[i] = go ? std::numeric_limits<float>::infinity() : -1.0f;
+        rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+      }
+      if (!any) continue;
+      rtcIntersect16(valid, scene_, &coherent, &rh);
+      int hits = 0;
+      for (std::size_t i = 0; i < W; ++i) {
+        valid[i] = valid[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID ? -1 : 0;
+        if (!valid[i]) continue;
+        ++hits;
+        f[i] = surface(st[i], rh.hit.geomID[i], rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i], rh.ray.tfar[i]);
+        E[i] = ambient_;
+      }
+      if (!hits) continue;
+      for (const Light& l : lights_) {  // in the per-ray call's order: the same sums
+        LightTerm t[W];
+        int shadowed = 0;
+        for (std::size_t i = 0; i < W; ++i) {
+          lit[i] = 0;
+          if (!valid[i]) continue;
+          t[i] = light_term(l, f[i]);
+          if (!t[i].lit) continue;
+          lit[i] = -1;
+          if (!shadows_) continue;
+          ++shadowed;
+          sh.org_x[i] = f[i].start.x;
+          sh.org_y[i] = f[i].start.y;
+          sh.org_z[i] = f[i].start.z;
+          sh.dir_x[i] = t[i].towards.x;
+          sh.dir_y[i] = t[i].towards.y;
+          sh.dir_z[i] = t[i].towards.z;
+          sh.tfar[i] = shadow_length(t[i].dist);
+        }
+        if (shadowed) rtcOccluded16(lit, scene_, &coherent, &sh);
+        for (std::size_t i = 0; i < W; ++i)
+          if (lit[i] && !(shadows_ && sh.tfar[i] < 0.0f)) E[i] += t[i].irradiance;
+      }
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!valid[i]) continue;
+        out[b + i].hit = true;
+        out[b + i].distance = st[i].skipped + rh.ray.tfar[i];
+        out[b + i].radiance = f[i].albedo * E[i];
+      }
+    }
+  }
+
  private:
+  static constexpr std::size_t W = 16;  ///< rays per packet
+
+  /// Where a ray starts in Embree's terms (see trace).
+  struct Start {
+    glm::vec3 org{0.0f}, d{0.0f, 0.0f, 1.0f};
+    float skipped = 0.0f;  ///< from the ray's origin to org
+  };
+  /// false: the ray sees nothing (not finite, a zero direction, or far away and passing by)
+  bool start_of(const Ray& ray, Start& s) const noexcept {
+    glm::vec3 dir = ray.direction;
+    const float dm = std::max({std::abs(dir.x), std::abs(dir.y), std::abs(dir.z)});
+    if (!(dm > 0.0f) || !finite(dir) || !finite(ray.origin)) return false;
+    if (!(dm >= 0x1p-60f && dm <= 0x1p60f)) dir = pow2_scaled(dir);
+    s.d = dir / glm::length(dir);
+    s.org = ray.origin;
+    s.skipped = 0.0f;
+    if (std::max({std::abs(s.org.x), std::abs(s.org.y), std::abs(s.org.z)}) > 0x1p56f) {
+      const glm::dvec3 c = 0.5 * (glm::dvec3(bounds_.min) + glm::dvec3(bounds_.max)), dd(s.d);
+      const double r = 0.5 * glm::length(glm::dvec3(bounds_.max) - glm::dvec3(bounds_.min)) * 1.01 + 1e-30;
+      const glm::dvec3 o = glm::dvec3(s.org) - c;
+      const double tc = -glm::dot(o, dd);
+      const glm::dvec3 pc = o + tc * dd;
+      if (!(tc > 0.0) || !(glm::dot(pc, pc) < r * r)) return false;
+      const double back = std::sqrt(r * r - glm::dot(pc, pc));
+      s.org = glm::vec3(c + pc - back * dd);
+      s.skipped = static_cast<float>(std::min(tc - back, 3.4028234663852886e+38));  // within float's range
+    }
+    return true;
+  }
+
+  /// A hit point: its position, normal (towards the ray's side), albedo and where its shadow rays start.
+  struct Surface {
+    glm::vec3 p{0.0f}, n{0.0f}, albedo{0.0f}, start{0.0f};
+  };
+  Surface surface(const Start& s, unsigned geom, unsigned prim, float u, float v, float t) const noexcept {
+    Surface f;
+    const Object& o = objects_[geom];
+    const auto& tri = o.triangles[prim];
+    const glm::vec2 uv = (1.0f - u - v) * o.uvs[tri[0]] + u * o.uvs[tri[1]] + v * o.uvs[tri[2]];
+    f.n = o.planes[prim];
+    if (glm::dot(f.n, s.d) > 0.0f) f.n = -f.n;  // two-sided: the side the ray arrives from
+    f.p = s.org + t * s.d;
+    f.albedo = o.material.tint;
+    if (o.material.texture) f.albedo *= o.material.texture->sample(uv);
+    const float m = std::max({std::abs(f.p.x), std::abs(f.p.y), std::abs(f.p.z)});
+    f.start = f.p + (m + offset_floor_) * 0x1p-18f * f.n;
+    return f;
+  }
+
+  /// A light's irradiance at a surface point where nothing shadows it (lit: it faces the light).
+  struct LightTerm {
+    bool lit = false;
+    glm::vec3 towards{0.0f}, irradiance{0.0f};
+    float dist = 0.0f;
+  };
+  static LightTerm light_term(const Light& l, const Surface& f) noexcept {
+    LightTerm t;
+    float fall = 1.0f;
+    if (l.kind == Light::Kind::directional) {
+      t.towards = l.vector;
+      t.dist = std::numeric_limits<float>::infinity();
+    } else {
+      const glm::vec3 to = l.vector - f.p;
+      t.dist = glm::length(to);
+      if (!(t.dist > 0.0f)) return t;
+      t.towards = to / t.dist;
+      fall = 1.0f / (t.dist * t.dist);
+    }
+    const float c = glm::dot(f.n, t.towards);
+    if (!(c > 0.0f)) return t;
+    t.lit = true;
+    t.irradiance = l.intensity * (c * fall);
+    return t;
+  }
+  static float shadow_length(float dist) noexcept {
+    return std::isfinite(dist) ? dist * (1.0f - 1e-4f) : std::numeric_limits<float>::infinity();
+  }
+
   struct Object {
     std::string name;
     Diffuse material;
@@ -289,7 +414,7 @@ class Surroundings {
     r.dir_y = d.y;
     r.dir_z = d.z;
     r.tnear = 0.0f;
-    r.tfar = std::isfinite(dist) ? dist * (1.0f - 1e-4f) : std::numeric_limits<float>::infinity();
+    r.tfar = shadow_length(dist);
     r.mask = ~0u;
     rtcOccluded1(scene_, &ctx, &r);
     return r.tfar < 0.0f;
