@@ -734,6 +734,38 @@ TEST(NearField, GlossyReflectionsAlongRaysReadAPrefilteredLightField) {
   EXPECT_GT(p_lf_f, p_em_f);
 }
 
+TEST(GlossyIllumination, TheReferencesLobeTracesItsRaysAsOneBatchWithTheSameBits) {
+  // GlossyRadiance over SurroundingsRadiance traces a lobe's rays as one batch (packets); the
+  // same radiance called ray by ray (a lambda, which has no batch form) gives the same bits, and
+  // so does SurroundingsRadiance's batch against its per-ray call, misses and bad rays included.
+  ls::Surroundings sur;
+  ls::test::add_near_field_room(sur, 1.0f);
+  sur.commit();
+  const ls::SurroundingsRadiance radiance{&sur, ls::test::Sky{}};
+  const auto one_by_one = [&](const ls::Ray& r) { return radiance(r); };
+  std::mt19937 g(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  std::vector<ls::Ray> rays;
+  for (int k = 0; k < 300; ++k) rays.push_back({glm::vec3(0.4f * u(g), 0.4f * u(g), 0.4f * u(g)), glm::vec3(u(g), u(g), u(g))});
+  rays[3].direction = glm::vec3(std::numeric_limits<float>::infinity(), 0.0f, 0.0f);
+  std::vector<glm::vec3> batch(rays.size());
+  radiance(std::span<const ls::Ray>(rays), std::span<glm::vec3>(batch));
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    const glm::vec3 one = radiance(rays[i]);
+    ASSERT_EQ(0, std::memcmp(&one, &batch[i], sizeof one)) << "ray " << i;
+  }
+  for (const float roughness : {0.2f, 0.6f}) {
+    const ls::GlossyRadiance packets{radiance, roughness, 12u, 8u};
+    const ls::GlossyRadiance single{one_by_one, roughness, 12u, 8u};
+    for (std::size_t i = 0; i < 40; ++i) {
+      const glm::vec3 a = packets(rays[i]), b = single(rays[i]);
+      ASSERT_EQ(0, std::memcmp(&a, &b, sizeof a)) << "ray " << i << ", GGX " << roughness;
+    }
+  }
+  std::vector<glm::vec3> wrong(rays.size() - 1);
+  EXPECT_THROW(radiance(std::span<const ls::Ray>(rays), std::span<glm::vec3>(wrong)), ls::Error);
+}
+
 TEST(GlossyIllumination, TheReferencesLobeIsNormalizedAndIsotropic) {
   // GlossyRadiance's quadrature: a constant radiance stays that constant; a radiance linear in
   // the direction, L(l) = a . l, gives (a . r) times the lobe's mean cosine, the same for every

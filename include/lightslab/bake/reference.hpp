@@ -20,6 +20,7 @@
 #include <cmath>
 #include <cstdint>
 #include <mutex>
+#include <span>
 #include <vector>
 
 #include <glm/geometric.hpp>
@@ -69,7 +70,9 @@ inline bool scene_is_dispersive(const Scene& s) {
 /// product quadrature over the hemisphere about r, not by sampling the lobe (so it shares no
 /// estimator with the prefilters): polar angle theta = (pi / 2) x^2 at `polar` midpoints x (dense
 /// where the lobe is), `azimuth` angles per ring, each ring turned by the golden angle. Roughness
-/// 0 is `radiance` itself. The cost is polar x azimuth rays per call.
+/// 0 is `radiance` itself. The cost is polar x azimuth rays per call, traced as one batch where
+/// `radiance` also takes a span of rays and one of radiances (SurroundingsRadiance: in packets),
+/// with the same sums as ray by ray.
 template <class Radiance>
 struct GlossyRadiance {
   Radiance radiance;
@@ -82,8 +85,12 @@ struct GlossyRadiance {
     // an orthonormal basis about r
     const glm::vec3 helper = std::abs(r.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
     const glm::vec3 tx = glm::normalize(glm::cross(helper, r)), ty = glm::cross(r, tx);
-    glm::dvec3 acc(0.0);
-    double wsum = 0.0;
+    // the lobe's rays and weights, then their radiance: in one batch where the callable takes
+    // one (SurroundingsRadiance: packets), else ray by ray; summed in the same order either way
+    std::vector<Ray> rays;
+    std::vector<double> weights;
+    rays.reserve(std::size_t{polar} * azimuth);
+    weights.reserve(rays.capacity());
     for (unsigned i = 0; i < polar; ++i) {
       const double x = (i + 0.5) / polar, theta = 0.5 * pi * x * x;
       const double ch = std::cos(0.5 * theta), dd = ch * ch * (a2 - 1.0) + 1.0;
@@ -94,9 +101,21 @@ struct GlossyRadiance {
         const double phi = 2.0 * pi * (j + 0.5) / azimuth + 2.399963229728653 * i;
         const glm::vec3 l = glm::vec3(std::sin(theta) * std::cos(phi)) * tx +
                             glm::vec3(std::sin(theta) * std::sin(phi)) * ty + glm::vec3(std::cos(theta)) * r;
-        acc += w * glm::dvec3(glm::vec3(radiance(Ray{ray.origin, l})));
-        wsum += w;
+        rays.push_back(Ray{ray.origin, l});
+        weights.push_back(w);
       }
+    }
+    std::vector<glm::vec3> seen(rays.size());
+    if constexpr (requires(std::span<const Ray> q, std::span<glm::vec3> o) { radiance(q, o); }) {
+      radiance(std::span<const Ray>(rays), std::span<glm::vec3>(seen));
+    } else {
+      for (std::size_t k = 0; k < rays.size(); ++k) seen[k] = glm::vec3(radiance(rays[k]));
+    }
+    glm::dvec3 acc(0.0);
+    double wsum = 0.0;
+    for (std::size_t k = 0; k < rays.size(); ++k) {
+      acc += weights[k] * glm::dvec3(seen[k]);
+      wsum += weights[k];
     }
     return glm::vec3(acc / wsum);
   }

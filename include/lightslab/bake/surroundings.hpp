@@ -450,8 +450,23 @@ template <class Background>
 struct SurroundingsRadiance {
   const Surroundings* surroundings;
   Background background;  ///< glm::vec3(const glm::vec3& unit_direction)
-  glm::vec3 operator()(const Ray& r) const {
-    const SurroundingsHit h = surroundings->trace(r);
+  glm::vec3 operator()(const Ray& r) const { return seen(r, surroundings->trace(r)); }
+  /// The radiance along each ray of a batch, traced in packets (Surroundings::trace of a span):
+  /// out[i] is operator()(rays[i]) wherever the packets find the single ray's hit.
+  /// @pre out.size() == rays.size()
+  void operator()(std::span<const Ray> rays, std::span<glm::vec3> out) const {
+    if (out.size() != rays.size()) throw Error("SurroundingsRadiance: output size differs from input size");
+    constexpr std::size_t chunk = 256;
+    SurroundingsHit hits[chunk];
+    for (std::size_t b = 0; b < rays.size(); b += chunk) {
+      const std::size_t n = std::min(chunk, rays.size() - b);
+      surroundings->trace(rays.subspan(b, n), std::span<SurroundingsHit>(hits, n));
+      for (std::size_t i = 0; i < n; ++i) out[b + i] = seen(rays[b + i], hits[i]);
+    }
+  }
+
+ private:
+  glm::vec3 seen(const Ray& r, const SurroundingsHit& h) const {
     if (h.hit) return h.radiance;
     glm::vec3 d = r.direction;  // a direction of any finite length; NaN, infinite or zero ones as they are
     if (!detail::unit_direction(r.direction, d)) d = r.direction;
