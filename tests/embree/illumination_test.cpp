@@ -734,10 +734,11 @@ TEST(NearField, GlossyReflectionsAlongRaysReadAPrefilteredLightField) {
   EXPECT_GT(p_lf_f, p_em_f);
 }
 
-TEST(GlossyIllumination, TheReferencesLobeTracesItsRaysAsOneBatchWithTheSameBits) {
-  // GlossyRadiance over SurroundingsRadiance traces a lobe's rays as one batch (packets); the
-  // same radiance called ray by ray (a lambda, which has no batch form) gives the same bits, and
-  // so does SurroundingsRadiance's batch against its per-ray call, misses and bad rays included.
+TEST(NearField, TheReferencesTraceTheirRaysInBatchesWithTheSameBits) {
+  // SurroundingsRadiance traces a batch of rays in packets: render_reference looks up a band's
+  // misses, refracted and reflected rays as batches, and GlossyRadiance a lobe's rays. The same
+  // radiance called ray by ray (a lambda, which has no batch form) gives the same bits, and so
+  // does SurroundingsRadiance's batch against its per-ray call, misses and bad rays included.
   ls::Surroundings sur;
   ls::test::add_near_field_room(sur, 1.0f);
   sur.commit();
@@ -764,6 +765,23 @@ TEST(GlossyIllumination, TheReferencesLobeTracesItsRaysAsOneBatchWithTheSameBits
   }
   std::vector<glm::vec3> wrong(rays.size() - 1);
   EXPECT_THROW(radiance(std::span<const ls::Ray>(rays), std::span<glm::vec3>(wrong)), ls::Error);
+  // the glass sphere in the room, Fresnel (reflected and refracted rays) and glossy reflections
+  ls::Scene scene;
+  ls::test::add_near_field_object(scene);
+  const ls::PinholeCamera cam(ls::test::near_field_eye, {0, 0, 0}, {0, 1, 0}, 30.0f, 48, 40);
+  const ls::GlossyRadiance lobe{radiance, 0.4f, 6u, 6u};
+  const ls::GlossyRadiance lobe_single{one_by_one, 0.4f, 6u, 6u};
+  const auto a = ls::render_reference(scene, cam, radiance, ls::shading::Fresnel{});
+  const auto b = ls::render_reference(scene, cam, one_by_one, ls::shading::Fresnel{});
+  const auto c = ls::render_reference(scene, cam, radiance, lobe, ls::shading::Fresnel{});
+  const auto d = ls::render_reference(scene, cam, one_by_one, lobe_single, ls::shading::Fresnel{});
+  std::size_t covered = 0;
+  for (const float v : a.coverage) covered += v > 0.0f;
+  EXPECT_GT(covered, 300u);
+  EXPECT_LT(covered, cam.pixel_count() - 300);
+  ASSERT_EQ(0, std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(glm::vec3)));
+  ASSERT_EQ(0, std::memcmp(c.pixels.data(), d.pixels.data(), c.pixels.size() * sizeof(glm::vec3)));
+  EXPECT_NE(0, std::memcmp(a.pixels.data(), c.pixels.data(), a.pixels.size() * sizeof(glm::vec3)));
 }
 
 TEST(GlossyIllumination, TheReferencesLobeIsNormalizedAndIsotropic) {

@@ -54,6 +54,16 @@ glm::vec3 radiance_along(const Env& env, const Ray& r) {
   else
     return glm::vec3(env(r.direction));
 }
+/// out[i] = radiance_along(env, rays[i]): in one call where env takes a batch of rays
+/// (SurroundingsRadiance: in packets), else ray by ray.
+template <class Env>
+void radiance_along(const Env& env, std::span<const Ray> rays, std::span<glm::vec3> out) {
+  if constexpr (requires { env(rays, out); }) {
+    env(rays, out);
+  } else {
+    for (std::size_t i = 0; i < rays.size(); ++i) out[i] = radiance_along(env, rays[i]);
+  }
+}
 
 inline bool scene_is_dispersive(const Scene& s) {
   for (std::uint32_t i = 0; i < s.object_count(); ++i)
@@ -174,6 +184,11 @@ void render_reference_into(ReferenceImage& img, Scene& scene, const PinholeCamer
     std::vector<Ray> rays;
     std::vector<std::uint32_t> where;
     std::vector<TraceResult> res;
+    // the rays whose radiance the paths need, in env (misses, refracted rays) and reflection_env
+    // (reflections), each looked up as one batch; at[i] / refl_at[i]: ray i's entry
+    std::vector<Ray> env_rays, refl_rays;
+    std::vector<glm::vec3> env_L, refl_L;
+    std::vector<std::uint32_t> at, refl_at;
     for (std::size_t b = bb; b < be; ++b) {
       const std::uint32_t y0 = static_cast<std::uint32_t>(b) * band, ny = std::min(band, img.height - y0);
       rays.clear();
@@ -190,6 +205,28 @@ void render_reference_into(ReferenceImage& img, Scene& scene, const PinholeCamer
       res.resize(rays.size());
       for (std::size_t c = 0; c < tracers.size(); ++c) {
         tracers[c].trace(rays, res, Packets::whole_paths);
+        env_rays.clear();
+        refl_rays.clear();
+        at.assign(rays.size(), 0);
+        refl_at.assign(rays.size(), 0);
+        for (std::size_t i = 0; i < rays.size(); ++i) {
+          const TraceResult& r = res[i];
+          const auto add = [](std::vector<Ray>& list, const Ray& q) {
+            list.push_back(q);
+            return static_cast<std::uint32_t>(list.size() - 1);
+          };
+          if (!r.hit()) {
+            at[i] = add(env_rays, rays[i]);
+          } else {
+            if constexpr (M::needs_reflection) refl_at[i] = add(refl_rays, Ray{r.first_point, r.reflected});
+            if constexpr (M::needs_refraction)
+              if (r.valid()) at[i] = add(env_rays, r.out);
+          }
+        }
+        env_L.resize(env_rays.size());
+        refl_L.resize(refl_rays.size());
+        detail::radiance_along(env, std::span<const Ray>(env_rays), std::span<glm::vec3>(env_L));
+        detail::radiance_along(reflection_env, std::span<const Ray>(refl_rays), std::span<glm::vec3>(refl_L));
         for (std::size_t i = 0; i < rays.size(); ++i) {
           const TraceResult& r = res[i];
           const std::size_t k = where[i];
@@ -201,12 +238,12 @@ void render_reference_into(ReferenceImage& img, Scene& scene, const PinholeCamer
           local.bounce_limit += r.end == PathEnd::bounce_limit;
           glm::vec3 L;
           if (!r.hit()) {
-            L = detail::radiance_along(env, rays[i]);
+            L = env_L[at[i]];
           } else {
             glm::vec3 refl(0.0f), refr(0.0f);
-            if constexpr (M::needs_reflection) refl = detail::radiance_along(reflection_env, Ray{r.first_point, r.reflected});
+            if constexpr (M::needs_reflection) refl = refl_L[refl_at[i]];
             if constexpr (M::needs_refraction)
-              if (r.valid()) refr = detail::radiance_along(env, r.out);
+              if (r.valid()) refr = env_L[at[i]];
             L = shading::combine(model, r.fresnel, refl, refr);
             if (c == 0) img.coverage[k] += inv_spp;
           }
