@@ -1330,8 +1330,34 @@ TEST(HardInputs, MetricsCameraRelightAndTexture) {
         ASSERT_TRUE(finite(s) && s.x >= 0.2f - 1e-6f && s.x <= 0.8f + 1e-6f) << u << ", " << v << ": " << str(s);
         ++n;
       }
+    // Repeating: the texel indices wrap as fmod of the whole texel position (in double, the
+    // negative remainders moved up by the size), for positions of every size: whole numbers,
+    // beyond int32 and beyond int64, on a texture of odd sizes. Texture::sample takes the
+    // remainder in integers where it can: the same texels, the same bits.
+    std::vector<glm::vec3> odd(5 * 3);
+    for (std::size_t i = 0; i < odd.size(); ++i) odd[i] = glm::vec3(0.1f * float(i), 1.0f - 0.05f * float(i), float(i % 4));
+    const ls::Texture t5(5, 3, odd);
+    const auto by_fmod = [&](const glm::vec2& uv) {
+      const float x = uv.x * 5.0f - 0.5f, y = (1.0f - uv.y) * 3.0f - 0.5f;
+      const float fx = std::floor(x), fy = std::floor(y), ax = x - fx, ay = y - fy;
+      const auto wrap = [](float i, std::uint32_t m) {
+        const double r = std::fmod(double(i), double(m));
+        return std::min(static_cast<std::uint32_t>(r < 0.0 ? r + m : r), m - 1);
+      };
+      const auto at = [&](std::uint32_t i, std::uint32_t j) { return odd[std::size_t{j} * 5 + i]; };
+      const std::uint32_t x0 = wrap(fx, 5), x1 = wrap(fx + 1.0f, 5), y0 = wrap(fy, 3), y1 = wrap(fy + 1.0f, 3);
+      return (1.0f - ay) * ((1.0f - ax) * at(x0, y0) + ax * at(x1, y0)) + ay * ((1.0f - ax) * at(x0, y1) + ax * at(x1, y1));
+    };
+    int wrapped = 0;
+    for (const float u : {-1e30f, -3e19f, -1e12f, -5e9f, -3.7f, -1.0f, -0.31f, -0.0f, 0.0f, 0.1f, 0.5f, 0.99f, 1.0f, 2.3f,
+                          17.06f, 4e8f, 5e9f, 1e12f, 3e19f, 1e30f})
+      for (const float v : {-2e19f, -6e9f, -12.4f, -0.5f, 0.0f, 0.45f, 1.0f, 7.9f, 6e9f, 2e19f}) {
+        const glm::vec3 a = t5.sample({u, v}), b = by_fmod({u, v});
+        ASSERT_EQ(0, std::memcmp(&a, &b, sizeof a)) << u << ", " << v << ": " << str(a) << " against " << str(b);
+        ++wrapped;
+      }
     std::printf("[ measure  ] Texture::sample: %d hard texture coordinates: every value finite and inside the "
-                "texels' range [0.2, 0.8]\n",
-                n);
+                "texels' range [0.2, 0.8]; %d coordinates from -1e30 to 1e30 wrap as fmod does, bit for bit\n",
+                n, wrapped);
   }
 }

@@ -58,6 +58,12 @@ class Texture {
     const float fx = std::floor(x), fy = std::floor(y);
     const float ax = x - fx, ay = y - fy;
     const auto wrap = [](float i, std::uint32_t n) {
+      // i is a whole number: within int64's range its remainder is exact in integers (fmod's
+      // value, a tenth of the time); beyond it, fmod in double
+      if (std::abs(i) < 0x1p62f) {
+        const std::int64_t m = static_cast<std::int64_t>(i) % std::int64_t{n};
+        return static_cast<std::uint32_t>(m < 0 ? m + n : m);
+      }
       const double m = std::fmod(double(i), double(n));
       const double r = m < 0.0 ? m + n : m;
       return std::min(static_cast<std::uint32_t>(r), n - 1);
