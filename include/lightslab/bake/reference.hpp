@@ -116,11 +116,7 @@ struct GlossyRadiance {
       }
     }
     std::vector<glm::vec3> seen(rays.size());
-    if constexpr (requires(std::span<const Ray> q, std::span<glm::vec3> o) { radiance(q, o); }) {
-      radiance(std::span<const Ray>(rays), std::span<glm::vec3>(seen));
-    } else {
-      for (std::size_t k = 0; k < rays.size(); ++k) seen[k] = glm::vec3(radiance(rays[k]));
-    }
+    detail::radiance_along(radiance, std::span<const Ray>(rays), std::span<glm::vec3>(seen));
     glm::dvec3 acc(0.0);
     double wsum = 0.0;
     for (std::size_t k = 0; k < rays.size(); ++k) {

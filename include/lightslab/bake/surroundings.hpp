@@ -232,12 +232,12 @@ class Surroundings {
   /// rtcOccluded16), with the per-ray call's preparation and shading: out[i] is trace(rays[i])
   /// wherever Embree's packet kernels find the hit the single-ray kernel finds, bit for bit (the
   /// two may differ in the last bits of a hit's distance and barycentrics, or in which of two
-  /// triangles an edge's hit belongs to). Each result depends on its ray alone.
+  /// triangles an edge's hit belongs to). The results are deterministic: a ray's result depends
+  /// on it and on the other rays of its packet only (the packets are the batch's 16 at a time).
   /// @pre committed(), out.size() == rays.size()
   void trace(std::span<const Ray> rays, std::span<SurroundingsHit> out) const {
     if (out.size() != rays.size()) throw Error("Surroundings::trace: output size differs from input size");
-    RTCIntersectContext ctx, coherent;
-    rtcInitIntersectContext(&ctx);
+    RTCIntersectContext coherent;  // a capture's row, a lobe, a band of pixels: rays of one bundle
     rtcInitIntersectContext(&coherent);
     coherent.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     alignas(64) RTCRayHit16 rh;
