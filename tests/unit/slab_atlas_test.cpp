@@ -177,9 +177,10 @@ TEST(SlabAtlas, RaysNoSlabHoldsGoToTheFallbackBandWithTheirDirection) {
 }
 
 TEST(SlabAtlas, EncodeBlockIsEncodeBitForBit) {
-  // encode_block normalizes the directions and picks each ray's first slab in lanes, encodes the
-  // rays that share a first slab as one block and sends the rest (first slab does not hold it,
-  // invalid) down encode's own path: every lane must be encode's answer, bits and status. Blocks
+  // encode_block normalizes the directions and picks each ray's first slab in lanes, encodes
+  // every ray in its first slab in one pass (each lane with its slab's constants) and sends the
+  // rest (first slab does not hold it, invalid) down encode's own path: every lane must be
+  // encode's answer, bits and status. Blocks
   // of rays from inside and outside the box (several first slabs in a block, first slabs that
   // fail, rays no slab holds), on the slabs' edges, invalid and tiny.
   const auto box = ls::fit_box_slabs(ls::Sphere{{0.2f, -0.1f, 0.3f}, 1.0f}, {5, 5}, {7, 7});

@@ -128,10 +128,10 @@ class SlabAtlas {
   }
 
   /// encode of detail::block_lanes rays at once, bit for bit: out[i] = encode(q[i]). The lanes
-  /// normalize the directions and find each ray's first slab to try together; the rays that share
-  /// a first slab are encoded in it as one block (TwoPlane::encode_block), and the few that it
-  /// does not hold (or that are not valid) take encode's own path. @pre q points at
-  /// detail::block_lanes rays
+  /// normalize the directions and find each ray's first slab to try together; the rays are
+  /// encoded each in its first slab in one pass (TwoPlane::encode_lanes, each lane with its
+  /// slab's constants), and the few that it does not hold (or that are not valid) take encode's
+  /// own path. @pre q points at detail::block_lanes rays
   void encode_block(const Ray* q, Encoded<4>* out) const noexcept {
     constexpr std::size_t W = detail::block_lanes;
 #if defined(LIGHTSLAB_VECTOR_EXT)
@@ -159,28 +159,40 @@ class SlabAtlas {
       unit_rays[i] = Ray{q[i].origin, {dx[i], dy[i], dz[i]}};
       slab_of[i] = valid[i] ? first[i] : -1;
     }
-    unsigned todo = detail::mask_bits(valid);
+    const unsigned todo = detail::mask_bits(valid);
     for (std::size_t i = 0; i < W; ++i)
       if (!valid[i]) out[i] = encode(q[i]);  // invalid: encode's own answer
-    // the rays that share a first slab k as a block (the other lanes hold the first one's ray);
-    // a valid ray's dots are finite, so every one has a first slab
+    if (todo == 0) return;
+    // every valid ray in its first slab in one pass: each lane takes its slab's constants (the
+    // other lanes the first valid ray and its slab's; a valid ray's dots are finite, so every one
+    // has a first slab)
+    for (std::size_t i = 0; i < W; ++i)
+      if (!((todo >> i) & 1u)) unit_rays[i] = unit_rays[std::countr_zero(todo)];
+    TwoPlane::Lanes lanes;
+    const TwoPlane* lane_slab[W];
+    bool first_group = true;
     for_each_group(slab_of, todo, [&](int k, unsigned group) {
-      Ray block[W];
-      const Ray& lead = unit_rays[std::countr_zero(group)];
-      for (std::size_t i = 0; i < W; ++i) block[i] = ((group >> i) & 1u) ? unit_rays[i] : lead;
-      float c[4][W];
-      QueryStatus st[W];
-      slabs_[static_cast<std::size_t>(k)].encode_block(block, c, st);
-      for (std::size_t i = 0; i < W; ++i) {
-        if (!((group >> i) & 1u)) continue;
-        if (st[i] != QueryStatus::ok) {
-          out[i] = encode(q[i]);  // its first slab does not hold it: the others in order, or the fallback
-          continue;
-        }
-        out[i].status = QueryStatus::ok;
-        out[i].coord = to_atlas(static_cast<std::size_t>(k), {c[0][i], c[1][i], c[2][i], c[3][i]});
-      }
+      const TwoPlane& slab = slabs_[static_cast<std::size_t>(k)];
+      if (first_group)
+        slab.set_lanes(lanes);
+      else
+        slab.set_lanes(lanes, first == k);
+      for (std::size_t i = 0; i < W; ++i)
+        if (first_group || ((group >> i) & 1u)) lane_slab[i] = &slab;
+      first_group = false;
     });
+    float c[4][W];
+    QueryStatus st[W];
+    TwoPlane::encode_lanes(unit_rays, lanes, lane_slab, c, st);
+    for (std::size_t i = 0; i < W; ++i) {
+      if (!((todo >> i) & 1u)) continue;
+      if (st[i] != QueryStatus::ok) {
+        out[i] = encode(q[i]);  // its first slab does not hold it: the others in order, or the fallback
+        continue;
+      }
+      out[i].status = QueryStatus::ok;
+      out[i].coord = to_atlas(static_cast<std::size_t>(slab_of[i]), {c[0][i], c[1][i], c[2][i], c[3][i]});
+    }
 #else
     for (std::size_t i = 0; i < W; ++i) out[i] = encode(q[i]);
 #endif

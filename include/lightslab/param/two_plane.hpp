@@ -128,33 +128,66 @@ class TwoPlane {
       for (std::size_t i = 0; i < detail::block_lanes; ++i) g[k][i] *= grid_scale_[static_cast<int>(k)];
   }
 
-  /// encode of detail::block_lanes rays at once, in structure-of-arrays form: g[k][i] =
-  /// encode(q[i]).coord[k], status[i] = encode(q[i]).status, bit for bit (the kernel of
-  /// encode_grid_block and of SlabAtlas::encode_block). @pre q points at detail::block_lanes rays
-  void encode_block(const Ray* q, float (&g)[4][detail::block_lanes], QueryStatus* status) const noexcept {
-    constexpr std::size_t W = detail::block_lanes;
 #if defined(LIGHTSLAB_VECTOR_EXT)
+  /// encode_block's constants as lanes: lane i holds those of lane i's slab, so that one pass
+  /// encodes rays of several slabs (SlabAtlas::encode_block). The same arithmetic as encode's.
+  struct Lanes {
+    detail::f32xN o[3], x[3], y[3], z[3];  ///< the frame's origin and axes
+    detail::f32xN st_z, uv_z, uv_min[2], st_min[2], inv_uv[2], inv_st[2], sign;
+  };
+  /// Every lane of k takes this slab's constants.
+  void set_lanes(Lanes& k) const noexcept {
+    visit_lanes(k, [](detail::f32xN& v, float x) { v = detail::splat(x); });
+  }
+  /// The lanes of k where `mask` is set take this slab's constants.
+  void set_lanes(Lanes& k, detail::i32xN mask) const noexcept {
+    visit_lanes(k, [mask](detail::f32xN& v, float x) { v = mask ? detail::splat(x) : v; });
+  }
+  /// put(k's vector, this slab's constant) for each of encode_block's constants.
+  template <class Put>
+  void visit_lanes(Lanes& k, Put&& put) const noexcept {
+    for (int j = 0; j < 3; ++j) {
+      put(k.o[j], frame_.origin[j]);
+      put(k.x[j], frame_.x[j]);
+      put(k.y[j], frame_.y[j]);
+      put(k.z[j], frame_.z[j]);
+    }
+    put(k.st_z, st_.z);
+    put(k.uv_z, uv_.z);
+    for (int j = 0; j < 2; ++j) {
+      put(k.uv_min[j], uv_.min[j]);
+      put(k.st_min[j], st_.min[j]);
+      put(k.inv_uv[j], inv_uv_size_[j]);
+      put(k.inv_st[j], inv_st_size_[j]);
+    }
+    put(k.sign, direction_sign_);
+  }
+  /// encode_block of rays each in its own slab: lane i is slab[i]->encode(q[i]) bit for bit,
+  /// where L's lane i holds slab[i]'s constants (set_lanes). @pre q points at detail::block_lanes rays
+  [[gnu::always_inline]] static void encode_lanes(const Ray* q, const Lanes& L, const TwoPlane* const* slab, float (&g)[4][detail::block_lanes],
+                           QueryStatus* status) noexcept {
+    constexpr std::size_t W = detail::block_lanes;
     using detail::f32xN;
     using detail::splat;
     // AoS -> SoA
     static_assert(sizeof(Ray) == 6 * sizeof(float) && std::is_trivially_copyable_v<Ray>);
     f32xN in[6];
     detail::load_soa<6>(q, in);
-    const f32xN px = in[0] - frame_.origin.x, py = in[1] - frame_.origin.y, pz = in[2] - frame_.origin.z;
+    const f32xN px = in[0] - L.o[0], py = in[1] - L.o[1], pz = in[2] - L.o[2];
     const f32xN vx = in[3], vy = in[4], vz = in[5];
-    auto dot = [](f32xN a, f32xN b, f32xN c, const glm::vec3& axis) {
-      return detail::madd(c, splat(axis.z), detail::madd(b, splat(axis.y), a * axis.x));
+    auto dot = [](f32xN a, f32xN b, f32xN c, const f32xN (&axis)[3]) {
+      return detail::madd(c, axis[2], detail::madd(b, axis[1], a * axis[0]));
     };
-    const f32xN ox = dot(px, py, pz, frame_.x), oy = dot(px, py, pz, frame_.y), oz = dot(px, py, pz, frame_.z);
-    const f32xN dx = dot(vx, vy, vz, frame_.x), dy = dot(vx, vy, vz, frame_.y), dz = dot(vx, vy, vz, frame_.z);
+    const f32xN ox = dot(px, py, pz, L.x), oy = dot(px, py, pz, L.y), oz = dot(px, py, pz, L.z);
+    const f32xN dx = dot(vx, vy, vz, L.x), dy = dot(vx, vy, vz, L.y), dz = dot(vx, vy, vz, L.z);
     const f32xN inv_dz = splat(1.0f) / dz;
-    const f32xN ts = (splat(st_.z) - oz) * inv_dz;
-    const f32xN tu = (splat(uv_.z) - oz) * inv_dz;
-    const f32xN c[4] = {(detail::madd(tu, dx, ox) - uv_.min.x) * inv_uv_size_.x,
-                        (detail::madd(tu, dy, oy) - uv_.min.y) * inv_uv_size_.y,
-                        (detail::madd(ts, dx, ox) - st_.min.x) * inv_st_size_.x,
-                        (detail::madd(ts, dy, oy) - st_.min.y) * inv_st_size_.y};
-    const f32xN sz = dz * direction_sign_;
+    const f32xN ts = (L.st_z - oz) * inv_dz;
+    const f32xN tu = (L.uv_z - oz) * inv_dz;
+    const f32xN c[4] = {(detail::madd(tu, dx, ox) - L.uv_min[0]) * L.inv_uv[0],
+                        (detail::madd(tu, dy, oy) - L.uv_min[1]) * L.inv_uv[1],
+                        (detail::madd(ts, dx, ox) - L.st_min[0]) * L.inv_st[0],
+                        (detail::madd(ts, dy, oy) - L.st_min[1]) * L.inv_st[1]};
+    const f32xN sz = dz * L.sign;
     auto ok = (c[0] >= 0.0f) & (c[0] <= 1.0f) & (c[1] >= 0.0f) & (c[1] <= 1.0f) & (c[2] >= 0.0f) &
               (c[2] <= 1.0f) & (c[3] >= 0.0f) & (c[3] <= 1.0f) & (sz > 0.0f) & (dz <= 3.402823466e+38f) &
               (dz >= -3.402823466e+38f);
@@ -195,10 +228,24 @@ class TwoPlane {
       if (handled[i]) continue;
       Encoded<4> e;
       e.coord = {c[0][i], c[1][i], c[2][i], c[3][i]};
-      classify(q[i], {dx[i], dy[i], dz[i]}, e);
+      slab[i]->classify(q[i], {dx[i], dy[i], dz[i]}, e);
       for (int k = 0; k < 4; ++k) g[k][i] = e.coord[k];
       status[i] = e.status;
     }
+  }
+#endif
+
+  /// encode of detail::block_lanes rays at once, in structure-of-arrays form: g[k][i] =
+  /// encode(q[i]).coord[k], status[i] = encode(q[i]).status, bit for bit (the kernel of
+  /// encode_grid_block and of SlabAtlas::encode_block). @pre q points at detail::block_lanes rays
+  void encode_block(const Ray* q, float (&g)[4][detail::block_lanes], QueryStatus* status) const noexcept {
+    constexpr std::size_t W = detail::block_lanes;
+#if defined(LIGHTSLAB_VECTOR_EXT)
+    Lanes k;
+    set_lanes(k);
+    const TwoPlane* slab[W];
+    for (std::size_t i = 0; i < W; ++i) slab[i] = this;
+    encode_lanes(q, k, slab, g, status);
 #else
     for (std::size_t i = 0; i < W; ++i) {
       const Encoded<4> e = encode(q[i]);
