@@ -163,24 +163,21 @@ class SlabAtlas {
     for (std::size_t i = 0; i < W; ++i)
       if (!valid[i]) out[i] = encode(q[i]);  // invalid: encode's own answer
     if (todo == 0) return;
-    // every valid ray in its first slab in one pass: each lane takes its slab's constants (the
-    // other lanes the first valid ray and its slab's; a valid ray's dots are finite, so every one
-    // has a first slab)
-    for (std::size_t i = 0; i < W; ++i)
-      if (!((todo >> i) & 1u)) unit_rays[i] = unit_rays[std::countr_zero(todo)];
+    // every valid ray in its first slab in one pass, each lane with its slab's constants; the
+    // other lanes hold the first valid ray and its slab's (a valid ray's dots are finite, so
+    // every one has a first slab)
+    const int lead = slab_of[std::countr_zero(todo)];
     TwoPlane::Lanes lanes;
-    const TwoPlane* lane_slab[W];
-    bool first_group = true;
-    for_each_group(slab_of, todo, [&](int k, unsigned group) {
-      const TwoPlane& slab = slabs_[static_cast<std::size_t>(k)];
-      if (first_group)
-        slab.set_lanes(lanes);
-      else
-        slab.set_lanes(lanes, first == k);
-      for (std::size_t i = 0; i < W; ++i)
-        if (first_group || ((group >> i) & 1u)) lane_slab[i] = &slab;
-      first_group = false;
+    slabs_[static_cast<std::size_t>(lead)].set_lanes(lanes);
+    for_each_group(slab_of, todo, [&](int k, unsigned) {
+      if (k != lead) slabs_[static_cast<std::size_t>(k)].set_lanes(lanes, valid & (first == k));
     });
+    const TwoPlane* lane_slab[W];
+    for (std::size_t i = 0; i < W; ++i) {
+      const bool mine = (todo >> i) & 1u;
+      if (!mine) unit_rays[i] = unit_rays[std::countr_zero(todo)];
+      lane_slab[i] = &slabs_[static_cast<std::size_t>(mine ? slab_of[i] : lead)];
+    }
     float c[4][W];
     QueryStatus st[W];
     TwoPlane::encode_lanes(unit_rays, lanes, lane_slab, c, st);

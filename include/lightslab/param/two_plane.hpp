@@ -164,8 +164,8 @@ class TwoPlane {
   }
   /// encode_block of rays each in its own slab: lane i is slab[i]->encode(q[i]) bit for bit,
   /// where L's lane i holds slab[i]'s constants (set_lanes). @pre q points at detail::block_lanes rays
-  [[gnu::always_inline]] static void encode_lanes(const Ray* q, const Lanes& L, const TwoPlane* const* slab, float (&g)[4][detail::block_lanes],
-                           QueryStatus* status) noexcept {
+  [[gnu::always_inline]] static void encode_lanes(const Ray* q, const Lanes& L, const TwoPlane* const* slab,
+                                                  float (&g)[4][detail::block_lanes], QueryStatus* status) noexcept {
     constexpr std::size_t W = detail::block_lanes;
     using detail::f32xN;
     using detail::splat;
