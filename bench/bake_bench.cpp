@@ -49,7 +49,7 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
+#include "reporter_color.hpp"
 
 namespace ls = lightslab;
 
@@ -628,11 +628,7 @@ int main(int argc, char** argv) {
   argc = static_cast<int>(args.size());
   args.push_back(nullptr);
   argv = args.data();
-  // Colour only on a terminal, and never with --benchmark_color=false (the flag does not reach a
-  // reporter of one's own).
-  const bool color = isatty(fileno(stdout)) && std::none_of(args.begin(), args.end() - 1, [](const char* a) {
-                       return std::strstr(a, "benchmark_color=false") || std::strstr(a, "benchmark_color=no");
-                     });
+  const bool color = lightslab_bench::reporter_color(argc, argv);
   benchmark::Initialize(&argc, argv);
   RatioReporter reporter(color);
   benchmark::RunSpecifiedBenchmarks(&reporter);

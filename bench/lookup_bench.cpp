@@ -8,6 +8,8 @@
 
 #include <lightslab/lightslab.hpp>
 
+#include "reporter_color.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -160,6 +162,7 @@ BENCHMARK_TEMPLATE(BM_raw, ls::Half)->Apply(args);
 // Collects medians so that the library/raw ratio of each configuration is printed at the end.
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
+  explicit RatioReporter(bool color) : ConsoleReporter(color ? OO_ColorTabular : OO_Tabular) {}
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const auto& r : runs)
       if (r.aggregate_name == "median") medians_[r.benchmark_name()] = r.GetAdjustedRealTime();
@@ -190,8 +193,9 @@ class RatioReporter : public benchmark::ConsoleReporter {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const bool color = lightslab_bench::reporter_color(argc, argv);
   benchmark::Initialize(&argc, argv);
-  RatioReporter reporter;
+  RatioReporter reporter(color);
   benchmark::RunSpecifiedBenchmarks(&reporter);
   reporter.print_ratios();
   benchmark::Shutdown();

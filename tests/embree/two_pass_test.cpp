@@ -233,7 +233,10 @@ TEST(TwoPass, DirectionBlendingInLanesIsThePerPixelBlendBitForBit) {
   const ls::PinholeCamera cam({0.05f, 0.12f, 4.0f}, {0, 0, 0}, {0, 1, 0}, 35.0f, 61, 53);  // blocks with a short tail
   const auto rays = cam.generate();
   auto check = [&]<class T, class P>(const P& param) {
-    SCOPED_TRACE(std::string(ls::env_param_name<P>) + (std::is_same_v<T, ls::Half> ? " (Half codes)" : " (float codes)"));
+    SCOPED_TRACE(std::string(ls::env_param_name<P>) + (std::is_same_v<T, ls::Half>      ? " (Half codes)"
+                                                       : std::is_same_v<T, ls::Unorm8>  ? " (Unorm8 codes)"
+                                                       : std::is_same_v<T, ls::Unorm16> ? " (Unorm16 codes)"
+                                                                                        : " (float codes)"));
     ls::EnvironmentMap<P> env(param);
     env.fill([](const glm::vec3& d) { return glm::max(glm::vec3(0.6f + 0.4f * d.x, 0.5f + 0.5f * d.y, 0.7f - 0.3f * d.z), glm::vec3(0.0f)); });
     using F = ls::LightField<ls::Covered<ls::TexCoord2<T>>, ls::TwoPlane, ls::Cpu<>>;
@@ -264,6 +267,12 @@ TEST(TwoPass, DirectionBlendingInLanesIsThePerPixelBlendBitForBit) {
   check.template operator()<float>(ls::DualParaboloid(128, 64));
   check.template operator()<float>(ls::Parabolic(64, 64));
   check.template operator()<float>(ls::SphereMap(64, 64));
+  // the paper's 8-bit codes and their 16-bit siblings (the gathered path reads 3- and 6-byte
+  // samples)
+  check.template operator()<ls::Unorm8>(ls::Parabolic(64, 64));
+  check.template operator()<ls::Unorm8>(ls::LatLong(128, 64));
+  check.template operator()<ls::Unorm16>(ls::Octahedral(64, 64));
+  check.template operator()<ls::Unorm16>(ls::CubeMap(6 * 32, 32));
 }
 
 TEST(TwoPass, DetectBlendsDirectionsAcrossTheLatLongSeam) {

@@ -689,11 +689,15 @@ class TwoPassRenderer {
 
 #if defined(LIGHTSLAB_VECTOR_EXT) && defined(__AVX512F__)
   /// Codes whose 16 lanes of taps blend_corners_gathered reads with AVX-512 gathers: coordinate
-  /// pairs with coverage in Half or float, in a storage that keeps a readable sample after its
-  /// last (a Half sample's coverage is read as the dword at byte 4, two bytes past the sample).
+  /// pairs with coverage in Half, float, Unorm8 (the paper's 8-bit codes) or Unorm16, in a
+  /// storage that keeps a readable sample after its last (a dword gather reads past a sample of
+  /// 3 or 6 bytes: an Unorm8 sample is one dword's low three bytes; a Half or Unorm16 sample's
+  /// coverage is read as the dword at byte 4, two bytes past the sample).
   template <class C, class St>
   static constexpr bool gathers_coord_taps =
-      detail::PadsOneSample<St> && (std::same_as<C, Covered<TexCoord2<Half>>> || std::same_as<C, Covered<TexCoord2<float>>>) &&
+      detail::PadsOneSample<St> &&
+      (std::same_as<C, Covered<TexCoord2<Half>>> || std::same_as<C, Covered<TexCoord2<float>>> ||
+       std::same_as<C, Covered<TexCoord2<Unorm8>>> || std::same_as<C, Covered<TexCoord2<Unorm16>>>) &&
       detail::block_lanes == 16;
 
   /// blend_lanes' loop over the 16 corners of every lane, in vectors: each corner's samples
@@ -744,6 +748,22 @@ class TwoPassRenderer {
         us = half(uv);
         vs = half(reinterpret_cast<__m512i>(reinterpret_cast<detail::u32xN>(uv) >> 16u));
         c = half(cw);
+      } else if constexpr (std::same_as<C, Covered<TexCoord2<Unorm8>>> || std::same_as<C, Covered<TexCoord2<Unorm16>>>) {
+        // Unorm's operator float, code / max_code, in lanes: the codes convert exactly and the
+        // division rounds as the scalar one does
+        using U = typename C::scalar_type;
+        const f32xN max_code = detail::splat(static_cast<float>(U::max_code));
+        const auto unorm = [&](detail::u32xN code) {
+          return reinterpret_cast<f32xN>(_mm512_maskz_cvtepi32_ps(all, reinterpret_cast<__m512i>(code))) / max_code;
+        };
+        const auto w0 = reinterpret_cast<detail::u32xN>(_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), all, at, bytes, 1));
+        if constexpr (std::same_as<U, Unorm8>) {
+          us = unorm(w0 & 0xFFu), vs = unorm(w0 >> 8u & 0xFFu), c = unorm(w0 >> 16u & 0xFFu);
+        } else {
+          const auto w1 = reinterpret_cast<detail::u32xN>(
+              _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), all, _mm512_add_epi32(at, _mm512_set1_epi32(4)), bytes, 1));
+          us = unorm(w0 & 0xFFFFu), vs = unorm(w0 >> 16u), c = unorm(w1 & 0xFFFFu);
+        }
       } else {
         const __m512 zero = _mm512_setzero_ps();
         us = reinterpret_cast<f32xN>(_mm512_mask_i32gather_ps(zero, all, at, bytes, 1));
