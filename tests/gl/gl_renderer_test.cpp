@@ -5,10 +5,17 @@
 // a different order (and GLSL's atan/sin/cos) may differ by, with the measured values beside.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <iostream>
 #include <optional>
 #include <string>
 #include <typeinfo>
+#include <utility>
+#include <vector>
 
 #include <lightslab/bake/bake.hpp>
 #include <lightslab/bake/capture.hpp>
@@ -457,10 +464,14 @@ TEST(GlVq, BothGpuMethodsRenderTheCompressedFieldAsItsDecompressedCopy) {
     EXPECT_LT(a.mean, 1e-5) << a;
     EXPECT_LT(a.max, 1e-3) << a;
     const auto b = compare_frames(dense_fan.render(camera, model), multi.render(camera, model));
-    // measured on llvmpipe: max 1.3e-6 (its bilinear filter weights of a float texture are exact;
-    // a GPU's are fixed-point, 8 bits on many, which this bound allows)
-    EXPECT_LT(b.mean, 1e-4) << b;
-    EXPECT_LT(b.max, 1e-2) << b;
+    // the parity passes' bilinear weights come from the texture unit's filter: exact on llvmpipe
+    // for a float texture (measured max 1.3e-6), fixed point on GPUs (8 fractional bits on
+    // NVIDIA's: each weight within 1/512), which errs by that fraction of the difference between
+    // neighbouring codes, then by the environment's gradient: a looser bound there
+    const bool exact_weights = ctx->software();
+    std::cout << "[ measured ] paper's VQ passes against the dense fans, " << decltype(model)::name << ": " << b << "\n";
+    EXPECT_LT(b.mean, exact_weights ? 1e-4 : 2e-3) << b;
+    EXPECT_LT(b.max, exact_weights ? 1e-2 : 5e-2) << b;
   };
   run(ls::shading::Refract{});
   run(ls::shading::Mirror{});
@@ -475,6 +486,13 @@ TEST(GlRenderer, ADispersiveObjectRendersEachChannelThroughItsOwnFieldAsTheCpuDo
   // channel by channel against single-field GL renders where all three fields cover the pixel.
   LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
   const Scene& s = Scene::get();
+  // a channel of the dispersive program against the single-field one: the same bits on llvmpipe;
+  // two programs (the dispersive one defines DISPERSION) may be compiled apart on a GPU (fused
+  // multiply-adds where the other rounds twice), so there within a few ulps of the radiance
+  const bool software = ctx->software();
+  const auto same_channel = [software](float a, float b) {
+    return software ? a == b : std::abs(a - b) <= 1e-5f * std::max(1.0f, std::abs(a));
+  };
   ls::Scene scene;
   scene.add(ls::Sphere{{0, 0, 0}, 1.0f}, ls::Material::dispersive({1.45f, 1.5f, 1.6f}));
   std::vector<Refr> dirs;
@@ -521,7 +539,11 @@ TEST(GlRenderer, ADispersiveObjectRendersEachChannelThroughItsOwnFieldAsTheCpuDo
     for (std::size_t i = 0; i < d.pixels.size(); ++i) {
       if (!(single[0].coverage[i] >= 1.0f && single[1].coverage[i] >= 1.0f && single[2].coverage[i] >= 1.0f)) continue;
       ++inside;
-      for (int c = 0; c < 3; ++c) ASSERT_EQ(d.pixels[i][c], single[static_cast<std::size_t>(c)].pixels[i][c]) << i;
+      for (int c = 0; c < 3; ++c) {
+        const float want = single[static_cast<std::size_t>(c)].pixels[i][c];
+        ASSERT_TRUE(same_channel(d.pixels[i][c], want)) << "pixel " << i << " channel " << c << ": " << d.pixels[i][c]
+                                                        << " against " << want;
+      }
       spread = std::max<double>(spread, std::abs(single[0].pixels[i].x - single[2].pixels[i].x));
     }
     EXPECT_GT(inside, 500u);
@@ -542,11 +564,38 @@ TEST(GlRenderer, ADispersiveObjectRendersEachChannelThroughItsOwnFieldAsTheCpuDo
       const ls::RenderedFrame o = one.render(camera);
       for (std::size_t i = 0; i < f.pixels.size(); ++i) {
         if (!(o.coverage[i] >= 1.0f && f.coverage[i] >= 1.0f)) continue;
-        ASSERT_EQ(f.pixels[i][static_cast<int>(c)], o.pixels[i][static_cast<int>(c)]) << c << " " << i;
+        ASSERT_TRUE(same_channel(f.pixels[i][static_cast<int>(c)], o.pixels[i][static_cast<int>(c)]))
+            << "channel " << c << " pixel " << i << ": " << f.pixels[i][static_cast<int>(c)] << " against "
+            << o.pixels[i][static_cast<int>(c)];
       }
     }
   }
   EXPECT_THROW((ls::gl::TwoPassRenderer<PD, Refl, Env>(*ctx, PD{}, nullptr, env)), ls::Error);
+}
+
+TEST(GlRenderer, ThePolesOfALatLongMapReadWhereTheCpuReads) {
+  // A background ray straight along +Y or -Y: its x and z are zero, where GLSL leaves atan(x, z)
+  // undefined (a driver may return 0, pi or NaN) and the CPU's atan2 of signed zeros gives u = 0
+  // or 1 (param/lat_long.hpp). The pole's texel row varies with u, so a wrong u shows.
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  const Scene& s = Scene::get();
+  const auto env = make_env(ls::LatLong(64, 32));
+  ls::TwoPassRenderer<Refr, Refl, ls::EnvironmentMap<ls::LatLong>> cpu(s.refr, nullptr, env);
+  ls::gl::TwoPassRenderer<Refr, Refl, ls::EnvironmentMap<ls::LatLong>> gpu(*ctx, s.refr, nullptr, env);
+  for (const float y : {1.0f, -1.0f}) {
+    SCOPED_TRACE(y > 0 ? "+Y" : "-Y");
+    const ls::PinholeCamera cam({3.0f, 0.0f, 0.0f}, {3.0f, y, 0.0f}, {1.0f, 0.0f, 0.0f}, 30.0f, 1, 1);
+    const ls::Ray r = cam.ray(0, 0);
+    ASSERT_TRUE(r.direction.x == 0.0f && r.direction.z == 0.0f) << r.direction.x << " " << r.direction.z;
+    const ls::RenderedFrame a = cpu.render(cam), b = gpu.render(cam);
+    EXPECT_EQ(a.coverage[0], 0.0f);
+    EXPECT_LT(glm::length(a.pixels[0] - b.pixels[0]), 1e-4f)
+        << "CPU " << a.pixels[0].x << " " << a.pixels[0].y << " " << a.pixels[0].z << ", GL " << b.pixels[0].x << " "
+        << b.pixels[0].y << " " << b.pixels[0].z;
+    // and the pole row does vary with u: the texel at u = 1/4 differs from the CPU's pixel
+    const glm::vec3 other = env.lookup(glm::vec3(std::sin(0.05f), y * std::cos(0.05f), 0.0f)).value;
+    EXPECT_GT(glm::length(other - a.pixels[0]), 1e-3f);
+  }
 }
 
 TEST(GlRenderer, CancellingDirectionsTakeTheFirstOfTheHeaviestTapsAsOnTheCpu) {
@@ -814,6 +863,169 @@ TEST(GlRenderer, LeavesTheStateOfTheContextAsItFoundIt) {
   glPixelStorei(GL_PACK_ALIGNMENT, 4);
   glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
   glDeleteVertexArrays(1, &vao);
+  glDeleteFramebuffers(1, &fbo);
+  glDeleteTextures(1, &tex);
+}
+
+TEST(GlRenderer, AHostileUserStateNeitherClipsNorCorruptsWhatTheLibraryDraws) {
+  // A window's context may have face culling, a scissor box, colour masks, wireframe polygons,
+  // a logic op, clip distances, rasterizer discard, read clamping, odd pixel-store parameters and
+  // bound pixel buffers. The library's entry points draw in their own baseline (gl::StateGuard):
+  // uploads, frames of both pass-1 methods (the fans are triangles the y-flip turns round, so
+  // culling back faces would drop them all) and a presented image come out as in a context of
+  // default state, and the user's state is as it was afterwards.
+  LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
+  const Scene& s = Scene::get();
+  const auto env = make_env(ls::LatLong(64, 32));
+  using Fan = ls::gl::pass1::TriangleFan;
+  using Exact = ls::gl::TwoPassRenderer<Refr, Refl, ls::EnvironmentMap<ls::LatLong>>;
+  using Fans = ls::gl::TwoPassRenderer<Refr, Refl, ls::EnvironmentMap<ls::LatLong>, ls::blend::Detect,
+                                       ls::silhouette::Blend, Fan>;
+  GLuint tex = 0, fbo = 0, buf[2] = {0, 0};
+  glCreateTextures(GL_TEXTURE_2D, 1, &tex);
+  glTextureStorage2D(tex, 1, GL_RGBA8, 32, 32);
+  glCreateFramebuffers(1, &fbo);
+  glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT0, tex, 0);
+  glCreateBuffers(2, buf);
+  glNamedBufferData(buf[0], 1 << 16, nullptr, GL_STREAM_DRAW);
+  glNamedBufferData(buf[1], 1 << 16, nullptr, GL_STREAM_READ);
+  // everything drawn once in default state, once in the hostile one
+  struct Drawn {
+    ls::RenderedFrame exact, fans;
+    std::vector<std::uint8_t> presented;
+  };
+  auto draw_all = [&] {
+    Drawn d;
+    Exact exact(*ctx, s.refr, &s.refl, env);
+    Fans fans(*ctx, s.refr, &s.refl, env);
+    d.exact = exact.render(camera, ls::shading::Fresnel{});
+    d.fans = fans.render(camera, ls::shading::Fresnel{});
+    ls::gl::Presenter presenter(*ctx);
+    GLint was = 0;
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &was);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo);
+    presenter.draw(exact.image(), camera.width(), camera.height(), 0, 0, 32, 32);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(was));
+    return d;
+  };
+  auto read_presented = [&] {  // in default state
+    std::vector<std::uint8_t> px(32 * 32 * 4);
+    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    glGetTextureImage(tex, 0, GL_RGBA, GL_UNSIGNED_BYTE, static_cast<GLsizei>(px.size()), px.data());
+    return px;
+  };
+  Drawn clean = draw_all();
+  clean.presented = read_presented();
+  ASSERT_NO_THROW(ctx->check("drawing in default state"));
+  const auto lit = std::count_if(clean.presented.begin(), clean.presented.end(), [](std::uint8_t b) { return b > 0; });
+  ASSERT_GT(lit, 1000) << "the presented image is nearly black";
+  glClearTexImage(tex, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
+
+  glEnable(GL_CULL_FACE);
+  glCullFace(GL_FRONT_AND_BACK);  // no triangle survives
+  glEnable(GL_SCISSOR_TEST);
+  glScissor(0, 0, 1, 1);
+  glEnable(GL_STENCIL_TEST);
+  glEnable(GL_COLOR_LOGIC_OP);
+  glLogicOp(GL_CLEAR);
+  glEnable(GL_RASTERIZER_DISCARD);
+  glEnable(GL_CLIP_DISTANCE0);
+  glDisable(GL_DITHER);
+  glColorMaski(0, GL_FALSE, GL_TRUE, GL_FALSE, GL_TRUE);
+  glColorMaski(1, GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+  glEnablei(GL_BLEND, 1);
+  glBlendFuncSeparatei(1, GL_DST_COLOR, GL_ZERO, GL_ONE, GL_ONE);
+  glBlendEquationSeparatei(1, GL_MIN, GL_MAX);
+  glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
+  glProvokingVertex(GL_FIRST_VERTEX_CONVENTION);
+  glClampColor(GL_CLAMP_READ_COLOR, GL_TRUE);
+  glBindBuffer(GL_PIXEL_UNPACK_BUFFER, buf[0]);
+  glBindBuffer(GL_PIXEL_PACK_BUFFER, buf[1]);
+  const std::array<std::pair<GLenum, GLint>, 14> store = {{{GL_UNPACK_ALIGNMENT, 8},
+                                                          {GL_UNPACK_ROW_LENGTH, 7},
+                                                          {GL_UNPACK_IMAGE_HEIGHT, 5},
+                                                          {GL_UNPACK_SKIP_PIXELS, 3},
+                                                          {GL_UNPACK_SKIP_ROWS, 2},
+                                                          {GL_UNPACK_SKIP_IMAGES, 1},
+                                                          {GL_UNPACK_SWAP_BYTES, 1},
+                                                          {GL_PACK_ALIGNMENT, 2},
+                                                          {GL_PACK_ROW_LENGTH, 9},
+                                                          {GL_PACK_IMAGE_HEIGHT, 4},
+                                                          {GL_PACK_SKIP_PIXELS, 1},
+                                                          {GL_PACK_SKIP_ROWS, 3},
+                                                          {GL_PACK_SKIP_IMAGES, 2},
+                                                          {GL_PACK_SWAP_BYTES, 1}}};
+  for (const auto& [name, v] : store) glPixelStorei(name, v);
+  const Drawn hostile = draw_all();
+  {
+    SCOPED_TRACE("the user's state afterwards");
+    GLint v = 0, mode[2] = {0, 0};
+    GLboolean m[4];
+    EXPECT_TRUE(glIsEnabled(GL_CULL_FACE) && glIsEnabled(GL_SCISSOR_TEST) && glIsEnabled(GL_STENCIL_TEST) &&
+                glIsEnabled(GL_COLOR_LOGIC_OP) && glIsEnabled(GL_RASTERIZER_DISCARD) && glIsEnabled(GL_CLIP_DISTANCE0));
+    EXPECT_FALSE(glIsEnabled(GL_DITHER));
+    EXPECT_FALSE(glIsEnabledi(GL_BLEND, 0));
+    EXPECT_TRUE(glIsEnabledi(GL_BLEND, 1));
+    glGetIntegeri_v(GL_BLEND_SRC_RGB, 1, &v);
+    EXPECT_EQ(v, GL_DST_COLOR);
+    glGetIntegeri_v(GL_BLEND_EQUATION_ALPHA, 1, &v);
+    EXPECT_EQ(v, GL_MAX);
+    glGetIntegeri_v(GL_BLEND_SRC_RGB, 0, &v);
+    EXPECT_EQ(v, GL_ONE);
+    glGetBooleani_v(GL_COLOR_WRITEMASK, 0, m);
+    EXPECT_TRUE(!m[0] && m[1] && !m[2] && m[3]);
+    glGetBooleani_v(GL_COLOR_WRITEMASK, 1, m);
+    EXPECT_TRUE(!m[0] && !m[1] && !m[2] && !m[3]);
+    glGetIntegerv(GL_POLYGON_MODE, mode);
+    EXPECT_EQ(mode[0], GL_LINE);
+    glGetIntegerv(GL_PROVOKING_VERTEX, &v);
+    EXPECT_EQ(v, GL_FIRST_VERTEX_CONVENTION);
+    glGetIntegerv(GL_CLAMP_READ_COLOR, &v);
+    EXPECT_EQ(v, GL_TRUE);
+    glGetIntegerv(GL_PIXEL_UNPACK_BUFFER_BINDING, &v);
+    EXPECT_EQ(static_cast<GLuint>(v), buf[0]);
+    glGetIntegerv(GL_PIXEL_PACK_BUFFER_BINDING, &v);
+    EXPECT_EQ(static_cast<GLuint>(v), buf[1]);
+    for (const auto& [name, want] : store) {
+      glGetIntegerv(name, &v);
+      EXPECT_EQ(v, want) << "pixel-store parameter 0x" << std::hex << name;
+    }
+  }
+  // back to default state, then compare
+  glDisable(GL_CULL_FACE);
+  glCullFace(GL_BACK);
+  glDisable(GL_SCISSOR_TEST);
+  glDisable(GL_STENCIL_TEST);
+  glDisable(GL_COLOR_LOGIC_OP);
+  glLogicOp(GL_COPY);
+  glDisable(GL_RASTERIZER_DISCARD);
+  glDisable(GL_CLIP_DISTANCE0);
+  glEnable(GL_DITHER);
+  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+  glDisable(GL_BLEND);
+  glBlendFunc(GL_ONE, GL_ZERO);
+  glBlendEquation(GL_FUNC_ADD);
+  glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+  glProvokingVertex(GL_LAST_VERTEX_CONVENTION);
+  glClampColor(GL_CLAMP_READ_COLOR, GL_FIXED_ONLY);
+  glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+  glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+  for (const auto& [name, v] : store)
+    glPixelStorei(name, name == GL_UNPACK_ALIGNMENT || name == GL_PACK_ALIGNMENT ? 4 : 0);
+  ASSERT_NO_THROW(ctx->check("drawing in the hostile state"));
+  const std::vector<std::uint8_t> presented = read_presented();
+  auto same = [](const ls::RenderedFrame& a, const ls::RenderedFrame& b, const char* what) {
+    SCOPED_TRACE(what);
+    ASSERT_EQ(a.pixels.size(), b.pixels.size());
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < a.pixels.size(); ++i)
+      differ += std::memcmp(&a.pixels[i], &b.pixels[i], sizeof(glm::vec3)) != 0 || a.coverage[i] != b.coverage[i];
+    EXPECT_EQ(differ, 0u) << "of " << a.pixels.size() << " pixels";
+  };
+  same(clean.exact, hostile.exact, "the exact pass 1");
+  same(clean.fans, hostile.fans, "the triangle fans");
+  EXPECT_TRUE(presented == clean.presented) << "the presented image differs";
+  glDeleteBuffers(2, buf);
   glDeleteFramebuffers(1, &fbo);
   glDeleteTextures(1, &tex);
 }

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Shared by the GL tests: one headless context per test binary (llvmpipe here), skipped when no
 // context can be made unless LIGHTSLAB_REQUIRE_GL=1 (scripts/test and CI set it).
+// LIGHTSLAB_REQUIRE_GPU=1 (scripts/gpu-check sets it) also fails a context on a software renderer,
+// so that a GPU machine's run cannot pass on llvmpipe unnoticed.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -17,34 +19,59 @@
 
 namespace lightslab::test {
 
-inline bool gl_required() {
-  const char* v = std::getenv("LIGHTSLAB_REQUIRE_GL");
+inline bool env_is_1(const char* name) {
+  const char* v = std::getenv(name);
   return v && std::string(v) == "1";
 }
+inline bool gpu_required() { return env_is_1("LIGHTSLAB_REQUIRE_GPU"); }
+inline bool gl_required() { return env_is_1("LIGHTSLAB_REQUIRE_GL") || gpu_required(); }
+
+/// The test binary's context and why there is none.
+struct SharedContext {
+  std::optional<gl::Context> ctx;
+  std::string error;
+  bool tried = false;
+};
+inline SharedContext& shared_context_state() {
+  static SharedContext s;
+  return s;
+}
+
+/// Destroys the shared context when the tests are done, before main returns: a driver may tear
+/// its EGL down in an exit handler, after which a static's destructor could not call EGL.
+class SharedContextTeardown : public ::testing::Environment {
+ public:
+  void TearDown() override { shared_context_state().ctx.reset(); }
+};
+inline ::testing::Environment* const shared_context_teardown =
+    ::testing::AddGlobalTestEnvironment(new SharedContextTeardown);
 
 /// The test binary's context, made on first use; null (with the reason) when there is none.
 inline gl::Context* shared_context(std::string* why = nullptr) {
-  static std::optional<gl::Context> ctx;
-  static std::string error;
-  static bool tried = false;
-  if (!tried) {
-    tried = true;
+  SharedContext& s = shared_context_state();
+  if (!s.tried) {
+    s.tried = true;
     try {
-      ctx.emplace(gl::Context::headless());
+      s.ctx.emplace(gl::Context::headless());
+      if (gpu_required() && s.ctx->software()) {
+        s.error = "LIGHTSLAB_REQUIRE_GPU=1, but the context runs on a software renderer (" + s.ctx->renderer() +
+                  ", EGL platform " + s.ctx->platform() + ")";
+        s.ctx.reset();
+      }
     } catch (const std::exception& e) {
-      error = e.what();
+      s.error = e.what();
     }
   }
-  if (why) *why = error;
-  if (ctx) ctx->make_current();
-  return ctx ? &*ctx : nullptr;
+  if (why) *why = s.error;
+  if (s.ctx) s.ctx->make_current();
+  return s.ctx ? &*s.ctx : nullptr;
 }
 
 #define LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx)                                                     \
   std::string gl_why_;                                                                        \
   ::lightslab::gl::Context* ctx = ::lightslab::test::shared_context(&gl_why_);                \
   if (!ctx) {                                                                                 \
-    if (::lightslab::test::gl_required()) FAIL() << "LIGHTSLAB_REQUIRE_GL=1: " << gl_why_;    \
+    if (::lightslab::test::gl_required()) FAIL() << "LIGHTSLAB_REQUIRE_GL/GPU=1: " << gl_why_; \
     GTEST_SKIP() << "no OpenGL 4.5 context: " << gl_why_;                                     \
   }
 

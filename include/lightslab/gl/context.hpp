@@ -4,16 +4,17 @@
 ///
 /// Two ways to get one:
 ///  - `Context::headless(options)`: an EGL context with no window. The platform is chosen as a
-///    GPU machine wants it: the EGL device platform (EGL_EXT_platform_device) on the first
-///    device that is not a software renderer (an NVIDIA or Mesa GPU), else Mesa's surfaceless
+///    GPU machine wants it: the EGL device platform (EGL_EXT_platform_device, with
+///    EGL_EXT_device_enumeration or EGL_EXT_device_base) on the first device that is not a
+///    software renderer and initializes (an NVIDIA or Mesa GPU), else Mesa's surfaceless
 ///    platform (EGL_MESA_platform_surfaceless: llvmpipe on a machine without a GPU), else the
 ///    device platform on a software device. `HeadlessOptions::platform` forces one. The
-///    context is made current on the calling thread and stays bound to it.
+///    context is made current on the calling thread and stays bound to it. Destroy it before
+///    main returns (not in a static's destructor): a driver may tear its EGL down at exit.
 ///  - `Context::adopt_current()`: the context the caller already made current (a GLFW window of
-///    their own, say). lightslab never destroys or re-binds an adopted context, and its draws
-///    and uploads leave the context's state as they found it (gl/state.hpp: framebuffers,
-///    program, vertex array, viewport, blending, depth test, sRGB, pixel store), except the
-///    texture bindings of the units they use (0 to 13).
+///    their own, say). lightslab never destroys or re-binds an adopted context, and its draws,
+///    uploads and read-backs leave the context's state as they found it and do not depend on it
+///    (gl/state.hpp), except the texture bindings of the units they use (0 to 14).
 /// Function pointers come from libepoxy, for EGL and GL alike.
 ///
 /// Failures are `gl::ContextError` (a lightslab::Error) naming the step that failed and the EGL
@@ -62,8 +63,8 @@ struct Limits {
 };
 
 enum class Platform {
-  automatic,    ///< a GPU device, else surfaceless, else a software device
-  device,       ///< EGL_EXT_platform_device (the first hardware device, else the first)
+  automatic,    ///< the first GPU device that initializes, else surfaceless, else a software device
+  device,       ///< EGL_EXT_platform_device: the hardware devices in the driver's order, then the software ones
   surfaceless,  ///< EGL_MESA_platform_surfaceless
 };
 
@@ -267,11 +268,13 @@ class Context {
     const char* client = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
     if (!client)
       detail::egl_fail("no EGL client extensions: EGL 1.5 or EGL_EXT_client_extensions is needed");
+    // EGL_EXT_device_base is enumeration and query in one (NVIDIA's drivers may name only it)
+    const bool has_base = detail::has_word(client, "EGL_EXT_device_base");
     const bool has_device = detail::has_word(client, "EGL_EXT_platform_device") &&
-                            detail::has_word(client, "EGL_EXT_device_enumeration");
+                            (has_base || detail::has_word(client, "EGL_EXT_device_enumeration"));
+    const bool has_query = has_base || detail::has_word(client, "EGL_EXT_device_query");
     const bool has_surfaceless = detail::has_word(client, "EGL_MESA_platform_surfaceless");
-    std::vector<EGLDeviceEXT> devices;
-    int hardware = -1;
+    std::vector<EGLDeviceEXT> devices, hardware, software;
     if (has_device && want != Platform::surfaceless) {
       EGLint n = 0;
       if (eglQueryDevicesEXT(0, nullptr, &n) && n > 0) {
@@ -279,9 +282,10 @@ class Context {
         if (!eglQueryDevicesEXT(n, devices.data(), &n)) n = 0;
         devices.resize(static_cast<std::size_t>(n));
       }
-      for (std::size_t i = 0; i < devices.size() && hardware < 0; ++i) {
-        const char* ext = eglQueryDeviceStringEXT(devices[i], EGL_EXTENSIONS);
-        if (!detail::has_word(ext, "EGL_MESA_device_software")) hardware = static_cast<int>(i);
+      // hardware first, in the driver's order; a device that cannot be queried counts as hardware
+      for (EGLDeviceEXT d : devices) {
+        const char* ext = has_query ? eglQueryDeviceStringEXT(d, EGL_EXTENSIONS) : nullptr;
+        (detail::has_word(ext, "EGL_MESA_device_software") ? software : hardware).push_back(d);
       }
     }
     auto try_device = [&](EGLDeviceEXT dev) {
@@ -302,11 +306,14 @@ class Context {
       display_ = EGL_NO_DISPLAY;
       return false;
     };
+    // every hardware device before the surfaceless platform (Mesa's, which may be llvmpipe),
+    // then the software devices
     bool ok = false;
-    if (want != Platform::surfaceless && hardware >= 0) ok = try_device(devices[static_cast<std::size_t>(hardware)]);
+    if (want != Platform::surfaceless)
+      for (std::size_t i = 0; i < hardware.size() && !ok; ++i) ok = try_device(hardware[i]);
     if (!ok && want != Platform::device && has_surfaceless) ok = try_surfaceless();
     if (!ok && want != Platform::surfaceless)
-      for (std::size_t i = 0; i < devices.size() && !ok; ++i) ok = try_device(devices[i]);
+      for (std::size_t i = 0; i < software.size() && !ok; ++i) ok = try_device(software[i]);
     if (!ok) {
       std::string why;
       if (want == Platform::surfaceless && !has_surfaceless) why = "EGL_MESA_platform_surfaceless is not offered";

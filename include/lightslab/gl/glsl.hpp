@@ -185,7 +185,15 @@ std::string env_encode_glsl(const std::string& name) {
   s << "int " << name << "_encode(vec3 d, out vec2 c) {\n  vec3 n; c = vec2(0.0); int status = 1;\n"
     << "  if (!unit_direction(d, n)) return 0;\n";
   if constexpr (std::is_same_v<P, LatLong>) {
-    s << R"(  float phi = atan(n.x, -n.z);
+    // GLSL leaves atan(0, 0) undefined: at the poles, atan2 of the signed zeros as the CPU's
+    // (detail/atan2.hpp: +-0 for -z = +0, +-pi for -z = -0, the sign of x)
+    s << R"(  float phi;
+  if (n.x == 0.0 && n.z == 0.0) {
+    float a = (floatBitsToUint(n.z) & 0x80000000u) == 0u ? 3.14159274 : 0.0;
+    phi = (floatBitsToUint(n.x) & 0x80000000u) != 0u ? -a : a;
+  } else {
+    phi = atan(n.x, -n.z);
+  }
   float theta = atan(sqrt(n.x * n.x + n.z * n.z), n.y);
   c = vec2(clamp01(0.5 + phi * 0.15915494309), clamp01(theta * 0.31830988618));
 )";

@@ -45,11 +45,10 @@ void main() {
   /// (nearest texel: a window the image's size shows it texel for texel).
   void draw(GLuint image, std::uint32_t w, std::uint32_t h, int x, int y, int vw, int vh, float exposure = 1.0f) {
     ctx_->check("lightslab::gl::Presenter::draw");
-    const StateGuard guard;  // the viewport, blending, program, VAO and framebuffer bindings as they were
+    // the user's state as it was afterwards; meanwhile the guard's baseline: no blending, tests,
+    // scissor, culling or sRGB conversion (the shader encodes), every channel written
+    const StateGuard guard;
     glViewport(x, y, vw, vh);
-    glDisable(GL_BLEND);
-    glDisable(GL_DEPTH_TEST);
-    glDisable(GL_FRAMEBUFFER_SRGB);  // the shader encodes
     glUseProgram(program_.get());
     uniform(program_.get(), "viewport_origin", glm::ivec2(x, y));
     uniform(program_.get(), "viewport_size", glm::ivec2(vw, vh));

@@ -615,8 +615,8 @@ void main() {
     set_camera(p2.get(), camera);
     glBindVertexArray(vao_.get());
     glViewport(0, 0, static_cast<GLsizei>(camera.width()), static_cast<GLsizei>(camera.height()));
-    glDisable(GL_BLEND);
-    glDisable(GL_DEPTH_TEST);
+    // the callers' StateGuard set the baseline: no blending (the fans turn it on for their
+    // passes), tests, scissor or culling, every channel written, filled polygons
     if (!queries_[0]) {
       GLuint q[3];
       glCreateQueries(GL_TIMESTAMP, 3, q);
@@ -961,7 +961,8 @@ void main() {
   if (any(lessThan(v_uv, -tol)) || any(greaterThan(v_uv, top + tol))) discard;  // outside the (u,v) rectangle
   vec2 x = clamp(v_uv, vec2(0.0), top);
 #ifdef VQ_PARITY_PASSES
-  float w = texture(basis, (x - vec2(uv_parity) + 0.5) * 0.5).r;
+  // level 0 explicitly: implicit derivatives are undefined after the discards above
+  float w = textureLod(basis, (x - vec2(uv_parity) + 0.5) * 0.5, 0.0).r;
   ivec2 i = uv_parity + 2 * ivec2(floor((x - vec2(uv_parity) + 1.0) * 0.5));
   i = clamp(i, ivec2(0), sl.ext.xy - 1);
   mat2x4 r = (v_alpha * w) * f_load(f_fetch(t0, t1, sl, ivec4(i, v_st)));
