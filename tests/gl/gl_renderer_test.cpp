@@ -869,11 +869,13 @@ TEST(GlRenderer, LeavesTheStateOfTheContextAsItFoundIt) {
 
 TEST(GlRenderer, AHostileUserStateNeitherClipsNorCorruptsWhatTheLibraryDraws) {
   // A window's context may have face culling, a scissor box, colour masks, wireframe polygons,
-  // a logic op, clip distances, rasterizer discard, read clamping, odd pixel-store parameters and
-  // bound pixel buffers. The library's entry points draw in their own baseline (gl::StateGuard):
-  // uploads, frames of both pass-1 methods (the fans are triangles the y-flip turns round, so
-  // culling back faces would drop them all) and a presented image come out as in a context of
-  // default state, and the user's state is as it was afterwards.
+  // a logic op, clip distances, rasterizer discard, read clamping, odd pixel-store parameters,
+  // bound pixel buffers, sampler objects and textures of its own on the units. The library's
+  // entry points draw in their own baseline (gl::StateGuard): uploads, frames of both pass-1
+  // methods (the fans are triangles the y-flip turns round, so culling back faces would drop
+  // them all), the paper's VQ passes (whose basis texture a nearest-filtering sampler object
+  // would break) and a presented image come out as in a context of default state, and the
+  // user's state is as it was afterwards.
   LIGHTSLAB_GL_CONTEXT_OR_SKIP(ctx);
   const Scene& s = Scene::get();
   const auto env = make_env(ls::LatLong(64, 32));
@@ -890,16 +892,22 @@ TEST(GlRenderer, AHostileUserStateNeitherClipsNorCorruptsWhatTheLibraryDraws) {
   glNamedBufferData(buf[0], 1 << 16, nullptr, GL_STREAM_DRAW);
   glNamedBufferData(buf[1], 1 << 16, nullptr, GL_STREAM_READ);
   // everything drawn once in default state, once in the hostile one
+  using VRefr = ls::LightField<ls::Covered<ls::Direction3<ls::Half>>, ls::TwoPlane, ls::PaperVq>;
+  const VRefr vrefr = ls::compress(s.refr, {.codebook_size = 64});
+  using VqFans = ls::gl::TwoPassRenderer<VRefr, Refl, ls::EnvironmentMap<ls::LatLong>, ls::blend::Detect,
+                                         ls::silhouette::Blend, Fan>;
   struct Drawn {
-    ls::RenderedFrame exact, fans;
+    ls::RenderedFrame exact, fans, vq;
     std::vector<std::uint8_t> presented;
   };
   auto draw_all = [&] {
     Drawn d;
     Exact exact(*ctx, s.refr, &s.refl, env);
     Fans fans(*ctx, s.refr, &s.refl, env);
+    VqFans vq(*ctx, vrefr, nullptr, env);
     d.exact = exact.render(camera, ls::shading::Fresnel{});
     d.fans = fans.render(camera, ls::shading::Fresnel{});
+    d.vq = vq.render(camera);
     ls::gl::Presenter presenter(*ctx);
     GLint was = 0;
     glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &was);
@@ -941,6 +949,21 @@ TEST(GlRenderer, AHostileUserStateNeitherClipsNorCorruptsWhatTheLibraryDraws) {
   glClampColor(GL_CLAMP_READ_COLOR, GL_TRUE);
   glBindBuffer(GL_PIXEL_UNPACK_BUFFER, buf[0]);
   glBindBuffer(GL_PIXEL_PACK_BUFFER, buf[1]);
+  GLuint sampler = 0, user_array = 0;
+  glCreateSamplers(1, &sampler);
+  glSamplerParameteri(sampler, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  glSamplerParameteri(sampler, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  glSamplerParameteri(sampler, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glSamplerParameteri(sampler, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &user_array);
+  glTextureStorage3D(user_array, 1, GL_RGBA8, 4, 4, 2);
+  for (GLuint u = 0; u < 15; ++u) {
+    glBindSampler(u, sampler);
+    glActiveTexture(GL_TEXTURE0 + u);
+    glBindTexture(GL_TEXTURE_2D, tex);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, user_array);
+  }
+  glActiveTexture(GL_TEXTURE3);
   const std::array<std::pair<GLenum, GLint>, 14> store = {{{GL_UNPACK_ALIGNMENT, 8},
                                                           {GL_UNPACK_ROW_LENGTH, 7},
                                                           {GL_UNPACK_IMAGE_HEIGHT, 5},
@@ -990,7 +1013,27 @@ TEST(GlRenderer, AHostileUserStateNeitherClipsNorCorruptsWhatTheLibraryDraws) {
       glGetIntegerv(name, &v);
       EXPECT_EQ(v, want) << "pixel-store parameter 0x" << std::hex << name;
     }
+    glGetIntegerv(GL_ACTIVE_TEXTURE, &v);
+    EXPECT_EQ(v, GL_TEXTURE3);
+    for (GLuint u = 0; u < 15; ++u) {
+      glActiveTexture(GL_TEXTURE0 + u);
+      glGetIntegerv(GL_SAMPLER_BINDING, &v);
+      EXPECT_EQ(static_cast<GLuint>(v), sampler) << "unit " << u;
+      glGetIntegerv(GL_TEXTURE_BINDING_2D, &v);
+      EXPECT_EQ(static_cast<GLuint>(v), tex) << "unit " << u;
+      glGetIntegerv(GL_TEXTURE_BINDING_2D_ARRAY, &v);
+      EXPECT_EQ(static_cast<GLuint>(v), user_array) << "unit " << u;
+    }
   }
+  for (GLuint u = 0; u < 15; ++u) {
+    glBindSampler(u, 0);
+    glActiveTexture(GL_TEXTURE0 + u);
+    glBindTexture(GL_TEXTURE_2D, 0);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, 0);
+  }
+  glActiveTexture(GL_TEXTURE0);
+  glDeleteSamplers(1, &sampler);
+  glDeleteTextures(1, &user_array);
   // back to default state, then compare
   glDisable(GL_CULL_FACE);
   glCullFace(GL_BACK);
@@ -1024,6 +1067,7 @@ TEST(GlRenderer, AHostileUserStateNeitherClipsNorCorruptsWhatTheLibraryDraws) {
   };
   same(clean.exact, hostile.exact, "the exact pass 1");
   same(clean.fans, hostile.fans, "the triangle fans");
+  same(clean.vq, hostile.vq, "the paper's VQ parity passes");
   EXPECT_TRUE(presented == clean.presented) << "the presented image differs";
   glDeleteBuffers(2, buf);
   glDeleteFramebuffers(1, &fbo);

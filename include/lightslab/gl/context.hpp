@@ -14,7 +14,7 @@
 ///  - `Context::adopt_current()`: the context the caller already made current (a GLFW window of
 ///    their own, say). lightslab never destroys or re-binds an adopted context, and its draws,
 ///    uploads and read-backs leave the context's state as they found it and do not depend on it
-///    (gl/state.hpp), except the texture bindings of the units they use (0 to 14).
+///    (gl/state.hpp).
 /// Function pointers come from libepoxy, for EGL and GL alike.
 ///
 /// Failures are `gl::ContextError` (a lightslab::Error) naming the step that failed and the EGL

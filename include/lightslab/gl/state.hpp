@@ -21,21 +21,19 @@ namespace lightslab::gl {
 /// viewport, blending per draw buffer (enable, equations, factors), the colour write masks per
 /// draw buffer, depth, stencil, scissor and face-culling tests, GL_FRAMEBUFFER_SRGB, GL_DITHER,
 /// GL_COLOR_LOGIC_OP, GL_RASTERIZER_DISCARD, the user clip distances, the polygon mode, the
-/// provoking vertex, GL_CLAMP_READ_COLOR, every pixel-store parameter and the pixel pack and unpack
-/// buffer bindings.
+/// provoking vertex, GL_CLAMP_READ_COLOR, every pixel-store parameter, the pixel pack and unpack
+/// buffer bindings, on the texture units the library uses (0 to 14) the sampler objects and the
+/// 2D and 2D-array textures bound (the only targets the library binds), and the active unit.
 ///
 /// The baseline the library draws in: all of those tests, blending, sRGB conversion, dithering,
 /// logic ops, rasterizer discard and clip distances off; every colour channel written; filled
 /// polygons; the last vertex provoking; read colours clamped only for fixed-point targets; pixel
 /// rows packed (lengths, image heights and skips 0, no byte swapping) with no pack or unpack
-/// buffer bound, so pointers are client memory. The entry points then set what they need
+/// buffer bound, so pointers are client memory; no sampler objects on units 0 to 14, so the
+/// textures filter as the library set them up. The entry points then set what they need
 /// (blending for the triangle fans, alignments for uploads and read-back). So a window's scissor,
 /// culling, colour mask or bound pixel buffer neither clips nor corrupts a frame, an upload or a
 /// presented image.
-///
-/// Not restored: the texture bindings of the units the renderer uses (0 to 14) and the active
-/// texture unit's bindings, which the user must rebind if needed (the renderer binds by unit, with
-/// glBindTextureUnit, every draw).
 class StateGuard {
  public:
   StateGuard() noexcept {
@@ -69,8 +67,21 @@ class StateGuard {
     for (GLuint i = 0; i < clips_; ++i) clip_[i] = glIsEnabled(GL_CLIP_DISTANCE0 + i);
     for (std::size_t i = 0; i < caps.size(); ++i) cap_[i] = glIsEnabled(caps[i]);
     for (std::size_t i = 0; i < store_names.size(); ++i) glGetIntegerv(store_names[i], &store_[i]);
+    glGetIntegerv(GL_ACTIVE_TEXTURE, &active_texture_);
+    for (GLuint i = 0; i < units; ++i) {  // (sampler objects override the textures' own filtering)
+      glActiveTexture(GL_TEXTURE0 + i);
+      GLint v[3] = {0, 0, 0};
+      glGetIntegerv(GL_SAMPLER_BINDING, &v[0]);
+      glGetIntegerv(GL_TEXTURE_BINDING_2D, &v[1]);
+      glGetIntegerv(GL_TEXTURE_BINDING_2D_ARRAY, &v[2]);
+      sampler_[i] = static_cast<GLuint>(v[0]);
+      texture_2d_[i] = static_cast<GLuint>(v[1]);
+      texture_array_[i] = static_cast<GLuint>(v[2]);
+    }
+    glActiveTexture(static_cast<GLenum>(active_texture_));
 
     // the baseline
+    glBindSamplers(0, units, nullptr);
     for (const GLenum c : caps) glDisable(c);
     for (GLuint i = 0; i < clips_; ++i) glDisable(GL_CLIP_DISTANCE0 + i);
     glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
@@ -104,6 +115,13 @@ class StateGuard {
     }
     for (GLuint i = 0; i < clips_; ++i) clip_[i] ? glEnable(GL_CLIP_DISTANCE0 + i) : glDisable(GL_CLIP_DISTANCE0 + i);
     for (std::size_t i = 0; i < store_names.size(); ++i) glPixelStorei(store_names[i], store_[i]);
+    glBindSamplers(0, units, sampler_.data());
+    for (GLuint i = 0; i < units; ++i) {
+      glActiveTexture(GL_TEXTURE0 + i);
+      glBindTexture(GL_TEXTURE_2D, texture_2d_[i]);
+      glBindTexture(GL_TEXTURE_2D_ARRAY, texture_array_[i]);
+    }
+    glActiveTexture(static_cast<GLenum>(active_texture_));
   }
   StateGuard(const StateGuard&) = delete;
   StateGuard& operator=(const StateGuard&) = delete;
@@ -119,6 +137,7 @@ class StateGuard {
       GL_PACK_ALIGNMENT,    GL_PACK_ROW_LENGTH,    GL_PACK_IMAGE_HEIGHT,   GL_PACK_SKIP_PIXELS,
       GL_PACK_SKIP_ROWS,    GL_PACK_SKIP_IMAGES,   GL_PACK_SWAP_BYTES,     GL_PACK_LSB_FIRST};
   static constexpr GLuint max_buffers = 16, max_clips = 16;
+  static constexpr GLuint units = 15;  ///< the texture units the library binds: 0 to 14
   struct Buffer {
     GLboolean blend = GL_FALSE;
     GLint eq_rgb = GL_FUNC_ADD, eq_alpha = GL_FUNC_ADD, src_rgb = GL_ONE, dst_rgb = GL_ZERO, src_alpha = GL_ONE,
@@ -129,7 +148,9 @@ class StateGuard {
   GLint viewport_[4] = {0, 0, 0, 0};
   GLint polygon_mode_[2] = {GL_FILL, GL_FILL};
   GLint provoking_ = GL_LAST_VERTEX_CONVENTION, clamp_read_ = GL_FIXED_ONLY;
+  GLint active_texture_ = GL_TEXTURE0;
   GLuint buffers_ = 1, clips_ = 0;
+  std::array<GLuint, units> sampler_{}, texture_2d_{}, texture_array_{};
   std::array<Buffer, max_buffers> buffer_{};
   std::array<GLboolean, max_clips> clip_{};
   std::array<GLboolean, caps.size()> cap_{};

@@ -143,7 +143,9 @@ class TwoPlane {
   void set_lanes(Lanes& k, detail::i32xN mask) const noexcept {
     visit_lanes(k, [mask](detail::f32xN& v, float x) { v = mask ? detail::splat(x) : v; });
   }
-  /// put(k's vector, this slab's constant) for each of encode_block's constants.
+
+ private:
+  /// put(k's vector, this slab's constant) for each of encode_block's constants (set_lanes').
   template <class Put>
   void visit_lanes(Lanes& k, Put&& put) const noexcept {
     for (int j = 0; j < 3; ++j) {
@@ -162,6 +164,8 @@ class TwoPlane {
     }
     put(k.sign, direction_sign_);
   }
+
+ public:
   /// encode_block of rays each in its own slab: lane i is slab[i]->encode(q[i]) bit for bit,
   /// where L's lane i holds slab[i]'s constants (set_lanes). @pre q points at detail::block_lanes rays
   [[gnu::always_inline]] static void encode_lanes(const Ray* q, const Lanes& L, const TwoPlane* const* slab,
