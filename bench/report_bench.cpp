@@ -619,7 +619,11 @@ int main(int argc, char** argv) try {
                                                  ls::test::near_field_volume, ls::test::Sky{},
                                                  ls::CaptureOptions{c.exec, 1}),
                   env);
-      illum.set_free_volume(ls::test::near_field_volume);
+      // no free volume for the frames, as `lightslab render` draws them (and as its
+      // `capture --target-psnr` assumes, choosing from these rows): a background line that passes
+      // by the volume reads the light field, not the map seen from the centre. Measured on these
+      // rooms (6 x 24^2 x 32^2, means over the three views): near walls 20.4 -> 28.3 dB without the
+      // volume (the map's parallax), far walls 30.3 -> 29.8.
       const double cap_s = seconds_since(t0);
       t0 = Clock::now();
       const auto r4 = std::move(ls::bake(tracer, slab, bo, ls::AtlasRay4Code<ls::Half>{illum.atlas()}).slabs[0]);
