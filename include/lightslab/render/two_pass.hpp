@@ -701,7 +701,7 @@ class TwoPassRenderer {
       detail::block_lanes == 16;
 
   /// blend_lanes' loop over the 16 corners of every lane, in vectors: each corner's samples
-  /// gathered (two or three dword gathers), premultiplied as sample_traits<Covered>::load does,
+  /// gathered (one, two or three dword gathers by the sample's size, converted in registers), premultiplied as sample_traits<Covered>::load does,
   /// weighted, divided by their coverage, decoded (decode_block) and summed with the same
   /// element-wise operations as the loop lane by lane, so the same bits. False (nothing written)
   /// where the byte offsets do not fit the gathers' int32 indices.
@@ -739,36 +739,32 @@ class TwoPassRenderer {
       // (the zero-masked and merge-masked forms throughout: GCC 12's unmasked forms read an
       // undefined source and warn, -Wmaybe-uninitialized, wherever they inline)
       constexpr __mmask16 all = 0xFFFF;
-      if constexpr (std::same_as<C, Covered<TexCoord2<Half>>>) {
-        const __m512i uv = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), all, at, bytes, 1);
-        const __m512i cw = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), all, _mm512_add_epi32(at, _mm512_set1_epi32(4)), bytes, 1);
-        const auto half = [](__m512i x) {  // the low 16 bits of each lane, a half, to float
-          return reinterpret_cast<f32xN>(_mm512_maskz_cvtph_ps(all, _mm512_maskz_cvtepi32_epi16(all, x)));
-        };
-        us = half(uv);
-        vs = half(reinterpret_cast<__m512i>(reinterpret_cast<detail::u32xN>(uv) >> 16u));
-        c = half(cw);
-      } else if constexpr (std::same_as<C, Covered<TexCoord2<Unorm8>>> || std::same_as<C, Covered<TexCoord2<Unorm16>>>) {
-        // Unorm's operator float, code / max_code, in lanes: the codes convert exactly and the
-        // division rounds as the scalar one does
-        using U = typename C::scalar_type;
-        const f32xN max_code = detail::splat(static_cast<float>(U::max_code));
-        const auto unorm = [&](detail::u32xN code) {
-          return reinterpret_cast<f32xN>(_mm512_maskz_cvtepi32_ps(all, reinterpret_cast<__m512i>(code))) / max_code;
-        };
-        const auto w0 = reinterpret_cast<detail::u32xN>(_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), all, at, bytes, 1));
-        if constexpr (std::same_as<U, Unorm8>) {
-          us = unorm(w0 & 0xFFu), vs = unorm(w0 >> 8u & 0xFFu), c = unorm(w0 >> 16u & 0xFFu);
+      using T = typename C::scalar_type;
+      const auto dword_at = [&](std::int32_t byte) {  // each lane's dword at its sample's byte `byte`
+        return reinterpret_cast<detail::u32xN>(
+            _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), all, _mm512_add_epi32(at, _mm512_set1_epi32(byte)), bytes, 1));
+      };
+      // a code in the low bits of each lane to float, as the scalar's conversion: a half's bits
+      // through F16C; a Unorm's code / max_code (the codes convert exactly and the division
+      // rounds as the scalar one does)
+      const auto to_float = [&](detail::u32xN code) {
+        if constexpr (std::same_as<T, Half>) {
+          return reinterpret_cast<f32xN>(_mm512_maskz_cvtph_ps(all, _mm512_maskz_cvtepi32_epi16(all, reinterpret_cast<__m512i>(code))));
+        } else if constexpr (requires { T::max_code; }) {
+          return reinterpret_cast<f32xN>(_mm512_maskz_cvtepi32_ps(all, reinterpret_cast<__m512i>(code))) /
+                 detail::splat(static_cast<float>(T::max_code));
         } else {
-          const auto w1 = reinterpret_cast<detail::u32xN>(
-              _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), all, _mm512_add_epi32(at, _mm512_set1_epi32(4)), bytes, 1));
-          us = unorm(w0 & 0xFFFFu), vs = unorm(w0 >> 16u), c = unorm(w1 & 0xFFFFu);
+          return reinterpret_cast<f32xN>(code);  // a float's bits
         }
-      } else {
-        const __m512 zero = _mm512_setzero_ps();
-        us = reinterpret_cast<f32xN>(_mm512_mask_i32gather_ps(zero, all, at, bytes, 1));
-        vs = reinterpret_cast<f32xN>(_mm512_mask_i32gather_ps(zero, all, _mm512_add_epi32(at, _mm512_set1_epi32(4)), bytes, 1));
-        c = reinterpret_cast<f32xN>(_mm512_mask_i32gather_ps(zero, all, _mm512_add_epi32(at, _mm512_set1_epi32(8)), bytes, 1));
+      };
+      if constexpr (sizeof(T) == 2) {  // Half, Unorm16: (u, v) in the first dword, coverage at byte 4
+        const detail::u32xN uv = dword_at(0), cw = dword_at(4);
+        us = to_float(uv & 0xFFFFu), vs = to_float(uv >> 16u), c = to_float(cw & 0xFFFFu);
+      } else if constexpr (sizeof(T) == 1) {  // Unorm8: the dword's low three bytes
+        const detail::u32xN w = dword_at(0);
+        us = to_float(w & 0xFFu), vs = to_float(w >> 8u & 0xFFu), c = to_float(w >> 16u & 0xFFu);
+      } else {  // float: three dwords
+        us = to_float(dword_at(0)), vs = to_float(dword_at(4)), c = to_float(dword_at(8));
       }
       const f32xN a0 = us * c, a1 = vs * c;  // sample_traits<Covered>::load: premultiplied
       const f32xN cw = c * wk;
